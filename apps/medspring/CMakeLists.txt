@@ -1,0 +1,9 @@
+add_executable(medspring
+  main.cpp
+  cli_common.cpp
+  cmd_segment.cpp
+  cmd_phantom.cpp
+  cmd_info.cpp
+  cmd_demo.cpp
+)
+target_link_libraries(medspring PRIVATE medspring_segment CLI11::CLI11 medspring_options)

@@ -1,0 +1,10 @@
+add_library(medspring_core STATIC
+  error.cpp
+  log.cpp
+  png.cpp
+  progress.cpp
+  staged_output.cpp
+)
+target_include_directories(medspring_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(medspring_core PUBLIC Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE medspring_options ZLIB::ZLIB)
+target_compile_definitions(medspring_core PUBLIC MEDSPRING_VERSION="${PROJECT_VERSION}")

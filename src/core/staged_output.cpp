@@ -1,0 +1,81 @@
+#include "core/staged_output.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <fstream>
+
+#include "core/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace medspring {
+
+fs::path temporary_sibling(const fs::path& path) {
+  static std::atomic<int> counter{0};
+  const std::string name = path.filename().string();
+  // Split at the first dot so ".nii.gz" and ".vtp" both survive as the last part.
+  const auto dot = name.find('.', 1);
+  const std::string stem = dot == std::string::npos ? name : name.substr(0, dot);
+  const std::string ext = dot == std::string::npos ? "" : name.substr(dot);
+  const std::string tmp = "." + stem + ".partial-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + ext;
+  return path.parent_path() / tmp;
+}
+
+StagedOutput::StagedOutput(fs::path directory) : m_directory(std::move(directory)) {}
+
+StagedOutput::~StagedOutput() {
+  if (m_committed) return;
+  std::error_code ec;
+  for (const auto& [tmp, final] : m_files) fs::remove(tmp, ec);
+  if (m_created_directory && fs::is_empty(m_directory, ec)) fs::remove(m_directory, ec);
+}
+
+fs::path StagedOutput::stage(const std::string& name) {
+  const fs::path final = m_directory / name;
+  std::error_code ec;
+  if (!fs::exists(m_directory, ec)) {
+    if (!fs::create_directories(m_directory, ec) || ec)
+      throw InputError(m_directory.string(), "cannot create the output folder (" + ec.message() + ")");
+    m_created_directory = true;
+  } else if (!fs::is_directory(m_directory, ec)) {
+    throw InputError(m_directory.string(), "exists and is not a folder; expected an output folder");
+  }
+  if (final.has_parent_path()) fs::create_directories(final.parent_path(), ec);
+  const fs::path tmp = temporary_sibling(final);
+  m_files.emplace_back(tmp, final);
+  return tmp;
+}
+
+void StagedOutput::commit() {
+  for (const auto& [tmp, final] : m_files) {
+    std::error_code ec;
+    if (!fs::exists(tmp, ec)) throw InputError(final.string(), "was staged but never written (internal error)");
+    fs::rename(tmp, final, ec);
+    if (ec) throw InputError(final.string(), "cannot move the finished file into place (" + ec.message() + ")");
+  }
+  m_committed = true;
+}
+
+void write_file_atomic(const fs::path& path, const std::string& content) {
+  const fs::path tmp = temporary_sibling(path);
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw InputError(path.string(), "cannot open for writing");
+    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError(path.string(), "write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(path.string(), "cannot move the finished file into place");
+  }
+}
+
+}  // namespace medspring

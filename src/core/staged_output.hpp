@@ -1,0 +1,52 @@
+#pragma once
+/// @file staged_output.hpp
+/// @brief Outputs that appear whole or not at all.
+///
+/// Every file is written under a temporary name next to its final one and renamed into place
+/// only when the whole command has succeeded, so an error or an interruption never leaves a
+/// half-written file that looks complete.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace medspring {
+
+/// @brief A set of output files committed together.
+///
+/// stage() hands out a temporary path to write to; commit() renames every staged file to its
+/// final name; the destructor removes whatever was staged but not committed, and the output
+/// folder too if this object created it and it is left empty.
+class StagedOutput {
+ public:
+  /// @param directory the output folder; created on the first stage() if missing
+  explicit StagedOutput(std::filesystem::path directory);
+  ~StagedOutput();
+  StagedOutput(const StagedOutput&) = delete;
+  StagedOutput& operator=(const StagedOutput&) = delete;
+
+  /// @brief Returns the temporary path to write `name` (relative to the folder) to.
+  /// The temporary keeps the final extension, so libraries that pick a format by extension work.
+  std::filesystem::path stage(const std::string& name);
+  /// @brief Renames every staged file into place.
+  /// @throws InputError naming the file that could not be renamed
+  void commit();
+  /// @brief The final path of `name`.
+  std::filesystem::path final_path(const std::string& name) const { return m_directory / name; }
+  const std::filesystem::path& directory() const { return m_directory; }
+
+ private:
+  std::filesystem::path m_directory;
+  bool m_created_directory = false;
+  bool m_committed = false;
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> m_files;  // temporary, final
+};
+
+/// @brief Writes `content` to `path` through a temporary file and a rename.
+/// @throws InputError when the file cannot be written
+void write_file_atomic(const std::filesystem::path& path, const std::string& content);
+
+/// @brief A temporary sibling of `path` that keeps its full extension (".nii.gz" stays last).
+std::filesystem::path temporary_sibling(const std::filesystem::path& path);
+
+}  // namespace medspring

@@ -1,0 +1,34 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests are labelled by tier: "quick" runs in seconds and first; "slow" runs the real CT and
+# long simulations. ctest -L quick runs the first tier alone.
+function(medspring_test name)
+  cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main medspring_options)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    MEDSPRING_SHARED_DATA="${MEDSPRING_SHARED_DATA}"
+    MEDSPRING_CLI="$<TARGET_FILE:medspring>")
+  if(NOT T_LABEL)
+    set(T_LABEL quick)
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# The shared real data (CT and reference masks) lives beside the project, never inside it.
+set(MEDSPRING_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder holding abdomen_ct_3mm/")
+
+medspring_test(test_core SOURCES core/test_staged_output.cpp LIBS medspring_core)
+medspring_test(test_mesh SOURCES mesh/test_icosphere.cpp mesh/test_topology.cpp mesh/test_self_intersection.cpp
+  mesh/test_remesh.cpp mesh/test_mesh_io.cpp LIBS medspring_mesh)
+medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_transform.cpp image/test_filters.cpp
+  image/test_volume_io.cpp image/test_phantom.cpp image/test_mask_metrics.cpp LIBS medspring_image)
+medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
+  segment/test_balloon_phantom.cpp LIBS medspring_segment)
+medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
+medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)
