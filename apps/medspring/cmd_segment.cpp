@@ -78,7 +78,7 @@ nlohmann::json run_segment(const SegmentJob& job) {
 
   SegmentOptions so = job.tuning;
   so.balloon.edge_mm = job.edge_mm > 0 ? job.edge_mm : default_edge_mm(grid);
-  so.balloon.target_vertices = job.vertices;
+  so.output_vertices = job.vertices;
   so.balloon.step_mm = 0.4 * grid.spacing_mm.minCoeff();
   so.balloon.max_iterations = job.max_iterations;
   so.balloon.snapshots = snapshots;

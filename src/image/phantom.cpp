@@ -107,7 +107,7 @@ KidneyPhantom make_kidney_phantom(const KidneyPhantomOptions& o) {
   p.center_lps = Vec3::Zero();
   const double t = o.tilt_deg * M_PI / 180.0;
   // The hilum centre in the kidney frame, mapped back to LPS (inverse of the tilt).
-  const Vec3 hk(-o.semi_axes_mm.x() * 0.75, 0, 0);
+  const Vec3 hk(-o.semi_axes_mm.x() * 0.55, 0, 0);  // deep in the notch, parenchyma on three sides
   p.hilum_lps = Vec3(std::cos(t) * hk.x() - std::sin(t) * hk.z(), hk.y(), std::sin(t) * hk.x() + std::cos(t) * hk.z());
   p.air_lps = g.index_to_lps(Vec3(1, 1, g.size[2] / 2.0));
   return p;

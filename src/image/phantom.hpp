@@ -36,7 +36,8 @@ struct KidneyPhantom {
   ImageF ct;            ///< intensities in HU
   Mask truth;           ///< voxels whose centre lies inside the kidney
   Vec3 center_lps;      ///< kidney centre (mm, LPS): a seed inside the parenchyma
-  Vec3 hilum_lps;       ///< a point in the sinus fat of the hilum (a seed outside the parenchyma)
+  Vec3 hilum_lps;       ///< a point in the sinus fat deep in the hilum, as the centroid of a
+                        ///< C-shaped kidney is (a seed outside the parenchyma)
   Vec3 air_lps;         ///< a point in the air outside the body
 };
 

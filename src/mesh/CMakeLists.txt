@@ -1,5 +1,6 @@
 add_library(medspring_mesh STATIC
   tri_mesh.cpp
+  aabb_tree.cpp
   topology.cpp
   quality.cpp
   self_intersection.cpp

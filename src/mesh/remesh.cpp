@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "mesh/aabb_tree.hpp"
 #include "mesh/halfedge_mesh.hpp"
 #include "mesh/topology.hpp"
 
@@ -108,6 +109,35 @@ RemeshStats remesh_isotropic(TriMesh& mesh, const RemeshOptions& options) {
   }
   mesh = m.to_mesh();
   return stats;
+}
+
+double edge_for_vertex_count(double area, int vertices) {
+  // A closed genus-0 triangulation with V vertices has 2V - 4 faces; equilateral faces of
+  // side L have area sqrt(3)/4 L^2.
+  const double faces = std::max(4.0, 2.0 * vertices - 4.0);
+  return std::sqrt(4.0 * area / (std::sqrt(3.0) * faces));
+}
+
+RemeshStats resample_to_vertex_count(TriMesh& mesh, int vertices, int rounds) {
+  const AabbTree surface(mesh);
+  RemeshOptions o;
+  o.target_edge = edge_for_vertex_count(surface_area(mesh), vertices);
+  o.rounds = rounds;
+  o.project = [&](const Vec3& p) { return surface.closest_point(p).point; };
+  RemeshStats total;
+  // Remeshing settles a little off the equilateral estimate; correct the edge length by the
+  // count it gave (vertex count goes as 1 / L^2) and go again.
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const RemeshStats s = remesh_isotropic(mesh, o);
+    total.splits += s.splits;
+    total.collapses += s.collapses;
+    total.flips += s.flips;
+    const double ratio = static_cast<double>(mesh.num_vertices()) / vertices;
+    if (std::abs(ratio - 1.0) < 0.03) break;
+    o.target_edge *= std::sqrt(ratio);
+    o.rounds = std::max(4, rounds / 2);
+  }
+  return total;
 }
 
 void relax_tangential(TriMesh& mesh, double weight) {

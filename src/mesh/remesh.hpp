@@ -35,6 +35,14 @@ struct RemeshStats {
 /// @throws InputError("mesh", ...) if the input is not a closed oriented 2-manifold
 RemeshStats remesh_isotropic(TriMesh& mesh, const RemeshOptions& options);
 
+/// @brief Resamples a closed surface to about `vertices` vertices, evenly, staying on it
+/// (every vertex is projected back onto the original surface after each round).
+/// @throws InputError("mesh", ...) if the input is not a closed oriented 2-manifold
+RemeshStats resample_to_vertex_count(TriMesh& mesh, int vertices, int rounds = 12);
+
+/// @brief Edge length that gives about `vertices` vertices on a closed genus-0 surface of this area.
+double edge_for_vertex_count(double area, int vertices);
+
 /// @brief One pass of tangential (in-plane) Laplacian relaxation of every vertex.
 void relax_tangential(TriMesh& mesh, double weight);
 

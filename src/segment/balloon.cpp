@@ -12,13 +12,6 @@
 
 namespace medspring {
 
-double edge_for_vertex_count(double area, int vertices) {
-  // A closed genus-0 triangulation with V vertices has 2V - 4 faces; equilateral faces of
-  // side L have area sqrt(3)/4 L^2.
-  const double faces = std::max(4.0, 2.0 * vertices - 4.0);
-  return std::sqrt(4.0 * area / (std::sqrt(3.0) * faces));
-}
-
 namespace {
 
 // Undoes the moves of vertices on intersecting faces until the surface is free of them.
@@ -55,10 +48,7 @@ BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid, 
   BalloonResult result;
   TriMesh mesh = initial;
   const double min_spacing = grid.spacing_mm.minCoeff();
-  auto target_edge = [&](const TriMesh& m) {
-    const double L = o.target_vertices > 0 ? edge_for_vertex_count(surface_area(m), o.target_vertices) : o.edge_mm;
-    return std::max(L, 0.25 * min_spacing);
-  };
+  auto target_edge = [&](const TriMesh&) { return std::max(o.edge_mm, 0.25 * min_spacing); };
   std::vector<int> snapshots = o.snapshots;
   std::sort(snapshots.begin(), snapshots.end());
   size_t next_snapshot = 0;

@@ -26,8 +26,7 @@ class BalloonDriver {
 
 /// @brief Settings of inflate_balloon(). Each force is a fraction of the step per iteration.
 struct BalloonOptions {
-  double edge_mm = 3.0;           ///< target edge length (mm); ignored when target_vertices > 0
-  int target_vertices = 0;        ///< keep about this many vertices; the edge length follows the area
+  double edge_mm = 3.0;           ///< target edge length (mm)
   double step_mm = 1.0;           ///< largest distance a vertex moves in one iteration
   double pressure_weight = 1.0;   ///< inflation / deflation along the normal
   double edge_weight = 0.6;       ///< attraction to the edge map's ridges
@@ -74,8 +73,5 @@ struct BalloonResult {
 /// pressure and edge forces and internal smoothing, remeshing as it grows, until it settles.
 BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid, const TriMesh& initial,
                               const BalloonOptions& options);
-
-/// @brief Edge length that gives about `vertices` vertices on a closed surface of this area.
-double edge_for_vertex_count(double area, int vertices);
 
 }  // namespace medspring

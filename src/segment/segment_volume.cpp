@@ -13,6 +13,8 @@
 #include "image/distance_transform.hpp"
 #include "image/mask_ops.hpp"
 #include "mesh/icosphere.hpp"
+#include "mesh/remesh.hpp"
+#include "mesh/self_intersection.hpp"
 #include "segment/mesh_to_mask.hpp"
 
 namespace medspring {
@@ -234,8 +236,8 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   r.start_radius_mm = o.initial_radius_mm > 0 ? o.initial_radius_mm
                                               : organ_like_radius(driver, g, r.start_lps, 0.75 * vox, 4.0 * vox);
   BalloonOptions bo = o.balloon;
-  const double L0 = bo.target_vertices > 0 ? 0.5 * r.start_radius_mm : bo.edge_mm;
-  const TriMesh initial = make_icosphere(std::max(1, icosphere_level_for_edge(r.start_radius_mm, L0, 3)), r.start_radius_mm, r.start_lps);
+  const TriMesh initial =
+      make_icosphere(std::max(1, icosphere_level_for_edge(r.start_radius_mm, bo.edge_mm, 3)), r.start_radius_mm, r.start_lps);
   r.balloon = inflate_balloon(driver, g, initial, bo);
   check_status(r.balloon, o);
   r.grow_iterations = r.balloon.iterations;
@@ -256,6 +258,13 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
     r.balloon = std::move(refined);
   }
   r.surface = r.balloon.mesh;
+  // The balloon works at the image's resolution; a coarser model (the paper's 458 points) is
+  // resampled from the finished surface, so it keeps the fine surface's accuracy.
+  if (o.output_vertices > 0) {
+    resample_to_vertex_count(r.surface, o.output_vertices);
+    if (count_self_intersections(r.surface) > 0)
+      logger().warn("resampling to {} vertices made the surface touch itself; keeping it anyway", o.output_vertices);
+  }
   r.mask = mesh_to_mask(r.surface, g);
   return r;
 }

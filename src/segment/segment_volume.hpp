@@ -13,7 +13,8 @@ namespace medspring {
 
 /// @brief Settings of segment_from_seed() and segment_from_label().
 struct SegmentOptions {
-  BalloonOptions balloon;          ///< resolution, forces, iterations, snapshots
+  BalloonOptions balloon;          ///< working resolution, forces, iterations, snapshots
+  int output_vertices = 0;         ///< resample the final surface to about this many vertices (0: keep)
   double smoothing_mm = 0;         ///< Gaussian smoothing of the image; 0: half the largest voxel size, at least 1 mm
   double model_radius_mm = 30;     ///< neighbourhood of the seed the intensity model is learned from
   double tolerance_sigma = 3.0;    ///< growth phase: sigmas from the organ's mode that still inflate

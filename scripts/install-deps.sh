@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package medspring needs to build, test and run. Run as root.
+# Idempotent: when everything is already installed it returns at once without touching apt.
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  cmake g++ make ninja-build ccache pkg-config
+  # libraries
+  libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: missing packages: ${missing[*]}" >&2
+  echo "install-deps: run as root (sudo bash scripts/install-deps.sh)" >&2
+  exit 1
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"

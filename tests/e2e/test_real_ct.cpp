@@ -1,0 +1,81 @@
+// End-to-end balloon segmentation on the real abdominal CT in ../shared/data (never committed).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+using medspring::test::run_cli;
+using medspring::test::TempDir;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path data(const std::string& name) { return medspring::test::shared_data() / "abdomen_ct_3mm" / name; }
+
+nlohmann::json segment(const std::string& args) {
+  TempDir out("medspring-real");
+  const auto r = run_cli("-q segment " + args + " --out " + (out.path() / "s").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::ifstream in(out.path() / "s" / "segment.json");
+  return nlohmann::json::parse(in);
+}
+
+void expect_simulation_ready(const nlohmann::json& j) {
+  EXPECT_TRUE(j["closed"].get<bool>());
+  EXPECT_TRUE(j["manifold"].get<bool>());
+  EXPECT_TRUE(j["outward"].get<bool>());
+  EXPECT_EQ(j["genus"].get<int>(), 0);
+  EXPECT_EQ(j["self_intersections"].get<int>(), 0);
+  EXPECT_LE(j["edge_length_cv"].get<double>(), 0.25);
+  EXPECT_GE(j["valence6_fraction"].get<double>(), 0.7);
+}
+
+class RealCt : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(data("ct.nii.gz"))) GTEST_SKIP() << "shared CT not present at " << data("ct.nii.gz");
+  }
+};
+
+}  // namespace
+
+// Seeds are the reference masks' centroids (PROVENANCE.md), which lie in the renal sinus.
+TEST_F(RealCt, LeftKidneyFromTheSeedAlone) {
+  const auto j = segment("--image " + data("ct.nii.gz").string() + " --seed-ras -78.1,125.6,357.4 --reference " +
+                         data("kidney_left_mask.nii.gz").string());
+  EXPECT_GE(j["dice"].get<double>(), 0.90);
+  EXPECT_LE(j["mean_surface_distance_mm"].get<double>(), 2.0);
+  expect_simulation_ready(j);
+}
+
+TEST_F(RealCt, RightKidneyWithTheSameSettings) {
+  const auto j = segment("--image " + data("ct.nii.gz").string() + " --seed-voxel 82.52,40.26,83.79 --reference " +
+                         data("kidney_right_mask.nii.gz").string());
+  EXPECT_GE(j["dice"].get<double>(), 0.88);
+  EXPECT_LE(j["mean_surface_distance_mm"].get<double>(), 2.0);
+  expect_simulation_ready(j);
+}
+
+TEST_F(RealCt, LeftKidneyAtThePapersResolution) {
+  const auto j = segment("--image " + data("ct.nii.gz").string() + " --seed-ras -78.1,125.6,357.4 --vertices 458 --reference " +
+                         data("kidney_left_mask.nii.gz").string());
+  EXPECT_NEAR(j["vertices"].get<int>(), 458, 60);
+  EXPECT_GE(j["dice"].get<double>(), 0.88);
+  expect_simulation_ready(j);
+}
+
+TEST_F(RealCt, FitsTheTotalSegmentatorLabel) {
+  const auto j = segment("--label-map " + data("seg_total_v2_fast.nii.gz").string() + " --label 3 --reference " +
+                         data("seg_total_v2_fast.nii.gz").string() + " --reference-label 3");
+  EXPECT_GE(j["dice"].get<double>(), 0.95);
+  expect_simulation_ready(j);
+}
+
+TEST_F(RealCt, FitsTheLiverCutOffByTheImageEdge) {
+  const auto j = segment("--label-map " + data("seg_total_v2_fast.nii.gz").string() + " --label 5 --reference " +
+                         data("liver_mask.nii.gz").string());
+  EXPECT_GE(j["dice"].get<double>(), 0.95);
+  expect_simulation_ready(j);
+}
