@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "cli_common.hpp"
@@ -15,12 +16,14 @@ Command register_phantom(CLI::App& app) {
     std::string out;
     std::uint32_t seed = 1;
     double noise_hu = 12;
+    bool dicom = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand("phantom", "Write the kidney phantom: ct.nii.gz, its exact mask.nii.gz, phantom.json");
   sub->add_option("--out", args->out, "Output folder")->required();
   sub->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
   sub->add_option("--noise-hu", args->noise_hu, "Noise standard deviation (HU)")->capture_default_str();
+  sub->add_flag("--dicom", args->dicom, "Also write the CT as a DICOM series in ct_dicom/");
   return {sub, [args] {
             if (args->noise_hu < 0) throw InputError("--noise-hu", "expected a non-negative standard deviation");
             KidneyPhantomOptions o;
@@ -42,6 +45,7 @@ Command register_phantom(CLI::App& app) {
                 {"seed", o.seed}};
             std::ofstream(out.stage("phantom.json")) << j.dump(2) << "\n";
             out.commit();
+            if (args->dicom) write_dicom_series(std::filesystem::path(args->out) / "ct_dicom", p.ct, "medspring kidney phantom");
             const Vec3 ras = lps_to_ras(p.center_lps);
             std::printf("phantom: wrote %s/{ct.nii.gz, mask.nii.gz, phantom.json}; kidney centre RAS %.1f,%.1f,%.1f\n",
                         args->out.c_str(), ras.x(), ras.y(), ras.z());

@@ -4,6 +4,7 @@
 #include <itkGDCMImageIO.h>
 #include <itkGDCMImageIOFactory.h>
 #include <itkGDCMSeriesFileNames.h>
+#include <itkMetaDataObject.h>
 #include <itkImage.h>
 #include <itkImageFileReader.h>
 #include <itkImageFileWriter.h>
@@ -15,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "core/error.hpp"
 
@@ -24,6 +26,9 @@ namespace {
 
 void register_io_factories() {
   static const bool done = [] {
+    // medspring reports problems itself, as one line naming the input; ITK's own warnings
+    // (printed to the terminal from deep inside a reader) would only add noise.
+    itk::Object::GlobalWarningDisplayOff();
     itk::NiftiImageIOFactory::RegisterOneFactory();
     itk::NrrdImageIOFactory::RegisterOneFactory();
     itk::MetaImageIOFactory::RegisterOneFactory();
@@ -179,6 +184,68 @@ void write_voxels(const std::string& path, const RawGeometry& geometry, const st
     case PixelType::UInt8: write_typed<std::uint8_t>(path, geometry, voxels); break;
     case PixelType::Int16: write_typed<std::int16_t>(path, geometry, voxels); break;
     case PixelType::Float32: write_typed<float>(path, geometry, voxels); break;
+  }
+}
+
+void write_dicom_series(const std::string& folder, const RawGeometry& g, const std::vector<float>& voxels,
+                        const std::string& description) {
+  register_io_factories();
+  using Slice = itk::Image<std::int16_t, 3>;  // one slice thick, so GDCM writes its 3-D position
+  // UIDs under the 2.25 root (a UUID as one decimal number, ISO/IEC 9834-8): unique, no registry.
+  std::random_device rd;
+  auto uid = [&] {
+    std::uint64_t hi = (static_cast<std::uint64_t>(rd()) << 32) ^ rd(), lo = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+    return "2.25." + std::to_string(hi >> 1) + std::to_string(lo % 100000000000ull);
+  };
+  const std::string study = uid(), series = uid(), frame = uid();
+  const std::size_t plane = static_cast<std::size_t>(g.size[0]) * g.size[1];
+  for (int k = 0; k < g.size[2]; ++k) {
+    auto img = Slice::New();
+    Slice::SizeType size;
+    size[0] = g.size[0];
+    size[1] = g.size[1];
+    size[2] = 1;
+    Slice::SpacingType spacing;
+    Slice::PointType origin;
+    Slice::DirectionType dir;
+    for (int a = 0; a < 3; ++a) {
+      spacing[a] = g.spacing[a];
+      // Origin of slice k: origin + k * spacing_z * (third direction column).
+      origin[a] = g.origin[a] + k * g.spacing[2] * g.direction[3 * a + 2];
+      for (int b = 0; b < 3; ++b) dir(a, b) = g.direction[3 * a + b];
+    }
+    img->SetRegions(Slice::RegionType(size));
+    img->SetSpacing(spacing);
+    img->SetOrigin(origin);
+    img->SetDirection(dir);
+    img->Allocate();
+    std::int16_t* px = img->GetBufferPointer();
+    for (std::size_t n = 0; n < plane; ++n) px[n] = static_cast<std::int16_t>(voxels[k * plane + n]);
+    auto& dict = img->GetMetaDataDictionary();
+    itk::EncapsulateMetaData<std::string>(dict, "0008|0060", "CT");
+    itk::EncapsulateMetaData<std::string>(dict, "0028|0004", "MONOCHROME2");
+    itk::EncapsulateMetaData<std::string>(dict, "0020|000d", study);
+    itk::EncapsulateMetaData<std::string>(dict, "0020|000e", series);
+    itk::EncapsulateMetaData<std::string>(dict, "0020|0052", frame);
+    itk::EncapsulateMetaData<std::string>(dict, "0020|0013", std::to_string(k + 1));
+    itk::EncapsulateMetaData<std::string>(dict, "0008|103e", description);
+    itk::EncapsulateMetaData<std::string>(dict, "0018|0050", std::to_string(g.spacing[2]));
+    itk::EncapsulateMetaData<std::string>(dict, "0028|1052", "0");  // rescale intercept: values are HU
+    itk::EncapsulateMetaData<std::string>(dict, "0028|1053", "1");
+    auto io = itk::GDCMImageIO::New();
+    io->KeepOriginalUIDOn();
+    auto writer = itk::ImageFileWriter<Slice>::New();
+    char name[32];
+    std::snprintf(name, sizeof name, "/slice_%04d.dcm", k);
+    writer->SetFileName(folder + name);
+    writer->SetInput(img);
+    writer->SetImageIO(io);
+    writer->UseInputMetaDataDictionaryOn();
+    try {
+      writer->Update();
+    } catch (const itk::ExceptionObject& e) {
+      throw InputError(folder, std::string("cannot write the DICOM series (") + e.GetDescription() + ")");
+    }
   }
 }
 

@@ -46,4 +46,10 @@ enum class PixelType { UInt8, Int16, Float32 };
 /// @throws InputError naming `path` when ITK cannot write it
 void write_voxels(const std::string& path, const RawGeometry& geometry, const std::vector<float>& voxels, PixelType type);
 
+/// @brief Writes int16 voxels as a DICOM series (one CT slice per file, slice_0000.dcm ...) into
+/// an existing folder, with one study and series UID and per-slice position and orientation.
+/// @throws InputError naming `folder` when ITK cannot write it
+void write_dicom_series(const std::string& folder, const RawGeometry& geometry, const std::vector<float>& voxels,
+                        const std::string& description);
+
 }  // namespace medspring::itk_bridge

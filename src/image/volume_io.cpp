@@ -232,6 +232,16 @@ void write_mask(const fs::path& path, const Mask& mask) {
   itk_bridge::write_voxels(path.string(), to_raw(mask.geometry), v, itk_bridge::PixelType::UInt8);
 }
 
+void write_dicom_series(const fs::path& folder, const ImageF& image, const std::string& description) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (!fs::is_directory(folder, ec)) throw InputError(folder.string(), "cannot create the DICOM folder");
+  if (!fs::is_empty(folder, ec)) throw InputError(folder.string(), "is not empty; expected a new folder for the DICOM series");
+  std::vector<float> v(image.data.size());
+  for (size_t i = 0; i < v.size(); ++i) v[i] = std::clamp(std::round(image.data[i]), -32768.f, 32767.f);
+  itk_bridge::write_dicom_series(folder.string(), to_raw(image.geometry), v, description);
+}
+
 void write_volume(const fs::path& path, const ImageF& image, bool as_float) {
   if (as_float) {
     itk_bridge::write_voxels(path.string(), to_raw(image.geometry), image.data, itk_bridge::PixelType::Float32);

@@ -43,6 +43,10 @@ ImageF read_volume(const std::filesystem::path& path, const VolumeReadOptions& o
 /// @throws InputError when it cannot be written
 void write_mask(const std::filesystem::path& path, const Mask& mask);
 
+/// @brief Writes a volume as a DICOM series (int16, one file per slice) into `folder`, which
+/// is created (it must not hold other files). For trying the DICOM path of other tools.
+void write_dicom_series(const std::filesystem::path& folder, const ImageF& image, const std::string& description);
+
 /// @brief Writes an intensity volume, rounded to int16 (CT in HU) unless `as_float`.
 void write_volume(const std::filesystem::path& path, const ImageF& image, bool as_float = false);
 

@@ -137,3 +137,21 @@ TEST(VolumeIo, ReadsTheSharedCtWithItsGeometry) {
   EXPECT_LT((info.geometry.direction - Mat3(Vec3(-1, -1, 1).asDiagonal())).norm(), 1e-6);
   EXPECT_LT((info.geometry.origin_mm - Vec3(177.956, -11.319, 94.302)).norm(), 1e-2);
 }
+
+TEST(VolumeIo, DicomSeriesFolderRoundTrip) {
+  TempDir dir;
+  const ImageF v = sample_volume();
+  write_dicom_series(dir / "series", v, "medspring test");
+  const VolumeInfo info = read_volume_info(dir / "series");
+  EXPECT_EQ(info.format, "DICOM");
+  const ImageF r = read_volume(dir / "series");
+  expect_same_geometry(r.geometry, v.geometry);
+  ASSERT_EQ(r.data.size(), v.data.size());
+  for (size_t i = 0; i < v.data.size(); ++i) ASSERT_EQ(r.data[i], v.data[i]);
+}
+
+TEST(VolumeIo, FolderWithoutDicomIsRefused) {
+  TempDir dir;
+  std::filesystem::create_directories(dir / "empty");
+  expect_input_error(dir / "empty", "no DICOM");
+}
