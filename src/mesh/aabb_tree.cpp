@@ -62,7 +62,7 @@ int AabbTree::build(int begin, int end, std::vector<Vec3>& centroids) {
     return id;
   }
   // Split at the median centroid along the widest axis.
-  int axis;
+  int axis = 0;
   (chi - clo).maxCoeff(&axis);
   const int mid = (begin + end) / 2;
   std::nth_element(m_order.begin() + begin, m_order.begin() + mid, m_order.begin() + end,

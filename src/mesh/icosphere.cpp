@@ -44,13 +44,11 @@ TriMesh make_icosphere(int subdivisions, double radius, const Vec3& center) {
 }
 
 int icosphere_level_for_edge(double radius, double edge_length, int max_level) {
-  // Icosahedron edge on the unit sphere is about 1.05; each level halves it.
-  double edge = 1.0515 * radius;
+  // Mean edge length of the unit icosphere per level, measured: projecting the midpoints onto
+  // the sphere makes edges longer than a plain halving would.
+  static const double kMeanEdge[] = {1.0515, 0.58231, 0.29930, 0.15070, 0.075499, 0.037768, 0.018886, 0.0094432};
   int level = 0;
-  while (edge > edge_length && level < max_level) {
-    edge *= 0.5;
-    ++level;
-  }
+  while (level < max_level && level < 7 && kMeanEdge[level] * radius > edge_length) ++level;
   return level;
 }
 

@@ -81,12 +81,19 @@ RemeshStats remesh_isotropic(TriMesh& mesh, const RemeshOptions& options) {
   const double high = options.split_above * L, low = options.collapse_below * L;
   const double cos_limit = std::cos(options.max_normal_turn_deg * M_PI / 180.0);
   for (int round = 0; round < options.rounds; ++round) {
-    // Split long edges; new edges are appended and checked too.
-    for (int e = 0; e < m.num_edge_slots(); ++e)
-      if (m.edge_alive(e) && m.edge_length(e) > high) {
-        m.split(e);
-        ++stats.splits;
-      }
+    // Split long edges. Each pass looks only at the edges it started with: chasing the edges a
+    // split creates would fan slivers around one vertex without end.
+    for (int pass = 0; pass < 6; ++pass) {
+      const int edges = m.num_edge_slots();
+      int splits = 0;
+      for (int e = 0; e < edges; ++e)
+        if (m.edge_alive(e) && m.edge_length(e) > high) {
+          m.split(e);
+          ++splits;
+        }
+      stats.splits += splits;
+      if (splits == 0) break;
+    }
     // Collapse short edges into the endpoint that keeps the shape best (midpoint placement).
     for (int e = 0; e < m.num_edge_slots(); ++e) {
       if (!m.edge_alive(e) || m.edge_length(e) >= low) continue;

@@ -210,7 +210,7 @@ void write_ply(std::ostream& out, const TriMesh& mesh, const MeshWriteOptions& o
       out.write(reinterpret_cast<const char*>(idx), sizeof idx);
     }
   } else {
-    out.precision(9);
+    out.precision(17);  // the header says double: round-trip exactly
     for (const Vec3& p : mesh.vertices) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
     for (const Face& f : mesh.faces) out << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
   }
