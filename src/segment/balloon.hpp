@@ -31,7 +31,7 @@ struct BalloonOptions {
   double pressure_weight = 1.0;   ///< inflation / deflation along the normal
   double edge_weight = 0.6;       ///< attraction to the edge map's ridges
   double tension_weight = 0.35;   ///< membrane smoothing: umbrella Laplacian along the normal
-  double rigidity_weight = 0.15;  ///< thin-plate smoothing: bi-Laplacian along the normal
+  double rigidity_weight = 0.08;  ///< thin-plate smoothing: bi-Laplacian along the normal
   int max_iterations = 800;       ///< hard stop
   int min_iterations = 30;        ///< do not test convergence before this
   int remesh_every = 4;           ///< iterations between remeshing passes
