@@ -1,0 +1,137 @@
+#include "interact/interaction.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "model/spring_forces.hpp"
+
+namespace medspring {
+
+Vec3 Path::at(double t) const {
+  if (times.empty()) return Vec3::Zero();
+  if (t <= times.front()) return offsets.front();
+  for (size_t k = 1; k < times.size(); ++k)
+    if (t <= times[k]) {
+      const double a = (t - times[k - 1]) / std::max(times[k] - times[k - 1], 1e-15);
+      return (1 - a) * offsets[k - 1] + a * offsets[k];
+    }
+  return offsets.back();
+}
+
+std::vector<int> surface_points_near(const SpringModel& m, const Vec3& c, double radius) {
+  std::vector<std::pair<double, int>> d;
+  for (int i = 0; i < m.surface_points; ++i) d.emplace_back((m.rest_positions.segment<3>(3 * i) - c).norm(), i);
+  std::sort(d.begin(), d.end());
+  std::vector<int> out;
+  for (const auto& [dist, i] : d)
+    if (dist <= radius || out.empty()) out.push_back(i);
+  return out;
+}
+
+int nearest_surface_point(const SpringModel& m, const Vec3& p) { return surface_points_near(m, p, 0).front(); }
+
+RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp)
+    : m_force(total_force), m_start(start), m_end(end), m_ramp(ramp) {
+  m_points = std::move(points);
+}
+
+void RegionForce::apply(const SpringModel& m, const SimState&, double t_end, StepLoads& loads) {
+  m_reaction.setZero();
+  if (!active(t_end)) return;
+  const double scale = m_ramp > 0 ? std::min(1.0, (t_end - m_start) / m_ramp) : 1.0;
+  double total_mass = 0;
+  for (int i : m_points) total_mass += m.mass[i];
+  for (int i : m_points) loads.force.segment<3>(3 * i) += scale * m_force * (m.mass[i] / total_mass);
+  m_reaction = -scale * m_force;  // the tissue pushes back on whatever pushes it
+}
+
+Grasp::Grasp(std::vector<int> points, Path path, double start, double release)
+    : m_path(std::move(path)), m_start(start), m_release(release) {
+  m_points = std::move(points);
+  std::sort(m_points.begin(), m_points.end());
+}
+
+Vec3 Grasp::jaw_position(double t) const { return m_centroid + m_path.at(t); }
+
+void Grasp::apply(const SpringModel&, const SimState& s, double t_end, StepLoads& loads) {
+  if (!active(t_end)) {
+    m_holding = false;
+    m_reaction.setZero();
+    return;
+  }
+  if (!m_holding) {
+    // Close the jaws: remember where the grasped points are now.
+    m_holding = true;
+    m_grasped_at.clear();
+    m_centroid.setZero();
+    for (int i : m_points) {
+      m_grasped_at.push_back(s.x.segment<3>(3 * i));
+      m_centroid += m_grasped_at.back();
+    }
+    m_centroid /= static_cast<double>(m_points.size());
+  }
+  // Merge into the (ascending) fixed list.
+  const Vec3 offset = m_path.at(t_end) - m_path.at(m_start);
+  std::vector<std::pair<int, Vec3>> merged;
+  for (size_t c = 0; c < loads.fixed.size(); ++c) merged.emplace_back(loads.fixed[c], loads.targets[c]);
+  for (size_t c = 0; c < m_points.size(); ++c) merged.emplace_back(m_points[c], m_grasped_at[c] + offset);
+  std::sort(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  merged.erase(std::unique(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+               merged.end());
+  loads.fixed.clear();
+  loads.targets.clear();
+  for (const auto& [i, t] : merged) {
+    loads.fixed.push_back(i);
+    loads.targets.push_back(t);
+  }
+}
+
+void Grasp::after_step(const SpringModel& m, const SimState& before, SimState& after, double dt) {
+  if (!m_holding) return;
+  // The jaws supply whatever the held points need beyond the tissue's own forces:
+  // F_jaw = sum (m a - f_tissue); the tissue pulls on the jaws with the opposite.
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(after.x.size());
+  add_elastic_forces(m, after.x, f);
+  add_damping_forces(m, after.x, after.v, f);
+  Vec3 jaw = Vec3::Zero();
+  for (int i : m_points) {
+    const Vec3 a = (after.v.segment<3>(3 * i) - before.v.segment<3>(3 * i)) / dt;
+    jaw += m.mass[i] * a - f.segment<3>(3 * i);
+  }
+  m_reaction = -jaw;
+}
+
+Probe::Probe(const Path& center, double radius, double start, double end)
+    : m_center(center), m_radius(radius), m_start(start), m_end(end) {}
+
+void Probe::apply(const SpringModel&, const SimState&, double t_end, StepLoads&) {
+  m_t_end = t_end;
+  m_reaction.setZero();
+}
+
+void Probe::after_step(const SpringModel& m, const SimState&, SimState& after, double dt) {
+  m_points.clear();
+  m_reaction.setZero();
+  if (!active(m_t_end)) return;
+  const Vec3 c = m_center.at(m_t_end);
+  const Vec3 vc = (c - m_center.at(m_t_end - dt)) / dt;
+  Vec3 impulse = Vec3::Zero();
+  for (int i = 0; i < m.surface_points; ++i) {
+    const Vec3 r = after.x.segment<3>(3 * i) - c;
+    const double dist = r.norm();
+    if (dist >= m_radius) continue;
+    const Vec3 n = dist > 1e-12 ? Vec3(r / dist) : Vec3::UnitZ();
+    const Vec3 old_x = after.x.segment<3>(3 * i), old_v = after.v.segment<3>(3 * i);
+    after.x.segment<3>(3 * i) = c + m_radius * n;
+    // Pushed out with the probe: no velocity into it, relative to the probe's own.
+    Vec3 v = old_v + (after.x.segment<3>(3 * i) - old_x) / dt;
+    const double vn = (v - vc).dot(n);
+    if (vn < 0) v -= vn * n;
+    after.v.segment<3>(3 * i) = v;
+    impulse += m.mass[i] * (v - old_v);
+    m_points.push_back(i);
+  }
+  m_reaction = -impulse / dt;
+}
+
+}  // namespace medspring

@@ -1,0 +1,103 @@
+#pragma once
+/// @file interaction.hpp
+/// @brief Tools acting on the tissue: forces on a region, forceps grasps (the paper's nip),
+/// release, and a rigid spherical probe with contact. One API for scenarios, the viewer and a
+/// haptic loop: each step a tool adds loads, and afterwards reports its reaction force (N),
+/// the force the tissue exerts on the tool, which a haptic device would render.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solve/solver.hpp"
+
+namespace medspring {
+
+/// @brief A displacement (m) over time (s), linear between keyframes, held after the last.
+struct Path {
+  std::vector<double> times;  ///< ascending
+  std::vector<Vec3> offsets;  ///< displacement at each time
+  Vec3 at(double t) const;
+};
+
+/// @brief Something that acts on the tissue for a while.
+class Interaction {
+ public:
+  virtual ~Interaction() = default;
+  /// @brief Adds this tool's loads for the step ending at `t_end` (forces, prescribed points).
+  virtual void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) = 0;
+  /// @brief After the solver's step: enforce contact, measure the reaction.
+  virtual void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) {}
+  /// @brief Whether the tool acts at time t.
+  virtual bool active(double t) const = 0;
+  /// @brief Force of the tissue on the tool during the last step (N).
+  const Vec3& reaction() const { return m_reaction; }
+  /// @brief Points the tool acts on.
+  const std::vector<int>& points() const { return m_points; }
+  /// @brief "force", "grasp" or "probe".
+  virtual const char* kind() const = 0;
+
+ protected:
+  Vec3 m_reaction = Vec3::Zero();
+  std::vector<int> m_points;
+};
+
+/// @brief Surface points within `radius` (m) of `center` (at rest positions), nearest first;
+/// at least the nearest one.
+std::vector<int> surface_points_near(const SpringModel& model, const Vec3& center, double radius);
+
+/// @brief The surface point nearest to `p` (rest positions).
+int nearest_surface_point(const SpringModel& model, const Vec3& p);
+
+/// @brief A force spread over points in proportion to their mass, ramped up linearly over
+/// `ramp` seconds from `start`, held until `end`.
+class RegionForce final : public Interaction {
+ public:
+  RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp);
+  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
+  bool active(double t) const override { return t > m_start && t <= m_end; }
+  const char* kind() const override { return "force"; }
+
+ private:
+  Vec3 m_force;
+  double m_start, m_end, m_ramp;
+};
+
+/// @brief Forceps: from `start` the grasped points are held and carried along `path`
+/// (relative to where they were when grasped) until `release` (infinity: never).
+class Grasp final : public Interaction {
+ public:
+  Grasp(std::vector<int> points, Path path, double start, double release);
+  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
+  void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) override;
+  bool active(double t) const override { return t > m_start && t <= m_release; }
+  const char* kind() const override { return "grasp"; }
+  /// @brief Jaw position (m): the grasped points' centroid when grasped plus the path.
+  Vec3 jaw_position(double t) const;
+
+ private:
+  Path m_path;
+  double m_start, m_release;
+  bool m_holding = false;
+  std::vector<Vec3> m_grasped_at;  // positions when grasped
+  Vec3 m_centroid = Vec3::Zero();
+};
+
+/// @brief A rigid sphere of `radius` (m) whose centre follows `center` (absolute positions,
+/// m) from `start` to `end`; surface points never end a step inside it.
+class Probe final : public Interaction {
+ public:
+  Probe(const Path& center, double radius, double start, double end);
+  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
+  void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) override;
+  bool active(double t) const override { return t > m_start && t <= m_end; }
+  const char* kind() const override { return "probe"; }
+  Vec3 center(double t) const { return m_center.at(t); }
+  double radius() const { return m_radius; }
+
+ private:
+  Path m_center;
+  double m_radius, m_start, m_end, m_t_end = 0;
+};
+
+}  // namespace medspring

@@ -1,0 +1,110 @@
+#include "interact/simulation.hpp"
+
+#include <cmath>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "model/spring_forces.hpp"
+
+namespace medspring {
+
+Simulation::Simulation(const SpringModel& model, const SimulationOptions& options)
+    : m_model(model), m_options(options), m_solver(make_solver(model, options.solver)), m_state(rest_state(model)) {
+  if (!(options.dt > 0) || !std::isfinite(options.dt)) throw InputError("dt", "expected a positive time step in seconds");
+  const int n = model.num_points();
+  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
+  for (int i = 0; i < n; ++i) {
+    lo = lo.cwiseMin(model.rest_positions.segment<3>(3 * i));
+    hi = hi.cwiseMax(model.rest_positions.segment<3>(3 * i));
+  }
+  m_size = std::max((hi - lo).norm(), 1e-6);
+  if (options.solver.kind == SolverKind::SymplecticEuler) {
+    m_stable_step = stable_step_bound(model);
+    if (options.dt > m_stable_step)
+      logger().warn("symplectic Euler: dt = {:.3g} s exceeds this model's stable step {:.3g} s; the guard will subdivide "
+                    "steps (use the implicit or projective solver for stiff models)",
+                    options.dt, m_stable_step);
+  }
+}
+
+Vec3 Simulation::tool_force() const {
+  Vec3 f = Vec3::Zero();
+  for (const auto& t : m_tools) f += t->reaction();
+  return f;
+}
+
+bool Simulation::substep(double dt, StepInfo& info) {
+  const SimState before = m_state;
+  const int n = m_model.num_points();
+  StepLoads loads;
+  loads.force = Eigen::VectorXd::Zero(3 * n);
+  if (m_options.gravity != Vec3::Zero())
+    for (int i = 0; i < n; ++i) loads.force.segment<3>(3 * i) += m_model.mass[i] * m_options.gravity;
+  const double t_end = m_state.time + dt;
+  for (const auto& tool : m_tools) tool->apply(m_model, m_state, t_end, loads);
+  const double energy_before = kinetic_energy(m_model, m_state.v) + elastic_energy(m_model, m_state.x);
+  const StepInfo s = m_solver->step(m_state, loads, dt);
+
+  // Blow-up: non-finite numbers, a point flung far beyond the organ, or energy growing far
+  // beyond what the loads could have put in. Judged on the solver's result, before contact
+  // (a moving probe may rightly push energy in).
+  bool ok = m_state.x.allFinite() && m_state.v.allFinite();
+  if (ok) {
+    const double max_disp = (m_state.x - m_model.rest_positions).cwiseAbs().maxCoeff();
+    const double work = std::abs(loads.force.dot(m_state.x - before.x));
+    double prescribed = 0;  // kinetic energy a grasp or probe may inject by moving points
+    for (size_t c = 0; c < loads.fixed.size(); ++c)
+      prescribed += 0.5 * m_model.mass[loads.fixed[c]] * m_state.v.segment<3>(3 * loads.fixed[c]).squaredNorm();
+    const double energy_after = kinetic_energy(m_model, m_state.v) + elastic_energy(m_model, m_state.x);
+    const double floor = 1e-12;  // joules: lets a model at rest start to move
+    ok = max_disp < 10 * m_size &&
+         energy_after <= m_options.blowup_factor * (energy_before + work + prescribed) + floor;
+  }
+  if (ok) {
+    for (const auto& tool : m_tools) tool->after_step(m_model, before, m_state, dt);
+    ok = m_state.x.allFinite() && m_state.v.allFinite();
+  }
+  if (!ok) {
+    m_state = before;
+    return false;
+  }
+  info.iterations += s.iterations;
+  info.linear_iterations += s.linear_iterations;
+  info.factorizations += s.factorizations;
+  return true;
+}
+
+StepReport Simulation::step() {
+  StepReport report;
+  const double t0 = m_state.time;
+  const double target = t0 + m_options.dt;
+  // Try the whole step; on failure, redo it as 2, 4, ... substeps.
+  for (int level = 0; level <= m_options.max_halvings; ++level) {
+    const int parts = 1 << level;
+    const double h = m_options.dt / parts;
+    bool ok = true;
+    const SimState start = m_state;
+    StepInfo info;
+    for (int k = 0; k < parts && ok; ++k) ok = substep(h, info);
+    if (ok) {
+      m_state.time = target;  // no drift from summing substeps
+      report.substeps = parts;
+      report.solver = info;
+      if (level > 0) {
+        ++m_recovered;
+        logger().warn("t = {:.4f} s: step unstable at dt = {:.3g} s (NaN or energy blow-up); rolled back and redone as {} "
+                      "steps of {:.3g} s",
+                      t0, m_options.dt, parts, h);
+      }
+      report.kinetic_energy = kinetic_energy(m_model, m_state.v);
+      report.elastic_energy = elastic_energy(m_model, m_state.x);
+      return report;
+    }
+    m_state = start;
+  }
+  throw SimulationError("simulation unstable at t = " + std::to_string(t0) + " s even with steps of " +
+                        std::to_string(m_options.dt / (1 << m_options.max_halvings)) +
+                        " s; lower the stiffness or the step, or use the implicit or projective solver");
+}
+
+}  // namespace medspring

@@ -1,0 +1,74 @@
+#pragma once
+/// @file simulation.hpp
+/// @brief A model, a solver and the tools acting on it, stepped at a fixed rate, with an
+/// instability guard: a step that produces NaN or an energy blow-up is rolled back and
+/// redone in two halves (recursively), with a warning, so the run goes on.
+
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "interact/interaction.hpp"
+
+namespace medspring {
+
+/// @brief Settings of a Simulation.
+struct SimulationOptions {
+  SolverOptions solver;              ///< integrator and its iterations
+  double dt = 1e-3;                  ///< fixed step (s)
+  Vec3 gravity = Vec3::Zero();       ///< m/s^2 (LPS: +z is superior)
+  int max_halvings = 6;              ///< a step is split at most into 2^this substeps
+  double blowup_factor = 1e3;        ///< energy may grow at most this much in one step beyond the work done on it
+};
+
+/// @brief Raised when a step fails even at the smallest substep.
+class SimulationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// @brief What one call of Simulation::step() did.
+struct StepReport {
+  int substeps = 1;         ///< 1 unless the guard had to split the step
+  StepInfo solver;          ///< summed over substeps
+  double kinetic_energy = 0;
+  double elastic_energy = 0;
+};
+
+/// @brief A running simulation.
+class Simulation {
+ public:
+  /// @throws InputError for an invalid model or dt <= 0
+  Simulation(const SpringModel& model, const SimulationOptions& options);
+  /// @brief Adds a tool; it acts from its own start time.
+  void add(std::shared_ptr<Interaction> tool) { m_tools.push_back(std::move(tool)); }
+  /// @brief Removes all tools (the forceps let go, the probe lifts).
+  void clear_tools() { m_tools.clear(); }
+  /// @brief Advances by one fixed step.
+  /// @throws SimulationError when even the smallest substep is unstable
+  StepReport step();
+  const SimState& state() const { return m_state; }
+  SimState& state() { return m_state; }
+  const SpringModel& model() const { return m_model; }
+  const SimulationOptions& options() const { return m_options; }
+  const std::vector<std::shared_ptr<Interaction>>& tools() const { return m_tools; }
+  /// @brief Sum of the active tools' reaction forces in the last step (N).
+  Vec3 tool_force() const;
+  /// @brief Largest stable symplectic Euler step for this model (s).
+  double stable_step() const { return m_stable_step; }
+  /// @brief Steps that the guard split so far.
+  int recovered_steps() const { return m_recovered; }
+
+ private:
+  bool substep(double dt, StepInfo& info);  // false: unstable, state restored
+  const SpringModel& m_model;
+  SimulationOptions m_options;
+  std::unique_ptr<Solver> m_solver;
+  std::vector<std::shared_ptr<Interaction>> m_tools;
+  SimState m_state;
+  double m_size = 1;          // model's bounding-box diagonal (m)
+  double m_stable_step = 0;
+  int m_recovered = 0;
+};
+
+}  // namespace medspring

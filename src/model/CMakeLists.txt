@@ -1,0 +1,6 @@
+add_library(medspring_model STATIC
+  spring_model.cpp
+  spring_forces.cpp
+  surface_model.cpp
+)
+target_link_libraries(medspring_model PUBLIC medspring_mesh PRIVATE medspring_options)

@@ -1,0 +1,108 @@
+#include "model/spring_forces.hpp"
+
+#include <cmath>
+
+namespace medspring {
+
+namespace {
+
+constexpr double kTiny = 1e-12;
+
+// Unit direction of d, or a fixed axis when d vanishes (a zero-length spring at rest has no
+// direction; any choice gives zero force there).
+Vec3 direction(const Vec3& d, double len) { return len > kTiny ? Vec3(d / len) : Vec3::UnitX(); }
+
+// Rate of change of |d| direction projector for the damper of spring s at x.
+Mat3 damper_block(const Spring& s, const Vec3& d, DamperMode mode) {
+  if (mode == DamperMode::Isotropic) return s.damping * Mat3::Identity();
+  const double len = d.norm();
+  if (len <= kTiny) return s.damping * Mat3::Identity();
+  const Vec3 u = d / len;
+  return s.damping * u * u.transpose();
+}
+
+void add_blocks(std::vector<Eigen::Triplet<double>>& t, const Spring& s, const Mat3& H) {
+  for (int a = 0; a < s.count; ++a)
+    for (int b = 0; b < s.count; ++b) {
+      const double w = s.weights[a] * s.weights[b];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          if (H(r, c) != 0) t.emplace_back(3 * s.points[a] + r, 3 * s.points[b] + c, w * H(r, c));
+    }
+}
+
+}  // namespace
+
+double spring_energy(const Vec3& d, double rest, double k) {
+  const double e = d.norm() - rest;
+  return 0.5 * k * e * e;
+}
+
+Vec3 spring_gradient(const Vec3& d, double rest, double k) {
+  const double len = d.norm();
+  if (rest == 0) return k * d;  // zero rest length: linear, defined everywhere
+  return k * (len - rest) * direction(d, len);
+}
+
+Mat3 spring_hessian(const Vec3& d, double rest, double k, bool project) {
+  if (rest == 0) return k * Mat3::Identity();
+  const double len = d.norm();
+  const Vec3 u = direction(d, len);
+  const Mat3 P = u * u.transpose();
+  double transverse = len > kTiny ? 1.0 - rest / len : 0.0;
+  if (project && transverse < 0) transverse = 0;
+  return k * (P + transverse * (Mat3::Identity() - P));
+}
+
+double elastic_energy(const SpringModel& m, const Eigen::VectorXd& x) {
+  double e = 0;
+  for (const Spring& s : m.springs) e += spring_energy(s.vector(x), s.rest, s.stiffness);
+  return e;
+}
+
+void add_elastic_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+  for (const Spring& s : m.springs) {
+    const Vec3 g = spring_gradient(s.vector(x), s.rest, s.stiffness);
+    for (int k = 0; k < s.count; ++k) f.segment<3>(3 * s.points[k]) -= s.weights[k] * g;
+  }
+}
+
+void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
+  for (const Spring& s : m.springs) {
+    if (s.damping == 0) continue;
+    Vec3 dv = Vec3::Zero();
+    for (int k = 0; k < s.count; ++k) dv += s.weights[k] * v.segment<3>(3 * s.points[k]);
+    const Vec3 fd = damper_block(s, s.vector(x), m.damper_mode) * dv;
+    for (int k = 0; k < s.count; ++k) f.segment<3>(3 * s.points[k]) -= s.weights[k] * fd;
+  }
+  for (int i = 0; i < m.num_points(); ++i) f.segment<3>(3 * i) -= m.point_damping[i] * v.segment<3>(3 * i);
+}
+
+Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::VectorXd& x, bool project) {
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(m.springs.size() * 27);
+  for (const Spring& s : m.springs) add_blocks(t, s, spring_hessian(s.vector(x), s.rest, s.stiffness, project));
+  Eigen::SparseMatrix<double> K(3 * m.num_points(), 3 * m.num_points());
+  K.setFromTriplets(t.begin(), t.end());
+  return K;
+}
+
+Eigen::SparseMatrix<double> damping_matrix(const SpringModel& m, const Eigen::VectorXd& x) {
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(m.springs.size() * 27 + 3 * m.num_points());
+  for (const Spring& s : m.springs)
+    if (s.damping > 0) add_blocks(t, s, damper_block(s, s.vector(x), m.damper_mode));
+  for (int i = 0; i < m.num_points(); ++i)
+    for (int r = 0; r < 3; ++r) t.emplace_back(3 * i + r, 3 * i + r, m.point_damping[i]);
+  Eigen::SparseMatrix<double> D(3 * m.num_points(), 3 * m.num_points());
+  D.setFromTriplets(t.begin(), t.end());
+  return D;
+}
+
+double kinetic_energy(const SpringModel& m, const Eigen::VectorXd& v) {
+  double e = 0;
+  for (int i = 0; i < m.num_points(); ++i) e += 0.5 * m.mass[i] * v.segment<3>(3 * i).squaredNorm();
+  return e;
+}
+
+}  // namespace medspring

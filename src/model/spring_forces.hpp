@@ -1,0 +1,39 @@
+#pragma once
+/// @file spring_forces.hpp
+/// @brief Energy, force and stiffness of springs: per spring (pure kernels on d) and assembled.
+///
+/// Energy of one spring: E(d) = 1/2 k (|d| - L)^2, d = sum_k w_k x_k + b.
+///   gradient  dE/dd = k (|d| - L) d/|d|
+///   Hessian   d2E/dd2 = k [ I - (L/|d|) (I - u u^T) ],   u = d/|d|
+/// The Hessian is indefinite when the spring is compressed (|d| < L): its transverse part is
+/// negative. Implicit solvers use the projection that clamps (1 - L/|d|) at zero, which keeps
+/// Newton's systems positive definite (Choi & Ko 2002; Teran et al. 2005 for the idea).
+/// Force on point p_k: f_k = -w_k dE/dd; stiffness block (a, b): w_a w_b d2E/dd2.
+
+#include <Eigen/Sparse>
+
+#include "model/spring_model.hpp"
+
+namespace medspring {
+
+/// @brief Energy of one spring with vector d.
+double spring_energy(const Vec3& d, double rest, double k);
+/// @brief dE/dd of one spring.
+Vec3 spring_gradient(const Vec3& d, double rest, double k);
+/// @brief d2E/dd2 of one spring; `project` clamps its negative transverse part.
+Mat3 spring_hessian(const Vec3& d, double rest, double k, bool project);
+
+/// @brief Total elastic energy (J) at positions x (3n).
+double elastic_energy(const SpringModel& model, const Eigen::VectorXd& x);
+/// @brief Adds the elastic forces -dE/dx at x to f (3n).
+void add_elastic_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& f);
+/// @brief Adds spring and point damper forces at (x, v) to f.
+void add_damping_forces(const SpringModel& model, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f);
+/// @brief Hessian of the elastic energy, 3n x 3n (`project`: clamp each spring's indefinite part).
+Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x, bool project);
+/// @brief Damping matrix D at x, with damper forces f = -D v (spring dampers and point dampers).
+Eigen::SparseMatrix<double> damping_matrix(const SpringModel& model, const Eigen::VectorXd& x);
+/// @brief Kinetic energy 1/2 v^T M v.
+double kinetic_energy(const SpringModel& model, const Eigen::VectorXd& v);
+
+}  // namespace medspring

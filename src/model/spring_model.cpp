@@ -1,0 +1,71 @@
+#include "model/spring_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+
+namespace medspring {
+
+const char* family_name(SpringFamily f) {
+  switch (f) {
+    case SpringFamily::Structural: return "structural";
+    case SpringFamily::Angular: return "angular";
+    case SpringFamily::Return: return "return";
+    case SpringFamily::Skeleton: return "skeleton";
+    case SpringFamily::Spoke: return "spoke";
+  }
+  return "unknown";
+}
+
+int SpringModel::count(SpringFamily f) const {
+  return static_cast<int>(std::count_if(springs.begin(), springs.end(), [&](const Spring& s) { return s.family == f; }));
+}
+
+std::string validate_model(const SpringModel& m) {
+  const int n = m.num_points();
+  if (n == 0) return "has no points";
+  if (m.rest_positions.size() != 3 * n) return "has " + std::to_string(m.rest_positions.size()) + " coordinates for " + std::to_string(n) + " points";
+  if (m.point_damping.size() != n) return "has point damping for " + std::to_string(m.point_damping.size()) + " of " + std::to_string(n) + " points";
+  if (!m.rest_positions.allFinite()) return "has non-finite rest positions";
+  for (int i = 0; i < n; ++i) {
+    if (!(m.mass[i] > 0) || !std::isfinite(m.mass[i]))
+      return "point " + std::to_string(i) + " has mass " + std::to_string(m.mass[i]) + "; expected a positive mass in kg";
+    if (!(m.point_damping[i] >= 0) || !std::isfinite(m.point_damping[i]))
+      return "point " + std::to_string(i) + " has damping " + std::to_string(m.point_damping[i]) + "; expected >= 0 N s/m";
+  }
+  for (size_t s = 0; s < m.springs.size(); ++s) {
+    const Spring& sp = m.springs[s];
+    const std::string name = std::string(family_name(sp.family)) + " spring " + std::to_string(s);
+    if (sp.count < 1 || sp.count > 3) return name + " has " + std::to_string(sp.count) + " points; expected 1 to 3";
+    for (int k = 0; k < sp.count; ++k) {
+      if (sp.points[k] < 0 || sp.points[k] >= n)
+        return name + " refers to point " + std::to_string(sp.points[k]) + " of " + std::to_string(n);
+      if (!std::isfinite(sp.weights[k])) return name + " has a non-finite weight";
+    }
+    if (!(sp.stiffness >= 0) || !std::isfinite(sp.stiffness))
+      return name + " has stiffness " + std::to_string(sp.stiffness) + "; expected a finite value >= 0 N/m";
+    if (!(sp.damping >= 0) || !std::isfinite(sp.damping))
+      return name + " has damping " + std::to_string(sp.damping) + "; expected a finite value >= 0 N s/m";
+    if (!(sp.rest >= 0) || !std::isfinite(sp.rest)) return name + " has rest length " + std::to_string(sp.rest) + "; expected >= 0 m";
+    if (!sp.offset.allFinite()) return name + " has a non-finite anchor";
+  }
+  for (const Face& f : m.surface_faces)
+    for (int v : f)
+      if (v < 0 || v >= m.surface_points) return "a surface face refers to point " + std::to_string(v) + " beyond the surface points";
+  return {};
+}
+
+void require_valid_model(const SpringModel& model, const std::string& name) {
+  if (const std::string p = validate_model(model); !p.empty()) throw InputError(name, p);
+}
+
+void set_family_parameters(SpringModel& model, SpringFamily family, double stiffness, double damping) {
+  for (Spring& s : model.springs)
+    if (s.family == family) {
+      s.stiffness = stiffness;
+      s.damping = damping;
+    }
+}
+
+}  // namespace medspring

@@ -1,0 +1,81 @@
+#pragma once
+/// @file spring_model.hpp
+/// @brief A spring network over point masses: the model every solver steps.
+///
+/// One kind of spring covers every family the paper uses. A spring acts on the vector
+///     d = sum_k w_k x_{p_k} + b        (up to three points, plus a constant)
+/// with energy 1/2 k (|d| - L)^2 and a damper c on the rate of |d|:
+///   - structural spring i-j:      d = x_i - x_j                 (w = +1, -1)
+///   - angular spring A to mid PQ: d = x_A - (x_P + x_Q) / 2      (w = +1, -1/2, -1/2)
+///   - return spring to anchor a:  d = x_i - a, L = 0             (w = +1, b = -a)
+///   - skeleton edges and spokes of the hybrid model are structural springs of their own family.
+/// Units are SI: metres, kilograms, seconds, newtons.
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace medspring {
+
+/// @brief Spring families, for parameters per family and for reports.
+enum class SpringFamily : int { Structural = 0, Angular = 1, Return = 2, Skeleton = 3, Spoke = 4 };
+constexpr int kSpringFamilies = 5;
+
+/// @brief Lower-case name of a family ("structural", ...).
+const char* family_name(SpringFamily f);
+
+/// @brief One spring: a weighted stencil of up to three points, rest length, stiffness, damper.
+struct Spring {
+  std::array<int, 3> points = {-1, -1, -1};  ///< point indices; unused slots are -1
+  std::array<double, 3> weights = {0, 0, 0}; ///< stencil weights w_k
+  int count = 0;                             ///< points used (1 to 3)
+  Vec3 offset = Vec3::Zero();                ///< constant b (m)
+  double rest = 0;                           ///< rest length L (m)
+  double stiffness = 0;                      ///< k (N/m)
+  double damping = 0;                        ///< c (N s/m), on the rate of change of |d|
+  SpringFamily family = SpringFamily::Structural;
+
+  /// @brief d = sum w_k x_k + b for positions x (3n, stacked).
+  Vec3 vector(const Eigen::VectorXd& x) const {
+    Vec3 d = offset;
+    for (int k = 0; k < count; ++k) d += weights[k] * x.segment<3>(3 * points[k]);
+    return d;
+  }
+};
+
+/// @brief How spring dampers act.
+enum class DamperMode {
+  AlongSpring,  ///< on the rate of change of length only (the paper's damper)
+  Isotropic,    ///< on the whole relative velocity: linear, so implicit solvers can prefactor it
+};
+
+/// @brief Point masses and the springs between them.
+struct SpringModel {
+  Eigen::VectorXd rest_positions;  ///< 3n rest positions (m), stacked x, y, z per point
+  Eigen::VectorXd mass;            ///< n masses (kg)
+  Eigen::VectorXd point_damping;   ///< n point dampers c_i (N s/m)
+  std::vector<Spring> springs;
+  DamperMode damper_mode = DamperMode::AlongSpring;
+  int surface_points = 0;          ///< the first surface_points points are the surface mesh's vertices
+  std::vector<Face> surface_faces; ///< triangles over the surface points (for output and contact)
+
+  int num_points() const { return static_cast<int>(mass.size()); }
+  /// @brief Number of springs of one family.
+  int count(SpringFamily f) const;
+};
+
+/// @brief Checks a model before it is simulated: finite, positive masses; non-negative finite
+/// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points.
+/// @return an empty string when valid, else the first problem, naming the spring or point
+std::string validate_model(const SpringModel& model);
+
+/// @brief Like validate_model, throwing InputError(`name`, problem) when invalid.
+void require_valid_model(const SpringModel& model, const std::string& name);
+
+/// @brief Sets stiffness and damping of every spring of a family.
+void set_family_parameters(SpringModel& model, SpringFamily family, double stiffness, double damping);
+
+}  // namespace medspring

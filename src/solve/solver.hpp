@@ -1,0 +1,95 @@
+#pragma once
+/// @file solver.hpp
+/// @brief Time integrators for a SpringModel at a fixed step.
+///
+/// All three advance backward or forward Euler's equation of motion
+///     M dv/dt = f_el(x) - D v + f_ext,   dx/dt = v,
+/// for the model's springs (f_el), dampers (D) and the interactions' loads (f_ext and points
+/// whose positions are prescribed, like a forceps grasp).
+///   - SymplecticEuler: v += dt M^-1 f(x, v); x += dt v. Cheapest; stable only below
+///     stable_step_bound().
+///   - ImplicitEuler: minimises backward Euler's incremental potential
+///       Phi(z) = |z - x - dt v|^2_M / (2 dt^2) + |z - x|^2_D / (2 dt) + E(z) - f_ext . z
+///     by Newton's method with conjugate gradients (matrix-free) and a backtracking line search.
+///     The spring Hessians are projected to be positive semi-definite, so every Newton system is
+///     positive definite and the step is unconditionally stable.
+///   - Projective: the same Phi by local/global iterations (Liu, Bargteil, O'Brien, Kavan 2013,
+///     "Fast Simulation of Mass-Spring Systems"; Bouaziz et al. 2014): each spring projects its
+///     d onto the sphere of its rest length, then one sparse solve with a Cholesky factor
+///     computed once (per step size and set of fixed points) and reused every iteration.
+///     Zero-length and midpoint springs are the same kind of constraint. Dampers act on the
+///     whole relative velocity here (DamperMode::Isotropic), which keeps the matrix constant.
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "model/spring_model.hpp"
+
+namespace medspring {
+
+/// @brief Positions and velocities (3n each, m and m/s) and the time (s).
+struct SimState {
+  Eigen::VectorXd x;
+  Eigen::VectorXd v;
+  double time = 0;
+};
+
+/// @brief A state at rest: x at the rest positions, v zero.
+SimState rest_state(const SpringModel& model);
+
+/// @brief What interactions impose on one step.
+struct StepLoads {
+  Eigen::VectorXd force;         ///< 3n external forces (N), gravity included; empty means none
+  std::vector<int> fixed;        ///< points whose end-of-step positions are prescribed, ascending
+  std::vector<Vec3> targets;     ///< their positions at the end of the step (m)
+};
+
+/// @brief The integrators.
+enum class SolverKind { SymplecticEuler, ImplicitEuler, Projective };
+
+/// @brief Parses "symplectic", "implicit" or "projective" (also "fast", "pd").
+/// @throws InputError naming `flag` otherwise
+SolverKind parse_solver(const std::string& name, const std::string& flag = "--solver");
+/// @brief The solver's name as parse_solver() reads it.
+const char* solver_name(SolverKind kind);
+
+/// @brief Settings of a solver.
+struct SolverOptions {
+  SolverKind kind = SolverKind::Projective;
+  int iterations = 10;          ///< local/global iterations (Projective) or most Newton iterations (ImplicitEuler)
+  double tolerance = 0;         ///< Projective: stop early once the update is below this fraction of the
+                                ///< step's motion (0: always run `iterations`)
+  double newton_tolerance = 1e-5; ///< ImplicitEuler: stop once the gradient of the incremental
+                                  ///< potential falls below this fraction of its first value
+  int cg_iterations = 200;      ///< most conjugate-gradient iterations per Newton step
+  double cg_tolerance = 1e-4;   ///< relative residual that ends conjugate gradients (inexact Newton)
+};
+
+/// @brief What one step cost.
+struct StepInfo {
+  int iterations = 0;          ///< nonlinear iterations done
+  int linear_iterations = 0;   ///< conjugate-gradient iterations (ImplicitEuler)
+  int factorizations = 0;      ///< Cholesky factorizations done in this step (Projective)
+};
+
+/// @brief A time integrator bound to one model.
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  /// @brief Advances `state` by dt under `loads`. Deterministic for the same inputs.
+  virtual StepInfo step(SimState& state, const StepLoads& loads, double dt) = 0;
+  virtual SolverKind kind() const = 0;
+};
+
+/// @brief Makes the solver `options.kind` for `model` (which must outlive it).
+/// @throws InputError when the model is invalid
+std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOptions& options);
+
+/// @brief A step symplectic Euler is surely stable at for this model (near rest): 2 / omega_max,
+/// with omega_max^2 bounded from above by Gershgorin's theorem on M^-1/2 K M^-1/2, and the
+/// point dampers' c/m added to omega_max.
+double stable_step_bound(const SpringModel& model);
+
+}  // namespace medspring

@@ -1,0 +1,68 @@
+#pragma once
+// The three solvers' classes (internal to the solve module; use make_solver()).
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include "solve/solver.hpp"
+
+namespace medspring {
+
+class SymplecticEulerSolver final : public Solver {
+ public:
+  explicit SymplecticEulerSolver(const SpringModel& model);
+  StepInfo step(SimState& state, const StepLoads& loads, double dt) override;
+  SolverKind kind() const override { return SolverKind::SymplecticEuler; }
+
+ private:
+  const SpringModel& m_model;
+  Eigen::VectorXd m_force;
+};
+
+class ImplicitEulerSolver final : public Solver {
+ public:
+  ImplicitEulerSolver(const SpringModel& model, const SolverOptions& options);
+  StepInfo step(SimState& state, const StepLoads& loads, double dt) override;
+  SolverKind kind() const override { return SolverKind::ImplicitEuler; }
+
+ private:
+  // Phi(z) and its parts, with the damper blocks frozen at the step's start.
+  double objective(const Eigen::VectorXd& z) const;
+  void gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g) const;
+  void hessian_times(const Eigen::VectorXd& p, Eigen::VectorXd& out) const;
+  void mask_fixed(Eigen::VectorXd& v) const;
+
+  const SpringModel& m_model;
+  SolverOptions m_options;
+  // Per-step data.
+  double m_dt = 0;
+  Eigen::VectorXd m_x0, m_inertia, m_fext;
+  std::vector<Mat3> m_damper;   // per spring, at the step's start
+  std::vector<Mat3> m_hessian;  // per spring, at the current iterate
+  std::vector<char> m_is_fixed;
+};
+
+class ProjectiveSolver final : public Solver {
+ public:
+  ProjectiveSolver(const SpringModel& model, const SolverOptions& options);
+  StepInfo step(SimState& state, const StepLoads& loads, double dt) override;
+  SolverKind kind() const override { return SolverKind::Projective; }
+
+ private:
+  // Builds and factors the global matrix for this step size and set of fixed points.
+  bool prepare(double dt, const std::vector<int>& fixed);
+
+  const SpringModel& m_model;
+  SolverOptions m_options;
+  std::vector<int> m_projected;        // springs with a local step (rest length > 0)
+  std::vector<int> m_linear;           // zero-length springs: constant in the global step
+  double m_dt = -1;
+  std::vector<int> m_fixed;            // fixed set the factor was built for
+  std::vector<int> m_free_index;       // point -> row among the free points, or -1
+  std::vector<int> m_fixed_index;      // point -> column among the fixed points, or -1
+  Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> m_factor;
+  Eigen::MatrixX3d m_rhs, m_z, m_fixed_pos;
+};
+
+}  // namespace medspring

@@ -1,0 +1,226 @@
+// Tools on a surface model: forces, grasps, release and the probe, their reaction forces, the
+// return springs bringing the tissue back, stability with stiff internal springs, and the
+// guard that catches an unstable explicit step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.hpp"
+#include "interact/simulation.hpp"
+#include "mesh/icosphere.hpp"
+#include "model/spring_forces.hpp"
+#include "model/surface_model.hpp"
+
+using namespace medspring;
+
+namespace {
+
+SpringModel sphere_model(int level = 2) { return build_surface_model(make_icosphere(level, 30.0)); }
+
+SimulationOptions options(SolverKind kind, double dt = 1e-3) {
+  SimulationOptions o;
+  o.solver.kind = kind;
+  o.dt = dt;
+  return o;
+}
+
+double rms_from_rest(const Simulation& sim) {
+  const auto& m = sim.model();
+  double sq = 0;
+  for (int i = 0; i < m.surface_points; ++i)
+    sq += (sim.state().x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).squaredNorm();
+  return std::sqrt(sq / m.surface_points);
+}
+
+// A surface with an internal point tied to every surface point by springs 100x stiffer than
+// the surface's, like the hybrid model's spokes.
+SpringModel stiff_internal_model() {
+  SpringModel m = sphere_model(2);
+  const int centre = m.num_points();
+  m.rest_positions.conservativeResize(3 * (centre + 1));
+  m.rest_positions.segment<3>(3 * centre).setZero();
+  m.mass.conservativeResize(centre + 1);
+  m.mass[centre] = 0.01;
+  m.point_damping.conservativeResize(centre + 1);
+  m.point_damping[centre] = 0.02;
+  for (int i = 0; i < m.surface_points; ++i) {
+    Spring s;
+    s.points = {centre, i, -1};
+    s.weights = {1, -1, 0};
+    s.count = 2;
+    s.rest = m.rest_positions.segment<3>(3 * i).norm();
+    s.stiffness = 100 * 40.0;
+    s.damping = 100 * 0.02;
+    s.family = SpringFamily::Spoke;
+    m.springs.push_back(s);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(Interactions, RegionForceReactsWithTheOppositeForce) {
+  const SpringModel m = sphere_model();
+  Simulation sim(m, options(SolverKind::Projective));
+  const Vec3 top(0, 0, 0.03);
+  auto pts = surface_points_near(m, top, 0.01);
+  EXPECT_GT(pts.size(), 3u);
+  sim.add(std::make_shared<RegionForce>(pts, Vec3(0, 0, -0.5), 0.0, 1.0, 0.0));
+  sim.step();
+  EXPECT_LT((sim.tool_force() - Vec3(0, 0, 0.5)).norm(), 1e-12);
+  for (int k = 0; k < 300; ++k) sim.step();
+  // The top went down.
+  EXPECT_LT(sim.state().x[3 * pts.front() + 2], 0.03 - 1e-3);
+}
+
+TEST(Interactions, GraspCarriesThePointsAlongThePathAndReleaseLetsThemGoBack) {
+  for (SolverKind kind : {SolverKind::ImplicitEuler, SolverKind::Projective, SolverKind::SymplecticEuler}) {
+    const SpringModel m = sphere_model();
+    Simulation sim(m, options(kind));
+    const auto pts = surface_points_near(m, Vec3(0.03, 0, 0), 0.006);
+    Path path;
+    path.times = {0.0, 0.2};
+    path.offsets = {Vec3::Zero(), Vec3(0.008, 0, 0)};  // pull 8 mm outward over 0.2 s
+    auto grasp = std::make_shared<Grasp>(pts, path, 0.0, 0.5);
+    sim.add(grasp);
+    for (int k = 0; k < 300; ++k) sim.step();
+    // Held exactly where the path says.
+    for (int i : pts)
+      EXPECT_LT((sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0.008, 0, 0))).norm(), 1e-9);
+    // Pulling outward: the tissue pulls the forceps back inward.
+    EXPECT_LT(sim.tool_force().x(), -0.01) << solver_name(kind);
+    EXPECT_LT(std::abs(sim.tool_force().y()) + std::abs(sim.tool_force().z()), 0.2 * std::abs(sim.tool_force().x()));
+    // Release at 0.5 s; the return springs bring the surface back to rest.
+    for (int k = 0; k < 4000; ++k) sim.step();
+    EXPECT_LT(rms_from_rest(sim), 1e-4) << solver_name(kind) << ": back within 0.1 mm RMS";
+    EXPECT_EQ(grasp->reaction(), Vec3::Zero());
+  }
+}
+
+TEST(Interactions, GraspReactionBalancesTheTissueAtRest) {
+  // Held still after the pull, the forceps' force equals the tissue's elastic pull on the
+  // grasped points.
+  const SpringModel m = sphere_model();
+  Simulation sim(m, options(SolverKind::ImplicitEuler));
+  const auto pts = surface_points_near(m, Vec3(0.03, 0, 0), 0.006);
+  Path path;
+  path.times = {0.0, 0.1};
+  path.offsets = {Vec3::Zero(), Vec3(0.005, 0, 0)};
+  sim.add(std::make_shared<Grasp>(pts, path, 0.0, 100.0));
+  for (int k = 0; k < 3000; ++k) sim.step();
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(sim.state().x.size());
+  add_elastic_forces(m, sim.state().x, f);
+  Vec3 pull = Vec3::Zero();
+  for (int i : pts) pull += f.segment<3>(3 * i);
+  EXPECT_LT((sim.tool_force() - pull).norm(), 1e-3 * pull.norm() + 1e-6);
+}
+
+TEST(Interactions, ProbeNeverLetsPointsInsideAndIsPushedBack) {
+  for (SolverKind kind : {SolverKind::ImplicitEuler, SolverKind::Projective}) {
+    const SpringModel m = sphere_model(3);
+    Simulation sim(m, options(kind));
+    const double r = 0.008;
+    Path centre;
+    centre.times = {0.0, 0.3};
+    centre.offsets = {Vec3(0, 0, 0.03 + r + 0.002), Vec3(0, 0, 0.03 + r - 0.006)};  // press 6 mm in
+    auto probe = std::make_shared<Probe>(centre, r, 0.0, 10.0);
+    sim.add(probe);
+    for (int k = 0; k < 600; ++k) {
+      sim.step();
+      const Vec3 c = probe->center(sim.state().time);
+      for (int i = 0; i < m.surface_points; ++i)
+        ASSERT_GE((sim.state().x.segment<3>(3 * i) - c).norm(), r - 1e-9) << solver_name(kind) << " step " << k;
+    }
+    EXPECT_GT(probe->points().size(), 2u);
+    EXPECT_GT(sim.tool_force().z(), 0.01) << solver_name(kind);  // the tissue pushes the probe up
+  }
+}
+
+TEST(Stability, StiffInternalSpringsAreStableAtSixtyHertzWithImplicitSolvers) {
+  const SpringModel m = stiff_internal_model();
+  for (SolverKind kind : {SolverKind::ImplicitEuler, SolverKind::Projective}) {
+    Simulation sim(m, options(kind, 1.0 / 60.0));
+    const auto pts = surface_points_near(m, Vec3(0, 0, 0.03), 0.012);
+    sim.add(std::make_shared<RegionForce>(pts, Vec3(0, 0, -3.0), 0.0, 1.0, 0.1));
+    double max_ke = 0;
+    for (int k = 0; k < 180; ++k) {
+      const StepReport r = sim.step();
+      EXPECT_EQ(r.substeps, 1) << solver_name(kind);
+      max_ke = std::max(max_ke, r.kinetic_energy);
+    }
+    EXPECT_TRUE(sim.state().x.allFinite());
+    EXPECT_LT(max_ke, 1.0) << solver_name(kind);
+    EXPECT_EQ(sim.recovered_steps(), 0);
+  }
+}
+
+TEST(Stability, SymplecticEulerReportsItsBoundAndTheGuardCatchesBlowUps) {
+  const SpringModel m = stiff_internal_model();
+  const double bound = stable_step_bound(m);
+  EXPECT_LT(bound, 1.0 / 60.0);
+  EXPECT_GT(bound, 1e-5);
+  // Below the bound it runs; at 1/60 s the guard subdivides or stops it, never NaN.
+  Simulation ok(m, options(SolverKind::SymplecticEuler, 0.5 * bound));
+  ok.state().v.setConstant(0.01);
+  for (int k = 0; k < 1000; ++k) ok.step();
+  EXPECT_EQ(ok.recovered_steps(), 0);
+  Simulation fast(m, options(SolverKind::SymplecticEuler, 1.0 / 60.0));
+  fast.state().v.setConstant(0.01);
+  try {
+    for (int k = 0; k < 60; ++k) fast.step();
+    EXPECT_GT(fast.recovered_steps(), 0);
+  } catch (const SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("unstable"), std::string::npos);
+  }
+  EXPECT_TRUE(fast.state().x.allFinite());
+}
+
+TEST(Stability, BadStepIsRefused) {
+  const SpringModel m = sphere_model(1);
+  EXPECT_THROW(Simulation(m, options(SolverKind::Projective, 0.0)), InputError);
+  EXPECT_THROW(Simulation(m, options(SolverKind::Projective, -1e-3)), InputError);
+  SpringModel bad = m;
+  bad.springs[0].stiffness = -5;
+  EXPECT_THROW(Simulation(bad, options(SolverKind::Projective)), InputError);
+}
+
+TEST(Determinism, SameInputSameBits) {
+  const SpringModel m = sphere_model();
+  auto run = [&](SolverKind kind) {
+    Simulation sim(m, options(kind));
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01), Vec3(0, -0.4, 0), 0, 1, 0.05));
+    for (int k = 0; k < 200; ++k) sim.step();
+    return sim.state().x;
+  };
+  for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective})
+    EXPECT_EQ(run(kind), run(kind)) << solver_name(kind);
+}
+
+TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
+  // Both minimise the same incremental potential when dampers are isotropic. The load is
+  // moderate: under a dent deep enough to invert the surface's curvature, the angular
+  // springs' energy (|d| - L)^2 has other minima, and the two methods may settle in
+  // different ones.
+  SpringModel m = sphere_model();
+  m.damper_mode = DamperMode::Isotropic;
+  auto run = [&](SolverKind kind, int iterations) {
+    SimulationOptions o = options(kind);
+    o.solver.iterations = iterations;
+    o.solver.cg_tolerance = 1e-12;
+    o.solver.cg_iterations = 2000;
+    o.solver.newton_tolerance = 1e-12;
+    Simulation sim(m, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.15), 0, 1, 0.02));
+    for (int k = 0; k < 100; ++k) sim.step();
+    return Eigen::VectorXd(sim.state().x);
+  };
+  const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 30);
+  const Eigen::VectorXd start = m.rest_positions;
+  const double motion = (reference - start).norm();
+  const double e2 = (run(SolverKind::Projective, 2) - reference).norm() / motion;
+  const double e5 = (run(SolverKind::Projective, 5) - reference).norm() / motion;
+  const double e10 = (run(SolverKind::Projective, 10) - reference).norm() / motion;
+  EXPECT_LT(e5, e2);
+  EXPECT_LT(e10, e5);
+  EXPECT_LT(e10, 1e-6);  // at the benchmark's 10 iterations: a millionth of the motion
+}
