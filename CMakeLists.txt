@@ -43,6 +43,7 @@ if(MEDSPRING_SANITIZE)
 endif()
 
 add_subdirectory(src)
+add_subdirectory(bench/suite)  # used by `medspring bench`, so built even without MEDSPRING_BUILD_BENCH
 add_subdirectory(apps)
 
 if(MEDSPRING_BUILD_TESTS)

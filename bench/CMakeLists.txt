@@ -1,4 +1,8 @@
 find_package(benchmark REQUIRED)
+
 add_executable(bench_segment bench_segment.cpp)
 target_link_libraries(bench_segment PRIVATE medspring_segment benchmark::benchmark medspring_options)
 target_compile_definitions(bench_segment PRIVATE MEDSPRING_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+add_executable(bench_solve bench_solve.cpp)
+target_link_libraries(bench_solve PRIVATE medspring_benchsuite benchmark::benchmark medspring_options)

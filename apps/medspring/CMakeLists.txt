@@ -5,5 +5,6 @@ add_executable(medspring
   cmd_phantom.cpp
   cmd_info.cpp
   cmd_demo.cpp
+  cmd_bench.cpp
 )
-target_link_libraries(medspring PRIVATE medspring_segment CLI11::CLI11 medspring_options)
+target_link_libraries(medspring PRIVATE medspring_segment medspring_benchsuite CLI11::CLI11 medspring_options)

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "No progress lines; only warnings and errors in the log");
   namespace cli = medspring::cli;
   const std::vector<cli::Command> commands = {cli::register_segment(app), cli::register_phantom(app),
-                                              cli::register_info(app), cli::register_demo(app)};
+                                              cli::register_info(app), cli::register_demo(app),
+                                              cli::register_bench(app)};
   try {
     app.parse(argc, argv);
     medspring::set_log_level(quiet && log_level == "info" ? "warn" : log_level);

@@ -1,6 +1,7 @@
 #include "interact/interaction.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "model/spring_forces.hpp"
@@ -54,6 +55,7 @@ Grasp::Grasp(std::vector<int> points, Path path, double start, double release)
 Vec3 Grasp::jaw_position(double t) const { return m_centroid + m_path.at(t); }
 
 void Grasp::apply(const SpringModel&, const SimState& s, double t_end, StepLoads& loads) {
+  m_work = 0;
   if (!active(t_end)) {
     m_holding = false;
     m_reaction.setZero();
@@ -94,9 +96,12 @@ void Grasp::after_step(const SpringModel& m, const SimState& before, SimState& a
   add_elastic_forces(m, after.x, f);
   add_damping_forces(m, after.x, after.v, f);
   Vec3 jaw = Vec3::Zero();
+  m_work = 0;
   for (int i : m_points) {
     const Vec3 a = (after.v.segment<3>(3 * i) - before.v.segment<3>(3 * i)) / dt;
-    jaw += m.mass[i] * a - f.segment<3>(3 * i);
+    const Vec3 fi = m.mass[i] * a - f.segment<3>(3 * i);
+    jaw += fi;
+    m_work += fi.dot(after.x.segment<3>(3 * i) - before.x.segment<3>(3 * i));
   }
   m_reaction = -jaw;
 }
@@ -112,6 +117,7 @@ void Probe::apply(const SpringModel&, const SimState&, double t_end, StepLoads&)
 void Probe::after_step(const SpringModel& m, const SimState&, SimState& after, double dt) {
   m_points.clear();
   m_reaction.setZero();
+  m_work = 0;
   if (!active(m_t_end)) return;
   const Vec3 c = m_center.at(m_t_end);
   const Vec3 vc = (c - m_center.at(m_t_end - dt)) / dt;
@@ -129,6 +135,9 @@ void Probe::after_step(const SpringModel& m, const SimState&, SimState& after, d
     if (vn < 0) v -= vn * n;
     after.v.segment<3>(3 * i) = v;
     impulse += m.mass[i] * (v - old_v);
+    // An upper bound of the push's work: force times displacement, and the kinetic energy it changed.
+    m_work += std::abs((m.mass[i] * (v - old_v) / dt).dot(after.x.segment<3>(3 * i) - old_x)) +
+              std::abs(0.5 * m.mass[i] * (v.squaredNorm() - old_v.squaredNorm()));
     m_points.push_back(i);
   }
   m_reaction = -impulse / dt;

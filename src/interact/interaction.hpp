@@ -32,6 +32,9 @@ class Interaction {
   virtual bool active(double t) const = 0;
   /// @brief Force of the tissue on the tool during the last step (N).
   const Vec3& reaction() const { return m_reaction; }
+  /// @brief Work the tool did on the tissue during the last step (J), beyond external forces
+  /// (which the simulation accounts for itself): what prescribed motion or contact put in.
+  double work() const { return m_work; }
   /// @brief Points the tool acts on.
   const std::vector<int>& points() const { return m_points; }
   /// @brief "force", "grasp" or "probe".
@@ -39,6 +42,7 @@ class Interaction {
 
  protected:
   Vec3 m_reaction = Vec3::Zero();
+  double m_work = 0;
   std::vector<int> m_points;
 };
 

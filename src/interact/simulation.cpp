@@ -33,8 +33,14 @@ Vec3 Simulation::tool_force() const {
   return f;
 }
 
+void Simulation::reset_budget() {
+  m_budget = kinetic_energy(m_model, m_state.v) + elastic_energy(m_model, m_state.x);
+  m_budget_valid = true;
+}
+
 bool Simulation::substep(double dt, StepInfo& info) {
   const SimState before = m_state;
+  const double budget_before = m_budget;
   const int n = m_model.num_points();
   StepLoads loads;
   loads.force = Eigen::VectorXd::Zero(3 * n);
@@ -42,30 +48,25 @@ bool Simulation::substep(double dt, StepInfo& info) {
     for (int i = 0; i < n; ++i) loads.force.segment<3>(3 * i) += m_model.mass[i] * m_options.gravity;
   const double t_end = m_state.time + dt;
   for (const auto& tool : m_tools) tool->apply(m_model, m_state, t_end, loads);
-  const double energy_before = kinetic_energy(m_model, m_state.v) + elastic_energy(m_model, m_state.x);
   const StepInfo s = m_solver->step(m_state, loads, dt);
 
-  // Blow-up: non-finite numbers, a point flung far beyond the organ, or energy growing far
-  // beyond what the loads could have put in. Judged on the solver's result, before contact
-  // (a moving probe may rightly push energy in).
+  // Blow-up: non-finite numbers, a point flung far beyond the organ, or kinetic energy beyond
+  // all the energy the tissue has ever received (dampers only take it away; an unstable step
+  // makes it up). Kinetic energy is cheap; the elastic part is >= 0 and is left out.
   bool ok = m_state.x.allFinite() && m_state.v.allFinite();
-  if (ok) {
-    const double max_disp = (m_state.x - m_model.rest_positions).cwiseAbs().maxCoeff();
-    const double work = std::abs(loads.force.dot(m_state.x - before.x));
-    double prescribed = 0;  // kinetic energy a grasp or probe may inject by moving points
-    for (size_t c = 0; c < loads.fixed.size(); ++c)
-      prescribed += 0.5 * m_model.mass[loads.fixed[c]] * m_state.v.segment<3>(3 * loads.fixed[c]).squaredNorm();
-    const double energy_after = kinetic_energy(m_model, m_state.v) + elastic_energy(m_model, m_state.x);
-    const double floor = 1e-12;  // joules: lets a model at rest start to move
-    ok = max_disp < 10 * m_size &&
-         energy_after <= m_options.blowup_factor * (energy_before + work + prescribed) + floor;
-  }
   if (ok) {
     for (const auto& tool : m_tools) tool->after_step(m_model, before, m_state, dt);
     ok = m_state.x.allFinite() && m_state.v.allFinite();
   }
+  if (ok) {
+    m_budget += std::abs(loads.force.dot(m_state.x - before.x));
+    for (const auto& tool : m_tools) m_budget += std::abs(tool->work());
+    const double max_disp = (m_state.x - m_model.rest_positions).cwiseAbs().maxCoeff();
+    ok = max_disp < 10 * m_size && kinetic_energy(m_model, m_state.v) <= m_options.blowup_factor * m_budget + 1e-12;
+  }
   if (!ok) {
     m_state = before;
+    m_budget = budget_before;
     return false;
   }
   info.iterations += s.iterations;
@@ -75,32 +76,43 @@ bool Simulation::substep(double dt, StepInfo& info) {
 }
 
 StepReport Simulation::step() {
+  if (!m_budget_valid) reset_budget();
   StepReport report;
   const double t0 = m_state.time;
   const double target = t0 + m_options.dt;
-  // Try the whole step; on failure, redo it as 2, 4, ... substeps.
-  for (int level = 0; level <= m_options.max_halvings; ++level) {
+  // Start at the substep level that worked last time (after a quiet spell, try one coarser);
+  // on failure roll back and redo the step as twice as many substeps.
+  if (m_level > 0 && ++m_calm_steps >= 100) {
+    --m_level;
+    m_calm_steps = 0;
+  }
+  for (int level = m_level; level <= m_options.max_halvings; ++level) {
     const int parts = 1 << level;
     const double h = m_options.dt / parts;
     bool ok = true;
     const SimState start = m_state;
+    const double budget = m_budget;
     StepInfo info;
     for (int k = 0; k < parts && ok; ++k) ok = substep(h, info);
     if (ok) {
       m_state.time = target;  // no drift from summing substeps
       report.substeps = parts;
       report.solver = info;
-      if (level > 0) {
+      if (level > m_level) {
         ++m_recovered;
-        logger().warn("t = {:.4f} s: step unstable at dt = {:.3g} s (NaN or energy blow-up); rolled back and redone as {} "
-                      "steps of {:.3g} s",
-                      t0, m_options.dt, parts, h);
+        m_calm_steps = 0;
+        // Warn on the first few and then every hundredth, so a long run's log stays readable.
+        if (m_recovered <= 3 || m_recovered % 100 == 0)
+          logger().warn("t = {:.4f} s: step unstable at dt = {:.3g} s (NaN or energy blow-up); rolled back and went on with "
+                        "{} substeps of {:.3g} s ({} steps recovered so far)",
+                        t0, m_options.dt / (1 << m_level), parts, h, m_recovered);
       }
+      m_level = level;
       report.kinetic_energy = kinetic_energy(m_model, m_state.v);
-      report.elastic_energy = elastic_energy(m_model, m_state.x);
       return report;
     }
     m_state = start;
+    m_budget = budget;
   }
   throw SimulationError("simulation unstable at t = " + std::to_string(t0) + " s even with steps of " +
                         std::to_string(m_options.dt / (1 << m_options.max_halvings)) +

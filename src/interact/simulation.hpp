@@ -18,7 +18,7 @@ struct SimulationOptions {
   double dt = 1e-3;                  ///< fixed step (s)
   Vec3 gravity = Vec3::Zero();       ///< m/s^2 (LPS: +z is superior)
   int max_halvings = 6;              ///< a step is split at most into 2^this substeps
-  double blowup_factor = 1e3;        ///< energy may grow at most this much in one step beyond the work done on it
+  double blowup_factor = 2.0;        ///< kinetic energy may not exceed this times the energy put in so far
 };
 
 /// @brief Raised when a step fails even at the smallest substep.
@@ -32,7 +32,6 @@ struct StepReport {
   int substeps = 1;         ///< 1 unless the guard had to split the step
   StepInfo solver;          ///< summed over substeps
   double kinetic_energy = 0;
-  double elastic_energy = 0;
 };
 
 /// @brief A running simulation.
@@ -48,7 +47,11 @@ class Simulation {
   /// @throws SimulationError when even the smallest substep is unstable
   StepReport step();
   const SimState& state() const { return m_state; }
-  SimState& state() { return m_state; }
+  /// @brief Mutable state (for setting initial conditions); the energy budget is re-measured.
+  SimState& state() {
+    m_budget_valid = false;
+    return m_state;
+  }
   const SpringModel& model() const { return m_model; }
   const SimulationOptions& options() const { return m_options; }
   const std::vector<std::shared_ptr<Interaction>>& tools() const { return m_tools; }
@@ -58,9 +61,13 @@ class Simulation {
   double stable_step() const { return m_stable_step; }
   /// @brief Steps that the guard split so far.
   int recovered_steps() const { return m_recovered; }
+  /// @brief Energy the tissue has received so far (J): its energy at the start plus all work
+  /// done on it. Dampers only take energy away, so a stable run stays below this.
+  double energy_budget() const { return m_budget; }
 
  private:
   bool substep(double dt, StepInfo& info);  // false: unstable, state restored
+  void reset_budget();
   const SpringModel& m_model;
   SimulationOptions m_options;
   std::unique_ptr<Solver> m_solver;
@@ -69,6 +76,10 @@ class Simulation {
   double m_size = 1;          // model's bounding-box diagonal (m)
   double m_stable_step = 0;
   int m_recovered = 0;
+  int m_level = 0;            // substep level that worked last (2^level substeps)
+  int m_calm_steps = 0;       // steps since the level last went up
+  double m_budget = 0;
+  bool m_budget_valid = false;
 };
 
 }  // namespace medspring

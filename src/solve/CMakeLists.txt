@@ -3,5 +3,9 @@ add_library(medspring_solve STATIC
   symplectic_euler.cpp
   implicit_euler.cpp
   projective_dynamics.cpp
+  spring_kernels.cpp
+  cholesky3.cpp
 )
-target_link_libraries(medspring_solve PUBLIC medspring_model PRIVATE medspring_options)
+find_package(OpenMP REQUIRED)
+find_library(MEDSPRING_METIS metis REQUIRED)
+target_link_libraries(medspring_solve PUBLIC medspring_model PRIVATE medspring_options OpenMP::OpenMP_CXX ${MEDSPRING_METIS})

@@ -8,8 +8,10 @@
 namespace medspring {
 
 ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions& options)
-    : m_model(model), m_options(options) {
-  for (size_t s = 0; s < model.springs.size(); ++s) (model.springs[s].rest > 0 ? m_projected : m_linear).push_back(static_cast<int>(s));
+    : m_model(model), m_options(options), m_projected(model, true) {
+  m_projected.set_threads(options.threads);
+  for (size_t s = 0; s < model.springs.size(); ++s)
+    if (model.springs[s].rest <= 0) m_linear.push_back(static_cast<int>(s));
   if (model.damper_mode == DamperMode::AlongSpring) {
     bool any = std::any_of(model.springs.begin(), model.springs.end(), [](const Spring& s) { return s.damping > 0; });
     if (any) logger().debug("projective solver: spring dampers act on the whole relative velocity (isotropic)");
@@ -23,6 +25,7 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   const int n = m_model.num_points();
   m_free_index.assign(n, -1);
   m_fixed_index.assign(n, -1);
+  m_free.clear();
   int nf = 0, nc = 0;
   {
     size_t c = 0;
@@ -32,6 +35,7 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
         ++c;
       } else {
         m_free_index[i] = nf++;
+        m_free.push_back(i);
       }
     }
   }
@@ -53,11 +57,11 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   S.setFromTriplets(ff.begin(), ff.end());
   m_coupling.resize(nf, nc);
   m_coupling.setFromTriplets(fc.begin(), fc.end());
-  m_factor.compute(S);
-  if (m_factor.info() != Eigen::Success)
+  if (!m_factor.factor(S))
     throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
-  m_rhs.resize(nf, 3);
-  m_z.resize(nf, 3);
+  m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
+  m_base.assign(3 * static_cast<size_t>(nf), 0.0);
+  m_full.assign(3 * static_cast<size_t>(n), 0.0);
   m_fixed_pos.resize(nc, 3);
   return true;
 }
@@ -66,33 +70,36 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   StepInfo info;
   if (prepare(dt, loads.fixed)) info.factorizations = 1;
   const int n = m_model.num_points();
+  const int nf = static_cast<int>(m_free.size());
   const bool has_force = loads.force.size() == 3 * n;
   for (size_t c = 0; c < loads.fixed.size(); ++c) m_fixed_pos.row(m_fixed_index[loads.fixed[c]]) = loads.targets[c].transpose();
 
   // The part of the right-hand side that does not change between iterations:
   // M (x + dt v) / dt^2 + C x / dt + f_ext, the dampers' c/dt A^T A x, and the zero-length
   // springs' k A^T (0 - b), minus the coupling to fixed points.
-  Eigen::MatrixX3d base = Eigen::MatrixX3d::Zero(m_rhs.rows(), 3);
-  auto add_row = [&](int i, const Vec3& v) {
-    if (m_free_index[i] >= 0) base.row(m_free_index[i]) += v.transpose();
-  };
+  std::fill(m_full.begin(), m_full.end(), 0.0);
   for (int i = 0; i < n; ++i) {
     Vec3 r = m_model.mass[i] * (s.x.segment<3>(3 * i) + dt * s.v.segment<3>(3 * i)) / (dt * dt) +
              m_model.point_damping[i] * s.x.segment<3>(3 * i) / dt;
     if (has_force) r += loads.force.segment<3>(3 * i);
-    add_row(i, r);
+    for (int a = 0; a < 3; ++a) m_full[3 * i + a] = r[a];
   }
   for (const Spring& sp : m_model.springs) {
-    if (sp.damping == 0) continue;
-    // c/dt A^T (A x): the damper pulls toward the start-of-step relative position.
+    if (sp.damping == 0 && sp.rest > 0) continue;
+    // Damper: c/dt A^T (A x), pulling toward the start-of-step relative position.
+    // Zero-length spring: k A^T (-b), toward its anchor.
     const Vec3 ax = sp.vector(s.x) - sp.offset;
-    for (int a = 0; a < sp.count; ++a) add_row(sp.points[a], (sp.damping / dt) * sp.weights[a] * ax);
+    const Vec3 q = (sp.damping / dt) * ax - (sp.rest > 0 ? Vec3::Zero() : Vec3(sp.stiffness * sp.offset));
+    for (int a = 0; a < sp.count; ++a)
+      for (int c = 0; c < 3; ++c) m_full[3 * sp.points[a] + c] += sp.weights[a] * q[c];
   }
-  for (int si : m_linear) {
-    const Spring& sp = m_model.springs[si];
-    for (int a = 0; a < sp.count; ++a) add_row(sp.points[a], -sp.stiffness * sp.weights[a] * sp.offset);
+  for (int r = 0; r < nf; ++r)
+    for (int c = 0; c < 3; ++c) m_base[3 * r + c] = m_full[3 * m_free[r] + c];
+  if (m_fixed_pos.rows() > 0) {
+    const Eigen::MatrixX3d coupled = m_coupling * m_fixed_pos;
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= coupled(r, c);
   }
-  if (m_fixed_pos.rows() > 0) base -= m_coupling * m_fixed_pos;
 
   // Initial guess: the inertial prediction, with prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
@@ -100,28 +107,23 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   const double scale = std::max(1e-12, (dt * s.v).norm());
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
-    m_rhs = base;
-    for (int si : m_projected) {
-      const Spring& sp = m_model.springs[si];
-      const Vec3 d = sp.vector(z);
-      const double len = d.norm();
-      const Vec3 p = len > 1e-12 ? Vec3(sp.rest / len * d) : Vec3(sp.rest, 0, 0);
-      const Vec3 q = sp.stiffness * (p - sp.offset);
-      for (int a = 0; a < sp.count; ++a)
-        if (m_free_index[sp.points[a]] >= 0) m_rhs.row(m_free_index[sp.points[a]]) += (sp.weights[a] * q).transpose();
-    }
-    // Global step: one solve with the prefactored matrix, three right-hand sides.
-    m_z = m_factor.solve(m_rhs);
+    std::fill(m_full.begin(), m_full.end(), 0.0);
+    m_projected.add_projections(z.data(), m_full.data());
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
+    // Global step: one solve with the prefactored matrix, x, y and z together.
+    m_factor.solve(m_rhs.data());
     double change = 0;
-    for (int i = 0; i < n; ++i) {
-      const int r = m_free_index[i];
-      if (r < 0) continue;
-      const Vec3 zi = m_z.row(r).transpose();
-      change = std::max(change, (zi - z.segment<3>(3 * i)).norm());
-      z.segment<3>(3 * i) = zi;
+    for (int r = 0; r < nf; ++r) {
+      double* zi = z.data() + 3 * m_free[r];
+      const double dx = m_rhs[3 * r] - zi[0], dy = m_rhs[3 * r + 1] - zi[1], dz = m_rhs[3 * r + 2] - zi[2];
+      change = std::max(change, dx * dx + dy * dy + dz * dz);
+      zi[0] = m_rhs[3 * r];
+      zi[1] = m_rhs[3 * r + 1];
+      zi[2] = m_rhs[3 * r + 2];
     }
     ++info.iterations;
-    if (m_options.tolerance > 0 && change < m_options.tolerance * scale) break;
+    if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
   }
   s.v = (z - s.x) / dt;
   s.x = z;

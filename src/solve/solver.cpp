@@ -33,7 +33,7 @@ std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOption
   require_valid_model(model, "model");
   if (options.iterations < 1) throw InputError("solver iterations", "expected at least 1");
   switch (options.kind) {
-    case SolverKind::SymplecticEuler: return std::make_unique<SymplecticEulerSolver>(model);
+    case SolverKind::SymplecticEuler: return std::make_unique<SymplecticEulerSolver>(model, options);
     case SolverKind::ImplicitEuler: return std::make_unique<ImplicitEulerSolver>(model, options);
     case SolverKind::Projective: return std::make_unique<ProjectiveSolver>(model, options);
   }

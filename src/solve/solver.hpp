@@ -65,6 +65,7 @@ struct SolverOptions {
                                   ///< potential falls below this fraction of its first value
   int cg_iterations = 200;      ///< most conjugate-gradient iterations per Newton step
   double cg_tolerance = 1e-4;   ///< relative residual that ends conjugate gradients (inexact Newton)
+  int threads = 1;              ///< threads for the per-spring loops (results do not depend on it)
 };
 
 /// @brief What one step cost.

@@ -4,18 +4,21 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
+#include "solve/cholesky3.hpp"
 #include "solve/solver.hpp"
+#include "solve/spring_kernels.hpp"
 
 namespace medspring {
 
 class SymplecticEulerSolver final : public Solver {
  public:
-  explicit SymplecticEulerSolver(const SpringModel& model);
+  SymplecticEulerSolver(const SpringModel& model, const SolverOptions& options);
   StepInfo step(SimState& state, const StepLoads& loads, double dt) override;
   SolverKind kind() const override { return SolverKind::SymplecticEuler; }
 
  private:
   const SpringModel& m_model;
+  SpringKernels m_kernels;
   Eigen::VectorXd m_force;
 };
 
@@ -54,15 +57,17 @@ class ProjectiveSolver final : public Solver {
 
   const SpringModel& m_model;
   SolverOptions m_options;
-  std::vector<int> m_projected;        // springs with a local step (rest length > 0)
+  SpringKernels m_projected;           // springs with a local step (rest length > 0)
   std::vector<int> m_linear;           // zero-length springs: constant in the global step
   double m_dt = -1;
   std::vector<int> m_fixed;            // fixed set the factor was built for
+  std::vector<int> m_free;             // free points in order
   std::vector<int> m_free_index;       // point -> row among the free points, or -1
   std::vector<int> m_fixed_index;      // point -> column among the fixed points, or -1
   Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> m_factor;
-  Eigen::MatrixX3d m_rhs, m_z, m_fixed_pos;
+  Cholesky3 m_factor;
+  std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
+  Eigen::MatrixX3d m_fixed_pos;
 };
 
 }  // namespace medspring

@@ -1,19 +1,21 @@
 #include "solve/solvers_impl.hpp"
 
-#include "model/spring_forces.hpp"
 
 namespace medspring {
 
-SymplecticEulerSolver::SymplecticEulerSolver(const SpringModel& model) : m_model(model) {}
+SymplecticEulerSolver::SymplecticEulerSolver(const SpringModel& model, const SolverOptions& options)
+    : m_model(model), m_kernels(model, false) {
+  m_kernels.set_threads(options.threads);
+}
 
 StepInfo SymplecticEulerSolver::step(SimState& s, const StepLoads& loads, double dt) {
   const int n = m_model.num_points();
   m_force.setZero(3 * n);
   if (loads.force.size() == 3 * n) m_force = loads.force;
-  add_elastic_forces(m_model, s.x, m_force);
-  add_damping_forces(m_model, s.x, s.v, m_force);
+  m_kernels.add_forces(s.x.data(), s.v.data(), m_model.damper_mode, m_force.data());
   for (int i = 0; i < n; ++i) {
-    s.v.segment<3>(3 * i) += (dt / m_model.mass[i]) * m_force.segment<3>(3 * i);
+    const double c = m_model.point_damping[i];
+    s.v.segment<3>(3 * i) += (dt / m_model.mass[i]) * (m_force.segment<3>(3 * i) - c * s.v.segment<3>(3 * i));
     s.x.segment<3>(3 * i) += dt * s.v.segment<3>(3 * i);
   }
   // Prescribed points end where they are told; their velocity is what got them there.

@@ -1,0 +1,89 @@
+#include <cstdio>
+#include <algorithm>
+#include <map>
+#include <sstream>
+
+#include "cli_common.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "solver_bench.hpp"
+
+namespace medspring::cli {
+
+Command register_bench(CLI::App& app) {
+  struct Args {
+    std::string sizes = "642,2562,10242";
+    std::string threads = "1,2";
+    std::string engines = "symplectic,implicit,projective,bullet";
+    double seconds = 1.0;
+    int iterations = 10;
+    double dt = 1e-3;
+    bool json = false;
+    bool accuracy = true;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand("bench", "Time the solvers (and Bullet's soft body) on icosphere surfaces: steps per second");
+  sub->add_option("--sizes", a->sizes, "Vertex counts (icospheres: 642, 2562, 10242, 40962)")->capture_default_str();
+  sub->add_option("--threads", a->threads, "Thread counts to try")->capture_default_str();
+  sub->add_option("--engines", a->engines, "symplectic, implicit, projective, bullet")->capture_default_str();
+  sub->add_option("--seconds", a->seconds, "Time per case")->capture_default_str();
+  sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")->capture_default_str();
+  sub->add_option("--dt", a->dt, "Time step (s)")->capture_default_str();
+  sub->add_flag("--json", a->json, "Print the records as a JSON array instead of a table");
+  sub->add_flag("!--no-accuracy", a->accuracy, "Skip the fast solver's distance to converged implicit Euler");
+  return {sub, [a] {
+            if (!(a->dt > 0)) throw InputError("--dt", "expected a positive step in seconds");
+            if (!(a->seconds > 0)) throw InputError("--seconds", "expected a positive time per case");
+            std::vector<int> levels;
+            const std::map<int, int> level_of = {{642, 3}, {2562, 4}, {10242, 5}, {40962, 6}, {162, 2}};
+            for (int v : parse_int_list(a->sizes, "--sizes")) {
+              const auto it = level_of.find(v);
+              if (it == level_of.end()) throw InputError("--sizes " + a->sizes, "expected icosphere sizes: 162, 642, 2562, 10242 or 40962");
+              levels.push_back(it->second);
+            }
+            const std::vector<int> threads = parse_int_list(a->threads, "--threads");
+            std::vector<std::string> engines;
+            {
+              std::string e = a->engines;
+              for (char& c : e)
+                if (c == ',') c = ' ';
+              std::istringstream in(e);
+              std::string w;
+              while (in >> w) engines.push_back(w);
+            }
+            std::vector<bench::BenchCase> cases;
+            for (const auto& c : bench::default_cases(levels, threads)) {
+              const std::string name = c.engine == "bullet" ? "bullet" : solver_name(c.solver);
+              if (std::find(engines.begin(), engines.end(), name) == engines.end()) continue;
+              bench::BenchCase d = c;
+              d.iterations = a->iterations;
+              d.dt = a->dt;
+              cases.push_back(d);
+            }
+            std::vector<bench::BenchRecord> records;
+            for (size_t k = 0; k < cases.size(); ++k) {
+              if (!a->json) std::fprintf(stderr, "bench: %zu/%zu\r", k + 1, cases.size());
+              records.push_back(bench::run_case(cases[k], a->seconds));
+            }
+            if (a->json) {
+              std::printf("%s\n", bench::to_json(records).c_str());
+              return;
+            }
+            std::printf("%-10s %-11s %8s %8s %7s %12s %10s %9s %9s\n", "engine", "solver", "vertices", "springs", "threads",
+                        "steps/s", "us/step", "substeps", "pole_mm");
+            for (const auto& r : records)
+              std::printf("%-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f\n", r.config.engine.c_str(), r.solver_name.c_str(),
+                          r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
+                          r.tip_displacement_mm);
+            if (a->accuracy)
+              for (int level : levels) {
+                if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
+                const auto [mm, rel] = bench::projective_error(level, a->iterations);
+                std::printf("projective (%d iterations) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
+                            "(%.2e of the motion)\n",
+                            a->iterations, 10 * (1 << (2 * level)) + 2, mm, rel);
+              }
+          }};
+}
+
+}  // namespace medspring::cli

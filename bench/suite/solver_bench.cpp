@@ -1,0 +1,177 @@
+#include "solver_bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "bullet_peer.hpp"
+#include "interact/simulation.hpp"
+#include "mesh/icosphere.hpp"
+#include "model/surface_model.hpp"
+
+namespace medspring::bench {
+
+namespace {
+
+constexpr double kRadiusMm = 30.0;  // a kidney-sized sphere
+const Vec3 kPushedPole(0, 0, 0.03);  // m
+const Vec3 kPush(0, 0, -0.5);        // N, spread over the pole's neighbourhood
+constexpr double kPushRadius = 0.01; // m
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+namespace {
+
+class MedspringStepper final : public Stepper {
+ public:
+  explicit MedspringStepper(const BenchCase& c) : m_model(build_surface_model(make_icosphere(c.level, kRadiusMm))) {
+    SimulationOptions o;
+    o.solver.kind = c.solver;
+    o.solver.iterations = c.iterations;
+    o.solver.threads = c.threads;
+    o.dt = c.dt;
+    m_sim = std::make_unique<Simulation>(m_model, o);
+    const auto pts = surface_points_near(m_model, kPushedPole, kPushRadius);
+    m_pole = pts.front();
+    m_sim->add(std::make_shared<RegionForce>(pts, kPush, 0.0, 1e9, 0.02));
+    m_name = medspring::solver_name(c.solver);
+  }
+  void step() override { m_substeps = std::max(m_substeps, m_sim->step().substeps); }
+  int vertices() const override { return m_model.num_points(); }
+  int springs() const override { return static_cast<int>(m_model.springs.size()); }
+  int substeps() const override { return m_substeps; }
+  double pole_displacement_mm() const override {
+    return 1e3 * (m_sim->state().x.segment<3>(3 * m_pole) - m_model.rest_positions.segment<3>(3 * m_pole)).norm();
+  }
+  std::string solver_name() const override { return m_name; }
+
+ private:
+  SpringModel m_model;
+  std::unique_ptr<Simulation> m_sim;
+  int m_pole = 0, m_substeps = 1;
+  std::string m_name;
+};
+
+class BulletStepper final : public Stepper {
+ public:
+  explicit BulletStepper(const BenchCase& c) : m_mesh(make_icosphere(c.level, kRadiusMm)), m_body(m_mesh, c.iterations, c.dt) {
+    m_body.set_push(kPushedPole * 1e3, kPushRadius * 1e3, kPush);
+  }
+  void step() override { m_body.step(); }
+  int vertices() const override { return m_mesh.num_vertices(); }
+  int springs() const override { return m_body.links(); }
+  double pole_displacement_mm() const override { return m_body.pole_displacement_mm(); }
+  std::string solver_name() const override { return "bullet-pbd"; }
+
+ private:
+  TriMesh m_mesh;
+  BulletSoftBody m_body;
+};
+
+}  // namespace
+
+std::unique_ptr<Stepper> make_stepper(const BenchCase& c) {
+  if (c.engine == "bullet") return std::make_unique<BulletStepper>(c);
+  return std::make_unique<MedspringStepper>(c);
+}
+
+BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
+  const auto stepper = make_stepper(c);
+  BenchRecord r;
+  r.config = c;
+  r.vertices = stepper->vertices();
+  r.springs = stepper->springs();
+  r.model = "icosphere-" + std::to_string(r.vertices);
+  r.solver_name = stepper->solver_name();
+  using clock = std::chrono::steady_clock;
+  for (int k = 0; k < 20; ++k) stepper->step();  // warm up: caches, the load's ramp
+  std::vector<double> rates;
+  for (int rep = 0; rep < repeats; ++rep) {
+    long steps = 0;
+    const auto t0 = clock::now();
+    double elapsed = 0;
+    while (elapsed < seconds / repeats || steps < 3) {
+      stepper->step();
+      ++steps;
+      elapsed = std::chrono::duration<double>(clock::now() - t0).count();
+    }
+    r.steps += steps;
+    rates.push_back(steps / elapsed);
+  }
+  r.steps_per_second = median(rates);
+  r.us_per_step = 1e6 / r.steps_per_second;
+  r.substeps = stepper->substeps();
+  r.tip_displacement_mm = stepper->pole_displacement_mm();
+  return r;
+}
+
+std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::vector<int>& threads) {
+  std::vector<BenchCase> out;
+  for (int level : levels)
+    for (int t : threads) {
+      for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+        BenchCase c;
+        c.solver = s;
+        c.level = level;
+        c.threads = t;
+        out.push_back(c);
+      }
+      if (t == 1) {  // Bullet's soft body solver is single-threaded
+        BenchCase b;
+        b.engine = "bullet";
+        b.level = level;
+        out.push_back(b);
+      }
+    }
+  return out;
+}
+
+std::pair<double, double> projective_error(int level, int iterations, int steps, double dt) {
+  SpringModel model = build_surface_model(make_icosphere(level, kRadiusMm));
+  model.damper_mode = DamperMode::Isotropic;
+  auto run = [&](SolverKind kind, int its) {
+    SimulationOptions o;
+    o.solver.kind = kind;
+    o.solver.iterations = its;
+    o.solver.newton_tolerance = 1e-10;
+    o.solver.cg_tolerance = 1e-10;
+    o.solver.cg_iterations = 5000;
+    o.dt = dt;
+    Simulation sim(model, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(model, kPushedPole, kPushRadius), kPush, 0.0, 1e9, 0.02));
+    for (int k = 0; k < steps; ++k) sim.step();
+    return Eigen::VectorXd(sim.state().x);
+  };
+  const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 50);
+  const Eigen::VectorXd fast = run(SolverKind::Projective, iterations);
+  const int n = model.num_points();
+  const double rms = (fast - reference).norm() / std::sqrt(static_cast<double>(n));
+  const double motion = (reference - model.rest_positions).norm() / std::sqrt(static_cast<double>(n));
+  return {1e3 * rms, rms / std::max(motion, 1e-15)};
+}
+
+std::string to_json(const std::vector<BenchRecord>& records) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : records)
+    a.push_back({{"engine", r.config.engine},
+                 {"solver", r.solver_name},
+                 {"model", r.model},
+                 {"vertices", r.vertices},
+                 {"springs", r.springs},
+                 {"dt", r.config.dt},
+                 {"iterations", r.config.iterations},
+                 {"threads", r.config.threads},
+                 {"steps", r.steps},
+                 {"steps_per_second", r.steps_per_second},
+                 {"us_per_step", r.us_per_step},
+                 {"substeps", r.substeps},
+                 {"pole_displacement_mm", r.tip_displacement_mm}});
+  return a.dump(2);
+}
+
+}  // namespace medspring::bench

@@ -1,0 +1,69 @@
+#pragma once
+/// @file solver_bench.hpp
+/// @brief The solver benchmark suite shared by `medspring bench` and bench/bench_solve: the
+/// same icosphere surfaces, loads and step for medspring's three solvers and Bullet's soft body.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solve/solver.hpp"
+
+namespace medspring::bench {
+
+/// @brief One configuration to time.
+struct BenchCase {
+  std::string engine = "medspring";            ///< "medspring" or "bullet"
+  SolverKind solver = SolverKind::Projective;  ///< ignored for bullet
+  int level = 3;                               ///< icosphere subdivisions: 3, 4, 5, 6 give 642, 2562, 10242, 40962 vertices
+  int threads = 1;
+  int iterations = 10;                         ///< projective / Bullet position iterations; Newton's limit for implicit
+  double dt = 1e-3;                            ///< s
+};
+
+/// @brief What one case measured.
+struct BenchRecord {
+  BenchCase config;
+  std::string solver_name;       ///< "symplectic", "implicit", "projective" or "bullet-pbd"
+  std::string model;             ///< e.g. "icosphere-642"
+  int vertices = 0;
+  int springs = 0;               ///< springs (medspring) or links (Bullet)
+  long steps = 0;                ///< steps timed
+  double steps_per_second = 0;   ///< median over repeats
+  double us_per_step = 0;        ///< median over repeats
+  int substeps = 1;              ///< most substeps the stability guard needed (medspring)
+  double tip_displacement_mm = 0;///< how far the loaded pole moved: the response, to compare engines
+};
+
+/// @brief A case set up and ready to step (the loaded icosphere in one engine).
+class Stepper {
+ public:
+  virtual ~Stepper() = default;
+  virtual void step() = 0;
+  virtual int vertices() const = 0;
+  virtual int springs() const = 0;
+  virtual int substeps() const { return 1; }  ///< most substeps the guard has needed
+  virtual double pole_displacement_mm() const = 0;
+  virtual std::string solver_name() const = 0;
+};
+
+/// @brief Builds the case's model and load in its engine.
+std::unique_ptr<Stepper> make_stepper(const BenchCase& c);
+
+/// @brief Times one case: warm up, then `repeats` batches of at least `seconds / repeats`;
+/// the median batch gives the rate.
+BenchRecord run_case(const BenchCase& c, double seconds = 1.0, int repeats = 5);
+
+/// @brief The matrix: each size x {symplectic, implicit, projective, bullet}, at dt = 1 ms
+/// and 10 iterations, with `threads`.
+std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::vector<int>& threads);
+
+/// @brief Accuracy of the fast solver: relative RMS distance after `steps` steps between the
+/// projective solver at `iterations` and implicit Euler run to convergence, on the same model
+/// (isotropic dampers for both) and load. Returns {distance_mm, distance / motion}.
+std::pair<double, double> projective_error(int level, int iterations, int steps = 100, double dt = 1e-3);
+
+/// @brief Records as a JSON array (one object per record).
+std::string to_json(const std::vector<BenchRecord>& records);
+
+}  // namespace medspring::bench

@@ -1,0 +1,56 @@
+#pragma once
+// Flat, cache-friendly views of a model's springs for the solvers' inner loops (internal to
+// the solve module). Springs are split by stencil size so each loop is branch-free, and every
+// point knows its incident springs, so per-spring results are gathered per point in a fixed
+// order: parallel loops give the same bits whatever the thread count.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "model/spring_model.hpp"
+
+namespace medspring {
+
+/// Springs of one stencil size in structure-of-arrays form.
+struct SpringBlock {
+  int size = 0;                    // points per spring (1, 2 or 3)
+  std::vector<int> model_index;    // index into SpringModel::springs
+  std::vector<int> points;         // size per spring
+  std::vector<double> weights;     // size per spring
+  std::vector<double> offset;      // 3 per spring
+  std::vector<double> rest, stiffness, damping;
+  int count() const { return static_cast<int>(rest.size()); }
+};
+
+/// For each point, the (block, spring, slot) triples that touch it.
+struct Incidence {
+  std::vector<int> start;  // n + 1
+  std::vector<int> block, spring, slot;
+};
+
+class SpringKernels {
+ public:
+  /// @param only_projected keep just springs with rest length > 0 (the projective local step)
+  SpringKernels(const SpringModel& model, bool only_projected);
+  const std::vector<SpringBlock>& blocks() const { return m_blocks; }
+  int threads() const { return m_threads; }
+  void set_threads(int threads) { m_threads = threads < 1 ? 1 : threads; }
+
+  /// Per-spring vector v_s (3 each) -> out_i += sum over incident springs of w * v_s.
+  void gather(const std::vector<std::vector<double>>& per_spring, double* out) const;
+
+  /// Elastic and damper forces (along each spring or isotropic) into per-spring buffers,
+  /// then gathered into f (3n, added).
+  void add_forces(const double* x, const double* v, DamperMode mode, double* f);
+
+  /// Projective local step: per spring k (p - b) with p = L d / |d|, gathered into rhs.
+  void add_projections(const double* z, double* rhs);
+
+ private:
+  std::vector<SpringBlock> m_blocks;
+  Incidence m_incidence;
+  std::vector<std::vector<double>> m_buffer;  // per block, 3 per spring
+  int m_threads = 1;
+};
+
+}  // namespace medspring
