@@ -16,9 +16,7 @@ using namespace medspring;
 namespace {
 
 SegmentOptions options_for(const ImageGeometry& g) {
-  SegmentOptions o;
-  o.balloon.edge_mm = default_edge_mm(g);
-  o.balloon.step_mm = 0.4 * g.spacing_mm.minCoeff();
+  SegmentOptions o = default_segment_options(g);
   o.balloon.progress = false;
   return o;
 }

@@ -76,10 +76,12 @@ nlohmann::json run_segment(const SegmentJob& job) {
   Mask reference;
   if (!job.reference.empty()) reference = load_reference(job, grid);
 
+  // The advanced flags' values, with the grid-dependent defaults filled in.
   SegmentOptions so = job.tuning;
-  so.balloon.edge_mm = job.edge_mm > 0 ? job.edge_mm : default_edge_mm(grid);
+  const SegmentOptions grid_defaults = default_segment_options(grid);
+  so.balloon.edge_mm = job.edge_mm > 0 ? job.edge_mm : grid_defaults.balloon.edge_mm;
+  so.balloon.step_mm = grid_defaults.balloon.step_mm;
   so.output_vertices = job.vertices;
-  so.balloon.step_mm = 0.4 * grid.spacing_mm.minCoeff();
   so.balloon.max_iterations = job.max_iterations;
   so.balloon.snapshots = snapshots;
   so.balloon.progress = show_progress();

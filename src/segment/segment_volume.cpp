@@ -22,6 +22,13 @@ namespace medspring {
 double default_smoothing_mm(const ImageGeometry& grid) { return std::max(1.0, 0.5 * grid.spacing_mm.maxCoeff()); }
 double default_edge_mm(const ImageGeometry& grid) { return grid.spacing_mm.mean(); }
 
+SegmentOptions default_segment_options(const ImageGeometry& grid) {
+  SegmentOptions o;
+  o.balloon.edge_mm = default_edge_mm(grid);
+  o.balloon.step_mm = 0.4 * grid.spacing_mm.minCoeff();
+  return o;
+}
+
 namespace {
 
 std::string fmt_point(const Vec3& p) {
@@ -320,9 +327,9 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
   if (count_set(selected) == 0) {
     const auto ids = label_ids(labels);
     std::string present;
-    for (size_t i = 0; i < ids.size() && i < 40; ++i) present += (i ? " " : "") + std::to_string(ids[i]);
+    for (size_t i = 0; i < ids.size() && i < 40; ++i) present += fmt::format("{}{}", i ? " " : "", ids[i]);
     if (ids.size() > 40) present += " ...";
-    throw InputError("--label " + std::to_string(label),
+    throw InputError(fmt::format("--label {}", label),
                      "is absent from the label map; it holds " + (ids.empty() ? std::string("no labels") : "labels " + present));
   }
   std::vector<int> comp;
@@ -345,7 +352,7 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
   const Vec3i deep = deepest_voxel(organ, &depth);
   const Vec3 seed = labels.geometry.index_to_lps(deep.cast<double>());
   SegmentOptions o = options;
-  o.seed_name = "--label " + std::to_string(label);
+  o.seed_name = fmt::format("--label {}", label);
   // An organ cut off by the image edge (a liver dome) is fitted up to that edge.
   o.balloon.stop_at_border = false;
   if (o.initial_radius_mm <= 0) o.initial_radius_mm = std::max(0.5 * depth, 0.5 * labels.geometry.spacing_mm.minCoeff());

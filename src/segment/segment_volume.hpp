@@ -61,4 +61,8 @@ double default_smoothing_mm(const ImageGeometry& grid);
 /// what the image resolves.
 double default_edge_mm(const ImageGeometry& grid);
 
+/// @brief The settings `medspring segment` uses on this grid: edge length from the voxels, a
+/// step of 0.4 of the smallest voxel, library defaults for the rest.
+SegmentOptions default_segment_options(const ImageGeometry& grid);
+
 }  // namespace medspring

@@ -69,26 +69,16 @@ void SpringKernels::gather(const std::vector<std::vector<double>>& per_spring, d
 
 namespace {
 
-// d = sum w_k x_{p_k} + b for spring s of a block.
-inline void stencil(const SpringBlock& blk, int s, const double* x, double d[3]) {
+// d = sum w_k x_{p_k} (+ b when `with_offset`) for spring s of a block: positions give the
+// spring's vector, velocities its rate of change.
+inline void stencil(const SpringBlock& blk, int s, const double* x, double d[3], bool with_offset = true) {
   const double* b = &blk.offset[3 * s];
-  d[0] = b[0];
-  d[1] = b[1];
-  d[2] = b[2];
+  d[0] = with_offset ? b[0] : 0.0;
+  d[1] = with_offset ? b[1] : 0.0;
+  d[2] = with_offset ? b[2] : 0.0;
   for (int k = 0; k < blk.size; ++k) {
     const double w = blk.weights[s * blk.size + k];
     const double* p = x + 3 * blk.points[s * blk.size + k];
-    d[0] += w * p[0];
-    d[1] += w * p[1];
-    d[2] += w * p[2];
-  }
-}
-
-inline void stencil_velocity(const SpringBlock& blk, int s, const double* v, double d[3]) {
-  d[0] = d[1] = d[2] = 0;
-  for (int k = 0; k < blk.size; ++k) {
-    const double w = blk.weights[s * blk.size + k];
-    const double* p = v + 3 * blk.points[s * blk.size + k];
     d[0] += w * p[0];
     d[1] += w * p[1];
     d[2] += w * p[2];
@@ -113,7 +103,7 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
       const double c = blk.damping[s];
       if (c > 0 && v) {
         double dv[3];
-        stencil_velocity(blk, s, v, dv);
+        stencil(blk, s, v, dv, false);
         if (mode == DamperMode::Isotropic || len <= 1e-12) {
           g[0] -= c * dv[0];
           g[1] -= c * dv[1];

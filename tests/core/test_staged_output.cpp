@@ -1,6 +1,8 @@
 // Tests of core/staged_output.hpp (outputs that appear whole or not at all) and core/png.hpp.
 
 #include <gtest/gtest.h>
+
+#include "test_support.hpp"
 #include <unistd.h>
 #include <zlib.h>
 
@@ -22,27 +24,7 @@ using namespace medspring;
 
 namespace {
 
-// A fresh, unique folder name under the system temporary folder; removed (with its contents)
-// when the fixture ends.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const std::string test = info ? std::string(info->test_suite_name()) + "_" + info->name() : "test";
-    m_path = fs::temp_directory_path() /
-             ("medspring_core_" + test + "_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(m_path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  const fs::path& path() const { return m_path; }
-
- private:
-  fs::path m_path;
-};
+using medspring::test::TempDir;
 
 std::string read_all(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

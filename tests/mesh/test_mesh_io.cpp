@@ -1,6 +1,8 @@
 // Tests of mesh/io: OBJ, PLY, STL and VTP round trips, frames and error reporting.
 
 #include <gtest/gtest.h>
+
+#include "test_support.hpp"
 #include <unistd.h>
 
 #include <algorithm>
@@ -69,25 +71,7 @@ void expect_same_mesh_welded(const TriMesh& got, const TriMesh& want, double rel
   EXPECT_EQ(check_topology(got).genus, 0) << what;
 }
 
-// A unique folder under the system temporary folder, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    m_path = fs::temp_directory_path() /
-             ("medspring_mesh_io_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(m_path);
-    fs::create_directories(m_path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(m_path, ec);
-  }
-  const fs::path& path() const { return m_path; }
-
- private:
-  fs::path m_path;
-};
+using medspring::test::TempDir;
 
 TriMesh round_trip(MeshFormat format, const TriMesh& mesh, bool binary, MeshReadInfo* info = nullptr) {
   std::stringstream buffer(std::ios::in | std::ios::out | std::ios::binary);

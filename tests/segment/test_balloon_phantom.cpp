@@ -18,9 +18,7 @@ const KidneyPhantom& phantom() {
 }
 
 SegmentOptions defaults(const ImageGeometry& g) {
-  SegmentOptions o;
-  o.balloon.edge_mm = default_edge_mm(g);
-  o.balloon.step_mm = 0.4 * g.spacing_mm.minCoeff();
+  SegmentOptions o = default_segment_options(g);
   o.balloon.progress = false;
   return o;
 }
