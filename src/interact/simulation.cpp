@@ -20,10 +20,14 @@ Simulation::Simulation(const SpringModel& model, const SimulationOptions& option
   m_size = std::max((hi - lo).norm(), 1e-6);
   if (options.solver.kind == SolverKind::SymplecticEuler) {
     m_stable_step = stable_step_bound(model);
-    if (options.dt > m_stable_step)
-      logger().warn("symplectic Euler: dt = {:.3g} s exceeds this model's stable step {:.3g} s; the guard will subdivide "
-                    "steps (use the implicit or projective solver for stiff models)",
-                    options.dt, m_stable_step);
+    if (options.dt > m_stable_step) {
+      // Split each step up front rather than let it blow up first.
+      while (m_level < options.max_halvings && options.dt / (1 << m_level) > m_stable_step) ++m_level;
+      m_min_level = m_level;
+      logger().warn("symplectic Euler: dt = {:.3g} s exceeds this model's stable step {:.3g} s; each step runs as {} substeps "
+                    "(the implicit and projective solvers need none)",
+                    options.dt, m_stable_step, 1 << m_level);
+    }
   }
 }
 
@@ -82,7 +86,7 @@ StepReport Simulation::step() {
   const double target = t0 + m_options.dt;
   // Start at the substep level that worked last time (after a quiet spell, try one coarser);
   // on failure roll back and redo the step as twice as many substeps.
-  if (m_level > 0 && ++m_calm_steps >= 100) {
+  if (m_level > m_min_level && ++m_calm_steps >= 100) {
     --m_level;
     m_calm_steps = 0;
   }

@@ -77,6 +77,7 @@ class Simulation {
   double m_stable_step = 0;
   int m_recovered = 0;
   int m_level = 0;            // substep level that worked last (2^level substeps)
+  int m_min_level = 0;        // never fewer substeps than the stable step bound asks for
   int m_calm_steps = 0;       // steps since the level last went up
   double m_budget = 0;
   bool m_budget_valid = false;

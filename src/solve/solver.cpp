@@ -40,23 +40,28 @@ std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOption
   return nullptr;
 }
 
+namespace {
+
+// Largest eigenvalue of M^-1/2 A M^-1/2 bounded from above by Gershgorin's circles.
+double gershgorin(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& mass) {
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(A.rows());
+  for (int c = 0; c < A.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(A, c); it; ++it)
+      row[it.row()] += std::abs(it.value()) / std::sqrt(mass[it.row() / 3] * mass[it.col() / 3]);
+  return row.size() ? row.maxCoeff() : 0.0;
+}
+
+}  // namespace
+
 double stable_step_bound(const SpringModel& model) {
-  // omega_max^2 is the largest eigenvalue of M^-1/2 K M^-1/2; Gershgorin's circles bound it
-  // from above (row sums of |K_ij| / sqrt(m_i m_j)), so the step below is safe, not a guess.
-  const Eigen::SparseMatrix<double> K = stiffness_matrix(model, model.rest_positions, true);
-  const int n = model.num_points();
-  Eigen::VectorXd row(3 * n);
-  row.setZero();
-  for (int c = 0; c < K.outerSize(); ++c)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(K, c); it; ++it)
-      row[it.row()] += std::abs(it.value()) / std::sqrt(model.mass[it.row() / 3] * model.mass[it.col() / 3]);
-  const double lambda = row.maxCoeff();
-  if (lambda <= 0) return std::numeric_limits<double>::infinity();
-  // Symplectic Euler on x'' + 2 z x' + w^2 x = 0 is stable for dt < 2 / (w + c/m) or so:
-  // damping narrows the range.
-  double cmax = 0;
-  for (int i = 0; i < n; ++i) cmax = std::max(cmax, model.point_damping[i] / model.mass[i]);
-  return 2.0 / (std::sqrt(lambda) + cmax);
+  // Symplectic Euler on M x'' + D x' + K x = 0 is stable when each mode's omega^2 dt^2 and
+  // gamma dt stay in range; with omega_max^2 and gamma_max bounded from above (Gershgorin on
+  // M^-1/2 K M^-1/2 and M^-1/2 D M^-1/2), dt < 2 / (gamma_max + sqrt(gamma_max^2 + omega_max^2))
+  // keeps every mode stable. Dampers count: on a fine mesh they, not the springs, set the limit.
+  const double w2 = gershgorin(stiffness_matrix(model, model.rest_positions, true), model.mass);
+  const double g = 0.5 * gershgorin(damping_matrix(model, model.rest_positions), model.mass);
+  const double denom = g + std::sqrt(g * g + w2);
+  return denom > 0 ? 2.0 / denom : std::numeric_limits<double>::infinity();
 }
 
 }  // namespace medspring

@@ -88,9 +88,9 @@ class Solver {
 /// @throws InputError when the model is invalid
 std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOptions& options);
 
-/// @brief A step symplectic Euler is surely stable at for this model (near rest): 2 / omega_max,
-/// with omega_max^2 bounded from above by Gershgorin's theorem on M^-1/2 K M^-1/2, and the
-/// point dampers' c/m added to omega_max.
+/// @brief A step symplectic Euler is surely stable at for this model near rest:
+/// 2 / (gamma + sqrt(gamma^2 + omega^2)), with omega^2 and 2 gamma bounded from above by
+/// Gershgorin's theorem on M^-1/2 K M^-1/2 and M^-1/2 D M^-1/2 (springs and dampers).
 double stable_step_bound(const SpringModel& model);
 
 }  // namespace medspring

@@ -28,9 +28,10 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   m_incidence.start.assign(n + 1, 0);
   for (int i = 0; i < n; ++i) m_incidence.start[i + 1] = m_incidence.start[i] + count[i + 1];
   const int total = m_incidence.start[n];
-  m_incidence.block.resize(total);
-  m_incidence.spring.resize(total);
-  m_incidence.slot.resize(total);
+  m_incidence.offset.resize(total);
+  m_incidence.weight.resize(total);
+  m_block_start.assign(4, 0);
+  for (int b = 0; b < 3; ++b) m_block_start[b + 1] = m_block_start[b] + m_blocks[b].count();
   std::vector<int> fill(m_incidence.start.begin(), m_incidence.start.end() - 1);
   for (int b = 0; b < 3; ++b) {
     const SpringBlock& blk = m_blocks[b];
@@ -38,25 +39,21 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
       for (int k = 0; k < blk.size; ++k) {
         const int p = blk.points[s * blk.size + k];
         const int at = fill[p]++;
-        m_incidence.block[at] = b;
-        m_incidence.spring[at] = s;
-        m_incidence.slot[at] = k;
+        m_incidence.offset[at] = 3 * (m_block_start[b] + s);
+        m_incidence.weight[at] = blk.weights[s * blk.size + k];
       }
   }
-  m_buffer.resize(3);
-  for (int b = 0; b < 3; ++b) m_buffer[b].resize(3 * m_blocks[b].count());
+  m_buffer.assign(3 * static_cast<size_t>(m_block_start[3]), 0.0);
 }
 
-void SpringKernels::gather(const std::vector<std::vector<double>>& per_spring, double* out) const {
+void SpringKernels::gather(const double* per_spring, double* out) const {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
 #pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
   for (int i = 0; i < n; ++i) {
     double ax = 0, ay = 0, az = 0;
     for (int e = m_incidence.start[i]; e < m_incidence.start[i + 1]; ++e) {
-      const SpringBlock& blk = m_blocks[m_incidence.block[e]];
-      const int s = m_incidence.spring[e];
-      const double w = blk.weights[s * blk.size + m_incidence.slot[e]];
-      const double* q = &per_spring[m_incidence.block[e]][3 * s];
+      const double w = m_incidence.weight[e];
+      const double* q = per_spring + m_incidence.offset[e];
       ax += w * q[0];
       ay += w * q[1];
       az += w * q[2];
@@ -90,7 +87,7 @@ inline void stencil(const SpringBlock& blk, int s, const double* x, double d[3],
 void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode, double* f) {
   for (int b = 0; b < 3; ++b) {
     const SpringBlock& blk = m_blocks[b];
-    double* out = m_buffer[b].data();
+    double* out = m_buffer.data() + 3 * m_block_start[b];
 #pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
     for (int s = 0; s < blk.count(); ++s) {
       double d[3];
@@ -120,13 +117,13 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
       out[3 * s + 2] = g[2];
     }
   }
-  gather(m_buffer, f);
+  gather(m_buffer.data(), f);
 }
 
 void SpringKernels::add_projections(const double* z, double* rhs) {
   for (int b = 0; b < 3; ++b) {
     const SpringBlock& blk = m_blocks[b];
-    double* out = m_buffer[b].data();
+    double* out = m_buffer.data() + 3 * m_block_start[b];
 #pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
     for (int s = 0; s < blk.count(); ++s) {
       double d[3];
@@ -149,7 +146,7 @@ void SpringKernels::add_projections(const double* z, double* rhs) {
       out[3 * s + 2] = k * (p[2] - o[2]);
     }
   }
-  gather(m_buffer, rhs);
+  gather(m_buffer.data(), rhs);
 }
 
 }  // namespace medspring

@@ -22,10 +22,12 @@ struct SpringBlock {
   int count() const { return static_cast<int>(rest.size()); }
 };
 
-/// For each point, the (block, spring, slot) triples that touch it.
+/// For each point, where its incident springs' results are (an offset into the flat
+/// per-spring buffer) and with what weight.
 struct Incidence {
-  std::vector<int> start;  // n + 1
-  std::vector<int> block, spring, slot;
+  std::vector<int> start;   // n + 1
+  std::vector<int> offset;  // into the buffer: 3 per spring, blocks one after another
+  std::vector<double> weight;
 };
 
 class SpringKernels {
@@ -36,8 +38,8 @@ class SpringKernels {
   int threads() const { return m_threads; }
   void set_threads(int threads) { m_threads = threads < 1 ? 1 : threads; }
 
-  /// Per-spring vector v_s (3 each) -> out_i += sum over incident springs of w * v_s.
-  void gather(const std::vector<std::vector<double>>& per_spring, double* out) const;
+  /// Per-spring vectors (the flat buffer) -> out_i += sum over incident springs of w * v_s.
+  void gather(const double* per_spring, double* out) const;
 
   /// Elastic and damper forces (along each spring or isotropic) into per-spring buffers,
   /// then gathered into f (3n, added).
@@ -49,7 +51,8 @@ class SpringKernels {
  private:
   std::vector<SpringBlock> m_blocks;
   Incidence m_incidence;
-  std::vector<std::vector<double>> m_buffer;  // per block, 3 per spring
+  std::vector<double> m_buffer;  // 3 per spring, block after block
+  std::vector<int> m_block_start;  // first spring of each block in the buffer
   int m_threads = 1;
 };
 
