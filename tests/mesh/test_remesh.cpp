@@ -379,9 +379,11 @@ TEST(RemeshIsotropic, StrongRefinementTerminates) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {
+#ifndef __SANITIZE_ADDRESS__  // AddressSanitizer reserves terabytes of address space for its shadow
         rlimit limit{};
         limit.rlim_cur = limit.rlim_max = rlim_t{1} << 30;  // 1 GiB of address space
         setrlimit(RLIMIT_AS, &limit);
+#endif
         alarm(30);
         TriMesh m = make_icosphere(1, 1.0);  // mean edge about 0.55
         RemeshOptions opt;
