@@ -65,6 +65,7 @@ Command register_demo(CLI::App& app) {
             row("mean surface distance (mm)", num(s["mean_surface_distance_mm"], 2));
             row("Hausdorff 95 (mm)", num(s["hausdorff95_mm"], 2));
             row("seconds", num(s["seconds"], 2));
+            md += "\n![axial, coronal and sagittal slices: balloon outline red, exact mask green](segment/preview.png)\n";
             md += "\nSnapshots of the balloon at iterations 0, 50, 100, 150 are in `segment/snapshots/`.\n";
             md += "Open `segment/surface.ply` and `phantom/ct.nii.gz` together in 3D Slicer or ParaView: both are in LPS millimetres.\n";
             write_file_atomic(dir / "report.md", md);
