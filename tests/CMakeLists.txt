@@ -33,5 +33,6 @@ medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_i
 medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp LIBS medspring_model)
 medspring_test(test_solve SOURCES solve/test_known_answers.cpp LIBS medspring_solve)
 medspring_test(test_interact SOURCES interact/test_interactions.cpp LIBS medspring_interact)
+medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_rep.cpp LIBS medspring_medial)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)

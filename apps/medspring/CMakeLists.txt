@@ -6,5 +6,6 @@ add_executable(medspring
   cmd_info.cpp
   cmd_demo.cpp
   cmd_bench.cpp
+  cmd_medial.cpp
 )
-target_link_libraries(medspring PRIVATE medspring_segment medspring_benchsuite CLI11::CLI11 medspring_options)
+target_link_libraries(medspring PRIVATE medspring_segment medspring_medial medspring_benchsuite CLI11::CLI11 medspring_options)

@@ -47,6 +47,7 @@ Command register_phantom(CLI::App& app);
 Command register_info(CLI::App& app);
 Command register_demo(CLI::App& app);
 Command register_bench(CLI::App& app);
+Command register_medial(CLI::App& app);
 
 /// @brief Whether progress should be shown (false with --quiet).
 bool show_progress();

@@ -160,11 +160,13 @@ RayHit AabbTree::first_hit(const Vec3& origin, const Vec3& dir_in, double t_min)
       if (std::abs(det) < 1e-14 * e1.norm() * e2.norm()) continue;
       const double f = 1.0 / det;
       const Vec3 s = origin - a;
+      // A hair of tolerance: a ray through a shared edge or vertex must not slip between faces.
+      constexpr double eps = 1e-10;
       const double u = f * s.dot(h);
-      if (u < 0 || u > 1) continue;
+      if (u < -eps || u > 1 + eps) continue;
       const Vec3 q = s.cross(e1);
       const double v = f * dir.dot(q);
-      if (v < 0 || u + v > 1) continue;
+      if (v < -eps || u + v > 1 + eps) continue;
       const double tt = f * e2.dot(q);
       if (tt > t_min && tt < t_best) {
         t_best = tt;

@@ -36,7 +36,7 @@ class AabbTree {
 
  private:
   struct Node {
-    Vec3 lo, hi;
+    Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
     int left = -1, right = -1;  // children; -1 for a leaf
     int begin = 0, end = 0;     // range in m_order for a leaf
   };
