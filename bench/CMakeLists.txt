@@ -6,3 +6,7 @@ target_compile_definitions(bench_segment PRIVATE MEDSPRING_SHARED_DATA="${PROJEC
 
 add_executable(bench_solve bench_solve.cpp)
 target_link_libraries(bench_solve PRIVATE medspring_benchsuite benchmark::benchmark medspring_options)
+
+add_executable(bench_medial bench_medial.cpp)
+target_link_libraries(bench_medial PRIVATE medspring_medial medspring_segment benchmark::benchmark medspring_options)
+target_compile_definitions(bench_medial PRIVATE MEDSPRING_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -35,4 +35,5 @@ medspring_test(test_solve SOURCES solve/test_known_answers.cpp LIBS medspring_so
 medspring_test(test_interact SOURCES interact/test_interactions.cpp LIBS medspring_interact)
 medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_rep.cpp LIBS medspring_medial)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
+medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)

@@ -91,3 +91,28 @@ TEST_F(RealCt, FitsTheLiverCutOffByTheImageEdge) {
   EXPECT_GE(j["dice"].get<double>(), 0.95);
   expect_simulation_ready(j);
 }
+
+namespace {
+
+nlohmann::json medial(const std::string& args) {
+  TempDir out("medspring-real-medial");
+  const auto r = run_cli("-q medial " + args + " --out " + (out.path() / "m").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::ifstream in(out.path() / "m" / "medial.json");
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+// The paper's settings, and no change of them between organs.
+TEST_F(RealCt, MedialOfKidneysAndLiver) {
+  for (const char* organ : {"kidney_left_mask.nii.gz", "kidney_right_mask.nii.gz", "liver_mask.nii.gz"}) {
+    const auto j = medial("--mask " + data(organ).string() + " --atoms 24 --spokes 18 --theta 90");
+    EXPECT_EQ(j["atoms"].size(), 24u) << organ;
+    for (const auto& a : j["atoms"]) EXPECT_EQ(a["spokes"].size(), 18u);
+    EXPECT_GT(j["metrics"]["min_clearance_mm"].get<double>(), 0.0) << organ;
+    EXPECT_LE(j["metrics"]["max_spoke_gap_mm"].get<double>(), 1.5) << organ;
+    EXPECT_EQ(j["metrics"]["missed_spokes"].get<int>(), 0) << organ;
+    EXPECT_GT(j["metrics"]["coverage"].get<double>(), 0.0) << organ;
+  }
+}
