@@ -1,5 +1,6 @@
 #include "interact/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.hpp"
@@ -21,12 +22,13 @@ Simulation::Simulation(const SpringModel& model, const SimulationOptions& option
   if (options.solver.kind == SolverKind::SymplecticEuler) {
     m_stable_step = stable_step_bound(model);
     if (options.dt > m_stable_step) {
-      // Split each step up front rather than let it blow up first.
-      while (m_level < options.max_halvings && options.dt / (1 << m_level) > m_stable_step) ++m_level;
-      m_min_level = m_level;
+      // Split each step up front rather than let it blow up first, into as few equal
+      // substeps as the bound allows (not the next power of two: up to twice the work).
+      const double parts = std::ceil(options.dt / m_stable_step * (1 + 1e-12));
+      m_base_parts = static_cast<int>(std::min(parts, static_cast<double>(1 << options.max_halvings)));
       logger().warn("symplectic Euler: dt = {:.3g} s exceeds this model's stable step {:.3g} s; each step runs as {} substeps "
                     "(the implicit and projective solvers need none)",
-                    options.dt, m_stable_step, 1 << m_level);
+                    options.dt, m_stable_step, m_base_parts);
     }
   }
 }
@@ -86,12 +88,12 @@ StepReport Simulation::step() {
   const double target = t0 + m_options.dt;
   // Start at the substep level that worked last time (after a quiet spell, try one coarser);
   // on failure roll back and redo the step as twice as many substeps.
-  if (m_level > m_min_level && ++m_calm_steps >= 100) {
+  if (m_level > 0 && ++m_calm_steps >= 100) {
     --m_level;
     m_calm_steps = 0;
   }
   for (int level = m_level; level <= m_options.max_halvings; ++level) {
-    const int parts = 1 << level;
+    const int parts = m_base_parts << level;
     const double h = m_options.dt / parts;
     bool ok = true;
     const SimState start = m_state;
@@ -109,7 +111,7 @@ StepReport Simulation::step() {
         if (m_recovered <= 3 || m_recovered % 100 == 0)
           logger().warn("t = {:.4f} s: step unstable at dt = {:.3g} s (NaN or energy blow-up); rolled back and went on with "
                         "{} substeps of {:.3g} s ({} steps recovered so far)",
-                        t0, m_options.dt / (1 << m_level), parts, h, m_recovered);
+                        t0, m_options.dt / (m_base_parts << m_level), parts, h, m_recovered);
       }
       m_level = level;
       report.kinetic_energy = kinetic_energy(m_model, m_state.v);
@@ -119,7 +121,7 @@ StepReport Simulation::step() {
     m_budget = budget;
   }
   throw SimulationError("simulation unstable at t = " + std::to_string(t0) + " s even with steps of " +
-                        std::to_string(m_options.dt / (1 << m_options.max_halvings)) +
+                        std::to_string(m_options.dt / (m_base_parts << m_options.max_halvings)) +
                         " s; lower the stiffness or the step, or use the implicit or projective solver");
 }
 

@@ -17,7 +17,8 @@ struct SimulationOptions {
   SolverOptions solver;              ///< integrator and its iterations
   double dt = 1e-3;                  ///< fixed step (s)
   Vec3 gravity = Vec3::Zero();       ///< m/s^2 (LPS: +z is superior)
-  int max_halvings = 6;              ///< a step is split at most into 2^this substeps
+  int max_halvings = 6;              ///< the guard halves a step at most this many times beyond the
+                                     ///< substeps the stable step asks for (which are at most 2^this)
   double blowup_factor = 2.0;        ///< kinetic energy may not exceed this times the energy put in so far
 };
 
@@ -76,8 +77,8 @@ class Simulation {
   double m_size = 1;          // model's bounding-box diagonal (m)
   double m_stable_step = 0;
   int m_recovered = 0;
-  int m_level = 0;            // substep level that worked last (2^level substeps)
-  int m_min_level = 0;        // never fewer substeps than the stable step bound asks for
+  int m_base_parts = 1;       // substeps the stable step bound asks for up front
+  int m_level = 0;            // halvings that worked last (m_base_parts * 2^level substeps)
   int m_calm_steps = 0;       // steps since the level last went up
   double m_budget = 0;
   bool m_budget_valid = false;

@@ -53,16 +53,18 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
     for (int a = 0; a < s.count; ++a)
       for (int b = 0; b < s.count; ++b) add(s.points[a], s.points[b], k * s.weights[a] * s.weights[b]);
   }
-  Eigen::SparseMatrix<double> S(nf, nf);
-  S.setFromTriplets(ff.begin(), ff.end());
+  m_matrix.resize(nf, nf);
+  m_matrix.setFromTriplets(ff.begin(), ff.end());
+  const Eigen::SparseMatrix<double>& S = m_matrix;
   m_coupling.resize(nf, nc);
   m_coupling.setFromTriplets(fc.begin(), fc.end());
-  if (!m_factor.factor(S))
+  if (!m_factor.factor(S, m_options.threads))
     throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
   m_fixed_pos.resize(nc, 3);
+  m_start_pos.resize(nf, 3);
   return true;
 }
 
@@ -100,6 +102,14 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= coupled(r, c);
   }
+  // Solve for the motion u = z - x0 of the free points, S u = rhs - S x0: the factor's
+  // single-precision error then scales with this step's motion, not with the positions.
+  for (int r = 0; r < nf; ++r) m_start_pos.row(r) = s.x.segment<3>(3 * m_free[r]).transpose();
+  {
+    const Eigen::MatrixX3d sx = m_matrix * m_start_pos;
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= sx(r, c);
+  }
 
   // Initial guess: the inertial prediction, with prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
@@ -116,11 +126,13 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     double change = 0;
     for (int r = 0; r < nf; ++r) {
       double* zi = z.data() + 3 * m_free[r];
-      const double dx = m_rhs[3 * r] - zi[0], dy = m_rhs[3 * r + 1] - zi[1], dz = m_rhs[3 * r + 2] - zi[2];
+      const double nx = m_start_pos(r, 0) + m_rhs[3 * r], ny = m_start_pos(r, 1) + m_rhs[3 * r + 1],
+                   nz = m_start_pos(r, 2) + m_rhs[3 * r + 2];
+      const double dx = nx - zi[0], dy = ny - zi[1], dz = nz - zi[2];
       change = std::max(change, dx * dx + dy * dy + dz * dz);
-      zi[0] = m_rhs[3 * r];
-      zi[1] = m_rhs[3 * r + 1];
-      zi[2] = m_rhs[3 * r + 2];
+      zi[0] = nx;
+      zi[1] = ny;
+      zi[2] = nz;
     }
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;

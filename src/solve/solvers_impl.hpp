@@ -64,10 +64,11 @@ class ProjectiveSolver final : public Solver {
   std::vector<int> m_free;             // free points in order
   std::vector<int> m_free_index;       // point -> row among the free points, or -1
   std::vector<int> m_fixed_index;      // point -> column among the fixed points, or -1
+  Eigen::SparseMatrix<double> m_matrix;    // free x free block of the global matrix
   Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
   Cholesky3 m_factor;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
-  Eigen::MatrixX3d m_fixed_pos;
+  Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };
 
 }  // namespace medspring

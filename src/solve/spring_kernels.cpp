@@ -4,6 +4,11 @@
 
 namespace medspring {
 
+namespace {
+// Below this many springs (or points) a second thread costs more to wake than it saves.
+constexpr int kParallelSprings = 20000;
+}  // namespace
+
 SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   m_blocks.resize(3);
   for (int b = 0; b < 3; ++b) m_blocks[b].size = b + 1;
@@ -48,7 +53,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
 
 void SpringKernels::gather(const double* per_spring, double* out) const {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
-#pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
+#pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1 && n >= kParallelSprings)
   for (int i = 0; i < n; ++i) {
     double ax = 0, ay = 0, az = 0;
     for (int e = m_incidence.start[i]; e < m_incidence.start[i + 1]; ++e) {
@@ -66,86 +71,110 @@ void SpringKernels::gather(const double* per_spring, double* out) const {
 
 namespace {
 
-// d = sum w_k x_{p_k} (+ b when `with_offset`) for spring s of a block: positions give the
-// spring's vector, velocities its rate of change.
-inline void stencil(const SpringBlock& blk, int s, const double* x, double d[3], bool with_offset = true) {
-  const double* b = &blk.offset[3 * s];
-  d[0] = with_offset ? b[0] : 0.0;
-  d[1] = with_offset ? b[1] : 0.0;
-  d[2] = with_offset ? b[2] : 0.0;
-  for (int k = 0; k < blk.size; ++k) {
-    const double w = blk.weights[s * blk.size + k];
-    const double* p = x + 3 * blk.points[s * blk.size + k];
-    d[0] += w * p[0];
-    d[1] += w * p[1];
-    d[2] += w * p[2];
+// d = sum w_k x_{p_k} (+ b when `Offset`) for spring s of a block of stencil size N: positions
+// give the spring's vector, velocities its rate of change. N is a template parameter so the
+// loop unrolls; these loops are the solvers' hottest.
+template <int N, bool Offset>
+inline void stencil(const SpringBlock& blk, int s, const double* x, double d[3]) {
+  const int* pts = blk.points.data() + N * s;
+  const double* w = blk.weights.data() + N * s;
+  if constexpr (Offset) {
+    const double* b = blk.offset.data() + 3 * s;
+    d[0] = b[0];
+    d[1] = b[1];
+    d[2] = b[2];
+  } else {
+    d[0] = d[1] = d[2] = 0.0;
+  }
+  for (int k = 0; k < N; ++k) {
+    const double* p = x + 3 * pts[k];
+    d[0] += w[k] * p[0];
+    d[1] += w[k] * p[1];
+    d[2] += w[k] * p[2];
+  }
+}
+
+template <int N>
+void forces_of_block(const SpringBlock& blk, const double* x, const double* v, DamperMode mode, double* out,
+                     int threads) {
+  const int count = blk.count();
+  const double* rest = blk.rest.data();
+  const double* stiff = blk.stiffness.data();
+  const double* damp = blk.damping.data();
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && count >= kParallelSprings)
+  for (int s = 0; s < count; ++s) {
+    double d[3];
+    stencil<N, true>(blk, s, x, d);
+    // Branch-free: one square root and one division per spring, so the loop pipelines.
+    // A spring of zero length (to 1e-24 m^2) has no elastic direction.
+    const double len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    const double inv = len2 > 1e-24 ? 1.0 / std::sqrt(len2) : 0.0;
+    const double L = rest[s], k = stiff[s];
+    // Force on the stencil vector: -k (|d| - L) d/|d| = -k (1 - L/|d|) d (zero-length: -k d).
+    const double scale = L == 0 ? -k : (len2 > 1e-24 ? -k * (1.0 - L * inv) : 0.0);
+    double g[3] = {scale * d[0], scale * d[1], scale * d[2]};
+    const double c = damp[s];
+    if (v) {
+      double dv[3];
+      stencil<N, false>(blk, s, v, dv);
+      if (mode == DamperMode::Isotropic || inv == 0.0) {  // no direction: isotropic, as the reference does
+        g[0] -= c * dv[0];
+        g[1] -= c * dv[1];
+        g[2] -= c * dv[2];
+      } else {
+        const double rate = c * (d[0] * dv[0] + d[1] * dv[1] + d[2] * dv[2]) * inv * inv;
+        g[0] -= rate * d[0];
+        g[1] -= rate * d[1];
+        g[2] -= rate * d[2];
+      }
+    }
+    out[3 * s] = g[0];
+    out[3 * s + 1] = g[1];
+    out[3 * s + 2] = g[2];
+  }
+}
+
+template <int N>
+void projections_of_block(const SpringBlock& blk, const double* z, double* out, int threads) {
+  const int count = blk.count();
+  const double* rest = blk.rest.data();
+  const double* stiff = blk.stiffness.data();
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && count >= kParallelSprings)
+  for (int s = 0; s < count; ++s) {
+    double d[3];
+    stencil<N, true>(blk, s, z, d);
+    const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double k = stiff[s];
+    const double* o = blk.offset.data() + 3 * s;
+    // k (p - b) with p = L d/|d|, the spring's vector projected onto its rest length.
+    if (len > 1e-12) {
+      const double r = k * rest[s] / len;
+      out[3 * s] = r * d[0] - k * o[0];
+      out[3 * s + 1] = r * d[1] - k * o[1];
+      out[3 * s + 2] = r * d[2] - k * o[2];
+    } else {
+      out[3 * s] = k * (rest[s] - o[0]);
+      out[3 * s + 1] = -k * o[1];
+      out[3 * s + 2] = -k * o[2];
+    }
   }
 }
 
 }  // namespace
 
 void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode, double* f) {
-  for (int b = 0; b < 3; ++b) {
-    const SpringBlock& blk = m_blocks[b];
-    double* out = m_buffer.data() + 3 * m_block_start[b];
-#pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
-    for (int s = 0; s < blk.count(); ++s) {
-      double d[3];
-      stencil(blk, s, x, d);
-      const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      const double L = blk.rest[s], k = blk.stiffness[s];
-      // Force on the stencil vector: -k (|d| - L) d/|d| (zero-length: -k d).
-      double scale = L == 0 ? -k : (len > 1e-12 ? -k * (len - L) / len : 0.0);
-      double g[3] = {scale * d[0], scale * d[1], scale * d[2]};
-      const double c = blk.damping[s];
-      if (c > 0 && v) {
-        double dv[3];
-        stencil(blk, s, v, dv, false);
-        if (mode == DamperMode::Isotropic || len <= 1e-12) {
-          g[0] -= c * dv[0];
-          g[1] -= c * dv[1];
-          g[2] -= c * dv[2];
-        } else {
-          const double rate = (d[0] * dv[0] + d[1] * dv[1] + d[2] * dv[2]) / (len * len);
-          g[0] -= c * rate * d[0];
-          g[1] -= c * rate * d[1];
-          g[2] -= c * rate * d[2];
-        }
-      }
-      out[3 * s] = g[0];
-      out[3 * s + 1] = g[1];
-      out[3 * s + 2] = g[2];
-    }
-  }
+  double* out = m_buffer.data();
+  forces_of_block<1>(m_blocks[0], x, v, mode, out + 3 * m_block_start[0], m_threads);
+  forces_of_block<2>(m_blocks[1], x, v, mode, out + 3 * m_block_start[1], m_threads);
+  forces_of_block<3>(m_blocks[2], x, v, mode, out + 3 * m_block_start[2], m_threads);
   gather(m_buffer.data(), f);
 }
 
 void SpringKernels::add_projections(const double* z, double* rhs) {
-  for (int b = 0; b < 3; ++b) {
-    const SpringBlock& blk = m_blocks[b];
-    double* out = m_buffer.data() + 3 * m_block_start[b];
-#pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
-    for (int s = 0; s < blk.count(); ++s) {
-      double d[3];
-      stencil(blk, s, z, d);
-      const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      const double L = blk.rest[s], k = blk.stiffness[s];
-      const double* o = &blk.offset[3 * s];
-      double p[3];
-      if (len > 1e-12) {
-        const double r = L / len;
-        p[0] = r * d[0];
-        p[1] = r * d[1];
-        p[2] = r * d[2];
-      } else {
-        p[0] = L;
-        p[1] = p[2] = 0;
-      }
-      out[3 * s] = k * (p[0] - o[0]);
-      out[3 * s + 1] = k * (p[1] - o[1]);
-      out[3 * s + 2] = k * (p[2] - o[2]);
-    }
-  }
+  double* out = m_buffer.data();
+  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], m_threads);
+  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], m_threads);
+  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], m_threads);
   gather(m_buffer.data(), rhs);
 }
 

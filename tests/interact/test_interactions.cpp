@@ -164,6 +164,9 @@ TEST(Stability, SymplecticEulerReportsItsBoundAndTheGuardCatchesBlowUps) {
   ok.state().v.setConstant(0.01);
   for (int k = 0; k < 1000; ++k) ok.step();
   EXPECT_EQ(ok.recovered_steps(), 0);
+  // Above the bound, each step is split up front into the fewest equal substeps it allows.
+  Simulation split(m, options(SolverKind::SymplecticEuler, 2.5 * bound));
+  EXPECT_EQ(split.step().substeps, 3);
   Simulation fast(m, options(SolverKind::SymplecticEuler, 1.0 / 60.0));
   fast.state().v.setConstant(0.01);
   try {
@@ -194,6 +197,24 @@ TEST(Determinism, SameInputSameBits) {
   };
   for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective})
     EXPECT_EQ(run(kind), run(kind)) << solver_name(kind);
+}
+
+TEST(Determinism, TheThreadCountDoesNotChangeTheBits) {
+  // Large enough (10242 points) that the spring loops and the factor's solve both split work.
+  const SpringModel m = sphere_model(5);
+  auto run = [&](SolverKind kind, int threads) {
+    SimulationOptions o = options(kind);
+    o.solver.threads = threads;
+    Simulation sim(m, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01), Vec3(0, -0.4, 0), 0, 1, 0.01));
+    for (int k = 0; k < 5; ++k) sim.step();
+    return sim.state().x;
+  };
+  for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::Projective}) {
+    const Eigen::VectorXd one = run(kind, 1);
+    EXPECT_GT((one - m.rest_positions).norm(), 0) << solver_name(kind);
+    EXPECT_EQ(one, run(kind, 2)) << solver_name(kind);
+  }
 }
 
 TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
