@@ -8,7 +8,7 @@ PACKAGES=(
   cmake g++ make ninja-build ccache pkg-config
   # libraries
   libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev
-  libmetis-dev libbullet-dev libbullet-extras-dev
+  libmetis-dev libnanoflann-dev libbullet-dev libbullet-extras-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -1,6 +1,8 @@
 # One library per pipeline stage; dependencies run one way:
 # core <- mesh <- image <- segment
-#      <- mesh <- model <- solve <- interact
+#              <- image <- medial <- hybrid
+#      <- mesh <- model <- solve <- interact <- scenario
+#                 model <- hybrid
 add_subdirectory(core)
 add_subdirectory(mesh)
 add_subdirectory(image)
@@ -9,3 +11,5 @@ add_subdirectory(model)
 add_subdirectory(solve)
 add_subdirectory(interact)
 add_subdirectory(medial)
+add_subdirectory(hybrid)
+add_subdirectory(scenario)

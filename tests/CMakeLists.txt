@@ -30,10 +30,13 @@ medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_tran
   image/test_volume_io.cpp image/test_phantom.cpp image/test_mask_metrics.cpp LIBS medspring_image)
 medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
   segment/test_balloon_phantom.cpp LIBS medspring_segment)
-medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp LIBS medspring_model)
+medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp model/test_model_io.cpp
+  LIBS medspring_model)
 medspring_test(test_solve SOURCES solve/test_known_answers.cpp LIBS medspring_solve)
 medspring_test(test_interact SOURCES interact/test_interactions.cpp LIBS medspring_interact)
 medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_rep.cpp LIBS medspring_medial)
+medspring_test(test_scenario SOURCES scenario/test_scenario.cpp LIBS medspring_scenario)
+medspring_test(test_hybrid SOURCES hybrid/test_hybrid_model.cpp LIBS medspring_hybrid medspring_scenario)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)

@@ -7,5 +7,8 @@ add_executable(medspring
   cmd_demo.cpp
   cmd_bench.cpp
   cmd_medial.cpp
+  cmd_build.cpp
+  cmd_simulate.cpp
+  cmd_pipeline.cpp
 )
-target_link_libraries(medspring PRIVATE medspring_segment medspring_medial medspring_benchsuite CLI11::CLI11 medspring_options)
+target_link_libraries(medspring PRIVATE medspring_segment medspring_medial medspring_hybrid medspring_scenario medspring_benchsuite CLI11::CLI11 medspring_options)

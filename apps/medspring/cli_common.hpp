@@ -48,6 +48,9 @@ Command register_info(CLI::App& app);
 Command register_demo(CLI::App& app);
 Command register_bench(CLI::App& app);
 Command register_medial(CLI::App& app);
+Command register_build(CLI::App& app);
+Command register_simulate(CLI::App& app);
+Command register_pipeline(CLI::App& app);
 
 /// @brief Whether progress should be shown (false with --quiet).
 bool show_progress();

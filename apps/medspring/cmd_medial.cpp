@@ -2,7 +2,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "cli_common.hpp"
+#include "commands.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/staged_output.hpp"
@@ -50,13 +50,70 @@ Mask load_organ_mask(const std::string& path, int label) {
 
 }  // namespace
 
+nlohmann::json run_medial(const MedialJob& job) {
+  const auto start = std::chrono::steady_clock::now();
+  validate_medial_options(job.medial);
+  const Mask mask = load_organ_mask(job.mask, job.label);
+  // Spokes end on the organ's surface mesh: the one given, or a balloon fitted to
+  // the mask (the surface the hybrid model will be built on).
+  TriMesh surface;
+  if (!job.surface.empty()) {
+    surface = read_mesh(job.surface);
+    const TopologyReport t = check_topology(surface);
+    if (!t.closed || !t.manifold)
+      throw InputError(job.surface, t.problems() + "; expected a closed 2-manifold surface");
+  } else {
+    ImageF labels(mask.geometry, 0.f);
+    for (size_t i = 0; i < labels.data.size(); ++i) labels.data[i] = mask.data[i];
+    SegmentOptions so = default_segment_options(mask.geometry);
+    so.balloon.progress = false;
+    surface = segment_from_label(labels, 1, so).surface;
+  }
+  // Cap spokes are always made, so coverage can be reported with and without them;
+  // the output keeps them only when asked.
+  MedialOptions with_caps = job.medial;
+  with_caps.cap_spokes = true;
+  // The skeleton comes from the organ as its surface encloses it, so every atom is
+  // inside the surface its spokes reach (a balloon smooths a one-voxel lip away).
+  Mask enclosed = mesh_to_mask(surface, mask.geometry);
+  if (count_set(enclosed) == 0) throw InputError(job.surface, "encloses none of the mask's voxels; expected the organ's surface");
+  enclosed = largest_component(enclosed);
+  MedialRep rep = build_medial(enclosed, &surface, with_caps);
+  const double seconds = seconds_since(start);
+  const TriMesh& measured = surface;
+  const MedialMetrics m = measure_medial(rep, enclosed, measured);
+  if (!job.medial.cap_spokes)
+    for (MedialAtom& atom : rep.atoms)
+      atom.spokes.erase(std::remove_if(atom.spokes.begin(), atom.spokes.end(), [](const Spoke& s) { return s.cap; }),
+                        atom.spokes.end());
+  nlohmann::json metrics = {{"atoms", m.atoms},
+                            {"spokes", m.spokes - (job.medial.cap_spokes ? 0 : m.cap_spokes)},
+                            {"cap_spokes", job.medial.cap_spokes ? m.cap_spokes : 0},
+                            {"missed_spokes", m.missed_spokes},
+                            {"branches", rep.skeleton.branches.size()},
+                            {"skeleton_length_mm", rep.skeleton.total_length()},
+                            {"min_clearance_mm", m.min_clearance_mm},
+                            {"max_spoke_gap_mm", m.max_spoke_gap_mm},
+                            {"mean_spoke_gap_mm", m.mean_spoke_gap_mm},
+                            {"coverage", m.coverage_without_caps},
+                            {"coverage_with_cap_spokes", m.coverage},
+                            {"surface", job.surface.empty() ? std::string("balloon fitted to the mask") : job.surface},
+                            {"seconds", seconds}};
+  nlohmann::json doc = medial_to_json(rep, job.medial);
+  doc["source"] = {{"mask", job.mask}, {"label", job.label}, {"surface", job.surface}};
+  doc["metrics"] = metrics;
+  StagedOutput out(job.out);
+  std::ofstream(out.stage("medial.json")) << doc.dump(1) << "\n";
+  for (const auto& [name, data] : {std::pair{"skeleton.vtp", skeleton_polydata(rep)}, std::pair{"spokes.vtp", spokes_polydata(rep)}}) {
+    std::ofstream f(out.stage(name), std::ios::binary);
+    write_polydata(f, data);
+  }
+  out.commit();
+  return metrics;
+}
+
 Command register_medial(CLI::App& app) {
-  struct Args {
-    std::string mask, surface, out;
-    int label = -1;
-    MedialOptions medial;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<MedialJob>();
   CLI::App* sub = app.add_subcommand("medial", "Skeleton, medial atoms and spokes of an organ mask (the simplified m-rep)");
   sub->add_option("--mask", a->mask, "Organ mask (or a label map with --label): .nii.gz, .nrrd, .mha")->required();
   sub->add_option("--label", a->label, "Label id to take from a label map");
@@ -71,64 +128,7 @@ Command register_medial(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--out", a->out, "Output folder: medial.json, skeleton.vtp, spokes.vtp")->required();
   return {sub, [a] {
-            const auto start = std::chrono::steady_clock::now();
-            validate_medial_options(a->medial);
-            const Mask mask = load_organ_mask(a->mask, a->label);
-            // Spokes end on the organ's surface mesh: the one given, or a balloon fitted to
-            // the mask (the surface the hybrid model will be built on).
-            TriMesh surface;
-            if (!a->surface.empty()) {
-              surface = read_mesh(a->surface);
-              const TopologyReport t = check_topology(surface);
-              if (!t.closed || !t.manifold)
-                throw InputError(a->surface, t.problems() + "; expected a closed 2-manifold surface");
-            } else {
-              ImageF labels(mask.geometry, 0.f);
-              for (size_t i = 0; i < labels.data.size(); ++i) labels.data[i] = mask.data[i];
-              SegmentOptions so = default_segment_options(mask.geometry);
-              so.balloon.progress = false;
-              surface = segment_from_label(labels, 1, so).surface;
-            }
-            // Cap spokes are always made, so coverage can be reported with and without them;
-            // the output keeps them only when asked.
-            MedialOptions with_caps = a->medial;
-            with_caps.cap_spokes = true;
-            // The skeleton comes from the organ as its surface encloses it, so every atom is
-            // inside the surface its spokes reach (a balloon smooths a one-voxel lip away).
-            Mask enclosed = mesh_to_mask(surface, mask.geometry);
-            if (count_set(enclosed) == 0) throw InputError(a->surface, "encloses none of the mask's voxels; expected the organ's surface");
-            enclosed = largest_component(enclosed);
-            MedialRep rep = build_medial(enclosed, &surface, with_caps);
-            const double seconds = seconds_since(start);
-            const TriMesh& measured = surface;
-            const MedialMetrics m = measure_medial(rep, enclosed, measured);
-            if (!a->medial.cap_spokes)
-              for (MedialAtom& atom : rep.atoms)
-                atom.spokes.erase(std::remove_if(atom.spokes.begin(), atom.spokes.end(), [](const Spoke& s) { return s.cap; }),
-                                  atom.spokes.end());
-            nlohmann::json metrics = {{"atoms", m.atoms},
-                                      {"spokes", m.spokes - (a->medial.cap_spokes ? 0 : m.cap_spokes)},
-                                      {"cap_spokes", a->medial.cap_spokes ? m.cap_spokes : 0},
-                                      {"missed_spokes", m.missed_spokes},
-                                      {"branches", rep.skeleton.branches.size()},
-                                      {"skeleton_length_mm", rep.skeleton.total_length()},
-                                      {"min_clearance_mm", m.min_clearance_mm},
-                                      {"max_spoke_gap_mm", m.max_spoke_gap_mm},
-                                      {"mean_spoke_gap_mm", m.mean_spoke_gap_mm},
-                                      {"coverage", m.coverage_without_caps},
-                                      {"coverage_with_cap_spokes", m.coverage},
-                                      {"surface", a->surface.empty() ? std::string("balloon fitted to the mask") : a->surface},
-                                      {"seconds", seconds}};
-            nlohmann::json doc = medial_to_json(rep, a->medial);
-            doc["source"] = {{"mask", a->mask}, {"label", a->label}, {"surface", a->surface}};
-            doc["metrics"] = metrics;
-            StagedOutput out(a->out);
-            std::ofstream(out.stage("medial.json")) << doc.dump(1) << "\n";
-            for (const auto& [name, data] : {std::pair{"skeleton.vtp", skeleton_polydata(rep)}, std::pair{"spokes.vtp", spokes_polydata(rep)}}) {
-              std::ofstream f(out.stage(name), std::ios::binary);
-              write_polydata(f, data);
-            }
-            out.commit();
+            const nlohmann::json metrics = run_medial(*a);
             std::printf("%s\n", metrics.dump(2).c_str());
           }};
 }

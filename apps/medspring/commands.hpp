@@ -1,6 +1,6 @@
 #pragma once
 /// @file commands.hpp
-/// @brief The segment job, shared by `segment`, `demo` and (later) `pipeline`.
+/// @brief The jobs `pipeline` and `demo` chain: segment, medial, build.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "cli_common.hpp"
+#include "hybrid/hybrid_model.hpp"
+#include "medial/medial_rep.hpp"
 #include "segment/segment_volume.hpp"
 
 namespace medspring::cli {
@@ -34,5 +36,42 @@ struct SegmentJob {
 /// @brief Runs a segment job and writes its outputs; returns the summary written to segment.json.
 /// @throws InputError for bad input; nothing is left in the output folder then
 nlohmann::json run_segment(const SegmentJob& job);
+
+/// @brief Everything `medspring medial` is asked to do.
+struct MedialJob {
+  std::string mask, surface, out;
+  int label = -1;
+  MedialOptions medial;
+};
+
+/// @brief Runs a medial job (medial.json, skeleton.vtp, spokes.vtp); returns its metrics.
+nlohmann::json run_medial(const MedialJob& job);
+
+/// @brief Everything `medspring build` is asked to do.
+struct BuildJob {
+  std::string surface, medial, out;
+  bool surface_only = false;
+  HybridOptions hybrid;
+};
+
+/// @brief Builds and writes a model file; returns the builder's report.
+nlohmann::json run_build(const BuildJob& job);
+
+/// @brief Everything `medspring pipeline` is asked to do (`demo` runs it on the phantom).
+struct PipelineJob {
+  SegmentJob segment;            ///< image, seed, reference; out and vertices are set by the pipeline
+  int vertices = 458;            ///< surface resolution (the paper's kidney: 458 points)
+  std::string out;
+  std::vector<std::string> scenarios = {"global-force", "release", "nip", "poke"};
+  int frame_every = 0;
+};
+
+/// @brief Segments, builds the medial representation, the hybrid and the surface-only models,
+/// runs each scenario on both (the same resolved scenario), and writes pipeline.json and
+/// report.md; returns pipeline.json's content.
+nlohmann::json run_pipeline(const PipelineJob& job);
+
+/// @brief The report's section on the models and the scenarios, from pipeline.json's content.
+std::string pipeline_markdown(const nlohmann::json& summary);
 
 }  // namespace medspring::cli

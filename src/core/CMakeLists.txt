@@ -2,6 +2,7 @@ add_library(medspring_core STATIC
   error.cpp
   log.cpp
   png.cpp
+  json_read.cpp
   progress.cpp
   staged_output.cpp
 )

@@ -31,18 +31,24 @@ std::vector<int> surface_points_near(const SpringModel& m, const Vec3& c, double
 
 int nearest_surface_point(const SpringModel& m, const Vec3& p) { return surface_points_near(m, p, 0).front(); }
 
-RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp)
-    : m_force(total_force), m_start(start), m_end(end), m_ramp(ramp) {
+RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp,
+                         std::vector<double> weights)
+    : m_force(total_force), m_start(start), m_end(end), m_ramp(ramp), m_weights(std::move(weights)) {
   m_points = std::move(points);
+  if (m_weights.size() != m_points.size()) m_weights.assign(m_points.size(), 1.0);
 }
 
 void RegionForce::apply(const SpringModel& m, const SimState&, double t_end, StepLoads& loads) {
   m_reaction.setZero();
   if (!active(t_end)) return;
   const double scale = m_ramp > 0 ? std::min(1.0, (t_end - m_start) / m_ramp) : 1.0;
-  double total_mass = 0;
-  for (int i : m_points) total_mass += m.mass[i];
-  for (int i : m_points) loads.force.segment<3>(3 * i) += scale * m_force * (m.mass[i] / total_mass);
+  double total = 0;
+  for (size_t k = 0; k < m_points.size(); ++k) total += m.mass[m_points[k]] * m_weights[k];
+  if (!(total > 0)) return;
+  for (size_t k = 0; k < m_points.size(); ++k) {
+    const int i = m_points[k];
+    loads.force.segment<3>(3 * i) += scale * m_force * (m.mass[i] * m_weights[k] / total);
+  }
   m_reaction = -scale * m_force;  // the tissue pushes back on whatever pushes it
 }
 

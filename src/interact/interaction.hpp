@@ -53,11 +53,13 @@ std::vector<int> surface_points_near(const SpringModel& model, const Vec3& cente
 /// @brief The surface point nearest to `p` (rest positions).
 int nearest_surface_point(const SpringModel& model, const Vec3& p);
 
-/// @brief A force spread over points in proportion to their mass, ramped up linearly over
+/// @brief A force spread over points in proportion to their mass (times `weights`, when
+/// given: one per point, e.g. a falloff toward the region's edge), ramped up linearly over
 /// `ramp` seconds from `start`, held until `end`.
 class RegionForce final : public Interaction {
  public:
-  RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp);
+  RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp,
+              std::vector<double> weights = {});
   void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
   bool active(double t) const override { return t > m_start && t <= m_end; }
   const char* kind() const override { return "force"; }
@@ -65,6 +67,7 @@ class RegionForce final : public Interaction {
  private:
   Vec3 m_force;
   double m_start, m_end, m_ramp;
+  std::vector<double> m_weights;
 };
 
 /// @brief Forceps: from `start` the grasped points are held and carried along `path`

@@ -1,12 +1,17 @@
 #include "medial/medial_io.hpp"
 
 #include "core/error.hpp"
+#include "core/json_read.hpp"
 
 namespace medspring {
 
-namespace {
+using json::field;
+using json::read_index;
+using json::read_number;
+using json::read_vec;
+using json::vec;
 
-nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+namespace {
 
 const char* kind_name(AtomKind k) {
   switch (k) {
@@ -15,34 +20,6 @@ const char* kind_name(AtomKind k) {
     case AtomKind::Interior: return "interior";
   }
   return "interior";
-}
-
-// Reading helpers that name the field at fault.
-const nlohmann::json& field(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
-  return j.at(key);
-}
-
-Vec3 read_vec(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
-    throw InputError(where, "expected three numbers [x, y, z]");
-  const Vec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
-  if (!v.allFinite()) throw InputError(where, "holds a non-finite number");
-  return v;
-}
-
-double read_number(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_number()) throw InputError(where, "expected a number");
-  const double v = j.get<double>();
-  if (!std::isfinite(v)) throw InputError(where, "expected a finite number");
-  return v;
-}
-
-int read_index(const nlohmann::json& j, const std::string& where, int count) {
-  if (!j.is_number_integer()) throw InputError(where, "expected a whole number");
-  const long v = j.get<long>();
-  if (v < 0 || v >= count) throw InputError(where, "refers to " + std::to_string(v) + " of " + std::to_string(count));
-  return static_cast<int>(v);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@ add_library(medspring_mesh STATIC
   self_intersection.cpp
   icosphere.cpp
   halfedge_mesh.cpp
+  point_index.cpp
   remesh.cpp
   io/mesh_io.cpp
   io/obj.cpp

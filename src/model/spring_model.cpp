@@ -60,11 +60,24 @@ void require_valid_model(const SpringModel& model, const std::string& name) {
   if (const std::string p = validate_model(model); !p.empty()) throw InputError(name, p);
 }
 
-void set_family_parameters(SpringModel& model, SpringFamily family, double stiffness, double damping) {
+void set_family_parameters(SpringModel& model, SpringFamily family, const FamilyParameters& p) {
+  FamilyParameters& nominal = model.families[static_cast<int>(family)];
+  for (Spring& s : model.springs) {
+    if (s.family != family) continue;
+    s.stiffness = nominal.stiffness > 0 ? s.stiffness / nominal.stiffness * p.stiffness : p.stiffness;
+    s.damping = nominal.damping > 0 ? s.damping / nominal.damping * p.damping : p.damping;
+  }
+  nominal = p;
+}
+
+void scale_family(SpringModel& model, SpringFamily family, double factor) {
+  FamilyParameters& nominal = model.families[static_cast<int>(family)];
+  nominal.stiffness *= factor;
+  nominal.damping *= factor;
   for (Spring& s : model.springs)
     if (s.family == family) {
-      s.stiffness = stiffness;
-      s.damping = damping;
+      s.stiffness *= factor;
+      s.damping *= factor;
     }
 }
 

@@ -27,6 +27,13 @@ constexpr int kSpringFamilies = 5;
 /// @brief Lower-case name of a family ("structural", ...).
 const char* family_name(SpringFamily f);
 
+/// @brief Stiffness and damper of one spring family: the nominal values each spring of the
+/// family scales (an angular spring at odd valence, for instance, has half of them).
+struct FamilyParameters {
+  double stiffness = 0;  ///< k (N/m)
+  double damping = 0;    ///< c (N s/m), on the spring's rate of change of length
+};
+
 /// @brief One spring: a weighted stencil of up to three points, rest length, stiffness, damper.
 struct Spring {
   std::array<int, 3> points = {-1, -1, -1};  ///< point indices; unused slots are -1
@@ -59,6 +66,7 @@ struct SpringModel {
   Eigen::VectorXd point_damping;   ///< n point dampers c_i (N s/m)
   std::vector<Spring> springs;
   DamperMode damper_mode = DamperMode::AlongSpring;
+  std::array<FamilyParameters, kSpringFamilies> families{};  ///< nominal parameters per family
   int surface_points = 0;          ///< the first surface_points points are the surface mesh's vertices
   std::vector<Face> surface_faces; ///< triangles over the surface points (for output and contact)
 
@@ -75,7 +83,10 @@ std::string validate_model(const SpringModel& model);
 /// @brief Like validate_model, throwing InputError(`name`, problem) when invalid.
 void require_valid_model(const SpringModel& model, const std::string& name);
 
-/// @brief Sets stiffness and damping of every spring of a family.
-void set_family_parameters(SpringModel& model, SpringFamily family, double stiffness, double damping);
+/// @brief Sets a family's nominal stiffness and damping; each of its springs keeps its own
+/// share of them (a spring at half the nominal stiffness stays at half).
+void set_family_parameters(SpringModel& model, SpringFamily family, const FamilyParameters& parameters);
+/// @brief Multiplies a family's stiffness and damping (nominal and every spring's) by `factor`.
+void scale_family(SpringModel& model, SpringFamily family, double factor);
 
 }  // namespace medspring

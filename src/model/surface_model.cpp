@@ -65,6 +65,9 @@ SpringModel build_surface_model(const TriMesh& mesh, const SurfaceModelOptions& 
           even ? 1.0 : 0.5);
   }
   for (int i = 0; i < n; ++i) add({{i, 1.0}}, -x0.segment<3>(3 * i), SpringFamily::Return, o.return_springs, 1.0);
+  m.families[static_cast<int>(SpringFamily::Structural)] = o.structural;
+  m.families[static_cast<int>(SpringFamily::Angular)] = o.angular;
+  m.families[static_cast<int>(SpringFamily::Return)] = o.return_springs;
   require_valid_model(m, "surface model");
   return m;
 }

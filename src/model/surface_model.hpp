@@ -8,12 +8,6 @@
 
 namespace medspring {
 
-/// @brief Stiffness and damper of one spring family.
-struct FamilyParameters {
-  double stiffness = 0;  ///< k (N/m)
-  double damping = 0;    ///< c (N s/m), on the spring's rate of change of length
-};
-
 /// @brief Settings of build_surface_model(). Defaults give a soft, kidney-sized organ.
 struct SurfaceModelOptions {
   double total_mass_kg = 0.15;                 ///< organ mass (a kidney: about 150 g)

@@ -1,0 +1,87 @@
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "core/error.hpp"
+#include "core/json_read.hpp"
+#include "core/log.hpp"
+#include "hybrid/hybrid_model.hpp"
+#include "medial/medial_io.hpp"
+#include "mesh/io/mesh_io.hpp"
+#include "model/model_io.hpp"
+
+namespace medspring::cli {
+
+namespace {
+
+// What made the surface: segment.json beside it, when there is one.
+nlohmann::json surface_provenance(const std::string& surface) {
+  const auto beside = std::filesystem::path(surface).parent_path() / "segment.json";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(beside, ec)) return nlohmann::json();
+  try {
+    nlohmann::json j = json::read_file(beside.string());
+    j.erase("outputs");
+    return j;
+  } catch (const InputError&) {
+    return nlohmann::json();  // provenance is a courtesy; an unreadable one is left out
+  }
+}
+
+}  // namespace
+
+nlohmann::json run_build(const BuildJob& job) {
+  const TriMesh surface = read_mesh(job.surface);
+  nlohmann::json provenance = {{"surface", job.surface}, {"built_by", "medspring " MEDSPRING_VERSION}};
+  if (const nlohmann::json seg = surface_provenance(job.surface); !seg.is_null()) provenance["segment"] = seg;
+  SpringModel model;
+  nlohmann::json report;
+  if (job.surface_only) {
+    model = build_surface_model(surface, job.hybrid.surface);
+    report = {{"surface_points", model.surface_points}, {"atoms", 0}, {"points", model.num_points()}};
+    nlohmann::json by = nlohmann::json::object();
+    for (int f = 0; f < kSpringFamilies; ++f) by[family_name(static_cast<SpringFamily>(f))] = model.count(static_cast<SpringFamily>(f));
+    report["springs"] = by;
+    report["tied_fraction"] = 0.0;
+  } else {
+    if (job.medial.empty()) throw InputError("--medial", "is required for the hybrid model (or pass --surface-only)");
+    const nlohmann::json doc = json::read_file(job.medial);
+    const MedialRep rep = medial_from_json(doc, job.medial);
+    provenance["medial"] = job.medial;
+    if (doc.contains("settings")) provenance["medial_settings"] = doc["settings"];
+    HybridReport r;
+    model = build_hybrid_model(surface, rep, job.hybrid, &r);
+    report = r.to_json();
+  }
+  report["kind"] = job.surface_only ? "surface-only" : "hybrid";
+  write_model(job.out, model, provenance, report);
+  logger().info("wrote {} ({} points, {} springs)", job.out, model.num_points(), model.springs.size());
+  return report;
+}
+
+Command register_build(CLI::App& app) {
+  auto a = std::make_shared<BuildJob>();
+  CLI::App* sub = app.add_subcommand("build", "The hybrid model: surface mass-spring system tied to the medial atoms by their spokes");
+  sub->add_option("--surface", a->surface, "Closed surface mesh (LPS mm): segment's surface.ply")->required();
+  sub->add_option("--medial", a->medial, "medial.json from `medspring medial` (needed unless --surface-only)");
+  sub->add_option("--out", a->out, "Model file to write (model.json)")->required();
+  sub->add_flag("--surface-only", a->surface_only, "The surface model alone, without atoms and spokes (the paper's baseline)");
+  auto& s = a->hybrid.surface;
+  sub->add_option("--mass", s.total_mass_kg, "Organ mass (kg)")->capture_default_str();
+  sub->add_option("--k-structural", s.structural.stiffness, "Structural (edge) spring stiffness (N/m)")->capture_default_str();
+  sub->add_option("--c-structural", s.structural.damping, "Structural spring damping (N s/m)")->capture_default_str();
+  sub->add_option("--k-angular", s.angular.stiffness, "Angular spring stiffness (N/m)")->capture_default_str();
+  sub->add_option("--c-angular", s.angular.damping, "Angular spring damping (N s/m)")->capture_default_str();
+  sub->add_option("--k-return", s.return_springs.stiffness, "Return spring stiffness (N/m)")->capture_default_str();
+  sub->add_option("--k-skeleton", a->hybrid.skeleton.stiffness, "Skeleton spring stiffness (N/m)")->capture_default_str();
+  sub->add_option("--c-skeleton", a->hybrid.skeleton.damping, "Skeleton spring damping (N s/m)")->capture_default_str();
+  sub->add_option("--k-spoke", a->hybrid.spokes.stiffness, "Spoke spring stiffness (N/m)")->capture_default_str();
+  sub->add_option("--c-spoke", a->hybrid.spokes.damping, "Spoke spring damping (N s/m)")->capture_default_str();
+  sub->add_option("--interior-mass", a->hybrid.interior_mass_fraction, "Share of the mass on the atoms")->capture_default_str();
+  sub->add_option("--ties-per-point", a->hybrid.ties_per_point,
+                  "Atoms each surface point is tied to (0: the paper's spokes only, one point per spoke)")->capture_default_str();
+  sub->add_flag("--no-skeleton-bending{false}", a->hybrid.skeleton_bending, "No angular springs along the skeleton (the paper's model)");
+  return {sub, [a] { std::printf("%s\n", run_build(*a).dump(2).c_str()); }};
+}
+
+}  // namespace medspring::cli

@@ -1,0 +1,50 @@
+#include <cstdio>
+
+#include "cli_common.hpp"
+#include "core/error.hpp"
+#include "model/model_io.hpp"
+#include "scenario/run.hpp"
+
+namespace medspring::cli {
+
+Command register_simulate(CLI::App& app) {
+  struct Args {
+    std::string model, scenario, out, solver;
+    int frame_every = 0, iterations = 0, threads = 0;
+    double dt = 0;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand("simulate", "Run a scenario (a preset or a scenario file) on a model");
+  sub->add_option("--model", a->model, "model.json from `medspring build`")->required();
+  sub->add_option("--scenario", a->scenario, "global-force, nip, release, poke, or a scenario .json")->required();
+  sub->add_option("--out", a->out, "Output folder: frames.pvd, frames/, metrics.csv, summary.json, scenario.json")->required();
+  sub->add_option("--frame-every", a->frame_every, "Steps between frames (default: about 30 per simulated second; -1: none)");
+  sub->add_option("--solver", a->solver, "Override the scenario's solver: symplectic, implicit or projective");
+  sub->add_option("--iterations", a->iterations, "Override the scenario's iterations");
+  sub->add_option("--dt", a->dt, "Override the scenario's time step (s)");
+  sub->add_option("--threads", a->threads, "Threads for the solver");
+  return {sub, [a] {
+            const SpringModel model = read_model(a->model);
+            Scenario s = load_scenario(a->scenario, model);
+            if (!a->solver.empty()) s.simulation.solver.kind = parse_solver(a->solver, "--solver");
+            if (a->iterations != 0) {
+              if (a->iterations < 1) throw InputError("--iterations", "expected a whole number >= 1");
+              s.simulation.solver.iterations = a->iterations;
+            }
+            if (a->dt != 0) {
+              if (!(a->dt > 0)) throw InputError("--dt", "expected a positive time step in seconds");
+              s.simulation.dt = a->dt;
+            }
+            if (a->threads != 0) {
+              if (a->threads < 1) throw InputError("--threads", "expected a whole number >= 1");
+              s.simulation.solver.threads = a->threads;
+            }
+            RunOptions o;
+            o.frame_every = a->frame_every;
+            o.progress = show_progress();
+            const nlohmann::json summary = run_scenario(model, s, a->out, o);
+            std::printf("%s\n", summary.dump(2).c_str());
+          }};
+}
+
+}  // namespace medspring::cli

@@ -1,0 +1,59 @@
+#include "core/json_read.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace medspring::json {
+
+nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+const nlohmann::json& field(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+  return j.at(key);
+}
+
+Vec3 read_vec(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    throw InputError(where, "expected three numbers [x, y, z]");
+  const Vec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  if (!v.allFinite()) throw InputError(where, "holds a non-finite number");
+  return v;
+}
+
+double read_number(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_number()) throw InputError(where, "expected a number");
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) throw InputError(where, "expected a finite number");
+  return v;
+}
+
+int read_index(const nlohmann::json& j, const std::string& where, int count) {
+  if (!j.is_number_integer()) throw InputError(where, "expected a whole number");
+  const long v = j.get<long>();
+  if (v < 0 || v >= count) throw InputError(where, "refers to " + std::to_string(v) + " of " + std::to_string(count));
+  return static_cast<int>(v);
+}
+
+nlohmann::json parse(const std::string& text, const std::string& name) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(name, std::string("is not valid JSON: ") + e.what());
+  }
+}
+
+nlohmann::json read_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "no such file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot be opened for reading");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse(text.str(), path);
+}
+
+}  // namespace medspring::json

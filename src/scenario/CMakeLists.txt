@@ -1,0 +1,5 @@
+add_library(medspring_scenario STATIC
+  scenario.cpp
+  run.cpp
+)
+target_link_libraries(medspring_scenario PUBLIC medspring_interact PRIVATE medspring_options)

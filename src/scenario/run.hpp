@@ -1,0 +1,47 @@
+#pragma once
+/// @file run.hpp
+/// @brief Runs a scenario on a model and writes what happened: a ParaView time series, the
+/// metrics over time, and a summary.
+///
+/// Outputs in the folder (all appear whole or not at all):
+///   frames.pvd + frames/frame_NNNNN.vtp  the surface triangles (and the interior springs as
+///                                       lines) every `frame_every` steps, displacement as point data
+///   metrics.csv    time_s, volume_ml, volume_ratio, max_disp_mm, rms_disp_mm, inverted_triangles,
+///                  self_intersections, kinetic_energy_j, tool_force_n, tool_fx_n, tool_fy_n, tool_fz_n
+///   summary.json   the model and solver, the extremes of each metric, the time to return to
+///                  rest after the last release, steps per second
+///   scenario.json  the scenario as run (a preset resolved against this model), to rerun or to
+///                  run on another model
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "scenario/scenario.hpp"
+
+namespace medspring {
+
+struct RunOptions {
+  int frame_every = 0;     ///< steps between frames; 0: about 30 per simulated second; < 0: no frames
+  int metrics_every = 0;   ///< steps between metrics rows; 0: every 10 ms of simulated time
+  bool progress = true;
+  double rest_tolerance_mm = 0.5;  ///< "back at rest": RMS displacement below this
+};
+
+/// @brief Shape measures of the surface at one state.
+struct ShapeMetrics {
+  double volume_ml = 0, volume_ratio = 1, max_disp_mm = 0, rms_disp_mm = 0;
+  int inverted_triangles = 0;   ///< normal turned more than 90 degrees from its rest direction
+  int self_intersections = 0;   ///< pairs of surface triangles crossing
+};
+
+/// @brief Measures the surface of `model` at positions `x` against its rest shape.
+ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x);
+
+/// @brief Runs `scenario` on `model` and writes the outputs into `out_dir`.
+/// @return the summary (also written to summary.json)
+/// @throws InputError for a scenario that does not fit the model; SimulationError when the
+///         step cannot be made stable (nothing is written then)
+nlohmann::json run_scenario(const SpringModel& model, const Scenario& scenario, const std::string& out_dir,
+                            const RunOptions& options = {});
+
+}  // namespace medspring

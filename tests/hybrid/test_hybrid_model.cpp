@@ -1,0 +1,134 @@
+// The hybrid model: spokes linked to surface points, interior springs, and the paper's claim
+// (the interior keeps the shape under a large force) on a synthetic organ.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+#include "core/error.hpp"
+#include "hybrid/hybrid_model.hpp"
+#include "medial/shapes.hpp"
+#include "mesh/icosphere.hpp"
+#include "scenario/run.hpp"
+
+using namespace medspring;
+using medspring::test::shape_mask;
+
+namespace {
+
+const Vec3 kAxes(14, 18, 40);  // long along z (superior), like a kidney
+
+const MedialRep& ellipsoid_medial() {
+  static const MedialRep rep = [] {
+    const Mask mask = shape_mask(-kAxes - Vec3::Constant(4), kAxes + Vec3::Constant(4), Vec3(1, 1, 1),
+                                 [](const Vec3& p) { return p.cwiseQuotient(kAxes).squaredNorm() <= 1.0; });
+    TriMesh surface = make_icosphere(3, 1.0);
+    for (Vec3& v : surface.vertices) v = v.cwiseProduct(kAxes);
+    return build_medial(mask, &surface, MedialOptions{});
+  }();
+  return rep;
+}
+
+TriMesh ellipsoid_surface() {
+  TriMesh m = make_icosphere(3, 1.0);  // 642 vertices
+  for (Vec3& v : m.vertices) v = v.cwiseProduct(kAxes);
+  return m;
+}
+
+}  // namespace
+
+TEST(HybridModel, ThePapersLinkingRuleGivesEachSurfacePointAtMostOneSpoke) {
+  const TriMesh surface = ellipsoid_surface();
+  const MedialRep& rep = ellipsoid_medial();
+  HybridOptions o;
+  o.ties_per_point = 0;  // the paper exactly
+  o.skeleton_bending = false;
+  HybridReport r;
+  const SpringModel m = build_hybrid_model(surface, rep, o, &r);
+  const int ns = surface.num_vertices(), atoms = static_cast<int>(rep.atoms.size());
+  EXPECT_EQ(m.num_points(), ns + atoms);
+  EXPECT_EQ(r.spokes, atoms * 18);
+  EXPECT_EQ(r.spokes_kept + r.spokes_dropped_taken + r.spokes_dropped_missed, r.spokes);
+  EXPECT_GT(r.spokes_dropped_taken, 0);  // 432 spokes on 642 points: some land on the same point
+  EXPECT_EQ(m.count(SpringFamily::Spoke), r.spokes_kept);
+  EXPECT_EQ(m.count(SpringFamily::Skeleton), static_cast<int>(rep.atom_edges.size()));
+  EXPECT_NEAR(r.tied_fraction, static_cast<double>(r.spokes_kept) / ns, 1e-12);
+  EXPECT_NEAR(m.mass.sum(), o.surface.total_mass_kg, 1e-12);
+  std::set<int> tied;
+  for (const Spring& s : m.springs) {
+    if (s.family != SpringFamily::Spoke) continue;
+    EXPECT_GE(s.points[0], ns);  // atom
+    EXPECT_LT(s.points[1], ns);  // surface point
+    EXPECT_TRUE(tied.insert(s.points[1]).second) << "surface point " << s.points[1] << " has two spokes";
+    // The surface point is the one nearest the spoke's implied boundary, so the spring's rest
+    // length is about the spoke's.
+    EXPECT_NEAR(s.rest, (m.rest_positions.segment<3>(3 * s.points[0]) - m.rest_positions.segment<3>(3 * s.points[1])).norm(), 1e-15);
+  }
+  EXPECT_LT(r.max_link_mm, 5.0);  // spoke ends lie on this surface, within about an edge of a vertex
+}
+
+TEST(HybridModel, EverySurfacePointIsTiedToTwoAtomsByDefault) {
+  const TriMesh surface = ellipsoid_surface();
+  HybridReport r;
+  const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), HybridOptions{}, &r);
+  const int ns = surface.num_vertices();
+  std::map<int, std::set<int>> atoms_of;
+  for (const Spring& s : m.springs)
+    if (s.family == SpringFamily::Spoke) atoms_of[s.points[1]].insert(s.points[0]);
+  EXPECT_EQ(static_cast<int>(atoms_of.size()), ns);
+  for (const auto& [v, a] : atoms_of) EXPECT_EQ(a.size(), 2u) << "surface point " << v;
+  EXPECT_DOUBLE_EQ(r.tied_fraction, 1.0);
+  // Skeleton bending: one 3-point spring per interior atom of a chain (more at junctions).
+  int bending = 0;
+  for (const Spring& s : m.springs) bending += s.family == SpringFamily::Skeleton && s.count == 3;
+  EXPECT_GE(bending, static_cast<int>(ellipsoid_medial().atoms.size()) - 2);
+  EXPECT_EQ(validate_model(m), "");
+  EXPECT_GT(m.families[static_cast<int>(SpringFamily::Spoke)].stiffness, 10 * m.families[0].stiffness);
+}
+
+TEST(HybridModel, BadMedialInputIsRefused) {
+  const TriMesh surface = ellipsoid_surface();
+  MedialRep empty;
+  EXPECT_THROW(build_hybrid_model(surface, empty, HybridOptions{}), InputError);
+  MedialRep bad = ellipsoid_medial();
+  bad.atom_edges.push_back({0, 999});
+  try {
+    build_hybrid_model(surface, bad, HybridOptions{});
+    FAIL() << "an atom edge to atom 999 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("999"), std::string::npos) << e.what();
+  }
+  HybridOptions negative;
+  negative.spokes.stiffness = -1;
+  EXPECT_THROW(build_hybrid_model(surface, ellipsoid_medial(), negative), InputError);
+}
+
+TEST(HybridModel, TheInteriorKeepsTheShapeUnderALargeForce) {
+  // The paper's claim on a synthetic organ: the same push that the hybrid carries with little
+  // change of volume makes the surface alone cave in.
+  const TriMesh surface = ellipsoid_surface();
+  const SpringModel hybrid = build_hybrid_model(surface, ellipsoid_medial(), HybridOptions{});
+  const SpringModel alone = build_surface_model(surface);
+  Scenario s = make_preset("global-force", hybrid);
+  s.duration = 1.2;  // the force is fully on from 0.5 s
+  auto lowest_volume = [&](const SpringModel& m) {
+    Simulation sim(m, s.simulation);
+    add_actions(sim, m, s);
+    double lowest = 1;
+    int inverted = 0;
+    for (int k = 0; k < 1200; ++k) {
+      sim.step();
+      if (k % 100 == 99) {
+        const ShapeMetrics sm = measure_shape(m, sim.state().x);
+        lowest = std::min(lowest, sm.volume_ratio);
+        inverted = std::max(inverted, sm.inverted_triangles);
+      }
+    }
+    return std::make_pair(lowest, inverted);
+  };
+  const auto [vh, ih] = lowest_volume(hybrid);
+  const auto [vs, is] = lowest_volume(alone);
+  EXPECT_GT(vh, 0.9);
+  EXPECT_LT(vs, vh - 0.1) << "surface-only " << vs << " hybrid " << vh;
+  EXPECT_LE(ih, is);
+}
