@@ -39,4 +39,5 @@ medspring_test(test_scenario SOURCES scenario/test_scenario.cpp LIBS medspring_s
 medspring_test(test_hybrid SOURCES hybrid/test_hybrid_model.cpp LIBS medspring_hybrid medspring_scenario)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
+medspring_test(test_cli_simulate SOURCES e2e/test_cli_simulate.cpp LIBS medspring_image)
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)

@@ -38,6 +38,12 @@ int read_index(const nlohmann::json& j, const std::string& where, int count) {
   return static_cast<int>(v);
 }
 
+std::string read_string(const nlohmann::json& j, const char* key, const std::string& where, const std::string& fallback) {
+  if (!j.is_object() || !j.contains(key)) return fallback;
+  if (!j[key].is_string()) throw InputError(where + "." + key, "expected a string, not " + j[key].dump());
+  return j[key].get<std::string>();
+}
+
 nlohmann::json parse(const std::string& text, const std::string& name) {
   try {
     return nlohmann::json::parse(text);

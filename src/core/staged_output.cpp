@@ -28,6 +28,9 @@ StagedOutput::~StagedOutput() {
   if (m_committed) return;
   std::error_code ec;
   for (const auto& [tmp, final] : m_files) fs::remove(tmp, ec);
+  // Subfolders this object made (frames/, snapshots/), deepest first, when left empty.
+  for (auto it = m_created_subfolders.rbegin(); it != m_created_subfolders.rend(); ++it)
+    if (fs::is_empty(*it, ec)) fs::remove(*it, ec);
   if (m_created_directory && fs::is_empty(m_directory, ec)) fs::remove(m_directory, ec);
 }
 
@@ -41,7 +44,14 @@ fs::path StagedOutput::stage(const std::string& name) {
   } else if (!fs::is_directory(m_directory, ec)) {
     throw InputError(m_directory.string(), "exists and is not a folder; expected an output folder");
   }
-  if (final.has_parent_path()) fs::create_directories(final.parent_path(), ec);
+  if (final.has_parent_path() && !fs::exists(final.parent_path(), ec)) {
+    // Remember each folder made on the way down, so the destructor can take them back.
+    std::vector<fs::path> missing;
+    for (fs::path p = final.parent_path(); !p.empty() && p != m_directory && !fs::exists(p, ec); p = p.parent_path())
+      missing.push_back(p);
+    fs::create_directories(final.parent_path(), ec);
+    m_created_subfolders.insert(m_created_subfolders.end(), missing.rbegin(), missing.rend());
+  }
   const fs::path tmp = temporary_sibling(final);
   m_files.emplace_back(tmp, final);
   return tmp;

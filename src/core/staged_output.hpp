@@ -38,6 +38,7 @@ class StagedOutput {
  private:
   std::filesystem::path m_directory;
   bool m_created_directory = false;
+  std::vector<std::filesystem::path> m_created_subfolders;  // shallowest first
   bool m_committed = false;
   std::vector<std::pair<std::filesystem::path, std::filesystem::path>> m_files;  // temporary, final
 };

@@ -66,7 +66,7 @@ nlohmann::json medial_to_json(const MedialRep& rep, const MedialOptions& o) {
 }
 
 MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
-  if (!doc.is_object() || doc.value("format", std::string()) != "medspring-medial")
+  if (!doc.is_object() || json::read_string(doc, "format", name + ":", "") != "medspring-medial")
     throw InputError(name, "is not a medial representation; expected \"format\": \"medspring-medial\"");
   if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != 1)
     throw InputError(name + ": version", "unsupported; expected 1");
@@ -108,7 +108,7 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
     at.reference = read_vec(field(atoms[a], "reference", where), where + ".reference");
     if (std::abs(at.direction.norm() - 1) > 1e-3 || std::abs(at.reference.norm() - 1) > 1e-3)
       throw InputError(where, "direction and reference must be unit vectors");
-    const std::string kind = atoms[a].value("kind", std::string("interior"));
+    const std::string kind = json::read_string(atoms[a], "kind", name + ": atoms[" + std::to_string(a) + "]", "interior");
     at.kind = kind == "end" ? AtomKind::End : kind == "junction" ? AtomKind::Junction : AtomKind::Interior;
     const auto& spokes = field(atoms[a], "spokes", where);
     if (!spokes.is_array()) throw InputError(where + ".spokes", "expected an array");
@@ -119,8 +119,13 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
       sp.length = read_number(field(spokes[s], "length", sw), sw + ".length");
       if (sp.length < 0) throw InputError(sw + ".length", "expected a length >= 0");
       sp.boundary = read_vec(field(spokes[s], "boundary", sw), sw + ".boundary");
-      sp.cap = spokes[s].value("cap", false);
-      sp.hit = spokes[s].value("hit", true);
+      auto flag = [&](const char* key, bool fallback) {
+        if (!spokes[s].contains(key)) return fallback;
+        if (!spokes[s][key].is_boolean()) throw InputError(sw + "." + key, "expected true or false");
+        return spokes[s][key].get<bool>();
+      };
+      sp.cap = flag("cap", false);
+      sp.hit = flag("hit", true);
       at.spokes.push_back(sp);
     }
     rep.atoms.push_back(std::move(at));

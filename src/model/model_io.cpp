@@ -92,13 +92,13 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
 }
 
 SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) {
-  if (!doc.is_object() || doc.value("format", "") != "medspring-model")
+  if (!doc.is_object() || json::read_string(doc, "format", name + ":", "") != "medspring-model")
     throw InputError(name, "is not a medspring model; expected \"format\": \"medspring-model\"");
   if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != 1)
     throw InputError(name + ": version", "unsupported (" + (doc.contains("version") ? doc["version"].dump() : "missing") +
                                              "); this medspring reads version 1");
   SpringModel m;
-  const std::string mode = doc.value("damper_mode", "along-spring");
+  const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
   if (mode == "isotropic") m.damper_mode = DamperMode::Isotropic;
   else if (mode != "along-spring") throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
   const nlohmann::json& points = field(doc, "points", name);
@@ -139,9 +139,15 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
   }
   const nlohmann::json& families = field(doc, "families", name);
   if (!families.is_object()) throw InputError(name + ": families", "expected an object of spring families");
-  for (const auto& [fname, fam] : families.items()) {
+  for (const auto& [fname, fam] : families.items()) parse_family(fname, name + ": families." + fname);
+  // Families in their fixed order (not the document's), so a model read back has its springs
+  // in the order it was built with and steps bit for bit the same.
+  for (int f = 0; f < kSpringFamilies; ++f) {
+    const SpringFamily family = static_cast<SpringFamily>(f);
+    const std::string fname = family_name(family);
+    if (!families.contains(fname)) continue;
+    const nlohmann::json& fam = families[fname];
     const std::string fw = name + ": families." + fname;
-    const SpringFamily family = parse_family(fname, fw);
     FamilyParameters& nominal = m.families[static_cast<int>(family)];
     nominal.stiffness = read_number(field(fam, "stiffness", fw), fw + ".stiffness");
     nominal.damping = read_number(field(fam, "damping", fw), fw + ".damping");

@@ -102,12 +102,12 @@ void read_path(const nlohmann::json& j, const char* key, const std::string& wher
 }  // namespace
 
 Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) {
-  if (!doc.is_object() || doc.value("format", "") != "medspring-scenario")
+  if (!doc.is_object() || json::read_string(doc, "format", name + ":", "") != "medspring-scenario")
     throw InputError(name, "is not a scenario; expected \"format\": \"medspring-scenario\"");
   if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != 1)
     throw InputError(name + ": version", "unsupported; this medspring reads version 1");
   Scenario s;
-  s.name = doc.value("name", std::filesystem::path(name).stem().string());
+  s.name = json::read_string(doc, "name", name + ":", std::filesystem::path(name).stem().string());
   s.duration = read_number(field(doc, "duration_s", name), name + ": duration_s");
   if (!(s.duration > 0)) throw InputError(name + ": duration_s", "expected a positive duration in seconds");
   if (doc.contains("solver")) {

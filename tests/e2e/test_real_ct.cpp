@@ -116,3 +116,31 @@ TEST_F(RealCt, MedialOfKidneysAndLiver) {
     EXPECT_GT(j["metrics"]["coverage"].get<double>(), 0.0) << organ;
   }
 }
+
+// The paper's claim on the real left kidney: under the global force the hybrid keeps its
+// volume while the surface alone caves in; after the nip's release both come back to rest.
+TEST_F(RealCt, HybridKeepsTheLeftKidneysShapeWhereTheSurfaceAloneCavesIn) {
+  TempDir out("medspring-real-pipeline");
+  const auto r = run_cli("-q pipeline --image " + data("ct.nii.gz").string() +
+                         " --seed-ras=-78.1,125.6,357.4 --scenarios global-force,release --frame-every -1 --reference " +
+                         data("kidney_left_mask.nii.gz").string() + " --out " + (out.path() / "p").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(out.path() / "p" / "pipeline.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_GT(j["segment"]["dice"].get<double>(), 0.9);
+  EXPECT_DOUBLE_EQ(j["hybrid"]["tied_fraction"].get<double>(), 1.0);
+  const auto& gh = j["scenarios"]["global-force"]["hybrid"];
+  const auto& gs = j["scenarios"]["global-force"]["surface_only"];
+  EXPECT_GT(gh["min_volume_ratio"].get<double>(), 0.9);
+  EXPECT_LT(gs["min_volume_ratio"].get<double>(), gh["min_volume_ratio"].get<double>() - 0.15);
+  EXPECT_GT(gs["max_inverted_triangles"].get<int>(), 2 * gh["max_inverted_triangles"].get<int>());
+  EXPECT_GT(gs["max_self_intersections"].get<int>(), 2 * gh["max_self_intersections"].get<int>());
+  for (const char* model : {"hybrid", "surface_only"}) {
+    const auto& rel = j["scenarios"]["release"][model];
+    ASSERT_TRUE(rel["return_to_rest_s"].is_number()) << model << " never came back within 0.5 mm RMS";
+    EXPECT_LT(rel["return_to_rest_s"].get<double>(), 2.0) << model;
+    ASSERT_TRUE(gh["return_to_rest_s"].is_number());
+    EXPECT_LT(gh["return_to_rest_s"].get<double>(), 2.0);
+  }
+  EXPECT_TRUE(fs::exists(out.path() / "p" / "report.md"));
+}

@@ -569,3 +569,21 @@ TEST(RunScenario, ScenarioThatDoesNotFitWritesNothing) {
   expect_input_error([&] { run_scenario(m, s, existing.string(), o); }, {"actions[0].region"});
   EXPECT_TRUE(fs::is_empty(existing));
 }
+
+TEST(RunScenario, UnstableRunWritesNothing) {
+  // A step that cannot be made stable (here a force of NaN newtons, which no JSON file can
+  // hold but a program can) ends the run with SimulationError and no outputs: not even the
+  // folders staged for them.
+  const SpringModel& m = sphere(2);
+  Scenario s = short_nip();
+  s.actions[0].type = Action::Type::Force;
+  s.actions[0].force_n = Vec3(0, 0, std::nan(""));
+  TempDir dir("run");
+  const fs::path out = dir / "out";
+  RunOptions o;
+  o.frame_every = 1;
+  o.progress = false;
+  EXPECT_THROW(run_scenario(m, s, out.string(), o), SimulationError);
+  EXPECT_TRUE(files_under(out).empty());
+  EXPECT_FALSE(fs::exists(out)) << "left behind: " << (fs::exists(out / "frames") ? "frames/" : "the folder");
+}

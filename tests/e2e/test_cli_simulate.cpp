@@ -1,0 +1,159 @@
+// `medspring build` and `simulate` on the phantom kidney: outputs, determinism, and clear
+// refusals of bad model files and scenarios.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "image/phantom.hpp"
+#include "image/volume_io.hpp"
+#include "test_support.hpp"
+
+using namespace medspring;
+using medspring::test::run_cli;
+using medspring::test::TempDir;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void dump(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(); }
+
+// A phantom kidney segmented at a coarse resolution, its medial representation and both models.
+struct Models {
+  TempDir dir{"medspring-simulate"};
+  fs::path hybrid, surface;
+  bool ok = false;
+  std::string log;
+  Models() {
+    const KidneyPhantom p = make_kidney_phantom();
+    write_volume(dir / "ct.nii.gz", p.ct);
+    const Vec3 ras = lps_to_ras(p.center_lps);
+    std::ostringstream seed;
+    seed << ras.x() << "," << ras.y() << "," << ras.z();
+    const std::string d = dir.path().string();
+    for (const std::string& cmd :
+         {"-q segment --image " + d + "/ct.nii.gz --seed-ras=" + seed.str() + " --vertices 300 --out " + d + "/seg",
+          "-q medial --mask " + d + "/seg/mask.nii.gz --surface " + d + "/seg/surface.ply --out " + d + "/med",
+          "-q build --surface " + d + "/seg/surface.ply --medial " + d + "/med/medial.json --out " + d + "/hybrid.json",
+          "-q build --surface " + d + "/seg/surface.ply --surface-only --out " + d + "/surface.json"}) {
+      const auto r = run_cli(cmd);
+      log += r.output;
+      if (r.status != 0) return;
+    }
+    hybrid = dir / "hybrid.json";
+    surface = dir / "surface.json";
+    ok = true;
+  }
+};
+
+const Models& models() {
+  static const Models m;
+  return m;
+}
+
+nlohmann::json scenario(const nlohmann::json& actions, double duration = 0.1) {
+  return {{"format", "medspring-scenario"}, {"version", 1}, {"duration_s", duration}, {"actions", actions}};
+}
+
+}  // namespace
+
+TEST(CliSimulate, BuildReportsTheModel) {
+  ASSERT_TRUE(models().ok) << models().log;
+  const nlohmann::json doc = nlohmann::json::parse(slurp(models().hybrid));
+  EXPECT_EQ(doc["format"], "medspring-model");
+  EXPECT_EQ(doc["version"], 1);
+  EXPECT_GT(doc["report"]["spokes_kept"].get<int>(), 0);
+  EXPECT_EQ(doc["report"]["spokes_kept"].get<int>() + doc["report"]["spokes_dropped_taken"].get<int>() +
+                doc["report"]["spokes_dropped_missed"].get<int>(),
+            doc["report"]["spokes"].get<int>());
+  EXPECT_TRUE(doc["provenance"].contains("segment"));  // the image and seed behind the surface
+  EXPECT_TRUE(doc["families"].contains("spoke"));
+  EXPECT_FALSE(nlohmann::json::parse(slurp(models().surface))["families"].contains("spoke"));
+}
+
+TEST(CliSimulate, WritesTheTimeSeriesAndTheSameMetricsTwice) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir out("medspring-sim-out");
+  const std::string m = models().hybrid.string();
+  const auto a = run_cli("-q simulate --model " + m + " --scenario nip --frame-every 100 --out " + (out / "a").string());
+  ASSERT_EQ(a.status, 0) << a.output;
+  const auto b = run_cli("-q simulate --model " + m + " --scenario nip --frame-every 100 --out " + (out / "b").string());
+  ASSERT_EQ(b.status, 0) << b.output;
+  for (const char* f : {"frames.pvd", "frames/frame_00000.vtp", "metrics.csv", "summary.json", "scenario.json"})
+    EXPECT_TRUE(fs::exists(out / "a" / f)) << f;
+  const std::string csv = slurp(out / "a" / "metrics.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "time_s,volume_ml,volume_ratio,max_disp_mm,rms_disp_mm,inverted_triangles,self_intersections,kinetic_energy_j,"
+            "tool_force_n,tool_fx_n,tool_fy_n,tool_fz_n");
+  EXPECT_EQ(csv, slurp(out / "b" / "metrics.csv"));  // bit for bit
+  const nlohmann::json s = nlohmann::json::parse(slurp(out / "a" / "summary.json"));
+  EXPECT_NEAR(s["max_displacement_mm"].get<double>(), 15.0, 1.0);  // the nip pulls the grasped points 15 mm
+  EXPECT_GT(s["max_tool_force_n"].get<double>(), 0);
+  // The resolved scenario reruns as a file, on the other model too.
+  const auto c = run_cli("-q simulate --model " + models().surface.string() + " --scenario " + (out / "a" / "scenario.json").string() +
+                         " --frame-every -1 --out " + (out / "c").string());
+  EXPECT_EQ(c.status, 0) << c.output;
+  EXPECT_FALSE(fs::exists(out / "c" / "frames.pvd"));
+}
+
+TEST(CliSimulate, BadModelFilesAreRefusedByName) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir dir("medspring-badmodel");
+  const nlohmann::json good = nlohmann::json::parse(slurp(models().hybrid));
+  auto expect_refused = [&](const nlohmann::json& doc, const std::string& needle) {
+    const fs::path p = dir / "model.json";
+    dump(p, doc);
+    const auto r = run_cli("-q simulate --model " + p.string() + " --scenario nip --out " + (dir / "out").string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "out")) << "an output folder was left behind";
+  };
+  nlohmann::json v2 = good;
+  v2["version"] = 2;
+  expect_refused(v2, "version");
+  nlohmann::json spoke = good;
+  spoke["families"]["spoke"]["springs"]["points"][0][1] = 999999;
+  expect_refused(spoke, "families.spoke.springs.points[0]");
+  nlohmann::json negative = good;
+  negative["families"]["spoke"]["stiffness"] = -10;
+  expect_refused(negative, "negative");
+  std::ofstream(dir / "broken.json") << "{\"format\": \"medspring-model\", ";
+  const auto r = run_cli("-q simulate --model " + (dir / "broken.json").string() + " --scenario nip --out " + (dir / "o").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("not valid JSON"), std::string::npos) << r.output;
+  const auto missing = run_cli("-q build --surface " + (dir / "nope.ply").string() + " --surface-only --out " + (dir / "m.json").string());
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.output.find("nope.ply"), std::string::npos) << missing.output;
+}
+
+TEST(CliSimulate, BadScenariosAreRefusedByName) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir dir("medspring-badscenario");
+  const nlohmann::json top = {{"pole", "superior"}, {"radius_mm", 10}};
+  auto expect_refused = [&](const nlohmann::json& doc, const std::string& needle) {
+    const fs::path p = dir / "scenario.json";
+    dump(p, doc);
+    const auto r = run_cli("-q simulate --model " + models().hybrid.string() + " --scenario " + p.string() + " --out " +
+                           (dir / "out").string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  };
+  expect_refused(scenario({{{"type", "squeeze"}, {"region", top}}}), "unknown action \"squeeze\"");
+  expect_refused(scenario({{{"type", "force"}, {"region", {{"center_mm", {900, 900, 900}}, {"radius_mm", 2}}}, {"force_n", {0, 0, -1}}}}),
+                 "selects no surface point");
+  expect_refused(scenario({{{"type", "force"}, {"region", top}, {"force_n", {0, 0, -1}}, {"start_s", -0.5}}}), "negative");
+  expect_refused(scenario({{{"type", "release"}, {"at_s", 0.05}}}), "releases no nip");
+  expect_refused(scenario({}, -1.0), "duration_s");
+  const auto preset = run_cli("-q simulate --model " + models().hybrid.string() + " --scenario squash --out " + (dir / "p").string());
+  EXPECT_EQ(preset.status, 2);
+  EXPECT_NE(preset.output.find("neither a preset"), std::string::npos) << preset.output;
+}
