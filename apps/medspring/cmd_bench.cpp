@@ -6,6 +6,7 @@
 #include "cli_common.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "model/model_io.hpp"
 #include "solver_bench.hpp"
 
 namespace medspring::cli {
@@ -15,6 +16,7 @@ Command register_bench(CLI::App& app) {
     std::string sizes = "642,2562,10242";
     std::string threads = "1,2";
     std::string engines = "symplectic,implicit,projective,bullet";
+    std::vector<std::string> models;
     double seconds = 1.0;
     int iterations = 10;
     double dt = 1e-3;
@@ -29,6 +31,8 @@ Command register_bench(CLI::App& app) {
   sub->add_option("--seconds", a->seconds, "Time per case")->capture_default_str();
   sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")->capture_default_str();
   sub->add_option("--dt", a->dt, "Time step (s)")->capture_default_str();
+  sub->add_option("--models", a->models, "Time these model.json files (e.g. hybrid and surface-only) instead of icospheres")
+      ->delimiter(',');
   sub->add_flag("--json", a->json, "Print the records as a JSON array instead of a table");
   sub->add_flag("!--no-accuracy", a->accuracy, "Skip the fast solver's distance to converged implicit Euler");
   return {sub, [a] {
@@ -52,7 +56,9 @@ Command register_bench(CLI::App& app) {
               while (in >> w) engines.push_back(w);
             }
             std::vector<bench::BenchCase> cases;
-            for (const auto& c : bench::default_cases(levels, threads)) {
+            for (const std::string& m : a->models) read_model(m);  // a bad file stops here, before any timing
+            const auto matrix = a->models.empty() ? bench::default_cases(levels, threads) : bench::model_cases(a->models, threads);
+            for (const auto& c : matrix) {
               const std::string name = c.engine == "bullet" ? "bullet" : solver_name(c.solver);
               if (std::find(engines.begin(), engines.end(), name) == engines.end()) continue;
               bench::BenchCase d = c;
@@ -69,13 +75,14 @@ Command register_bench(CLI::App& app) {
               std::printf("%s\n", bench::to_json(records).c_str());
               return;
             }
-            std::printf("%-10s %-11s %8s %8s %7s %12s %10s %9s %9s\n", "engine", "solver", "vertices", "springs", "threads",
+            std::printf("%-16s %-10s %-11s %8s %8s %7s %12s %10s %9s %9s\n", "model", "engine", "solver", "vertices", "springs", "threads",
                         "steps/s", "us/step", "substeps", "pole_mm");
             for (const auto& r : records)
-              std::printf("%-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f\n", r.config.engine.c_str(), r.solver_name.c_str(),
+              std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
+                          r.solver_name.c_str(),
                           r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
                           r.tip_displacement_mm);
-            if (a->accuracy)
+            if (a->accuracy && a->models.empty())
               for (int level : levels) {
                 if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
                 const auto [mm, rel] = bench::projective_error(level, a->iterations);

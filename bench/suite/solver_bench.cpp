@@ -7,7 +7,9 @@
 #include "bullet_peer.hpp"
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/model_io.hpp"
 #include "model/surface_model.hpp"
+#include <filesystem>
 
 namespace medspring::bench {
 
@@ -29,14 +31,24 @@ namespace {
 
 class MedspringStepper final : public Stepper {
  public:
-  explicit MedspringStepper(const BenchCase& c) : m_model(build_surface_model(make_icosphere(c.level, kRadiusMm))) {
+  explicit MedspringStepper(const BenchCase& c)
+      : m_model(c.model_path.empty() ? build_surface_model(make_icosphere(c.level, kRadiusMm)) : read_model(c.model_path)) {
     SimulationOptions o;
     o.solver.kind = c.solver;
     o.solver.iterations = c.iterations;
     o.solver.threads = c.threads;
     o.dt = c.dt;
     m_sim = std::make_unique<Simulation>(m_model, o);
-    const auto pts = surface_points_near(m_model, kPushedPole, kPushRadius);
+    // An icosphere is pushed at its pole; a model at its superior (+z) pole.
+    Vec3 pole = kPushedPole;
+    if (!c.model_path.empty()) {
+      int top = 0;
+      for (int i = 1; i < m_model.surface_points; ++i)
+        if (m_model.rest_positions[3 * i + 2] > m_model.rest_positions[3 * top + 2]) top = i;
+      pole = m_model.rest_positions.segment<3>(3 * top);
+      m_label = std::filesystem::path(c.model_path).stem().string();
+    }
+    const auto pts = surface_points_near(m_model, pole, kPushRadius);
     m_pole = pts.front();
     m_sim->add(std::make_shared<RegionForce>(pts, kPush, 0.0, 1e9, 0.02));
     m_name = medspring::solver_name(c.solver);
@@ -49,9 +61,11 @@ class MedspringStepper final : public Stepper {
     return 1e3 * (m_sim->state().x.segment<3>(3 * m_pole) - m_model.rest_positions.segment<3>(3 * m_pole)).norm();
   }
   std::string solver_name() const override { return m_name; }
+  const std::string& label() const { return m_label; }
 
  private:
   SpringModel m_model;
+  std::string m_label;
   std::unique_ptr<Simulation> m_sim;
   int m_pole = 0, m_substeps = 1;
   std::string m_name;
@@ -86,7 +100,7 @@ BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
   r.config = c;
   r.vertices = stepper->vertices();
   r.springs = stepper->springs();
-  r.model = "icosphere-" + std::to_string(r.vertices);
+  r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices) : std::filesystem::path(c.model_path).stem().string();
   r.solver_name = stepper->solver_name();
   using clock = std::chrono::steady_clock;
   for (int k = 0; k < 20; ++k) stepper->step();  // warm up: caches, the load's ramp
@@ -128,6 +142,20 @@ std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::
         out.push_back(b);
       }
     }
+  return out;
+}
+
+std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const std::vector<int>& threads) {
+  std::vector<BenchCase> out;
+  for (const std::string& p : paths)
+    for (int t : threads)
+      for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+        BenchCase c;
+        c.solver = s;
+        c.threads = t;
+        c.model_path = p;
+        out.push_back(c);
+      }
   return out;
 }
 

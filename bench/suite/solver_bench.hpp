@@ -19,6 +19,7 @@ struct BenchCase {
   int threads = 1;
   int iterations = 10;                         ///< projective / Bullet position iterations; Newton's limit for implicit
   double dt = 1e-3;                            ///< s
+  std::string model_path;                      ///< a model.json to time instead of an icosphere (medspring only)
 };
 
 /// @brief What one case measured.
@@ -57,6 +58,10 @@ BenchRecord run_case(const BenchCase& c, double seconds = 1.0, int repeats = 5);
 /// @brief The matrix: each size x {symplectic, implicit, projective, bullet}, at dt = 1 ms
 /// and 10 iterations, with `threads`.
 std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::vector<int>& threads);
+
+/// @brief Each model file x {symplectic, implicit, projective} x `threads`, at dt = 1 ms, pushed
+/// at its superior pole.
+std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const std::vector<int>& threads);
 
 /// @brief Accuracy of the fast solver: relative RMS distance after `steps` steps between the
 /// projective solver at `iterations` and implicit Euler run to convergence, on the same model
