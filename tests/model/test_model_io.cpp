@@ -3,6 +3,8 @@
 // InputError that names the field at fault.
 #include <gtest/gtest.h>
 
+#include "expect_input_error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -17,6 +19,7 @@
 #include "test_support.hpp"
 
 using namespace medspring;
+using medspring::test::expect_input_error;
 using medspring::test::TempDir;
 
 namespace {
@@ -80,18 +83,6 @@ void expect_same_model(const SpringModel& a, const SpringModel& b) {
   }
 }
 
-// Runs `f`, which must throw InputError whose message holds every one of `parts`.
-void expect_input_error(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError; expected one mentioning " << parts.front();
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "\"" << p << "\" not in: " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "threw a non-InputError: " << e.what();
-  }
-}
 
 // A small model's document, for the error tests to break.
 nlohmann::json small_doc() { return model_to_json(build_surface_model(make_icosphere(1, 30.0))); }

@@ -3,6 +3,8 @@
 // (whole, deterministic, or none at all on error).
 #include <gtest/gtest.h>
 
+#include "expect_input_error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -19,6 +21,7 @@
 #include "test_support.hpp"
 
 using namespace medspring;
+using medspring::test::expect_input_error;
 using medspring::test::TempDir;
 namespace fs = std::filesystem;
 
@@ -32,18 +35,6 @@ const SpringModel& sphere(int level) {
   return it->second;
 }
 
-// Runs `f`, which must throw InputError whose message holds every one of `parts`.
-void expect_input_error(const std::function<void()>& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError; expected one mentioning " << parts.front();
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "\"" << p << "\" not in: " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "threw a non-InputError: " << e.what();
-  }
-}
 
 // A scenario using every kind of action.
 nlohmann::json all_actions_doc() {
