@@ -1,7 +1,7 @@
 # One library per pipeline stage; dependencies run one way:
 # core <- mesh <- image <- segment
 #              <- image <- medial <- hybrid
-#      <- mesh <- model <- solve <- interact <- scenario
+#      <- mesh <- model <- solve <- interact <- scenario, tune
 #                 model <- hybrid
 add_subdirectory(core)
 add_subdirectory(mesh)
@@ -13,3 +13,4 @@ add_subdirectory(interact)
 add_subdirectory(medial)
 add_subdirectory(hybrid)
 add_subdirectory(scenario)
+add_subdirectory(tune)

@@ -36,6 +36,7 @@ medspring_test(test_solve SOURCES solve/test_known_answers.cpp LIBS medspring_so
 medspring_test(test_interact SOURCES interact/test_interactions.cpp LIBS medspring_interact)
 medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_rep.cpp LIBS medspring_medial)
 medspring_test(test_scenario SOURCES scenario/test_scenario.cpp LIBS medspring_scenario)
+medspring_test(test_tune SOURCES tune/test_tune.cpp LIBS medspring_tune)
 medspring_test(test_hybrid SOURCES hybrid/test_hybrid_model.cpp LIBS medspring_hybrid medspring_scenario)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)

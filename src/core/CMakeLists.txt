@@ -1,6 +1,7 @@
 add_library(medspring_core STATIC
   error.cpp
   log.cpp
+  plot.cpp
   png.cpp
   json_read.cpp
   progress.cpp

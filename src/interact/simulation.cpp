@@ -125,4 +125,17 @@ StepReport Simulation::step() {
                         " s; lower the stiffness or the step, or use the implicit or projective solver");
 }
 
+Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points, const std::vector<double>& weights,
+                                   const Vec3& force, double seconds) {
+  SimulationOptions o;
+  o.solver.kind = SolverKind::Projective;
+  o.solver.iterations = 20;
+  o.dt = 5e-3;
+  Simulation sim(model, o);
+  sim.add(std::make_shared<RegionForce>(points, force, 0.0, 1e300, 0.3, weights));
+  const int steps = static_cast<int>(std::ceil(seconds / o.dt));
+  for (int k = 0; k < steps; ++k) sim.step();
+  return sim.state().x;
+}
+
 }  // namespace medspring

@@ -84,4 +84,11 @@ class Simulation {
   bool m_budget_valid = false;
 };
 
+/// @brief Where `model` settles under a constant force on `points` (spread by mass times
+/// `weights`, empty: even): projective steps of 5 ms with 20 iterations for `seconds`, the
+/// force ramped over the first 0.3 s. For sizing loads and tuning stiffness, where only the
+/// settled shape matters.
+Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points, const std::vector<double>& weights,
+                                   const Vec3& force, double seconds = 1.5);
+
 }  // namespace medspring

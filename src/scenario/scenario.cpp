@@ -296,18 +296,12 @@ namespace {
 // Mean displacement (m) along `dir` of `points` after a quasi-static push with `force`.
 double settled_push(const SpringModel& m, const std::vector<int>& points, const std::vector<double>& weights,
                     const Vec3& force, const Vec3& dir) {
-  SimulationOptions o;
-  o.solver.kind = SolverKind::Projective;
-  o.solver.iterations = 20;
-  o.dt = 5e-3;
-  Simulation sim(m, o);
-  sim.add(std::make_shared<RegionForce>(points, force, 0.0, 1e300, 0.3, weights));
-  for (int k = 0; k < 300; ++k) sim.step();
+  const Eigen::VectorXd x = settle_under_force(m, points, weights, force);
   // The push is where it is strongest: the region's centre, weighted as the force is.
   double d = 0, w = 0;
   for (size_t k = 0; k < points.size(); ++k) {
     const int i = points[k];
-    d += weights[k] * (sim.state().x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).dot(dir);
+    d += weights[k] * (x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).dot(dir);
     w += weights[k];
   }
   return d / w;

@@ -1,0 +1,146 @@
+#include "tune/tune.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "interact/interaction.hpp"
+#include "interact/simulation.hpp"
+
+namespace medspring {
+
+namespace {
+
+bool is_interior(SpringFamily f) { return f == SpringFamily::Skeleton || f == SpringFamily::Spoke; }
+
+void check(const SpringModel& m, const TuneTarget& t) {
+  if (t.point < 0 || t.point >= m.surface_points)
+    throw InputError("tune point", std::to_string(t.point) + " is not one of the " + std::to_string(m.surface_points) +
+                                       " surface points");
+  if (!(t.min_mm > 0) || !(t.max_mm >= t.min_mm))
+    throw InputError("tune thresholds", "expected 0 < min <= max (mm)");
+  if (!(t.force_n.norm() > 0)) throw InputError("tune force", "expected a non-zero force in newtons");
+}
+
+// Displacement (mm) of the loaded point along the force, and of the atom nearest it.
+std::pair<double, double> respond(const SpringModel& base, const TuneTarget& t, double s, double si) {
+  const SpringModel m = scaled_model(base, s, si);
+  const Vec3 c = m.rest_positions.segment<3>(3 * t.point);
+  const std::vector<int> pts = surface_points_near(m, c, 1e-3 * t.radius_mm);
+  const Eigen::VectorXd x = settle_under_force(m, pts, {}, t.force_n);
+  const Vec3 dir = t.force_n.normalized();
+  const double d = 1e3 * (x.segment<3>(3 * t.point) - c).dot(dir);
+  double di = 0, best = 1e300;
+  for (int a = m.surface_points; a < m.num_points(); ++a) {
+    const double r = (m.rest_positions.segment<3>(3 * a) - c).norm();
+    if (r < best) {
+      best = r;
+      di = 1e3 * (x.segment<3>(3 * a) - m.rest_positions.segment<3>(3 * a)).dot(dir);
+    }
+  }
+  return {d, di};
+}
+
+void pick_best(TuneResult& r, const TuneTarget& t) {
+  const double mid = 0.5 * (t.min_mm + t.max_mm);
+  bool found = false;
+  for (size_t k = 0; k < r.steps.size(); ++k)
+    if (r.steps[k].within && !found) {
+      found = true;
+      r.best = r.steps[k];
+      r.converged = true;
+      r.iterations_to_target = static_cast<int>(k) + 1;
+    }
+  if (!found)
+    for (const TuneStep& s : r.steps)
+      if (std::abs(std::log(std::max(s.displacement_mm, 1e-9) / mid)) <
+          std::abs(std::log(std::max(r.best.displacement_mm, 1e-9) / mid)) || r.best.displacement_mm == 0)
+        r.best = s;
+}
+
+}  // namespace
+
+SpringModel scaled_model(const SpringModel& model, double surface, double interior) {
+  SpringModel m = model;
+  for (int f = 0; f < kSpringFamilies; ++f) {
+    const SpringFamily fam = static_cast<SpringFamily>(f);
+    scale_family(m, fam, is_interior(fam) ? interior : surface);
+  }
+  return m;
+}
+
+TuneResult tune_paper(const SpringModel& model, const TuneTarget& t, const std::vector<std::array<double, 2>>& starts,
+                      int iterations) {
+  check(model, t);
+  TuneResult r;
+  const bool own_interior = t.interior_min_mm > 0 && t.interior_max_mm >= t.interior_min_mm;
+  for (size_t st = 0; st < starts.size(); ++st) {
+    double s = starts[st][0], si = starts[st][1];
+    int last_move = 0, reversals = 0;
+    for (int it = 0; it < iterations; ++it) {
+      const auto [d, di] = respond(model, t, s, si);
+      TuneStep step{"paper", static_cast<int>(st), it, s, si, d, di, d >= t.min_mm && d <= t.max_mm};
+      r.steps.push_back(step);
+      if (step.within && (!own_interior || (di >= t.interior_min_mm && di <= t.interior_max_mm))) break;
+      // Too soft (moved too far): stiffen x1.5; too stiff: soften x0.5. The same for the interior.
+      const int move = d > t.max_mm ? 1 : d < t.min_mm ? -1 : 0;
+      if (move != 0 && last_move != 0 && move != last_move) ++reversals;
+      if (move != 0) last_move = move;
+      s *= move > 0 ? 1.5 : move < 0 ? 0.5 : 1.0;
+      const double ilo = own_interior ? t.interior_min_mm : t.min_mm, ihi = own_interior ? t.interior_max_mm : t.max_mm;
+      const double dj = own_interior ? di : d;
+      si *= dj > ihi ? 1.5 : dj < ilo ? 0.5 : 1.0;
+    }
+    r.oscillates = r.oscillates || reversals >= 2;
+  }
+  pick_best(r, t);
+  return r;
+}
+
+TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iterations) {
+  check(model, t);
+  TuneResult r;
+  const double target = 0.5 * (t.min_mm + t.max_mm);
+  // Displacement falls as stiffness rises: work on u = log(scale), g(u) = log(d) - log(target).
+  double u = 0;
+  double lo = -1e300, hi = 1e300;  // bracket: g(lo) > 0 (too soft), g(hi) < 0 (too stiff)
+  double u_prev = 0, g_prev = 0;
+  bool have_prev = false;
+  for (int it = 0; it < iterations; ++it) {
+    const double s = std::exp(u);
+    const auto [d, di] = respond(model, t, s, s);
+    TuneStep step{"calibrator", 0, it, s, s, d, di, d >= t.min_mm && d <= t.max_mm};
+    r.steps.push_back(step);
+    if (step.within) break;
+    const double g = std::log(std::max(d, 1e-9)) - std::log(target);
+    if (g > 0) lo = std::max(lo, u);
+    else hi = std::min(hi, u);
+    double next;
+    if (have_prev && std::abs(g - g_prev) > 1e-12) {
+      next = u - g * (u - u_prev) / (g - g_prev);  // secant
+    } else {
+      next = u + g;  // linear response: d ~ 1/scale
+    }
+    // Stay inside the bracket once there is one (bisect otherwise).
+    if (lo > -1e299 && hi < 1e299 && (next <= lo || next >= hi)) next = 0.5 * (lo + hi);
+    u_prev = u;
+    g_prev = g;
+    have_prev = true;
+    u = next;
+  }
+  pick_best(r, t);
+  return r;
+}
+
+std::string tune_csv(const std::vector<TuneStep>& steps) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "method,start,iteration,surface_scale,interior_scale,displacement_mm,interior_displacement_mm,within\n";
+  for (const TuneStep& s : steps)
+    out << s.method << ',' << s.start << ',' << s.iteration << ',' << s.surface_scale << ',' << s.interior_scale << ','
+        << s.displacement_mm << ',' << s.interior_displacement_mm << ',' << (s.within ? 1 : 0) << '\n';
+  return out.str();
+}
+
+}  // namespace medspring

@@ -1,0 +1,88 @@
+// Tuning: the paper's x1.5 / x0.5 scheme and the calibrator that converges.
+#include <gtest/gtest.h>
+
+#include "expect_input_error.hpp"
+#include "mesh/icosphere.hpp"
+#include "model/surface_model.hpp"
+#include "tune/tune.hpp"
+
+using namespace medspring;
+using medspring::test::expect_input_error;
+
+namespace {
+
+const SpringModel& sphere() {
+  static const SpringModel m = build_surface_model(make_icosphere(2, 30.0));  // 162 points
+  return m;
+}
+
+// The point at the top, pushed down by 0.1 N: small enough that the cap does not snap through
+// (at 0.5 N the response jumps between a dented and an undented cap, and some displacements
+// are reached by no stiffness at all).
+TuneTarget target(double lo, double hi) {
+  TuneTarget t;
+  const SpringModel& m = sphere();
+  for (int i = 1; i < m.surface_points; ++i)
+    if (m.rest_positions[3 * i + 2] > m.rest_positions[3 * t.point + 2]) t.point = i;
+  t.force_n = Vec3(0, 0, -0.1);
+  t.radius_mm = 8;
+  t.min_mm = lo;
+  t.max_mm = hi;
+  return t;
+}
+
+}  // namespace
+
+TEST(Tune, ScalingTouchesOnlyTheFamiliesAsked) {
+  SpringModel m = sphere();
+  m.springs.push_back(m.springs.front());
+  m.springs.back().family = SpringFamily::Spoke;  // stands in for an interior spring
+  const SpringModel s = scaled_model(m, 2.0, 3.0);
+  for (size_t k = 0; k < m.springs.size(); ++k) {
+    const double f = m.springs[k].family == SpringFamily::Spoke ? 3.0 : 2.0;
+    EXPECT_DOUBLE_EQ(s.springs[k].stiffness, f * m.springs[k].stiffness);
+    EXPECT_DOUBLE_EQ(s.springs[k].damping, f * m.springs[k].damping);
+  }
+  EXPECT_EQ(s.mass, m.mass);
+}
+
+TEST(Tune, TheCalibratorReachesANarrowTargetInAFewEvaluations) {
+  const TuneTarget t = target(0.97, 1.03);
+  const TuneResult r = calibrate(sphere(), t, 10);
+  ASSERT_TRUE(r.converged);
+  EXPECT_LE(r.iterations_to_target, 6);
+  EXPECT_GE(r.best.displacement_mm, 0.97);
+  EXPECT_LE(r.best.displacement_mm, 1.03);
+  // The response it fitted is real: a stiffer model moves less.
+  const TuneResult stiffer = calibrate(sphere(), target(0.485, 0.515), 10);
+  ASSERT_TRUE(stiffer.converged);
+  EXPECT_GT(stiffer.best.surface_scale, r.best.surface_scale);
+}
+
+TEST(Tune, ThePapersSchemeOscillatesBetweenCloseThresholds) {
+  // x1.5 then x0.5 changes the displacement by factors of about 2/3 and 4/3: a band narrower
+  // than that is stepped over, back and forth.
+  const TuneResult narrow = tune_paper(sphere(), target(0.97, 1.03), {{1.0, 1.0}}, 10);
+  EXPECT_FALSE(narrow.converged);
+  EXPECT_TRUE(narrow.oscillates);
+  EXPECT_EQ(narrow.steps.size(), 10u);
+  // A wide band it does reach.
+  const TuneResult wide = tune_paper(sphere(), target(0.8, 1.6), {{1.0, 1.0}, {0.25, 0.25}}, 10);
+  EXPECT_TRUE(wide.converged);
+  EXPECT_GE(wide.best.displacement_mm, 0.8);
+  EXPECT_LE(wide.best.displacement_mm, 1.6);
+  const std::string csv = tune_csv(wide.steps);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "method,start,iteration,surface_scale,interior_scale,displacement_mm,interior_displacement_mm,within");
+}
+
+TEST(Tune, BadTargetsAreRefused) {
+  TuneTarget t = target(1, 2);
+  t.point = 100000;
+  expect_input_error([&] { calibrate(sphere(), t); }, {"tune point", "100000"});
+  t = target(3, 2);
+  expect_input_error([&] { tune_paper(sphere(), t, {{1, 1}}); }, {"thresholds"});
+  t = target(1, 2);
+  t.force_n.setZero();
+  expect_input_error([&] { calibrate(sphere(), t); }, {"force"});
+}
