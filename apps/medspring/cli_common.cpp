@@ -5,8 +5,19 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "mesh/io/mesh_io.hpp"
+#include "mesh/topology.hpp"
 
 namespace medspring::cli {
+
+TriMesh read_closed_surface(const std::string& path) {
+  TriMesh surface = read_mesh(path);
+  if (const std::string bad = validate_indices(surface); !bad.empty()) throw InputError(path, bad);
+  const TopologyReport t = check_topology(surface);
+  if (!t.closed || !t.manifold || !t.oriented)
+    throw InputError(path, t.problems() + "; expected a closed, oriented 2-manifold surface");
+  return surface;
+}
 
 namespace {
 bool g_progress = true;

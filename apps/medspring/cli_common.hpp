@@ -8,6 +8,7 @@
 
 #include "core/types.hpp"
 #include "image/volume.hpp"
+#include "mesh/tri_mesh.hpp"
 
 namespace medspring::cli {
 
@@ -28,6 +29,10 @@ struct SeedArgs {
   /// @throws InputError when none or several are given, or the text is malformed
   Vec3 resolve(const ImageGeometry& grid, std::string& name) const;
 };
+
+/// @brief Reads a mesh that must be a closed, oriented 2-manifold (an organ's surface).
+/// @throws InputError naming the file and what is wrong with it
+TriMesh read_closed_surface(const std::string& path);
 
 /// @brief {"x":..,"y":..,"z":..} is verbose; points are [x, y, z] arrays.
 nlohmann::json to_json(const Vec3& v);

@@ -7,7 +7,6 @@
 #include "core/log.hpp"
 #include "hybrid/hybrid_model.hpp"
 #include "medial/medial_io.hpp"
-#include "mesh/io/mesh_io.hpp"
 #include "model/model_io.hpp"
 
 namespace medspring::cli {
@@ -30,19 +29,16 @@ nlohmann::json surface_provenance(const std::string& surface) {
 
 }  // namespace
 
-nlohmann::json run_build(const BuildJob& job) {
-  const TriMesh surface = read_mesh(job.surface);
+BuildResult run_build(const BuildJob& job) {
+  const TriMesh surface = read_closed_surface(job.surface);
   nlohmann::json provenance = {{"surface", job.surface}, {"built_by", "medspring " MEDSPRING_VERSION}};
   if (const nlohmann::json seg = surface_provenance(job.surface); !seg.is_null()) provenance["segment"] = seg;
   SpringModel model;
   nlohmann::json report;
   if (job.surface_only) {
     model = build_surface_model(surface, job.hybrid.surface);
-    report = {{"surface_points", model.surface_points}, {"atoms", 0}, {"points", model.num_points()}};
-    nlohmann::json by = nlohmann::json::object();
-    for (int f = 0; f < kSpringFamilies; ++f) by[family_name(static_cast<SpringFamily>(f))] = model.count(static_cast<SpringFamily>(f));
-    report["springs"] = by;
-    report["tied_fraction"] = 0.0;
+    report = {{"surface_points", model.surface_points}, {"atoms", 0}, {"points", model.num_points()},
+              {"springs", springs_by_family(model)}, {"tied_fraction", 0.0}};
   } else {
     if (job.medial.empty()) throw InputError("--medial", "is required for the hybrid model (or pass --surface-only)");
     const nlohmann::json doc = json::read_file(job.medial);
@@ -56,7 +52,7 @@ nlohmann::json run_build(const BuildJob& job) {
   report["kind"] = job.surface_only ? "surface-only" : "hybrid";
   write_model(job.out, model, provenance, report);
   logger().info("wrote {} ({} points, {} springs)", job.out, model.num_points(), model.springs.size());
-  return report;
+  return {std::move(model), std::move(report)};
 }
 
 Command register_build(CLI::App& app) {
@@ -81,7 +77,7 @@ Command register_build(CLI::App& app) {
   sub->add_option("--ties-per-point", a->hybrid.ties_per_point,
                   "Atoms each surface point is tied to (0: the paper's spokes only, one point per spoke)")->capture_default_str();
   sub->add_flag("--no-skeleton-bending{false}", a->hybrid.skeleton_bending, "No angular springs along the skeleton (the paper's model)");
-  return {sub, [a] { std::printf("%s\n", run_build(*a).dump(2).c_str()); }};
+  return {sub, [a] { std::printf("%s\n", run_build(*a).report.dump(2).c_str()); }};
 }
 
 }  // namespace medspring::cli

@@ -1,6 +1,6 @@
 #include <chrono>
 #include <cstdio>
-#include <fstream>
+#include <sstream>
 
 #include "commands.hpp"
 #include "core/error.hpp"
@@ -9,9 +9,7 @@
 #include "image/mask_ops.hpp"
 #include "image/volume_io.hpp"
 #include "medial/medial_io.hpp"
-#include "mesh/io/mesh_io.hpp"
 #include "mesh/io/vtk_polydata.hpp"
-#include "mesh/topology.hpp"
 #include "segment/mesh_to_mask.hpp"
 #include "segment/segment_volume.hpp"
 
@@ -58,10 +56,7 @@ nlohmann::json run_medial(const MedialJob& job) {
   // the mask (the surface the hybrid model will be built on).
   TriMesh surface;
   if (!job.surface.empty()) {
-    surface = read_mesh(job.surface);
-    const TopologyReport t = check_topology(surface);
-    if (!t.closed || !t.manifold)
-      throw InputError(job.surface, t.problems() + "; expected a closed 2-manifold surface");
+    surface = read_closed_surface(job.surface);
   } else {
     ImageF labels(mask.geometry, 0.f);
     for (size_t i = 0; i < labels.data.size(); ++i) labels.data[i] = mask.data[i];
@@ -103,10 +98,11 @@ nlohmann::json run_medial(const MedialJob& job) {
   doc["source"] = {{"mask", job.mask}, {"label", job.label}, {"surface", job.surface}};
   doc["metrics"] = metrics;
   StagedOutput out(job.out);
-  std::ofstream(out.stage("medial.json")) << doc.dump(1) << "\n";
+  out.write("medial.json", doc.dump(1) + "\n");
   for (const auto& [name, data] : {std::pair{"skeleton.vtp", skeleton_polydata(rep)}, std::pair{"spokes.vtp", spokes_polydata(rep)}}) {
-    std::ofstream f(out.stage(name), std::ios::binary);
-    write_polydata(f, data);
+    std::ostringstream text;
+    write_polydata(text, data);
+    out.write(name, text.str());
   }
   out.commit();
   return metrics;

@@ -1,6 +1,5 @@
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 #include "cli_common.hpp"
 #include "core/error.hpp"
@@ -43,7 +42,7 @@ Command register_phantom(CLI::App& app) {
                 {"mask_volume_ml", count_set(p.truth) * p.ct.geometry.voxel_volume_ml()},
                 {"noise_hu", o.noise_hu},
                 {"seed", o.seed}};
-            std::ofstream(out.stage("phantom.json")) << j.dump(2) << "\n";
+            out.write("phantom.json", j.dump(2) + "\n");
             out.commit();
             if (args->dicom) write_dicom_series(std::filesystem::path(args->out) / "ct_dicom", p.ct, "medspring kidney phantom");
             const Vec3 ras = lps_to_ras(p.center_lps);

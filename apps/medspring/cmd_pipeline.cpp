@@ -5,7 +5,6 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/staged_output.hpp"
-#include "model/model_io.hpp"
 #include "scenario/run.hpp"
 
 namespace fs = std::filesystem;
@@ -41,12 +40,14 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   build.surface = med.surface;
   build.medial = (dir / "medial" / "medial.json").string();
   build.out = (dir / "hybrid.json").string();
-  summary["hybrid"] = run_build(build);
+  const BuildResult built_hybrid = run_build(build);
   build.surface_only = true;
   build.out = (dir / "surface_only.json").string();
-  summary["surface_only"] = run_build(build);
-  const SpringModel hybrid = read_model((dir / "hybrid.json").string());
-  const SpringModel surface = read_model((dir / "surface_only.json").string());
+  const BuildResult built_surface = run_build(build);
+  summary["hybrid"] = built_hybrid.report;
+  summary["surface_only"] = built_surface.report;
+  const SpringModel& hybrid = built_hybrid.model;
+  const SpringModel& surface = built_surface.model;
   nlohmann::json runs = nlohmann::json::object();
   RunOptions ro;
   ro.frame_every = job.frame_every;

@@ -173,13 +173,7 @@ nlohmann::json run_segment(const SegmentJob& job) {
   }
   j["outputs"] = {{"surface", surface_name}, {"mask", "mask.nii.gz"}, {"preview", "preview.png"}, {"snapshots", snaps}};
   j["seconds"] = seconds_since(start);
-  const std::string text = j.dump(2) + "\n";
-  {
-    std::FILE* f = std::fopen(out.stage("segment.json").c_str(), "wb");
-    if (!f) throw InputError(job.out, "cannot write segment.json");
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
-  }
+  out.write("segment.json", j.dump(2) + "\n");
   out.commit();
   (void)format;
   return j;

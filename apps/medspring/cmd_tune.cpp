@@ -5,7 +5,9 @@
 #include "core/log.hpp"
 #include "core/plot.hpp"
 #include "core/staged_output.hpp"
+#include "interact/interaction.hpp"
 #include "model/model_io.hpp"
+#include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
 
 namespace medspring::cli {
@@ -40,15 +42,7 @@ Command register_tune(CLI::App& app) {
             if (a->point >= 0) {
               t.point = a->point;
             } else {
-              const std::map<std::string, Vec3> dirs = {{"superior", Vec3::UnitZ()}, {"inferior", -Vec3::UnitZ()},
-                                                        {"left", Vec3::UnitX()},     {"right", -Vec3::UnitX()},
-                                                        {"posterior", Vec3::UnitY()}, {"anterior", -Vec3::UnitY()}};
-              const auto it = dirs.find(a->pole);
-              if (it == dirs.end()) throw InputError("--pole " + a->pole, "expected superior, inferior, left, right, anterior or posterior");
-              t.point = 0;
-              for (int i = 1; i < model.surface_points; ++i)
-                if (model.rest_positions.segment<3>(3 * i).dot(it->second) > model.rest_positions.segment<3>(3 * t.point).dot(it->second))
-                  t.point = i;
+              t.point = extreme_surface_point(model, pole_direction(a->pole, "--pole " + a->pole));
             }
             if (a->iterations < 1) throw InputError("--iterations", "expected at least 1");
             nlohmann::json summary = {{"model", a->model}, {"point", t.point}, {"force_n", to_json(t.force_n)},
@@ -97,13 +91,14 @@ Command register_tune(CLI::App& app) {
             summary["plot"] = "tune.png: settled displacement (mm, log scale) against evaluation; paper's starts x1 red, "
                               "x0.25 orange, x4 purple, calibrator black; the target range green";
             StagedOutput out(a->out);
-            write_file_atomic(out.stage("tune.csv"), tune_csv(all));
+            out.write("tune.csv", tune_csv(all));
             write_png(out.stage("tune.png"), plot_lines(series, {PlotBand{t.min_mm, t.max_mm}}, 640, 400, true));
             nlohmann::json prov = provenance;
             prov["tuned_from"] = a->model;
             prov["tune"] = summary["chosen"];
-            write_model(out.stage("tuned_model.json").string(), scaled_model(model, best.surface_scale, best.interior_scale), prov);
-            write_file_atomic(out.stage("tune.json"), summary.dump(2) + "\n");
+            out.write("tuned_model.json",
+                      model_to_json(scaled_model(model, best.surface_scale, best.interior_scale), prov).dump(1) + "\n");
+            out.write("tune.json", summary.dump(2) + "\n");
             out.commit();
             std::printf("%s\n", summary.dump(2).c_str());
           }};

@@ -54,8 +54,14 @@ struct BuildJob {
   HybridOptions hybrid;
 };
 
-/// @brief Builds and writes a model file; returns the builder's report.
-nlohmann::json run_build(const BuildJob& job);
+/// @brief What a build made: the model (as written) and the builder's report.
+struct BuildResult {
+  SpringModel model;
+  nlohmann::json report;
+};
+
+/// @brief Builds and writes a model file.
+BuildResult run_build(const BuildJob& job);
 
 /// @brief Everything `medspring pipeline` is asked to do (`demo` runs it on the phantom).
 struct PipelineJob {

@@ -42,11 +42,7 @@ class MedspringStepper final : public Stepper {
     // An icosphere is pushed at its pole; a model at its superior (+z) pole.
     Vec3 pole = kPushedPole;
     if (!c.model_path.empty()) {
-      int top = 0;
-      for (int i = 1; i < m_model.surface_points; ++i)
-        if (m_model.rest_positions[3 * i + 2] > m_model.rest_positions[3 * top + 2]) top = i;
-      pole = m_model.rest_positions.segment<3>(3 * top);
-      m_label = std::filesystem::path(c.model_path).stem().string();
+      pole = m_model.rest_positions.segment<3>(3 * extreme_surface_point(m_model, Vec3::UnitZ()));
     }
     const auto pts = surface_points_near(m_model, pole, kPushRadius);
     m_pole = pts.front();
@@ -61,11 +57,9 @@ class MedspringStepper final : public Stepper {
     return 1e3 * (m_sim->state().x.segment<3>(3 * m_pole) - m_model.rest_positions.segment<3>(3 * m_pole)).norm();
   }
   std::string solver_name() const override { return m_name; }
-  const std::string& label() const { return m_label; }
 
  private:
   SpringModel m_model;
-  std::string m_label;
   std::unique_ptr<Simulation> m_sim;
   int m_pole = 0, m_substeps = 1;
   std::string m_name;
@@ -124,17 +118,27 @@ BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
   return r;
 }
 
+namespace {
+
+// `base` with each of medspring's three solvers.
+void add_solvers(std::vector<BenchCase>& out, const BenchCase& base) {
+  for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+    BenchCase c = base;
+    c.solver = s;
+    out.push_back(c);
+  }
+}
+
+}  // namespace
+
 std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::vector<int>& threads) {
   std::vector<BenchCase> out;
   for (int level : levels)
     for (int t : threads) {
-      for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
-        BenchCase c;
-        c.solver = s;
-        c.level = level;
-        c.threads = t;
-        out.push_back(c);
-      }
+      BenchCase c;
+      c.level = level;
+      c.threads = t;
+      add_solvers(out, c);
       if (t == 1) {  // Bullet's soft body solver is single-threaded
         BenchCase b;
         b.engine = "bullet";
@@ -148,14 +152,12 @@ std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::
 std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const std::vector<int>& threads) {
   std::vector<BenchCase> out;
   for (const std::string& p : paths)
-    for (int t : threads)
-      for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
-        BenchCase c;
-        c.solver = s;
-        c.threads = t;
-        c.model_path = p;
-        out.push_back(c);
-      }
+    for (int t : threads) {
+      BenchCase c;
+      c.threads = t;
+      c.model_path = p;
+      add_solvers(out, c);
+    }
   return out;
 }
 

@@ -67,19 +67,30 @@ void StagedOutput::commit() {
   m_committed = true;
 }
 
+namespace {
+
+// Writes `content` to `tmp` exactly; on failure removes it and names `shown` in the error.
+void write_whole(const fs::path& tmp, const fs::path& shown, const std::string& content) {
+  std::ofstream out(tmp, std::ios::binary);
+  if (!out) throw InputError(shown.string(), "cannot open for writing");
+  out.write(content.data(), static_cast<std::streamsize>(content.size()));
+  out.close();
+  if (!out) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw InputError(shown.string(), "write failed (disk full?)");
+  }
+}
+
+}  // namespace
+
+void StagedOutput::write(const std::string& name, const std::string& content) {
+  write_whole(stage(name), final_path(name), content);
+}
+
 void write_file_atomic(const fs::path& path, const std::string& content) {
   const fs::path tmp = temporary_sibling(path);
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path.string(), "cannot open for writing");
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw InputError(path.string(), "write failed (disk full?)");
-    }
-  }
+  write_whole(tmp, path, content);
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {

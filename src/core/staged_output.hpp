@@ -28,6 +28,9 @@ class StagedOutput {
   /// @brief Returns the temporary path to write `name` (relative to the folder) to.
   /// The temporary keeps the final extension, so libraries that pick a format by extension work.
   std::filesystem::path stage(const std::string& name);
+  /// @brief Stages `name` and writes `content` to it.
+  /// @throws InputError naming the file when it cannot be written whole
+  void write(const std::string& name, const std::string& content);
   /// @brief Renames every staged file into place.
   /// @throws InputError naming the file that could not be renamed
   void commit();

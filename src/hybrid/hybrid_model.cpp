@@ -61,15 +61,7 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   }
   const Eigen::VectorXd& x0 = m.rest_positions;
   auto add_pair = [&](int i, int j, SpringFamily fam, const FamilyParameters& p) {
-    Spring s;
-    s.points = {i, j, -1};
-    s.weights = {1.0, -1.0, 0.0};
-    s.count = 2;
-    s.rest = (x0.segment<3>(3 * i) - x0.segment<3>(3 * j)).norm();
-    s.stiffness = p.stiffness;
-    s.damping = p.damping;
-    s.family = fam;
-    m.springs.push_back(s);
+    m.springs.push_back(make_spring({{i, 1.0}, {j, -1.0}}, Vec3::Zero(), fam, p, x0));
   };
   for (const auto& e : medial.atom_edges) add_pair(ns + e[0], ns + e[1], SpringFamily::Skeleton, o.skeleton);
 
@@ -78,7 +70,7 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   r.surface_points = ns;
   r.atoms = atoms;
   const PointIndex index(surface.vertices);
-  std::vector<char> taken(ns, 0);
+  std::vector<int> spoke_atom(ns, -1);  // the atom whose paper spoke reached each surface point
   double link_sum = 0;
   for (int a = 0; a < atoms; ++a)
     for (const Spoke& sp : medial.atoms[a].spokes) {
@@ -88,11 +80,11 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
         continue;
       }
       const int v = index.nearest(sp.boundary);
-      if (v < 0 || taken[v]) {
+      if (v < 0 || spoke_atom[v] >= 0) {
         ++r.spokes_dropped_taken;
         continue;
       }
-      taken[v] = 1;
+      spoke_atom[v] = a;
       ++r.spokes_kept;
       const double link = (surface.vertices[v] - sp.boundary).norm();
       link_sum += link;
@@ -106,9 +98,6 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
     std::vector<Vec3> atom_positions;
     for (const MedialAtom& atom : medial.atoms) atom_positions.push_back(atom.position);
     const PointIndex atom_index(atom_positions);
-    std::vector<int> spoke_atom(ns, -1);
-    for (const Spring& sp : m.springs)
-      if (sp.family == SpringFamily::Spoke) spoke_atom[sp.points[1]] = sp.points[0] - ns;
     for (int v = 0; v < ns; ++v) {
       if (spoke_atom[v] < 0) ++tied;
       int have = spoke_atom[v] >= 0 ? 1 : 0;
@@ -130,32 +119,13 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
     }
     for (int a = 0; a < atoms; ++a)
       for (size_t p = 0; p < neighbours[a].size(); ++p)
-        for (size_t q = p + 1; q < neighbours[a].size(); ++q) {
-          Spring s;
-          s.points = {ns + a, ns + neighbours[a][p], ns + neighbours[a][q]};
-          s.weights = {1.0, -0.5, -0.5};
-          s.count = 3;
-          s.rest = s.vector(x0).norm();
-          s.stiffness = o.skeleton.stiffness;
-          s.damping = o.skeleton.damping;
-          s.family = SpringFamily::Skeleton;
-          m.springs.push_back(s);
-        }
+        for (size_t q = p + 1; q < neighbours[a].size(); ++q)
+          m.springs.push_back(make_spring({{ns + a, 1.0}, {ns + neighbours[a][p], -0.5}, {ns + neighbours[a][q], -0.5}},
+                                          Vec3::Zero(), SpringFamily::Skeleton, o.skeleton, x0));
   }
-  if (o.atom_return_springs) {
-    for (int a = 0; a < atoms; ++a) {
-      Spring s;
-      s.points = {ns + a, -1, -1};
-      s.weights = {1.0, 0.0, 0.0};
-      s.count = 1;
-      s.offset = -x0.segment<3>(3 * (ns + a));
-      s.rest = 0;
-      s.stiffness = o.surface.return_springs.stiffness;
-      s.damping = o.surface.return_springs.damping;
-      s.family = SpringFamily::Return;
-      m.springs.push_back(s);
-    }
-  }
+  if (o.atom_return_springs)
+    for (int a = ns; a < ns + atoms; ++a)
+      m.springs.push_back(make_spring({{a, 1.0}}, -x0.segment<3>(3 * a), SpringFamily::Return, o.surface.return_springs, x0));
   m.families[static_cast<int>(SpringFamily::Skeleton)] = o.skeleton;
   m.families[static_cast<int>(SpringFamily::Spoke)] = o.spokes;
   for (int f = 0; f < kSpringFamilies; ++f) r.springs[f] = m.count(static_cast<SpringFamily>(f));

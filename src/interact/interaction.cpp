@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/error.hpp"
 #include "model/spring_forces.hpp"
 
 namespace medspring {
@@ -29,13 +30,21 @@ std::vector<int> surface_points_near(const SpringModel& m, const Vec3& c, double
   return out;
 }
 
+int extreme_surface_point(const SpringModel& m, const Vec3& dir) {
+  int best = 0;
+  for (int i = 1; i < m.surface_points; ++i)
+    if (m.rest_positions.segment<3>(3 * i).dot(dir) > m.rest_positions.segment<3>(3 * best).dot(dir)) best = i;
+  return best;
+}
+
 int nearest_surface_point(const SpringModel& m, const Vec3& p) { return surface_points_near(m, p, 0).front(); }
 
 RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp,
                          std::vector<double> weights)
     : m_force(total_force), m_start(start), m_end(end), m_ramp(ramp), m_weights(std::move(weights)) {
   m_points = std::move(points);
-  if (m_weights.size() != m_points.size()) m_weights.assign(m_points.size(), 1.0);
+  if (m_weights.empty()) m_weights.assign(m_points.size(), 1.0);
+  MEDSPRING_ASSERT(m_weights.size() == m_points.size(), "one weight per point of the region");
 }
 
 void RegionForce::apply(const SpringModel& m, const SimState&, double t_end, StepLoads& loads) {

@@ -50,6 +50,8 @@ class Interaction {
 /// at least the nearest one.
 std::vector<int> surface_points_near(const SpringModel& model, const Vec3& center, double radius);
 
+/// @brief The surface point farthest along `direction` (rest positions; ties: the lower index).
+int extreme_surface_point(const SpringModel& model, const Vec3& direction);
 /// @brief The surface point nearest to `p` (rest positions).
 int nearest_surface_point(const SpringModel& model, const Vec3& p);
 

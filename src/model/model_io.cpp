@@ -20,6 +20,12 @@ SpringFamily parse_family(const std::string& text, const std::string& where) {
   throw InputError(where, "unknown spring family \"" + text + "\"; expected structural, angular, return, skeleton or spoke");
 }
 
+nlohmann::json springs_by_family(const SpringModel& m) {
+  nlohmann::json by = nlohmann::json::object();
+  for (int f = 0; f < kSpringFamilies; ++f) by[family_name(static_cast<SpringFamily>(f))] = m.count(static_cast<SpringFamily>(f));
+  return by;
+}
+
 nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provenance, const nlohmann::json& report) {
   nlohmann::json doc;
   doc["format"] = "medspring-model";

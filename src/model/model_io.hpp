@@ -46,6 +46,9 @@ SpringModel read_model(const std::string& path, nlohmann::json* provenance = nul
 void write_model(const std::string& path, const SpringModel& model, const nlohmann::json& provenance = nlohmann::json::object(),
                  const nlohmann::json& report = nlohmann::json::object());
 
+/// @brief {"structural": count, "angular": ..., ...}: the model's springs by family.
+nlohmann::json springs_by_family(const SpringModel& model);
+
 /// @brief Parses a family name ("structural", ...). @throws InputError(where, ...) otherwise
 SpringFamily parse_family(const std::string& text, const std::string& where);
 

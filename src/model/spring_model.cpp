@@ -60,6 +60,23 @@ void require_valid_model(const SpringModel& model, const std::string& name) {
   if (const std::string p = validate_model(model); !p.empty()) throw InputError(name, p);
 }
 
+Spring make_spring(std::initializer_list<std::pair<int, double>> stencil, const Vec3& offset, SpringFamily family,
+                   const FamilyParameters& p, const Eigen::VectorXd& x0, double scale) {
+  MEDSPRING_ASSERT(stencil.size() >= 1 && stencil.size() <= 3, "a spring acts on 1 to 3 points");
+  Spring s;
+  for (const auto& [pt, w] : stencil) {
+    s.points[s.count] = pt;
+    s.weights[s.count] = w;
+    ++s.count;
+  }
+  s.offset = offset;
+  s.rest = family == SpringFamily::Return ? 0.0 : s.vector(x0).norm();
+  s.stiffness = scale * p.stiffness;
+  s.damping = scale * p.damping;
+  s.family = family;
+  return s;
+}
+
 void set_family_parameters(SpringModel& model, SpringFamily family, const FamilyParameters& p) {
   FamilyParameters& nominal = model.families[static_cast<int>(family)];
   for (Spring& s : model.springs) {

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,12 @@ struct Spring {
     return d;
   }
 };
+
+/// @brief A spring of `family` on the stencil (point, weight) pairs plus `offset`, with its
+/// rest length as at positions `x0` (zero for return springs) and `scale` times the family's
+/// parameters `p`.
+Spring make_spring(std::initializer_list<std::pair<int, double>> stencil, const Vec3& offset, SpringFamily family,
+                   const FamilyParameters& p, const Eigen::VectorXd& x0, double scale = 1.0);
 
 /// @brief How spring dampers act.
 enum class DamperMode {

@@ -38,20 +38,7 @@ SpringModel build_surface_model(const TriMesh& mesh, const SurfaceModelOptions& 
   m.point_damping = o.point_damping_per_s * m.mass;
 
   auto add = [&](std::initializer_list<std::pair<int, double>> stencil, const Vec3& offset, SpringFamily fam,
-                 const FamilyParameters& p, double scale) {
-    Spring s;
-    for (const auto& [pt, w] : stencil) {
-      s.points[s.count] = pt;
-      s.weights[s.count] = w;
-      ++s.count;
-    }
-    s.offset = offset;
-    s.rest = fam == SpringFamily::Return ? 0.0 : s.vector(x0).norm();
-    s.stiffness = scale * p.stiffness;
-    s.damping = scale * p.damping;
-    s.family = fam;
-    m.springs.push_back(s);
-  };
+                 const FamilyParameters& p, double scale) { m.springs.push_back(make_spring(stencil, offset, fam, p, x0, scale)); };
   for (const auto& e : topo.edges) add({{e[0], 1.0}, {e[1], -1.0}}, Vec3::Zero(), SpringFamily::Structural, o.structural, 1.0);
   for (int a = 0; a < n; ++a) {
     const auto& ring = topo.one_ring[a];

@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -11,52 +10,70 @@
 #include "core/staged_output.hpp"
 #include "mesh/io/vtk_polydata.hpp"
 #include "mesh/self_intersection.hpp"
-#include "model/spring_forces.hpp"
+#include "model/model_io.hpp"
 #include "model/surface_model.hpp"
 
 namespace medspring {
 
 namespace {
 
-Vec3 face_normal(const SpringModel& m, const Eigen::VectorXd& x, const Face& f) {
+Vec3 face_normal(const Eigen::VectorXd& x, const Face& f) {
   const Vec3 a = x.segment<3>(3 * f[0]), b = x.segment<3>(3 * f[1]), c = x.segment<3>(3 * f[2]);
   return (b - a).cross(c - a);
 }
 
-PolyData frame_polydata(const SpringModel& m, const Eigen::VectorXd& x) {
-  PolyData pd;
-  const int n = m.num_points();
-  DataArray disp{"displacement_mm", 3, {}};
-  for (int i = 0; i < n; ++i) {
-    pd.points.push_back(1e3 * x.segment<3>(3 * i));
-    const Vec3 d = 1e3 * (x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i));
-    disp.values.insert(disp.values.end(), {d.x(), d.y(), d.z()});
-  }
-  pd.triangles = m.surface_faces;
-  DataArray family{"family", 1, {}};
-  for (const Spring& s : m.springs)
-    if (s.family == SpringFamily::Skeleton || s.family == SpringFamily::Spoke) {
-      pd.lines.push_back({s.points[0], s.points[1]});
-      family.values.push_back(static_cast<double>(s.family));
+// A frame's constant part (triangles, interior springs as lines) made once; each frame
+// fills in the points and their displacement.
+class FrameWriter {
+ public:
+  explicit FrameWriter(const SpringModel& m) : m_model(m) {
+    m_frame.triangles = m.surface_faces;
+    DataArray family{"family", 1, {}};
+    for (const Spring& s : m.springs)
+      if (s.family == SpringFamily::Skeleton || s.family == SpringFamily::Spoke) {
+        m_frame.lines.push_back({s.points[0], s.points[1]});
+        family.values.push_back(static_cast<double>(s.family));
+      }
+    if (!m_frame.lines.empty()) {
+      // Cell data covers lines, then triangles; triangles get -1.
+      family.values.resize(m_frame.lines.size() + m_frame.triangles.size(), -1.0);
+      m_frame.cell_data.push_back(family);
     }
-  pd.point_data.push_back(disp);
-  if (!pd.lines.empty()) {
-    // Cell data covers lines, then triangles; triangles get -1.
-    family.values.resize(pd.lines.size() + pd.triangles.size(), -1.0);
-    pd.cell_data.push_back(family);
+    m_frame.point_data.push_back(DataArray{"displacement_mm", 3, {}});
+    m_frame.comment = "medspring frame: LPS mm";
   }
-  pd.comment = "medspring frame: LPS mm";
-  return pd;
-}
+  std::string operator()(const Eigen::VectorXd& x) {
+    const int n = m_model.num_points();
+    m_frame.points.resize(n);
+    std::vector<double>& disp = m_frame.point_data[0].values;
+    disp.resize(3 * static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      m_frame.points[i] = 1e3 * x.segment<3>(3 * i);
+      for (int c = 0; c < 3; ++c) disp[3 * i + c] = 1e3 * (x[3 * i + c] - m_model.rest_positions[3 * i + c]);
+    }
+    std::ostringstream text;
+    write_polydata(text, m_frame);
+    return text.str();
+  }
+
+ private:
+  const SpringModel& m_model;
+  PolyData m_frame;
+};
 
 }  // namespace
 
-ShapeMetrics measure_shape(const SpringModel& m, const Eigen::VectorXd& x) {
+ShapeMeter::ShapeMeter(const SpringModel& model) : m_model(model) {
+  m_rest_volume_ml = signed_volume(surface_mesh_mm(model, model.rest_positions)) * 1e-3;
+  for (const Face& f : model.surface_faces) m_rest_normals.push_back(face_normal(model.rest_positions, f));
+}
+
+ShapeMetrics ShapeMeter::operator()(const Eigen::VectorXd& x) const {
+  const SpringModel& m = m_model;
   ShapeMetrics r;
-  const TriMesh now = surface_mesh_mm(m, x), rest = surface_mesh_mm(m, m.rest_positions);
+  const TriMesh now = surface_mesh_mm(m, x);
   r.volume_ml = signed_volume(now) * 1e-3;
-  const double v0 = signed_volume(rest) * 1e-3;
-  r.volume_ratio = v0 != 0 ? r.volume_ml / v0 : 1.0;
+  r.volume_ratio = m_rest_volume_ml != 0 ? r.volume_ml / m_rest_volume_ml : 1.0;
   double sum = 0;
   for (int i = 0; i < m.surface_points; ++i) {
     const double d = 1e3 * (x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm();
@@ -64,11 +81,13 @@ ShapeMetrics measure_shape(const SpringModel& m, const Eigen::VectorXd& x) {
     sum += d * d;
   }
   r.rms_disp_mm = m.surface_points ? std::sqrt(sum / m.surface_points) : 0.0;
-  for (const Face& f : m.surface_faces)
-    if (face_normal(m, x, f).dot(face_normal(m, m.rest_positions, f)) < 0) ++r.inverted_triangles;
+  for (size_t f = 0; f < m.surface_faces.size(); ++f)
+    if (face_normal(x, m.surface_faces[f]).dot(m_rest_normals[f]) < 0) ++r.inverted_triangles;
   r.self_intersections = count_self_intersections(now);
   return r;
 }
+
+ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x) { return ShapeMeter(model)(x); }
 
 nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const std::string& out_dir, const RunOptions& o) {
   if (model.surface_faces.empty()) throw InputError("model", "has no surface triangles to simulate and show");
@@ -93,19 +112,19 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
   std::ostringstream pvd;
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
   int frames = 0;
+  FrameWriter frame(model);
   auto write_frame = [&](double t) {
     char name[64];
     std::snprintf(name, sizeof name, "frames/frame_%05d.vtp", frames++);
-    std::ofstream f(out.stage(name), std::ios::binary);
-    write_polydata(f, frame_polydata(model, sim.state().x));
-    if (!f) throw InputError(out.final_path(name).string(), "could not be written");
+    out.write(name, frame(sim.state().x));
     pvd << "<DataSet timestep=\"" << t << "\" file=\"" << name << "\"/>\n";
   };
   double min_ratio = 1, max_ratio = 1, max_disp = 0, max_force = 0, ke_max = 0;
   int max_inverted = 0, max_intersections = 0;
   double return_time = -1, final_rms = 0;
+  const ShapeMeter measure(model);
   auto row = [&](double t, double ke) {
-    const ShapeMetrics s = measure_shape(model, sim.state().x);
+    const ShapeMetrics s = measure(sim.state().x);
     const Vec3 f = sim.tool_force();
     csv << t << ',' << s.volume_ml << ',' << s.volume_ratio << ',' << s.max_disp_mm << ',' << s.rms_disp_mm << ','
         << s.inverted_triangles << ',' << s.self_intersections << ',' << ke << ',' << f.norm() << ',' << f.x() << ','
@@ -143,18 +162,14 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
   progress.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   pvd << "</Collection>\n</VTKFile>\n";
-  if (frame_every > 0) write_file_atomic(out.stage("frames.pvd"), pvd.str());
-  write_file_atomic(out.stage("metrics.csv"), csv.str());
-  write_file_atomic(out.stage("scenario.json"), scenario_to_json(sc).dump(2) + "\n");
-  std::array<int, kSpringFamilies> by_family{};
-  for (int f = 0; f < kSpringFamilies; ++f) by_family[f] = model.count(static_cast<SpringFamily>(f));
-  nlohmann::json families = nlohmann::json::object();
-  for (int f = 0; f < kSpringFamilies; ++f) families[family_name(static_cast<SpringFamily>(f))] = by_family[f];
+  if (frame_every > 0) out.write("frames.pvd", pvd.str());
+  out.write("metrics.csv", csv.str());
+  out.write("scenario.json", scenario_to_json(sc).dump(2) + "\n");
   nlohmann::json summary = {
       {"scenario", sc.name},
       {"points", model.num_points()},
       {"surface_points", model.surface_points},
-      {"springs", families},
+      {"springs", springs_by_family(model)},
       {"solver", solver_name(sc.simulation.solver.kind)},
       {"iterations", sc.simulation.solver.iterations},
       {"dt_s", dt},
@@ -174,7 +189,7 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
       {"recovered_steps", sim.recovered_steps()},
       {"steps_per_second", step_seconds > 0 ? steps / step_seconds : 0.0},
       {"wall_seconds", wall}};
-  write_file_atomic(out.stage("summary.json"), summary.dump(2) + "\n");
+  out.write("summary.json", summary.dump(2) + "\n");
   out.commit();
   return summary;
 }

@@ -34,7 +34,20 @@ struct ShapeMetrics {
   int self_intersections = 0;   ///< pairs of surface triangles crossing
 };
 
-/// @brief Measures the surface of `model` at positions `x` against its rest shape.
+/// @brief Measures the surface of a model against its rest shape (whose volume and normals it
+/// computes once, for the many states of a run).
+class ShapeMeter {
+ public:
+  explicit ShapeMeter(const SpringModel& model);  ///< `model` must outlive the meter
+  ShapeMetrics operator()(const Eigen::VectorXd& x) const;
+
+ private:
+  const SpringModel& m_model;
+  double m_rest_volume_ml = 0;
+  std::vector<Vec3> m_rest_normals;
+};
+
+/// @brief Measures the surface of `model` at positions `x` against its rest shape, once.
 ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x);
 
 /// @brief Runs `scenario` on `model` and writes the outputs into `out_dir`.

@@ -15,8 +15,6 @@ using json::read_number;
 using json::read_vec;
 using json::vec;
 
-namespace {
-
 Vec3 pole_direction(const std::string& pole, const std::string& where) {
   // LPS: +x left, +y posterior, +z superior.
   if (pole == "superior") return Vec3::UnitZ();
@@ -28,12 +26,11 @@ Vec3 pole_direction(const std::string& pole, const std::string& where) {
   throw InputError(where, "unknown pole \"" + pole + "\"; expected superior, inferior, left, right, anterior or posterior");
 }
 
+namespace {
+
 // The surface point farthest along `dir` (rest positions, mm).
 Vec3 extreme_point_mm(const SpringModel& m, const Vec3& dir) {
-  int best = 0;
-  for (int i = 1; i < m.surface_points; ++i)
-    if (m.rest_positions.segment<3>(3 * i).dot(dir) > m.rest_positions.segment<3>(3 * best).dot(dir)) best = i;
-  return 1e3 * m.rest_positions.segment<3>(3 * best);
+  return 1e3 * m.rest_positions.segment<3>(3 * extreme_surface_point(m, dir));
 }
 
 double read_time(const nlohmann::json& j, const char* key, const std::string& where, double fallback) {

@@ -82,6 +82,10 @@ Scenario make_preset(const std::string& name, const SpringModel& model, double g
 /// @brief `text` as a preset name, or else a scenario file.
 Scenario load_scenario(const std::string& text, const SpringModel& model);
 
+/// @brief A pole's direction in LPS: "superior" +z, "inferior" -z, "left" +x, "right" -x,
+/// "posterior" +y, "anterior" -y. @throws InputError(where, ...) for another name
+Vec3 pole_direction(const std::string& pole, const std::string& where);
+
 /// @brief The surface points of `region` in `model`, and in `falloff` each one's weight.
 /// @throws InputError(where, ...) when it selects none or indexes no surface point
 std::vector<int> select_region(const SpringModel& model, const Region& region, const std::string& where,

@@ -43,20 +43,18 @@ std::pair<double, double> respond(const SpringModel& base, const TuneTarget& t, 
 }
 
 void pick_best(TuneResult& r, const TuneTarget& t) {
-  const double mid = 0.5 * (t.min_mm + t.max_mm);
-  bool found = false;
+  if (r.steps.empty()) return;
   for (size_t k = 0; k < r.steps.size(); ++k)
-    if (r.steps[k].within && !found) {
-      found = true;
+    if (r.steps[k].within) {
       r.best = r.steps[k];
       r.converged = true;
       r.iterations_to_target = static_cast<int>(k) + 1;
+      return;
     }
-  if (!found)
-    for (const TuneStep& s : r.steps)
-      if (std::abs(std::log(std::max(s.displacement_mm, 1e-9) / mid)) <
-          std::abs(std::log(std::max(r.best.displacement_mm, 1e-9) / mid)) || r.best.displacement_mm == 0)
-        r.best = s;
+  // None landed: the closest to the band's middle, by ratio.
+  const double mid = 0.5 * (t.min_mm + t.max_mm);
+  auto miss = [&](const TuneStep& s) { return std::abs(std::log(std::max(s.displacement_mm, 1e-9) / mid)); };
+  r.best = *std::min_element(r.steps.begin(), r.steps.end(), [&](const TuneStep& x, const TuneStep& y) { return miss(x) < miss(y); });
 }
 
 }  // namespace

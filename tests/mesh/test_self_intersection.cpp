@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mesh/merge.hpp"
+
 #include <set>
 #include <vector>
 
@@ -10,16 +12,9 @@
 #include "mesh/tri_mesh.hpp"
 
 using namespace medspring;
+using medspring::test::merge;
 
 namespace {
-
-TriMesh merge(const TriMesh& a, const TriMesh& b) {
-  TriMesh m = a;
-  const int off = a.num_vertices();
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Face f : b.faces) m.faces.push_back({f[0] + off, f[1] + off, f[2] + off});
-  return m;
-}
 
 void expect_pairs_well_formed(const std::vector<std::pair<int, int>>& pairs, int num_faces) {
   std::set<std::pair<int, int>> seen;

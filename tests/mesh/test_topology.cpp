@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mesh/merge.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,6 +16,7 @@
 #include "mesh/tri_mesh.hpp"
 
 using namespace medspring;
+using medspring::test::merge;
 
 namespace {
 
@@ -53,14 +56,6 @@ TriMesh torus(int n, int m, double R, double r) {
       t.faces.push_back({a, c, d});
     }
   return t;
-}
-
-TriMesh merge(const TriMesh& a, const TriMesh& b) {
-  TriMesh m = a;
-  const int off = a.num_vertices();
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Face f : b.faces) m.faces.push_back({f[0] + off, f[1] + off, f[2] + off});
-  return m;
 }
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
