@@ -129,6 +129,13 @@ TEST(CliSimulate, BadModelFilesAreRefusedByName) {
   const auto r = run_cli("-q simulate --model " + (dir / "broken.json").string() + " --scenario nip --out " + (dir / "o").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("not valid JSON"), std::string::npos) << r.output;
+  // An open surface (one triangle) is refused, naming the file, and no model is written.
+  std::ofstream(dir / "open.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  const auto open = run_cli("-q build --surface " + (dir / "open.obj").string() + " --surface-only --out " + (dir / "m.json").string());
+  EXPECT_EQ(open.status, 2);
+  EXPECT_NE(open.output.find("open.obj"), std::string::npos) << open.output;
+  EXPECT_NE(open.output.find("not closed"), std::string::npos) << open.output;
+  EXPECT_FALSE(fs::exists(dir / "m.json"));
   const auto missing = run_cli("-q build --surface " + (dir / "nope.ply").string() + " --surface-only --out " + (dir / "m.json").string());
   EXPECT_EQ(missing.status, 2);
   EXPECT_NE(missing.output.find("nope.ply"), std::string::npos) << missing.output;
