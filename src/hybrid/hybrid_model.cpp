@@ -1,5 +1,6 @@
 #include "hybrid/hybrid_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.hpp"
@@ -126,6 +127,10 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   if (o.atom_return_springs)
     for (int a = ns; a < ns + atoms; ++a)
       m.springs.push_back(make_spring({{a, 1.0}}, -x0.segment<3>(3 * a), SpringFamily::Return, o.surface.return_springs, x0));
+  // Springs grouped by family, as model.json stores them, so a model read back from its file
+  // sums its forces in the same order and steps bit for bit the same.
+  std::stable_sort(m.springs.begin(), m.springs.end(),
+                   [](const Spring& a, const Spring& b) { return static_cast<int>(a.family) < static_cast<int>(b.family); });
   m.families[static_cast<int>(SpringFamily::Skeleton)] = o.skeleton;
   m.families[static_cast<int>(SpringFamily::Spoke)] = o.spokes;
   for (int f = 0; f < kSpringFamilies; ++f) r.springs[f] = m.count(static_cast<SpringFamily>(f));

@@ -9,6 +9,7 @@
 #include "hybrid/hybrid_model.hpp"
 #include "medial/shapes.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/model_io.hpp"
 #include "scenario/run.hpp"
 
 using namespace medspring;
@@ -84,6 +85,18 @@ TEST(HybridModel, EverySurfacePointIsTiedToTwoAtomsByDefault) {
   EXPECT_GE(bending, static_cast<int>(ellipsoid_medial().atoms.size()) - 2);
   EXPECT_EQ(validate_model(m), "");
   EXPECT_GT(m.families[static_cast<int>(SpringFamily::Spoke)].stiffness, 10 * m.families[0].stiffness);
+}
+
+TEST(HybridModel, ItsFileReadsBackSpringForSpringInOrder) {
+  // Same order, same sums: a run from model.json is the run from memory, bit for bit.
+  const SpringModel m = build_hybrid_model(ellipsoid_surface(), ellipsoid_medial(), HybridOptions{});
+  const SpringModel back = model_from_json(model_to_json(m), "hybrid");
+  ASSERT_EQ(back.springs.size(), m.springs.size());
+  for (size_t k = 0; k < m.springs.size(); ++k) {
+    EXPECT_EQ(back.springs[k].family, m.springs[k].family) << k;
+    EXPECT_EQ(back.springs[k].points, m.springs[k].points) << k;
+    EXPECT_EQ(back.springs[k].rest, m.springs[k].rest) << k;
+  }
 }
 
 TEST(HybridModel, BadMedialInputIsRefused) {
