@@ -77,6 +77,8 @@ Command register_build(CLI::App& app) {
   sub->add_option("--ties-per-point", a->hybrid.ties_per_point,
                   "Atoms each surface point is tied to (0: the paper's spokes only, one point per spoke)")->capture_default_str();
   sub->add_flag("--no-skeleton-bending{false}", a->hybrid.skeleton_bending, "No angular springs along the skeleton (the paper's model)");
+  sub->add_flag("--no-oriented-spokes{false}", a->hybrid.oriented_spokes,
+                "Spokes keep only their lengths, not their directions (the paper's model)");
   return {sub, [a] { std::printf("%s\n", run_build(*a).report.dump(2).c_str()); }};
 }
 

@@ -127,6 +127,11 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   if (o.atom_return_springs)
     for (int a = ns; a < ns + atoms; ++a)
       m.springs.push_back(make_spring({{a, 1.0}}, -x0.segment<3>(3 * a), SpringFamily::Return, o.surface.return_springs, x0));
+  if (o.oriented_spokes) {
+    m.frames = atoms;
+    for (Spring& sp : m.springs)
+      if (sp.family == SpringFamily::Spoke) sp.frame = sp.points[0] - ns;  // atom first, as add_pair made it
+  }
   // Springs grouped by family, as model.json stores them, so a model read back from its file
   // sums its forces in the same order and steps bit for bit the same.
   std::stable_sort(m.springs.begin(), m.springs.end(),

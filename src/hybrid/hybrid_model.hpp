@@ -21,6 +21,11 @@
 ///   - skeleton_bending: each atom is tied to the midpoint of each pair of its skeleton
 ///     neighbours (the surface's angular springs, on the skeleton), so the skeleton does not
 ///     fold at its joints.
+///   - oriented_spokes: each atom's spokes form a frame (spring_model.hpp): they keep their
+///     directions as well as their lengths, turning together with the atom's best-fit
+///     rotation. Spokes that keep only their lengths let the surface swing about the atoms: a
+///     large push slides the cap of the organ around its end atom and turns it inside out,
+///     while every spoke keeps its length.
 
 #include <nlohmann/json.hpp>
 
@@ -38,6 +43,7 @@ struct HybridOptions {
   bool atom_return_springs = true;             ///< atoms get return springs of the surface's stiffness
   int ties_per_point = 2;                      ///< atoms each surface point is tied to (0: the paper's spokes only)
   bool skeleton_bending = true;                ///< angular springs along the skeleton
+  bool oriented_spokes = true;                 ///< each atom's spokes turn as one frame
 };
 
 /// @brief What the builder made.

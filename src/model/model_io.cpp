@@ -61,7 +61,8 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
     nlohmann::json pts = nlohmann::json::array(), w = nlohmann::json::array(), rest = nlohmann::json::array(),
                    off = nlohmann::json::array(), scale = nlohmann::json::array(), ks = nlohmann::json::array(),
                    cs = nlohmann::json::array();
-    bool any_offset = false, any_scale = false, scale_suffices = true;
+    nlohmann::json frame = nlohmann::json::array();
+    bool any_offset = false, any_scale = false, scale_suffices = true, any_frame = false;
     for (const Spring* s : springs) {
       nlohmann::json p = nlohmann::json::array(), ww = nlohmann::json::array();
       for (int k = 0; k < s->count; ++k) {
@@ -73,6 +74,8 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
       rest.push_back(s->rest);
       off.push_back(vec(s->offset));
       any_offset = any_offset || s->offset != Vec3::Zero();
+      frame.push_back(s->frame);
+      any_frame = any_frame || s->frame >= 0;
       const double sk = nominal.stiffness > 0 ? s->stiffness / nominal.stiffness : 1.0;
       const double sc = nominal.damping > 0 ? s->damping / nominal.damping : 1.0;
       if (std::abs(sk - sc) > 1e-12 * std::max(1.0, std::abs(sk))) scale_suffices = false;
@@ -83,6 +86,7 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
     }
     nlohmann::json sp = {{"points", pts}, {"weights", w}, {"rest", rest}};
     if (any_offset) sp["offset"] = off;
+    if (any_frame) sp["frame"] = frame;
     if (!scale_suffices) {
       sp["stiffness"] = ks;  // per-spring values that no single share describes
       sp["damping"] = cs;
@@ -92,6 +96,7 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
     families[family_name(family)] = {{"stiffness", nominal.stiffness}, {"damping", nominal.damping}, {"springs", sp}};
   }
   doc["families"] = families;
+  if (m.frames > 0) doc["frames"] = m.frames;
   doc["provenance"] = provenance;
   doc["report"] = report;
   return doc;
@@ -143,6 +148,12 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
       m.surface_faces.push_back(face);
     }
   }
+  if (doc.contains("frames")) {
+    const nlohmann::json& fr = doc["frames"];
+    if (!fr.is_number_integer() || fr.get<long long>() < 0 || fr.get<long long>() > n)
+      throw InputError(name + ": frames", "is " + fr.dump() + "; expected a count of spring frames from 0 to the points");
+    m.frames = fr.get<int>();
+  }
   const nlohmann::json& families = field(doc, "families", name);
   if (!families.is_object()) throw InputError(name + ": families", "expected an object of spring families");
   for (const auto& [fname, fam] : families.items()) parse_family(fname, name + ": families." + fname);
@@ -177,6 +188,7 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
     const nlohmann::json* scale = optional("scale");
     const nlohmann::json* ks = optional("stiffness");
     const nlohmann::json* cs = optional("damping");
+    const nlohmann::json* frame = optional("frame");
     for (size_t s = 0; s < count; ++s) {
       const std::string at = "[" + std::to_string(s) + "]";
       if (!pts[s].is_array() || pts[s].empty() || pts[s].size() > 3 || !w[s].is_array() || w[s].size() != pts[s].size())
@@ -193,6 +205,14 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
       const double share = scale ? read_number((*scale)[s], sw + ".scale" + at) : 1.0;
       spring.stiffness = ks ? read_number((*ks)[s], sw + ".stiffness" + at) : share * nominal.stiffness;
       spring.damping = cs ? read_number((*cs)[s], sw + ".damping" + at) : share * nominal.damping;
+      if (frame) {
+        const nlohmann::json& fr = (*frame)[s];
+        if (!fr.is_number_integer() || fr.get<long long>() < -1 || fr.get<long long>() >= m.frames)
+          throw InputError(sw + ".frame" + at, "is " + fr.dump() + "; expected -1 (none) or a frame id below \"frames\" (" +
+                                                   std::to_string(m.frames) + ")");
+        spring.frame = fr.get<int>();
+      }
+      spring.rest_vector = spring.vector(m.rest_positions);
       m.springs.push_back(spring);
     }
   }

@@ -16,7 +16,9 @@
 ///                   "weights": [[1, -1], ...],      (stencil weights, as many as points)
 ///                   "rest": [...],                  (rest length, m)
 ///                   "offset": [[bx, by, bz], ...],  (optional: constant term, m; zero if absent)
+///                   "frame": [f, ...],              (optional: frame id per spring, -1 for none)
 ///                   "scale": [...]}}},              (optional: each spring's share of k and c)
+///   "frames": nf,                                 (optional: spring frames, see spring_model.hpp)
 ///   "provenance": {...},                          (free-form: inputs and settings)
 ///   "report": {...}                               (free-form: what the builder counted)
 /// }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "model/frame_rotation.hpp"
+
 namespace medspring {
 
 namespace {
@@ -55,14 +57,19 @@ Mat3 spring_hessian(const Vec3& d, double rest, double k, bool project) {
 }
 
 double elastic_energy(const SpringModel& m, const Eigen::VectorXd& x) {
+  const std::vector<Mat3> R = frame_rotations(m, x);
   double e = 0;
-  for (const Spring& s : m.springs) e += spring_energy(s.vector(x), s.rest, s.stiffness);
+  for (const Spring& s : m.springs)
+    e += s.frame >= 0 ? 0.5 * s.stiffness * (s.vector(x) - R[s.frame] * s.rest_vector).squaredNorm()
+                      : spring_energy(s.vector(x), s.rest, s.stiffness);
   return e;
 }
 
 void add_elastic_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+  const std::vector<Mat3> R = frame_rotations(m, x);
   for (const Spring& s : m.springs) {
-    const Vec3 g = spring_gradient(s.vector(x), s.rest, s.stiffness);
+    const Vec3 g = s.frame >= 0 ? Vec3(s.stiffness * (s.vector(x) - R[s.frame] * s.rest_vector))
+                                : spring_gradient(s.vector(x), s.rest, s.stiffness);
     for (int k = 0; k < s.count; ++k) f.segment<3>(3 * s.points[k]) -= s.weights[k] * g;
   }
 }
@@ -81,7 +88,31 @@ void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Ei
 Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::VectorXd& x, bool project) {
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(m.springs.size() * 27);
-  for (const Spring& s : m.springs) add_blocks(t, s, spring_hessian(s.vector(x), s.rest, s.stiffness, project));
+  for (const Spring& s : m.springs)
+    add_blocks(t, s, s.frame >= 0 ? Mat3(s.stiffness * Mat3::Identity()) : spring_hessian(s.vector(x), s.rest, s.stiffness, project));
+  if (!project && m.frames > 0) {
+    // The frame's rotation turns with x too: d(-k_s R d0_s)/d d_t couples every pair of its
+    // springs. Dropping it (project) leaves k I: positive definite, an upper bound.
+    std::vector<std::vector<int>> members(m.frames);
+    for (size_t s = 0; s < m.springs.size(); ++s)
+      if (m.springs[s].frame >= 0) members[m.springs[s].frame].push_back(static_cast<int>(s));
+    const std::vector<Mat3> F = frame_matrices(m, x);
+    for (int f = 0; f < m.frames; ++f)
+      for (int tt : members[f]) {
+        const Spring& st = m.springs[tt];
+        for (int c = 0; c < 3; ++c) {
+          const Mat3 dR = rotation_change(F[f], st.stiffness * Vec3::Unit(c) * st.rest_vector.transpose());
+          for (int ss : members[f]) {
+            const Spring& sp = m.springs[ss];
+            const Vec3 col = -sp.stiffness * (dR * sp.rest_vector);
+            for (int a = 0; a < sp.count; ++a)
+              for (int b = 0; b < st.count; ++b)
+                for (int r = 0; r < 3; ++r)
+                  t.emplace_back(3 * sp.points[a] + r, 3 * st.points[b] + c, sp.weights[a] * st.weights[b] * col[r]);
+          }
+        }
+      }
+  }
   Eigen::SparseMatrix<double> K(3 * m.num_points(), 3 * m.num_points());
   K.setFromTriplets(t.begin(), t.end());
   return K;

@@ -9,6 +9,9 @@
 /// negative. Implicit solvers use the projection that clamps (1 - L/|d|) at zero, which keeps
 /// Newton's systems positive definite (Choi & Ko 2002; Teran et al. 2005 for the idea).
 /// Force on point p_k: f_k = -w_k dE/dd; stiffness block (a, b): w_a w_b d2E/dd2.
+/// A framed spring (spring_model.hpp) has E = 1/2 k |d - R d0|^2 with its frame's best rotation
+/// R: gradient k (d - R d0), Hessian k I plus the coupling from R's change (frame_rotation.hpp),
+/// which `project` drops.
 
 #include <Eigen/Sparse>
 
@@ -29,7 +32,8 @@ double elastic_energy(const SpringModel& model, const Eigen::VectorXd& x);
 void add_elastic_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& f);
 /// @brief Adds spring and point damper forces at (x, v) to f.
 void add_damping_forces(const SpringModel& model, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f);
-/// @brief Hessian of the elastic energy, 3n x 3n (`project`: clamp each spring's indefinite part).
+/// @brief Hessian of the elastic energy, 3n x 3n (`project`: clamp each spring's indefinite part
+/// and drop the frames' rotation coupling).
 Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x, bool project);
 /// @brief Damping matrix D at x, with damper forces f = -D v (spring dampers and point dampers).
 Eigen::SparseMatrix<double> damping_matrix(const SpringModel& model, const Eigen::VectorXd& x);

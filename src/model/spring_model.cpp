@@ -49,6 +49,10 @@ std::string validate_model(const SpringModel& m) {
       return name + " has damping " + std::to_string(sp.damping) + "; expected a finite value >= 0 N s/m";
     if (!(sp.rest >= 0) || !std::isfinite(sp.rest)) return name + " has rest length " + std::to_string(sp.rest) + "; expected >= 0 m";
     if (!sp.offset.allFinite()) return name + " has a non-finite anchor";
+    if (sp.frame < -1 || sp.frame >= m.frames)
+      return name + " is in frame " + std::to_string(sp.frame) + " of " + std::to_string(m.frames);
+    if (sp.frame >= 0 && !(sp.rest_vector - sp.vector(m.rest_positions)).isZero(1e-9))
+      return name + " has a rest vector that is not its vector at the rest positions";
   }
   for (const Face& f : m.surface_faces)
     for (int v : f)
@@ -74,6 +78,7 @@ Spring make_spring(std::initializer_list<std::pair<int, double>> stencil, const 
   s.stiffness = scale * p.stiffness;
   s.damping = scale * p.damping;
   s.family = family;
+  s.rest_vector = s.vector(x0);
   return s;
 }
 

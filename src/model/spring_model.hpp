@@ -9,6 +9,10 @@
 ///   - angular spring A to mid PQ: d = x_A - (x_P + x_Q) / 2      (w = +1, -1/2, -1/2)
 ///   - return spring to anchor a:  d = x_i - a, L = 0             (w = +1, b = -a)
 ///   - skeleton edges and spokes of the hybrid model are structural springs of their own family.
+/// A spring may belong to a frame (the hybrid's spokes of one medial atom). A framed spring keeps
+/// its rest vector d0 turned with its frame instead of only its length: energy 1/2 k |d - R d0|^2,
+/// R the rotation that best fits all of the frame's springs (shape matching, Mueller et al.
+/// 2005; see frame_rotation.hpp). So a spoke resists swinging about its atom, not just stretching.
 /// Units are SI: metres, kilograms, seconds, newtons.
 
 #include <Eigen/Core>
@@ -45,6 +49,8 @@ struct Spring {
   double stiffness = 0;                      ///< k (N/m)
   double damping = 0;                        ///< c (N s/m), on the rate of change of |d|
   SpringFamily family = SpringFamily::Structural;
+  int frame = -1;                            ///< frame index, or -1 (a plain spring)
+  Vec3 rest_vector = Vec3::Zero();           ///< d at rest (m); used when framed
 
   /// @brief d = sum w_k x_k + b for positions x (3n, stacked).
   Vec3 vector(const Eigen::VectorXd& x) const {
@@ -76,6 +82,7 @@ struct SpringModel {
   std::array<FamilyParameters, kSpringFamilies> families{};  ///< nominal parameters per family
   int surface_points = 0;          ///< the first surface_points points are the surface mesh's vertices
   std::vector<Face> surface_faces; ///< triangles over the surface points (for output and contact)
+  int frames = 0;                  ///< number of spring frames (springs' frame ids are below it)
 
   int num_points() const { return static_cast<int>(mass.size()); }
   /// @brief Number of springs of one family.
@@ -83,7 +90,8 @@ struct SpringModel {
 };
 
 /// @brief Checks a model before it is simulated: finite, positive masses; non-negative finite
-/// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points.
+/// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points; frame ids
+/// in range, with each framed spring's rest vector as at the rest positions.
 /// @return an empty string when valid, else the first problem, naming the spring or point
 std::string validate_model(const SpringModel& model);
 

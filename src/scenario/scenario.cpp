@@ -49,8 +49,9 @@ Region read_region(const nlohmann::json& j, const std::string& where) {
   }
   if (j.contains("falloff")) {
     const nlohmann::json& f = j["falloff"];
-    if (!f.is_string() || (f != "smooth" && f != "none")) throw InputError(where + ".falloff", "expected \"smooth\" or \"none\"");
-    r.smooth = f == "smooth";
+    if (!f.is_string() || (f != "smooth" && f != "plateau" && f != "none"))
+      throw InputError(where + ".falloff", "expected \"smooth\", \"plateau\" or \"none\"");
+    r.falloff = f == "smooth" ? Region::Falloff::Smooth : f == "plateau" ? Region::Falloff::Plateau : Region::Falloff::None;
   }
   if (j.contains("center_mm")) {
     r.kind = Region::Kind::Sphere;
@@ -73,11 +74,30 @@ Region read_region(const nlohmann::json& j, const std::string& where) {
   return r;
 }
 
+const char* falloff_name(Region::Falloff f) {
+  switch (f) {
+    case Region::Falloff::Smooth: return "smooth";
+    case Region::Falloff::Plateau: return "plateau";
+    case Region::Falloff::None: return "none";
+  }
+  return "";
+}
+
+double falloff_weight(Region::Falloff f, double u) {
+  const auto bump = [](double s) { return (1 - s * s) * (1 - s * s); };
+  switch (f) {
+    case Region::Falloff::Smooth: return bump(u);
+    case Region::Falloff::Plateau: return u <= 0.5 ? 1.0 : bump(2 * u - 1);
+    case Region::Falloff::None: return 1.0;
+  }
+  return 1.0;
+}
+
 nlohmann::json region_to_json(const Region& r) {
   switch (r.kind) {
     case Region::Kind::Sphere:
-      return {{"center_mm", vec(r.center_mm)}, {"radius_mm", r.radius_mm}, {"falloff", r.smooth ? "smooth" : "none"}};
-    case Region::Kind::Pole: return {{"pole", r.pole}, {"radius_mm", r.radius_mm}, {"falloff", r.smooth ? "smooth" : "none"}};
+      return {{"center_mm", vec(r.center_mm)}, {"radius_mm", r.radius_mm}, {"falloff", falloff_name(r.falloff)}};
+    case Region::Kind::Pole: return {{"pole", r.pole}, {"radius_mm", r.radius_mm}, {"falloff", falloff_name(r.falloff)}};
     case Region::Kind::Points: return {{"points", r.points}};
   }
   return {};
@@ -246,7 +266,7 @@ std::vector<int> select_region(const SpringModel& m, const Region& r, const std:
       if (falloff) {
         const double u = r.radius_mm > 0 ? d / r.radius_mm : 0.0;
         // Points right at the edge keep a little weight, so a region of a few points still pushes.
-        falloff->push_back(r.smooth ? std::max(1e-3, (1 - u * u) * (1 - u * u)) : 1.0);
+        falloff->push_back(std::max(1e-3, falloff_weight(r.falloff, u)));
       }
     }
   }
@@ -321,31 +341,49 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
   s.simulation.solver.iterations = 10;
   s.simulation.dt = 1e-3;
   if (name == "global-force") {
-    // Figure 7 B: a large force on the top pushes the whole organ down; released at 1.5 s.
+    // Figure 7 B: a large force on the top pushes the whole organ down; released at 1.5 s. The
+    // load is spread evenly over the top (a palm, not a fingertip), fading only at its rim.
     Action a;
     a.type = Action::Type::Force;
     a.region.kind = Region::Kind::Pole;
+    a.region.falloff = Region::Falloff::Plateau;
     a.region.pole = "superior";
     a.region.radius_mm = 0.3 * extent.maxCoeff();
     a.start = 0;
     a.ramp = 0.5;
     a.end = 1.5;
-    // Size the force for the wanted push in this model: secant steps on log force against
-    // log displacement from quasi-static trial runs.
+    // Size the force for the wanted push in this model: secant steps on log force against log
+    // displacement from quasi-static trial runs, kept inside the bracket the trials so far
+    // have found (bisecting it when a secant step leaves it: a stiff interior can buckle, so
+    // the response may jump), and the best trial wins.
     std::vector<double> weights;
     const std::vector<int> pts = select_region(m, a.region, "global-force preset", &weights);
     const double target = global_fraction * 1e-3 * extent.z();
-    double f = 1.0, d = settled_push(m, pts, weights, Vec3(0, 0, -f), -Vec3::UnitZ());
-    double f_prev = 0, d_prev = 0;
-    for (int it = 0; it < 4 && d > 0 && std::abs(d / target - 1) > 0.05; ++it) {
+    auto trial = [&](double force) {
+      const double push = settled_push(m, pts, weights, Vec3(0, 0, -force), -Vec3::UnitZ());
+      logger().debug("global-force preset: trial {:.4g} N pushes {:.2f} mm (want {:.2f})", force, 1e3 * push, 1e3 * target);
+      return push;
+    };
+    double f = 1.0, d = trial(f);
+    double lo = 0, hi = 1e300;  // forces known to push too little / too much
+    double f_prev = 0, d_prev = 0, best_f = f, best_d = d;
+    for (int it = 0; it < 8 && d > 0 && std::abs(d / target - 1) > 0.05; ++it) {
+      (d < target ? lo : hi) = f;
       double slope = 1.0;  // linear response unless two trials say otherwise
       if (f_prev > 0 && d_prev > 0 && std::abs(std::log(f / f_prev)) > 1e-6)
         slope = std::clamp(std::log(d / d_prev) / std::log(f / f_prev), 0.2, 5.0);
       f_prev = f;
       d_prev = d;
       f *= std::exp(std::log(target / d) / slope);
-      d = settled_push(m, pts, weights, Vec3(0, 0, -f), -Vec3::UnitZ());
+      if (lo > 0 && hi < 1e300 && (f <= lo || f >= hi)) f = std::sqrt(lo * hi);
+      d = trial(f);
+      if (std::abs(std::log(d / target)) < std::abs(std::log(best_d / target))) {
+        best_f = f;
+        best_d = d;
+      }
     }
+    f = best_f;
+    d = best_d;
     logger().info("global-force preset: {:.3g} N on {} points pushes the top {:.1f} mm (height {:.1f} mm)", f, pts.size(),
                   1e3 * d, extent.z());
     a.force_n = Vec3(0, 0, -f);

@@ -41,7 +41,10 @@ struct Region {
   Vec3 center_mm = Vec3::Zero();
   std::string pole;      ///< for Kind::Pole
   double radius_mm = 10;
-  bool smooth = true;       ///< a force falls off as (1 - (d/r)^2)^2 toward the edge (no shear step there)
+  /// How a force's share falls off from the centre (u = d / radius): Smooth (1 - u^2)^2, peaked;
+  /// Plateau 1 out to u = 1/2, then the smooth fall over the outer half (a broad load with no
+  /// shear step at its edge); None 1 everywhere.
+  enum class Falloff { Smooth, Plateau, None } falloff = Falloff::Smooth;
   std::vector<int> points;  ///< for Kind::Points
 };
 

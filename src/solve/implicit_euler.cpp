@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "model/frame_rotation.hpp"
 #include "model/spring_forces.hpp"
 #include "solve/solvers_impl.hpp"
 
@@ -22,9 +23,11 @@ double ImplicitEulerSolver::objective(const Eigen::VectorXd& z) const {
     const Vec3 dz = z.segment<3>(3 * i) - m_x0.segment<3>(3 * i);
     phi += 0.5 * m_model.point_damping[i] * dz.squaredNorm() / m_dt;
   }
+  const std::vector<Mat3> R = frame_rotations(m_model, z);
   for (size_t s = 0; s < m_model.springs.size(); ++s) {
     const Spring& sp = m_model.springs[s];
-    phi += spring_energy(sp.vector(z), sp.rest, sp.stiffness);
+    phi += sp.frame >= 0 ? 0.5 * sp.stiffness * (sp.vector(z) - R[sp.frame] * sp.rest_vector).squaredNorm()
+                         : spring_energy(sp.vector(z), sp.rest, sp.stiffness);
     if (sp.damping > 0) {
       const Vec3 dd = sp.vector(z) - sp.vector(m_x0);
       phi += 0.5 * dd.dot(m_damper[s] * dd) / m_dt;
@@ -40,10 +43,12 @@ void ImplicitEulerSolver::gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g)
   for (int i = 0; i < m_model.num_points(); ++i)
     g.segment<3>(3 * i) = m_model.mass[i] * (z.segment<3>(3 * i) - m_inertia.segment<3>(3 * i)) / h2 +
                           m_model.point_damping[i] * (z.segment<3>(3 * i) - m_x0.segment<3>(3 * i)) / m_dt;
+  const std::vector<Mat3> R = frame_rotations(m_model, z);
   for (size_t s = 0; s < m_model.springs.size(); ++s) {
     const Spring& sp = m_model.springs[s];
     const Vec3 d = sp.vector(z);
-    Vec3 gd = spring_gradient(d, sp.rest, sp.stiffness);
+    // A framed spring's gradient at its frame's best rotation (frame_rotation.hpp).
+    Vec3 gd = sp.frame >= 0 ? Vec3(sp.stiffness * (d - R[sp.frame] * sp.rest_vector)) : spring_gradient(d, sp.rest, sp.stiffness);
     if (sp.damping > 0) gd += m_damper[s] * (d - sp.vector(m_x0)) / m_dt;
     for (int k = 0; k < sp.count; ++k) g.segment<3>(3 * sp.points[k]) += sp.weights[k] * gd;
   }
@@ -98,7 +103,9 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
     if (gnorm == 0 || gnorm < m_options.newton_tolerance * g0) break;
     for (size_t k = 0; k < m_model.springs.size(); ++k) {
       const Spring& sp = m_model.springs[k];
-      m_hessian[k] = spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true) + m_damper[k] / dt;
+      // Framed springs: k I, their Hessian without the rotation's coupling (positive definite).
+      const Mat3 H = sp.frame >= 0 ? Mat3(sp.stiffness * Mat3::Identity()) : spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true);
+      m_hessian[k] = H + m_damper[k] / dt;
     }
     diag.setZero();
     for (int i = 0; i < n; ++i) diag.segment<3>(3 * i).setConstant(m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);

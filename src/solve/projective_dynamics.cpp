@@ -10,8 +10,6 @@ namespace medspring {
 ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions& options)
     : m_model(model), m_options(options), m_projected(model, true) {
   m_projected.set_threads(options.threads);
-  for (size_t s = 0; s < model.springs.size(); ++s)
-    if (model.springs[s].rest <= 0) m_linear.push_back(static_cast<int>(s));
   if (model.damper_mode == DamperMode::AlongSpring) {
     bool any = std::any_of(model.springs.begin(), model.springs.end(), [](const Spring& s) { return s.damping > 0; });
     if (any) logger().debug("projective solver: spring dampers act on the whole relative velocity (isotropic)");
@@ -87,11 +85,12 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     for (int a = 0; a < 3; ++a) m_full[3 * i + a] = r[a];
   }
   for (const Spring& sp : m_model.springs) {
-    if (sp.damping == 0 && sp.rest > 0) continue;
+    const bool projected = sp.rest > 0 || sp.frame >= 0;  // has a local step
+    if (sp.damping == 0 && projected) continue;
     // Damper: c/dt A^T (A x), pulling toward the start-of-step relative position.
     // Zero-length spring: k A^T (-b), toward its anchor.
     const Vec3 ax = sp.vector(s.x) - sp.offset;
-    const Vec3 q = (sp.damping / dt) * ax - (sp.rest > 0 ? Vec3::Zero() : Vec3(sp.stiffness * sp.offset));
+    const Vec3 q = (sp.damping / dt) * ax - (projected ? Vec3::Zero() : Vec3(sp.stiffness * sp.offset));
     for (int a = 0; a < sp.count; ++a)
       for (int c = 0; c < 3; ++c) m_full[3 * sp.points[a] + c] += sp.weights[a] * q[c];
   }
@@ -118,7 +117,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
-    m_projected.add_projections(z.data(), m_full.data());
+    m_projected.add_projections(z.data(), m_full.data(), it > 0);
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
     // Global step: one solve with the prefactored matrix, x, y and z together.

@@ -57,8 +57,7 @@ class ProjectiveSolver final : public Solver {
 
   const SpringModel& m_model;
   SolverOptions m_options;
-  SpringKernels m_projected;           // springs with a local step (rest length > 0)
-  std::vector<int> m_linear;           // zero-length springs: constant in the global step
+  SpringKernels m_projected;           // springs with a local step (rest length > 0, or framed)
   double m_dt = -1;
   std::vector<int> m_fixed;            // fixed set the factor was built for
   std::vector<int> m_free;             // free points in order

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "model/frame_rotation.hpp"
+
 namespace medspring {
 
 namespace {
@@ -10,12 +12,20 @@ constexpr int kParallelSprings = 20000;
 }  // namespace
 
 SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
-  m_blocks.resize(3);
-  for (int b = 0; b < 3; ++b) m_blocks[b].size = b + 1;
+  // Blocks 0-2: plain springs of 1-3 points; 3-5: framed springs of 1-3 points.
+  m_blocks.resize(6);
+  for (int b = 0; b < 6; ++b) {
+    m_blocks[b].size = b % 3 + 1;
+    m_blocks[b].framed = b >= 3;
+  }
   for (size_t s = 0; s < model.springs.size(); ++s) {
     const Spring& sp = model.springs[s];
-    if (only_projected && sp.rest <= 0) continue;
-    SpringBlock& blk = m_blocks[sp.count - 1];
+    if (only_projected && sp.rest <= 0 && sp.frame < 0) continue;
+    SpringBlock& blk = m_blocks[sp.count - 1 + (sp.frame >= 0 ? 3 : 0)];
+    if (blk.framed) {
+      blk.frame.push_back(sp.frame);
+      blk.rest_vector.insert(blk.rest_vector.end(), {sp.rest_vector.x(), sp.rest_vector.y(), sp.rest_vector.z()});
+    }
     blk.model_index.push_back(static_cast<int>(s));
     for (int k = 0; k < sp.count; ++k) {
       blk.points.push_back(sp.points[k]);
@@ -35,10 +45,11 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   const int total = m_incidence.start[n];
   m_incidence.offset.resize(total);
   m_incidence.weight.resize(total);
-  m_block_start.assign(4, 0);
-  for (int b = 0; b < 3; ++b) m_block_start[b + 1] = m_block_start[b] + m_blocks[b].count();
+  const int nb = static_cast<int>(m_blocks.size());
+  m_block_start.assign(nb + 1, 0);
+  for (int b = 0; b < nb; ++b) m_block_start[b + 1] = m_block_start[b] + m_blocks[b].count();
   std::vector<int> fill(m_incidence.start.begin(), m_incidence.start.end() - 1);
-  for (int b = 0; b < 3; ++b) {
+  for (int b = 0; b < nb; ++b) {
     const SpringBlock& blk = m_blocks[b];
     for (int s = 0; s < blk.count(); ++s)
       for (int k = 0; k < blk.size; ++k) {
@@ -48,7 +59,33 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
         m_incidence.weight[at] = blk.weights[s * blk.size + k];
       }
   }
-  m_buffer.assign(3 * static_cast<size_t>(m_block_start[3]), 0.0);
+  m_buffer.assign(3 * static_cast<size_t>(m_block_start[nb]), 0.0);
+  m_frame_matrix.assign(model.frames, Mat3::Zero());
+  m_rotation.assign(model.frames, Mat3::Identity());
+  m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
+}
+
+void SpringKernels::update_rotations(const double* x, bool refine) {
+  if (m_rotation.empty()) return;
+  for (Mat3& F : m_frame_matrix) F.setZero();
+  for (int b = 3; b < 6; ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    for (int s = 0; s < blk.count(); ++s) {
+      Vec3 d(blk.offset.data() + 3 * s);
+      for (int k = 0; k < blk.size; ++k) d += blk.weights[blk.size * s + k] * Vec3(x + 3 * blk.points[blk.size * s + k]);
+      m_frame_matrix[blk.frame[s]] += blk.stiffness[s] * d * Vec3(blk.rest_vector.data() + 3 * s).transpose();
+    }
+  }
+  for (size_t f = 0; f < m_rotation.size(); ++f) {
+    if (refine) {
+      // A few axis-angle steps from the last iterate's rotation, which is already close.
+      refine_rotation(m_frame_matrix[f], m_quaternion[f], 3);
+      m_rotation[f] = m_quaternion[f].toRotationMatrix();
+    } else {
+      m_rotation[f] = best_rotation(m_frame_matrix[f]);
+      m_quaternion[f] = Eigen::Quaterniond(m_rotation[f]);
+    }
+  }
 }
 
 void SpringKernels::gather(const double* per_spring, double* out) const {
@@ -160,6 +197,31 @@ void projections_of_block(const SpringBlock& blk, const double* z, double* out, 
   }
 }
 
+// Framed springs: the elastic force pulls d toward R d0 (R its frame's rotation); dampers as
+// for plain springs.
+void framed_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const double* x, const double* v, DamperMode mode,
+                   double* out) {
+  for (int s = 0; s < blk.count(); ++s) {
+    Vec3 d(blk.offset.data() + 3 * s), dv = Vec3::Zero();
+    for (int k = 0; k < blk.size; ++k) {
+      const int p = blk.points[blk.size * s + k];
+      const double w = blk.weights[blk.size * s + k];
+      d += w * Vec3(x + 3 * p);
+      if (v) dv += w * Vec3(v + 3 * p);
+    }
+    Vec3 g = -blk.stiffness[s] * (d - R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));
+    const double len2 = d.squaredNorm();
+    if (v) g -= blk.damping[s] * (mode == DamperMode::Isotropic || len2 <= 1e-24 ? dv : Vec3(d * (d.dot(dv) / len2)));
+    Eigen::Map<Vec3>(out + 3 * s) = g;
+  }
+}
+
+void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out) {
+  for (int s = 0; s < blk.count(); ++s)
+    Eigen::Map<Vec3>(out + 3 * s) =
+        blk.stiffness[s] * (R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s) - Vec3(blk.offset.data() + 3 * s));
+}
+
 }  // namespace
 
 void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode, double* f) {
@@ -167,14 +229,22 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
   forces_of_block<1>(m_blocks[0], x, v, mode, out + 3 * m_block_start[0], m_threads);
   forces_of_block<2>(m_blocks[1], x, v, mode, out + 3 * m_block_start[1], m_threads);
   forces_of_block<3>(m_blocks[2], x, v, mode, out + 3 * m_block_start[2], m_threads);
+  if (!m_rotation.empty()) {
+    update_rotations(x, false);
+    for (int b = 3; b < 6; ++b) framed_forces(m_blocks[b], m_rotation, x, v, mode, out + 3 * m_block_start[b]);
+  }
   gather(m_buffer.data(), f);
 }
 
-void SpringKernels::add_projections(const double* z, double* rhs) {
+void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   double* out = m_buffer.data();
   projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], m_threads);
   projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], m_threads);
   projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], m_threads);
+  if (!m_rotation.empty()) {
+    update_rotations(z, refine);
+    for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b]);
+  }
   gather(m_buffer.data(), rhs);
 }
 

@@ -5,6 +5,7 @@
 // order: parallel loops give the same bits whatever the thread count.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 #include "model/spring_model.hpp"
@@ -14,11 +15,14 @@ namespace medspring {
 /// Springs of one stencil size in structure-of-arrays form.
 struct SpringBlock {
   int size = 0;                    // points per spring (1, 2 or 3)
+  bool framed = false;             // springs in frames (their target turns with the frame)
   std::vector<int> model_index;    // index into SpringModel::springs
   std::vector<int> points;         // size per spring
   std::vector<double> weights;     // size per spring
   std::vector<double> offset;      // 3 per spring
   std::vector<double> rest, stiffness, damping;
+  std::vector<int> frame;          // framed blocks: frame per spring
+  std::vector<double> rest_vector; // framed blocks: 3 per spring
   int count() const { return static_cast<int>(rest.size()); }
 };
 
@@ -32,7 +36,7 @@ struct Incidence {
 
 class SpringKernels {
  public:
-  /// @param only_projected keep just springs with rest length > 0 (the projective local step)
+  /// @param only_projected keep just springs with a local step (rest length > 0, or framed)
   SpringKernels(const SpringModel& model, bool only_projected);
   const std::vector<SpringBlock>& blocks() const { return m_blocks; }
   int threads() const { return m_threads; }
@@ -45,14 +49,20 @@ class SpringKernels {
   /// then gathered into f (3n, added).
   void add_forces(const double* x, const double* v, DamperMode mode, double* f);
 
-  /// Projective local step: per spring k (p - b) with p = L d / |d|, gathered into rhs.
-  void add_projections(const double* z, double* rhs);
+  /// Projective local step: per spring k (p - b) with p = L d / |d| (framed: p = R d0),
+  /// gathered into rhs. `refine`: start the frames' rotations from the last call's (between
+  /// iterations of one step) instead of computing them afresh.
+  void add_projections(const double* z, double* rhs, bool refine = false);
 
  private:
   std::vector<SpringBlock> m_blocks;
   Incidence m_incidence;
   std::vector<double> m_buffer;  // 3 per spring, block after block
   std::vector<int> m_block_start;  // first spring of each block in the buffer
+  // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
+  void update_rotations(const double* x, bool refine);
+  std::vector<Mat3> m_frame_matrix, m_rotation;
+  std::vector<Eigen::Quaterniond> m_quaternion;
   int m_threads = 1;
 };
 

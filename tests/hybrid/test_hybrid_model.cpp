@@ -87,6 +87,22 @@ TEST(HybridModel, EverySurfacePointIsTiedToTwoAtomsByDefault) {
   EXPECT_GT(m.families[static_cast<int>(SpringFamily::Spoke)].stiffness, 10 * m.families[0].stiffness);
 }
 
+TEST(HybridModel, EachAtomsSpokesTurnAsOneFrame) {
+  const TriMesh surface = ellipsoid_surface();
+  const int ns = surface.num_vertices();
+  const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), HybridOptions{});
+  EXPECT_EQ(m.frames, static_cast<int>(ellipsoid_medial().atoms.size()));
+  for (const Spring& s : m.springs) {
+    if (s.family == SpringFamily::Spoke) EXPECT_EQ(s.frame, s.points[0] - ns);  // the atom's frame
+    else EXPECT_EQ(s.frame, -1) << family_name(s.family);
+  }
+  HybridOptions paper;
+  paper.oriented_spokes = false;
+  const SpringModel plain = build_hybrid_model(surface, ellipsoid_medial(), paper);
+  EXPECT_EQ(plain.frames, 0);
+  for (const Spring& s : plain.springs) EXPECT_EQ(s.frame, -1);
+}
+
 TEST(HybridModel, ItsFileReadsBackSpringForSpringInOrder) {
   // Same order, same sums: a run from model.json is the run from memory, bit for bit.
   const SpringModel m = build_hybrid_model(ellipsoid_surface(), ellipsoid_medial(), HybridOptions{});
@@ -96,6 +112,7 @@ TEST(HybridModel, ItsFileReadsBackSpringForSpringInOrder) {
     EXPECT_EQ(back.springs[k].family, m.springs[k].family) << k;
     EXPECT_EQ(back.springs[k].points, m.springs[k].points) << k;
     EXPECT_EQ(back.springs[k].rest, m.springs[k].rest) << k;
+    EXPECT_EQ(back.springs[k].frame, m.springs[k].frame) << k;
   }
 }
 
@@ -143,5 +160,6 @@ TEST(HybridModel, TheInteriorKeepsTheShapeUnderALargeForce) {
   const auto [vs, is] = lowest_volume(alone);
   EXPECT_GT(vh, 0.9);
   EXPECT_LT(vs, vh - 0.1) << "surface-only " << vs << " hybrid " << vh;
-  EXPECT_LE(ih, is);
+  EXPECT_EQ(ih, 0);
+  EXPECT_GT(is, 0);
 }

@@ -9,6 +9,7 @@
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
 #include "model/spring_forces.hpp"
+#include "model/framed_ball.hpp"
 #include "model/surface_model.hpp"
 
 using namespace medspring;
@@ -244,4 +245,51 @@ TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
   EXPECT_LT(e5, e2);
   EXPECT_LT(e10, e5);
   EXPECT_LT(e10, 1e-6);  // at the benchmark's 10 iterations: a millionth of the motion
+}
+
+TEST(FramedSprings, TheSolversKernelsApplyTheReferenceForces) {
+  // One undamped symplectic step from rest velocity: v = dt f / m, f the reference forces.
+  Eigen::VectorXd x;
+  SpringModel m = test::framed_ball(7, x, 3e-3);
+  for (Spring& s : m.springs) s.damping = 0;
+  m.point_damping.setZero();
+  SimState state;
+  state.x = x;
+  state.v = Eigen::VectorXd::Zero(x.size());
+  SolverOptions o;
+  o.kind = SolverKind::SymplecticEuler;
+  const double dt = 1e-6;
+  make_solver(m, o)->step(state, {}, dt);
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
+  add_elastic_forces(m, x, f);
+  for (int i = 0; i < m.num_points(); ++i)
+    EXPECT_LT((m.mass[i] * state.v.segment<3>(3 * i) / dt - f.segment<3>(3 * i)).norm(), 1e-9 * (1 + f.norm())) << i;
+}
+
+TEST(FramedSprings, ProjectiveApproachesImplicitEuler) {
+  // A push that swings the surface about the centre: the frame's rotation matters.
+  Eigen::VectorXd x;
+  SpringModel m = test::framed_ball(8, x, 0.0, 2);
+  m.damper_mode = DamperMode::Isotropic;
+  auto run = [&](SolverKind kind, int iterations) {
+    SimulationOptions o = options(kind);
+    o.solver.iterations = iterations;
+    o.solver.cg_tolerance = 1e-12;
+    o.solver.cg_iterations = 2000;
+    o.solver.newton_tolerance = 1e-12;
+    Simulation sim(m, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0.3, 0, -0.1), 0, 1, 0.02));
+    for (int k = 0; k < 100; ++k) sim.step();
+    return Eigen::VectorXd(sim.state().x);
+  };
+  const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 30);
+  const double motion = (reference - m.rest_positions).norm();
+  EXPECT_GT(motion, 1e-3);
+  const double e2 = (run(SolverKind::Projective, 2) - reference).norm() / motion;
+  const double e10 = (run(SolverKind::Projective, 10) - reference).norm() / motion;
+  const double e40 = (run(SolverKind::Projective, 40) - reference).norm() / motion;
+  // The same answer: the frame's rotation only slows convergence (measured 3e-2, 1.6e-4, 1.2e-7).
+  EXPECT_LT(e10, e2);
+  EXPECT_LT(e10, 1e-3);
+  EXPECT_LT(e40, 1e-6);
 }

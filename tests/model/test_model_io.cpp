@@ -60,6 +60,7 @@ void expect_same_model(const SpringModel& a, const SpringModel& b) {
   EXPECT_EQ(a.point_damping, b.point_damping);
   EXPECT_EQ(a.surface_faces, b.surface_faces);
   EXPECT_EQ(a.damper_mode, b.damper_mode);
+  EXPECT_EQ(a.frames, b.frames);
   ASSERT_EQ(a.springs.size(), b.springs.size());
   for (int f = 0; f < kSpringFamilies; ++f) {
     const SpringFamily fam = static_cast<SpringFamily>(f);
@@ -77,6 +78,8 @@ void expect_same_model(const SpringModel& a, const SpringModel& b) {
       }
       EXPECT_EQ(sa[k].rest, sb[k].rest) << at;
       EXPECT_EQ(sa[k].offset, sb[k].offset) << at;
+      EXPECT_EQ(sa[k].frame, sb[k].frame) << at;
+      if (sa[k].frame >= 0) EXPECT_EQ(sa[k].rest_vector, sb[k].rest_vector) << at;
       expect_rel(sb[k].stiffness, sa[k].stiffness, at + " stiffness");
       expect_rel(sb[k].damping, sa[k].damping, at + " damping");
     }
@@ -119,6 +122,31 @@ TEST(ModelIo, PerSpringOdditiesSurvive) {
     EXPECT_EQ(s.offset, -back.rest_positions.segment<3>(3 * s.points[0]));
   }
   EXPECT_EQ(back.point_damping[5], 0.123);
+}
+
+TEST(ModelIo, SpringFramesRoundTrip) {
+  SpringModel m = odd_model(1);
+  m.frames = 2;
+  int k = 0;
+  for (Spring& s : m.springs)
+    if (s.family == SpringFamily::Structural && k < 10) {
+      s.frame = k++ % 2;
+      s.rest_vector = s.vector(m.rest_positions);  // odd_model moved one offset after building
+    }
+  ASSERT_EQ(validate_model(m), "");
+  const nlohmann::json doc = model_to_json(m);
+  EXPECT_EQ(doc["frames"], 2);
+  EXPECT_TRUE(doc["families"]["structural"]["springs"].contains("frame"));
+  EXPECT_FALSE(doc["families"]["angular"]["springs"].contains("frame"));  // only where used
+  const SpringModel back = model_from_json(doc, "model.json");
+  expect_same_model(m, back);  // frame ids and rest vectors (recomputed from the rest positions)
+  // A frame id beyond "frames", or a count that is not a count, names the field.
+  nlohmann::json bad = doc;
+  bad["families"]["structural"]["springs"]["frame"][3] = 2;
+  expect_input_error([&] { model_from_json(bad, "m.json"); }, {"families.structural.springs.frame[3]", "below"});
+  bad = doc;
+  bad["frames"] = -1;
+  expect_input_error([&] { model_from_json(bad, "m.json"); }, {"m.json: frames"});
 }
 
 TEST(ModelIo, DocumentFollowsTheSchema) {

@@ -97,7 +97,7 @@ void expect_same_scenario(const Scenario& a, const Scenario& b) {
       EXPECT_EQ(x.region.points, y.region.points);
       if (x.region.kind != Region::Kind::Points) {
         EXPECT_EQ(x.region.radius_mm, y.region.radius_mm);
-        EXPECT_EQ(x.region.smooth, y.region.smooth);
+        EXPECT_EQ(x.region.falloff, y.region.falloff);
         EXPECT_EQ(x.region.pole, y.region.pole);
         EXPECT_EQ(x.region.center_mm, y.region.center_mm);
       }
@@ -154,7 +154,7 @@ TEST(Scenario, ReadsEveryActionType) {
   EXPECT_EQ(force.region.kind, Region::Kind::Pole);
   EXPECT_EQ(force.region.pole, "superior");
   EXPECT_EQ(force.region.radius_mm, 8.0);
-  EXPECT_TRUE(force.region.smooth);  // the default falloff
+  EXPECT_EQ(force.region.falloff, Region::Falloff::Smooth);  // the default
   EXPECT_EQ(force.force_n, Vec3(0, 0, -0.5));
   EXPECT_EQ(force.start, 0.1);
   EXPECT_EQ(force.end, 1.0);
@@ -164,7 +164,7 @@ TEST(Scenario, ReadsEveryActionType) {
   EXPECT_EQ(nip.type, Action::Type::Nip);
   EXPECT_EQ(nip.region.kind, Region::Kind::Sphere);
   EXPECT_EQ(nip.region.center_mm, Vec3(30, 0, 0));
-  EXPECT_FALSE(nip.region.smooth);
+  EXPECT_EQ(nip.region.falloff, Region::Falloff::None);
   EXPECT_EQ(nip.start, 0.2);
   EXPECT_GT(nip.end, 1e299);  // no release_s: held until a release says otherwise
   EXPECT_EQ(nip.path_t, (std::vector<double>{0.2, 0.7}));
@@ -360,7 +360,24 @@ TEST(Scenario, SelectRegionFindsThePointsAndTheirFalloff) {
     w_max = std::max(w_max, w[k]);
   }
   EXPECT_NEAR(w_max, 1.0, 1e-9);
-  r.smooth = false;
+  // Plateau: full weight out to half the radius, then falling, never above 1.
+  r.falloff = Region::Falloff::Plateau;
+  const std::vector<int> top_plateau = select_region(m, r, "top", &w);
+  ASSERT_EQ(top_plateau, top);
+  int inner = 0, outer_below = 0;
+  for (size_t k = 0; k < top.size(); ++k) {
+    const double d = (1e3 * m.rest_positions.segment<3>(3 * top[k]) - Vec3(0, 0, 30)).norm();
+    if (d <= 5) {
+      EXPECT_EQ(w[k], 1.0);
+      ++inner;
+    } else {
+      EXPECT_LE(w[k], 1.0);
+      outer_below += w[k] < 1.0;
+    }
+  }
+  EXPECT_GT(inner, 0);
+  EXPECT_GT(outer_below, 0);
+  r.falloff = Region::Falloff::None;
   select_region(m, r, "top", &w);
   for (double x : w) EXPECT_EQ(x, 1.0);
 }

@@ -1,0 +1,85 @@
+#include "model/frame_rotation.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <cmath>
+
+namespace medspring {
+
+namespace {
+
+// F = U diag(sigma) V^T with U V^T a proper rotation: sigma's last entry turns negative when
+// F is a reflection (or inverted frame), as the proper best rotation needs.
+void signed_svd(const Mat3& F, Mat3& U, Vec3& sigma, Mat3& V) {
+  Eigen::JacobiSVD<Mat3> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  U = svd.matrixU();
+  V = svd.matrixV();
+  sigma = svd.singularValues();
+  if ((U * V.transpose()).determinant() < 0) {
+    U.col(2) = -U.col(2);
+    sigma[2] = -sigma[2];
+  }
+}
+
+}  // namespace
+
+Mat3 best_rotation(const Mat3& F) {
+  if (F.squaredNorm() == 0) return Mat3::Identity();
+  Mat3 U, V;
+  Vec3 sigma;
+  signed_svd(F, U, sigma, V);
+  return U * V.transpose();
+}
+
+void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
+  // Newton on tr((R exp[w])^T F) over the body-frame rotation vector w: with G = R^T F, the
+  // gradient is the axial vector of G - G^T and the Hessian sym(G) - tr(G) I. Near the
+  // optimum that Hessian is negative definite and the steps converge quadratically; where it
+  // is not, a plain gradient step scaled by 1 / tr(G) (Mueller et al. 2016) goes uphill instead.
+  for (int it = 0; it < iterations; ++it) {
+    const Mat3 G = q.toRotationMatrix().transpose() * F;
+    const Vec3 g(G(2, 1) - G(1, 2), G(0, 2) - G(2, 0), G(1, 0) - G(0, 1));
+    const Mat3 A = G.trace() * Mat3::Identity() - 0.5 * (G + G.transpose());
+    Vec3 w;
+    Eigen::LLT<Mat3> llt(A);
+    if (llt.info() == Eigen::Success) w = llt.solve(g);
+    else w = g / (std::abs(G.trace()) + 1e-300);
+    const double angle = w.norm();
+    if (!(angle > 1e-15)) break;
+    q = q * Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
+    q.normalize();
+  }
+}
+
+std::vector<Mat3> frame_matrices(const SpringModel& m, const Eigen::VectorXd& x) {
+  std::vector<Mat3> F(m.frames, Mat3::Zero());
+  for (const Spring& s : m.springs)
+    if (s.frame >= 0) F[s.frame] += s.stiffness * s.vector(x) * s.rest_vector.transpose();
+  return F;
+}
+
+std::vector<Mat3> frame_rotations(const SpringModel& m, const Eigen::VectorXd& x) {
+  std::vector<Mat3> R = frame_matrices(m, x);
+  for (Mat3& r : R) r = best_rotation(r);
+  return R;
+}
+
+Mat3 rotation_change(const Mat3& F, const Mat3& dF) {
+  if (F.squaredNorm() == 0) return Mat3::Zero();
+  Mat3 U, V;
+  Vec3 sigma;
+  signed_svd(F, U, sigma, V);
+  // R = U V^T; dR = U W V^T with W skew, W_ij = (M_ij - M_ji) / (sigma_i + sigma_j), M = U^T dF V.
+  const Mat3 M = U.transpose() * dF * V;
+  Mat3 W = Mat3::Zero();
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) {
+      const double s = sigma[i] + sigma[j];
+      if (std::abs(s) < 1e-300) continue;
+      W(i, j) = (M(i, j) - M(j, i)) / s;
+      W(j, i) = -W(i, j);
+    }
+  return U * W * V.transpose();
+}
+
+}  // namespace medspring
