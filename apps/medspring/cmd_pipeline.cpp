@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -5,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/staged_output.hpp"
+#include "model/model_io.hpp"
 #include "scenario/run.hpp"
 
 namespace fs = std::filesystem;
@@ -24,6 +26,10 @@ std::string num(const nlohmann::json& j, int digits) {
 
 nlohmann::json run_pipeline(const PipelineJob& job) {
   const fs::path dir(job.out);
+  if (job.tune && !(job.tune_force_n > 0 && std::isfinite(job.tune_force_n)))
+    throw InputError("--tune-force-n " + std::to_string(job.tune_force_n), "expected a positive force in N");
+  if (job.tune && !(job.tune_mm > 0 && std::isfinite(job.tune_mm)))
+    throw InputError("--tune-mm " + std::to_string(job.tune_mm), "expected a positive depth in mm");
   nlohmann::json summary;
   SegmentJob seg = job.segment;
   seg.out = (dir / "segment").string();
@@ -39,15 +45,36 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   BuildJob build;
   build.surface = med.surface;
   build.medial = (dir / "medial" / "medial.json").string();
-  build.out = (dir / "hybrid.json").string();
+  build.out = (dir / "untuned" / "hybrid.json").string();
+  fs::create_directories(dir / "untuned");
   const BuildResult built_hybrid = run_build(build);
   build.surface_only = true;
-  build.out = (dir / "surface_only.json").string();
+  build.out = (dir / "untuned" / "surface_only.json").string();
   const BuildResult built_surface = run_build(build);
   summary["hybrid"] = built_hybrid.report;
   summary["surface_only"] = built_surface.report;
-  const SpringModel& hybrid = built_hybrid.model;
-  const SpringModel& surface = built_surface.model;
+  // Tune the hybrid; the surface-only model gets the same surface parameters.
+  double surface_scale = 1, interior_scale = 1;
+  if (job.tune) {
+    logger().info("pipeline: tuning the hybrid ({:.3g} N into the anterior pole should settle {:.3g} mm deep)",
+                  job.tune_force_n, job.tune_mm);
+    TuneJob tune;
+    tune.model = (dir / "untuned" / "hybrid.json").string();
+    tune.out = (dir / "tune").string();
+    tune.force = "0," + std::to_string(job.tune_force_n) + ",0";
+    tune.target.radius_mm = 10;
+    tune.target.min_mm = 0.95 * job.tune_mm;
+    tune.target.max_mm = 1.05 * job.tune_mm;
+    summary["tune"] = run_tune(tune);
+    surface_scale = summary["tune"]["chosen"]["surface_scale"];
+    interior_scale = summary["tune"]["chosen"]["interior_scale"];
+  }
+  const SpringModel hybrid = scaled_model(built_hybrid.model, surface_scale, interior_scale);
+  const SpringModel surface = scaled_model(built_surface.model, surface_scale, 1.0);
+  const nlohmann::json tuned = {{"surface_scale", surface_scale}, {"interior_scale", interior_scale}};
+  write_model((dir / "hybrid.json").string(), hybrid, {{"built", "untuned/hybrid.json"}, {"tune", tuned}}, built_hybrid.report);
+  write_model((dir / "surface_only.json").string(), surface, {{"built", "untuned/surface_only.json"}, {"tune", tuned}},
+              built_surface.report);
   nlohmann::json runs = nlohmann::json::object();
   RunOptions ro;
   ro.frame_every = job.frame_every;
@@ -94,6 +121,20 @@ std::string pipeline_markdown(const nlohmann::json& s) {
   md += "\nHybrid: " + std::to_string(h.value("spokes_kept", 0)) + " of " + std::to_string(h.value("spokes", 0)) +
         " paper spokes kept (" + std::to_string(h.value("spokes_dropped_taken", 0)) + " dropped: their surface point was taken), " +
         std::to_string(h.value("fill_in_ties", 0)) + " further ties.\n\n";
+  if (s.contains("tune")) {
+    const auto& t = s["tune"];
+    const auto& p = t["paper"];
+    const auto& c = t["calibrator"];
+    md += "## Tuning (`tune/`)\n\nTarget: " + num(t["force_n"][1], 2) + " N into the anterior pole (within " + num(t["radius_mm"], 0) + " mm) settles it " + num(t["min_mm"], 2) +
+          " to " + num(t["max_mm"], 2) + " mm deep. The paper's scheme (x1.5 / x0.5, 3 starts): " +
+          (p["converged"].get<bool>() ? "reached it after " + num(p["evaluations_to_target"], 0) + " evaluations"
+                                      : "never reached it in " + std::to_string(p["evaluations"].get<int>()) + " evaluations") +
+          (p["oscillates"].get<bool>() ? ", oscillating across the range" : "") + ". The calibrator: " +
+          (c["converged"].get<bool>() ? "reached it after " + num(c["evaluations_to_target"], 0) + " evaluations"
+                                      : "missed it after " + std::to_string(c["evaluations"].get<int>()) + " evaluations") +
+          ". Chosen: surface x" + num(t["chosen"]["surface_scale"], 3) + ", interior x" + num(t["chosen"]["interior_scale"], 3) +
+          " (both models take the surface's).\n\n![settled displacement per evaluation](tune/tune.png)\n\n";
+  }
   md += "## Scenarios (`simulate/<scenario>/<model>/`: frames.pvd for ParaView, metrics.csv, summary.json)\n\n";
   md += "| scenario | model | lowest volume ratio | inverted triangles (most) | self-intersections (most) | max displacement (mm) | "
         "back to rest (< 0.5 mm RMS) after release (s) | steps/s |\n|---|---|---|---|---|---|---|---|\n";
@@ -119,6 +160,9 @@ Command register_pipeline(CLI::App& app) {
   sub->add_option("--vertices", job->vertices, "Surface vertices (the paper's kidney: 458)")->capture_default_str();
   sub->add_option("--scenarios", job->scenarios, "Presets or scenario files to run on both models")->delimiter(',')->capture_default_str();
   sub->add_option("--frame-every", job->frame_every, "Steps between frames (default: about 30 per simulated second; -1: none)");
+  sub->add_flag("--no-tune{false}", job->tune, "Keep the default parameters (no tuning)");
+  sub->add_option("--tune-force-n", job->tune_force_n, "Tuning load into the anterior pole (N)")->capture_default_str();
+  sub->add_option("--tune-mm", job->tune_mm, "Settled depth the tuning load should reach (mm, +-5%)")->capture_default_str();
   sub->add_option("--out", job->out, "Output folder")->required();
   return {sub, [job] {
             const nlohmann::json s = run_pipeline(*job);

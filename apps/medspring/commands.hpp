@@ -11,6 +11,7 @@
 #include "hybrid/hybrid_model.hpp"
 #include "medial/medial_rep.hpp"
 #include "segment/segment_volume.hpp"
+#include "tune/tune.hpp"
 
 namespace medspring::cli {
 
@@ -63,6 +64,20 @@ struct BuildResult {
 /// @brief Builds and writes a model file.
 BuildResult run_build(const BuildJob& job);
 
+/// @brief Everything `medspring tune` is asked to do.
+struct TuneJob {
+  std::string model, out;
+  std::string force = "0,1,0";     ///< N, LPS x,y,z, on the loaded point's neighbourhood
+  std::string pole = "anterior";   ///< load the extreme surface point this way (unless `point`)
+  std::string method = "both";     ///< paper, calibrate or both
+  int point = -1, iterations = 12;
+  TuneTarget target;               ///< radius and thresholds (its point and force are set from the above)
+};
+
+/// @brief Runs the paper's scheme and/or the calibrator; writes tune.csv, tune.png, tune.json
+/// and tuned_model.json (the chosen scales applied) to `out`; returns tune.json's content.
+nlohmann::json run_tune(const TuneJob& job);
+
 /// @brief Everything `medspring pipeline` is asked to do (`demo` runs it on the phantom).
 struct PipelineJob {
   SegmentJob segment;            ///< image, seed, reference; out and vertices are set by the pipeline
@@ -70,10 +85,19 @@ struct PipelineJob {
   std::string out;
   std::vector<std::string> scenarios = {"global-force", "release", "nip", "poke"};
   int frame_every = 0;
+  // Tuning target: the hybrid settles `tune_mm` (+-5%) deep under `tune_force_n` pressed into
+  // the anterior pole over a 10 mm radius (a few surface points at the paper's resolution).
+  // Default: what linear elasticity gives for a flat punch of radius a = 10 mm on tissue of
+  // E = 10 kPa, nu = 0.45 (within the range reported for kidney):
+  // F = 2 a E d / (1 - nu^2) = 1.25 N at d = 5 mm.
+  bool tune = true;
+  double tune_force_n = 1.25;
+  double tune_mm = 5.0;
 };
 
 /// @brief Segments, builds the medial representation, the hybrid and the surface-only models,
-/// runs each scenario on both (the same resolved scenario), and writes pipeline.json and
+/// tunes the hybrid (the surface-only model takes the same surface parameters), runs each
+/// scenario on both (the same resolved scenario), and writes pipeline.json and
 /// report.md; returns pipeline.json's content.
 nlohmann::json run_pipeline(const PipelineJob& job);
 

@@ -156,3 +156,14 @@ TEST(CliErrors, HelpListsTheSubcommands) {
   for (const char* c : {"segment", "phantom", "info", "demo", "medial", "build", "simulate", "pipeline", "tune", "bench"})
     EXPECT_NE(r.output.find(c), std::string::npos) << c;
 }
+
+TEST(CliErrors, PipelineRefusesABadTuningTargetBeforeDoingAnything) {
+  TempDir out("medspring-cli-out");
+  for (const char* bad : {"--tune-force-n -1", "--tune-mm 0"}) {
+    const auto r = run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
+                           " " + bad + " --out " + (out.path() / "p").string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(std::string(bad).substr(0, 12)), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out.path() / "p")) << bad;
+  }
+}

@@ -133,7 +133,8 @@ TEST_F(RealCt, HybridKeepsTheLeftKidneysShapeWhereTheSurfaceAloneCavesIn) {
   const auto& gs = j["scenarios"]["global-force"]["surface_only"];
   EXPECT_GT(gh["min_volume_ratio"].get<double>(), 0.9);
   EXPECT_LT(gs["min_volume_ratio"].get<double>(), gh["min_volume_ratio"].get<double>() - 0.15);
-  EXPECT_GT(gs["max_inverted_triangles"].get<int>(), 2 * gh["max_inverted_triangles"].get<int>());
+  EXPECT_EQ(gh["max_inverted_triangles"].get<int>(), 0);  // oriented spokes: the cap cannot turn inside out
+  EXPECT_GT(gs["max_inverted_triangles"].get<int>(), 10);
   EXPECT_GT(gs["max_self_intersections"].get<int>(), 2 * gh["max_self_intersections"].get<int>());
   for (const char* model : {"hybrid", "surface_only"}) {
     const auto& rel = j["scenarios"]["release"][model];
@@ -143,4 +144,7 @@ TEST_F(RealCt, HybridKeepsTheLeftKidneysShapeWhereTheSurfaceAloneCavesIn) {
     EXPECT_LT(gh["return_to_rest_s"].get<double>(), 2.0);
   }
   EXPECT_TRUE(fs::exists(out.path() / "p" / "report.md"));
+  // The hybrid was tuned to the default target, and the calibrator got there.
+  EXPECT_TRUE(j["tune"]["calibrator"]["converged"].get<bool>());
+  EXPECT_TRUE(fs::exists(out.path() / "p" / "tune" / "tune.png"));
 }
