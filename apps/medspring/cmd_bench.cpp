@@ -85,10 +85,17 @@ Command register_bench(CLI::App& app) {
             if (a->accuracy && a->models.empty())
               for (int level : levels) {
                 if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
-                const auto [mm, rel] = bench::projective_error(level, a->iterations);
+                const auto [mm, rel] = bench::projective_error(level, "", a->iterations);
                 std::printf("projective (%d iterations) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
                             "(%.2e of the motion)\n",
                             a->iterations, 10 * (1 << (2 * level)) + 2, mm, rel);
+              }
+            if (a->accuracy)
+              for (const std::string& m : a->models) {
+                const auto [mm, rel] = bench::projective_error(0, m, a->iterations);
+                std::printf("projective (%d iterations) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
+                            "(%.2e of the motion)\n",
+                            a->iterations, m.c_str(), mm, rel);
               }
           }};
 }

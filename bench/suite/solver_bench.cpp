@@ -161,9 +161,11 @@ std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const 
   return out;
 }
 
-std::pair<double, double> projective_error(int level, int iterations, int steps, double dt) {
-  SpringModel model = build_surface_model(make_icosphere(level, kRadiusMm));
+std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations, int steps, double dt) {
+  SpringModel model = model_path.empty() ? build_surface_model(make_icosphere(level, kRadiusMm)) : read_model(model_path);
   model.damper_mode = DamperMode::Isotropic;
+  const Vec3 pole = model_path.empty() ? kPushedPole
+                                       : Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, Vec3::UnitZ())));
   auto run = [&](SolverKind kind, int its) {
     SimulationOptions o;
     o.solver.kind = kind;
@@ -173,11 +175,11 @@ std::pair<double, double> projective_error(int level, int iterations, int steps,
     o.solver.cg_iterations = 5000;
     o.dt = dt;
     Simulation sim(model, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(model, kPushedPole, kPushRadius), kPush, 0.0, 1e9, 0.02));
+    sim.add(std::make_shared<RegionForce>(surface_points_near(model, pole, kPushRadius), kPush, 0.0, 1e9, 0.02));
     for (int k = 0; k < steps; ++k) sim.step();
     return Eigen::VectorXd(sim.state().x);
   };
-  const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 50);
+  const Eigen::VectorXd reference = model_path.empty() ? run(SolverKind::ImplicitEuler, 50) : run(SolverKind::Projective, 200);
   const Eigen::VectorXd fast = run(SolverKind::Projective, iterations);
   const int n = model.num_points();
   const double rms = (fast - reference).norm() / std::sqrt(static_cast<double>(n));

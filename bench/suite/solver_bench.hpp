@@ -64,9 +64,13 @@ std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::
 std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const std::vector<int>& threads);
 
 /// @brief Accuracy of the fast solver: relative RMS distance after `steps` steps between the
-/// projective solver at `iterations` and implicit Euler run to convergence, on the same model
-/// (isotropic dampers for both) and load. Returns {distance_mm, distance / motion}.
-std::pair<double, double> projective_error(int level, int iterations, int steps = 100, double dt = 1e-3);
+/// projective solver at `iterations` and a converged reference, on the same model (isotropic
+/// dampers for both) and load (the benchmark's push). The reference is implicit Euler run to
+/// convergence for an icosphere (`model_path` empty), the projective solver at 200 iterations
+/// for a model file (both minimise the same incremental potential; Newton with CG is slow on
+/// the hybrid's stiff interior). Returns {distance_mm, distance / motion}.
+std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations, int steps = 100,
+                                           double dt = 1e-3);
 
 /// @brief Records as a JSON array (one object per record).
 std::string to_json(const std::vector<BenchRecord>& records);

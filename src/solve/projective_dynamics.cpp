@@ -58,6 +58,8 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   m_coupling.setFromTriplets(fc.begin(), fc.end());
   if (!m_factor.factor(S, m_options.threads))
     throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
+  logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, S.nonZeros(),
+                 m_factor.nonzeros());
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);

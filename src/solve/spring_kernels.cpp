@@ -60,6 +60,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
       }
   }
   m_buffer.assign(3 * static_cast<size_t>(m_block_start[nb]), 0.0);
+  m_direct.assign(3 * static_cast<size_t>(n), 0.0);
   m_frame_matrix.assign(model.frames, Mat3::Zero());
   m_rotation.assign(model.frames, Mat3::Identity());
   m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
@@ -171,28 +172,50 @@ void forces_of_block(const SpringBlock& blk, const double* x, const double* v, D
   }
 }
 
+// Adds w_k q to the rhs rows of spring s's points (the serial path: no per-spring buffer).
 template <int N>
-void projections_of_block(const SpringBlock& blk, const double* z, double* out, int threads) {
+inline void scatter(const SpringBlock& blk, int s, const double q[3], double* rhs) {
+  const int* pts = blk.points.data() + N * s;
+  const double* w = blk.weights.data() + N * s;
+  for (int k = 0; k < N; ++k) {
+    double* r = rhs + 3 * pts[k];
+    r[0] += w[k] * q[0];
+    r[1] += w[k] * q[1];
+    r[2] += w[k] * q[2];
+  }
+}
+
+// k (p - b) per spring, p = L d/|d| (the spring's vector projected onto its rest length):
+// into the per-spring buffer `out`, or (Direct) added straight into `rhs`.
+template <int N, bool Direct>
+void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* rhs, int threads) {
   const int count = blk.count();
   const double* rest = blk.rest.data();
   const double* stiff = blk.stiffness.data();
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && count >= kParallelSprings)
+#pragma omp parallel for schedule(static) num_threads(threads) if (!Direct && threads > 1 && count >= kParallelSprings)
   for (int s = 0; s < count; ++s) {
     double d[3];
     stencil<N, true>(blk, s, z, d);
     const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     const double k = stiff[s];
     const double* o = blk.offset.data() + 3 * s;
-    // k (p - b) with p = L d/|d|, the spring's vector projected onto its rest length.
+    double q[3];
     if (len > 1e-12) {
       const double r = k * rest[s] / len;
-      out[3 * s] = r * d[0] - k * o[0];
-      out[3 * s + 1] = r * d[1] - k * o[1];
-      out[3 * s + 2] = r * d[2] - k * o[2];
+      q[0] = r * d[0] - k * o[0];
+      q[1] = r * d[1] - k * o[1];
+      q[2] = r * d[2] - k * o[2];
     } else {
-      out[3 * s] = k * (rest[s] - o[0]);
-      out[3 * s + 1] = -k * o[1];
-      out[3 * s + 2] = -k * o[2];
+      q[0] = k * (rest[s] - o[0]);
+      q[1] = -k * o[1];
+      q[2] = -k * o[2];
+    }
+    if constexpr (Direct) {
+      scatter<N>(blk, s, q, rhs);
+    } else {
+      out[3 * s] = q[0];
+      out[3 * s + 1] = q[1];
+      out[3 * s + 2] = q[2];
     }
   }
 }
@@ -216,10 +239,13 @@ void framed_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const dou
   }
 }
 
-void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out) {
-  for (int s = 0; s < blk.count(); ++s)
-    Eigen::Map<Vec3>(out + 3 * s) =
-        blk.stiffness[s] * (R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s) - Vec3(blk.offset.data() + 3 * s));
+template <int N, bool Direct>
+void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out, double* rhs) {
+  for (int s = 0; s < blk.count(); ++s) {
+    const Vec3 q = blk.stiffness[s] * (R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s) - Vec3(blk.offset.data() + 3 * s));
+    if constexpr (Direct) scatter<N>(blk, s, q.data(), rhs);
+    else Eigen::Map<Vec3>(out + 3 * s) = q;
+  }
 }
 
 }  // namespace
@@ -237,14 +263,29 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
 }
 
 void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
+  if (!m_rotation.empty()) update_rotations(z, refine);
   double* out = m_buffer.data();
-  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], m_threads);
-  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], m_threads);
-  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], m_threads);
-  if (!m_rotation.empty()) {
-    update_rotations(z, refine);
-    for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b]);
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  // Serially, each spring adds its part straight into rhs. Each point then sums its springs in
+  // the order the gather would (blocks, then springs), from the same zero: the same bits.
+  if (m_threads == 1 || (m_block_start.back() < kParallelSprings && n < kParallelSprings)) {
+    std::fill(m_direct.begin(), m_direct.end(), 0.0);
+    double* d = m_direct.data();
+    projections_of_block<1, true>(m_blocks[0], z, nullptr, d, 1);
+    projections_of_block<2, true>(m_blocks[1], z, nullptr, d, 1);
+    projections_of_block<3, true>(m_blocks[2], z, nullptr, d, 1);
+    framed_projections<1, true>(m_blocks[3], m_rotation, nullptr, d);
+    framed_projections<2, true>(m_blocks[4], m_rotation, nullptr, d);
+    framed_projections<3, true>(m_blocks[5], m_rotation, nullptr, d);
+    for (size_t i = 0; i < m_direct.size(); ++i) rhs[i] += d[i];
+    return;
   }
+  projections_of_block<1, false>(m_blocks[0], z, out + 3 * m_block_start[0], nullptr, m_threads);
+  projections_of_block<2, false>(m_blocks[1], z, out + 3 * m_block_start[1], nullptr, m_threads);
+  projections_of_block<3, false>(m_blocks[2], z, out + 3 * m_block_start[2], nullptr, m_threads);
+  framed_projections<1, false>(m_blocks[3], m_rotation, out + 3 * m_block_start[3], nullptr);
+  framed_projections<2, false>(m_blocks[4], m_rotation, out + 3 * m_block_start[4], nullptr);
+  framed_projections<3, false>(m_blocks[5], m_rotation, out + 3 * m_block_start[5], nullptr);
   gather(m_buffer.data(), rhs);
 }
 

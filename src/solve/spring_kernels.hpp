@@ -58,6 +58,7 @@ class SpringKernels {
   std::vector<SpringBlock> m_blocks;
   Incidence m_incidence;
   std::vector<double> m_buffer;  // 3 per spring, block after block
+  std::vector<double> m_direct;  // 3 per point: the serial local step's sums
   std::vector<int> m_block_start;  // first spring of each block in the buffer
   // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
   void update_rotations(const double* x, bool refine);
