@@ -9,6 +9,8 @@ PACKAGES=(
   # libraries
   libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev
   libmetis-dev libnanoflann-dev libbullet-dev libbullet-extras-dev
+  # offscreen rendering: EGL and OpenGL from Mesa (llvmpipe when there is no GPU)
+  libegl-dev libgl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -1,7 +1,8 @@
 # One library per pipeline stage; dependencies run one way:
 # core <- mesh <- image <- segment
 #              <- image <- medial <- hybrid
-#      <- mesh <- model <- solve <- interact <- scenario, tune
+#      <- mesh <- model <- solve <- interact <- scenario <- render
+#                                      interact <- tune
 #                 model <- hybrid
 add_subdirectory(core)
 add_subdirectory(mesh)
@@ -14,3 +15,4 @@ add_subdirectory(medial)
 add_subdirectory(hybrid)
 add_subdirectory(scenario)
 add_subdirectory(tune)
+add_subdirectory(render)

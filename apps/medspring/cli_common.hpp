@@ -57,6 +57,7 @@ Command register_build(CLI::App& app);
 Command register_simulate(CLI::App& app);
 Command register_pipeline(CLI::App& app);
 Command register_tune(CLI::App& app);
+Command register_render(CLI::App& app);
 
 /// @brief Whether progress should be shown (false with --quiet).
 bool show_progress();

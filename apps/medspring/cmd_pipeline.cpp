@@ -33,6 +33,7 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   nlohmann::json summary;
   SegmentJob seg = job.segment;
   seg.out = (dir / "segment").string();
+  if (seg.snapshots.empty()) seg.snapshots = "0,50,100,150";  // the paper's figure 2
   seg.vertices = job.vertices;
   logger().info("pipeline: segmenting");
   summary["segment"] = run_segment(seg);
@@ -79,14 +80,24 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   RunOptions ro;
   ro.frame_every = job.frame_every;
   ro.progress = show_progress();
+  std::map<std::string, Scenario> resolved;
   for (const std::string& name : job.scenarios) {
     // Resolved once, on the hybrid (the global force is sized for it), and run on both.
     const Scenario s = load_scenario(name, hybrid);
+    resolved[s.name] = s;
     logger().info("pipeline: scenario {} on the hybrid and the surface-only models", s.name);
     runs[s.name]["hybrid"] = run_scenario(hybrid, s, (dir / "simulate" / s.name / "hybrid").string(), ro);
     runs[s.name]["surface_only"] = run_scenario(surface, s, (dir / "simulate" / s.name / "surface_only").string(), ro);
   }
   summary["scenarios"] = runs;
+  logger().info("pipeline: figures");
+  try {
+    summary["figures"] = write_pipeline_figures(dir, hybrid, surface, resolved);
+  } catch (const InputError& e) {
+    // No OpenGL here: the numbers stand without the pictures.
+    logger().warn("pipeline: no figures ({}); the report has the numbers only", e.what());
+    summary["figures"] = {{"skipped", e.what()}};
+  }
   write_file_atomic(dir / "pipeline.json", summary.dump(2) + "\n");
   std::string md = "# medspring pipeline report\n\n";
   md += "Input: `" + (job.segment.image.empty() ? job.segment.label_map : job.segment.image) + "`\n\n";
@@ -134,6 +145,19 @@ std::string pipeline_markdown(const nlohmann::json& s) {
                                       : "missed it after " + std::to_string(c["evaluations"].get<int>()) + " evaluations") +
           ". Chosen: surface x" + num(t["chosen"]["surface_scale"], 3) + ", interior x" + num(t["chosen"]["interior_scale"], 3) +
           " (both models take the surface's).\n\n![settled displacement per evaluation](tune/tune.png)\n\n";
+  }
+  if (s.contains("figures") && s["figures"].contains("model")) {
+    const auto& f = s["figures"];
+    md += "## Figures (`figures/`)\n\n";
+    if (f.contains("balloon")) md += "The balloon at iterations 0, 50, 100 and 150, and the final surface (the paper's figure 2):\n\n![balloon](figures/balloon.png)\n\n";
+    md += "The surface model, the skeleton with its spokes, and the hybrid (figure 6):\n\n![models](figures/model.png)\n\n";
+    if (f.contains("scenarios")) {
+      std::string panels;
+      for (const auto& p : f["scenarios_panels"]) panels += (panels.empty() ? "" : ", ") + p.get<std::string>();
+      md += "The hybrid: " + panels + " (figure 7; blue: displaced, up to the largest displacement shown):\n\n![scenarios](figures/scenarios.png)\n\n";
+    }
+    if (f.contains("global_force"))
+      md += "The same global force on the hybrid (left) and the surface alone (right):\n\n![global force](figures/global-force.png)\n\n";
   }
   md += "## Scenarios (`simulate/<scenario>/<model>/`: frames.pvd for ParaView, metrics.csv, summary.json)\n\n";
   md += "| scenario | model | lowest volume ratio | inverted triangles (most) | self-intersections (most) | max displacement (mm) | "

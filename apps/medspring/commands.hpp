@@ -3,6 +3,7 @@
 /// @brief The jobs `pipeline` and `demo` chain: segment, medial, build.
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "cli_common.hpp"
 #include "hybrid/hybrid_model.hpp"
 #include "medial/medial_rep.hpp"
+#include "scenario/scenario.hpp"
 #include "segment/segment_volume.hpp"
 #include "tune/tune.hpp"
 
@@ -77,6 +79,27 @@ struct TuneJob {
 /// @brief Runs the paper's scheme and/or the calibrator; writes tune.csv, tune.png, tune.json
 /// and tuned_model.json (the chosen scales applied) to `out`; returns tune.json's content.
 nlohmann::json run_tune(const TuneJob& job);
+
+/// @brief Everything `medspring render` is asked to do.
+struct RenderJob {
+  std::string model, scenario, times, balloon, out;
+  std::string view = "anterior";
+  int width = 400, height = 480;  ///< per panel
+};
+
+/// @brief Renders the figure a job asks for and writes it atomically as PNG.
+/// @throws InputError for bad input or when no OpenGL (EGL) context can be made
+void run_render(const RenderJob& job);
+
+/// @brief Rest, the first action at its fullest, and the end of a scenario (s).
+std::vector<double> default_frame_times(const Scenario& s);
+
+/// @brief The pipeline's figures into dir/figures: balloon.png (its snapshots and the final
+/// surface, the paper's figure 2), model.png (figure 6), scenarios.png (figure 7: rest, global
+/// force, nip and release on the hybrid) and global-force.png (hybrid beside surface-only).
+/// Returns the files made. @throws InputError when no OpenGL (EGL) context can be made
+nlohmann::json write_pipeline_figures(const std::filesystem::path& dir, const SpringModel& hybrid, const SpringModel& surface,
+                                      const std::map<std::string, Scenario>& scenarios);
 
 /// @brief Everything `medspring pipeline` is asked to do (`demo` runs it on the phantom).
 struct PipelineJob {

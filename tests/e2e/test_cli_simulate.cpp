@@ -164,3 +164,41 @@ TEST(CliSimulate, BadScenariosAreRefusedByName) {
   EXPECT_EQ(preset.status, 2);
   EXPECT_NE(preset.output.find("neither a preset"), std::string::npos) << preset.output;
 }
+
+TEST(CliRender, WritesTheModelFigureAndScenarioFrames) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir out("medspring-render");
+  const auto fig6 = run_cli("-q render --model " + models().hybrid.string() + " --width 160 --height 200 --out " +
+                            (out / "model.png").string());
+  ASSERT_EQ(fig6.status, 0) << fig6.output;
+  const std::string png = slurp(out / "model.png");
+  ASSERT_GT(png.size(), 1000u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  const auto fig7 = run_cli("-q render --model " + models().hybrid.string() + " --scenario poke --times 0,0.5 --width 160 "
+                            "--height 200 --out " + (out / "poke.png").string());
+  ASSERT_EQ(fig7.status, 0) << fig7.output;
+  EXPECT_TRUE(fs::exists(out / "poke.png"));
+}
+
+TEST(CliRender, BadRequestsAreRefusedAndWriteNothing) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir out("medspring-render");
+  const fs::path png = out / "f.png";
+  struct Case {
+    std::string args, fragment;
+  };
+  dump(out / "broken.json", {{"format", "medspring-model"}, {"version", 7}});
+  for (const Case& c : std::vector<Case>{
+           {"", "either --model"},
+           {"--model " + (out / "broken.json").string(), "version"},
+           {"--model /no/such/model.json", "/no/such/model.json"},
+           {"--balloon " + out.path().string(), "no snapshots"},
+           {"--model " + models().hybrid.string() + " --scenario poke --times 0,99", "outside the scenario"},
+           {"--model " + models().hybrid.string() + " --scenario poke --times 0,x", "--times"},
+           {"--model " + models().hybrid.string() + " --view sideways", "sideways"}}) {
+    const auto r = run_cli("-q render " + c.args + " --out " + png.string());
+    EXPECT_EQ(r.status, 2) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << c.args << ": " << r.output;
+    EXPECT_FALSE(fs::exists(png)) << c.args;
+  }
+}

@@ -1,0 +1,7 @@
+# Offscreen rendering (EGL, no display) of surfaces, skeletons and scenario frames as PNGs.
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+add_library(medspring_render STATIC
+  offscreen_renderer.cpp
+  figures.cpp
+)
+target_link_libraries(medspring_render PUBLIC medspring_scenario PRIVATE OpenGL::OpenGL OpenGL::EGL medspring_options)
