@@ -1,6 +1,7 @@
 # Offscreen rendering (EGL, no display) of surfaces, skeletons and scenario frames as PNGs.
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 add_library(medspring_render STATIC
+  scene_drawer.cpp
   offscreen_renderer.cpp
   figures.cpp
 )

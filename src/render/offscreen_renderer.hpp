@@ -1,72 +1,18 @@
 #pragma once
 /// @file offscreen_renderer.hpp
-/// @brief Draws surfaces, lines and points into an image without a display: an EGL context on
-/// Mesa's surfaceless platform (software llvmpipe when there is no GPU), OpenGL 3.3 core,
-/// rendering into a multisampled framebuffer that is read back as RGB.
-///
-/// Geometry is in millimetres (LPS); the camera is orthographic, so panels drawn with the
-/// same camera share one scale.
+/// @brief Draws a Scene into an image without a display: an EGL context on Mesa's surfaceless
+/// platform (software llvmpipe when there is no GPU), OpenGL 3.3 core, rendering into a
+/// multisampled framebuffer that is read back as RGB.
 
 #include <memory>
-#include <vector>
+#include <string>
 
 #include "core/png.hpp"
-#include "core/types.hpp"
+#include "render/scene.hpp"
 
 namespace medspring {
 
-/// @brief A triangle surface with per-vertex colours (0-1), drawn shaded (smooth normals).
-struct SceneSurface {
-  std::vector<Vec3> vertices;
-  std::vector<Face> faces;
-  std::vector<Vec3> colors;  ///< one per vertex; empty: `color` everywhere
-  Vec3 color = Vec3(0.85, 0.55, 0.45);
-  float alpha = 1.0f;        ///< below 1: blended over what is drawn before, without depth writes
-  bool wireframe = false;    ///< edges only
-};
-
-/// @brief Line segments (pairs of points) of one colour.
-struct SceneLines {
-  std::vector<Vec3> points;  ///< 2 per segment
-  Vec3 color = Vec3(0.2, 0.3, 0.8);
-  bool on_top = false;       ///< drawn last, over everything (a skeleton inside a surface)
-};
-
-/// @brief Round points of one colour and size (pixels).
-struct ScenePoints {
-  std::vector<Vec3> points;
-  Vec3 color = Vec3(0.1, 0.1, 0.1);
-  float size_px = 6.0f;
-  bool on_top = false;       ///< drawn last, over everything
-};
-
-/// @brief What one panel shows, drawn in this order: opaque surfaces, lines, points, the
-/// translucent surfaces, then the lines and points marked on_top.
-struct Scene {
-  std::vector<SceneSurface> surfaces;
-  std::vector<SceneLines> lines;
-  std::vector<ScenePoints> points;
-};
-
-/// @brief An orthographic view: looking along `view_dir` at `center`, `up` toward the top of
-/// the image, `half_height_mm` from the centre to the top edge.
-struct Camera {
-  Vec3 center = Vec3::Zero();
-  Vec3 view_dir = Vec3(0, 1, 0);  ///< LPS +y: from the front (anterior view)
-  Vec3 up = Vec3(0, 0, 1);        ///< superior up
-  double half_height_mm = 100;
-  double depth_mm = 1000;          ///< half the depth range kept
-};
-
-/// @brief A camera that frames the box [lo, hi] from `view_dir` with `margin` (a fraction) to spare
-/// in an image of `aspect` = width / height.
-Camera fit_camera(const Vec3& lo, const Vec3& hi, const Vec3& view_dir, const Vec3& up, double aspect, double margin = 0.08);
-
-/// @brief Where a point lands in the image (pixels, x right, y down) for `camera` at width x height.
-Eigen::Vector2d project(const Camera& camera, const Vec3& p, int width, int height);
-
-/// @brief The background colour of renders (a light grey, so white highlights show).
-constexpr std::uint8_t kRenderBackground = 236;
+class SceneDrawer;
 
 class OffscreenRenderer {
  public:
@@ -85,6 +31,7 @@ class OffscreenRenderer {
  private:
   struct Gl;
   std::unique_ptr<Gl> m_gl;
+  std::unique_ptr<SceneDrawer> m_drawer;
   int m_width, m_height;
 };
 

@@ -34,7 +34,10 @@ TEST(Render, ASphereCoversTheShareOfItsProjectedDisc) {
   OffscreenRenderer r(320, 240);
   const TriMesh sphere = make_icosphere(4, 30.0);
   Scene scene;
-  scene.surfaces.push_back({sphere.vertices, sphere.faces});
+  SceneSurface surface;
+  surface.vertices = sphere.vertices;
+  surface.faces = sphere.faces;
+  scene.surfaces.push_back(surface);
   const Camera cam = fit_camera(Vec3::Constant(-30), Vec3::Constant(30), Vec3(0, 1, 0), Vec3(0, 0, 1), 320.0 / 240.0);
   const RgbImage im = r.render(scene, cam);
   ASSERT_EQ(im.width, 320);
