@@ -11,6 +11,8 @@ PACKAGES=(
   libmetis-dev libnanoflann-dev libbullet-dev libbullet-extras-dev
   # offscreen rendering: EGL and OpenGL from Mesa (llvmpipe when there is no GPU)
   libegl-dev libgl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
+  # the viewer, and a virtual display to test it on
+  libglfw3-dev libimgui-dev xvfb xauth
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

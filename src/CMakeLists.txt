@@ -1,8 +1,8 @@
 # One library per pipeline stage; dependencies run one way:
 # core <- mesh <- image <- segment
 #              <- image <- medial <- hybrid
-#      <- mesh <- model <- solve <- interact <- scenario <- render
-#                                      interact <- tune
+#      <- mesh <- model <- solve <- interact <- scenario <- render <- viewer
+#                                      interact <- tune  <- viewer
 #                 model <- hybrid
 add_subdirectory(core)
 add_subdirectory(mesh)
@@ -16,3 +16,4 @@ add_subdirectory(hybrid)
 add_subdirectory(scenario)
 add_subdirectory(tune)
 add_subdirectory(render)
+add_subdirectory(viewer)

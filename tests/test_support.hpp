@@ -35,9 +35,10 @@ struct RunResult {
 };
 
 /// Runs the medspring CLI with `args` (a shell-quoted string).
-inline RunResult run_cli(const std::string& args) {
+/// Runs the CLI under a wrapper command (`xvfb-run -a`, `env -u DISPLAY`).
+inline RunResult run_cli_with_prefix(const std::string& prefix, const std::string& args) {
   RunResult r;
-  const std::string cmd = std::string(MEDSPRING_CLI) + " " + args + " 2>&1";
+  const std::string cmd = prefix + " " + std::string(MEDSPRING_CLI) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   char buf[4096];
@@ -47,6 +48,8 @@ inline RunResult run_cli(const std::string& args) {
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
 }
+
+inline RunResult run_cli(const std::string& args) { return run_cli_with_prefix("", args); }
 
 /// The shared real data folder (../shared/data beside the project).
 inline std::filesystem::path shared_data() { return std::filesystem::path(MEDSPRING_SHARED_DATA); }

@@ -34,6 +34,10 @@ std::string encode_png(const RgbImage& image);
 /// @throws InputError when it cannot be written
 void write_png(const std::filesystem::path& path, const RgbImage& image);
 
+/// @brief Decodes an 8-bit RGB or RGBA, non-interlaced PNG (what renderers and screenshots
+/// write; alpha is dropped). @throws InputError naming `name` for anything else or a damaged file
+RgbImage decode_png(const std::string& bytes, const std::string& name);
+
 /// @brief Places images side by side (top-aligned) with `gap` pixels of `background` between.
 RgbImage hstack(const std::vector<RgbImage>& images, int gap = 4, std::uint8_t background = 0);
 

@@ -67,7 +67,7 @@ Grasp::Grasp(std::vector<int> points, Path path, double start, double release)
   std::sort(m_points.begin(), m_points.end());
 }
 
-Vec3 Grasp::jaw_position(double t) const { return m_centroid + m_path.at(t); }
+Vec3 Grasp::jaw_position(double t) const { return m_centroid + offset_at(t); }
 
 void Grasp::apply(const SpringModel&, const SimState& s, double t_end, StepLoads& loads) {
   m_work = 0;
@@ -88,7 +88,7 @@ void Grasp::apply(const SpringModel&, const SimState& s, double t_end, StepLoads
     m_centroid /= static_cast<double>(m_points.size());
   }
   // Merge into the (ascending) fixed list.
-  const Vec3 offset = m_path.at(t_end) - m_path.at(m_start);
+  const Vec3 offset = offset_at(t_end);
   std::vector<std::pair<int, Vec3>> merged;
   for (size_t c = 0; c < loads.fixed.size(); ++c) merged.emplace_back(loads.fixed[c], loads.targets[c]);
   for (size_t c = 0; c < m_points.size(); ++c) merged.emplace_back(m_points[c], m_grasped_at[c] + offset);

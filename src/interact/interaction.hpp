@@ -83,11 +83,19 @@ class Grasp final : public Interaction {
   const char* kind() const override { return "grasp"; }
   /// @brief Jaw position (m): the grasped points' centroid when grasped plus the path.
   Vec3 jaw_position(double t) const;
+  /// @brief From now on, holds the grasped points `offset` (m) from where they were grasped:
+  /// a hand on the forceps (the viewer's drag, a haptic device) instead of a path.
+  void steer(const Vec3& offset) {
+    m_steered = true;
+    m_steer_offset = offset;
+  }
 
  private:
+  Vec3 offset_at(double t) const { return m_steered ? m_steer_offset : Vec3(m_path.at(t) - m_path.at(m_start)); }
   Path m_path;
   double m_start, m_release;
-  bool m_holding = false;
+  bool m_holding = false, m_steered = false;
+  Vec3 m_steer_offset = Vec3::Zero();
   std::vector<Vec3> m_grasped_at;  // positions when grasped
   Vec3 m_centroid = Vec3::Zero();
 };
@@ -102,6 +110,8 @@ class Probe final : public Interaction {
   bool active(double t) const override { return t > m_start && t <= m_end; }
   const char* kind() const override { return "probe"; }
   Vec3 center(double t) const { return m_center.at(t); }
+  /// @brief From now on, the probe's centre stays at `center` (m): a hand on the probe.
+  void steer(const Vec3& center) { m_center = Path{{0.0}, {center}}; }
   double radius() const { return m_radius; }
 
  private:

@@ -98,6 +98,24 @@ TEST(Interactions, GraspCarriesThePointsAlongThePathAndReleaseLetsThemGoBack) {
   }
 }
 
+TEST(Interactions, ASteeredGraspHoldsThePointsWhereTheHandPutsThem) {
+  // The viewer's drag (and a haptic device): the jaws follow the hand, not a path.
+  const SpringModel m = sphere_model();
+  Simulation sim(m, options(SolverKind::Projective));
+  const auto pts = surface_points_near(m, Vec3(0.03, 0, 0), 0.006);
+  auto grasp = std::make_shared<Grasp>(pts, Path{{0.0}, {Vec3::Zero()}}, 0.0, 1e300);
+  sim.add(grasp);
+  sim.step();
+  grasp->steer(Vec3(0, 0.005, 0));
+  for (int k = 0; k < 50; ++k) sim.step();
+  for (int i : pts)
+    EXPECT_LT((sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0, 0.005, 0))).norm(), 1e-9);
+  EXPECT_LT(sim.tool_force().y(), -0.001);  // the tissue pulls back
+  Vec3 centroid = Vec3::Zero();
+  for (int i : pts) centroid += m.rest_positions.segment<3>(3 * i);
+  EXPECT_LT((grasp->jaw_position(sim.state().time) - (centroid / pts.size() + Vec3(0, 0.005, 0))).norm(), 1e-12);
+}
+
 TEST(Interactions, GraspReactionBalancesTheTissueAtRest) {
   // Held still after the pull, the forceps' force equals the tissue's elastic pull on the
   // grasped points.

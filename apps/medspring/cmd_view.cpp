@@ -1,0 +1,115 @@
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "image/phantom.hpp"
+#include "image/volume_io.hpp"
+#include "model/model_io.hpp"
+#include "viewer/viewer.hpp"
+
+namespace fs = std::filesystem;
+
+namespace medspring::cli {
+
+namespace {
+
+struct ViewArgs {
+  std::string model, compare, script, screenshot, image, out;
+  SeedArgs seed;
+  bool demo = false;
+  int iterations = 2, width = 1280, height = 720;
+  double rate_hz = 1000;
+};
+
+// Segments `image` at the seed, builds the medial representation and both models into `dir`.
+void build_from_image(const std::string& image, const SeedArgs& seed, const fs::path& dir, ViewArgs& a) {
+  SegmentJob seg;
+  seg.image = image;
+  seg.seed = seed;
+  seg.vertices = 458;
+  seg.out = (dir / "segment").string();
+  run_segment(seg);
+  MedialJob med;
+  med.mask = (dir / "segment" / "mask.nii.gz").string();
+  med.surface = (dir / "segment" / "surface.ply").string();
+  med.out = (dir / "medial").string();
+  run_medial(med);
+  BuildJob build;
+  build.surface = med.surface;
+  build.medial = (dir / "medial" / "medial.json").string();
+  build.out = (dir / "hybrid.json").string();
+  run_build(build);
+  build.surface_only = true;
+  build.out = (dir / "surface_only.json").string();
+  run_build(build);
+  a.model = (dir / "hybrid.json").string();
+  a.compare = (dir / "surface_only.json").string();
+}
+
+}  // namespace
+
+Command register_view(CLI::App& app) {
+  auto a = std::make_shared<ViewArgs>();
+  CLI::App* sub = app.add_subcommand("view", "Interactive viewer: nip, push and probe the model, the hybrid beside the surface alone");
+  sub->add_option("model", a->model, "model.json (a surface_only.json beside it is shown next to it)");
+  sub->add_option("--compare", a->compare, "Another model to show beside it, under the same tools");
+  sub->add_flag("--demo", a->demo, "Build the models from the generated kidney phantom first");
+  sub->add_option("--image", a->image, "Build the models from this CT first (with a seed)");
+  a->seed.add_to(sub);
+  sub->add_option("--out", a->out, "Where --demo or --image keep what they build (default: a folder under /tmp)");
+  sub->add_option("--script", a->script, "Commands to run: wait S, nip POLE|x,y,z, drag DX,DY,DZ, push, probe, release, "
+                                         "screenshot FILE, quit (one per line)");
+  sub->add_option("--screenshot", a->screenshot, "Save a screenshot after the first frames, then quit");
+  sub->add_option("--iterations", a->iterations, "Projective solver iterations per step")->capture_default_str();
+  sub->add_option("--rate-hz", a->rate_hz, "The simulation thread's fixed rate")->capture_default_str();
+  sub->add_option("--width", a->width, "Window width")->capture_default_str();
+  sub->add_option("--height", a->height, "Window height")->capture_default_str();
+  return {sub, [a] {
+            ViewArgs args = *a;
+            if (args.demo || !args.image.empty()) {
+              const fs::path dir = args.out.empty() ? fs::temp_directory_path() / "medspring-view" : fs::path(args.out);
+              fs::create_directories(dir);
+              if (args.demo) {
+                const KidneyPhantom p = make_kidney_phantom();
+                write_volume(dir / "ct.nii.gz", p.ct);
+                const Vec3 ras = lps_to_ras(p.center_lps);
+                args.seed.ras = std::to_string(ras.x()) + "," + std::to_string(ras.y()) + "," + std::to_string(ras.z());
+                args.image = (dir / "ct.nii.gz").string();
+              }
+              logger().info("view: building the models in {}", dir.string());
+              build_from_image(args.image, args.seed, dir, args);
+            }
+            if (args.model.empty()) throw InputError("view", "expected a model.json, --demo, or --image with a seed");
+            if (!(args.rate_hz >= 10 && args.rate_hz <= 100000)) throw InputError("--rate-hz", "expected 10 to 100000");
+            if (args.iterations < 1) throw InputError("--iterations", "expected at least 1");
+            ViewerOptions o;
+            o.models.push_back(read_model(args.model));
+            o.names.push_back(fs::path(args.model).stem().string());
+            std::string compare = args.compare;
+            const fs::path beside = fs::path(args.model).parent_path() / "surface_only.json";
+            std::error_code ec;
+            if (compare.empty() && fs::path(args.model).filename() != "surface_only.json" && fs::exists(beside, ec))
+              compare = beside.string();
+            if (!compare.empty()) {
+              o.models.push_back(read_model(compare));
+              o.names.push_back(fs::path(compare).stem().string());
+              if (o.models[1].surface_points != o.models[0].surface_points)
+                throw InputError("--compare " + compare, "has another surface (" + std::to_string(o.models[1].surface_points) +
+                                                             " points, not " + std::to_string(o.models[0].surface_points) +
+                                                             "); expected the same surface, so one tool acts on both");
+            }
+            o.iterations = args.iterations;
+            o.rate_hz = args.rate_hz;
+            o.width = args.width;
+            o.height = args.height;
+            o.script = args.script;
+            o.screenshot = args.screenshot;
+            const ViewerReport r = run_viewer(o);
+            std::printf("{\"sim_rate_hz\": %.1f, \"frames_per_second\": %.1f, \"step_us\": %.1f, \"frames\": %ld, \"steps\": %ld}\n",
+                        r.sim_rate_hz, r.frames_per_second, r.step_us, r.frames, r.steps);
+          }};
+}
+
+}  // namespace medspring::cli
