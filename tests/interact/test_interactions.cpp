@@ -58,6 +58,21 @@ SpringModel stiff_internal_model() {
   return m;
 }
 
+// Positions after 100 steps of 1 ms under `force` on `points` (ramped over 20 ms), with the
+// implicit solver's inner tolerances tight enough to serve as a converged reference.
+Eigen::VectorXd pushed_for_100_steps(const SpringModel& m, SolverKind kind, int iterations, const std::vector<int>& points,
+                                     const Vec3& force) {
+  SimulationOptions o = options(kind);
+  o.solver.iterations = iterations;
+  o.solver.cg_tolerance = 1e-12;
+  o.solver.cg_iterations = 2000;
+  o.solver.newton_tolerance = 1e-12;
+  Simulation sim(m, o);
+  sim.add(std::make_shared<RegionForce>(points, force, 0, 1, 0.02));
+  for (int k = 0; k < 100; ++k) sim.step();
+  return sim.state().x;
+}
+
 }  // namespace
 
 TEST(Interactions, RegionForceReactsWithTheOppositeForce) {
@@ -244,15 +259,7 @@ TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
   SpringModel m = sphere_model();
   m.damper_mode = DamperMode::Isotropic;
   auto run = [&](SolverKind kind, int iterations) {
-    SimulationOptions o = options(kind);
-    o.solver.iterations = iterations;
-    o.solver.cg_tolerance = 1e-12;
-    o.solver.cg_iterations = 2000;
-    o.solver.newton_tolerance = 1e-12;
-    Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.15), 0, 1, 0.02));
-    for (int k = 0; k < 100; ++k) sim.step();
-    return Eigen::VectorXd(sim.state().x);
+    return pushed_for_100_steps(m, kind, iterations, surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.15));
   };
   const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 30);
   const Eigen::VectorXd start = m.rest_positions;
@@ -290,15 +297,7 @@ TEST(FramedSprings, ProjectiveApproachesImplicitEuler) {
   SpringModel m = test::framed_ball(8, x, 0.0, 2);
   m.damper_mode = DamperMode::Isotropic;
   auto run = [&](SolverKind kind, int iterations) {
-    SimulationOptions o = options(kind);
-    o.solver.iterations = iterations;
-    o.solver.cg_tolerance = 1e-12;
-    o.solver.cg_iterations = 2000;
-    o.solver.newton_tolerance = 1e-12;
-    Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0.3, 0, -0.1), 0, 1, 0.02));
-    for (int k = 0; k < 100; ++k) sim.step();
-    return Eigen::VectorXd(sim.state().x);
+    return pushed_for_100_steps(m, kind, iterations, surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0.3, 0, -0.1));
   };
   const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 30);
   const double motion = (reference - m.rest_positions).norm();

@@ -7,6 +7,7 @@
 
 #include "model/frame_rotation.hpp"
 #include "model/spring_forces.hpp"
+#include "model/finite_differences.hpp"
 #include "model/framed_ball.hpp"
 
 using namespace medspring;
@@ -114,16 +115,7 @@ TEST(FramedSprings, RigidMotionCostsNothing) {
 TEST(FramedSprings, ForcesAreMinusTheEnergyGradient) {
   Eigen::VectorXd x;
   const SpringModel m = test::framed_ball(4, x);
-  Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
-  add_elastic_forces(m, x, f);
-  const double h = 1e-7;
-  for (int i = 0; i < x.size(); ++i) {
-    Eigen::VectorXd xp = x, xm = x;
-    xp[i] += h;
-    xm[i] -= h;
-    const double fd = -(elastic_energy(m, xp) - elastic_energy(m, xm)) / (2 * h);
-    EXPECT_NEAR(f[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << i;
-  }
+  test::expect_forces_are_minus_the_energy_gradient(m, x, 1);
 }
 
 TEST(FramedSprings, StiffnessIsTheForceJacobianWithTheRotationsCoupling) {

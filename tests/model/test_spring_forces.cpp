@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/finite_differences.hpp"
 #include "model/spring_forces.hpp"
 #include "model/surface_model.hpp"
 
@@ -57,16 +58,7 @@ TEST(SpringKernels, GradientAndHessianMatchFiniteDifferences) {
 TEST(AssembledForces, ForcesAreMinusTheEnergyGradient) {
   Eigen::VectorXd x;
   const SpringModel m = perturbed_sphere_model(2, x);
-  Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
-  add_elastic_forces(m, x, f);
-  const double h = 1e-7;
-  for (int i = 0; i < x.size(); i += 7) {
-    Eigen::VectorXd xp = x, xm = x;
-    xp[i] += h;
-    xm[i] -= h;
-    const double fd = -(elastic_energy(m, xp) - elastic_energy(m, xm)) / (2 * h);
-    EXPECT_NEAR(f[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << i;
-  }
+  test::expect_forces_are_minus_the_energy_gradient(m, x, 7);
 }
 
 TEST(AssembledForces, StiffnessIsTheForceJacobian) {
