@@ -4,6 +4,7 @@
 #      <- mesh <- model <- solve <- interact <- scenario <- render <- viewer
 #                                      interact <- tune  <- viewer
 #                 model <- hybrid
+#              image <- render
 add_subdirectory(core)
 add_subdirectory(mesh)
 add_subdirectory(image)

@@ -52,7 +52,7 @@ BuildResult run_build(const BuildJob& job) {
   report["kind"] = job.surface_only ? "surface-only" : "hybrid";
   write_model(job.out, model, provenance, report);
   logger().info("wrote {} ({} points, {} springs)", job.out, model.num_points(), model.springs.size());
-  return {std::move(model), std::move(report)};
+  return {std::move(model), std::move(report), std::move(provenance)};
 }
 
 Command register_build(CLI::App& app) {

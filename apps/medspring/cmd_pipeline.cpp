@@ -73,9 +73,12 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   const SpringModel hybrid = scaled_model(built_hybrid.model, surface_scale, interior_scale);
   const SpringModel surface = scaled_model(built_surface.model, surface_scale, 1.0);
   const nlohmann::json tuned = {{"surface_scale", surface_scale}, {"interior_scale", interior_scale}};
-  write_model((dir / "hybrid.json").string(), hybrid, {{"built", "untuned/hybrid.json"}, {"tune", tuned}}, built_hybrid.report);
-  write_model((dir / "surface_only.json").string(), surface, {{"built", "untuned/surface_only.json"}, {"tune", tuned}},
-              built_surface.report);
+  nlohmann::json hybrid_prov = built_hybrid.provenance, surface_prov = built_surface.provenance;
+  for (auto* p : {&hybrid_prov, &surface_prov}) (*p)["tune"] = tuned;
+  hybrid_prov["built"] = "untuned/hybrid.json";
+  surface_prov["built"] = "untuned/surface_only.json";
+  write_model((dir / "hybrid.json").string(), hybrid, hybrid_prov, built_hybrid.report);
+  write_model((dir / "surface_only.json").string(), surface, surface_prov, built_surface.report);
   nlohmann::json runs = nlohmann::json::object();
   RunOptions ro;
   ro.frame_every = job.frame_every;

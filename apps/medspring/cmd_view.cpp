@@ -56,7 +56,8 @@ Command register_view(CLI::App& app) {
   sub->add_option("model", a->model, "model.json (a surface_only.json beside it is shown next to it)");
   sub->add_option("--compare", a->compare, "Another model to show beside it, under the same tools");
   sub->add_flag("--demo", a->demo, "Build the models from the generated kidney phantom first");
-  sub->add_option("--image", a->image, "Build the models from this CT first (with a seed)");
+  sub->add_option("--image", a->image, "The CT to show slices of (default: the one the model came from); without a model, "
+                                       "build the models from it first (with a seed)");
   a->seed.add_to(sub);
   sub->add_option("--out", a->out, "Where --demo or --image keep what they build (default: a folder under /tmp)");
   sub->add_option("--script", a->script, "Commands to run: wait S, nip POLE|x,y,z, drag DX,DY,DZ, push, probe, release, "
@@ -68,7 +69,7 @@ Command register_view(CLI::App& app) {
   sub->add_option("--height", a->height, "Window height")->capture_default_str();
   return {sub, [a] {
             ViewArgs args = *a;
-            if (args.demo || !args.image.empty()) {
+            if (args.demo || (!args.image.empty() && args.model.empty())) {
               const fs::path dir = args.out.empty() ? fs::temp_directory_path() / "medspring-view" : fs::path(args.out);
               fs::create_directories(dir);
               if (args.demo) {
@@ -100,6 +101,20 @@ Command register_view(CLI::App& app) {
                                                              " points, not " + std::to_string(o.models[0].surface_points) +
                                                              "); expected the same surface, so one tool acts on both");
             }
+            // The CT for the slices: the one given, else the one the model was segmented from.
+            std::string ct = args.image;
+            if (ct.empty()) {
+              nlohmann::json prov;
+              read_model(args.model, &prov);
+              if (prov.contains("segment") && prov["segment"].contains("input") && prov["segment"]["input"].contains("image") &&
+                  prov["segment"]["input"]["image"].is_string())
+                ct = prov["segment"]["input"]["image"].get<std::string>();
+              if (!ct.empty() && !fs::exists(ct, ec)) {
+                logger().info("view: the CT {} the model came from is not here; no slices", ct);
+                ct.clear();
+              }
+            }
+            if (!ct.empty()) o.image = std::make_shared<const ImageF>(read_volume(ct));
             o.iterations = args.iterations;
             o.rate_hz = args.rate_hz;
             o.width = args.width;

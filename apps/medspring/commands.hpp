@@ -61,6 +61,7 @@ struct BuildJob {
 struct BuildResult {
   SpringModel model;
   nlohmann::json report;
+  nlohmann::json provenance;  ///< as written: the surface, the segmentation that made it, the medial file
 };
 
 /// @brief Builds and writes a model file.

@@ -3,6 +3,7 @@
 /// @brief What a render shows (surfaces, lines, points in millimetres, LPS) and from where
 /// (an orthographic camera), shared by the offscreen renderer and the viewer.
 
+#include <cstdint>
 #include <vector>
 
 #include "core/types.hpp"
@@ -34,9 +35,18 @@ struct ScenePoints {
   bool on_top = false;       ///< drawn last, over everything
 };
 
-/// @brief What one panel shows, drawn in this order: opaque surfaces, lines, points, the
+/// @brief What one panel shows, drawn in this order: images, opaque surfaces, lines, points, the
 /// translucent surfaces, then the lines and points marked on_top.
+/// @brief An image on a rectangle: `corner` is its first pixel's outer corner, `u` spans its
+/// width (left to right), `v` its height (top to bottom), in mm. An image slice in space.
+struct SceneImage {
+  Vec3 corner = Vec3::Zero(), u = Vec3::UnitX(), v = Vec3::UnitY();
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;  ///< width * height * 3, rows top to bottom
+};
+
 struct Scene {
+  std::vector<SceneImage> images;  ///< drawn first, opaque, depth-tested
   std::vector<SceneSurface> surfaces;
   std::vector<SceneLines> lines;
   std::vector<ScenePoints> points;

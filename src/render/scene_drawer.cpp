@@ -53,6 +53,22 @@ void main() {
   gl_PointSize = point_size;
 })";
 
+const char* kImageVs = R"(#version 330 core
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 uv;
+uniform mat4 mvp;
+out vec2 t;
+void main() {
+  gl_Position = mvp * vec4(pos, 1.0);
+  t = uv.xy;
+})";
+
+const char* kImageFs = R"(#version 330 core
+in vec2 t;
+uniform sampler2D image;
+out vec4 frag;
+void main() { frag = vec4(texture(image, t).rgb, 1.0); })";
+
 const char* kFlatFs = R"(#version 330 core
 uniform vec3 color;
 uniform int round_points;
@@ -148,6 +164,8 @@ Eigen::Vector2d project(const Camera& c, const Vec3& p, int w, int h) {
 SceneDrawer::SceneDrawer() {
   m_surface_program = program(kSurfaceVs, kSurfaceFs);
   m_flat_program = program(kFlatVs, kFlatFs);
+  m_image_program = program(kImageVs, kImageFs);
+  glGenTextures(1, &m_texture);
   glGenVertexArrays(1, &m_vao);
   glGenBuffers(3, m_vbo);
   glGenBuffers(1, &m_ebo);
@@ -159,6 +177,8 @@ SceneDrawer::~SceneDrawer() {
   glDeleteVertexArrays(1, &m_vao);
   glDeleteProgram(m_surface_program);
   glDeleteProgram(m_flat_program);
+  glDeleteProgram(m_image_program);
+  glDeleteTextures(1, &m_texture);
 }
 
 void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, int w, int h, const Vec3& background) {
@@ -240,6 +260,26 @@ void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, i
     glDrawArrays(mode, 0, static_cast<GLsizei>(pts.size()));
   };
 
+  for (const SceneImage& im : scene.images) {
+    if (im.width <= 0 || im.height <= 0 || im.rgb.size() != static_cast<size_t>(im.width) * im.height * 3) continue;
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, m_texture);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, im.width, im.height, 0, GL_RGB, GL_UNSIGNED_BYTE, im.rgb.data());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    // Two triangles; texture rows run top to bottom like the image's.
+    const Vec3 a = im.corner, b = im.corner + im.u, c = im.corner + im.u + im.v, d = im.corner + im.v;
+    upload(0, flat3({a, b, c, a, c, d}));
+    upload(1, flat3({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)}));
+    glUseProgram(m_image_program);
+    glUniformMatrix4fv(glGetUniformLocation(m_image_program, "mvp"), 1, GL_FALSE, mvp.data());
+    glUniform1i(glGetUniformLocation(m_image_program, "image"), 0);
+    glDrawArrays(GL_TRIANGLES, 0, 6);
+    glDisableVertexAttribArray(1);
+  }
   for (const SceneSurface& s : scene.surfaces)
     if (s.alpha >= 1.0f) draw_surface(s);
   for (const SceneLines& l : scene.lines)

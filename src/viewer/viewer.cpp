@@ -8,6 +8,7 @@
 #include <imgui.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -20,6 +21,7 @@
 #include "core/staged_output.hpp"
 #include "interact/interaction.hpp"
 #include "render/scene_drawer.hpp"
+#include "render/slices.hpp"
 #include "scenario/scenario.hpp"
 #include "viewer/live_simulation.hpp"
 
@@ -209,6 +211,14 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     bool orbiting = false, panning = false;
     std::string message;
     std::map<int, bool> key_down;
+    // CT slices: one per axis through the organ's centre, re-cut when a slider moves.
+    bool slices = static_cast<bool>(o.image);
+    std::array<int, 3> slice_at = {0, 0, 0}, cut_at = {-1, -1, -1};
+    std::array<SceneImage, 3> slice_images;
+    if (o.image) {
+      const Vec3 ijk = o.image->geometry.lps_to_index(0.5 * (lo + hi));
+      for (int a = 0; a < 3; ++a) slice_at[a] = std::clamp(static_cast<int>(std::lround(ijk[a])), 0, o.image->geometry.size[a] - 1);
+    }
 
     size_t script_at = 0;
     auto script_wait_until = Clock::now();
@@ -348,6 +358,15 @@ ViewerReport run_viewer(const ViewerOptions& o) {
         const SpringModel& m = live.model(v);
         const Eigen::VectorXd x = live.positions(v);
         Scene scene;
+        if (slices && o.image) {
+          for (int a = 0; a < 3; ++a) {
+            if (cut_at[a] != slice_at[a]) {
+              slice_images[a] = volume_slice(*o.image, a, slice_at[a]);
+              cut_at[a] = slice_at[a];
+            }
+            scene.images.push_back(slice_images[a]);
+          }
+        }
         SceneSurface s;
         for (int i = 0; i < m.surface_points; ++i) {
           s.vertices.push_back(1e3 * x.segment<3>(3 * i));
@@ -380,6 +399,17 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           scene.lines.push_back(skeleton);
         }
         const Vec3 force = v < static_cast<int>(st.tool_force.size()) ? st.tool_force[v] : Vec3::Zero();
+        if (slices && o.image) {
+          // The surface's outline in each slice, where the segmentation meets the CT.
+          for (int a = 0; a < 3; ++a) {
+            Vec3 point, normal;
+            slice_plane(*o.image, a, slice_at[a], point, normal);
+            SceneLines outline = plane_cut(s.vertices, s.faces, point, normal);
+            outline.color = Vec3(1.0, 0.85, 0.1);
+            outline.on_top = true;
+            scene.lines.push_back(outline);
+          }
+        }
         if (acted_point >= 0 && (acting || !force.isZero())) {
           // The tool and the reaction force on it: 5 mm per newton, at most 25 mm.
           ScenePoints tip;
@@ -448,6 +478,14 @@ ViewerReport run_viewer(const ViewerOptions& o) {
       ImGui::Checkbox("wireframe", &wireframe);
       ImGui::SameLine();
       ImGui::Checkbox("interior", &interior);
+      if (o.image) {
+        ImGui::SameLine();
+        ImGui::Checkbox("CT slices", &slices);
+        if (slices) {
+          const char* names[] = {"sagittal (i)", "coronal (j)", "axial (k)"};
+          for (int a = 0; a < 3; ++a) ImGui::SliderInt(names[a], &slice_at[a], 0, o.image->geometry.size[a] - 1);
+        }
+      }
       ImGui::InputText("scenario", scenario_text, sizeof scenario_text);
       if (ImGui::Button("play scenario")) {
         try {

@@ -7,11 +7,14 @@
 /// wheel zooms; with a tool chosen, Ctrl + left button picks a surface point and acts there
 /// (nip: hold and drag to pull, let go to release; push: a force into the surface while held;
 /// probe: a sphere pressed in, deeper as you drag). Keys: space pauses, N steps once, R
-/// resets, W toggles wireframe, I the interior, S saves a screenshot, Esc quits.
+/// resets, W toggles wireframe, I the interior, S saves a screenshot, Esc quits. With the CT,
+/// its three orthogonal slices (movable) show with the surface's outline in each.
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "image/volume.hpp"
 #include "model/spring_model.hpp"
 #include "solve/solver.hpp"
 
@@ -27,6 +30,7 @@ struct ViewerOptions {
   int width = 1280, height = 720;
   std::string script;              ///< a file of commands run in order (see viewer.cpp)
   std::string screenshot;          ///< saved after the first frames, then the viewer quits
+  std::shared_ptr<const ImageF> image;  ///< the CT, for its three orthogonal slices (optional)
 };
 
 /// @brief What a session measured (printed at exit).

@@ -287,3 +287,21 @@ TEST(CliView, WithoutADisplayItSaysSoAndPointsToRender) {
   EXPECT_NE(r.output.find("display"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("medspring render"), std::string::npos) << r.output;
 }
+
+TEST(CliView, ABadModelOrScriptIsRefusedBeforeAnyWindowOpens) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir out("medspring-view");
+  dump(out / "broken.json", {{"format", "medspring-model"}, {"version", 9}});
+  std::ofstream(out / "bad.txt") << "wait 0.1\nwiggle 3\n";
+  struct Case {
+    std::string args, fragment;
+  };
+  for (const Case& c : std::vector<Case>{{(out / "broken.json").string(), "version"},
+                                         {"/no/such/model.json", "/no/such/model.json"},
+                                         {models().hybrid.string() + " --script " + (out / "bad.txt").string(), "bad.txt:2"},
+                                         {models().hybrid.string() + " --compare " + models().hybrid.string() + " --rate-hz 1", "--rate-hz"}}) {
+    const auto r = run_cli_with_prefix("env -u DISPLAY", "-q view " + c.args);
+    EXPECT_EQ(r.status, 2) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << c.args << ": " << r.output;
+  }
+}

@@ -11,6 +11,7 @@
 #include "model/framed_ball.hpp"
 #include "model/surface_model.hpp"
 #include "render/figures.hpp"
+#include "render/slices.hpp"
 
 using namespace medspring;
 
@@ -117,3 +118,35 @@ TEST(Render, APushedFrameDiffersWhereTheToolActedAndNowhereElse) {
 }
 
 TEST(Render, AbsurdSizesAreRefused) { EXPECT_THROW(OffscreenRenderer(4, 100000), InputError); }
+
+TEST(Render, APlaneCutsASphereInACircleOfTheRightRadius) {
+  const TriMesh sphere = make_icosphere(4, 30.0);
+  const SceneLines cut = plane_cut(sphere.vertices, sphere.faces, Vec3(0, 0, 10), Vec3(0, 0, 1));
+  ASSERT_GT(cut.points.size(), 40u);
+  ASSERT_EQ(cut.points.size() % 2, 0u);
+  double length = 0;
+  for (size_t k = 0; k < cut.points.size(); k += 2) {
+    EXPECT_NEAR(cut.points[k].z(), 10.0, 1e-9);
+    EXPECT_NEAR(std::hypot(cut.points[k].x(), cut.points[k].y()), std::sqrt(30.0 * 30.0 - 100.0), 0.3);
+    length += (cut.points[k + 1] - cut.points[k]).norm();
+  }
+  EXPECT_NEAR(length, 2 * M_PI * std::sqrt(800.0), 0.01 * 2 * M_PI * std::sqrt(800.0));  // a closed outline
+}
+
+TEST(Render, AVolumeSliceSitsWhereItsVoxelsAreAndIsWindowed) {
+  ImageF ct;
+  ct.geometry.size = {4, 5, 6};
+  ct.geometry.spacing_mm = Vec3(2, 3, 4);
+  ct.geometry.origin_mm = Vec3(10, 20, 30);
+  ct.data.assign(ct.geometry.num_voxels(), -1000.0f);
+  ct.at(1, 2, 3) = 240.0f;  // level 40 + half the width: white
+  const SceneImage axial = volume_slice(ct, 2, 3);
+  ASSERT_EQ(axial.width, 4);
+  ASSERT_EQ(axial.height, 5);
+  EXPECT_EQ(axial.rgb[(2 * 4 + 1) * 3], 255);
+  EXPECT_EQ(axial.rgb[0], 0);  // air below the window
+  EXPECT_LT((axial.corner - Vec3(9, 18.5, 42)).norm(), 1e-12);  // voxel (0,0,3)'s outer corner
+  EXPECT_LT((axial.u - Vec3(8, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((axial.v - Vec3(0, 15, 0)).norm(), 1e-12);
+  EXPECT_EQ(volume_slice(ct, 2, 99).width, 4);  // clamped into the volume
+}
