@@ -2,7 +2,7 @@
 # core <- mesh <- image <- segment
 #              <- image <- medial <- hybrid
 #      <- mesh <- model <- solve <- interact <- scenario <- render <- viewer
-#                                      interact <- tune  <- viewer
+#                                      interact <- tune
 #                 model <- hybrid
 #              image <- render
 add_subdirectory(core)

@@ -8,5 +8,5 @@ add_library(medspring_viewer STATIC
   live_simulation.cpp
   viewer.cpp
 )
-target_link_libraries(medspring_viewer PUBLIC medspring_render medspring_tune
+target_link_libraries(medspring_viewer PUBLIC medspring_render
   PRIVATE glfw PkgConfig::IMGUI OpenGL::OpenGL Threads::Threads medspring_options)

@@ -4,7 +4,6 @@
 
 #include "core/log.hpp"
 #include "interact/interaction.hpp"
-#include "tune/tune.hpp"
 
 namespace medspring {
 
@@ -12,6 +11,8 @@ using Clock = std::chrono::steady_clock;
 
 LiveSimulation::LiveSimulation(std::vector<SpringModel> models, const SimulationOptions& options, double rate_hz)
     : m_options(options), m_period_s(1.0 / rate_hz) {
+  m_stiffness_factor.fill(1.0);
+  m_damping_factor.fill(1.0);
   for (SpringModel& m : models) {
     auto b = std::make_unique<Body>();
     b->base = std::make_unique<SpringModel>(std::move(m));
@@ -124,10 +125,11 @@ void LiveSimulation::step_once() {
   m_step_once = true;
 }
 
-void LiveSimulation::set_scales(double surface, double interior) {
-  post([this, surface, interior] {
-    m_scale_surface = surface;
-    m_scale_interior = interior;
+void LiveSimulation::set_family_factors(const std::array<double, kSpringFamilies>& stiffness,
+                                        const std::array<double, kSpringFamilies>& damping) {
+  post([this, stiffness, damping] {
+    m_stiffness_factor = stiffness;
+    m_damping_factor = damping;
     rebuild(true);
   });
 }
@@ -148,7 +150,12 @@ void LiveSimulation::rebuild(bool keep_state) {
   // New parameters mean a new solver (its factor); the motion carries over, and so do the tools.
   for (auto& b : m_bodies) {
     const SimState state = b->sim->state();
-    auto scaled = std::make_unique<SpringModel>(scaled_model(*b->base, m_scale_surface, m_scale_interior));
+    auto scaled = std::make_unique<SpringModel>(*b->base);
+    for (int f = 0; f < kSpringFamilies; ++f) {
+      const FamilyParameters& p = b->base->families[f];
+      if (p.stiffness > 0 || p.damping > 0)
+        set_family_parameters(*scaled, static_cast<SpringFamily>(f), {p.stiffness * m_stiffness_factor[f], p.damping * m_damping_factor[f]});
+    }
     auto sim = std::make_unique<Simulation>(*scaled, m_options);
     if (keep_state) {
       sim->state() = state;

@@ -4,6 +4,7 @@
 /// waiting for a renderer: tools and settings arrive as commands run between steps, and each
 /// step's positions are published for whoever draws them.
 
+#include <array>
 #include <atomic>
 #include <functional>
 #include <memory>
@@ -51,8 +52,9 @@ class LiveSimulation {
   void reset();                               ///< back to rest, tools dropped
   void set_paused(bool paused);
   void step_once();
-  /// @brief Tissue stiffness and damping factors (surface, interior) on the models as loaded.
-  void set_scales(double surface, double interior);
+  /// @brief Factors on each spring family's stiffness and damping (by SpringFamily), on the
+  /// models as loaded; each spring keeps its share of its family's values.
+  void set_family_factors(const std::array<double, kSpringFamilies>& stiffness, const std::array<double, kSpringFamilies>& damping);
   void set_solver(SolverKind kind, int iterations, double dt);
 
  private:
@@ -67,7 +69,7 @@ class LiveSimulation {
 
   std::vector<std::unique_ptr<Body>> m_bodies;
   SimulationOptions m_options;
-  double m_scale_surface = 1, m_scale_interior = 1;
+  std::array<double, kSpringFamilies> m_stiffness_factor{}, m_damping_factor{};
   double m_period_s;
   mutable std::mutex m_mutex;  // guards the fields below
   std::vector<std::function<void()>> m_commands;

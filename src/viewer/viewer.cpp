@@ -11,6 +11,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -20,6 +21,7 @@
 #include "core/png.hpp"
 #include "core/staged_output.hpp"
 #include "interact/interaction.hpp"
+#include "mesh/icosphere.hpp"
 #include "render/scene_drawer.hpp"
 #include "render/slices.hpp"
 #include "scenario/scenario.hpp"
@@ -66,6 +68,13 @@ std::vector<ScriptLine> read_script(const std::string& path) {
     } else if (s.verb == "nip" || s.verb == "push" || s.verb == "probe") {
       if (!(words >> s.where)) throw InputError(where, "expected `" + s.verb + " POLE|x,y,z`");
       if (s.verb != "nip" && !(words >> s.arg)) throw InputError(where, "expected `" + s.verb + " POLE|x,y,z` and its force or radius");
+      if (s.verb == "push") parse_triplet(s.arg, where);
+      if (s.verb == "probe") {
+        parse_triplet(s.where, where);
+        char* end = nullptr;
+        s.seconds = std::strtod(s.arg.c_str(), &end);  // the radius (mm)
+        if (end == s.arg.c_str() || *end != '\0' || !(s.seconds > 0)) throw InputError(where, "expected a probe radius in mm, got \"" + s.arg + "\"");
+      }
     } else if (s.verb == "drag") {
       if (!(words >> s.arg)) throw InputError(where, "expected `drag DX,DY,DZ` (mm)");
       parse_triplet(s.arg, where);
@@ -199,7 +208,9 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     // UI state.
     int tool = 0;  // 0 nip, 1 push, 2 probe
     float nip_radius_mm = 4, push_radius_mm = 10, push_force_n = 1.0f, probe_radius_mm = 5;
-    float surface_scale = 1, interior_scale = 1;
+    std::array<float, kSpringFamilies> stiffness_factor, damping_factor;
+    stiffness_factor.fill(1.0f);
+    damping_factor.fill(1.0f);
     int iterations = o.iterations, solver = static_cast<int>(o.solver);
     float dt_ms = static_cast<float>(1e3 * o.dt);
     bool wireframe = false, interior = true, paused = false, acting = false;
@@ -211,6 +222,10 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     bool orbiting = false, panning = false;
     std::string message;
     std::map<int, bool> key_down;
+    const TriMesh probe_mesh = make_icosphere(2, 1.0);
+    bool probe_shown = false;
+    Vec3 probe_center_mm = Vec3::Zero();
+    double probe_radius_shown_mm = 5;
     // CT slices: one per axis through the organ's centre, re-cut when a slider moves.
     bool slices = static_cast<bool>(o.image);
     std::array<int, 3> slice_at = {0, 0, 0}, cut_at = {-1, -1, -1};
@@ -261,8 +276,12 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           acted_point = point_for(first, s.where, where);
           live.push(acted_point, 1e-3 * push_radius_mm, parse_triplet(s.arg, where));
         } else if (s.verb == "probe") {
-          live.probe(1e-3 * parse_triplet(s.where, where), 1e-3 * std::stod(s.arg));
+          probe_center_mm = parse_triplet(s.where, where);
+          probe_radius_shown_mm = s.seconds;
+          probe_shown = true;
+          live.probe(1e-3 * probe_center_mm, 1e-3 * probe_radius_shown_mm);
         } else if (s.verb == "release") {
+          probe_shown = false;
           live.release();
         } else if (s.verb == "pause" || s.verb == "resume") {
           paused = s.verb == "pause";
@@ -300,8 +319,12 @@ ViewerReport run_viewer(const ViewerOptions& o) {
               // Into the surface: along the view.
               live.push(p, 1e-3 * push_radius_mm, push_force_n * cam.view_dir.normalized());
             }
-            if (tool == 2) live.probe(live.positions(view).segment<3>(3 * p) - 1e-3 * probe_radius_mm * cam.view_dir.normalized(),
-                                      1e-3 * probe_radius_mm);
+            if (tool == 2) {
+              probe_center_mm = 1e3 * live.positions(view).segment<3>(3 * p) - probe_radius_mm * cam.view_dir.normalized();
+              probe_radius_shown_mm = probe_radius_mm;
+              probe_shown = true;
+              live.probe(1e-3 * probe_center_mm, 1e-3 * probe_radius_mm);
+            }
           }
         } else if (acting && left) {
           const Eigen::Matrix3d b = eye_basis(cam);
@@ -312,10 +335,12 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           } else if (tool == 2) {
             probe_depth_mm = std::max(0.0, probe_depth_mm - (fy - last_y) * mm_per_px);
             const Vec3 start = live.model(0).rest_positions.segment<3>(3 * acted_point) * 1e3 - probe_radius_mm * cam.view_dir.normalized();
-            live.steer(1e-3 * (start + probe_depth_mm * cam.view_dir.normalized()));
+            probe_center_mm = start + probe_depth_mm * cam.view_dir.normalized();
+            live.steer(1e-3 * probe_center_mm);
           }
         } else if (acting && !left) {
           acting = false;
+          probe_shown = false;
           live.release();
         } else if (left && !orbiting) {
           orbiting = true;
@@ -397,6 +422,20 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           }
           scene.lines.push_back(spokes);
           scene.lines.push_back(skeleton);
+          ScenePoints atoms;
+          for (int a = m.surface_points; a < m.num_points(); ++a) atoms.points.push_back(1e3 * x.segment<3>(3 * a));
+          atoms.color = Vec3(0.05, 0.05, 0.2);
+          atoms.size_px = 7;
+          atoms.on_top = true;
+          scene.points.push_back(atoms);
+        }
+        if (probe_shown) {
+          // The probe: a sphere where the hand holds it.
+          SceneSurface ball;
+          for (const Vec3& p : probe_mesh.vertices) ball.vertices.push_back(probe_center_mm + probe_radius_shown_mm * p);
+          ball.faces = probe_mesh.faces;
+          ball.color = Vec3(0.6, 0.6, 0.65);
+          scene.surfaces.push_back(ball);
         }
         const Vec3 force = v < static_cast<int>(st.tool_force.size()) ? st.tool_force[v] : Vec3::Zero();
         if (slices && o.image) {
@@ -459,9 +498,23 @@ ViewerReport run_viewer(const ViewerOptions& o) {
       }
       if (tool == 2) ImGui::SliderFloat("probe radius (mm)", &probe_radius_mm, 1, 15);
       ImGui::Separator();
-      bool rebuild = ImGui::SliderFloat("surface stiffness x", &surface_scale, 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
-      rebuild |= ImGui::SliderFloat("interior stiffness x", &interior_scale, 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
-      if (rebuild) live.set_scales(surface_scale, interior_scale);
+      bool rebuild = false;
+      if (ImGui::CollapsingHeader("stiffness and damping (x the model's)")) {
+        for (int f = 0; f < kSpringFamilies; ++f) {
+          if (first.families[f].stiffness <= 0 && first.families[f].damping <= 0) continue;
+          const std::string k = std::string("k ") + family_name(static_cast<SpringFamily>(f)), c = std::string("c ") + family_name(static_cast<SpringFamily>(f));
+          rebuild |= ImGui::SliderFloat(k.c_str(), &stiffness_factor[f], 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
+          rebuild |= ImGui::SliderFloat(c.c_str(), &damping_factor[f], 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
+        }
+      }
+      if (rebuild) {
+        std::array<double, kSpringFamilies> k, c;
+        for (int f = 0; f < kSpringFamilies; ++f) {
+          k[f] = stiffness_factor[f];
+          c[f] = damping_factor[f];
+        }
+        live.set_family_factors(k, c);
+      }
       const char* solvers[] = {"symplectic", "implicit", "projective"};
       bool resolve = ImGui::Combo("solver", &solver, solvers, 3);
       resolve |= ImGui::SliderInt("iterations", &iterations, 1, 30);
