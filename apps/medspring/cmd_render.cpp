@@ -145,7 +145,7 @@ Command register_render(CLI::App& app) {
                                                "scenario (figure 7) or the balloon's snapshots (figure 2)");
   sub->add_option("--model", job->model, "model.json: surface, skeleton and spokes, hybrid; with --scenario, its frames");
   sub->add_option("--scenario", job->scenario, "Preset (global-force, nip, release, poke) or scenario file to show frames of");
-  sub->add_option("--times", job->times, "Frame times (s), e.g. 0,1.5,4 (default: rest, the first action at its fullest, the end)");
+  sub->add_option("--times,--time", job->times, "Frame times (s), e.g. 0,1.5,4 (default: rest, the first action at its fullest, the end)");
   sub->add_option("--balloon", job->balloon, "A `medspring segment` output folder: its snapshots side by side");
   sub->add_option("--view", job->view, "Look from this side: anterior, posterior, left, right, superior, inferior")
       ->capture_default_str();

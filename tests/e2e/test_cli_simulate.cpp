@@ -179,10 +179,36 @@ TEST(CliRender, WritesTheModelFigureAndScenarioFrames) {
   const std::string png = slurp(out / "model.png");
   ASSERT_GT(png.size(), 1000u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
-  const auto fig7 = run_cli("-q render --model " + models().hybrid.string() + " --scenario poke --times 0,0.5 --width 160 "
+  // The surface-only model: the default hybrid's stiff interior shoves the whole organ instead.
+  const auto fig7 = run_cli("-q render --model " + models().surface.string() + " --scenario poke --time 0,0.5 --width 160 "
                             "--height 200 --out " + (out / "poke.png").string());
   ASSERT_EQ(fig7.status, 0) << fig7.output;
-  EXPECT_TRUE(fs::exists(out / "poke.png"));
+  // What the files show: the organ covers a plausible share of each panel, and the pressed
+  // frame differs from the rest frame in a patch (where the probe went in), not all over.
+  const RgbImage frames = decode_png(slurp(out / "poke.png"), "poke.png");
+  ASSERT_EQ(frames.width, 2 * 160 + 4);
+  ASSERT_EQ(frames.height, 200);
+  int organ = 0;
+  std::vector<std::array<int, 2>> changed;
+  for (int y = 0; y < 200; ++y)
+    for (int x = 0; x < 160; ++x) {
+      const std::uint8_t *p = frames.at(x, y), *q = frames.at(x + 164, y);
+      organ += !(p[0] == p[1] && p[1] == p[2]);  // the background is grey, the tissue is not
+      if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > 60) changed.push_back({x, y});
+    }
+  EXPECT_GT(organ, 0.1 * 160 * 200);
+  EXPECT_LT(organ, 0.8 * 160 * 200);
+  ASSERT_GT(changed.size(), 30u);
+  double cx = 0, cy = 0;
+  for (const auto& c : changed) {
+    cx += c[0];
+    cy += c[1];
+  }
+  cx /= changed.size();
+  cy /= changed.size();
+  size_t near_patch = 0;
+  for (const auto& c : changed) near_patch += std::hypot(c[0] - cx, c[1] - cy) < 40;
+  EXPECT_GT(near_patch, 0.8 * changed.size()) << "the change is not local";
 }
 
 TEST(CliRender, BadRequestsAreRefusedAndWriteNothing) {
