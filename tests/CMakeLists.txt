@@ -46,6 +46,7 @@ medspring_test(test_scenario SOURCES scenario/test_scenario.cpp LIBS medspring_s
 medspring_test(test_tune SOURCES tune/test_tune.cpp LIBS medspring_tune)
 medspring_test(test_hybrid SOURCES hybrid/test_hybrid_model.cpp LIBS medspring_hybrid medspring_scenario)
 medspring_test(test_render SOURCES render/test_render.cpp LIBS medspring_render GL)
+medspring_test(test_viewer SOURCES viewer/test_live_simulation.cpp LIBS medspring_viewer)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
 medspring_test(test_cli_simulate SOURCES e2e/test_cli_simulate.cpp LIBS medspring_image)

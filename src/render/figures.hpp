@@ -13,7 +13,7 @@
 
 namespace medspring {
 
-/// @brief How panels are drawn: each panel's size and the view (default: from the front,
+/// @brief How panels are viewed (default: from the front,
 /// superior up, the way a surgeon faces the patient).
 struct FigureOptions {
   Vec3 view_dir = Vec3(0, 1, 0);
