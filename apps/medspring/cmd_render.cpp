@@ -16,6 +16,20 @@ namespace medspring::cli {
 
 namespace {
 
+// Figure 2's surfaces from a `medspring segment` folder: its snapshots in order, then the
+// final surface (those that are there).
+std::vector<TriMesh> balloon_meshes(const fs::path& segment_dir) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  if (fs::is_directory(segment_dir / "snapshots", ec))
+    for (const auto& e : fs::directory_iterator(segment_dir / "snapshots")) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  if (fs::exists(segment_dir / "surface.ply", ec)) files.push_back(segment_dir / "surface.ply");
+  std::vector<TriMesh> meshes;
+  for (const fs::path& f : files) meshes.push_back(read_mesh(f));
+  return meshes;
+}
+
 FigureOptions view_options(const std::string& view) {
   FigureOptions o;
   // The camera looks from the named side toward the organ.
@@ -47,19 +61,9 @@ RgbImage render_figure(const RenderJob& job) {
   logger().debug("render: {}", renderer.device());
   const FigureOptions o = view_options(job.view);
   if (!job.balloon.empty()) {
-    // Figure 2: the balloon's snapshots, then the final surface.
-    std::vector<fs::path> files;
-    const fs::path dir = fs::path(job.balloon) / "snapshots";
-    std::error_code ec;
-    if (fs::is_directory(dir, ec))
-      for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    const fs::path surface = fs::path(job.balloon) / "surface.ply";
-    if (fs::exists(surface, ec)) files.push_back(surface);
-    if (files.empty())
+    const std::vector<TriMesh> meshes = balloon_meshes(job.balloon);
+    if (meshes.empty())
       throw InputError("--balloon " + job.balloon, "holds no snapshots/ or surface.ply; expected a `medspring segment` output folder");
-    std::vector<TriMesh> meshes;
-    for (const fs::path& f : files) meshes.push_back(read_mesh(f));
     return surfaces_figure(renderer, meshes, o);
   }
   const SpringModel model = read_model(job.model);
@@ -99,18 +103,8 @@ nlohmann::json write_pipeline_figures(const fs::path& dir, const SpringModel& hy
   const FigureOptions o;
   StagedOutput out(dir / "figures");
   nlohmann::json made = nlohmann::json::object();
-  {
-    std::vector<TriMesh> meshes;
-    std::vector<fs::path> files;
-    std::error_code ec;
-    if (fs::is_directory(dir / "segment" / "snapshots", ec))
-      for (const auto& e : fs::directory_iterator(dir / "segment" / "snapshots")) files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    files.push_back(dir / "segment" / "surface.ply");
-    for (const fs::path& f : files) meshes.push_back(read_mesh(f));
-    write_png(out.stage("balloon.png"), surfaces_figure(renderer, meshes, o));
-    made["balloon"] = "figures/balloon.png";
-  }
+  write_png(out.stage("balloon.png"), surfaces_figure(renderer, balloon_meshes(dir / "segment"), o));
+  made["balloon"] = "figures/balloon.png";
   write_png(out.stage("model.png"), model_figure(renderer, hybrid, o));
   made["model"] = "figures/model.png";
   // Figure 7 on the hybrid: rest, then each scenario at its fullest (release: at its end).

@@ -86,7 +86,8 @@ Command register_view(CLI::App& app) {
             if (!(args.rate_hz >= 10 && args.rate_hz <= 100000)) throw InputError("--rate-hz", "expected 10 to 100000");
             if (args.iterations < 1) throw InputError("--iterations", "expected at least 1");
             ViewerOptions o;
-            o.models.push_back(read_model(args.model));
+            nlohmann::json provenance;
+            o.models.push_back(read_model(args.model, &provenance));
             o.names.push_back(fs::path(args.model).stem().string());
             std::string compare = args.compare;
             const fs::path beside = fs::path(args.model).parent_path() / "surface_only.json";
@@ -104,11 +105,8 @@ Command register_view(CLI::App& app) {
             // The CT for the slices: the one given, else the one the model was segmented from.
             std::string ct = args.image;
             if (ct.empty()) {
-              nlohmann::json prov;
-              read_model(args.model, &prov);
-              if (prov.contains("segment") && prov["segment"].contains("input") && prov["segment"]["input"].contains("image") &&
-                  prov["segment"]["input"]["image"].is_string())
-                ct = prov["segment"]["input"]["image"].get<std::string>();
+              const nlohmann::json image = provenance.value("/segment/input/image"_json_pointer, nlohmann::json());
+              if (image.is_string()) ct = image.get<std::string>();
               if (!ct.empty() && !fs::exists(ct, ec)) {
                 logger().info("view: the CT {} the model came from is not here; no slices", ct);
                 ct.clear();

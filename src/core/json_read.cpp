@@ -62,4 +62,12 @@ nlohmann::json read_file(const std::string& path) {
   return parse(text.str(), path);
 }
 
+void require_format(const nlohmann::json& doc, const std::string& name, const char* format, const char* what, int version) {
+  if (!doc.is_object() || read_string(doc, "format", name + ":", "") != format)
+    throw InputError(name, std::string("is not ") + what + "; expected \"format\": \"" + format + "\"");
+  if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != version)
+    throw InputError(name + ": version", "unsupported (" + (doc.contains("version") ? doc["version"].dump() : std::string("missing")) +
+                                             "); this medspring reads version " + std::to_string(version));
+}
+
 }  // namespace medspring::json

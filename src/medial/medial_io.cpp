@@ -66,10 +66,7 @@ nlohmann::json medial_to_json(const MedialRep& rep, const MedialOptions& o) {
 }
 
 MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
-  if (!doc.is_object() || json::read_string(doc, "format", name + ":", "") != "medspring-medial")
-    throw InputError(name, "is not a medial representation; expected \"format\": \"medspring-medial\"");
-  if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != 1)
-    throw InputError(name + ": version", "unsupported; expected 1");
+  json::require_format(doc, name, "medspring-medial", "a medial representation");
   MedialRep rep;
   const auto& sk = field(doc, "skeleton", name);
   const auto& nodes = field(sk, "nodes", name + ": skeleton");

@@ -103,11 +103,7 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
 }
 
 SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) {
-  if (!doc.is_object() || json::read_string(doc, "format", name + ":", "") != "medspring-model")
-    throw InputError(name, "is not a medspring model; expected \"format\": \"medspring-model\"");
-  if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != 1)
-    throw InputError(name + ": version", "unsupported (" + (doc.contains("version") ? doc["version"].dump() : "missing") +
-                                             "); this medspring reads version 1");
+  json::require_format(doc, name, "medspring-model", "a medspring model");
   SpringModel m;
   const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
   if (mode == "isotropic") m.damper_mode = DamperMode::Isotropic;

@@ -29,7 +29,8 @@ SceneSurface surface_of(const SpringModel& m, const Eigen::VectorXd& x) {
   return s;
 }
 
-// Skeleton edges, spokes and atoms of a hybrid model (nothing for a surface-only one).
+}  // namespace
+
 void add_interior(Scene& scene, const SpringModel& m, const Eigen::VectorXd& x) {
   SceneLines skeleton, spokes;
   skeleton.color = kSkeleton;
@@ -52,7 +53,15 @@ void add_interior(Scene& scene, const SpringModel& m, const Eigen::VectorXd& x) 
   scene.points.push_back(atoms);
 }
 
-}  // namespace
+SceneSurface displaced_surface(const SpringModel& m, const Eigen::VectorXd& x, double full_scale) {
+  SceneSurface s = surface_of(m, x);
+  for (int i = 0; i < m.surface_points; ++i) {
+    const double u = (x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm();
+    const double t = full_scale > 0 ? std::min(1.0, u / full_scale) : 0.0;
+    s.colors.push_back((1 - t) * kTissue + t * kMoved);
+  }
+  return s;
+}
 
 Camera figure_camera(const std::vector<std::vector<Vec3>>& sets, const FigureOptions& o, int width, int height) {
   Vec3 lo = Vec3::Constant(1e300), hi = -lo;
@@ -115,12 +124,7 @@ RgbImage frames_figure(OffscreenRenderer& r, const std::vector<FramePanel>& fram
   for (const FramePanel& f : frames) {
     const SpringModel& m = *f.model;
     Scene scene;
-    SceneSurface s = surface_of(m, f.x);
-    for (int i = 0; i < m.surface_points; ++i) {
-      const double u = (f.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm();
-      const double t = largest > 0 ? std::min(1.0, u / largest) : 0.0;
-      s.colors.push_back((1 - t) * kTissue + t * kMoved);
-    }
+    const SceneSurface s = displaced_surface(m, f.x, largest);
     scene.surfaces.push_back(s);
     panels.push_back(r.render(scene, cam));
   }

@@ -47,6 +47,14 @@ RgbImage frames_figure(OffscreenRenderer& renderer, const std::vector<FramePanel
 /// @brief Figure 2: surfaces (mm) side by side at one scale (the balloon at its snapshots).
 RgbImage surfaces_figure(OffscreenRenderer& renderer, const std::vector<TriMesh>& surfaces, const FigureOptions& options = {});
 
+/// @brief A model's surface at x (m), coloured from tissue (at rest) to blue at `full_scale`
+/// (m) of displacement from rest.
+SceneSurface displaced_surface(const SpringModel& model, const Eigen::VectorXd& x, double full_scale);
+
+/// @brief A hybrid's skeleton edges, spokes and atoms at x (m) into `scene` (nothing for a
+/// surface-only model).
+void add_interior(Scene& scene, const SpringModel& model, const Eigen::VectorXd& x);
+
 /// @brief The camera all of a figure's panels share: framing every point of `sets` (mm).
 Camera figure_camera(const std::vector<std::vector<Vec3>>& sets, const FigureOptions& options, int width, int height);
 

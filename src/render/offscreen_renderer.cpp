@@ -103,16 +103,8 @@ RgbImage OffscreenRenderer::render(const Scene& scene, const Camera& camera) {
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, g.fbo);
   glBlitFramebuffer(0, 0, m_width, m_height, 0, 0, m_width, m_height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, g.fbo);
-  std::vector<std::uint8_t> rgba(static_cast<size_t>(m_width) * m_height * 4);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  RgbImage out = read_framebuffer(m_width, m_height);
   if (glGetError() != GL_NO_ERROR) throw InputError(kWhere, "drawing failed (an OpenGL error)");
-  RgbImage out(m_width, m_height);
-  for (int y = 0; y < m_height; ++y)  // OpenGL's rows run bottom to top
-    for (int x = 0; x < m_width; ++x) {
-      const std::uint8_t* p = &rgba[(static_cast<size_t>(m_height - 1 - y) * m_width + x) * 4];
-      out.set(x, y, p[0], p[1], p[2]);
-    }
   return out;
 }
 

@@ -161,6 +161,19 @@ Eigen::Vector2d project(const Camera& c, const Vec3& p, int w, int h) {
   return {(q.x() + 1) * 0.5 * w, (1 - q.y()) * 0.5 * h};
 }
 
+RgbImage read_framebuffer(int w, int h) {
+  std::vector<std::uint8_t> rgba(static_cast<size_t>(w) * h * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  RgbImage out(w, h);
+  for (int y = 0; y < h; ++y)  // OpenGL's rows run bottom to top
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t* p = &rgba[(static_cast<size_t>(h - 1 - y) * w + x) * 4];
+      out.set(x, y, p[0], p[1], p[2]);
+    }
+  return out;
+}
+
 SceneDrawer::SceneDrawer() {
   m_surface_program = program(kSurfaceVs, kSurfaceFs);
   m_flat_program = program(kFlatVs, kFlatFs);

@@ -3,12 +3,16 @@
 /// @brief Draws a Scene with OpenGL 3.3 core into whatever framebuffer is bound, in the
 /// current context: the offscreen renderer's and the viewer's window alike.
 
+#include "core/png.hpp"
 #include "render/scene.hpp"
 
 namespace medspring {
 
 /// @brief Eye-space axes (rows: right, up, toward the viewer) of a camera.
 Eigen::Matrix3d eye_basis(const Camera& camera);
+
+/// @brief The bound read framebuffer's pixels (0, 0, w, h) as an image, rows top to bottom.
+RgbImage read_framebuffer(int width, int height);
 
 class SceneDrawer {
  public:

@@ -119,10 +119,7 @@ void read_path(const nlohmann::json& j, const char* key, const std::string& wher
 }  // namespace
 
 Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) {
-  if (!doc.is_object() || json::read_string(doc, "format", name + ":", "") != "medspring-scenario")
-    throw InputError(name, "is not a scenario; expected \"format\": \"medspring-scenario\"");
-  if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != 1)
-    throw InputError(name + ": version", "unsupported; this medspring reads version 1");
+  json::require_format(doc, name, "medspring-scenario", "a scenario");
   Scenario s;
   s.name = json::read_string(doc, "name", name + ":", std::filesystem::path(name).stem().string());
   s.duration = read_number(field(doc, "duration_s", name), name + ": duration_s");

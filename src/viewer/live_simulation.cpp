@@ -56,7 +56,6 @@ void LiveSimulation::nip(int point, double radius_m) {
       auto grasp = std::make_shared<Grasp>(surface_points_near(*b->scaled, b->scaled->rest_positions.segment<3>(3 * point), radius_m),
                                            Path{{0.0}, {Vec3::Zero()}}, b->sim->state().time, 1e300);
       b->sim->add(grasp);
-      b->tools = {grasp};
     }
   });
 }
@@ -64,7 +63,7 @@ void LiveSimulation::nip(int point, double radius_m) {
 void LiveSimulation::steer(const Vec3& offset_m) {
   post([this, offset_m] {
     for (auto& b : m_bodies)
-      for (auto& t : b->tools) {
+      for (const auto& t : b->sim->tools()) {
         if (auto* g = dynamic_cast<Grasp*>(t.get())) g->steer(offset_m);
         if (auto* p = dynamic_cast<Probe*>(t.get())) p->steer(offset_m);
       }
@@ -78,7 +77,6 @@ void LiveSimulation::push(int point, double radius_m, const Vec3& force_n) {
       auto f = std::make_shared<RegionForce>(surface_points_near(*b->scaled, b->scaled->rest_positions.segment<3>(3 * point), radius_m),
                                              force_n, b->sim->state().time, 1e300, 0.05);
       b->sim->add(f);
-      b->tools = {f};
     }
   });
 }
@@ -89,17 +87,13 @@ void LiveSimulation::probe(const Vec3& center_m, double radius_m) {
       b->sim->clear_tools();
       auto p = std::make_shared<Probe>(Path{{0.0}, {center_m}}, radius_m, b->sim->state().time, 1e300);
       b->sim->add(p);
-      b->tools = {p};
     }
   });
 }
 
 void LiveSimulation::release() {
   post([this] {
-    for (auto& b : m_bodies) {
-      b->sim->clear_tools();
-      b->tools.clear();
-    }
+    for (auto& b : m_bodies) b->sim->clear_tools();
   });
 }
 
@@ -159,9 +153,7 @@ void LiveSimulation::rebuild(bool keep_state) {
     auto sim = std::make_unique<Simulation>(*scaled, m_options);
     if (keep_state) {
       sim->state() = state;
-      for (auto& t : b->tools) sim->add(t);
-    } else {
-      b->tools.clear();
+      for (const auto& t : b->sim->tools()) sim->add(t);  // a scenario's actions as well as the hand's
     }
     b->sim = std::move(sim);
     b->scaled = std::move(scaled);

@@ -61,7 +61,6 @@ class LiveSimulation {
   struct Body {
     std::unique_ptr<SpringModel> base, scaled;
     std::unique_ptr<Simulation> sim;
-    std::vector<std::shared_ptr<Interaction>> tools;
   };
   void post(std::function<void()> command);
   void rebuild(bool keep_state);

@@ -22,6 +22,7 @@
 #include "core/staged_output.hpp"
 #include "interact/interaction.hpp"
 #include "mesh/icosphere.hpp"
+#include "render/figures.hpp"
 #include "render/scene_drawer.hpp"
 #include "render/slices.hpp"
 #include "scenario/scenario.hpp"
@@ -130,7 +131,9 @@ int pick(const SpringModel& m, const Eigen::VectorXd& x, const Camera& cam, doub
     const double t = e2.dot(q) / det;
     if (t > 0 && t < best) {
       best = t;
-      hit = u < 0.5 && v < 0.5 ? (u + v < 0.5 ? f[0] : (u > v ? f[1] : f[2])) : (u > v ? f[1] : f[2]);
+      // The corner with the largest barycentric weight: (1 - u - v, u, v).
+      const double w0 = 1 - u - v;
+      hit = w0 >= u && w0 >= v ? f[0] : (u >= v ? f[1] : f[2]);
     }
   }
   return hit;
@@ -139,20 +142,6 @@ int pick(const SpringModel& m, const Eigen::VectorXd& x, const Camera& cam, doub
 int point_for(const SpringModel& m, const std::string& where, const std::string& context) {
   if (where.find(',') != std::string::npos) return nearest_surface_point(m, 1e-3 * parse_triplet(where, context));
   return extreme_surface_point(m, pole_direction(where, context));
-}
-
-RgbImage read_back(int w, int h) {
-  std::vector<std::uint8_t> rgba(static_cast<size_t>(w) * h * 4);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadBuffer(GL_BACK);
-  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
-  RgbImage out(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::uint8_t* p = &rgba[(static_cast<size_t>(h - 1 - y) * w + x) * 4];
-      out.set(x, y, p[0], p[1], p[2]);
-    }
-  return out;
 }
 
 }  // namespace
@@ -247,7 +236,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     auto save_screenshot = [&](const std::string& path) {
       int w = 0, h = 0;
       glfwGetFramebufferSize(window, &w, &h);
-      write_file_atomic(path, encode_png(read_back(w, h)));
+      glReadBuffer(GL_BACK);
+      write_file_atomic(path, encode_png(read_framebuffer(w, h)));
       logger().info("view: screenshot {}", path);
     };
 
@@ -392,13 +382,7 @@ ViewerReport run_viewer(const ViewerOptions& o) {
             scene.images.push_back(slice_images[a]);
           }
         }
-        SceneSurface s;
-        for (int i = 0; i < m.surface_points; ++i) {
-          s.vertices.push_back(1e3 * x.segment<3>(3 * i));
-          const double t = std::min(1.0, 1e3 * (x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm() / 20.0);
-          s.colors.push_back((1 - t) * Vec3(0.84, 0.56, 0.46) + t * Vec3(0.15, 0.35, 0.95));
-        }
-        s.faces = m.surface_faces;
+        SceneSurface s = displaced_surface(m, x, 0.020);  // blue at 20 mm
         if (interior && m.num_points() > m.surface_points) s.alpha = 0.55f;
         scene.surfaces.push_back(s);
         if (wireframe) {
@@ -409,26 +393,7 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           e.alpha = 0.5f;
           scene.surfaces.push_back(e);
         }
-        if (interior && m.num_points() > m.surface_points) {
-          SceneLines spokes, skeleton;
-          spokes.color = Vec3(0.35, 0.6, 0.8);
-          skeleton.color = Vec3(0.1, 0.15, 0.55);
-          skeleton.on_top = true;
-          for (const Spring& sp : m.springs) {
-            if (sp.count != 2 || (sp.family != SpringFamily::Spoke && sp.family != SpringFamily::Skeleton)) continue;
-            auto& into = sp.family == SpringFamily::Spoke ? spokes : skeleton;
-            into.points.push_back(1e3 * x.segment<3>(3 * sp.points[0]));
-            into.points.push_back(1e3 * x.segment<3>(3 * sp.points[1]));
-          }
-          scene.lines.push_back(spokes);
-          scene.lines.push_back(skeleton);
-          ScenePoints atoms;
-          for (int a = m.surface_points; a < m.num_points(); ++a) atoms.points.push_back(1e3 * x.segment<3>(3 * a));
-          atoms.color = Vec3(0.05, 0.05, 0.2);
-          atoms.size_px = 7;
-          atoms.on_top = true;
-          scene.points.push_back(atoms);
-        }
+        if (interior && m.num_points() > m.surface_points) add_interior(scene, m, x);
         if (probe_shown) {
           // The probe: a sphere where the hand holds it.
           SceneSurface ball;
