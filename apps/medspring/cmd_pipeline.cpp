@@ -179,7 +179,7 @@ std::string pipeline_markdown(const nlohmann::json& s) {
 
 Command register_pipeline(CLI::App& app) {
   auto job = std::make_shared<PipelineJob>();
-  CLI::App* sub = app.add_subcommand("pipeline", "Segment, medial, build (hybrid and surface-only) and simulate in one go");
+  CLI::App* sub = app.add_subcommand("pipeline", "Segment, medial, build (hybrid and surface-only), tune and simulate in one go, with a report and figures");
   sub->add_option("--image", job->segment.image, "CT volume: .nii, .nii.gz, .nrrd, .mha, or a DICOM folder")->required();
   job->segment.seed.add_to(sub);
   sub->add_option("--reference", job->segment.reference, "Reference mask or label map to score the segmentation against");

@@ -153,7 +153,7 @@ TEST(CliErrors, SucceedsAndWritesEverythingOnGoodInput) {
 TEST(CliErrors, HelpListsTheSubcommands) {
   const auto r = run_cli("--help");
   EXPECT_EQ(r.status, 0);
-  for (const char* c : {"segment", "phantom", "info", "demo", "medial", "build", "simulate", "pipeline", "tune", "render", "bench"})
+  for (const char* c : {"segment", "phantom", "info", "demo", "medial", "build", "simulate", "pipeline", "tune", "render", "view", "bench"})
     EXPECT_NE(r.output.find(c), std::string::npos) << c;
 }
 
