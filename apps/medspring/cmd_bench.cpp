@@ -15,7 +15,7 @@ Command register_bench(CLI::App& app) {
   struct Args {
     std::string sizes = "642,2562,10242";
     std::string threads = "1,2";
-    std::string engines = "symplectic,implicit,projective,bullet";
+    std::string engines = "symplectic,implicit,projective,chebyshev,bullet";
     std::vector<std::string> models;
     double seconds = 1.0;
     int iterations = 10;
@@ -27,7 +27,7 @@ Command register_bench(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("bench", "Time the solvers (and Bullet's soft body) on icosphere surfaces: steps per second");
   sub->add_option("--sizes", a->sizes, "Vertex counts (icospheres: 642, 2562, 10242, 40962)")->capture_default_str();
   sub->add_option("--threads", a->threads, "Thread counts to try")->capture_default_str();
-  sub->add_option("--engines", a->engines, "symplectic, implicit, projective, bullet")->capture_default_str();
+  sub->add_option("--engines", a->engines, "symplectic, implicit, projective (direct global step), chebyshev (projective, Chebyshev global step), bullet")->capture_default_str();
   sub->add_option("--seconds", a->seconds, "Time per case")->capture_default_str();
   sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")->capture_default_str();
   sub->add_option("--dt", a->dt, "Time step (s)")->capture_default_str();
@@ -59,7 +59,7 @@ Command register_bench(CLI::App& app) {
             for (const std::string& m : a->models) read_model(m);  // a bad file stops here, before any timing
             const auto matrix = a->models.empty() ? bench::default_cases(levels, threads) : bench::model_cases(a->models, threads);
             for (const auto& c : matrix) {
-              const std::string name = c.engine == "bullet" ? "bullet" : solver_name(c.solver);
+              const std::string name = c.engine == "bullet" ? "bullet" : bench::case_solver_name(c);
               if (std::find(engines.begin(), engines.end(), name) == engines.end()) continue;
               bench::BenchCase d = c;
               d.iterations = a->iterations;
@@ -82,21 +82,29 @@ Command register_bench(CLI::App& app) {
                           r.solver_name.c_str(),
                           r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
                           r.tip_displacement_mm);
-            if (a->accuracy && a->models.empty())
-              for (int level : levels) {
-                if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
-                const auto [mm, rel] = bench::projective_error(level, "", a->iterations);
-                std::printf("projective (%d iterations) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
-                            "(%.2e of the motion)\n",
-                            a->iterations, 10 * (1 << (2 * level)) + 2, mm, rel);
-              }
-            if (a->accuracy)
+            // The fast solvers' accuracy, for each global step that was timed.
+            std::vector<GlobalStep> steps;
+            for (const auto& c : cases)
+              if (c.engine != "bullet" && c.solver == SolverKind::Projective &&
+                  std::find(steps.begin(), steps.end(), c.global_step) == steps.end())
+                steps.push_back(c.global_step);
+            for (GlobalStep g : a->accuracy ? steps : std::vector<GlobalStep>{}) {
+              const char* label = g == GlobalStep::Chebyshev ? "chebyshev" : "projective";
+              if (a->models.empty())
+                for (int level : levels) {
+                  if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
+                  const auto [mm, rel] = bench::projective_error(level, "", a->iterations, g);
+                  std::printf("%s (%d iterations) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
+                              "(%.2e of the motion)\n",
+                              label, a->iterations, 10 * (1 << (2 * level)) + 2, mm, rel);
+                }
               for (const std::string& m : a->models) {
-                const auto [mm, rel] = bench::projective_error(0, m, a->iterations);
-                std::printf("projective (%d iterations) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
+                const auto [mm, rel] = bench::projective_error(0, m, a->iterations, g);
+                std::printf("%s (%d iterations) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
                             "(%.2e of the motion)\n",
-                            a->iterations, m.c_str(), mm, rel);
+                            label, a->iterations, m.c_str(), mm, rel);
               }
+            }
           }};
 }
 

@@ -9,7 +9,7 @@ namespace medspring::cli {
 
 Command register_simulate(CLI::App& app) {
   struct Args {
-    std::string model, scenario, out, solver;
+    std::string model, scenario, out, solver, global_step;
     int frame_every = 0, iterations = 0, threads = 0;
     double dt = 0;
   };
@@ -20,6 +20,7 @@ Command register_simulate(CLI::App& app) {
   sub->add_option("--out", a->out, "Output folder: frames.pvd, frames/, metrics.csv, summary.json, scenario.json")->required();
   sub->add_option("--frame-every", a->frame_every, "Steps between frames (default: about 30 per simulated second; -1: none)");
   sub->add_option("--solver", a->solver, "Override the scenario's solver: symplectic, implicit or projective");
+  sub->add_option("--global-step", a->global_step, "Override the projective solver's global step: auto, direct or chebyshev");
   sub->add_option("--iterations", a->iterations, "Override the scenario's iterations");
   sub->add_option("--dt", a->dt, "Override the scenario's time step (s)");
   sub->add_option("--threads", a->threads, "Threads for the solver");
@@ -27,6 +28,7 @@ Command register_simulate(CLI::App& app) {
             const SpringModel model = read_model(a->model);
             Scenario s = load_scenario(a->scenario, model);
             if (!a->solver.empty()) s.simulation.solver.kind = parse_solver(a->solver, "--solver");
+            if (!a->global_step.empty()) s.simulation.solver.global_step = parse_global_step(a->global_step, "--global-step");
             if (a->iterations != 0) {
               if (a->iterations < 1) throw InputError("--iterations", "expected a whole number >= 1");
               s.simulation.solver.iterations = a->iterations;

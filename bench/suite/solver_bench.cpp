@@ -35,6 +35,7 @@ class MedspringStepper final : public Stepper {
       : m_model(c.model_path.empty() ? build_surface_model(make_icosphere(c.level, kRadiusMm)) : read_model(c.model_path)) {
     SimulationOptions o;
     o.solver.kind = c.solver;
+    o.solver.global_step = c.global_step;
     o.solver.iterations = c.iterations;
     o.solver.threads = c.threads;
     o.dt = c.dt;
@@ -47,7 +48,7 @@ class MedspringStepper final : public Stepper {
     const auto pts = surface_points_near(m_model, pole, kPushRadius);
     m_pole = pts.front();
     m_sim->add(std::make_shared<RegionForce>(pts, kPush, 0.0, 1e9, 0.02));
-    m_name = medspring::solver_name(c.solver);
+    m_name = case_solver_name(c);
   }
   void step() override { m_substeps = std::max(m_substeps, m_sim->step().substeps); }
   int vertices() const override { return m_model.num_points(); }
@@ -82,6 +83,11 @@ class BulletStepper final : public Stepper {
 };
 
 }  // namespace
+
+std::string case_solver_name(const BenchCase& c) {
+  if (c.solver == SolverKind::Projective && c.global_step == GlobalStep::Chebyshev) return "chebyshev";
+  return solver_name(c.solver);
+}
 
 std::unique_ptr<Stepper> make_stepper(const BenchCase& c) {
   if (c.engine == "bullet") return std::make_unique<BulletStepper>(c);
@@ -120,13 +126,17 @@ BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
 
 namespace {
 
-// `base` with each of medspring's three solvers.
+// `base` with each of medspring's three solvers, the projective one with both global steps.
 void add_solvers(std::vector<BenchCase>& out, const BenchCase& base) {
   for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
     BenchCase c = base;
     c.solver = s;
     out.push_back(c);
   }
+  BenchCase c = base;
+  c.solver = SolverKind::Projective;
+  c.global_step = GlobalStep::Chebyshev;
+  out.push_back(c);
 }
 
 }  // namespace
@@ -161,14 +171,16 @@ std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const 
   return out;
 }
 
-std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations, int steps, double dt) {
+std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations,
+                                           GlobalStep global_step, int steps, double dt) {
   SpringModel model = model_path.empty() ? build_surface_model(make_icosphere(level, kRadiusMm)) : read_model(model_path);
   model.damper_mode = DamperMode::Isotropic;
   const Vec3 pole = model_path.empty() ? kPushedPole
                                        : Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, Vec3::UnitZ())));
-  auto run = [&](SolverKind kind, int its) {
+  auto run = [&](SolverKind kind, int its, GlobalStep global = GlobalStep::Direct) {
     SimulationOptions o;
     o.solver.kind = kind;
+    o.solver.global_step = global;
     o.solver.iterations = its;
     o.solver.newton_tolerance = 1e-10;
     o.solver.cg_tolerance = 1e-10;
@@ -180,7 +192,7 @@ std::pair<double, double> projective_error(int level, const std::string& model_p
     return Eigen::VectorXd(sim.state().x);
   };
   const Eigen::VectorXd reference = model_path.empty() ? run(SolverKind::ImplicitEuler, 50) : run(SolverKind::Projective, 200);
-  const Eigen::VectorXd fast = run(SolverKind::Projective, iterations);
+  const Eigen::VectorXd fast = run(SolverKind::Projective, iterations, global_step);
   const int n = model.num_points();
   const double rms = (fast - reference).norm() / std::sqrt(static_cast<double>(n));
   const double motion = (reference - model.rest_positions).norm() / std::sqrt(static_cast<double>(n));

@@ -15,6 +15,7 @@ namespace medspring::bench {
 struct BenchCase {
   std::string engine = "medspring";            ///< "medspring" or "bullet"
   SolverKind solver = SolverKind::Projective;  ///< ignored for bullet
+  GlobalStep global_step = GlobalStep::Direct; ///< projective only
   int level = 3;                               ///< icosphere subdivisions: 3, 4, 5, 6 give 642, 2562, 10242, 40962 vertices
   int threads = 1;
   int iterations = 10;                         ///< projective / Bullet position iterations; Newton's limit for implicit
@@ -25,7 +26,7 @@ struct BenchCase {
 /// @brief What one case measured.
 struct BenchRecord {
   BenchCase config;
-  std::string solver_name;       ///< "symplectic", "implicit", "projective" or "bullet-pbd"
+  std::string solver_name;       ///< "symplectic", "implicit", "projective", "chebyshev" or "bullet-pbd"
   std::string model;             ///< e.g. "icosphere-642"
   int vertices = 0;
   int springs = 0;               ///< springs (medspring) or links (Bullet)
@@ -55,11 +56,15 @@ std::unique_ptr<Stepper> make_stepper(const BenchCase& c);
 /// the median batch gives the rate.
 BenchRecord run_case(const BenchCase& c, double seconds = 1.0, int repeats = 5);
 
-/// @brief The matrix: each size x {symplectic, implicit, projective, bullet}, at dt = 1 ms
+/// @brief The name of a case's medspring solver: the solver's, or "chebyshev" for the projective
+/// solver with the Chebyshev global step.
+std::string case_solver_name(const BenchCase& c);
+
+/// @brief The matrix: each size x {symplectic, implicit, projective, chebyshev, bullet}, at dt = 1 ms
 /// and 10 iterations, with `threads`.
 std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::vector<int>& threads);
 
-/// @brief Each model file x {symplectic, implicit, projective} x `threads`, at dt = 1 ms, pushed
+/// @brief Each model file x {symplectic, implicit, projective, chebyshev} x `threads`, at dt = 1 ms, pushed
 /// at its superior pole.
 std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const std::vector<int>& threads);
 
@@ -69,8 +74,8 @@ std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const 
 /// convergence for an icosphere (`model_path` empty), the projective solver at 200 iterations
 /// for a model file (both minimise the same incremental potential; Newton with CG is slow on
 /// the hybrid's stiff interior). Returns {distance_mm, distance / motion}.
-std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations, int steps = 100,
-                                           double dt = 1e-3);
+std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations,
+                                           GlobalStep global_step = GlobalStep::Direct, int steps = 100, double dt = 1e-3);
 
 /// @brief Records as a JSON array (one object per record).
 std::string to_json(const std::vector<BenchRecord>& records);

@@ -132,6 +132,10 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
       if (!sv["kind"].is_string()) throw InputError(sw + ".kind", "expected symplectic, implicit or projective");
       s.simulation.solver.kind = parse_solver(sv["kind"].get<std::string>(), sw + ".kind");
     }
+    if (sv.contains("global_step")) {
+      if (!sv["global_step"].is_string()) throw InputError(sw + ".global_step", "expected auto, direct or chebyshev");
+      s.simulation.solver.global_step = parse_global_step(sv["global_step"].get<std::string>(), sw + ".global_step");
+    }
     if (sv.contains("iterations")) {
       if (!sv["iterations"].is_number_integer() || sv["iterations"].get<int>() < 1)
         throw InputError(sw + ".iterations", "expected a whole number >= 1");
@@ -230,6 +234,7 @@ nlohmann::json scenario_to_json(const Scenario& s) {
                         {"duration_s", s.duration},
                         {"solver",
                          {{"kind", solver_name(s.simulation.solver.kind)},
+                          {"global_step", global_step_name(s.simulation.solver.global_step)},
                           {"iterations", s.simulation.solver.iterations},
                           {"dt_s", s.simulation.dt},
                           {"threads", s.simulation.solver.threads}}},

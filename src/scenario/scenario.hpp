@@ -7,7 +7,7 @@
 /// {
 ///   "format": "medspring-scenario", "version": 1, "name": "nip",
 ///   "duration_s": 3.0,
-///   "solver": {"kind": "projective", "iterations": 10, "dt_s": 0.001, "threads": 1},
+///   "solver": {"kind": "projective", "global_step": "auto", "iterations": 10, "dt_s": 0.001, "threads": 1},
 ///   "gravity": [0, 0, 0],                                   (m/s^2, LPS; optional)
 ///   "actions": [
 ///     {"type": "force", "region": REGION, "force_n": [fx, fy, fz], "start_s": 0, "end_s": 2, "ramp_s": 0.3},

@@ -1,11 +1,101 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "model/spring_forces.hpp"
 #include "solve/solvers_impl.hpp"
 
 namespace medspring {
+
+namespace {
+
+// Below this many nonzeros in S a second thread costs more to wake than the sweep saves.
+constexpr long kParallelSweep = 60000;
+// GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
+// stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94); a
+// stiff interior (the kidney hybrid: 0.98) converges too slowly without the factor.
+constexpr double kAutoRho = 0.95;
+
+// Extreme eigenvalues of D^-1 H, H the Hessian of the step's incremental potential at rest
+// (mass, isotropic dampers, exact spring stiffness) and D the global matrix's diagonal, by
+// Lanczos on the symmetric D^-1/2 H D^-1/2. Near a solution the local/global iteration with a
+// Jacobi global step contracts errors by I - gamma D^-1 H, so these bound its spectrum.
+// Removing fixed points' rows only narrows the range (eigenvalues interlace).
+std::pair<double, double> jacobi_spectrum(const SpringModel& model, double dt, const Eigen::VectorXd& diag) {
+  SpringModel iso = model;
+  iso.damper_mode = DamperMode::Isotropic;
+  const Eigen::SparseMatrix<double> K = stiffness_matrix(model, model.rest_positions, false);
+  const Eigen::SparseMatrix<double> C = damping_matrix(iso, model.rest_positions);
+  const int m = static_cast<int>(K.rows());
+  Eigen::VectorXd scale(m), mass(m);
+  for (int i = 0; i < m; ++i) {
+    scale[i] = 1.0 / std::sqrt(diag[i / 3]);
+    mass[i] = model.mass[i / 3] / (dt * dt);
+  }
+  const Eigen::SparseMatrix<double> H = K + C / dt;
+  const auto apply = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
+    const Eigen::VectorXd y = scale.cwiseProduct(q);
+    return scale.cwiseProduct(H * y + mass.cwiseProduct(y));
+  };
+  const int steps = std::min(m, 80);
+  Eigen::VectorXd q(m), q_prev = Eigen::VectorXd::Zero(m);
+  for (int i = 0; i < m; ++i) q[i] = 1.0 + 0.5 * std::sin(0.7 * i);  // deterministic, all modes
+  q.normalize();
+  std::vector<double> alpha, beta;
+  double b = 0;
+  for (int j = 0; j < steps; ++j) {
+    Eigen::VectorXd w = apply(q) - b * q_prev;
+    const double a = q.dot(w);
+    w -= a * q;
+    alpha.push_back(a);
+    b = w.norm();
+    if (b < 1e-12 * std::abs(a) || j + 1 == steps) break;
+    beta.push_back(b);
+    q_prev = q;
+    q = w / b;
+  }
+  Eigen::VectorXd d = Eigen::Map<Eigen::VectorXd>(alpha.data(), alpha.size());
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(d.size() > 1 ? d.size() - 1 : 0);
+  for (int i = 0; i < e.size(); ++i) e[i] = beta[i];
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+  eig.computeFromTridiagonal(d, e, Eigen::EigenvaluesOnly);
+  return {eig.eigenvalues().minCoeff(), eig.eigenvalues().maxCoeff()};
+}
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void jacobi_rows(int begin, int end, const int* start, const int* col, const double* value, const double* inv_diag,
+                 const double* rhs, const double* u, const double* u_prev, double relaxation, double omega,
+                 double* u_next) {
+  for (int r = begin; r < end; ++r) {
+    // Two running sums (even and odd entries) so the multiply-adds overlap.
+    double acc[4] = {rhs[3 * r], rhs[3 * r + 1], rhs[3 * r + 2], 0.0}, odd[4] = {0, 0, 0, 0};
+    int k = start[r];
+    for (; k + 1 < start[r + 1]; k += 2) {
+      const double* u0 = u + 4 * col[k];
+      const double* u1 = u + 4 * col[k + 1];
+      const double s0 = value[k], s1 = value[k + 1];
+      for (int a = 0; a < 4; ++a) {
+        acc[a] -= s0 * u0[a];
+        odd[a] -= s1 * u1[a];
+      }
+    }
+    if (k < start[r + 1])
+      for (int a = 0; a < 4; ++a) acc[a] -= value[k] * u[4 * col[k] + a];
+    for (int a = 0; a < 4; ++a) acc[a] += odd[a];
+    const double g = relaxation * inv_diag[r];
+    for (int a = 0; a < 4; ++a) {
+      const double jacobi = u[4 * r + a] + g * acc[a];
+      u_next[4 * r + a] = omega * (jacobi - u_prev[4 * r + a]) + u_prev[4 * r + a];
+    }
+  }
+}
+
+}  // namespace
 
 ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions& options)
     : m_model(model), m_options(options), m_projected(model, true) {
@@ -56,10 +146,42 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   const Eigen::SparseMatrix<double>& S = m_matrix;
   m_coupling.resize(nf, nc);
   m_coupling.setFromTriplets(fc.begin(), fc.end());
-  if (!m_factor.factor(S, m_options.threads))
-    throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
-  logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, S.nonZeros(),
-                 m_factor.nonzeros());
+  if (m_options.global_step != GlobalStep::Direct && dt != m_spectrum_dt) {
+    // The spectrum of the whole model's iteration, so a grasp does not recompute it.
+    Eigen::VectorXd diag(n);
+    for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
+    for (const Spring& sp : m_model.springs)
+      for (int a = 0; a < sp.count; ++a) diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
+    auto [lo, hi] = jacobi_spectrum(m_model, dt, diag);
+    // Lanczos's extreme values lie just inside the true ones; widen them so the Chebyshev
+    // interval covers the spectrum (an interval too wide only slows convergence a little).
+    lo = std::max(lo * 0.9, 1e-9 * hi);
+    hi *= 1.05;
+    m_relaxation = 2.0 / (lo + hi);
+    m_rho = (hi - lo) / (hi + lo);
+    m_spectrum_dt = dt;
+    logger().debug("projective solver: Jacobi's D^-1 H in [{:.4g}, {:.4g}], relaxation {:.4g}, rho {:.6f}", lo, hi,
+                   m_relaxation, m_rho);
+  }
+  m_global = m_options.global_step == GlobalStep::Auto ? (m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
+                                                        : m_options.global_step;
+  if (m_global == GlobalStep::Direct) {
+    if (!m_factor.factor(S, m_options.threads))
+      throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
+    logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, S.nonZeros(),
+                   m_factor.nonzeros());
+  } else {
+    // S is symmetric, so its columns are its rows.
+    m_row_start.assign(S.outerIndexPtr(), S.outerIndexPtr() + nf + 1);
+    m_row_col.assign(S.innerIndexPtr(), S.innerIndexPtr() + S.nonZeros());
+    m_row_value.assign(S.valuePtr(), S.valuePtr() + S.nonZeros());
+    m_inv_diag.resize(nf);
+    for (int r = 0; r < nf; ++r) m_inv_diag[r] = 1.0 / S.coeff(r, r);
+    logger().debug("projective solver: {} free points, {} nonzeros in the matrix, Chebyshev global step", nf, S.nonZeros());
+    m_u.assign(4 * static_cast<size_t>(nf), 0.0);
+    m_u_prev = m_u;
+    m_u_next = m_u;
+  }
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
@@ -116,14 +238,32 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   Eigen::VectorXd z = s.x + dt * s.v;
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(1e-12, (dt * s.v).norm());
+  if (m_global == GlobalStep::Chebyshev) {
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_u[4 * r + c] = m_u_prev[4 * r + c] = z[3 * m_free[r] + c] - m_start_pos(r, c);
+  }
+  double omega = 1, last_change = 0;
+  int chebyshev = 0;  // iterations since the recurrence (re)started
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
     m_projected.add_projections(z.data(), m_full.data(), it > 0);
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
-    // Global step: one solve with the prefactored matrix, x, y and z together.
-    m_factor.solve(m_rhs.data());
+    if (m_global == GlobalStep::Direct) {
+      // Global step: one solve with the prefactored matrix, x, y and z together.
+      m_factor.solve(m_rhs.data());
+    } else {
+      // Global step: one Jacobi sweep, extrapolated by Chebyshev's recurrence (plain the first time).
+      const double rho2 = m_rho * m_rho;
+      omega = chebyshev == 0 ? 1.0 : chebyshev == 1 ? 2.0 / (2.0 - rho2) : 4.0 / (4.0 - rho2 * omega);
+      ++chebyshev;
+      chebyshev_sweep(m_rhs.data(), omega);
+      std::swap(m_u_prev, m_u);
+      std::swap(m_u, m_u_next);
+      for (int r = 0; r < nf; ++r)
+        for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_u[4 * r + c];
+    }
     double change = 0;
     for (int r = 0; r < nf; ++r) {
       double* zi = z.data() + 3 * m_free[r];
@@ -137,11 +277,32 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     }
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
+    // The recurrence assumes the linear part's spectrum; where the springs' nonlinearity (a
+    // compressed spring pushes outward) makes updates grow instead, start it afresh.
+    if (m_global == GlobalStep::Chebyshev && it >= 2 && change > 4 * last_change) chebyshev = 0;
+    last_change = change;
   }
   s.v = (z - s.x) / dt;
   s.x = z;
   s.time += dt;
   return info;
+}
+
+void ProjectiveSolver::chebyshev_sweep(const double* rhs, double omega) {
+  const int nf = static_cast<int>(m_free.size());
+  const int threads = m_options.threads > 1 && static_cast<long>(m_row_col.size()) >= kParallelSweep ? m_options.threads : 1;
+  // Rows split evenly; each row's sum runs in one order whatever the split: the same bits.
+  const auto rows = [&](int t) {
+    jacobi_rows(static_cast<int>(static_cast<long>(nf) * t / threads), static_cast<int>(static_cast<long>(nf) * (t + 1) / threads),
+                m_row_start.data(), m_row_col.data(), m_row_value.data(), m_inv_diag.data(), rhs, m_u.data(),
+                m_u_prev.data(), m_relaxation, omega, m_u_next.data());
+  };
+  if (threads == 1) {
+    rows(0);
+    return;
+  }
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+  for (int t = 0; t < threads; ++t) rows(t);
 }
 
 }  // namespace medspring

@@ -29,6 +29,22 @@ const char* solver_name(SolverKind kind) {
   return "unknown";
 }
 
+GlobalStep parse_global_step(const std::string& name, const std::string& flag) {
+  if (name == "auto") return GlobalStep::Auto;
+  if (name == "direct" || name == "cholesky") return GlobalStep::Direct;
+  if (name == "chebyshev" || name == "jacobi") return GlobalStep::Chebyshev;
+  throw InputError(flag + " " + name, "unknown global step; expected auto, direct or chebyshev");
+}
+
+const char* global_step_name(GlobalStep step) {
+  switch (step) {
+    case GlobalStep::Auto: return "auto";
+    case GlobalStep::Direct: return "direct";
+    case GlobalStep::Chebyshev: return "chebyshev";
+  }
+  return "unknown";
+}
+
 std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOptions& options) {
   require_valid_model(model, "model");
   if (options.iterations < 1) throw InputError("solver iterations", "expected at least 1");

@@ -19,6 +19,10 @@
 ///     computed once (per step size and set of fixed points) and reused every iteration.
 ///     Zero-length and midpoint springs are the same kind of constraint. Dampers act on the
 ///     whole relative velocity here (DamperMode::Isotropic), which keeps the matrix constant.
+///     GlobalStep::Chebyshev replaces the factor by one Jacobi sweep per iteration, accelerated
+///     by Chebyshev's semi-iterative method (Wang 2015, "A Chebyshev Semi-Iterative Approach for
+///     Accelerating Projective and Position-based Dynamics"): each iteration then costs one pass
+///     over the springs and one over the matrix, so the cost grows linearly with the mesh.
 
 #include <Eigen/Core>
 #include <memory>
@@ -55,9 +59,23 @@ SolverKind parse_solver(const std::string& name, const std::string& flag = "--so
 /// @brief The solver's name as parse_solver() reads it.
 const char* solver_name(SolverKind kind);
 
+/// @brief How the projective solver solves its global step.
+enum class GlobalStep {
+  Auto,       ///< Chebyshev where its iteration contracts fast (rho <= 0.95), else direct
+  Direct,     ///< the prefactored sparse Cholesky solve (exact each iteration)
+  Chebyshev,  ///< one Jacobi sweep, Chebyshev-accelerated across iterations
+};
+
+/// @brief Parses "auto", "direct" (also "cholesky") or "chebyshev" (also "jacobi").
+/// @throws InputError naming `flag` otherwise
+GlobalStep parse_global_step(const std::string& name, const std::string& flag = "--global-step");
+/// @brief The global step's name as parse_global_step() reads it.
+const char* global_step_name(GlobalStep step);
+
 /// @brief Settings of a solver.
 struct SolverOptions {
   SolverKind kind = SolverKind::Projective;
+  GlobalStep global_step = GlobalStep::Auto;  ///< Projective only
   int iterations = 10;          ///< local/global iterations (Projective) or most Newton iterations (ImplicitEuler)
   double tolerance = 0;         ///< Projective: stop early once the update is below this fraction of the
                                 ///< step's motion (0: always run `iterations`)

@@ -50,10 +50,15 @@ class ProjectiveSolver final : public Solver {
   ProjectiveSolver(const SpringModel& model, const SolverOptions& options);
   StepInfo step(SimState& state, const StepLoads& loads, double dt) override;
   SolverKind kind() const override { return SolverKind::Projective; }
+  /// The global step in use (Auto resolved; Direct before the first step).
+  GlobalStep global_step() const { return m_global; }
 
  private:
-  // Builds and factors the global matrix for this step size and set of fixed points.
+  // Builds (and, for the direct global step, factors) the global matrix for this step size
+  // and set of fixed points.
   bool prepare(double dt, const std::vector<int>& fixed);
+  // One Jacobi sweep on S u = rhs from m_u, Chebyshev-extrapolated with m_u_prev, into m_u_next.
+  void chebyshev_sweep(const double* rhs, double omega);
 
   const SpringModel& m_model;
   SolverOptions m_options;
@@ -66,6 +71,13 @@ class ProjectiveSolver final : public Solver {
   Eigen::SparseMatrix<double> m_matrix;    // free x free block of the global matrix
   Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
   Cholesky3 m_factor;
+  // Chebyshev global step: S by rows (diagonal included), the Jacobi relaxation and the
+  // iteration's spectral radius for this dt, and the last three iterates of the motion u.
+  std::vector<int> m_row_start, m_row_col;
+  std::vector<double> m_row_value, m_inv_diag;
+  GlobalStep m_global = GlobalStep::Direct;
+  double m_spectrum_dt = -1, m_relaxation = 1, m_rho = 0;
+  std::vector<double> m_u, m_u_prev, m_u_next;  // 4 per free row
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };

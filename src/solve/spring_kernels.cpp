@@ -1,5 +1,6 @@
 #include "solve/spring_kernels.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "model/frame_rotation.hpp"
@@ -9,6 +10,18 @@ namespace medspring {
 namespace {
 // Below this many springs (or points) a second thread costs more to wake than it saves.
 constexpr int kParallelSprings = 20000;
+
+// f(0) ... f(count - 1), split over `threads` when `parallel`; serially without entering
+// OpenMP at all (a team of one still costs a runtime call per loop, and these loops are short).
+template <class F>
+inline void for_each_index(int count, bool parallel, int threads, const F& f) {
+  if (!parallel || threads < 2) {
+    for (int i = 0; i < count; ++i) f(i);
+    return;
+  }
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < count; ++i) f(i);
+}
 }  // namespace
 
 SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
@@ -34,6 +47,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
     blk.offset.insert(blk.offset.end(), {sp.offset.x(), sp.offset.y(), sp.offset.z()});
     blk.rest.push_back(sp.rest);
     blk.stiffness.push_back(sp.stiffness);
+    blk.stiffness_rest.push_back(sp.stiffness * sp.rest);
     blk.damping.push_back(sp.damping);
   }
   const int n = model.num_points();
@@ -61,6 +75,9 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   }
   m_buffer.assign(3 * static_cast<size_t>(m_block_start[nb]), 0.0);
   m_direct.assign(3 * static_cast<size_t>(n), 0.0);
+  int largest = 0;
+  for (const SpringBlock& blk : m_blocks) largest = std::max(largest, blk.count());
+  m_scratch.assign(2 * static_cast<size_t>(largest), 0.0);
   m_frame_matrix.assign(model.frames, Mat3::Zero());
   m_rotation.assign(model.frames, Mat3::Identity());
   m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
@@ -91,20 +108,25 @@ void SpringKernels::update_rotations(const double* x, bool refine) {
 
 void SpringKernels::gather(const double* per_spring, double* out) const {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
-#pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1 && n >= kParallelSprings)
-  for (int i = 0; i < n; ++i) {
-    double ax = 0, ay = 0, az = 0;
-    for (int e = m_incidence.start[i]; e < m_incidence.start[i + 1]; ++e) {
+  for_each_index(n, n >= kParallelSprings, m_threads, [&](int i) {
+    // Two sums per component, even and odd incidences, so the additions do not wait on each
+    // other; the order is fixed per point, so threads do not change the bits.
+    double a[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    const int begin = m_incidence.start[i], end = m_incidence.start[i + 1];
+    int e = begin;
+    for (; e + 1 < end; e += 2)
+      for (int h = 0; h < 2; ++h) {
+        const double w = m_incidence.weight[e + h];
+        const double* q = per_spring + m_incidence.offset[e + h];
+        for (int c = 0; c < 3; ++c) a[h][c] += w * q[c];
+      }
+    if (e < end) {
       const double w = m_incidence.weight[e];
       const double* q = per_spring + m_incidence.offset[e];
-      ax += w * q[0];
-      ay += w * q[1];
-      az += w * q[2];
+      for (int c = 0; c < 3; ++c) a[0][c] += w * q[c];
     }
-    out[3 * i] += ax;
-    out[3 * i + 1] += ay;
-    out[3 * i + 2] += az;
-  }
+    for (int c = 0; c < 3; ++c) out[3 * i + c] += a[0][c] + a[1][c];
+  });
 }
 
 namespace {
@@ -139,8 +161,7 @@ void forces_of_block(const SpringBlock& blk, const double* x, const double* v, D
   const double* rest = blk.rest.data();
   const double* stiff = blk.stiffness.data();
   const double* damp = blk.damping.data();
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && count >= kParallelSprings)
-  for (int s = 0; s < count; ++s) {
+  for_each_index(count, count >= kParallelSprings, threads, [&](int s) {
     double d[3];
     stencil<N, true>(blk, s, x, d);
     // Branch-free: one square root and one division per spring, so the loop pipelines.
@@ -169,55 +190,48 @@ void forces_of_block(const SpringBlock& blk, const double* x, const double* v, D
     out[3 * s] = g[0];
     out[3 * s + 1] = g[1];
     out[3 * s + 2] = g[2];
-  }
+  });
 }
 
-// Adds w_k q to the rhs rows of spring s's points (the serial path: no per-spring buffer).
-template <int N>
-inline void scatter(const SpringBlock& blk, int s, const double q[3], double* rhs) {
-  const int* pts = blk.points.data() + N * s;
-  const double* w = blk.weights.data() + N * s;
-  for (int k = 0; k < N; ++k) {
-    double* r = rhs + 3 * pts[k];
-    r[0] += w[k] * q[0];
-    r[1] += w[k] * q[1];
-    r[2] += w[k] * q[2];
-  }
-}
-
-// k (p - b) per spring, p = L d/|d| (the spring's vector projected onto its rest length):
-// into the per-spring buffer `out`, or (Direct) added straight into `rhs`.
-template <int N, bool Direct>
-void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* rhs, int threads) {
-  const int count = blk.count();
-  const double* rest = blk.rest.data();
-  const double* stiff = blk.stiffness.data();
-#pragma omp parallel for schedule(static) num_threads(threads) if (!Direct && threads > 1 && count >= kParallelSprings)
+// r_s = k L / |d| from |d|^2 (0 for a spring of no length): the local step's square roots and
+// divisions, alone in a loop over contiguous arrays so they run four (AVX2) at a time.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void projection_scales(const double* __restrict len2, const double* __restrict stiffness_rest, int count,
+                       double* __restrict r) {
   for (int s = 0; s < count; ++s) {
-    double d[3];
-    stencil<N, true>(blk, s, z, d);
-    const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    const double k = stiff[s];
-    const double* o = blk.offset.data() + 3 * s;
-    double q[3];
-    if (len > 1e-12) {
-      const double r = k * rest[s] / len;
-      q[0] = r * d[0] - k * o[0];
-      q[1] = r * d[1] - k * o[1];
-      q[2] = r * d[2] - k * o[2];
-    } else {
-      q[0] = k * (rest[s] - o[0]);
-      q[1] = -k * o[1];
-      q[2] = -k * o[2];
-    }
-    if constexpr (Direct) {
-      scatter<N>(blk, s, q, rhs);
-    } else {
-      out[3 * s] = q[0];
-      out[3 * s + 1] = q[1];
-      out[3 * s + 2] = q[2];
-    }
+    const double l2 = len2[s];
+    const double scale = stiffness_rest[s] / std::sqrt(l2 > 1e-24 ? l2 : 1.0);
+    r[s] = l2 > 1e-24 ? scale : 0.0;
   }
+}
+
+// k (p - b) per spring, p = L d/|d| (the spring's vector projected onto its rest length), into
+// the per-spring buffer `out` (3 per spring). Three passes: the stencils (gathers), the scales
+// (vectorised), then q = r d - k b, with a spring of no length projected along x.
+template <int N>
+void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* scratch, int threads) {
+  const int count = blk.count();
+  if (count == 0) return;
+  const double* stiff = blk.stiffness.data();
+  double* len2 = scratch;
+  double* r = scratch + count;
+  const bool parallel = count >= kParallelSprings;
+  for_each_index(count, parallel, threads, [&](int s) {
+    double* d = out + 3 * s;
+    stencil<N, true>(blk, s, z, d);
+    len2[s] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  });
+  projection_scales(len2, blk.stiffness_rest.data(), count, r);
+  const double* o = blk.offset.data();
+  for_each_index(count, parallel, threads, [&](int s) {
+    double* q = out + 3 * s;
+    const double k = stiff[s];
+    q[0] = r[s] * q[0] - k * o[3 * s] + (len2[s] > 1e-24 ? 0.0 : blk.stiffness_rest[s]);
+    q[1] = r[s] * q[1] - k * o[3 * s + 1];
+    q[2] = r[s] * q[2] - k * o[3 * s + 2];
+  });
 }
 
 // Framed springs: the elastic force pulls d toward R d0 (R its frame's rotation); dampers as
@@ -239,13 +253,10 @@ void framed_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const dou
   }
 }
 
-template <int N, bool Direct>
-void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out, double* rhs) {
-  for (int s = 0; s < blk.count(); ++s) {
-    const Vec3 q = blk.stiffness[s] * (R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s) - Vec3(blk.offset.data() + 3 * s));
-    if constexpr (Direct) scatter<N>(blk, s, q.data(), rhs);
-    else Eigen::Map<Vec3>(out + 3 * s) = q;
-  }
+void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out) {
+  for (int s = 0; s < blk.count(); ++s)
+    Eigen::Map<Vec3>(out + 3 * s) =
+        blk.stiffness[s] * (R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s) - Vec3(blk.offset.data() + 3 * s));
 }
 
 }  // namespace
@@ -265,27 +276,11 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
 void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   if (!m_rotation.empty()) update_rotations(z, refine);
   double* out = m_buffer.data();
-  const int n = static_cast<int>(m_incidence.start.size()) - 1;
-  // Serially, each spring adds its part straight into rhs. Each point then sums its springs in
-  // the order the gather would (blocks, then springs), from the same zero: the same bits.
-  if (m_threads == 1 || (m_block_start.back() < kParallelSprings && n < kParallelSprings)) {
-    std::fill(m_direct.begin(), m_direct.end(), 0.0);
-    double* d = m_direct.data();
-    projections_of_block<1, true>(m_blocks[0], z, nullptr, d, 1);
-    projections_of_block<2, true>(m_blocks[1], z, nullptr, d, 1);
-    projections_of_block<3, true>(m_blocks[2], z, nullptr, d, 1);
-    framed_projections<1, true>(m_blocks[3], m_rotation, nullptr, d);
-    framed_projections<2, true>(m_blocks[4], m_rotation, nullptr, d);
-    framed_projections<3, true>(m_blocks[5], m_rotation, nullptr, d);
-    for (size_t i = 0; i < m_direct.size(); ++i) rhs[i] += d[i];
-    return;
-  }
-  projections_of_block<1, false>(m_blocks[0], z, out + 3 * m_block_start[0], nullptr, m_threads);
-  projections_of_block<2, false>(m_blocks[1], z, out + 3 * m_block_start[1], nullptr, m_threads);
-  projections_of_block<3, false>(m_blocks[2], z, out + 3 * m_block_start[2], nullptr, m_threads);
-  framed_projections<1, false>(m_blocks[3], m_rotation, out + 3 * m_block_start[3], nullptr);
-  framed_projections<2, false>(m_blocks[4], m_rotation, out + 3 * m_block_start[4], nullptr);
-  framed_projections<3, false>(m_blocks[5], m_rotation, out + 3 * m_block_start[5], nullptr);
+  double* scratch = m_scratch.data();
+  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scratch, m_threads);
+  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scratch, m_threads);
+  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scratch, m_threads);
+  for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b]);
   gather(m_buffer.data(), rhs);
 }
 

@@ -21,6 +21,7 @@ struct SpringBlock {
   std::vector<double> weights;     // size per spring
   std::vector<double> offset;      // 3 per spring
   std::vector<double> rest, stiffness, damping;
+  std::vector<double> stiffness_rest;  // k L, the local step's numerator
   std::vector<int> frame;          // framed blocks: frame per spring
   std::vector<double> rest_vector; // framed blocks: 3 per spring
   int count() const { return static_cast<int>(rest.size()); }
@@ -59,6 +60,7 @@ class SpringKernels {
   Incidence m_incidence;
   std::vector<double> m_buffer;  // 3 per spring, block after block
   std::vector<double> m_direct;  // 3 per point: the serial local step's sums
+  std::vector<double> m_scratch; // 2 per spring of the largest block: |d|^2 and k L / |d|
   std::vector<int> m_block_start;  // first spring of each block in the buffer
   // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
   void update_rotations(const double* x, bool refine);
