@@ -165,6 +165,12 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   }
   m_global = m_options.global_step == GlobalStep::Auto ? (m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
                                                         : m_options.global_step;
+  if (m_options.global_step == GlobalStep::Chebyshev && m_rho > kAutoRho && dt == m_spectrum_dt && m_warned_dt != dt) {
+    m_warned_dt = dt;
+    logger().warn("projective solver: the Chebyshev global step contracts slowly on this model at dt = {} s "
+                  "(rho = {:.4f} > {}): expect unconverged, possibly unstable steps; 'auto' or 'direct' use the factor",
+                  dt, m_rho, kAutoRho);
+  }
   if (m_global == GlobalStep::Direct) {
     if (!m_factor.factor(S, m_options.threads))
       throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");

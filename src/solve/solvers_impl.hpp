@@ -76,7 +76,7 @@ class ProjectiveSolver final : public Solver {
   std::vector<int> m_row_start, m_row_col;
   std::vector<double> m_row_value, m_inv_diag;
   GlobalStep m_global = GlobalStep::Direct;
-  double m_spectrum_dt = -1, m_relaxation = 1, m_rho = 0;
+  double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
   std::vector<double> m_u, m_u_prev, m_u_next;  // 4 per free row
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start

@@ -1,0 +1,161 @@
+// The projective solver's two global steps: the prefactored Cholesky solve and one Jacobi sweep
+// per iteration with Chebyshev's acceleration. The sweep must reach implicit Euler's answer,
+// hold grasped points, give the same bits whatever the thread count, and `auto` must take it
+// only where it converges fast.
+#include <gtest/gtest.h>
+
+#include "core/error.hpp"
+#include "interact/simulation.hpp"
+#include "mesh/icosphere.hpp"
+#include "model/surface_model.hpp"
+
+using namespace medspring;
+
+namespace {
+
+SpringModel sphere_model(int level) {
+  SpringModel m = build_surface_model(make_icosphere(level, 30.0));
+  m.damper_mode = DamperMode::Isotropic;  // both solvers then minimise the same potential
+  return m;
+}
+
+SimulationOptions options(SolverKind kind, GlobalStep global, int iterations, double dt = 1e-3) {
+  SimulationOptions o;
+  o.solver.kind = kind;
+  o.solver.global_step = global;
+  o.solver.iterations = iterations;
+  o.solver.cg_tolerance = 1e-12;
+  o.solver.cg_iterations = 2000;
+  o.solver.newton_tolerance = 1e-12;
+  o.dt = dt;
+  return o;
+}
+
+// Positions after `steps` steps under a push on the +z pole (ramped over 20 ms).
+Eigen::VectorXd pushed(const SpringModel& m, const SimulationOptions& o, const Vec3& force, int steps = 100) {
+  Simulation sim(m, o);
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), force, 0, 1, 0.02));
+  for (int k = 0; k < steps; ++k) sim.step();
+  EXPECT_EQ(sim.recovered_steps(), 0);
+  return sim.state().x;
+}
+
+// The stiff-interior model of the stability tests: a centre point tied to every surface point
+// by springs 100x stiffer than the surface's, like the hybrid's spokes.
+SpringModel stiff_interior_model() {
+  SpringModel m = sphere_model(2);
+  const int centre = m.num_points();
+  m.rest_positions.conservativeResize(3 * (centre + 1));
+  m.rest_positions.segment<3>(3 * centre).setZero();
+  m.mass.conservativeResize(centre + 1);
+  m.mass[centre] = 0.01;
+  m.point_damping.conservativeResize(centre + 1);
+  m.point_damping[centre] = 0.02;
+  for (int i = 0; i < m.surface_points; ++i) {
+    Spring s;
+    s.points = {centre, i, -1};
+    s.weights = {1, -1, 0};
+    s.count = 2;
+    s.rest = m.rest_positions.segment<3>(3 * i).norm();
+    s.stiffness = 100 * 40.0;
+    s.damping = 100 * 0.02;
+    s.family = SpringFamily::Spoke;
+    m.springs.push_back(s);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(GlobalStep, ChebyshevApproachesImplicitEulerWithIterations) {
+  // A load that dents the pole without turning it inside out: beyond that the angular springs'
+  // energy has several minima, and any two solvers may settle in different ones.
+  const SpringModel m = sphere_model(3);
+  const Vec3 force(0, 0, -0.08);
+  const Eigen::VectorXd reference = pushed(m, options(SolverKind::ImplicitEuler, GlobalStep::Auto, 30), force);
+  const double motion = (reference - m.rest_positions).norm();
+  ASSERT_GT(motion, 1e-3);
+  auto error = [&](GlobalStep g, int iterations) {
+    return (pushed(m, options(SolverKind::Projective, g, iterations), force) - reference).norm() / motion;
+  };
+  const double e3 = error(GlobalStep::Chebyshev, 3), e10 = error(GlobalStep::Chebyshev, 10),
+               e40 = error(GlobalStep::Chebyshev, 40);
+  EXPECT_LT(e10, e3);
+  EXPECT_LT(e40, e10);
+  EXPECT_LT(e40, 1e-8);
+  // At the benchmark's 10 iterations, a few millionths of the motion (measured 2.5e-6; the
+  // factor's is 1.4e-7).
+  EXPECT_LT(e10, 1e-5);
+}
+
+TEST(GlobalStep, ChebyshevHoldsFixedPointsAndMatchesTheFactorUnderAGrasp) {
+  const SpringModel m = sphere_model(3);
+  const auto pts = surface_points_near(m, Vec3(0.03, 0, 0), 0.006);
+  ASSERT_GT(pts.size(), 2u);
+  Path path;
+  path.times = {0.0, 0.05};
+  path.offsets = {Vec3::Zero(), Vec3(0.006, 0, 0)};  // pull 6 mm outward over 50 ms
+  auto run = [&](GlobalStep g) {
+    Simulation sim(m, options(SolverKind::Projective, g, 60));
+    sim.add(std::make_shared<Grasp>(pts, path, 0.0, 1.0));
+    for (int k = 0; k < 80; ++k) sim.step();
+    for (int i : pts)  // held exactly where the path says
+      EXPECT_LT((sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0.006, 0, 0))).norm(), 1e-9);
+    return Eigen::VectorXd(sim.state().x);
+  };
+  const Eigen::VectorXd direct = run(GlobalStep::Direct);
+  const double motion = (direct - m.rest_positions).norm();
+  ASSERT_GT(motion, 1e-3);
+  EXPECT_LT((run(GlobalStep::Chebyshev) - direct).norm(), 1e-6 * motion);
+}
+
+TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
+  // Seen through the results: auto's bits equal those of the step it chose. At 60 Hz the stiff
+  // interior's sweep would contract too slowly (rho 0.998) to converge, or stay stable, in 10
+  // iterations; the factor keeps it stable (the Stability tests run auto there).
+  const SpringModel surface = sphere_model(3);
+  const Vec3 force(0, 0, -0.2);
+  auto on = [&](const SpringModel& m, GlobalStep g) { return pushed(m, options(SolverKind::Projective, g, 10), force, 30); };
+  const Eigen::VectorXd surface_auto = on(surface, GlobalStep::Auto);
+  EXPECT_EQ(surface_auto, on(surface, GlobalStep::Chebyshev));
+  EXPECT_NE(surface_auto, on(surface, GlobalStep::Direct));
+  const SpringModel stiff = stiff_interior_model();
+  SimulationOptions o = options(SolverKind::Projective, GlobalStep::Auto, 10, 1.0 / 60.0);
+  auto at_sixty = [&](GlobalStep g) {
+    o.solver.global_step = g;
+    return pushed(stiff, o, force, 30);
+  };
+  const Eigen::VectorXd stiff_auto = at_sixty(GlobalStep::Auto);
+  EXPECT_EQ(stiff_auto, at_sixty(GlobalStep::Direct));
+  EXPECT_NE(stiff_auto, at_sixty(GlobalStep::Chebyshev));
+}
+
+TEST(GlobalStep, TheThreadCountDoesNotChangeTheBits) {
+  // 10242 points: enough nonzeros that the sweep and the spring loops split across threads.
+  const SpringModel m = sphere_model(5);
+  auto run = [&](int threads) {
+    SimulationOptions o = options(SolverKind::Projective, GlobalStep::Chebyshev, 10);
+    o.solver.threads = threads;
+    return pushed(m, o, Vec3(0, 0, -0.4), 5);
+  };
+  const Eigen::VectorXd one = run(1);
+  EXPECT_GT((one - m.rest_positions).norm(), 0);
+  EXPECT_EQ(one, run(2));
+}
+
+TEST(GlobalStep, NamesParseAndUnknownOnesAreRefused) {
+  EXPECT_EQ(parse_global_step("auto"), GlobalStep::Auto);
+  EXPECT_EQ(parse_global_step("direct"), GlobalStep::Direct);
+  EXPECT_EQ(parse_global_step("cholesky"), GlobalStep::Direct);
+  EXPECT_EQ(parse_global_step("chebyshev"), GlobalStep::Chebyshev);
+  EXPECT_EQ(parse_global_step("jacobi"), GlobalStep::Chebyshev);
+  for (GlobalStep g : {GlobalStep::Auto, GlobalStep::Direct, GlobalStep::Chebyshev})
+    EXPECT_EQ(parse_global_step(global_step_name(g)), g);
+  try {
+    parse_global_step("multigrid", "--global-step");
+    FAIL() << "accepted an unknown global step";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--global-step multigrid"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("chebyshev"), std::string::npos);
+  }
+}
