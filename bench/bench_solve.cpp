@@ -1,5 +1,6 @@
-// Microseconds per step of the three solvers and of Bullet's soft body on the same icosphere
-// surfaces (642 to 40962 vertices), dt = 1 ms, 10 iterations, in one run.
+// Microseconds per step of the three solvers (the projective one with each global step) and of
+// Bullet's soft body on the same icosphere surfaces (642 to 40962 vertices), dt = 1 ms,
+// 10 iterations, in one run.
 // `medspring bench` runs the same suite with its own timer and prints JSON.
 #include <benchmark/benchmark.h>
 
@@ -23,7 +24,7 @@ void run(benchmark::State& state, BenchCase c) {
 const int kRegistered = [] {
   for (const BenchCase& c : default_cases({3, 4, 5, 6}, {1, 2})) {
     const std::string name = c.engine == "bullet" ? "bullet/" + std::to_string(10 * (1 << (2 * c.level)) + 2)
-                                                  : std::string(solver_name(c.solver)) + "/" +
+                                                  : case_solver_name(c) + "/" +
                                                         std::to_string(10 * (1 << (2 * c.level)) + 2) + "/threads:" +
                                                         std::to_string(c.threads);
     benchmark::RegisterBenchmark(name.c_str(), run, c)->Unit(benchmark::kMicrosecond)->MinTime(0.5);

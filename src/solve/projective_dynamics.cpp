@@ -100,6 +100,25 @@ void jacobi_rows(int begin, int end, const int* start, const int* col, const dou
 ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions& options)
     : m_model(model), m_options(options), m_projected(model, true) {
   m_projected.set_threads(options.threads);
+  // K = sum k A^T A over every spring, and the anchors sum k A^T b (b the springs' offsets):
+  // the parts of each step's right-hand side that depend on the model only.
+  const int n = model.num_points();
+  std::vector<Eigen::Triplet<double>> k;
+  m_anchor.assign(3 * static_cast<size_t>(n), 0.0);
+  for (const Spring& sp : model.springs) {
+    for (int a = 0; a < sp.count; ++a)
+      for (int b = 0; b < sp.count; ++b) k.emplace_back(sp.points[a], sp.points[b], sp.stiffness * sp.weights[a] * sp.weights[b]);
+    for (int a = 0; a < sp.count; ++a)
+      for (int c = 0; c < 3; ++c) m_anchor[3 * sp.points[a] + c] += sp.weights[a] * sp.stiffness * sp.offset[c];
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K(n, n);
+  K.setFromTriplets(k.begin(), k.end());
+  m_stiffness_start.assign(K.outerIndexPtr(), K.outerIndexPtr() + n + 1);
+  m_stiffness_col.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
+  m_stiffness_value.assign(K.valuePtr(), K.valuePtr() + K.nonZeros());
+  m_stiffness_row_sum.assign(n, 0.0);
+  for (int i = 0; i < n; ++i)
+    for (int e = m_stiffness_start[i]; e < m_stiffness_start[i + 1]; ++e) m_stiffness_row_sum[i] += m_stiffness_value[e];
   if (model.damper_mode == DamperMode::AlongSpring) {
     bool any = std::any_of(model.springs.begin(), model.springs.end(), [](const Spring& s) { return s.damping > 0; });
     if (any) logger().debug("projective solver: spring dampers act on the whole relative velocity (isotropic)");
@@ -204,40 +223,33 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   const bool has_force = loads.force.size() == 3 * n;
   for (size_t c = 0; c < loads.fixed.size(); ++c) m_fixed_pos.row(m_fixed_index[loads.fixed[c]]) = loads.targets[c].transpose();
 
-  // The part of the right-hand side that does not change between iterations:
-  // M (x + dt v) / dt^2 + C x / dt + f_ext, the dampers' c/dt A^T A x, and the zero-length
-  // springs' k A^T (0 - b), minus the coupling to fixed points.
-  std::fill(m_full.begin(), m_full.end(), 0.0);
+  // The part of the right-hand side that does not change between iterations. With G the
+  // global matrix (M/dt^2 + C/dt + sum (k + c/dt) A^T A) and K = sum k A^T A, backward Euler's
+  // G z = M (x + dt v)/dt^2 + C x/dt + sum c/dt A^T A x + f - sum k A^T b + k A^T p equals
+  // G (z - x) = M v/dt + f - K x - anchors + k A^T p, and for the free rows u = z - x0 the fixed
+  // points' part moves right: - G_fc (targets - their positions now).
   for (int i = 0; i < n; ++i) {
-    Vec3 r = m_model.mass[i] * (s.x.segment<3>(3 * i) + dt * s.v.segment<3>(3 * i)) / (dt * dt) +
-             m_model.point_damping[i] * s.x.segment<3>(3 * i) / dt;
-    if (has_force) r += loads.force.segment<3>(3 * i);
-    for (int a = 0; a < 3; ++a) m_full[3 * i + a] = r[a];
-  }
-  for (const Spring& sp : m_model.springs) {
-    const bool projected = sp.rest > 0 || sp.frame >= 0;  // has a local step
-    if (sp.damping == 0 && projected) continue;
-    // Damper: c/dt A^T (A x), pulling toward the start-of-step relative position.
-    // Zero-length spring: k A^T (-b), toward its anchor.
-    const Vec3 ax = sp.vector(s.x) - sp.offset;
-    const Vec3 q = (sp.damping / dt) * ax - (projected ? Vec3::Zero() : Vec3(sp.stiffness * sp.offset));
-    for (int a = 0; a < sp.count; ++a)
-      for (int c = 0; c < 3; ++c) m_full[3 * sp.points[a] + c] += sp.weights[a] * q[c];
+    const double* xi = s.x.data() + 3 * i;
+    double kx[3] = {0, 0, 0};
+    for (int e = m_stiffness_start[i]; e < m_stiffness_start[i + 1]; ++e) {
+      const double* xj = s.x.data() + 3 * m_stiffness_col[e];
+      // Differences: a spring's weights sum to zero, so the large terms in x cancel exactly.
+      for (int c = 0; c < 3; ++c) kx[c] += m_stiffness_value[e] * (xj[c] - xi[c]);
+    }
+    const double row_sum = m_stiffness_row_sum[i];  // the zero-length springs' k
+    for (int c = 0; c < 3; ++c)
+      m_full[3 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt - kx[c] - row_sum * xi[c] - m_anchor[3 * i + c] +
+                          (has_force ? loads.force[3 * i + c] : 0.0);
   }
   for (int r = 0; r < nf; ++r)
     for (int c = 0; c < 3; ++c) m_base[3 * r + c] = m_full[3 * m_free[r] + c];
+  for (int r = 0; r < nf; ++r) m_start_pos.row(r) = s.x.segment<3>(3 * m_free[r]).transpose();
   if (m_fixed_pos.rows() > 0) {
-    const Eigen::MatrixX3d coupled = m_coupling * m_fixed_pos;
+    Eigen::MatrixX3d moved = m_fixed_pos;
+    for (size_t c = 0; c < loads.fixed.size(); ++c) moved.row(m_fixed_index[loads.fixed[c]]) -= s.x.segment<3>(3 * loads.fixed[c]).transpose();
+    const Eigen::MatrixX3d coupled = m_coupling * moved;
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= coupled(r, c);
-  }
-  // Solve for the motion u = z - x0 of the free points, S u = rhs - S x0: the factor's
-  // single-precision error then scales with this step's motion, not with the positions.
-  for (int r = 0; r < nf; ++r) m_start_pos.row(r) = s.x.segment<3>(3 * m_free[r]).transpose();
-  {
-    const Eigen::MatrixX3d sx = m_matrix * m_start_pos;
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= sx(r, c);
   }
 
   // Initial guess: the inertial prediction, with prescribed points at their targets.

@@ -63,6 +63,9 @@ class ProjectiveSolver final : public Solver {
   const SpringModel& m_model;
   SolverOptions m_options;
   SpringKernels m_projected;           // springs with a local step (rest length > 0, or framed)
+  // K = sum k A^T A by rows (all points), its row sums, and sum k A^T b of zero-length springs.
+  std::vector<int> m_stiffness_start, m_stiffness_col;
+  std::vector<double> m_stiffness_value, m_stiffness_row_sum, m_anchor;
   double m_dt = -1;
   std::vector<int> m_fixed;            // fixed set the factor was built for
   std::vector<int> m_free;             // free points in order

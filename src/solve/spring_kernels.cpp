@@ -57,7 +57,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   m_incidence.start.assign(n + 1, 0);
   for (int i = 0; i < n; ++i) m_incidence.start[i + 1] = m_incidence.start[i] + count[i + 1];
   const int total = m_incidence.start[n];
-  m_incidence.offset.resize(total);
+  m_incidence.spring.resize(total);
   m_incidence.weight.resize(total);
   const int nb = static_cast<int>(m_blocks.size());
   m_block_start.assign(nb + 1, 0);
@@ -69,15 +69,15 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
       for (int k = 0; k < blk.size; ++k) {
         const int p = blk.points[s * blk.size + k];
         const int at = fill[p]++;
-        m_incidence.offset[at] = 3 * (m_block_start[b] + s);
+        m_incidence.spring[at] = m_block_start[b] + s;
         m_incidence.weight[at] = blk.weights[s * blk.size + k];
       }
   }
   m_buffer.assign(3 * static_cast<size_t>(m_block_start[nb]), 0.0);
-  m_direct.assign(3 * static_cast<size_t>(n), 0.0);
   int largest = 0;
   for (const SpringBlock& blk : m_blocks) largest = std::max(largest, blk.count());
-  m_scratch.assign(2 * static_cast<size_t>(largest), 0.0);
+  m_scratch.assign(static_cast<size_t>(largest), 0.0);
+  m_scale.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
   m_frame_matrix.assign(model.frames, Mat3::Zero());
   m_rotation.assign(model.frames, Mat3::Identity());
   m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
@@ -106,25 +106,27 @@ void SpringKernels::update_rotations(const double* x, bool refine) {
   }
 }
 
-void SpringKernels::gather(const double* per_spring, double* out) const {
+void SpringKernels::gather(const double* per_spring, double* out) const { gather_scaled(per_spring, nullptr, out); }
+
+void SpringKernels::gather_scaled(const double* per_spring, const double* scale, double* out) const {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
   for_each_index(n, n >= kParallelSprings, m_threads, [&](int i) {
     // Two sums per component, even and odd incidences, so the additions do not wait on each
     // other; the order is fixed per point, so threads do not change the bits.
     double a[2][3] = {{0, 0, 0}, {0, 0, 0}};
     const int begin = m_incidence.start[i], end = m_incidence.start[i + 1];
+    const auto add = [&](int e, double* acc) {
+      const int sp = m_incidence.spring[e];
+      const double w = scale ? m_incidence.weight[e] * scale[sp] : m_incidence.weight[e];
+      const double* q = per_spring + 3 * static_cast<size_t>(sp);
+      for (int c = 0; c < 3; ++c) acc[c] += w * q[c];
+    };
     int e = begin;
-    for (; e + 1 < end; e += 2)
-      for (int h = 0; h < 2; ++h) {
-        const double w = m_incidence.weight[e + h];
-        const double* q = per_spring + m_incidence.offset[e + h];
-        for (int c = 0; c < 3; ++c) a[h][c] += w * q[c];
-      }
-    if (e < end) {
-      const double w = m_incidence.weight[e];
-      const double* q = per_spring + m_incidence.offset[e];
-      for (int c = 0; c < 3; ++c) a[0][c] += w * q[c];
+    for (; e + 1 < end; e += 2) {
+      add(e, a[0]);
+      add(e + 1, a[1]);
     }
+    if (e < end) add(e, a[0]);
     for (int c = 0; c < 3; ++c) out[3 * i + c] += a[0][c] + a[1][c];
   });
 }
@@ -207,31 +209,26 @@ void projection_scales(const double* __restrict len2, const double* __restrict s
   }
 }
 
-// k (p - b) per spring, p = L d/|d| (the spring's vector projected onto its rest length), into
-// the per-spring buffer `out` (3 per spring). Three passes: the stencils (gathers), the scales
-// (vectorised), then q = r d - k b, with a spring of no length projected along x.
+// The local step of plain springs: p = L d/|d| (the spring's vector projected onto its rest
+// length) as d (into `out`, 3 per spring) and k L/|d| (into `scale`), so the gather adds
+// w k p. Two passes: the stencils (gathers), then the scales (vectorised). A spring of no
+// length projects along x.
 template <int N>
-void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* scratch, int threads) {
+void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* scale, double* len2, int threads) {
   const int count = blk.count();
   if (count == 0) return;
-  const double* stiff = blk.stiffness.data();
-  double* len2 = scratch;
-  double* r = scratch + count;
-  const bool parallel = count >= kParallelSprings;
-  for_each_index(count, parallel, threads, [&](int s) {
+  for_each_index(count, count >= kParallelSprings, threads, [&](int s) {
     double* d = out + 3 * s;
     stencil<N, true>(blk, s, z, d);
     len2[s] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
   });
-  projection_scales(len2, blk.stiffness_rest.data(), count, r);
-  const double* o = blk.offset.data();
-  for_each_index(count, parallel, threads, [&](int s) {
-    double* q = out + 3 * s;
-    const double k = stiff[s];
-    q[0] = r[s] * q[0] - k * o[3 * s] + (len2[s] > 1e-24 ? 0.0 : blk.stiffness_rest[s]);
-    q[1] = r[s] * q[1] - k * o[3 * s + 1];
-    q[2] = r[s] * q[2] - k * o[3 * s + 2];
-  });
+  projection_scales(len2, blk.stiffness_rest.data(), count, scale);
+  for (int s = 0; s < count; ++s)
+    if (!(len2[s] > 1e-24)) {
+      out[3 * s] = 1;
+      out[3 * s + 1] = out[3 * s + 2] = 0;
+      scale[s] = blk.stiffness_rest[s];
+    }
 }
 
 // Framed springs: the elastic force pulls d toward R d0 (R its frame's rotation); dampers as
@@ -253,10 +250,12 @@ void framed_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const dou
   }
 }
 
-void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out) {
-  for (int s = 0; s < blk.count(); ++s)
-    Eigen::Map<Vec3>(out + 3 * s) =
-        blk.stiffness[s] * (R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s) - Vec3(blk.offset.data() + 3 * s));
+// Framed springs: p = R d0 (into `out`) and k (into `scale`).
+void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out, double* scale) {
+  for (int s = 0; s < blk.count(); ++s) {
+    Eigen::Map<Vec3>(out + 3 * s) = R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s);
+    scale[s] = blk.stiffness[s];
+  }
 }
 
 }  // namespace
@@ -276,12 +275,13 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
 void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   if (!m_rotation.empty()) update_rotations(z, refine);
   double* out = m_buffer.data();
-  double* scratch = m_scratch.data();
-  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scratch, m_threads);
-  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scratch, m_threads);
-  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scratch, m_threads);
-  for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b]);
-  gather(m_buffer.data(), rhs);
+  double* scale = m_scale.data();
+  double* len2 = m_scratch.data();
+  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scale + m_block_start[0], len2, m_threads);
+  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scale + m_block_start[1], len2, m_threads);
+  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scale + m_block_start[2], len2, m_threads);
+  for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b], scale + m_block_start[b]);
+  gather_scaled(out, scale, rhs);
 }
 
 }  // namespace medspring

@@ -27,11 +27,11 @@ struct SpringBlock {
   int count() const { return static_cast<int>(rest.size()); }
 };
 
-/// For each point, where its incident springs' results are (an offset into the flat
-/// per-spring buffer) and with what weight.
+/// For each point, its incident springs (their index in the flat per-spring buffer, blocks one
+/// after another) and with what weight.
 struct Incidence {
   std::vector<int> start;   // n + 1
-  std::vector<int> offset;  // into the buffer: 3 per spring, blocks one after another
+  std::vector<int> spring;  // 3 values per spring in the buffer
   std::vector<double> weight;
 };
 
@@ -50,17 +50,19 @@ class SpringKernels {
   /// then gathered into f (3n, added).
   void add_forces(const double* x, const double* v, DamperMode mode, double* f);
 
-  /// Projective local step: per spring k (p - b) with p = L d / |d| (framed: p = R d0),
-  /// gathered into rhs. `refine`: start the frames' rotations from the last call's (between
-  /// iterations of one step) instead of computing them afresh.
+  /// Projective local step: per spring k p with p = L d / |d| (framed: p = R d0), gathered
+  /// into rhs (the offsets' - k b are constant: the solver adds them once per step).
+  /// `refine`: start the frames' rotations from the last call's (between iterations of one
+  /// step) instead of computing them afresh.
   void add_projections(const double* z, double* rhs, bool refine = false);
 
  private:
   std::vector<SpringBlock> m_blocks;
   Incidence m_incidence;
   std::vector<double> m_buffer;  // 3 per spring, block after block
-  std::vector<double> m_direct;  // 3 per point: the serial local step's sums
-  std::vector<double> m_scratch; // 2 per spring of the largest block: |d|^2 and k L / |d|
+  std::vector<double> m_scratch; // |d|^2 per spring of the largest block
+  std::vector<double> m_scale;   // per spring: the local step's factor on its buffer entry
+  void gather_scaled(const double* per_spring, const double* scale, double* out) const;
   std::vector<int> m_block_start;  // first spring of each block in the buffer
   // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
   void update_rotations(const double* x, bool refine);
