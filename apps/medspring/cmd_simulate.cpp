@@ -9,9 +9,9 @@ namespace medspring::cli {
 
 Command register_simulate(CLI::App& app) {
   struct Args {
-    std::string model, scenario, out, solver, global_step;
+    std::string model, scenario, out, solver, global_step, resume;
     int frame_every = 0, iterations = 0, threads = 0;
-    double dt = 0;
+    double dt = 0, checkpoint_every = 0, stop_at = 0;
   };
   auto a = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand("simulate", "Run a scenario (a preset or a scenario file) on a model");
@@ -24,6 +24,14 @@ Command register_simulate(CLI::App& app) {
   sub->add_option("--iterations", a->iterations, "Override the scenario's iterations");
   sub->add_option("--dt", a->dt, "Override the scenario's time step (s)");
   sub->add_option("--threads", a->threads, "Threads for the solver");
+  sub->add_option("--checkpoint-every", a->checkpoint_every,
+                  "Save the whole state to OUT/checkpoint.json every this many simulated seconds, and at the end; "
+                  "the outputs so far are committed first");
+  sub->add_option("--resume", a->resume,
+                  "Continue from a checkpoint.json (same --model, --scenario and overrides) into --out, to the scenario's "
+                  "end: the folder ends as the uninterrupted run's, bit for bit");
+  sub->add_option("--stop-at", a->stop_at,
+                  "End at the first step at or past this simulated time (s), after writing a checkpoint there to --resume from");
   return {sub, [a] {
             const SpringModel model = read_model(a->model);
             Scenario s = load_scenario(a->scenario, model);
@@ -43,6 +51,10 @@ Command register_simulate(CLI::App& app) {
             }
             RunOptions o;
             o.frame_every = a->frame_every;
+            o.checkpoint_every = a->checkpoint_every;
+            o.resume = a->resume;
+            o.stop_at = a->stop_at;
+            o.model_file = a->model;
             o.progress = show_progress();
             const nlohmann::json summary = run_scenario(model, s, a->out, o);
             std::printf("%s\n", summary.dump(2).c_str());

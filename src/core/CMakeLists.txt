@@ -4,6 +4,7 @@ add_library(medspring_core STATIC
   plot.cpp
   png.cpp
   json_read.cpp
+  exact_json.cpp
   progress.cpp
   staged_output.cpp
 )

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/exact_json.hpp"
 #include "model/spring_forces.hpp"
 
 namespace medspring {
@@ -19,6 +20,52 @@ Vec3 Path::at(double t) const {
     }
   return offsets.back();
 }
+
+namespace {
+
+void require_kind(const nlohmann::json& j, const char* kind, const std::string& where) {
+  if (!j.is_object()) throw InputError(where, "expected a tool's state (an object)");
+  if (!j.contains("kind") || j["kind"] != kind)
+    throw InputError(where, "is the state of " + (j.contains("kind") ? "a " + j["kind"].dump() : std::string("no tool")) +
+                                ", not of a " + kind + " (the scenario's tools differ)");
+}
+
+}  // namespace
+
+nlohmann::json Interaction::save_state() const {
+  return {{"kind", kind()}, {"reaction", exact::vec(m_reaction)}, {"work", exact::number(m_work)}, {"points", m_points}};
+}
+
+void Interaction::restore_state(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) throw InputError(where, "expected a tool's state (an object)");
+  require_kind(j, kind(), where);
+  for (const char* key : {"reaction", "work", "points"})
+    if (!j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+  const Vec3 reaction = exact::read_vec(j["reaction"], where + ".reaction");
+  const double work = exact::read_number(j["work"], where + ".work");
+  const nlohmann::json& pts = j["points"];
+  if (!pts.is_array()) throw InputError(where + ".points", "expected an array of point indices");
+  std::vector<int> points;
+  for (const auto& p : pts) {
+    if (!p.is_number_integer() || p.get<long long>() < 0 || p.get<long long>() > 2147483647)
+      throw InputError(where + ".points", "expected point indices (whole numbers >= 0)");
+    points.push_back(p.get<int>());
+  }
+  m_reaction = reaction;
+  m_work = work;
+  m_points = std::move(points);
+}
+
+namespace {
+
+// A force's or grasp's points are its settings: the state must name the same ones.
+void require_same_points(const std::vector<int>& mine, const char* kind, const nlohmann::json& j, const std::string& where) {
+  require_kind(j, kind, where);
+  if (j.contains("points") && j["points"] != nlohmann::json(mine))
+    throw InputError(where + ".points", "are not this tool's points (another model or scenario)");
+}
+
+}  // namespace
 
 std::vector<int> surface_points_near(const SpringModel& m, const Vec3& c, double radius) {
   std::vector<std::pair<double, int>> d;
@@ -59,6 +106,11 @@ void RegionForce::apply(const SpringModel& m, const SimState&, double t_end, Ste
     loads.force.segment<3>(3 * i) += scale * m_force * (m.mass[i] * m_weights[k] / total);
   }
   m_reaction = -scale * m_force;  // the tissue pushes back on whatever pushes it
+}
+
+void RegionForce::restore_state(const nlohmann::json& j, const std::string& where) {
+  require_same_points(m_points, kind(), j, where);
+  Interaction::restore_state(j, where);
 }
 
 Grasp::Grasp(std::vector<int> points, Path path, double start, double release)
@@ -121,6 +173,37 @@ void Grasp::after_step(const SpringModel& m, const SimState& before, SimState& a
   m_reaction = -jaw;
 }
 
+nlohmann::json Grasp::save_state() const {
+  nlohmann::json j = Interaction::save_state();
+  j["holding"] = m_holding;
+  j["steered"] = m_steered;
+  j["steer_offset"] = exact::vec(m_steer_offset);
+  j["grasped_at"] = exact::array(m_grasped_at);
+  j["centroid"] = exact::vec(m_centroid);
+  return j;
+}
+
+void Grasp::restore_state(const nlohmann::json& j, const std::string& where) {
+  require_same_points(m_points, kind(), j, where);
+  for (const char* key : {"holding", "steered", "steer_offset", "grasped_at", "centroid"})
+    if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+  if (!j["holding"].is_boolean() || !j["steered"].is_boolean())
+    throw InputError(where, "expected \"holding\" and \"steered\" as true or false");
+  const std::vector<Vec3> grasped = exact::read_points(j["grasped_at"], where + ".grasped_at");
+  const bool holding = j["holding"].get<bool>();
+  if (holding && grasped.size() != m_points.size())
+    throw InputError(where + ".grasped_at", "holds " + std::to_string(grasped.size()) + " points; expected " +
+                                                std::to_string(m_points.size()));
+  const Vec3 steer = exact::read_vec(j["steer_offset"], where + ".steer_offset");
+  const Vec3 centroid = exact::read_vec(j["centroid"], where + ".centroid");
+  Interaction::restore_state(j, where);
+  m_holding = holding;
+  m_steered = j["steered"].get<bool>();
+  m_steer_offset = steer;
+  m_grasped_at = grasped;
+  m_centroid = centroid;
+}
+
 Probe::Probe(const Path& center, double radius, double start, double end)
     : m_center(center), m_radius(radius), m_start(start), m_end(end) {}
 
@@ -156,6 +239,28 @@ void Probe::after_step(const SpringModel& m, const SimState&, SimState& after, d
     m_points.push_back(i);
   }
   m_reaction = -impulse / dt;
+}
+
+nlohmann::json Probe::save_state() const {
+  nlohmann::json j = Interaction::save_state();
+  j["path_t"] = exact::array(m_center.times.data(), m_center.times.size());
+  j["path"] = exact::array(m_center.offsets);
+  j["t_end"] = exact::number(m_t_end);
+  return j;
+}
+
+void Probe::restore_state(const nlohmann::json& j, const std::string& where) {
+  for (const char* key : {"path_t", "path", "t_end"})
+    if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+  Path center;
+  center.times = exact::read_array(j["path_t"], where + ".path_t");
+  center.offsets = exact::read_points(j["path"], where + ".path");
+  if (center.offsets.size() != center.times.size())
+    throw InputError(where + ".path", "expected one centre per time of path_t");
+  const double t_end = exact::read_number(j["t_end"], where + ".t_end");
+  Interaction::restore_state(j, where);
+  m_center = std::move(center);
+  m_t_end = t_end;
 }
 
 }  // namespace medspring

@@ -6,6 +6,7 @@
 /// the force the tissue exerts on the tool, which a haptic device would render.
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,13 @@ class Interaction {
   const std::vector<int>& points() const { return m_points; }
   /// @brief "force", "grasp" or "probe".
   virtual const char* kind() const = 0;
+  /// @brief Everything about the tool that changes as it acts (for checkpoints), doubles
+  /// exact: its last reaction, work and points, and each kind's own (what a grasp captured and
+  /// where it is steered, a probe's path and last step). Its settings come from the scenario.
+  virtual nlohmann::json save_state() const;
+  /// @brief Restores what save_state() gave, on a tool made with the same settings.
+  /// @throws InputError(where, ...) when `j` is not such a state of this kind of tool
+  virtual void restore_state(const nlohmann::json& j, const std::string& where);
 
  protected:
   Vec3 m_reaction = Vec3::Zero();
@@ -65,6 +73,7 @@ class RegionForce final : public Interaction {
   void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
   bool active(double t) const override { return t > m_start && t <= m_end; }
   const char* kind() const override { return "force"; }
+  void restore_state(const nlohmann::json& j, const std::string& where) override;
 
  private:
   Vec3 m_force;
@@ -81,6 +90,10 @@ class Grasp final : public Interaction {
   void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) override;
   bool active(double t) const override { return t > m_start && t <= m_release; }
   const char* kind() const override { return "grasp"; }
+  nlohmann::json save_state() const override;
+  void restore_state(const nlohmann::json& j, const std::string& where) override;
+  /// @brief Whether the jaws are closed (the grasped points captured).
+  bool holding() const { return m_holding; }
   /// @brief Jaw position (m): the grasped points' centroid when grasped plus the path.
   Vec3 jaw_position(double t) const;
   /// @brief From now on, holds the grasped points `offset` (m) from where they were grasped:
@@ -109,6 +122,8 @@ class Probe final : public Interaction {
   void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) override;
   bool active(double t) const override { return t > m_start && t <= m_end; }
   const char* kind() const override { return "probe"; }
+  nlohmann::json save_state() const override;
+  void restore_state(const nlohmann::json& j, const std::string& where) override;
   Vec3 center(double t) const { return m_center.at(t); }
   /// @brief From now on, the probe's centre stays at `center` (m): a hand on the probe.
   void steer(const Vec3& center) { m_center = Path{{0.0}, {center}}; }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/exact_json.hpp"
 #include "core/log.hpp"
 #include "model/spring_forces.hpp"
 
@@ -123,6 +124,66 @@ StepReport Simulation::step() {
   throw SimulationError("simulation unstable at t = " + std::to_string(t0) + " s even with steps of " +
                         std::to_string(m_options.dt / (m_base_parts << m_options.max_halvings)) +
                         " s; lower the stiffness or the step, or use the implicit or projective solver");
+}
+
+nlohmann::json Simulation::save_state() const {
+  nlohmann::json tools = nlohmann::json::array();
+  for (const auto& t : m_tools) tools.push_back(t->save_state());
+  return {{"x", exact::array(m_state.x)},
+          {"v", exact::array(m_state.v)},
+          {"time", exact::number(m_state.time)},
+          {"recovered_steps", m_recovered},
+          {"base_parts", m_base_parts},
+          {"level", m_level},
+          {"calm_steps", m_calm_steps},
+          {"budget", exact::number(m_budget)},
+          {"budget_valid", m_budget_valid},
+          {"tools", tools}};
+}
+
+void Simulation::restore_state(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) throw InputError(where, "expected the simulation's state (an object)");
+  for (const char* key : {"x", "v", "time", "recovered_steps", "base_parts", "level", "calm_steps", "budget", "budget_valid", "tools"})
+    if (!j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+  const long n3 = 3L * m_model.num_points();
+  SimState s;
+  s.x = exact::read_vector(j["x"], where + ".x", n3);
+  s.v = exact::read_vector(j["v"], where + ".v", n3);
+  s.time = exact::read_number(j["time"], where + ".time");
+  auto whole = [&](const char* key, int lo, int hi) {
+    const nlohmann::json& v = j[key];
+    if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
+      throw InputError(where + "." + key, "expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
+    return v.get<int>();
+  };
+  const int recovered = whole("recovered_steps", 0, 2147483647);
+  const int base_parts = whole("base_parts", 1, 1 << 30);
+  const int level = whole("level", 0, m_options.max_halvings);
+  const int calm = whole("calm_steps", 0, 2147483647);
+  if (base_parts != m_base_parts)
+    throw InputError(where + ".base_parts", "is " + std::to_string(base_parts) + " substeps; this model and step need " +
+                                                std::to_string(m_base_parts) + " (another model or dt)");
+  const double budget = exact::read_number(j["budget"], where + ".budget");
+  if (!j["budget_valid"].is_boolean()) throw InputError(where + ".budget_valid", "expected true or false");
+  const nlohmann::json& tools = j["tools"];
+  if (!tools.is_array() || tools.size() != m_tools.size())
+    throw InputError(where + ".tools", "expected the states of " + std::to_string(m_tools.size()) +
+                                           " tools (the scenario's tools differ)");
+  // Tools first, on copies of their states, so a bad one leaves everything as it was.
+  std::vector<nlohmann::json> before;
+  for (const auto& t : m_tools) before.push_back(t->save_state());
+  try {
+    for (size_t k = 0; k < m_tools.size(); ++k) m_tools[k]->restore_state(tools[k], where + ".tools[" + std::to_string(k) + "]");
+  } catch (...) {
+    for (size_t k = 0; k < m_tools.size(); ++k) m_tools[k]->restore_state(before[k], "tool");
+    throw;
+  }
+  m_state = std::move(s);
+  m_recovered = recovered;
+  m_level = level;
+  m_calm_steps = calm;
+  m_budget = budget;
+  m_budget_valid = j["budget_valid"].get<bool>();
 }
 
 Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points, const std::vector<double>& weights,

@@ -65,6 +65,15 @@ class Simulation {
   /// @brief Energy the tissue has received so far (J): its energy at the start plus all work
   /// done on it. Dampers only take energy away, so a stable run stays below this.
   double energy_budget() const { return m_budget; }
+  /// @brief Everything a later step depends on, doubles exact (for checkpoints): the state
+  /// (x, v, time), the guard's counters and substep level, the energy budget, and each tool's
+  /// save_state() in order. A Simulation made with the same model, options and tools that
+  /// restore_state()s it steps on bit for bit as this one would. (The solvers carry nothing
+  /// from one step to the next but caches that are functions of dt and the fixed points.)
+  nlohmann::json save_state() const;
+  /// @brief Restores what save_state() gave.
+  /// @throws InputError(where, ...) when it does not fit this model or these tools (nothing changes then)
+  void restore_state(const nlohmann::json& j, const std::string& where);
 
  private:
   bool substep(double dt, StepInfo& info);  // false: unstable, state restored

@@ -131,3 +131,53 @@ TEST(CliSimulate, BadScenariosAreRefusedByName) {
   EXPECT_EQ(preset.status, 2);
   EXPECT_NE(preset.output.find("neither a preset"), std::string::npos) << preset.output;
 }
+
+TEST(CliSimulate, ResumedRunEndsAsTheUninterruptedOne) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir dir("medspring-resume");
+  const fs::path sc = dir / "nip.json";
+  dump(sc, scenario({{{"type", "nip"},
+                      {"region", {{"pole", "left"}, {"radius_mm", 5}}},
+                      {"start_s", 0.01},
+                      {"path", {{{"t_s", 0.01}, {"offset_mm", {0, 0, 0}}}, {{"t_s", 0.1}, {"offset_mm", {5, 0, 0}}}}}},
+                     {{"type", "release"}, {"at_s", 0.13}}},
+                    0.2));
+  const std::string common = "-q simulate --model " + models().hybrid.string() + " --scenario " + sc.string() +
+                             " --frame-every 20 --checkpoint-every 0.05 --out ";
+  const auto whole = run_cli(common + (dir / "whole").string());
+  ASSERT_EQ(whole.status, 0) << whole.output;
+  const auto first = run_cli(common + (dir / "parts").string() + " --stop-at 0.11");
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_NE(first.output.find("stopped_at_s"), std::string::npos) << first.output;
+  EXPECT_FALSE(fs::exists(dir / "parts" / "summary.json"));
+  const std::string checkpoint = (dir / "parts" / "checkpoint.json").string();
+  const auto second = run_cli(common + (dir / "parts").string() + " --resume " + checkpoint);
+  ASSERT_EQ(second.status, 0) << second.output;
+  for (const char* f : {"metrics.csv", "frames.pvd", "scenario.json", "frames/frame_00003.vtp", "frames/frame_00010.vtp"})
+    EXPECT_EQ(slurp(dir / "whole" / f), slurp(dir / "parts" / f)) << f;
+  nlohmann::json a = nlohmann::json::parse(slurp(dir / "whole" / "summary.json"));
+  nlohmann::json b = nlohmann::json::parse(slurp(dir / "parts" / "summary.json"));
+  for (nlohmann::json* s : {&a, &b}) {
+    s->erase("steps_per_second");
+    s->erase("wall_seconds");
+  }
+  EXPECT_EQ(a, b);
+  const nlohmann::json ca = nlohmann::json::parse(slurp(dir / "whole" / "checkpoint.json"));
+  const nlohmann::json cb = nlohmann::json::parse(slurp(checkpoint));
+  EXPECT_EQ(ca["format"], "medspring-checkpoint");
+  EXPECT_EQ(ca["simulation"], cb["simulation"]);  // positions, velocities, tools: bit for bit
+
+  // Another model, another scenario or a broken checkpoint: refused by name, exit 2, nothing written.
+  const auto other_model = run_cli("-q simulate --model " + models().surface.string() + " --scenario " + sc.string() +
+                                   " --out " + (dir / "x").string() + " --resume " + checkpoint);
+  EXPECT_EQ(other_model.status, 2) << other_model.output;
+  EXPECT_NE(other_model.output.find("another model"), std::string::npos) << other_model.output;
+  const auto other_scenario = run_cli(common + (dir / "x").string() + " --iterations 3 --resume " + checkpoint);
+  EXPECT_EQ(other_scenario.status, 2) << other_scenario.output;
+  EXPECT_NE(other_scenario.output.find("another scenario"), std::string::npos) << other_scenario.output;
+  std::ofstream(dir / "cut.json") << slurp(checkpoint).substr(0, 300);
+  const auto cut = run_cli(common + (dir / "x").string() + " --resume " + (dir / "cut.json").string());
+  EXPECT_EQ(cut.status, 2) << cut.output;
+  EXPECT_NE(cut.output.find("cut.json"), std::string::npos) << cut.output;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+}
