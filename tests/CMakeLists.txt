@@ -43,6 +43,7 @@ medspring_test(test_solve SOURCES solve/test_known_answers.cpp LIBS medspring_so
 medspring_test(test_interact SOURCES interact/test_interactions.cpp interact/test_simulation_state.cpp LIBS medspring_interact)
 medspring_test(test_global_step SOURCES interact/test_global_step.cpp LIBS medspring_interact)
 medspring_test(test_stress SOURCES interact/test_stress.cpp LIBS medspring_interact LABEL slow TIMEOUT 900)
+medspring_test(test_soak SOURCES scenario/test_soak.cpp LIBS medspring_scenario)
 medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_rep.cpp LIBS medspring_medial)
 medspring_test(test_scenario SOURCES scenario/test_scenario.cpp scenario/test_checkpoint.cpp LIBS medspring_scenario)
 medspring_test(test_tune SOURCES tune/test_tune.cpp LIBS medspring_tune)

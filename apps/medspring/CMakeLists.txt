@@ -6,6 +6,7 @@ add_executable(medspring
   cmd_info.cpp
   cmd_demo.cpp
   cmd_bench.cpp
+  cmd_soak.cpp
   cmd_medial.cpp
   cmd_build.cpp
   cmd_simulate.cpp
