@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 #include <algorithm>
 #include <map>
@@ -6,6 +7,7 @@
 #include "cli_common.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "interact/simulation.hpp"
 #include "model/model_io.hpp"
 #include "solver_bench.hpp"
 
@@ -78,11 +80,23 @@ Command register_bench(CLI::App& app) {
             std::printf("%-16s %-10s %-11s %8s %8s %7s %12s %10s %9s %9s\n", "model", "engine", "solver", "vertices", "springs", "threads",
                         "steps/s", "us/step", "substeps", "pole_mm");
             for (const auto& r : records)
-              std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
+              if (r.unstable)
+                std::printf("%-16s %-10s %-11s %8d %8d %7d %12s\n", r.model.c_str(), r.config.engine.c_str(), r.solver_name.c_str(),
+                            r.vertices, r.springs, r.config.threads, "unstable");
+              else
+                std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
                           r.solver_name.c_str(),
                           r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
                           r.tip_displacement_mm);
-            // The fast solvers' accuracy, for each global step that was timed.
+            // The fast solvers' accuracy, for each global step that was timed (NaN: the guard
+            // could not save a step at these settings).
+            const auto accuracy = [](const auto& measure) -> std::pair<double, double> {
+              try {
+                return measure();
+              } catch (const SimulationError&) {
+                return {std::nan(""), std::nan("")};
+              }
+            };
             std::vector<GlobalStep> steps;
             for (const auto& c : cases)
               if (c.engine != "bullet" && c.solver == SolverKind::Projective &&
@@ -93,13 +107,13 @@ Command register_bench(CLI::App& app) {
               if (a->models.empty())
                 for (int level : levels) {
                   if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
-                  const auto [mm, rel] = bench::projective_error(level, "", a->iterations, g);
+                  const auto [mm, rel] = accuracy([&] { return bench::projective_error(level, "", a->iterations, g); });
                   std::printf("%s (%d iterations) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
                               "(%.2e of the motion)\n",
                               label, a->iterations, 10 * (1 << (2 * level)) + 2, mm, rel);
                 }
               for (const std::string& m : a->models) {
-                const auto [mm, rel] = bench::projective_error(0, m, a->iterations, g);
+                const auto [mm, rel] = accuracy([&] { return bench::projective_error(0, m, a->iterations, g); });
                 std::printf("%s (%d iterations) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
                             "(%.2e of the motion)\n",
                             label, a->iterations, m.c_str(), mm, rel);

@@ -7,6 +7,7 @@
 #include "cli_common.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "interact/simulation.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"medspring " MEDSPRING_VERSION
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
   } catch (const medspring::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  } catch (const medspring::SimulationError& e) {
+    // The guard could not save a step: the settings, not the program, are at fault.
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "medspring internal error: %s\n", e.what());
     return 1;

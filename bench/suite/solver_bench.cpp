@@ -103,19 +103,24 @@ BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
   r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices) : std::filesystem::path(c.model_path).stem().string();
   r.solver_name = stepper->solver_name();
   using clock = std::chrono::steady_clock;
-  for (int k = 0; k < 20; ++k) stepper->step();  // warm up: caches, the load's ramp
   std::vector<double> rates;
-  for (int rep = 0; rep < repeats; ++rep) {
-    long steps = 0;
-    const auto t0 = clock::now();
-    double elapsed = 0;
-    while (elapsed < seconds / repeats || steps < 3) {
-      stepper->step();
-      ++steps;
-      elapsed = std::chrono::duration<double>(clock::now() - t0).count();
+  try {
+    for (int k = 0; k < 20; ++k) stepper->step();  // warm up: caches, the load's ramp
+    for (int rep = 0; rep < repeats; ++rep) {
+      long steps = 0;
+      const auto t0 = clock::now();
+      double elapsed = 0;
+      while (elapsed < seconds / repeats || steps < 3) {
+        stepper->step();
+        ++steps;
+        elapsed = std::chrono::duration<double>(clock::now() - t0).count();
+      }
+      r.steps += steps;
+      rates.push_back(steps / elapsed);
     }
-    r.steps += steps;
-    rates.push_back(steps / elapsed);
+  } catch (const SimulationError&) {
+    r.unstable = true;  // a setting the guard cannot save (e.g. too few iterations): no rate
+    return r;
   }
   r.steps_per_second = median(rates);
   r.us_per_step = 1e6 / r.steps_per_second;
@@ -210,6 +215,7 @@ std::string to_json(const std::vector<BenchRecord>& records) {
                  {"dt", r.config.dt},
                  {"iterations", r.config.iterations},
                  {"threads", r.config.threads},
+                 {"unstable", r.unstable},
                  {"steps", r.steps},
                  {"steps_per_second", r.steps_per_second},
                  {"us_per_step", r.us_per_step},

@@ -35,6 +35,7 @@ struct BenchRecord {
   double us_per_step = 0;        ///< median over repeats
   int substeps = 1;              ///< most substeps the stability guard needed (medspring)
   double tip_displacement_mm = 0;///< how far the loaded pole moved: the response, to compare engines
+  bool unstable = false;         ///< the guard could not save a step: no rate
 };
 
 /// @brief A case set up and ready to step (the loaded icosphere in one engine).
