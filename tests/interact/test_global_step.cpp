@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/stiff_interior.hpp"
 #include "model/surface_model.hpp"
 
 using namespace medspring;
@@ -38,31 +39,6 @@ Eigen::VectorXd pushed(const SpringModel& m, const SimulationOptions& o, const V
   for (int k = 0; k < steps; ++k) sim.step();
   EXPECT_EQ(sim.recovered_steps(), 0);
   return sim.state().x;
-}
-
-// The stiff-interior model of the stability tests: a centre point tied to every surface point
-// by springs 100x stiffer than the surface's, like the hybrid's spokes.
-SpringModel stiff_interior_model() {
-  SpringModel m = sphere_model(2);
-  const int centre = m.num_points();
-  m.rest_positions.conservativeResize(3 * (centre + 1));
-  m.rest_positions.segment<3>(3 * centre).setZero();
-  m.mass.conservativeResize(centre + 1);
-  m.mass[centre] = 0.01;
-  m.point_damping.conservativeResize(centre + 1);
-  m.point_damping[centre] = 0.02;
-  for (int i = 0; i < m.surface_points; ++i) {
-    Spring s;
-    s.points = {centre, i, -1};
-    s.weights = {1, -1, 0};
-    s.count = 2;
-    s.rest = m.rest_positions.segment<3>(3 * i).norm();
-    s.stiffness = 100 * 40.0;
-    s.damping = 100 * 0.02;
-    s.family = SpringFamily::Spoke;
-    m.springs.push_back(s);
-  }
-  return m;
 }
 
 }  // namespace
@@ -119,7 +95,7 @@ TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
   const Eigen::VectorXd surface_auto = on(surface, GlobalStep::Auto);
   EXPECT_EQ(surface_auto, on(surface, GlobalStep::Chebyshev));
   EXPECT_NE(surface_auto, on(surface, GlobalStep::Direct));
-  const SpringModel stiff = stiff_interior_model();
+  const SpringModel stiff = test::stiff_interior_model();
   SimulationOptions o = options(SolverKind::Projective, GlobalStep::Auto, 10, 1.0 / 60.0);
   auto at_sixty = [&](GlobalStep g) {
     o.solver.global_step = g;

@@ -10,6 +10,7 @@
 #include "mesh/icosphere.hpp"
 #include "model/spring_forces.hpp"
 #include "model/framed_ball.hpp"
+#include "model/stiff_interior.hpp"
 #include "model/surface_model.hpp"
 
 using namespace medspring;
@@ -31,31 +32,6 @@ double rms_from_rest(const Simulation& sim) {
   for (int i = 0; i < m.surface_points; ++i)
     sq += (sim.state().x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).squaredNorm();
   return std::sqrt(sq / m.surface_points);
-}
-
-// A surface with an internal point tied to every surface point by springs 100x stiffer than
-// the surface's, like the hybrid model's spokes.
-SpringModel stiff_internal_model() {
-  SpringModel m = sphere_model(2);
-  const int centre = m.num_points();
-  m.rest_positions.conservativeResize(3 * (centre + 1));
-  m.rest_positions.segment<3>(3 * centre).setZero();
-  m.mass.conservativeResize(centre + 1);
-  m.mass[centre] = 0.01;
-  m.point_damping.conservativeResize(centre + 1);
-  m.point_damping[centre] = 0.02;
-  for (int i = 0; i < m.surface_points; ++i) {
-    Spring s;
-    s.points = {centre, i, -1};
-    s.weights = {1, -1, 0};
-    s.count = 2;
-    s.rest = m.rest_positions.segment<3>(3 * i).norm();
-    s.stiffness = 100 * 40.0;
-    s.damping = 100 * 0.02;
-    s.family = SpringFamily::Spoke;
-    m.springs.push_back(s);
-  }
-  return m;
 }
 
 // Positions after 100 steps of 1 ms under `force` on `points` (ramped over 20 ms), with the
@@ -171,7 +147,7 @@ TEST(Interactions, ProbeNeverLetsPointsInsideAndIsPushedBack) {
 }
 
 TEST(Stability, StiffInternalSpringsAreStableAtSixtyHertzWithImplicitSolvers) {
-  const SpringModel m = stiff_internal_model();
+  const SpringModel m = test::stiff_interior_model();
   for (SolverKind kind : {SolverKind::ImplicitEuler, SolverKind::Projective}) {
     Simulation sim(m, options(kind, 1.0 / 60.0));
     const auto pts = surface_points_near(m, Vec3(0, 0, 0.03), 0.012);
@@ -189,7 +165,7 @@ TEST(Stability, StiffInternalSpringsAreStableAtSixtyHertzWithImplicitSolvers) {
 }
 
 TEST(Stability, SymplecticEulerReportsItsBoundAndTheGuardCatchesBlowUps) {
-  const SpringModel m = stiff_internal_model();
+  const SpringModel m = test::stiff_interior_model();
   const double bound = stable_step_bound(m);
   EXPECT_LT(bound, 1.0 / 60.0);
   EXPECT_GT(bound, 1e-5);

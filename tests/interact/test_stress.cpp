@@ -12,6 +12,7 @@
 
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/stiff_interior.hpp"
 #include "model/surface_model.hpp"
 
 using namespace medspring;
@@ -31,30 +32,6 @@ struct Cell {
   Outcome outcome = Outcome::Failed;
   std::string detail;
 };
-
-// The icosphere's surface, or (`interior`) with a centre point and a spoke to every surface point.
-SpringModel stress_model(bool interior) {
-  SpringModel m = build_surface_model(make_icosphere(2, 30.0));
-  if (!interior) return m;
-  const int centre = m.num_points();
-  m.rest_positions.conservativeResize(3 * (centre + 1));
-  m.rest_positions.segment<3>(3 * centre).setZero();
-  m.mass.conservativeResize(centre + 1);
-  m.mass[centre] = 0.01;
-  m.point_damping.conservativeResize(centre + 1);
-  m.point_damping[centre] = 0.02;
-  for (int i = 0; i < m.surface_points; ++i) {
-    Spring s;
-    s.points = {centre, i, -1};
-    s.weights = {1, -1, 0};
-    s.count = 2;
-    s.rest = m.rest_positions.segment<3>(3 * i).norm();
-    s.damping = 2.0;
-    s.family = SpringFamily::Spoke;
-    m.springs.push_back(s);
-  }
-  return m;
-}
 
 Cell run_cell(const SpringModel& base, const Config& c, double stiffness, double dt, double load) {
   SpringModel m = base;
@@ -105,7 +82,7 @@ TEST(Stress, EverySolverOverStiffnessStepAndLoad) {
   const std::vector<double> loads = {1, 10};
   int tried = 0, passed = 0;
   for (bool interior : {false, true}) {
-  const SpringModel base = stress_model(interior);
+  const SpringModel base = interior ? test::stiff_interior_model() : build_surface_model(make_icosphere(2, 30.0));
   for (const Config& c : configs) {
     int ran = 0, recovered = 0, stopped = 0, failed = 0;
     for (double k : stiffnesses)
