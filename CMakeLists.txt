@@ -6,6 +6,7 @@ option(MEDSPRING_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MEDSPRING_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(MEDSPRING_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MEDSPRING_WERROR "Treat warnings as errors" OFF)
+option(MEDSPRING_FUZZ "Build the libFuzzer targets of the file readers (clang only; see scripts/fuzz.sh)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -41,6 +42,16 @@ if(MEDSPRING_SANITIZE)
   target_compile_options(medspring_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(medspring_options INTERFACE -fsanitize=address,undefined)
 endif()
+if(MEDSPRING_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MEDSPRING_FUZZ needs clang (libFuzzer); configure with CXX=clang++-14 CC=clang-14")
+  endif()
+  # Coverage feedback and sanitizers in every library the readers use; the fuzz targets add
+  # libFuzzer's main at link time.
+  target_compile_options(medspring_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                                                     -fno-sanitize-recover=undefined)
+  target_link_options(medspring_options INTERFACE -fsanitize=address,undefined)
+endif()
 
 add_subdirectory(src)
 add_subdirectory(bench/suite)  # used by `medspring bench`, so built even without MEDSPRING_BUILD_BENCH
@@ -52,4 +63,7 @@ if(MEDSPRING_BUILD_TESTS)
 endif()
 if(MEDSPRING_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(MEDSPRING_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -15,6 +15,9 @@ PACKAGES=(
   libglfw3-dev libimgui-dev xvfb xauth
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing the file readers (scripts/fuzz.sh): clang, its libFuzzer and sanitizer runtimes, and
+  # its OpenMP (the scenario reader links the solvers)
+  clang-14 libclang-rt-14-dev libomp-14-dev
 )
 
 missing=()

@@ -47,7 +47,8 @@ std::string read_string(const nlohmann::json& j, const char* key, const std::str
 nlohmann::json parse(const std::string& text, const std::string& name) {
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // Not only parse_error: a number too large for a double ("1e400") is an out_of_range.
     throw InputError(name, std::string("is not valid JSON: ") + e.what());
   }
 }

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "core/error.hpp"
@@ -96,10 +97,17 @@ RawInfo read_info(const std::string& path, bool folder) {
   } catch (const itk::ExceptionObject& e) {
     throw InputError(path, std::string("cannot read the image header (") + e.GetDescription() + ")");
   }
+  // Sizes are checked before they become ints: a header claiming 2^32 voxels along an axis
+  // would otherwise wrap to a small or negative size and slip past the memory limit.
+  for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d)
+    if (io->GetDimensions(d) > static_cast<itk::SizeValueType>(std::numeric_limits<int>::max()))
+      throw InputError(path, "claims " + std::to_string(io->GetDimensions(d)) + " voxels along axis " + std::to_string(d) +
+                                 "; expected at most " + std::to_string(std::numeric_limits<int>::max()));
   info.dimensions = static_cast<int>(io->GetNumberOfDimensions());
   info.components = static_cast<int>(io->GetNumberOfComponents());
   info.pixel_type = itk::ImageIOBase::GetComponentTypeAsString(io->GetComponentType());
-  for (unsigned d = 3; d < io->GetNumberOfDimensions(); ++d) info.extra_volumes *= io->GetDimensions(d);
+  for (unsigned d = 3; d < io->GetNumberOfDimensions(); ++d)  // each size fits an int, their product need not
+    info.extra_volumes = std::min<std::uint64_t>(info.extra_volumes * io->GetDimensions(d), std::numeric_limits<int>::max());
   for (int a = 0; a < 2 && a < info.dimensions; ++a) info.size_2d[a] = static_cast<int>(io->GetDimensions(a));
   for (int a = 0; a < 3; ++a) {
     const bool has = a < info.dimensions;

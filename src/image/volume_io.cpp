@@ -4,9 +4,11 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -82,7 +84,12 @@ void check_geometry(const std::string& name, const ImageGeometry& g) {
 struct NiftiLayout {
   std::uint64_t vox_offset = 0;
   std::uint64_t data_bytes = 0;
+  // Saturating: sizes from a header can multiply past 2^64, which must read as "more than any
+  // file holds", never wrap to a small number.
+  std::uint64_t needed() const { return vox_offset > UINT64_MAX - data_bytes ? UINT64_MAX : vox_offset + data_bytes; }
 };
+
+std::uint64_t mul_saturating(std::uint64_t a, std::uint64_t b) { return b != 0 && a > UINT64_MAX / b ? UINT64_MAX : a * b; }
 
 bool parse_nifti_header(const unsigned char* h, size_t n, NiftiLayout& out) {
   if (n < 348) return false;
@@ -108,13 +115,14 @@ bool parse_nifti_header(const unsigned char* h, size_t n, NiftiLayout& out) {
     const int ndim = static_cast<std::int16_t>(rd16(40, swap));
     if (ndim < 1 || ndim > 7) return false;
     std::uint64_t nvox = 1;
-    for (int d = 1; d <= ndim; ++d) nvox *= static_cast<std::uint16_t>(std::max<std::int16_t>(1, static_cast<std::int16_t>(rd16(40 + 2 * d, swap))));
+    for (int d = 1; d <= ndim; ++d)
+      nvox = mul_saturating(nvox, static_cast<std::uint16_t>(std::max<std::int16_t>(1, static_cast<std::int16_t>(rd16(40 + 2 * d, swap)))));
     const int bitpix = static_cast<std::int16_t>(rd16(72, swap));
     std::uint32_t off_bits = rd32(108, swap);
     float off;
     std::memcpy(&off, &off_bits, 4);
     out.vox_offset = off >= 0 && off < 1e9 ? static_cast<std::uint64_t>(off) : 352;
-    out.data_bytes = nvox * static_cast<std::uint64_t>(std::max(bitpix, 0) / 8);
+    out.data_bytes = mul_saturating(nvox, static_cast<std::uint64_t>(std::max(bitpix, 0) / 8));
     return true;
   }
   if ((s == 540 || __builtin_bswap32(s) == 540) && n >= 540) {
@@ -122,13 +130,116 @@ bool parse_nifti_header(const unsigned char* h, size_t n, NiftiLayout& out) {
     const std::int64_t ndim = static_cast<std::int64_t>(rd64(16, swap));
     if (ndim < 1 || ndim > 7) return false;
     std::uint64_t nvox = 1;
-    for (int d = 1; d <= ndim; ++d) nvox *= std::max<std::uint64_t>(1, rd64(16 + 8 * d, swap));
+    for (int d = 1; d <= ndim; ++d) {
+      const std::int64_t dim = static_cast<std::int64_t>(rd64(16 + 8 * d, swap));  // signed in NIfTI-2
+      nvox = mul_saturating(nvox, static_cast<std::uint64_t>(std::max<std::int64_t>(1, dim)));
+    }
     const int bitpix = static_cast<std::int16_t>(rd16(14, swap));
     out.vox_offset = rd64(168, swap);
-    out.data_bytes = nvox * static_cast<std::uint64_t>(std::max(bitpix, 0) / 8);
+    out.data_bytes = mul_saturating(nvox, static_cast<std::uint64_t>(std::max(bitpix, 0) / 8));
     return true;
   }
   return false;
+}
+
+// ITK aborts the whole process (a vnl assertion, not an exception) on a NIfTI sform holding NaN
+// or infinity, so the orientation fields are checked before ITK reads the header.
+void check_nifti_orientation(const fs::path& path) {
+  const std::string name = path.string(), low = lower(name);
+  if (!ends_with(low, ".nii") && !ends_with(low, ".nii.gz") && !ends_with(low, ".hdr") && !ends_with(low, ".hdr.gz")) return;
+  gzFile f = gzopen(name.c_str(), "rb");  // reads plain files as they are
+  if (!f) return;                          // ITK reports what cannot be opened
+  unsigned char h[540];
+  const int got = gzread(f, h, sizeof h);
+  gzclose(f);
+  if (got < 348) return;
+  // Told apart as niftilib does (which ITK uses): the version by the magic, the byte order by
+  // dim[0] being 1 to 7; sizeof_hdr is not trusted, niftilib reads headers whose value is wrong.
+  const bool nifti2 = got >= 540 && (std::memcmp(h + 4, "n+2", 3) == 0 || std::memcmp(h + 4, "ni2", 3) == 0);
+  bool swap = false;
+  if (nifti2) {
+    std::uint64_t d0;
+    std::memcpy(&d0, h + 16, 8);
+    swap = !(d0 >= 1 && d0 <= 7) && __builtin_bswap64(d0) >= 1 && __builtin_bswap64(d0) <= 7;
+  } else {
+    std::uint16_t d0;
+    std::memcpy(&d0, h + 40, 2);
+    swap = !(d0 >= 1 && d0 <= 7) && __builtin_bswap16(d0) >= 1 && __builtin_bswap16(d0) <= 7;
+  }
+  auto code = [&](size_t off) {
+    if (nifti2) {
+      std::uint32_t v;
+      std::memcpy(&v, h + off, 4);
+      return static_cast<std::int32_t>(swap ? __builtin_bswap32(v) : v);
+    }
+    std::uint16_t v;
+    std::memcpy(&v, h + off, 2);
+    return static_cast<std::int32_t>(static_cast<std::int16_t>(swap ? __builtin_bswap16(v) : v));
+  };
+  auto all_finite = [&](size_t off, int count) {
+    for (int k = 0; k < count; ++k) {
+      double v;
+      if (nifti2) {
+        std::uint64_t b;
+        std::memcpy(&b, h + off + 8 * k, 8);
+        if (swap) b = __builtin_bswap64(b);
+        std::memcpy(&v, &b, 8);
+      } else {
+        std::uint32_t b;
+        std::memcpy(&b, h + off + 4 * k, 4);
+        if (swap) b = __builtin_bswap32(b);
+        float x;
+        std::memcpy(&x, &b, 4);
+        v = x;
+      }
+      if (!std::isfinite(v)) return false;
+    }
+    return true;
+  };
+  // NIfTI-1: qform_code 252, sform_code 254, quatern_b..qoffset_z 256, srow_x/y/z 280 (floats);
+  // NIfTI-2: 344, 348, 352, 400 (doubles).
+  if (code(nifti2 ? 344 : 252) > 0 && !all_finite(nifti2 ? 352 : 256, 6))
+    throw InputError(name, "has a non-finite number in its qform (quatern_b/c/d, qoffset_x/y/z); expected finite numbers");
+  if (code(nifti2 ? 348 : 254) > 0 && !all_finite(nifti2 ? 400 : 280, 12))
+    throw InputError(name, "has a non-finite number in its sform (srow_x/y/z); expected finite numbers");
+}
+
+// ITK's MetaIO trusts a header in two ways that kill the process: it copies each key into a
+// 255-byte buffer (a longer one overflows it; glibc aborts), and it takes an ElementDataFile
+// holding '%' for a printf pattern "name min max step" that it loops over unchecked (a step of 0
+// divides by zero, a negative one never ends). Both are refused before ITK reads the header.
+void check_metaimage_header(const fs::path& path) {
+  const std::string name = path.string(), low = lower(name);
+  if (!ends_with(low, ".mha") && !ends_with(low, ".mhd")) return;
+  // The header is text and ElementDataFile ends it; voxels of a .mha follow on the next line.
+  // Headers are a few hundred bytes: the first MiB is read, and a header not over by then refused.
+  constexpr std::size_t kMaxHeader = 1 << 20;
+  std::ifstream file(path, std::ios::binary);
+  std::string head(kMaxHeader, '\0');
+  file.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(file.gcount()));
+  const bool more = head.size() == kMaxHeader;
+  std::istringstream in(head);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (more && in.eof())
+      throw InputError(name, "has a header longer than 1 MiB with no ElementDataFile; expected a MetaImage header");
+    const size_t key = line.find_first_not_of(" \t");
+    if (key == std::string::npos) continue;
+    const size_t eq = line.find('=', key);
+    const size_t key_end = line.find_last_not_of(" \t\r", eq == std::string::npos ? std::string::npos : eq - 1);
+    const size_t key_length = key_end == std::string::npos || key_end < key ? 0 : key_end + 1 - key;
+    if (key_length > 250)
+      throw InputError(name, "has a header line whose key is " + std::to_string(key_length) +
+                                 " characters long; expected MetaImage keys such as NDims or DimSize");
+    if (line.compare(key, 15, "ElementDataFile") != 0) continue;
+    const std::string value = eq == std::string::npos ? std::string() : line.substr(eq + 1);
+    if (value.find('%') == std::string::npos) return;
+    std::string shown;
+    for (char c : value.substr(0, 60)) shown += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+    throw InputError(name, "names its voxel files by a pattern (ElementDataFile =" + shown +
+                               "); expected LOCAL, one data file or a LIST");
+  }
 }
 
 void check_nifti_complete(const fs::path& path) {
@@ -165,9 +276,9 @@ void check_nifti_complete(const fs::path& path) {
       throw InputError(name, "is a damaged or truncated gzip stream (" + zmsg + "); expected a complete .nii.gz");
     if (!have_header && !parse_nifti_header(head.data(), head.size(), layout))
       throw InputError(name, "has no valid NIfTI header");
-    if (total < layout.vox_offset + layout.data_bytes)
+    if (total < layout.needed())
       throw InputError(name, "is truncated: it holds " + std::to_string(total) + " bytes once decompressed, but its header needs " +
-                                 std::to_string(layout.vox_offset + layout.data_bytes));
+                                 std::to_string(layout.needed()));
   } else if (ends_with(lower(name), ".nii")) {
     std::ifstream in(path, std::ios::binary);
     std::vector<unsigned char> head(540);
@@ -175,9 +286,9 @@ void check_nifti_complete(const fs::path& path) {
     NiftiLayout layout;
     if (!parse_nifti_header(head.data(), static_cast<size_t>(in.gcount()), layout)) throw InputError(name, "has no valid NIfTI header");
     const std::uint64_t size = fs::file_size(path);
-    if (size < layout.vox_offset + layout.data_bytes)
+    if (size < layout.needed())
       throw InputError(name, "is truncated: " + std::to_string(size) + " bytes, but its header needs " +
-                                 std::to_string(layout.vox_offset + layout.data_bytes));
+                                 std::to_string(layout.needed()));
   }
 }
 
@@ -188,6 +299,10 @@ VolumeInfo read_volume_info(const fs::path& path, const VolumeReadOptions& optio
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(name, "no such file or folder");
   const bool folder = fs::is_directory(path, ec);
+  if (!folder) {
+    check_nifti_orientation(path);
+    check_metaimage_header(path);
+  }
   const itk_bridge::RawInfo raw = itk_bridge::read_info(name, folder);
   VolumeInfo info;
   info.dimensions = raw.dimensions;

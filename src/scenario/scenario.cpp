@@ -1,7 +1,9 @@
 #include "scenario/scenario.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -31,6 +33,16 @@ namespace {
 // The surface point farthest along `dir` (rest positions, mm).
 Vec3 extreme_point_mm(const SpringModel& m, const Vec3& dir) {
   return 1e3 * m.rest_positions.segment<3>(3 * extreme_surface_point(m, dir));
+}
+
+// j as an int when it is a whole number in [lo, hi]: get<int>() alone wraps 4294967297 to 1.
+bool whole_in(const nlohmann::json& j, long long lo, long long hi, int& out) {
+  if (!j.is_number_integer()) return false;
+  if (j.is_number_unsigned() ? j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
+                             : j.get<long long>() < lo || j.get<long long>() > hi)
+    return false;
+  out = static_cast<int>(j.get<long long>());
+  return true;
 }
 
 double read_time(const nlohmann::json& j, const char* key, const std::string& where, double fallback) {
@@ -65,8 +77,9 @@ Region read_region(const nlohmann::json& j, const std::string& where) {
     r.kind = Region::Kind::Points;
     if (!j["points"].is_array()) throw InputError(where + ".points", "expected an array of surface point ids");
     for (const auto& p : j["points"]) {
-      if (!p.is_number_integer()) throw InputError(where + ".points", "expected whole numbers");
-      r.points.push_back(p.get<int>());
+      int id = 0;
+      if (!whole_in(p, INT_MIN, INT_MAX, id)) throw InputError(where + ".points", "expected whole numbers (surface point ids)");
+      r.points.push_back(id);
     }
   } else {
     throw InputError(where, "expected \"center_mm\", \"pole\" or \"points\"");
@@ -137,14 +150,12 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
       s.simulation.solver.global_step = parse_global_step(sv["global_step"].get<std::string>(), sw + ".global_step");
     }
     if (sv.contains("iterations")) {
-      if (!sv["iterations"].is_number_integer() || sv["iterations"].get<int>() < 1)
+      if (!whole_in(sv["iterations"], 1, INT_MAX, s.simulation.solver.iterations))
         throw InputError(sw + ".iterations", "expected a whole number >= 1");
-      s.simulation.solver.iterations = sv["iterations"].get<int>();
     }
     if (sv.contains("threads")) {
-      if (!sv["threads"].is_number_integer() || sv["threads"].get<int>() < 1)
+      if (!whole_in(sv["threads"], 1, INT_MAX, s.simulation.solver.threads))
         throw InputError(sw + ".threads", "expected a whole number >= 1");
-      s.simulation.solver.threads = sv["threads"].get<int>();
     }
     if (sv.contains("dt_s")) {
       s.simulation.dt = read_number(sv["dt_s"], sw + ".dt_s");
@@ -178,8 +189,7 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
       a.start = read_time(j, "at_s", aw, -1);
       if (a.start < 0) throw InputError(aw, "has no \"at_s\"");
       if (j.contains("of")) {
-        if (!j["of"].is_number_integer()) throw InputError(aw + ".of", "expected the index of a nip action");
-        a.of = j["of"].get<int>();
+        if (!whole_in(j["of"], 0, INT_MAX, a.of)) throw InputError(aw + ".of", "expected the index of a nip action");
       } else {
         for (int p = static_cast<int>(s.actions.size()) - 1; p >= 0 && a.of < 0; --p)
           if (s.actions[p].type == Action::Type::Nip) a.of = p;

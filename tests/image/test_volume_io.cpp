@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <zlib.h>
 
 #include "core/error.hpp"
@@ -154,4 +156,61 @@ TEST(VolumeIo, FolderWithoutDicomIsRefused) {
   TempDir dir;
   std::filesystem::create_directories(dir / "empty");
   expect_input_error(dir / "empty", "no DICOM");
+}
+
+// Sizes past an int used to wrap when copied into the grid (3000000000 became negative), which
+// slipped past the memory limit and let ITK try to allocate the lot.
+TEST(VolumeIo, SizeBeyondAnIntIsRefusedBeforeAllocating) {
+  TempDir dir;
+  std::ofstream(dir / "huge.nrrd", std::ios::binary)
+      << "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 3000000000 4 4\nspacings: 1 1 1\nencoding: raw\n\n" << std::string(64, '\0');
+  expect_input_error(dir / "huge.nrrd", "claims 3000000000 voxels along axis 0");
+}
+
+
+// Found by fuzz/fuzz_volume: ITK aborted the whole process (a vnl assertion) on a NIfTI whose
+// sform held a NaN or an infinity, instead of reporting the file.
+TEST(VolumeIo, NiftiWithNonFiniteSformIsRefusedNotAborted) {
+  TempDir dir;
+  for (const char* ext : {".nii", ".nii.gz"}) {
+    write_volume(dir / "v.nii", sample_volume());
+    std::string bytes = read_all(dir / "v.nii");
+    const std::int16_t sform_code = 1;
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    std::memcpy(bytes.data() + 254, &sform_code, 2);
+    std::memcpy(bytes.data() + 280 + 4 * 9, &nan, 4);  // srow_z[1]
+    std::memcpy(bytes.data() + 280, &inf, 4);          // srow_x[0]
+    const std::filesystem::path bad = dir / (std::string("bad") + ext);
+    if (std::string(ext) == ".nii") {
+      std::ofstream(bad, std::ios::binary) << bytes;
+    } else {
+      gzFile f = gzopen(bad.string().c_str(), "wb");
+      gzwrite(f, bytes.data(), static_cast<unsigned>(bytes.size()));
+      gzclose(f);
+    }
+    expect_input_error(bad, "non-finite number in its sform");
+    // niftilib reads a header whose sizeof_hdr is wrong (it goes by the magic), so the check must too.
+    const std::int32_t wrong_size = 16777216;
+    std::memcpy(bytes.data(), &wrong_size, 4);
+    std::ofstream(dir / "bad-size.nii", std::ios::binary) << bytes;
+    expect_input_error(dir / "bad-size.nii", "non-finite number in its sform");
+  }
+}
+
+// Found by fuzz/fuzz_volume: ITK's MetaIO divided by zero (SIGFPE, the process died) on an
+// ElementDataFile pattern whose step is 0; patterns are refused before ITK reads them.
+TEST(VolumeIo, MetaImageFilePatternIsRefusedNotCrashed) {
+  TempDir dir;
+  std::ofstream(dir / "pattern.mha", std::ios::binary)
+      << "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nElementDataFile = slice%03d.raw 1 4 0\n";
+  expect_input_error(dir / "pattern.mha", "pattern");
+}
+
+// Found by fuzz/fuzz_volume: MetaIO copies each header key into a 255-byte buffer, so a longer
+// key overflowed it and glibc aborted the process.
+TEST(VolumeIo, MetaImageWithAnOverlongKeyIsRefusedNotAborted) {
+  TempDir dir;
+  std::ofstream(dir / "key.mha", std::ios::binary) << "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\n" << std::string(300, 'K')
+                                                    << " = 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" << std::string(64, '\0');
+  expect_input_error(dir / "key.mha", "300 characters long");
 }

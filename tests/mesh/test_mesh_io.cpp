@@ -507,3 +507,30 @@ TEST(MeshIo, NoteSpace) {
   note_space("comment SPACE=LPS", info);
   EXPECT_EQ(info.space, "LPS");
 }
+
+// --- limits checked for the fuzz targets (fuzz/fuzz_mesh_ply) ---------------------------------
+
+TEST(MeshIo, PlyAbsurdElementCountIsRefusedUpFront) {
+  std::string ply = kTetraPly;
+  ply.replace(ply.find("element vertex 4"), 16, "element vertex 1000000000000");
+  try {
+    std::istringstream in(ply, std::ios::binary);
+    read_mesh(in, MeshFormat::Ply, "huge.ply");
+    FAIL() << "a PLY claiming 10^12 vertices was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("1000000000000 vertex elements"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MeshIo, PlyElementsWithoutPropertiesCostNothing) {
+  // Elements with no properties take no bytes; a reader that looped over their claimed count
+  // spun for minutes on a few hundred bytes of header.
+  std::string extra;
+  for (int k = 0; k < 50; ++k) extra += "element junk" + std::to_string(k) + " 200000000\n";
+  std::string ply = kTetraPly;
+  ply.insert(ply.find("end_header"), extra);
+  std::istringstream in(ply, std::ios::binary);
+  const TriMesh mesh = read_mesh(in, MeshFormat::Ply, "junk.ply");
+  EXPECT_EQ(mesh.num_vertices(), 4);
+  EXPECT_EQ(mesh.num_faces(), 4);
+}

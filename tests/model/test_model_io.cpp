@@ -403,3 +403,12 @@ TEST(ModelIo, NonJsonAndMissingFilesNameTheFile) {
   // A folder is not a model file either.
   expect_input_error([&] { read_model(dir.path().string()); }, {dir.path().string()});
 }
+
+// Found by fuzz/fuzz_model: a number past a double's range made nlohmann's parser throw its
+// out_of_range, not the InputError every reader promises.
+TEST(ModelIo, NumberTooLargeForADoubleIsRefusedAsBadJson) {
+  TempDir dir("model-io");
+  const std::string huge = (dir / "huge.json").string();
+  std::ofstream(huge) << R"({"format": "medspring-model", "version": 1, "points": {"rest_positions": [[1e400, 0, 0]]}})";
+  expect_input_error([&] { read_model(huge); }, {huge, "not valid JSON", "1e400"});
+}

@@ -595,3 +595,19 @@ TEST(RunScenario, UnstableRunWritesNothing) {
   EXPECT_TRUE(files_under(out).empty());
   EXPECT_FALSE(fs::exists(out)) << "left behind: " << (fs::exists(out / "frames") ? "frames/" : "the folder");
 }
+
+// Whole numbers past an int were read with get<int>(), which wraps: 4294967297 iterations ran
+// as 1, and point 4294967296 selected point 0 without a word.
+TEST(Scenario, WholeNumbersPastAnIntAreRefusedNotWrapped) {
+  nlohmann::json doc = one_action(nip_at_top());
+  doc["solver"] = {{"iterations", 4294967297LL}};
+  expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.iterations"});
+  doc["solver"] = {{"threads", 18446744073709551615ULL}};
+  expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.threads"});
+  nlohmann::json a = nip_at_top();
+  a["region"] = {{"points", {1, 4294967296LL}}};
+  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].region.points"});
+  nlohmann::json doc2 = one_action(nip_at_top());
+  doc2["actions"].push_back({{"type", "release"}, {"at_s", 1.0}, {"of", 4294967296LL}});
+  expect_input_error([&] { scenario_from_json(doc2, "s.json"); }, {"actions[1].of"});
+}

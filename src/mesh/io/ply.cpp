@@ -102,8 +102,11 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
       note_space(line, info);
     } else if (tag == "element") {
       Element e;
-      if (!(ls >> e.name >> e.count) || e.count < 0 || e.count > kMaxElements)
+      if (!(ls >> e.name >> e.count) || e.count < 0)
         throw InputError(name, "bad header line '" + line + "'; expected 'element <name> <count>'");
+      if (e.count > kMaxElements)
+        throw InputError(name, "declares " + std::to_string(e.count) + " " + e.name + " elements; at most " +
+                                   std::to_string(kMaxElements) + " are supported");
       elements.push_back(e);
     } else if (tag == "property") {
       if (elements.empty()) throw InputError(name, "header has a property before any element");
@@ -156,7 +159,10 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
     }
     if (is_vertex && (ix < 0 || iy < 0 || iz < 0)) throw InputError(name, "vertex element lacks x, y or z");
     if (is_face && ifaces < 0) throw InputError(name, "face element lacks a vertex_indices list");
-    if (is_vertex) mesh.vertices.reserve(std::min<long>(e.count, 10'000'000));
+    // An element without properties takes no bytes: nothing to read, however many it claims.
+    if (e.props.empty()) continue;
+    // The count is only a claim until the data is there: reserve a little, let it grow.
+    if (is_vertex) mesh.vertices.reserve(std::min<long>(e.count, 1 << 20));
     for (long i = 0; i < e.count; ++i) {
       Vec3 p = Vec3::Zero();
       for (size_t k = 0; k < e.props.size(); ++k) {

@@ -1,0 +1,3 @@
+// libFuzzer target: read_mesh on OBJ bytes.
+#define FUZZ_MESH_FORMAT Obj
+#include "fuzz_mesh.hpp"
