@@ -4,7 +4,9 @@
 # report, an uncaught exception, a hang (-timeout) or an allocation past -rss_limit_mb.
 #
 #   bash scripts/fuzz.sh [SECONDS] [TARGET...]   each target for SECONDS (default 60)
-#   bash scripts/fuzz.sh --ci                    each target briefly, for CI (scripts/test.sh)
+#   bash scripts/fuzz.sh --ci                    each target briefly, for CI (scripts/test.sh): a fixed
+#                                                seed and run count, so CI's result does not hang on
+#                                                the machine's speed or on luck
 # MEDSPRING_FUZZ_JOBS sets the build's parallel jobs (default: all cores).
 #
 # Inputs that find something land in build-fuzz/artifacts/ (replay one: build-fuzz/bin/<target>
@@ -15,8 +17,10 @@ cd "$(dirname "$0")/.."
 
 ALL=(fuzz_volume fuzz_mesh_obj fuzz_mesh_ply fuzz_mesh_stl fuzz_mesh_vtp fuzz_model fuzz_scenario fuzz_medial)
 seconds=60
+ci=0
 if [ "${1:-}" = "--ci" ]; then
-  seconds=15
+  seconds=120  # only a bound: the run count ends each target first
+  ci=1
   shift
 elif [[ "${1:-}" =~ ^[0-9]+$ ]]; then
   seconds=$1
@@ -41,9 +45,15 @@ failed=()
 for t in "${targets[@]}"; do
   mkdir -p "$build/corpus/$t"
   log="$build/$t.log"
-  echo "fuzz: $t for ${seconds}s"
+  limits=(-max_total_time="$seconds")
+  if [ "$ci" = 1 ]; then
+    runs=100000
+    [ "$t" = fuzz_volume ] && runs=3000  # ITK's readers run ~100 inputs/s under the sanitizers
+    limits+=(-seed=1 -runs="$runs")
+  fi
+  echo "fuzz: $t (${limits[*]})"
   # The first corpus folder is the one libFuzzer writes to: build-fuzz's, never the seeds.
-  if ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1}" LSAN_OPTIONS="suppressions=fuzz/lsan.supp" "$build/bin/$t" -max_total_time="$seconds" -timeout=10 \
+  if ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1}" LSAN_OPTIONS="suppressions=fuzz/lsan.supp" "$build/bin/$t" "${limits[@]}" -timeout=10 \
       -rss_limit_mb=2048 -print_final_stats=1 -close_fd_mask=1 -artifact_prefix="$build/artifacts/$t-" \
       "$build/corpus/$t" "fuzz/corpus/$t" >"$log" 2>&1; then
     echo "fuzz: $t ok: $(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}') runs," \

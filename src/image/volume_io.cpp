@@ -143,7 +143,9 @@ bool parse_nifti_header(const unsigned char* h, size_t n, NiftiLayout& out) {
 }
 
 // ITK aborts the whole process (a vnl assertion, not an exception) on a NIfTI sform holding NaN
-// or infinity, so the orientation fields are checked before ITK reads the header.
+// or infinity, and its SVD of the orientation spins for seconds on entries near float's limit
+// (fuzz_volume: -1.7e38), so the orientation fields are checked before ITK reads the header:
+// finite, and within a kilometre (1e6 mm), far beyond any scanner's field.
 void check_nifti_orientation(const fs::path& path) {
   const std::string name = path.string(), low = lower(name);
   if (!ends_with(low, ".nii") && !ends_with(low, ".nii.gz") && !ends_with(low, ".hdr") && !ends_with(low, ".hdr.gz")) return;
@@ -176,6 +178,7 @@ void check_nifti_orientation(const fs::path& path) {
     std::memcpy(&v, h + off, 2);
     return static_cast<std::int32_t>(static_cast<std::int16_t>(swap ? __builtin_bswap16(v) : v));
   };
+  constexpr double kLargest = 1e6;  // mm
   auto all_finite = [&](size_t off, int count) {
     for (int k = 0; k < count; ++k) {
       double v;
@@ -192,16 +195,18 @@ void check_nifti_orientation(const fs::path& path) {
         std::memcpy(&x, &b, 4);
         v = x;
       }
-      if (!std::isfinite(v)) return false;
+      if (!std::isfinite(v) || std::abs(v) > kLargest) return false;
     }
     return true;
   };
   // NIfTI-1: qform_code 252, sform_code 254, quatern_b..qoffset_z 256, srow_x/y/z 280 (floats);
   // NIfTI-2: 344, 348, 352, 400 (doubles).
   if (code(nifti2 ? 344 : 252) > 0 && !all_finite(nifti2 ? 352 : 256, 6))
-    throw InputError(name, "has a non-finite number in its qform (quatern_b/c/d, qoffset_x/y/z); expected finite numbers");
+    throw InputError(name, "has a non-finite or out-of-range number in its qform (quatern_b/c/d, qoffset_x/y/z); "
+                           "expected finite numbers of at most 1e6 mm");
   if (code(nifti2 ? 348 : 254) > 0 && !all_finite(nifti2 ? 400 : 280, 12))
-    throw InputError(name, "has a non-finite number in its sform (srow_x/y/z); expected finite numbers");
+    throw InputError(name, "has a non-finite or out-of-range number in its sform (srow_x/y/z); expected finite numbers "
+                           "of at most 1e6 mm");
 }
 
 // ITK's MetaIO trusts a header in two ways that kill the process: it copies each key into a

@@ -188,12 +188,19 @@ TEST(VolumeIo, NiftiWithNonFiniteSformIsRefusedNotAborted) {
       gzwrite(f, bytes.data(), static_cast<unsigned>(bytes.size()));
       gzclose(f);
     }
-    expect_input_error(bad, "non-finite number in its sform");
+    expect_input_error(bad, "number in its sform");
     // niftilib reads a header whose sizeof_hdr is wrong (it goes by the magic), so the check must too.
     const std::int32_t wrong_size = 16777216;
     std::memcpy(bytes.data(), &wrong_size, 4);
     std::ofstream(dir / "bad-size.nii", std::ios::binary) << bytes;
-    expect_input_error(dir / "bad-size.nii", "non-finite number in its sform");
+    expect_input_error(dir / "bad-size.nii", "number in its sform");
+    // Found by fuzz_volume: an entry near float's limit made ITK's SVD of the orientation spin.
+    const float huge = -1.7e38f, one = 1.0f;
+    std::memcpy(bytes.data() + 280, &one, 4);
+    std::memcpy(bytes.data() + 280 + 4 * 9, &one, 4);
+    std::memcpy(bytes.data() + 280 + 4 * 4, &huge, 4);  // srow_y[0]
+    std::ofstream(dir / "huge.nii", std::ios::binary) << bytes;
+    expect_input_error(dir / "huge.nii", "out-of-range number in its sform");
   }
 }
 
