@@ -4,6 +4,7 @@
 #      <- mesh <- model <- solve <- interact <- scenario <- render <- viewer
 #                                      interact <- tune
 #                 model <- hybrid
+#                 model <- fem
 #              image <- render
 add_subdirectory(core)
 add_subdirectory(mesh)
@@ -16,5 +17,6 @@ add_subdirectory(medial)
 add_subdirectory(hybrid)
 add_subdirectory(scenario)
 add_subdirectory(tune)
+add_subdirectory(fem)
 add_subdirectory(render)
 add_subdirectory(viewer)

@@ -1,0 +1,311 @@
+#include "fem/statics.hpp"
+
+#include <Eigen/CholmodSupport>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "model/spring_forces.hpp"
+
+namespace medspring {
+
+double SpringEnergy::energy(const Eigen::VectorXd& x) const { return elastic_energy(m_model, x); }
+
+void SpringEnergy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
+  g.setZero(x.size());
+  add_elastic_forces(m_model, x, g);
+  g = -g;
+}
+
+Eigen::SparseMatrix<double> SpringEnergy::hessian(const Eigen::VectorXd& x, bool project) const {
+  return stiffness_matrix(m_model, x, project);
+}
+
+namespace {
+
+// Everything of one solve that does not change between Newton iterations.
+struct Problem {
+  const StaticEnergy& energy;
+  const StaticLoads& loads;
+  int n = 0;
+  std::vector<int> free_index;  // per coordinate: its index among the free ones, or -1
+  int free_count = 0;
+  double kc = 0;                // contact stiffness
+};
+
+double contact_energy(const Problem& p, const Eigen::VectorXd& x, const std::vector<StaticSphere>& spheres) {
+  double e = 0;
+  for (const StaticSphere& s : spheres)
+    for (int i : p.loads.contact_points) {
+      const double pen = s.radius - (x.segment<3>(3 * i) - s.center).norm();
+      if (pen > 0) e += 0.5 * p.kc * pen * pen;
+    }
+  return e;
+}
+
+// Adds the contact gradient to g and (when h is given) its projected Hessian blocks, and
+// returns the force of the body on the spheres.
+Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<StaticSphere>& spheres, Eigen::VectorXd& g,
+                 std::vector<Eigen::Triplet<double>>* h, double* deepest) {
+  Vec3 on_spheres = Vec3::Zero();
+  for (const StaticSphere& s : spheres)
+    for (int i : p.loads.contact_points) {
+      const Vec3 y = x.segment<3>(3 * i) - s.center;
+      const double d = y.norm(), pen = s.radius - d;
+      if (pen <= 0) continue;
+      const Vec3 normal = d > 0 ? Vec3(y / d) : Vec3::UnitZ();
+      g.segment<3>(3 * i) -= p.kc * pen * normal;
+      on_spheres -= p.kc * pen * normal;
+      if (deepest) *deepest = std::max(*deepest, pen);
+      // The exact Hessian's transverse part, -kc pen/d (I - n n^T), is negative: dropped.
+      if (h)
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) h->emplace_back(3 * i + a, 3 * i + b, p.kc * normal(a) * normal(b));
+    }
+  return on_spheres;
+}
+
+double total_energy(const Problem& p, const Eigen::VectorXd& x, const Eigen::VectorXd& force,
+                    const std::vector<StaticSphere>& spheres) {
+  double e = p.energy.energy(x);
+  if (!std::isfinite(e)) return std::numeric_limits<double>::infinity();
+  if (force.size()) e -= force.dot(x);
+  return e + contact_energy(p, x, spheres);
+}
+
+Eigen::SparseMatrix<double> free_block(const Problem& p, const Eigen::SparseMatrix<double>& h) {
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(h.nonZeros());
+  for (int c = 0; c < h.outerSize(); ++c) {
+    const int fc = p.free_index[c];
+    if (fc < 0) continue;
+    for (Eigen::SparseMatrix<double>::InnerIterator it(h, c); it; ++it) {
+      const int fr = p.free_index[it.row()];
+      if (fr >= fc) t.emplace_back(fr, fc, it.value());  // lower triangle: what CHOLMOD reads
+    }
+  }
+  Eigen::SparseMatrix<double> a(p.free_count, p.free_count);
+  a.setFromTriplets(t.begin(), t.end());
+  return a;
+}
+
+// Whether a rigid motion of the free points costs no energy: the body is not held.
+bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const Eigen::VectorXd& x) {
+  Vec3 c = Vec3::Zero();
+  int held = 0;
+  for (int i : p.loads.fixed) {
+    c += x.segment<3>(3 * i);
+    ++held;
+  }
+  if (held == 0) {
+    for (int i = 0; i < p.n; ++i) c += x.segment<3>(3 * i);
+    held = p.n;
+  }
+  c /= held;
+  const double scale = h.diagonal().cwiseAbs().maxCoeff();
+  if (!(scale > 0)) return true;
+  for (int mode = 0; mode < 6; ++mode) {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(3 * p.n);
+    double size = 0;
+    for (int i = 0; i < p.n; ++i) {
+      const Vec3 r = x.segment<3>(3 * i) - c;
+      const Vec3 u = mode < 3 ? Vec3(Vec3::Unit(mode)) : Vec3(Vec3::Unit(mode - 3).cross(r));
+      for (int a = 0; a < 3; ++a)
+        if (p.free_index[3 * i + a] >= 0) v(3 * i + a) = u(a);
+        else if (std::abs(u(a)) > 1e-12 * (1 + r.norm())) goto next_mode;  // a held coordinate would move
+      size = std::max(size, v.cwiseAbs().maxCoeff());
+    }
+    if (size > 0 && (h * v).cwiseAbs().maxCoeff() <= 1e-9 * scale * size) return true;
+  next_mode:;
+  }
+  return false;
+}
+
+}  // namespace
+
+StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, const Eigen::VectorXd& x0,
+                          const StaticOptions& options, const std::string& name) {
+  Problem p{energy, loads, 0, {}, 0, 0};
+  p.n = energy.num_points();
+  if (x0.size() != 3 * p.n) throw InputError(name, "the start has " + std::to_string(x0.size()) + " coordinates, expected " + std::to_string(3 * p.n));
+  if (loads.force.size() != 0 && loads.force.size() != 3 * p.n)
+    throw InputError(name, "the force vector has " + std::to_string(loads.force.size()) + " entries, expected " +
+                               std::to_string(3 * p.n));
+  if (loads.targets.size() != loads.fixed.size())
+    throw InputError(name, "each held point needs one target (" + std::to_string(loads.fixed.size()) + " points, " +
+                               std::to_string(loads.targets.size()) + " targets)");
+  if (options.load_steps < 1 || options.max_iterations < 1 || !(options.tolerance > 0))
+    throw InputError(name, "load steps and iterations must be at least 1 and the tolerance positive");
+  std::vector<char> held(3 * p.n, 0);
+  auto check_point = [&](int i, const char* what) {
+    if (i < 0 || i >= p.n)
+      throw InputError(name, std::string(what) + " " + std::to_string(i) + " is not one of the " + std::to_string(p.n) + " points");
+  };
+  for (int i : loads.fixed) {
+    check_point(i, "held point");
+    for (int a = 0; a < 3; ++a) held[3 * i + a] = 1;
+  }
+  for (int c : loads.fixed_coords) {
+    if (c < 0 || c >= 3 * p.n) throw InputError(name, "held coordinate " + std::to_string(c) + " is out of range");
+    held[c] = 1;
+  }
+  for (int i : loads.contact_points) check_point(i, "contact point");
+  for (const StaticSphere& s : loads.spheres)
+    if (!(s.radius > 0)) throw InputError(name, "a sphere's radius must be positive");
+  p.free_index.assign(3 * p.n, -1);
+  for (int c = 0; c < 3 * p.n; ++c)
+    if (!held[c]) p.free_index[c] = p.free_count++;
+
+  StaticResult r;
+  r.x = x0;
+  const Eigen::SparseMatrix<double> h0 = energy.hessian(x0, true);
+  if (moves_freely(p, h0, x0))
+    throw InputError(name, "the body is not held: with these fixed points it could move or turn freely (hold at least "
+                           "three points that are not on one line, or give the model return springs)");
+  if (!loads.spheres.empty()) {
+    p.kc = options.contact_stiffness;
+    if (!(p.kc > 0)) {
+      double k = 0;
+      for (int i : loads.contact_points) k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) + h0.coeff(3 * i + 2, 3 * i + 2)) / 3;
+      p.kc = 1e3 * std::max(k / std::max<size_t>(1, loads.contact_points.size()), 1e-12);
+    }
+  }
+
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
+  // Loads at fraction s of the way: the force, the held points' positions, the spheres.
+  Eigen::VectorXd force;
+  std::vector<StaticSphere> spheres = loads.spheres;
+  auto set_loads = [&](double s, Eigen::VectorXd& x) {
+    force = loads.force.size() ? Eigen::VectorXd(s * loads.force) : Eigen::VectorXd();
+    for (size_t k = 0; k < loads.fixed.size(); ++k) {
+      const int i = loads.fixed[k];
+      x.segment<3>(3 * i) = x0.segment<3>(3 * i) + s * (loads.targets[k] - x0.segment<3>(3 * i));
+    }
+    for (size_t k = 0; k < spheres.size(); ++k)
+      spheres[k].center = loads.spheres[k].start + s * (loads.spheres[k].center - loads.spheres[k].start);
+  };
+  // The gradient of the total energy at x; returns the free part, and the relative residual.
+  Eigen::VectorXd g(3 * p.n);
+  std::vector<Eigen::Triplet<double>> contact_h;
+  auto free_gradient = [&](const Eigen::VectorXd& x, double& residual) {
+    energy.gradient(x, g);
+    if (force.size()) g -= force;
+    contact_h.clear();
+    r.max_penetration = 0;
+    r.contact_force = add_contact(p, x, spheres, g, &contact_h, &r.max_penetration);
+    Eigen::VectorXd gf(p.free_count);
+    double g_held = 0;
+    for (int c = 0; c < 3 * p.n; ++c)
+      if (p.free_index[c] >= 0) gf(p.free_index[c]) = g(c);
+      else g_held += g(c) * g(c);
+    const double scale = (force.size() ? force.norm() : 0.0) + std::sqrt(g_held) + r.contact_force.norm();
+    residual = scale > 0 ? gf.norm() / scale : gf.norm();
+    return gf;
+  };
+  // The Hessian at x (after free_gradient at x, for the contact blocks), projected or exact.
+  auto full_hessian = [&](const Eigen::VectorXd& x, bool project) {
+    Eigen::SparseMatrix<double> h = energy.hessian(x, project);
+    if (!contact_h.empty()) {
+      Eigen::SparseMatrix<double> hc(3 * p.n, 3 * p.n);
+      hc.setFromTriplets(contact_h.begin(), contact_h.end());
+      h += hc;
+    }
+    return h;
+  };
+  // Solves a dx = rhs, shifting a semidefinite a until it factors.
+  auto solve_free = [&](Eigen::SparseMatrix<double> a, const Eigen::VectorXd& rhs) {
+    const double mean_diag = a.diagonal().mean();
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      llt.compute(a);
+      if (llt.info() == Eigen::Success) {
+        Eigen::VectorXd dx = llt.solve(rhs);
+        if (dx.allFinite()) return dx;
+      }
+      // Semidefinite (a projected tangent): shift until it factors.
+      for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += 1e-8 * std::pow(10.0, attempt) * mean_diag;
+    }
+    throw InputError(name, "the static system would not factor: the body is not held firmly enough");
+  };
+  auto scatter = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& dx, double alpha) {
+    Eigen::VectorXd y = x;
+    for (int c = 0; c < 3 * p.n; ++c)
+      if (p.free_index[c] >= 0) y(c) += alpha * dx(p.free_index[c]);
+    return y;
+  };
+  // Newton from x at the current loads; true when it reaches the tolerance.
+  auto newton = [&](Eigen::VectorXd& x) {
+    for (int it = 0; it < options.max_iterations; ++it) {
+      const Eigen::VectorXd gf = free_gradient(x, r.residual);
+      if (!std::isfinite(r.residual)) return false;
+      if (r.residual <= options.tolerance || gf.size() == 0) return true;
+      // The exact tangent where it is positive definite (near a stable equilibrium: quadratic
+      // convergence), else the projected one (always a descent direction).
+      Eigen::VectorXd dx;
+      llt.compute(free_block(p, full_hessian(x, false)));
+      if (llt.info() == Eigen::Success) dx = llt.solve(-gf);
+      if (!dx.allFinite() || dx.size() == 0 || gf.dot(dx) >= 0) dx = solve_free(free_block(p, full_hessian(x, true)), -gf);
+      ++r.iterations;
+      // Backtracking (Armijo), with slack for rounding: near the solution the energy's change
+      // drops below its rounding error.
+      const double e0 = total_energy(p, x, force, spheres), slope = gf.dot(dx);
+      double alpha = 1;
+      for (int ls = 0; ls < 40; ++ls, alpha *= 0.5) {
+        Eigen::VectorXd trial = scatter(x, dx, alpha);
+        const double e = total_energy(p, trial, force, spheres);
+        if (std::isfinite(e) && e <= e0 + 1e-4 * alpha * slope + 1e-12 * std::abs(e0)) {
+          x = std::move(trial);
+          break;
+        }
+      }
+      if (alpha < 1e-11) return false;  // no descent left
+    }
+    free_gradient(x, r.residual);
+    return r.residual <= options.tolerance;
+  };
+
+  // Increments of the load, halved where one fails (an element would invert, or Newton stalls).
+  double s = 0, ds = 1.0 / options.load_steps;
+  set_loads(0, r.x);
+  while (s < 1) {
+    const double s_next = std::min(1.0, s + ds);
+    // Predictor: the linear response to the increment, from the last equilibrium (where the
+    // energy is finite), so points next to moved ones move with them.
+    double unused;
+    Eigen::VectorXd trial = r.x;
+    set_loads(s_next, trial);
+    const Eigen::VectorXd gf = free_gradient(r.x, unused);  // new loads at the old positions
+    const Eigen::SparseMatrix<double> h = full_hessian(r.x, true);
+    Eigen::VectorXd lift = Eigen::VectorXd::Zero(3 * p.n);
+    for (int c = 0; c < 3 * p.n; ++c)
+      if (p.free_index[c] < 0) lift(c) = trial(c) - r.x(c);
+    const Eigen::VectorXd coupled = h * lift;
+    Eigen::VectorXd rhs(p.free_count);
+    for (int c = 0; c < 3 * p.n; ++c)
+      if (p.free_index[c] >= 0) rhs(p.free_index[c]) = -(gf(p.free_index[c]) + coupled(c));
+    Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(p, h), rhs), 1.0);
+    if (!std::isfinite(total_energy(p, predicted, force, spheres))) predicted = trial;
+    const bool ok = std::isfinite(total_energy(p, predicted, force, spheres)) && newton(predicted);
+    if (ok || ds < 1e-3 / options.load_steps) {
+      if (!ok)
+        logger().warn("{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", name, s_next,
+                      r.iterations, r.residual);
+      r.x = predicted;
+      r.converged = ok;
+      s = s_next;
+      if (ok) ds = std::min(1.0 / options.load_steps, 2 * ds);
+    } else {
+      ds /= 2;
+      set_loads(s, r.x);
+      logger().debug("{}: load increment halved to {:.3g} at fraction {:.3g}", name, ds, s);
+    }
+  }
+  energy.gradient(r.x, g);
+  if (loads.force.size()) g -= loads.force;
+  r.reactions.resize(loads.fixed.size());
+  for (size_t k = 0; k < loads.fixed.size(); ++k) r.reactions[k] = -g.segment<3>(3 * loads.fixed[k]);
+  return r;
+}
+
+}  // namespace medspring
