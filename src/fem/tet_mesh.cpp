@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
@@ -70,7 +71,9 @@ std::uint64_t edge_key(int a, int b) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
 }
 
-Face tet_face(const Tet& t, int k) { return {t[kTetFaces[k][0]], t[kTetFaces[k][1]], t[kTetFaces[k][2]]}; }
+Face tet_face(const Tet& t, int k) {
+  return {t[kTetFaces[k][0]], t[kTetFaces[k][1]], t[kTetFaces[k][2]]};
+}
 
 double det6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   return (b - a).dot((c - a).cross(d - a));
@@ -85,42 +88,45 @@ std::string face_text(const Face& f) {
   return "(" + std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) + ")";
 }
 
-// How often each triangle occurs among the tets' faces, and the first tet that has it.
-struct FaceUse {
-  int count = 0;
-  int tet = -1;
-  Face oriented{};  // as the first tet sees it, outward
+// The tets' faces grouped by their node sets: sorting keeps equal triangles together and is
+// several times faster than a hash map of this size. Face id f is face f % 4 of tet f / 4.
+struct FaceEntry {
+  Triple key;
+  int id;
 };
-using FaceTable = std::unordered_map<Triple, FaceUse, TripleHash>;
 
-// Fills `table`; returns the first pair of tets that overlap across a face (both on the same
-// side of it, so both see it with the same orientation), or {-1, -1}.
-std::pair<int, int> build_face_table(const std::vector<Tet>& tets, FaceTable& table) {
-  table.reserve(tets.size() * 2 + 4);
-  std::pair<int, int> overlap{-1, -1};
-  for (int t = 0; t < static_cast<int>(tets.size()); ++t)
+std::vector<FaceEntry> grouped_faces(const std::vector<Tet>& tets) {
+  std::vector<FaceEntry> entries(tets.size() * 4);
+  for (size_t t = 0; t < tets.size(); ++t)
     for (int k = 0; k < 4; ++k) {
-      const Face f = tet_face(tets[t], k);
-      FaceUse& use = table[sorted_triple(f)];
-      if (use.count == 0) {
-        use.tet = t;
-        use.oriented = f;
-      } else if (overlap.first < 0 && canonical_rotation(use.oriented) == canonical_rotation(f)) {
-        overlap = {use.tet, t};
-      }
-      ++use.count;
+      const int id = static_cast<int>(4 * t + k);
+      entries[id] = {sorted_triple(tet_face(tets[t], k)), id};
     }
-  return overlap;
+  std::sort(entries.begin(), entries.end(),
+            [](const FaceEntry& a, const FaceEntry& b) { return a.key < b.key || (a.key == b.key && a.id < b.id); });
+  return entries;
+}
+
+// Calls group(begin, end) for each run of entries with the same key.
+template <class F>
+void for_each_group(const std::vector<FaceEntry>& entries, F&& group) {
+  for (size_t i = 0; i < entries.size();) {
+    size_t j = i + 1;
+    while (j < entries.size() && entries[j].key == entries[i].key) ++j;
+    group(i, j);
+    i = j;
+  }
 }
 
 // The faces used once, in the order of their tets.
-std::vector<Face> faces_used_once(const std::vector<Tet>& tets, const FaceTable& table) {
+std::vector<Face> faces_used_once(const std::vector<Tet>& tets, const std::vector<FaceEntry>& entries) {
+  std::vector<char> once(entries.size(), 0);
+  for_each_group(entries, [&](size_t i, size_t j) {
+    if (j - i == 1) once[entries[i].id] = 1;
+  });
   std::vector<Face> boundary;
-  for (const Tet& tet : tets)
-    for (int k = 0; k < 4; ++k) {
-      const Face f = tet_face(tet, k);
-      if (table.at(sorted_triple(f)).count == 1) boundary.push_back(f);
-    }
+  for (size_t id = 0; id < once.size(); ++id)
+    if (once[id]) boundary.push_back(tet_face(tets[id / 4], static_cast<int>(id % 4)));
   return boundary;
 }
 
@@ -363,12 +369,20 @@ void write_smesh(const fs::path& file, const std::vector<Vec3>& points, const st
     s += buf;
   }
   s += std::to_string(faces.size()) + " 0\n";
-  for (const Face& f : faces) s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + "\n";
+  for (const Face& f : faces)
+    s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + "\n";
   s += "0\n0\n";
   std::ofstream out(file, std::ios::binary);
   out.write(s.data(), static_cast<std::streamsize>(s.size()));
   out.close();
   if (!out) throw InputError(name, "cannot write TetGen's input " + file.string());
+}
+
+// A number for a message: %g, not std::to_string's fixed six decimals.
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 std::string fixed_number(double v) {
@@ -381,14 +395,13 @@ std::string fixed_number(double v) {
 void check_options(const TetgenOptions& o, const std::string& name) {
   if (!(o.max_radius_edge > 1.0) || !std::isfinite(o.max_radius_edge))
     throw InputError(name, "TetGen's max_radius_edge must be above 1 (1.1 or more terminates), got " +
-                               std::to_string(o.max_radius_edge));
+                               number_text(o.max_radius_edge));
   if (!(o.min_dihedral_deg >= 0 && o.min_dihedral_deg < 70))
     throw InputError(name, "TetGen's min_dihedral_deg must be in [0, 70) degrees (a regular tet has 70.5), got " +
-                               std::to_string(o.min_dihedral_deg));
-  if (!std::isfinite(o.max_volume))
-    throw InputError(name, "TetGen's max_volume must be finite (<= 0 for no bound)");
+                               number_text(o.min_dihedral_deg));
+  if (!std::isfinite(o.max_volume)) throw InputError(name, "TetGen's max_volume must be finite (<= 0 for no bound)");
   if (!(o.timeout_s > 0) || !std::isfinite(o.timeout_s))
-    throw InputError(name, "TetGen's timeout_s must be a positive number of seconds, got " + std::to_string(o.timeout_s));
+    throw InputError(name, "TetGen's timeout_s must be a positive number of seconds, got " + number_text(o.timeout_s));
 }
 
 // The surface must bound a solid: TetGen fills what a closed, manifold, non-intersecting
@@ -404,9 +417,14 @@ void check_surface(const std::vector<Vec3>& points, const std::vector<Face>& fac
     std::string p = r.problems();
     throw InputError(name, "is not a closed manifold surface (" + p + "); TetGen meshes only the inside of one");
   }
-  if (r.isolated_vertices)
-    throw InputError(name, std::to_string(r.isolated_vertices) +
-                               " points are on no face; every surface point must be on the surface to stay a node");
+  if (r.isolated_vertices) {
+    std::vector<char> on_face(points.size(), 0);
+    for (const Face& f : faces)
+      for (int v : f) on_face[v] = 1;
+    const auto first = std::find(on_face.begin(), on_face.end(), 0) - on_face.begin();
+    throw InputError(name, std::to_string(r.isolated_vertices) + " of its points are on no face (the first: point " +
+                               std::to_string(first) + "); every point must be on the surface to stay a node");
+  }
   const auto crossing = find_self_intersections(mesh, 1);
   if (!crossing.empty())
     throw InputError(name, "intersects itself (faces " + std::to_string(crossing[0].first) + " and " +
@@ -470,9 +488,7 @@ TetQuality tet_quality(const TetMesh& mesh) {
 std::vector<Face> boundary_faces(const std::vector<Tet>& tets, int num_nodes) {
   for (const Tet& t : tets)
     for (int v : t) MEDSPRING_ASSERT(v >= 0 && v < num_nodes, "tet node index out of range");
-  FaceTable table;
-  build_face_table(tets, table);
-  return faces_used_once(tets, table);
+  return faces_used_once(tets, grouped_faces(tets));
 }
 
 std::string validate_tet_mesh(const TetMesh& mesh) {
@@ -492,16 +508,25 @@ std::string validate_tet_mesh(const TetMesh& mesh) {
     }
     const double v = tet_volume(mesh, t);
     if (!(v > 0))
-      return tet_text(t, k) + (v < 0 ? " is inverted" : " has zero volume") + " (volume " + std::to_string(v) + ")";
+      return tet_text(t, k) + (v < 0 ? " is inverted" : " has zero volume") + " (volume " + number_text(v) + ")";
   }
 
-  FaceTable table;
-  const auto [first, second] = build_face_table(mesh.tets, table);
-  if (first >= 0)
-    return "tets " + std::to_string(first) + " and " + std::to_string(second) + " overlap: both lie on the same side of a face";
-  for (const auto& [key, use] : table)
-    if (use.count > 2) return "face " + face_text(key) + " is on " + std::to_string(use.count) + " tets";
-  const std::vector<Face> boundary = faces_used_once(mesh.tets, table);
+  // A face is inside (two tets, one on each side, so seen with opposite orientations) or on
+  // the boundary (one tet).
+  const std::vector<FaceEntry> entries = grouped_faces(mesh.tets);
+  std::string shared;
+  for_each_group(entries, [&](size_t i, size_t j) {
+    if (!shared.empty() || j - i == 1) return;
+    const int s = entries[i].id, t = entries[i + 1].id;
+    if (j - i > 2)
+      shared = "face " + face_text(entries[i].key) + " is on " + std::to_string(j - i) + " tets";
+    else if (canonical_rotation(tet_face(mesh.tets[s / 4], s % 4)) ==
+             canonical_rotation(tet_face(mesh.tets[t / 4], t % 4)))
+      shared = "tets " + std::to_string(s / 4) + " and " + std::to_string(t / 4) +
+               " overlap: both lie on the same side of face " + face_text(entries[i].key);
+  });
+  if (!shared.empty()) return shared;
+  const std::vector<Face> boundary = faces_used_once(mesh.tets, entries);
 
   // Closed and manifold: each boundary edge once in each direction.
   std::unordered_map<std::uint64_t, int> directed;
@@ -511,7 +536,8 @@ std::string validate_tet_mesh(const TetMesh& mesh) {
   for (const auto& [key, count] : directed) {
     const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
     const std::string e = "boundary edge (" + std::to_string(a) + ", " + std::to_string(b) + ")";
-    if (count > 1) return e + " is traversed the same way by " + std::to_string(count) + " boundary faces (not manifold)";
+    if (count > 1)
+      return e + " is traversed the same way by " + std::to_string(count) + " boundary faces (not manifold)";
     auto back = directed.find(edge_key(b, a));
     if (back == directed.end()) return e + " is on one boundary face only (boundary not closed)";
   }
@@ -538,8 +564,7 @@ TetMesh box_tet_mesh(const Vec3& lo, const Vec3& hi, const Vec3i& cells) {
   if (!lo.allFinite() || !hi.allFinite() || !(hi.array() > lo.array()).all())
     throw InputError(input, "needs finite corners with hi above lo along every axis");
   const std::int64_t nx = cells.x() + 1, ny = cells.y() + 1, nz = cells.z() + 1;
-  if (nx * ny * nz > std::numeric_limits<int>::max() / 2)
-    throw InputError(input, "has too many nodes for int indices");
+  if (nx * ny * nz > std::numeric_limits<int>::max() / 2) throw InputError(input, "has too many nodes for int indices");
 
   TetMesh mesh;
   mesh.nodes.reserve(nx * ny * nz);
@@ -611,14 +636,13 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   const ProcessResult run = run_process(argv, log, options.timeout_s, name);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (run.timed_out)
-    throw InputError(name, "TetGen did not finish within timeout_s = " + std::to_string(options.timeout_s) +
-                               " s and was stopped (raise max_volume or timeout_s); its last output: " +
-                               last_lines(log, 4));
+    throw InputError(name,
+                     "TetGen did not finish within timeout_s = " + number_text(options.timeout_s) +
+                         " s and was stopped (raise max_volume or timeout_s); its last output: " + last_lines(log, 4));
   if (!WIFEXITED(run.status) || WEXITSTATUS(run.status) != 0) {
-    const std::string how = WIFSIGNALED(run.status)
-                                ? "stopped by signal " + std::to_string(WTERMSIG(run.status)) + " (" +
-                                      strsignal(WTERMSIG(run.status)) + ")"
-                                : "exit status " + std::to_string(WEXITSTATUS(run.status));
+    const std::string how = WIFSIGNALED(run.status) ? "stopped by signal " + std::to_string(WTERMSIG(run.status)) +
+                                                          " (" + strsignal(WTERMSIG(run.status)) + ")"
+                                                    : "exit status " + std::to_string(WEXITSTATUS(run.status));
     throw InputError(name, "TetGen failed (" + how + "); its last output: " + last_lines(log, 6));
   }
 
@@ -668,16 +692,18 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   surface.vertices = points;
   surface.faces = faces;
   const double enclosed = std::abs(signed_volume(surface));
-  const double filled = tet_quality(mesh).volume;
+  double filled = 0;
+  for (int t = 0; t < mesh.num_tets(); ++t) filled += tet_volume(mesh, t);
   if (std::abs(filled - enclosed) > 1e-8 * enclosed)
-    throw InputError(name, "TetGen's tets fill a volume of " + std::to_string(filled) + ", the surface encloses " +
-                               std::to_string(enclosed));
+    throw InputError(name, "TetGen's tets fill a volume of " + number_text(filled) + ", the surface encloses " +
+                               number_text(enclosed));
 
   if (!options.split_boundary) {
     std::unordered_set<Triple, TripleHash> input_faces;
     for (const Face& f : faces) input_faces.insert(sorted_triple(f));
     bool same = mesh.boundary.size() == faces.size();
-    for (size_t i = 0; same && i < mesh.boundary.size(); ++i) same = input_faces.count(sorted_triple(mesh.boundary[i])) > 0;
+    for (size_t i = 0; same && i < mesh.boundary.size(); ++i)
+      same = input_faces.count(sorted_triple(mesh.boundary[i])) > 0;
     if (!same)
       throw InputError(name, "TetGen changed the surface's triangles although split_boundary is false (-Y): " +
                                  std::to_string(mesh.boundary.size()) + " boundary faces for " +
@@ -693,9 +719,9 @@ void write_tet_vtk(const std::string& path, const TetMesh& mesh, const std::vect
   if (node_vectors && node_vectors->size() != mesh.nodes.size())
     throw InputError(path, "cannot be written: " + std::to_string(node_vectors->size()) + " node vectors for " +
                                std::to_string(mesh.nodes.size()) + " nodes");
-  if (node_vectors &&
-      (vector_name.empty() || std::any_of(vector_name.begin(), vector_name.end(),
-                                          [](char c) { return std::isspace(static_cast<unsigned char>(c)); })))
+  if (node_vectors && (vector_name.empty() || std::any_of(vector_name.begin(), vector_name.end(), [](char c) {
+                         return std::isspace(static_cast<unsigned char>(c));
+                       })))
     throw InputError(path, "cannot be written: the vector name \"" + vector_name + "\" must be one word (VTK)");
 
   std::string s;

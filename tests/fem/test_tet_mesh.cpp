@@ -1,10 +1,7 @@
 // Tests of fem/tet_mesh.hpp: the structured box, the quality measures, the checks, TetGen's
 // meshes of closed surfaces and the VTK writer.
 
-#include "fem/tet_mesh.hpp"
-
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,10 +16,10 @@
 #include <vector>
 
 #include "expect_input_error.hpp"
+#include "fem/tet_mesh.hpp"
 #include "mesh/icosphere.hpp"
 #include "mesh/tri_mesh.hpp"
 #include "test_support.hpp"
-#include "core/log.hpp"
 
 using namespace medspring;
 using medspring::test::expect_input_error;
@@ -54,7 +51,8 @@ TriMesh torus(int n, int m, double R, double r) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
       const double u = 2 * kPi * i / n, v = 2 * kPi * j / m;
-      t.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v));
+      t.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
+                              r * std::sin(v));
     }
   auto id = [&](int i, int j) { return (i % n) * m + (j % m); };
   for (int i = 0; i < n; ++i)
@@ -81,6 +79,28 @@ int leftover_tetgen_folders() {
   for (const auto& e : std::filesystem::directory_iterator(std::filesystem::temp_directory_path()))
     if (e.path().filename().string().rfind(prefix, 0) == 0) ++n;
   return n;
+}
+
+// TetGen keeps the radius-edge bound in the interior only: a tet touching the surface may
+// exceed it where splitting it would put a point too close to the surface (measured: up to
+// 2.3 for a bound of 1.5 on refined icospheres, in under 1% of the tets).
+void expect_radius_edge_bound(const TetMesh& m, double bound) {
+  std::vector<char> on_surface(m.nodes.size(), 0);
+  for (const Face& f : m.boundary)
+    for (int v : f) on_surface[v] = 1;
+  int touching_over = 0;
+  for (int t = 0; t < m.num_tets(); ++t) {
+    const Tet& k = m.tets[t];
+    const TetMesh one{{m.nodes[k[0]], m.nodes[k[1]], m.nodes[k[2]], m.nodes[k[3]]}, {{0, 1, 2, 3}}, {}, 0};
+    const double r = tet_quality(one).max_radius_edge;
+    const bool touches = std::any_of(k.begin(), k.end(), [&](int v) { return on_surface[v]; });
+    if (!touches) {
+      EXPECT_LE(r, bound + 1e-6) << "interior tet " << t;
+    }
+    touching_over += touches && r > bound + 1e-6;
+    EXPECT_LT(r, 2 * bound) << "tet " << t;
+  }
+  EXPECT_LE(touching_over, m.num_tets() / 50);
 }
 
 std::string read_text(const std::filesystem::path& p) {
@@ -135,7 +155,8 @@ TEST(BoxTetMesh, NumbersNodesXFastestThenYThenZ) {
 }
 
 TEST(BoxTetMesh, RefusesEmptyOrInvertedBoxes) {
-  expect_input_error([] { box_tet_mesh(Vec3::Zero(), Vec3::Ones(), Vec3i(1, 0, 1)); }, {"box mesh", "at least one cell"});
+  expect_input_error([] { box_tet_mesh(Vec3::Zero(), Vec3::Ones(), Vec3i(1, 0, 1)); },
+                     {"box mesh", "at least one cell"});
   expect_input_error([] { box_tet_mesh(Vec3::Ones(), Vec3::Zero(), Vec3i(1, 1, 1)); }, {"box mesh", "hi above lo"});
 }
 
@@ -257,10 +278,11 @@ TEST(Tetrahedralize, FillsAnIcosphereExactlyKeepingItsPointsFirst) {
   EXPECT_NEAR(q.volume, enclosed, 1e-9 * enclosed);
   EXPECT_NEAR(boundary_volume(m), enclosed, 1e-9 * enclosed);
   EXPECT_GT(q.min_volume, 0);
-  // TetGen guarantees the radius-edge bound; the dihedral bound it only pursues.
+  expect_radius_edge_bound(m, opt.max_radius_edge);
+  // The dihedral bound TetGen only pursues (here it is met); the radius-edge bound it keeps.
+  EXPECT_GE(q.min_dihedral_deg, 10);
+  EXPECT_LE(q.max_dihedral_deg, 170);
   EXPECT_LE(q.max_radius_edge, opt.max_radius_edge + 1e-6);
-  EXPECT_GE(q.min_dihedral_deg, 5);
-  EXPECT_LE(q.max_dihedral_deg, 175);
   // The boundary refines the input triangles in place: every node on it lies on the input
   // sphere's polyhedron, so at most at the radius.
   for (const Face& f : m.boundary)
@@ -276,6 +298,7 @@ TEST(Tetrahedralize, SmallerMaxVolumeGivesMoreAndSmallerTets) {
   EXPECT_GT(fine.num_tets(), coarse.num_tets());
   EXPECT_GT(fine.num_tets(), signed_volume(s) / opt.max_volume);
   for (int t = 0; t < fine.num_tets(); ++t) ASSERT_LE(tet_volume(fine, t), opt.max_volume) << "tet " << t;
+  expect_radius_edge_bound(fine, opt.max_radius_edge);
   EXPECT_NEAR(tet_quality(fine).volume, signed_volume(s), 1e-9 * signed_volume(s));
   for (int i = 0; i < s.num_vertices(); ++i) ASSERT_EQ(fine.nodes[i], s.vertices[i]);
 }
@@ -307,7 +330,7 @@ TEST(Tetrahedralize, FillsANonConvexTorus) {
   const TetMesh m = tetrahedralize(s.vertices, s.faces, opt, "torus");
   EXPECT_EQ(validate_tet_mesh(m), "");
   EXPECT_NEAR(tet_quality(m).volume, signed_volume(s), 1e-9 * signed_volume(s));
-  EXPECT_LE(tet_quality(m).max_radius_edge, opt.max_radius_edge + 1e-6);
+  expect_radius_edge_bound(m, opt.max_radius_edge);
   for (int i = 0; i < s.num_vertices(); ++i) ASSERT_EQ(m.nodes[i], s.vertices[i]);
   opt.split_boundary = false;
   const TetMesh kept = tetrahedralize(s.vertices, s.faces, opt, "torus");
@@ -358,6 +381,22 @@ TEST(Tetrahedralize, RefusesSurfacesThatBoundNoSolid) {
   EXPECT_EQ(leftover_tetgen_folders(), 0);
 }
 
+TEST(Tetrahedralize, RefusesPointsTetGenWouldMerge) {
+  // Split one face of an icosahedron around two points 1e-10 apart: TetGen merges them (its
+  // tolerance is 1e-8 of the box), so one input point would not be a node of any tet.
+  TriMesh s = make_icosphere(1);
+  const Face f = s.faces[0];
+  const Vec3 c = (s.vertices[f[0]] + s.vertices[f[1]] + s.vertices[f[2]]) / 3;
+  const int a = s.num_vertices(), b = a + 1;
+  s.vertices.push_back(c);
+  s.vertices.push_back(c + 1e-10 * (s.vertices[f[0]] - c));
+  s.faces[0] = {f[0], f[1], b};
+  for (const Face& g : std::vector<Face>{{f[1], a, b}, {f[1], f[2], a}, {f[2], f[0], a}, {f[0], b, a}})
+    s.faces.push_back(g);
+  expect_input_error([&] { tetrahedralize(s.vertices, s.faces, {}, "close.obj"); },
+                     {"close.obj", "input point " + std::to_string(a), "merged", "replaced by point"});
+}
+
 TEST(Tetrahedralize, RefusesOptionsTetGenCannotMeet) {
   const TriMesh s = make_icosphere(1);
   TetgenOptions opt;
@@ -392,6 +431,63 @@ TEST(Tetrahedralize, NamesThePackageWhenTetGenIsMissing) {
   expect_input_error([&] { tetrahedralize(s.vertices, s.faces, {}, "s.obj"); },
                      {"s.obj", "install the Debian package tetgen"});
   setenv("PATH", saved.c_str(), 1);
+}
+
+namespace {
+
+// A stand-in `tetgen` (a shell script) first on PATH while the object lives.
+class FakeTetgen {
+ public:
+  explicit FakeTetgen(const std::string& body) : m_dir("medspring-faketetgen") {
+    const auto script = m_dir / "tetgen";
+    std::ofstream(script) << "#!/bin/sh\n" << body << "\n";
+    std::filesystem::permissions(script, std::filesystem::perms::owner_all);
+    const char* old = std::getenv("PATH");
+    m_saved = old ? old : "";
+    setenv("PATH", m_dir.path().c_str(), 1);
+  }
+  ~FakeTetgen() { setenv("PATH", m_saved.c_str(), 1); }
+
+ private:
+  medspring::test::TempDir m_dir;
+  std::string m_saved;
+};
+
+}  // namespace
+
+TEST(Tetrahedralize, ReportsWhatWentWrongWithTetGen) {
+  const TriMesh s = make_icosphere(0);
+  auto run = [&] { tetrahedralize(s.vertices, s.faces, {}, "s.obj"); };
+  // The input file is the last argument; TetGen writes <input without .smesh>.1.node/.ele.
+  const std::string out = "for a; do in=$a; done; out=${in%.smesh}.1; ";
+  {
+    FakeTetgen fake("echo 'Delaunizing vertices...'; echo 'Error:  fake failure.'; exit 3");
+    expect_input_error(run, {"s.obj", "TetGen failed", "exit status 3", "fake failure"});
+  }
+  {
+    FakeTetgen fake("echo 'Constrained Delaunay...'; kill -ABRT $$");
+    expect_input_error(run, {"s.obj", "TetGen failed", "signal 6", "Constrained Delaunay"});
+  }
+  {
+    FakeTetgen fake("exit 0");
+    expect_input_error(run, {"s.obj", "wrote no surface.1.node"});
+  }
+  {
+    FakeTetgen fake(out + "echo '12 3 0 0' > $out.node; echo '0 1 2 x' >> $out.node");
+    expect_input_error(run, {"s.obj", "surface.1.node is unreadable", "line 2"});
+  }
+  {
+    // The first node moved: its points are not the input's.
+    FakeTetgen fake(out + "echo '1 3 0 0' > $out.node; echo '0 5 5 5' >> $out.node; echo '0 4 0' > $out.ele");
+    expect_input_error(run, {"s.obj", "12 input points"});
+  }
+  {
+    FakeTetgen fake("exec /bin/sleep 30");
+    TetgenOptions opt;
+    opt.timeout_s = 0.1;
+    expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s.obj"); }, {"s.obj", "did not finish"});
+  }
+  EXPECT_EQ(leftover_tetgen_folders(), 0);
 }
 
 TEST(Tetrahedralize, LeavesNoTemporaryFiles) {
@@ -441,17 +537,4 @@ TEST(WriteTetVtk, NamesThePathItCannotWrite) {
   std::vector<Vec3> short_vectors(3);
   expect_input_error([&] { write_tet_vtk((dir / "m.vtk").string(), m, &short_vectors); },
                      {"m.vtk", "3 node vectors for 8 nodes"});
-}
-
-TEST(Scratch, Timing) {
-  set_log_level("debug");
-  const TriMesh s = make_icosphere(4, 1.0);
-  for (double mv : {4e-4, 3e-4, 2.5e-4}) for (bool split : {true, false}) {
-    TetgenOptions opt; opt.max_volume = mv; opt.split_boundary = split;
-    const auto t0 = std::chrono::steady_clock::now();
-    TetMesh m = tetrahedralize(s.vertices, s.faces, opt, "s");
-    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    printf("V %d mv %g split %d: nodes %d tets %d total %.3f s\n", s.num_vertices(), mv, split, m.num_nodes(), m.num_tets(), sec);
-  }
-  set_log_level("info");
 }
