@@ -38,19 +38,29 @@ target_compile_options(medspring_options INTERFACE -Wall -Wextra -Wno-unused-par
 if(MEDSPRING_WERROR)
   target_compile_options(medspring_options INTERFACE -Werror)
 endif()
+if(MEDSPRING_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MEDSPRING_FUZZ needs clang (libFuzzer); configure with CXX=clang++-14 CC=clang-14 or the sanitize preset")
+  endif()
+  # The fuzz tree is also the sanitizer tree (the sanitize preset): one clang build of the
+  # libraries with ASan and UBSan serves the tests and the fuzz targets.
+  set(MEDSPRING_SANITIZE ON)
+endif()
 if(MEDSPRING_SANITIZE)
   target_compile_options(medspring_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(medspring_options INTERFACE -fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # No UBSan in the system headers' code (cmake/ubsan_ignorelist.txt says why). clang 14 does
+    # not define GCC's __SANITIZE_ADDRESS__, which the tests and Eigen read.
+    target_compile_options(medspring_options INTERFACE -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/cmake/ubsan_ignorelist.txt
+                                                       -D__SANITIZE_ADDRESS__)
+  endif()
 endif()
 if(MEDSPRING_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "MEDSPRING_FUZZ needs clang (libFuzzer); configure with CXX=clang++-14 CC=clang-14")
-  endif()
-  # Coverage feedback and sanitizers in every library the readers use; the fuzz targets add
-  # libFuzzer's main at link time.
-  target_compile_options(medspring_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                                                     -fno-sanitize-recover=undefined)
-  target_link_options(medspring_options INTERFACE -fsanitize=address,undefined)
+  # Coverage feedback for libFuzzer in every library the readers use; the fuzz targets add
+  # libFuzzer's main at link time (fuzz/CMakeLists.txt), other programs link without it (the
+  # sanitizer runtime has empty hooks for the coverage calls).
+  target_compile_options(medspring_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 add_subdirectory(src)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets of the file readers with clang (in build-fuzz/, the libraries with
-# ASan, UBSan and coverage) and runs each in turn, failing if any finds a crash, a sanitizer
-# report, an uncaught exception, a hang (-timeout) or an allocation past -rss_limit_mb.
+# Builds the libFuzzer targets of the file readers with clang in build-asan/ (the sanitize
+# preset's tree: the libraries with ASan, UBSan and coverage; the tests run there too) and runs
+# each in turn, failing if any finds a crash, a sanitizer report, an uncaught exception, a hang
+# (-timeout) or an allocation past -rss_limit_mb.
 #
 #   bash scripts/fuzz.sh [SECONDS] [TARGET...]   each target for SECONDS (default 60)
 #   bash scripts/fuzz.sh --ci                    each target briefly, for CI (scripts/test.sh): a fixed
@@ -9,9 +10,10 @@
 #                                                the machine's speed or on luck
 # MEDSPRING_FUZZ_JOBS sets the build's parallel jobs (default: all cores).
 #
-# Inputs that find something land in build-fuzz/artifacts/ (replay one: build-fuzz/bin/<target>
-# <file>). New inputs worth keeping grow build-fuzz/corpus/<target>; the seeds in fuzz/corpus/
-# are read, never written (regenerate them with build-fuzz/bin/fuzz_make_seeds fuzz/corpus).
+# Inputs that find something land in build-asan/artifacts/ (replay one: build-asan/bin/<target>
+# <file>). New inputs worth keeping grow build-asan/corpus/<target>; the seeds in fuzz/corpus/
+# are read, never written (regenerate them with build-asan/bin/fuzz_make_seeds fuzz/corpus).
+# MEDSPRING_FUZZ_BUILD names another folder for the tree (a clean build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,12 +32,10 @@ targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${ALL[@]}")
 
 start=$(date +%s)
-build=${MEDSPRING_FUZZ_BUILD:-build-fuzz}  # another folder for a clean build
+build=${MEDSPRING_FUZZ_BUILD:-build-asan}
 if [ ! -f "$build/CMakeCache.txt" ]; then
-  # -O1 with line tables: fast to build, and sanitizer reports still name file and line.
-  CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
-    -DMEDSPRING_FUZZ=ON -DMEDSPRING_BUILD_TESTS=OFF -DMEDSPRING_BUILD_BENCH=OFF >/dev/null
+  # clang, -O1 with line tables: fast to build, and sanitizer reports still name file and line.
+  cmake --preset sanitize -B "$build" >/dev/null
 fi
 cmake --build "$build" -j"${MEDSPRING_FUZZ_JOBS:-$(nproc)}" --target "${targets[@]}"
 built=$(date +%s)
@@ -52,7 +52,7 @@ for t in "${targets[@]}"; do
     limits+=(-seed=1 -runs="$runs")
   fi
   echo "fuzz: $t (${limits[*]})"
-  # The first corpus folder is the one libFuzzer writes to: build-fuzz's, never the seeds.
+  # The first corpus folder is the one libFuzzer writes to: the build tree's, never the seeds.
   if ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1}" LSAN_OPTIONS="suppressions=fuzz/lsan.supp" "$build/bin/$t" "${limits[@]}" -timeout=10 \
       -rss_limit_mb=2048 -print_final_stats=1 -close_fd_mask=1 -artifact_prefix="$build/artifacts/$t-" \
       "$build/corpus/$t" "fuzz/corpus/$t" >"$log" 2>&1; then
