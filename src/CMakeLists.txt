@@ -5,6 +5,7 @@
 #                                      interact <- tune
 #                 model <- hybrid
 #                 model <- fem
+#    fem, scenario, tune <- validate
 #              image <- render
 add_subdirectory(core)
 add_subdirectory(mesh)
@@ -18,5 +19,6 @@ add_subdirectory(hybrid)
 add_subdirectory(scenario)
 add_subdirectory(tune)
 add_subdirectory(fem)
+add_subdirectory(validate)
 add_subdirectory(render)
 add_subdirectory(viewer)

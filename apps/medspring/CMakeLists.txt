@@ -12,7 +12,8 @@ add_executable(medspring
   cmd_simulate.cpp
   cmd_pipeline.cpp
   cmd_tune.cpp
+  cmd_validate.cpp
   cmd_render.cpp
   cmd_view.cpp
 )
-target_link_libraries(medspring PRIVATE medspring_segment medspring_medial medspring_hybrid medspring_scenario medspring_tune medspring_render medspring_viewer medspring_benchsuite CLI11::CLI11 medspring_options)
+target_link_libraries(medspring PRIVATE medspring_segment medspring_medial medspring_hybrid medspring_scenario medspring_tune medspring_validate medspring_render medspring_viewer medspring_benchsuite CLI11::CLI11 medspring_options)

@@ -58,6 +58,7 @@ Command register_build(CLI::App& app);
 Command register_simulate(CLI::App& app);
 Command register_pipeline(CLI::App& app);
 Command register_tune(CLI::App& app);
+Command register_validate(CLI::App& app);
 Command register_render(CLI::App& app);
 Command register_view(CLI::App& app);
 

@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
                                               cli::register_medial(app), cli::register_build(app),
                                               cli::register_simulate(app), cli::register_pipeline(app), cli::register_tune(app),
                                               cli::register_render(app), cli::register_view(app),
-                                              cli::register_bench(app), cli::register_soak(app)};
+                                              cli::register_bench(app), cli::register_soak(app),
+                                              cli::register_validate(app)};
   try {
     app.parse(argc, argv);
     medspring::set_log_level(quiet && log_level == "info" ? "warn" : log_level);

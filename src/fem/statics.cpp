@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -23,7 +24,55 @@ Eigen::SparseMatrix<double> SpringEnergy::hessian(const Eigen::VectorXd& x, bool
   return stiffness_matrix(m_model, x, project);
 }
 
+double AnchoredEnergy::energy(const Eigen::VectorXd& x) const {
+  double e = m_inner.energy(x);
+  for (size_t k = 0; k < m_points.size(); ++k) e += 0.5 * m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]).squaredNorm();
+  return e;
+}
+
+void AnchoredEnergy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
+  m_inner.gradient(x, g);
+  for (size_t k = 0; k < m_points.size(); ++k) g.segment<3>(3 * m_points[k]) += m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]);
+}
+
+Eigen::SparseMatrix<double> AnchoredEnergy::hessian(const Eigen::VectorXd& x, bool project) const {
+  Eigen::SparseMatrix<double> h = m_inner.hessian(x, project);
+  std::vector<Eigen::Triplet<double>> t;
+  for (size_t k = 0; k < m_points.size(); ++k)
+    for (int a = 0; a < 3; ++a) t.emplace_back(3 * m_points[k] + a, 3 * m_points[k] + a, m_k[k]);
+  Eigen::SparseMatrix<double> d(h.rows(), h.cols());
+  d.setFromTriplets(t.begin(), t.end());
+  return h + d;
+}
+
 namespace {
+
+// A point of the surface the spheres act on: a point, or a blend of a face's corners.
+struct ContactSample {
+  std::array<int, 3> point{};
+  std::array<double, 3> weight{};
+  int count = 0;
+};
+
+// The points, and on the faces a grid of samples a quarter of their edges apart (edges once),
+// so a sphere smaller than a face cannot slip between the points.
+std::vector<ContactSample> contact_samples(const StaticLoads& loads) {
+  std::vector<ContactSample> out;
+  for (int i : loads.contact_points) out.push_back({{i, 0, 0}, {1, 0, 0}, 1});
+  constexpr int kSplit = 4;
+  std::set<std::pair<int, int>> edges;
+  for (const Face& f : loads.contact_faces) {
+    for (int e = 0; e < 3; ++e) {
+      const int a = f[e], b = f[(e + 1) % 3];
+      if (!edges.insert(std::minmax(a, b)).second) continue;
+      for (int k = 1; k < kSplit; ++k) out.push_back({{a, b, 0}, {1.0 - double(k) / kSplit, double(k) / kSplit, 0}, 2});
+    }
+    for (int i = 1; i < kSplit; ++i)
+      for (int j = 1; i + j < kSplit; ++j)
+        out.push_back({{f[0], f[1], f[2]}, {double(i) / kSplit, double(j) / kSplit, double(kSplit - i - j) / kSplit}, 3});
+  }
+  return out;
+}
 
 // Everything of one solve that does not change between Newton iterations.
 struct Problem {
@@ -33,15 +82,32 @@ struct Problem {
   std::vector<int> free_index;  // per coordinate: its index among the free ones, or -1
   int free_count = 0;
   double kc = 0;                // contact stiffness
+  std::vector<ContactSample> samples;
 };
+
+// The penalty on a point `pen` deep inside a sphere: quadratic, k_c pen^2 / 2 less a shift,
+// but cubic over the first `width` of depth, so its stiffness rises smoothly from zero and
+// Newton does not cycle as points touch and leave (C2 at the surface).
+struct Penalty {
+  double energy, force, stiffness;  // phi, phi', phi''
+};
+Penalty contact_penalty(double kc, double width, double pen) {
+  if (pen <= 0) return {0, 0, 0};
+  if (pen < width) return {kc * pen * pen * pen / (6 * width), kc * pen * pen / (2 * width), kc * pen / width};
+  return {kc * (pen * pen / 2 - width * pen / 2 + width * width / 6), kc * (pen - width / 2), kc};
+}
+
+Vec3 sample_position(const ContactSample& c, const Eigen::VectorXd& x) {
+  Vec3 y = Vec3::Zero();
+  for (int k = 0; k < c.count; ++k) y += c.weight[k] * x.segment<3>(3 * c.point[k]);
+  return y;
+}
 
 double contact_energy(const Problem& p, const Eigen::VectorXd& x, const std::vector<StaticSphere>& spheres) {
   double e = 0;
   for (const StaticSphere& s : spheres)
-    for (int i : p.loads.contact_points) {
-      const double pen = s.radius - (x.segment<3>(3 * i) - s.center).norm();
-      if (pen > 0) e += 0.5 * p.kc * pen * pen;
-    }
+    for (const ContactSample& c : p.samples)
+      e += contact_penalty(p.kc, 0.02 * s.radius, s.radius - (sample_position(c, x) - s.center).norm()).energy;
   return e;
 }
 
@@ -51,18 +117,22 @@ Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<S
                  std::vector<Eigen::Triplet<double>>* h, double* deepest) {
   Vec3 on_spheres = Vec3::Zero();
   for (const StaticSphere& s : spheres)
-    for (int i : p.loads.contact_points) {
-      const Vec3 y = x.segment<3>(3 * i) - s.center;
+    for (const ContactSample& c : p.samples) {
+      const Vec3 y = sample_position(c, x) - s.center;
       const double d = y.norm(), pen = s.radius - d;
       if (pen <= 0) continue;
       const Vec3 normal = d > 0 ? Vec3(y / d) : Vec3::UnitZ();
-      g.segment<3>(3 * i) -= p.kc * pen * normal;
-      on_spheres -= p.kc * pen * normal;
+      const Penalty pe = contact_penalty(p.kc, 0.02 * s.radius, pen);
+      for (int k = 0; k < c.count; ++k) g.segment<3>(3 * c.point[k]) -= c.weight[k] * pe.force * normal;
+      on_spheres -= pe.force * normal;
       if (deepest) *deepest = std::max(*deepest, pen);
-      // The exact Hessian's transverse part, -kc pen/d (I - n n^T), is negative: dropped.
+      // The exact Hessian's transverse part, -phi'/d (I - n n^T), is negative: dropped.
       if (h)
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) h->emplace_back(3 * i + a, 3 * i + b, p.kc * normal(a) * normal(b));
+        for (int k = 0; k < c.count; ++k)
+          for (int l = 0; l < c.count; ++l)
+            for (int a = 0; a < 3; ++a)
+              for (int b = 0; b < 3; ++b)
+                h->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, c.weight[k] * c.weight[l] * pe.stiffness * normal(a) * normal(b));
     }
   return on_spheres;
 }
@@ -117,7 +187,7 @@ bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const 
         else if (std::abs(u(a)) > 1e-12 * (1 + r.norm())) goto next_mode;  // a held coordinate would move
       size = std::max(size, v.cwiseAbs().maxCoeff());
     }
-    if (size > 0 && (h * v).cwiseAbs().maxCoeff() <= 1e-9 * scale * size) return true;
+    if (size > 0 && (h * v).cwiseAbs().maxCoeff() <= 1e-12 * scale * size) return true;
   next_mode:;
   }
   return false;
@@ -127,11 +197,14 @@ bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const 
 
 StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, const Eigen::VectorXd& x0,
                           const StaticOptions& options, const std::string& name) {
-  Problem p{energy, loads, 0, {}, 0, 0};
+  Problem p{energy, loads, 0, {}, 0, 0, {}};
   p.n = energy.num_points();
   if (x0.size() != 3 * p.n) throw InputError(name, "the start has " + std::to_string(x0.size()) + " coordinates, expected " + std::to_string(3 * p.n));
   if (loads.force.size() != 0 && loads.force.size() != 3 * p.n)
     throw InputError(name, "the force vector has " + std::to_string(loads.force.size()) + " entries, expected " +
+                               std::to_string(3 * p.n));
+  if (loads.force_start.size() != 0 && loads.force_start.size() != 3 * p.n)
+    throw InputError(name, "the starting force vector has " + std::to_string(loads.force_start.size()) + " entries, expected " +
                                std::to_string(3 * p.n));
   if (loads.targets.size() != loads.fixed.size())
     throw InputError(name, "each held point needs one target (" + std::to_string(loads.fixed.size()) + " points, " +
@@ -152,6 +225,9 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     held[c] = 1;
   }
   for (int i : loads.contact_points) check_point(i, "contact point");
+  for (const Face& f : loads.contact_faces)
+    for (int i : f) check_point(i, "contact face corner");
+  p.samples = contact_samples(loads);
   for (const StaticSphere& s : loads.spheres)
     if (!(s.radius > 0)) throw InputError(name, "a sphere's radius must be positive");
   p.free_index.assign(3 * p.n, -1);
@@ -168,17 +244,28 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     p.kc = options.contact_stiffness;
     if (!(p.kc > 0)) {
       double k = 0;
-      for (int i : loads.contact_points) k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) + h0.coeff(3 * i + 2, 3 * i + 2)) / 3;
-      p.kc = 1e3 * std::max(k / std::max<size_t>(1, loads.contact_points.size()), 1e-12);
+      // The stiffness of the points touched: the corners of every sample.
+      int count = 0;
+      for (const ContactSample& c : p.samples)
+        for (int j = 0; j < c.count; ++j, ++count) {
+          const int i = c.point[j];
+          k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) + h0.coeff(3 * i + 2, 3 * i + 2)) / 3;
+        }
+      p.kc = 1e2 * std::max(k / std::max(1, count), 1e-12);
     }
   }
 
   Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
+  llt.cholmod().print = 0;  // an indefinite tangent is expected and handled, not news
   // Loads at fraction s of the way: the force, the held points' positions, the spheres.
   Eigen::VectorXd force;
   std::vector<StaticSphere> spheres = loads.spheres;
   auto set_loads = [&](double s, Eigen::VectorXd& x) {
     force = loads.force.size() ? Eigen::VectorXd(s * loads.force) : Eigen::VectorXd();
+    if (loads.force_start.size()) {
+      if (!force.size()) force = Eigen::VectorXd::Zero(3 * p.n);
+      force += (1 - s) * loads.force_start;
+    }
     for (size_t k = 0; k < loads.fixed.size(); ++k) {
       const int i = loads.fixed[k];
       x.segment<3>(3 * i) = x0.segment<3>(3 * i) + s * (loads.targets[k] - x0.segment<3>(3 * i));
@@ -235,31 +322,56 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     return y;
   };
   // Newton from x at the current loads; true when it reaches the tolerance.
+  // Newton from x at the current loads; true when it reaches the tolerance. Where the full
+  // step does not decrease the energy enough (past a buckling point, say), a damping term
+  // (Levenberg-Marquardt: the projected tangent plus d I) shortens and turns the steps toward
+  // steepest descent, so the solve goes downhill to a stable state; it fades as steps succeed.
   auto newton = [&](Eigen::VectorXd& x) {
-    for (int it = 0; it < options.max_iterations; ++it) {
+    double damping = 0, diag_scale = 0;
+    for (int it = 0; it < options.max_iterations && r.iterations < options.max_total_iterations; ++it) {
       const Eigen::VectorXd gf = free_gradient(x, r.residual);
       if (!std::isfinite(r.residual)) return false;
       if (r.residual <= options.tolerance || gf.size() == 0) return true;
-      // The exact tangent where it is positive definite (near a stable equilibrium: quadratic
-      // convergence), else the projected one (always a descent direction).
       Eigen::VectorXd dx;
-      llt.compute(free_block(p, full_hessian(x, false)));
-      if (llt.info() == Eigen::Success) dx = llt.solve(-gf);
-      if (!dx.allFinite() || dx.size() == 0 || gf.dot(dx) >= 0) dx = solve_free(free_block(p, full_hessian(x, true)), -gf);
+      if (damping == 0) {
+        // The exact tangent where it is positive definite (near a stable equilibrium:
+        // quadratic convergence), else the projected one (always a descent direction).
+        llt.compute(free_block(p, full_hessian(x, false)));
+        if (llt.info() == Eigen::Success) dx = llt.solve(-gf);
+      }
+      if (dx.size() == 0 || !dx.allFinite() || gf.dot(dx) >= 0) {
+        Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
+        if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+        for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += damping;
+        dx = solve_free(a, -gf);
+      }
       ++r.iterations;
       // Backtracking (Armijo), with slack for rounding: near the solution the energy's change
       // drops below its rounding error.
       const double e0 = total_energy(p, x, force, spheres), slope = gf.dot(dx);
       double alpha = 1;
-      for (int ls = 0; ls < 40; ++ls, alpha *= 0.5) {
+      bool accepted = false;
+      for (int ls = 0; ls < 12; ++ls, alpha *= 0.5) {
         Eigen::VectorXd trial = scatter(x, dx, alpha);
         const double e = total_energy(p, trial, force, spheres);
         if (std::isfinite(e) && e <= e0 + 1e-4 * alpha * slope + 1e-12 * std::abs(e0)) {
           x = std::move(trial);
+          accepted = true;
           break;
         }
       }
-      if (alpha < 1e-11) return false;  // no descent left
+      if (diag_scale == 0) {
+        const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
+        diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+      }
+      if (accepted && alpha == 1) {
+        damping = damping < 1e-8 * diag_scale ? 0.0 : damping / 4;
+      } else if (accepted) {
+        damping = std::max(4 * damping, 1e-4 * diag_scale);
+      } else {
+        damping = std::max(16 * damping, 1e-2 * diag_scale);
+        if (damping > 1e10 * diag_scale) return false;  // no descent left
+      }
     }
     free_gradient(x, r.residual);
     return r.residual <= options.tolerance;
@@ -287,7 +399,14 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(p, h), rhs), 1.0);
     if (!std::isfinite(total_energy(p, predicted, force, spheres))) predicted = trial;
     const bool ok = std::isfinite(total_energy(p, predicted, force, spheres)) && newton(predicted);
-    if (ok || ds < 1e-3 / options.load_steps) {
+    if (!ok && r.iterations >= options.max_total_iterations) {
+      logger().warn("{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual {:.2e})", name, s_next,
+                    r.iterations, r.residual);
+      r.x = predicted;
+      r.converged = false;
+      break;
+    }
+    if (ok || ds < 1.0 / (16 * options.load_steps)) {
       if (!ok)
         logger().warn("{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", name, s_next,
                       r.iterations, r.residual);
@@ -302,7 +421,7 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     }
   }
   energy.gradient(r.x, g);
-  if (loads.force.size()) g -= loads.force;
+  if (force.size()) g -= force;
   r.reactions.resize(loads.fixed.size());
   for (size_t k = 0; k < loads.fixed.size(); ++k) r.reactions[k] = -g.segment<3>(3 * loads.fixed[k]);
   return r;

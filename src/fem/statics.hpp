@@ -5,11 +5,14 @@
 /// same solver with the same loads, so they are compared on equal terms.
 ///
 /// Minimises  Pi(x) = E(x) - f^T x + contact(x)  over the free coordinates, the fixed ones held
-/// at their targets. Each Newton step solves with the projected (positive semidefinite) Hessian
-/// by CHOLMOD's supernodal Cholesky, then backtracks until Pi decreases enough (Armijo); an
-/// inadmissible state (an inverted element) has infinite energy, so the search steps back from
-/// it. Loads are applied in increments, each solved to equilibrium from the last.
-/// A rigid sphere (a probe) is a penalty on the points inside it: 1/2 k_c (r - |x - c|)^2.
+/// at their targets. Each Newton step solves with the exact Hessian where it is positive
+/// definite, else the projected one, by CHOLMOD's supernodal Cholesky, then backtracks until Pi
+/// decreases enough (Armijo); an inadmissible state (an inverted element) has infinite energy,
+/// so the search steps back from it. Where steps keep failing (past a buckling point), a
+/// Levenberg-Marquardt damping takes the solve downhill to a stable state. Loads are applied
+/// in increments, each solved from the last, halved (a few times at most) where one fails.
+/// A rigid sphere (a probe) is a penalty on the points inside it, about 1/2 k_c (r - |x - c|)^2
+/// (smoothed over the first 2% of its radius).
 
 #include <Eigen/Sparse>
 #include <string>
@@ -47,6 +50,24 @@ class SpringEnergy final : public StaticEnergy {
   const SpringModel& m_model;
 };
 
+/// @brief Another energy plus zero-length springs from some of its points to fixed anchors
+/// (an elastic foundation: the surroundings a spring model's return springs stand for).
+class AnchoredEnergy final : public StaticEnergy {
+ public:
+  AnchoredEnergy(const StaticEnergy& inner, std::vector<int> points, std::vector<double> stiffness, std::vector<Vec3> anchors)
+      : m_inner(inner), m_points(std::move(points)), m_k(std::move(stiffness)), m_anchors(std::move(anchors)) {}
+  int num_points() const override { return m_inner.num_points(); }
+  double energy(const Eigen::VectorXd& x) const override;
+  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
+  Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
+
+ private:
+  const StaticEnergy& m_inner;
+  std::vector<int> m_points;
+  std::vector<double> m_k;
+  std::vector<Vec3> m_anchors;
+};
+
 /// @brief A rigid sphere that points may not enter, moving from `start` to `center` over the
 /// load increments.
 struct StaticSphere {
@@ -57,18 +78,21 @@ struct StaticSphere {
 /// @brief Loads and constraints; each increment applies the fraction s of each, s = 1/N .. 1.
 struct StaticLoads {
   Eigen::VectorXd force;           ///< 3n external forces (N) at s = 1; empty: none
+  Eigen::VectorXd force_start;     ///< the forces at s = 0 (continuing from an earlier load); empty: none
   std::vector<int> fixed;          ///< points held: at s they sit at start + s (target - start)
   std::vector<Vec3> targets;       ///< their final positions
   std::vector<int> fixed_coords;   ///< single coordinates held where they start (3 i + axis): rollers
   std::vector<StaticSphere> spheres;
   std::vector<int> contact_points; ///< points the spheres act on
+  std::vector<Face> contact_faces; ///< and surface triangles, sampled a quarter of an edge apart
 };
 
 struct StaticOptions {
   int load_steps = 4;
-  int max_iterations = 60;       ///< Newton iterations per increment
-  double tolerance = 1e-7;       ///< |free gradient| / force scale (applied, reactions, contact)
-  double contact_stiffness = 0;  ///< N/m per point; <= 0: 1e3 times the points' mean stiffness
+  int max_iterations = 100;      ///< Newton iterations per increment
+  int max_total_iterations = 500;///< in all: past it the solve stops, unconverged, where it is
+  double tolerance = 1e-6;       ///< |free gradient| / force scale (applied, reactions, contact)
+  double contact_stiffness = 0;  ///< N/m per point; <= 0: 100 times the points' mean stiffness
 };
 
 struct StaticResult {

@@ -376,6 +376,12 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
       logger().debug("global-force preset: trial {:.4g} N pushes {:.2f} mm (want {:.2f})", force, 1e3 * push, 1e3 * target);
       return push;
     };
+    if (global_fraction <= 0) {  // the caller sizes it
+      a.force_n = Vec3(0, 0, -1);
+      s.actions.push_back(a);
+      s.duration = 4.0;
+      return s;
+    }
     double f = 1.0, d = trial(f);
     double lo = 0, hi = 1e300;  // forces known to push too little / too much
     double f_prev = 0, d_prev = 0, best_f = f, best_d = d;

@@ -77,7 +77,8 @@ const std::vector<std::string>& preset_names();
 /// @brief A preset resolved against `model` (its poles, size and stiffness): global-force is
 /// a force on the superior pole sized to push it down by about `global_fraction` of the
 /// organ's height in this model (found by quasi-static trial runs); nip grasps the most
-/// lateral point and pulls it out; release is the nip let go, then 2.5 s to recover; poke
+/// lateral point and pulls it out (global_fraction <= 0: left at 1 N, for the caller to size);
+/// release is the nip let go, then 2.5 s to recover; poke
 /// presses a 5 mm probe into the anterior surface.
 /// @throws InputError for an unknown name
 Scenario make_preset(const std::string& name, const SpringModel& model, double global_fraction = 1.0 / 3.0);

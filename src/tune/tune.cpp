@@ -96,22 +96,20 @@ TuneResult tune_paper(const SpringModel& model, const TuneTarget& t, const std::
   return r;
 }
 
-TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iterations) {
-  check(model, t);
-  TuneResult r;
-  const double target = 0.5 * (t.min_mm + t.max_mm);
-  // Displacement falls as stiffness rises: work on u = log(scale), g(u) = log(d) - log(target).
+std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max, int iterations) {
+  std::vector<ScaleTrial> trials;
+  const double target = 0.5 * (min + max);
+  // The response falls as the scale rises: work on u = log(scale), g(u) = log(d) - log(target).
   double u = 0;
   double lo = -1e300, hi = 1e300;  // bracket: g(lo) > 0 (too soft), g(hi) < 0 (too stiff)
   double u_prev = 0, g_prev = 0;
   bool have_prev = false;
   for (int it = 0; it < iterations; ++it) {
     const double s = std::exp(u);
-    const auto [d, di] = respond(model, t, s, s);
-    TuneStep step{"calibrator", 0, it, s, s, d, di, d >= t.min_mm && d <= t.max_mm};
-    r.steps.push_back(step);
-    if (step.within) break;
-    const double g = std::log(std::max(d, 1e-9)) - std::log(target);
+    const double d = respond(s);
+    trials.push_back({s, d});
+    if (d >= min && d <= max) break;
+    const double g = std::log(std::max(d, 1e-300)) - std::log(target);
     if (g > 0) lo = std::max(lo, u);
     else hi = std::min(hi, u);
     double next;
@@ -120,13 +118,28 @@ TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iteratio
     } else {
       next = u + g;  // linear response: d ~ 1/scale
     }
-    // Stay inside the bracket once there is one (bisect otherwise).
+    // At most a factor of 100 per step (a response that hardly moves would send a secant step
+    // far off), and inside the bracket once there is one (bisect otherwise).
+    next = std::clamp(next, u - std::log(100.0), u + std::log(100.0));
     if (lo > -1e299 && hi < 1e299 && (next <= lo || next >= hi)) next = 0.5 * (lo + hi);
     u_prev = u;
     g_prev = g;
     have_prev = true;
     u = next;
   }
+  return trials;
+}
+
+TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iterations) {
+  check(model, t);
+  TuneResult r;
+  calibrate_scale(
+      [&](double s) {
+        const auto [d, di] = respond(model, t, s, s);
+        r.steps.push_back({"calibrator", 0, static_cast<int>(r.steps.size()), s, s, d, di, d >= t.min_mm && d <= t.max_mm});
+        return d;
+      },
+      t.min_mm, t.max_mm, iterations);
   pick_best(r, t);
   return r;
 }

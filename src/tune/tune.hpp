@@ -10,6 +10,7 @@
 ///     (bracketed, so it cannot run away) to the target displacement, surface and interior
 ///     scaled together (their ratio kept).
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,19 @@ struct TuneResult {
 /// @throws InputError for a target point that is not a surface point or bad thresholds
 TuneResult tune_paper(const SpringModel& model, const TuneTarget& target, const std::vector<std::array<double, 2>>& starts,
                       int iterations = 12);
+
+/// @brief One setting the calibrator tried: a scale and the response it gave.
+struct ScaleTrial {
+  double scale = 1, response = 0;
+};
+
+/// @brief The calibrator's search by itself: from scale 1, finds a scale s at which
+/// `respond(s)`, a response that falls as s rises (a displacement against a stiffness factor),
+/// lands in [min, max], by secant steps on log s against log response, kept inside the bracket
+/// found so far. At most `iterations` evaluations; returns every trial, the last one landed
+/// when any did.
+std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max,
+                                        int iterations = 12);
 
 /// @brief The converging calibrator, at most `iterations` evaluations.
 TuneResult calibrate(const SpringModel& model, const TuneTarget& target, int iterations = 12);

@@ -1,0 +1,622 @@
+#include "validate/validate.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "core/plot.hpp"
+#include "fem/fem_model.hpp"
+#include "fem/statics.hpp"
+#include "mesh/tri_mesh.hpp"
+#include "scenario/scenario.hpp"
+#include "tune/tune.hpp"
+
+namespace medspring {
+
+SpringModel surface_only_of(const SpringModel& hybrid) {
+  const int m = hybrid.surface_points;
+  SpringModel s;
+  s.rest_positions = hybrid.rest_positions.head(3 * m);
+  s.mass = hybrid.mass.head(m);
+  s.point_damping = hybrid.point_damping.head(m);
+  s.damper_mode = hybrid.damper_mode;
+  s.families = hybrid.families;
+  s.surface_points = m;
+  s.surface_faces = hybrid.surface_faces;
+  for (const Spring& sp : hybrid.springs) {
+    if (sp.frame >= 0 || sp.family == SpringFamily::Skeleton || sp.family == SpringFamily::Spoke) continue;
+    bool on_surface = true;
+    for (int k = 0; k < sp.count; ++k) on_surface = on_surface && sp.points[k] < m;
+    if (on_surface) s.springs.push_back(sp);
+  }
+  return s;
+}
+
+SpringModel without_return_springs(const SpringModel& model) {
+  SpringModel s = model;
+  s.springs.erase(std::remove_if(s.springs.begin(), s.springs.end(), [](const Spring& sp) { return sp.family == SpringFamily::Return; }),
+                  s.springs.end());
+  return s;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// The model's surface split `levels` times, each triangle into four in its own plane (the shape
+// stays the same), the original points first; each point's parents: the original points it
+// interpolates, with weights.
+struct RefinedSurface {
+  std::vector<Vec3> points;
+  std::vector<Face> faces;
+  std::vector<std::vector<std::pair<int, double>>> parents;
+};
+
+RefinedSurface refine_surface(const SpringModel& model, int levels) {
+  RefinedSurface r;
+  const int m = model.surface_points;
+  for (int i = 0; i < m; ++i) {
+    r.points.push_back(model.rest_positions.segment<3>(3 * i));
+    r.parents.push_back({{i, 1.0}});
+  }
+  r.faces = model.surface_faces;
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int, int>, int> midpoint;
+    auto mid = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto it = midpoint.find(key);
+      if (it != midpoint.end()) return it->second;
+      const int id = static_cast<int>(r.points.size());
+      r.points.push_back(0.5 * (r.points[a] + r.points[b]));
+      std::map<int, double> w;
+      for (const auto& [p, x] : r.parents[a]) w[p] += 0.5 * x;
+      for (const auto& [p, x] : r.parents[b]) w[p] += 0.5 * x;
+      r.parents.emplace_back(w.begin(), w.end());
+      midpoint.emplace(key, id);
+      return id;
+    };
+    std::vector<Face> next;
+    next.reserve(4 * r.faces.size());
+    for (const Face& f : r.faces) {
+      const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
+      next.push_back({f[0], ab, ca});
+      next.push_back({ab, f[1], bc});
+      next.push_back({ca, bc, f[2]});
+      next.push_back({ab, bc, ca});
+    }
+    r.faces = std::move(next);
+  }
+  return r;
+}
+
+// A scenario's loads at its peak, on the surface points.
+struct HeldGroup {
+  std::vector<int> points;
+  Vec3 offset = Vec3::Zero();  // m, at the full load
+};
+struct SurfaceLoads {
+  std::string kind;               // the first tool's: "force", "nip" or "probe"
+  Eigen::VectorXd force;          // 3 m surface forces (N) at the full load
+  std::vector<int> region;        // the first force's points, with its weights (for the push)
+  std::vector<double> region_weights;
+  Vec3 direction = Vec3::UnitZ(); // the first tool's direction of motion or force
+  double full_load = 0;           // force (N) of the first force action
+  std::vector<HeldGroup> grasps;  // nips that move
+  std::vector<HeldGroup> supports;
+  std::vector<StaticSphere> probes;  // start and centre at the full load (m)
+  std::string support_pole;       // when added here
+};
+
+Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
+  Vec3 c = Vec3::Zero();
+  for (int i : points) c += m.rest_positions.segment<3>(3 * i);
+  return c / std::max<size_t>(1, points.size());
+}
+
+SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double support_radius, bool needs_support) {
+  SurfaceLoads l;
+  const int m = model.surface_points;
+  l.force = Eigen::VectorXd::Zero(3 * m);
+  Vec3 load_at = Vec3::Zero();
+  bool first = true;
+  for (size_t k = 0; k < sc.actions.size(); ++k) {
+    const Action& a = sc.actions[k];
+    const std::string where = "scenario " + sc.name + ", action " + std::to_string(k);
+    if (a.type == Action::Type::Release) continue;
+    if (a.type == Action::Type::Force) {
+      std::vector<double> w;
+      const std::vector<int> pts = select_region(model, a.region, where, &w);
+      double total = 0;
+      for (size_t j = 0; j < pts.size(); ++j) total += model.mass[pts[j]] * w[j];
+      for (size_t j = 0; j < pts.size(); ++j) l.force.segment<3>(3 * pts[j]) += a.force_n * (model.mass[pts[j]] * w[j] / total);
+      if (first) {
+        l.kind = "force";
+        l.region = pts;
+        for (size_t j = 0; j < pts.size(); ++j) l.region_weights.push_back(model.mass[pts[j]] * w[j]);
+        l.direction = a.force_n.norm() > 0 ? Vec3(a.force_n.normalized()) : Vec3::UnitZ();
+        l.full_load = a.force_n.norm();
+        load_at = surface_centroid(model, pts);
+      }
+    } else if (a.type == Action::Type::Nip) {
+      HeldGroup g;
+      g.points = select_region(model, a.region, where);
+      for (const Vec3& p : a.path_mm)
+        if (1e-3 * p.norm() > g.offset.norm()) g.offset = 1e-3 * (p - a.path_mm.front());
+      if (g.offset.norm() == 0) {
+        l.supports.push_back(g);
+        continue;
+      }
+      if (first) {
+        l.kind = "nip";
+        l.direction = g.offset.normalized();
+        load_at = surface_centroid(model, g.points);
+      }
+      l.grasps.push_back(g);
+    } else {
+      StaticSphere s;
+      s.radius = 1e-3 * a.radius_mm;
+      s.start = s.center = 1e-3 * a.path_mm.front();
+      for (const Vec3& p : a.path_mm)
+        if ((1e-3 * p - s.start).norm() > (s.center - s.start).norm()) s.center = 1e-3 * p;
+      if (first) {
+        l.kind = "probe";
+        l.direction = (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized()) : Vec3::UnitY();
+        load_at = s.start;
+      }
+      l.probes.push_back(s);
+    }
+    first = false;
+  }
+  if (l.kind.empty()) throw InputError("scenario " + sc.name, "has nothing that loads the organ (a force, a moving nip or a probe)");
+  if (l.supports.empty() && needs_support) {
+    // Statics needs the body held: by the surface around the pole opposite where the load acts.
+    std::vector<int> all(m);
+    for (int i = 0; i < m; ++i) all[i] = i;
+    const Vec3 c = surface_centroid(model, all), d = load_at - c;
+    const std::array<std::pair<const char*, const char*>, 6> poles{
+        {{"superior", "inferior"}, {"inferior", "superior"}, {"left", "right"}, {"right", "left"}, {"anterior", "posterior"}, {"posterior", "anterior"}}};
+    double best = -1e300;
+    for (const auto& [near, far] : poles) {
+      const double s = pole_direction(near, "pole").dot(d);
+      if (s > best) {
+        best = s;
+        l.support_pole = far;
+      }
+    }
+    Vec3 lo = Vec3::Constant(1e300), hi = -lo;
+    for (int i = 0; i < m; ++i) {
+      lo = lo.cwiseMin(model.rest_positions.segment<3>(3 * i));
+      hi = hi.cwiseMax(model.rest_positions.segment<3>(3 * i));
+    }
+    Region r;
+    r.kind = Region::Kind::Pole;
+    r.pole = l.support_pole;
+    r.radius_mm = support_radius * 1e3 * (hi - lo).maxCoeff();
+    HeldGroup g;
+    g.points = select_region(model, r, "support of scenario " + sc.name);
+    // A point both loaded and held would be held twice: the load wins.
+    std::vector<char> loaded(m, 0);
+    for (int i : l.region) loaded[i] = 1;
+    for (const HeldGroup& gr : l.grasps)
+      for (int i : gr.points) loaded[i] = 1;
+    g.points.erase(std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }), g.points.end());
+    l.supports.push_back(g);
+  }
+  return l;
+}
+
+// The static loads of one model at fraction f of the full load, continuing from fraction f0.
+// `parents`: per loaded point, the surface points it interpolates (identity for spring models);
+// `force`: 3n forces at the full load.
+struct ModelLoads {
+  Eigen::VectorXd force;
+  std::vector<int> held;
+  std::vector<Vec3> offset;  // at the full load
+  std::vector<char> grasped; // per held point: a grasp (else a support)
+  std::vector<int> contact;
+  std::vector<Face> contact_faces;
+};
+
+StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::VectorXd& rest, double f0, double f) {
+  StaticLoads s;
+  s.force = f * ml.force;
+  if (f0 > 0) s.force_start = f0 * ml.force;
+  s.fixed = ml.held;
+  for (size_t k = 0; k < ml.held.size(); ++k) s.targets.push_back(Vec3(rest.segment<3>(3 * ml.held[k])) + f * ml.offset[k]);
+  for (const StaticSphere& p : l.probes)
+    s.spheres.push_back({p.start + f0 * (p.center - p.start), p.start + f * (p.center - p.start), p.radius});
+  s.contact_points = ml.contact;
+  s.contact_faces = ml.contact_faces;
+  return s;
+}
+
+// Points `parents` of which all lie in one held group join it, at the interpolated offset.
+void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents, const SurfaceLoads& l, int m) {
+  std::vector<int> group(m, -1);
+  std::vector<Vec3> offsets;
+  std::vector<char> is_grasp;
+  for (const HeldGroup& g : l.grasps) {
+    for (int i : g.points) group[i] = static_cast<int>(offsets.size());
+    offsets.push_back(g.offset);
+    is_grasp.push_back(1);
+  }
+  for (const HeldGroup& g : l.supports) {
+    for (int i : g.points) group[i] = static_cast<int>(offsets.size());
+    offsets.push_back(g.offset);
+    is_grasp.push_back(0);
+  }
+  for (size_t p = 0; p < parents.size(); ++p) {
+    const int g = group[parents[p].front().first];
+    bool all = g >= 0;
+    for (const auto& [q, w] : parents[p]) all = all && group[q] == g;
+    if (!all) continue;
+    ml.held.push_back(static_cast<int>(p));
+    ml.offset.push_back(offsets[g]);
+    ml.grasped.push_back(is_grasp[g]);
+  }
+}
+
+ModelLoads spring_loads(const SpringModel& model, const SurfaceLoads& l) {
+  const int m = model.surface_points;
+  ModelLoads ml;
+  ml.force = Eigen::VectorXd::Zero(3 * model.num_points());
+  ml.force.head(3 * m) = l.force;
+  std::vector<std::vector<std::pair<int, double>>> identity(m);
+  for (int i = 0; i < m; ++i) identity[i] = {{i, 1.0}};
+  add_held(ml, identity, l, m);
+  for (int i = 0; i < m; ++i) ml.contact.push_back(i);
+  ml.contact_faces = model.surface_faces;
+  return ml;
+}
+
+ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const SpringModel& model, const SurfaceLoads& l) {
+  const int m = model.surface_points;
+  ModelLoads ml;
+  // The spring loads as a traction: each point's force over its share of the surface's area,
+  // linear over the triangles; integrated consistently over the FEM's boundary triangles.
+  std::vector<double> area(m, 0);
+  for (const Face& f : model.surface_faces) {
+    const Vec3 a = model.rest_positions.segment<3>(3 * f[0]), b = model.rest_positions.segment<3>(3 * f[1]),
+               c = model.rest_positions.segment<3>(3 * f[2]);
+    const double A = 0.5 * (b - a).cross(c - a).norm();
+    for (int k = 0; k < 3; ++k) area[f[k]] += A / 3;
+  }
+  std::vector<Vec3> traction(rs.points.size(), Vec3::Zero());
+  for (size_t p = 0; p < rs.points.size(); ++p)
+    for (const auto& [q, w] : rs.parents[p]) traction[p] += w * Vec3(l.force.segment<3>(3 * q)) / area[q];
+  ml.force = Eigen::VectorXd::Zero(3 * mesh.num_nodes());
+  for (const Face& f : rs.faces) {
+    const double A = 0.5 * (rs.points[f[1]] - rs.points[f[0]]).cross(rs.points[f[2]] - rs.points[f[0]]).norm();
+    for (int k = 0; k < 3; ++k)
+      ml.force.segment<3>(3 * f[k]) += A / 12 * (2 * traction[f[k]] + traction[f[(k + 1) % 3]] + traction[f[(k + 2) % 3]]);
+  }
+  add_held(ml, rs.parents, l, m);
+  for (size_t p = 0; p < rs.points.size(); ++p) ml.contact.push_back(static_cast<int>(p));
+  ml.contact_faces = rs.faces;
+  return ml;
+}
+
+// One model's state at each fraction, and how its load measure came out.
+struct Chain {
+  std::vector<Eigen::VectorXd> x;
+  std::vector<double> load, displacement_mm;
+  int iterations = 0;
+  bool converged = true;  // at every fraction
+};
+
+double push_of(const SurfaceLoads& l, const Eigen::VectorXd& x, const Eigen::VectorXd& rest) {
+  double d = 0, w = 0;
+  for (size_t k = 0; k < l.region.size(); ++k) {
+    const int i = l.region[k];
+    d += l.region_weights[k] * (x.segment<3>(3 * i) - rest.segment<3>(3 * i)).dot(l.direction);
+    w += l.region_weights[k];
+  }
+  return d / w;
+}
+
+Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const ModelLoads& ml, const SurfaceLoads& l,
+                  const std::vector<double>& fractions, const std::string& name) {
+  Chain c;
+  Eigen::VectorXd x = rest;
+  double f0 = 0;
+  for (double f : fractions) {
+    StaticOptions o;
+    o.load_steps = f0 == 0 ? 4 : 2;
+    const StaticResult r = solve_static(e, loads_at(ml, l, rest, f0, f), x, o, name);
+    if (!r.converged) logger().warn("{}: not converged at {:.0f}% of the load (residual {:.1e})", name, 100 * f, r.residual);
+    c.converged = c.converged && r.converged;
+    c.iterations += r.iterations;
+    x = r.x;
+    c.x.push_back(x);
+    if (l.kind == "force") {
+      c.load.push_back(f * l.full_load);
+      c.displacement_mm.push_back(1e3 * push_of(l, x, rest));
+    } else if (l.kind == "nip") {
+      Vec3 held = Vec3::Zero();
+      for (size_t k = 0; k < ml.held.size(); ++k)
+        if (ml.grasped[k]) held += r.reactions[k];
+      c.load.push_back(-held.dot(l.direction));
+      c.displacement_mm.push_back(1e3 * f * l.grasps.front().offset.norm());
+    } else {
+      c.load.push_back(-r.contact_force.dot(l.direction));
+      c.displacement_mm.push_back(1e3 * f * (l.probes.front().center - l.probes.front().start).norm());
+    }
+    f0 = f;
+  }
+  return c;
+}
+
+// `model` with every spring but the return springs (the surroundings) `factor` times as stiff.
+SpringModel organ_scaled(const SpringModel& model, double factor) {
+  SpringModel s = model;
+  for (int f = 0; f < kSpringFamilies; ++f)
+    if (static_cast<SpringFamily>(f) != SpringFamily::Return) scale_family(s, static_cast<SpringFamily>(f), factor);
+  return s;
+}
+
+double enclosed_volume(const SpringModel& m, const Eigen::VectorXd& x) {
+  TriMesh t;
+  for (int i = 0; i < m.surface_points; ++i) t.vertices.push_back(x.segment<3>(3 * i));
+  t.faces = m.surface_faces;
+  return signed_volume(t);
+}
+
+nlohmann::json score_json(const ModelScore& s) {
+  return {{"rms_error_mm", s.rms_error_mm}, {"rms_error_rel", s.rms_error_rel}, {"max_error_mm", s.max_error_mm},
+          {"volume_change", s.volume_change}, {"load", s.load}, {"displacement_mm", s.displacement_mm}};
+}
+
+}  // namespace
+
+ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in, const ValidateOptions& o) {
+  const auto t0 = Clock::now();
+  require_valid_model(hybrid_in, "--model");
+  require_valid_model(surface_in, "--surface-only");
+  if (hybrid_in.surface_points != surface_in.surface_points || hybrid_in.surface_faces != surface_in.surface_faces ||
+      (hybrid_in.rest_positions.head(3 * hybrid_in.surface_points) - surface_in.rest_positions.head(3 * surface_in.surface_points))
+              .cwiseAbs()
+              .maxCoeff() > 1e-9)
+    throw InputError("--surface-only", "must have the hybrid model's surface (the same points and triangles)");
+  if (o.fractions.empty() || !std::is_sorted(o.fractions.begin(), o.fractions.end()) || o.fractions.front() <= 0 || o.fractions.back() > 1)
+    throw InputError("--fractions", "expected ascending load fractions in (0, 1]");
+  const auto cal = std::find_if(o.fractions.begin(), o.fractions.end(), [&](double f) { return std::abs(f - o.calibration_fraction) < 1e-12; });
+  if (cal == o.fractions.end()) throw InputError("--calibrate-at", "must be one of the load fractions");
+  const int cal_index = static_cast<int>(cal - o.fractions.begin());
+  if (o.refine < 0 || o.refine > 3) throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
+  const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
+
+  const SpringModel& hybrid = hybrid_in;
+  const SpringModel& surface = surface_in;
+  const int m = hybrid.surface_points;
+  // The surroundings: the hybrid's return springs per surface point (zero: none).
+  std::vector<double> k_return(m, 0.0);
+  for (const Spring& sp : hybrid.springs)
+    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m) k_return[sp.points[0]] += sp.stiffness;
+  const bool has_surroundings = *std::max_element(k_return.begin(), k_return.end()) > 0;
+
+  auto resolve = [&](const std::string& name) {
+    const auto& presets = preset_names();
+    const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end() ? make_preset(name, hybrid_in, 0.0)
+                                                                                      : load_scenario(name, hybrid_in);
+    return resolve_loads(hybrid, sc, o.support_radius, !has_surroundings);
+  };
+  // Every scenario resolved before the long work, so a bad one fails at once.
+  std::vector<SurfaceLoads> scenario_loads;
+  for (const std::string& name : o.scenarios) scenario_loads.push_back(resolve(name));
+  // The FEM mesh: TetGen inside the refined surface, its points kept as the first nodes.
+  ValidationResult result;
+  auto t_mesh = Clock::now();
+  const RefinedSurface rs = refine_surface(hybrid, o.refine);
+  double edge = 0;
+  for (const Face& f : rs.faces) edge += (rs.points[f[0]] - rs.points[f[1]]).norm();
+  edge /= std::max<size_t>(1, rs.faces.size());
+  TetgenOptions to;
+  to.max_radius_edge = o.max_radius_edge;
+  to.min_dihedral_deg = o.min_dihedral_deg;
+  to.split_boundary = false;  // the refined surface is the boundary, so loads map exactly
+  to.max_volume = edge * edge * edge / (6 * std::sqrt(2.0));  // a regular tet of the surface's edge
+  result.fem_mesh = tetrahedralize(rs.points, rs.faces, to, "the model's surface");
+  const TetMesh& mesh = result.fem_mesh;
+  const TetQuality q = tet_quality(mesh);
+  logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x: {} triangles) in {:.1f} s",
+                mesh.num_nodes(), mesh.num_tets(), m, o.refine, rs.faces.size(), seconds_since(t_mesh));
+  const FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
+  const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
+  // The same surroundings under the FEM: the return springs as a foundation, per unit area,
+  // spread over its boundary nodes.
+  std::vector<int> f_points;
+  std::vector<double> f_k;
+  std::vector<Vec3> f_anchor;
+  if (has_surroundings) {
+    std::vector<double> coarse_area(m, 0.0), fine_area(rs.points.size(), 0.0);
+    for (const Face& f : hybrid.surface_faces) {
+      const Vec3 a = hybrid.rest_positions.segment<3>(3 * f[0]), b = hybrid.rest_positions.segment<3>(3 * f[1]),
+                 c = hybrid.rest_positions.segment<3>(3 * f[2]);
+      for (int k = 0; k < 3; ++k) coarse_area[f[k]] += 0.5 * (b - a).cross(c - a).norm() / 3;
+    }
+    for (const Face& f : rs.faces)
+      for (int k = 0; k < 3; ++k)
+        fine_area[f[k]] += 0.5 * (rs.points[f[1]] - rs.points[f[0]]).cross(rs.points[f[2]] - rs.points[f[0]]).norm() / 3;
+    for (size_t p = 0; p < rs.points.size(); ++p) {
+      double kappa = 0;
+      for (const auto& [q, w] : rs.parents[p]) kappa += w * k_return[q] / coarse_area[q];
+      f_points.push_back(static_cast<int>(p));
+      f_k.push_back(kappa * fine_area[p]);
+      f_anchor.push_back(rs.points[p]);
+    }
+  }
+  const AnchoredEnergy fem(fem_solid, f_points, f_k, f_anchor);
+  const FemModel& fem_volume_of = fem_solid;
+  const double fem_volume = fem_volume_of.volume(fem_rest);
+
+  nlohmann::json& js = result.summary;
+  js["format"] = "medspring-validation";
+  js["version"] = 1;
+  js["fem"] = {{"material", material_name(o.material)},
+               {"young_pa", o.young_pa},
+               {"poisson", o.poisson},
+               {"mu_pa", lame.mu},
+               {"lambda_pa", lame.lambda},
+               {"refine", o.refine},
+               {"nodes", mesh.num_nodes()},
+               {"tets", mesh.num_tets()},
+               {"surface_triangles", rs.faces.size()},
+               {"max_radius_edge", q.max_radius_edge},
+               {"min_dihedral_deg", q.min_dihedral_deg},
+               {"max_dihedral_deg", q.max_dihedral_deg},
+               {"mesh_seconds", seconds_since(t_mesh)}};
+  js["models"] = {{"surface_points", m},
+                  {"hybrid_points", hybrid.num_points()},
+                  {"hybrid_springs", hybrid.springs.size()},
+                  {"surface_only_springs", surface.springs.size()},
+                  {"surroundings", has_surroundings ? "the return springs, under the FEM as a foundation of the same stiffness per area"
+                                                    : "none: each scenario gets a fixed support"}};
+
+  // Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
+  SurfaceLoads gf = resolve("global-force");
+  {
+    Vec3 lo = Vec3::Constant(1e300), hi = -lo;
+    for (int i = 0; i < m; ++i) {
+      lo = lo.cwiseMin(hybrid.rest_positions.segment<3>(3 * i));
+      hi = hi.cwiseMax(hybrid.rest_positions.segment<3>(3 * i));
+    }
+    const double small = 1e-3 / gf.full_load;  // scale to a 1 mN load
+    SurfaceLoads probe = gf;
+    probe.force *= small;
+    probe.full_load *= small;
+    const ModelLoads ml = fem_loads(mesh, rs, hybrid, probe);
+    const Chain c = solve_chain(fem, fem_rest, ml, probe, {1.0}, "FEM, sizing global-force");
+    const double scale = o.push_fraction * (hi - lo).z() / (1e-3 * c.displacement_mm.back());
+    gf.force *= small * scale;
+    gf.full_load *= small * scale;
+    logger().info("validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's small-load stiffness)",
+                  gf.full_load, 100 * o.push_fraction);
+  }
+
+  // Calibration: each spring model's overall stiffness factor to the FEM's push at one fraction.
+  const ModelLoads gf_fem_loads = fem_loads(mesh, rs, hybrid, gf);
+  const Chain gf_fem = solve_chain(fem, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
+  const double target = gf_fem.displacement_mm[cal_index];
+  std::array<SpringModel, 2> tuned;
+  js["calibration"] = {{"scenario", "global-force"}, {"fraction", o.calibration_fraction},
+                       {"load_n", o.calibration_fraction * gf.full_load}, {"fem_push_mm", target}};
+  for (int k = 0; k < 2; ++k) {
+    const SpringModel& base = k == 0 ? hybrid : surface;
+    const char* key = kValidatedModels[k + 1];
+    const ModelLoads ml = spring_loads(base, gf);
+    const std::vector<ScaleTrial> trials = calibrate_scale(
+        [&](double s) {
+          const SpringModel scaled = organ_scaled(base, s);
+          const Chain c = solve_chain(SpringEnergy(scaled), scaled.rest_positions, ml, gf, {o.calibration_fraction},
+                                      std::string(key) + ", calibrating");
+          return c.displacement_mm.back();
+        },
+        0.995 * target, 1.005 * target, 12);
+    tuned[k] = organ_scaled(base, trials.back().scale);
+    nlohmann::json tj = nlohmann::json::array();
+    for (const ScaleTrial& t : trials) tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
+    js["calibration"][key] = {{"scale", trials.back().scale}, {"trials", tj}};
+    logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key, target,
+                  trials.back().scale, trials.size());
+  }
+
+  // Each scenario: the three models at each fraction, scored against the FEM.
+  for (const std::string& name : o.scenarios) {
+    const auto t_sc = Clock::now();
+    const SurfaceLoads l = name == "global-force" ? gf : scenario_loads[&name - o.scenarios.data()];
+    ScenarioValidation sv;
+    sv.name = name;
+    sv.load_kind = l.kind;
+    sv.fractions = o.fractions;
+    const Chain cf = name == "global-force" ? gf_fem : solve_chain(fem, fem_rest, fem_loads(mesh, rs, hybrid, l), l, o.fractions, "FEM, " + name);
+    std::array<Chain, 2> cs;
+    for (int k = 0; k < 2; ++k)
+      cs[k] = solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l), l, o.fractions,
+                          std::string(kValidatedModels[k + 1]) + ", " + name);
+    for (size_t j = 0; j < o.fractions.size(); ++j) {
+      std::array<ModelScore, 3> s;
+      double peak = 0;
+      for (int i = 0; i < m; ++i) peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)).norm());
+      s[0].volume_change = fem_volume_of.volume(cf.x[j]) / fem_volume - 1;
+      s[0].load = cf.load[j];
+      s[0].displacement_mm = cf.displacement_mm[j];
+      for (int k = 0; k < 2; ++k) {
+        const SpringModel& mk = tuned[k];
+        const Eigen::VectorXd& x = cs[k].x[j];
+        double sum = 0, worst = 0;
+        for (int i = 0; i < m; ++i) {
+          const double e = ((x.segment<3>(3 * i) - mk.rest_positions.segment<3>(3 * i)) - (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i))).norm();
+          sum += e * e;
+          worst = std::max(worst, e);
+        }
+        ModelScore& sc = s[k + 1];
+        sc.rms_error_mm = 1e3 * std::sqrt(sum / m);
+        sc.rms_error_rel = peak > 0 ? 1e-3 * sc.rms_error_mm / peak : 0;
+        sc.max_error_mm = 1e3 * worst;
+        sc.volume_change = enclosed_volume(mk, x) / enclosed_volume(mk, mk.rest_positions) - 1;
+        sc.load = cs[k].load[j];
+        sc.displacement_mm = cs[k].displacement_mm[j];
+      }
+      sv.scores.push_back(s);
+      sv.peak_fem_mm.push_back(1e3 * peak);
+    }
+    sv.fem_displacement.resize(mesh.num_nodes());
+    for (int i = 0; i < mesh.num_nodes(); ++i) sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem_rest.segment<3>(3 * i);
+    nlohmann::json sj = {{"load_kind", l.kind}, {"peak_fem_mm", sv.peak_fem_mm.back()}, {"seconds", seconds_since(t_sc)},
+                         {"newton_iterations", {{"fem", cf.iterations}, {"hybrid", cs[0].iterations}, {"surface_only", cs[1].iterations}}},
+                         {"converged", {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
+    if (!l.support_pole.empty()) sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
+    for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
+    nlohmann::json byf = nlohmann::json::array();
+    for (size_t j = 0; j < o.fractions.size(); ++j) {
+      nlohmann::json fj = {{"fraction", o.fractions[j]}, {"peak_fem_mm", sv.peak_fem_mm[j]}};
+      for (int k = 0; k < 3; ++k) fj[kValidatedModels[k]] = score_json(sv.scores[j][k]);
+      byf.push_back(fj);
+    }
+    sj["by_fraction"] = byf;
+    js["scenarios"][name] = sj;
+    logger().info("validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only {:.1f}%; volume change "
+                  "FEM {:+.2f}%, hybrid {:+.2f}%, surface-only {:+.2f}% ({:.1f} s)",
+                  name, sv.peak_fem_mm.back(), 100 * sv.scores.back()[1].rms_error_rel, 100 * sv.scores.back()[2].rms_error_rel,
+                  100 * sv.scores.back()[0].volume_change, 100 * sv.scores.back()[1].volume_change,
+                  100 * sv.scores.back()[2].volume_change, seconds_since(t_sc));
+    result.scenarios.push_back(std::move(sv));
+  }
+  js["seconds"] = seconds_since(t0);
+  return result;
+}
+
+std::string validation_csv(const ValidationResult& r) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "scenario,fraction,model,load,displacement_mm,rms_error_mm,rms_error_rel,max_error_mm,volume_change,peak_fem_mm\n";
+  for (const ScenarioValidation& s : r.scenarios)
+    for (size_t j = 0; j < s.fractions.size(); ++j)
+      for (int k = 0; k < 3; ++k) {
+        const ModelScore& m = s.scores[j][k];
+        out << s.name << ',' << s.fractions[j] << ',' << kValidatedModels[k] << ',' << m.load << ',' << m.displacement_mm << ','
+            << m.rms_error_mm << ',' << m.rms_error_rel << ',' << m.max_error_mm << ',' << m.volume_change << ','
+            << s.peak_fem_mm[j] << '\n';
+      }
+  return out.str();
+}
+
+RgbImage force_displacement_plot(const ScenarioValidation& s) {
+  const std::array<std::array<std::uint8_t, 3>, 3> colors{{{30, 30, 30}, {40, 90, 200}, {230, 140, 20}}};
+  std::vector<PlotSeries> series;
+  for (int k = 0; k < 3; ++k) {
+    PlotSeries p;
+    p.color = colors[k];
+    p.points.push_back({0.0, 0.0});
+    for (size_t j = 0; j < s.fractions.size(); ++j) p.points.push_back({s.scores[j][k].displacement_mm, s.scores[j][k].load});
+    series.push_back(p);
+  }
+  return plot_lines(series);
+}
+
+}  // namespace medspring

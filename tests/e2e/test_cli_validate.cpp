@@ -1,0 +1,58 @@
+// `medspring validate` on the phantom kidney: its files, its JSON, and clear refusals.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "e2e/phantom_models.hpp"
+#include "test_support.hpp"
+
+using namespace medspring;
+using medspring::test::models;
+using medspring::test::run_cli;
+using medspring::test::slurp;
+using medspring::test::TempDir;
+namespace fs = std::filesystem;
+
+TEST(CliValidate, WritesTheComparisonAndItsPictures) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir dir("medspring-validate");
+  const std::string out = (dir / "val").string();
+  const auto r = run_cli("-q validate --model " + models().hybrid.string() + " --surface-only " + models().surface.string() +
+                         " --out " + out + " --refine 0 --fractions 0.5,1 --calibrate-at 0.5 --json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(slurp(fs::path(out) / "validation.json"));
+  EXPECT_EQ(j["format"], "medspring-validation");
+  for (const char* s : {"global-force", "nip", "poke"}) {
+    for (const char* m : {"hybrid", "surface_only", "fem"}) {
+      EXPECT_TRUE(j["scenarios"][s][m]["rms_error_rel"].is_number()) << s << " " << m;
+      EXPECT_TRUE(j["scenarios"][s][m]["max_error_mm"].is_number()) << s << " " << m;
+      EXPECT_TRUE(j["scenarios"][s][m]["volume_change"].is_number()) << s << " " << m;
+    }
+    EXPECT_TRUE(fs::exists(fs::path(out) / ("force_displacement_" + std::string(s) + ".png"))) << s;
+    EXPECT_EQ(slurp(fs::path(out) / ("fem_" + std::string(s) + ".vtk")).rfind("# vtk DataFile", 0), 0u) << s;
+  }
+  EXPECT_TRUE(fs::exists(fs::path(out) / "validation.csv"));
+  // --json prints the same summary.
+  EXPECT_NE(r.output.find("\"medspring-validation\""), std::string::npos);
+}
+
+TEST(CliValidate, RefusesBadInputsWithAMessageAndNoFiles) {
+  ASSERT_TRUE(models().ok) << models().log;
+  TempDir dir("medspring-validate");
+  const std::string out = (dir / "val").string();
+  const std::string model = " --model " + models().hybrid.string() + " --out " + out;
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c : {Case{" --E -5", "Young's modulus"}, Case{" --nu 0.5", "Poisson"}, Case{" --material rubber", "rubber"},
+                        Case{" --scenario nowhere.json", "nowhere.json"}, Case{" --fractions 0.5,x", "--fractions"},
+                        Case{" --refine 9", "--refine"}}) {
+    const auto r = run_cli("-q validate" + model + c.args);
+    EXPECT_NE(r.status, 0) << c.args;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
+    EXPECT_FALSE(fs::exists(fs::path(out) / "validation.json")) << c.args;
+  }
+  const auto missing = run_cli("-q validate --model " + (dir / "none.json").string() + " --out " + out);
+  EXPECT_NE(missing.status, 0);
+  EXPECT_NE(missing.output.find("none.json"), std::string::npos) << missing.output;
+}

@@ -1,0 +1,152 @@
+// The comparison with the finite-element reference, on a synthetic organ: what it measures
+// (the FEM scores itself zero, the calibration lands, the curves and files), the surroundings
+// and the support, and the inputs it refuses.
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "expect_input_error.hpp"
+#include "hybrid/hybrid_model.hpp"
+#include "medial/shapes.hpp"
+#include "mesh/icosphere.hpp"
+#include "validate/validate.hpp"
+
+namespace medspring {
+namespace {
+
+const Vec3 kAxes(14, 18, 40);  // mm, long along z (superior), like a kidney
+
+const SpringModel& ellipsoid_hybrid() {
+  static const SpringModel model = [] {
+    const Mask mask = test::shape_mask(-kAxes - Vec3::Constant(4), kAxes + Vec3::Constant(4), Vec3(1.5, 1.5, 1.5),
+                                       [](const Vec3& p) { return p.cwiseQuotient(kAxes).squaredNorm() <= 1.0; });
+    TriMesh surface = make_icosphere(2, 1.0);  // 162 points
+    for (Vec3& v : surface.vertices) v = v.cwiseProduct(kAxes);
+    return build_hybrid_model(surface, build_medial(mask, &surface, MedialOptions{}), HybridOptions{});
+  }();
+  return model;
+}
+
+ValidateOptions quick_options() {
+  ValidateOptions o;
+  o.refine = 0;
+  o.fractions = {0.5, 1.0};
+  o.calibration_fraction = 0.5;
+  o.push_fraction = 0.1;  // a slender organ on soft surroundings: a third of its height would buckle it
+  return o;
+}
+
+const ValidationResult& quick_result() {
+  static const ValidationResult r = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), quick_options());
+  return r;
+}
+
+TEST(Validate, SurfaceOnlyModelIsTheHybridsSurfaceAndItsSprings) {
+  const SpringModel& h = ellipsoid_hybrid();
+  const SpringModel s = surface_only_of(h);
+  EXPECT_EQ(s.num_points(), h.surface_points);
+  EXPECT_EQ(s.surface_faces, h.surface_faces);
+  EXPECT_EQ(s.count(SpringFamily::Spoke) + s.count(SpringFamily::Skeleton), 0);
+  EXPECT_GT(s.count(SpringFamily::Structural), 0);
+  EXPECT_LE(s.count(SpringFamily::Structural), h.count(SpringFamily::Structural));
+  int surface_returns = 0;
+  for (const Spring& sp : h.springs) surface_returns += sp.family == SpringFamily::Return && sp.points[0] < h.surface_points;
+  EXPECT_EQ(s.count(SpringFamily::Return), surface_returns);
+  EXPECT_TRUE(validate_model(s).empty()) << validate_model(s);
+  EXPECT_EQ(without_return_springs(h).count(SpringFamily::Return), 0);
+}
+
+TEST(Validate, ScoresEachModelAgainstTheFem) {
+  const ValidationResult& r = quick_result();
+  ASSERT_EQ(r.scenarios.size(), 3u);
+  EXPECT_TRUE(validate_tet_mesh(r.fem_mesh).empty());
+  EXPECT_EQ(r.fem_mesh.surface_points, ellipsoid_hybrid().surface_points);
+  for (const ScenarioValidation& s : r.scenarios) {
+    ASSERT_EQ(s.scores.size(), 2u) << s.name;
+    for (size_t j = 0; j < s.scores.size(); ++j) {
+      EXPECT_GT(s.peak_fem_mm[j], 0.1) << s.name << ": the load moves the organ";
+      EXPECT_EQ(s.scores[j][0].rms_error_mm, 0) << "the FEM is the reference";
+      for (int k = 1; k < 3; ++k) {
+        const ModelScore& m = s.scores[j][k];
+        EXPECT_TRUE(std::isfinite(m.rms_error_mm) && std::isfinite(m.volume_change)) << s.name;
+        EXPECT_GT(m.rms_error_mm, 0) << s.name;
+        EXPECT_LE(m.rms_error_mm, m.max_error_mm + 1e-12) << s.name;
+        EXPECT_NEAR(m.rms_error_rel, m.rms_error_mm / s.peak_fem_mm[j], 1e-9) << s.name;
+      }
+    }
+    // Twice the load, more of everything (all three curves rise).
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GT(s.scores[1][k].displacement_mm, s.scores[0][k].displacement_mm) << s.name << " " << kValidatedModels[k];
+      EXPECT_GT(s.scores[1][k].load, s.scores[0][k].load) << s.name << " " << kValidatedModels[k];
+    }
+  }
+  // A nearly incompressible solid (nu = 0.45) keeps its volume within a couple of percent.
+  EXPECT_LT(std::abs(r.scenarios[0].scores[1][0].volume_change), 0.02);
+}
+
+TEST(Validate, CalibrationMatchesTheFemsPushAtItsLoad) {
+  const ValidationResult& r = quick_result();
+  const ScenarioValidation& gf = r.scenarios[0];
+  ASSERT_EQ(gf.name, "global-force");
+  ASSERT_EQ(gf.load_kind, "force");
+  const double fem = gf.scores[0][0].displacement_mm;
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_NEAR(gf.scores[0][k].displacement_mm, fem, 0.006 * fem) << kValidatedModels[k];
+    EXPECT_DOUBLE_EQ(gf.scores[0][k].load, gf.scores[0][0].load) << "the same force on all three";
+  }
+  const nlohmann::json& cal = r.summary["calibration"];
+  EXPECT_GT(cal["hybrid"]["scale"].get<double>(), 0);
+  EXPECT_GT(cal["surface_only"]["trials"].size(), 0u);
+}
+
+TEST(Validate, WritesOneCsvRowPerScenarioFractionAndModelAndAPlot) {
+  const ValidationResult& r = quick_result();
+  std::istringstream csv(validation_csv(r));
+  std::string line;
+  int rows = 0;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("scenario,fraction,model,load", 0), 0u);
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 3 * 2 * 3);
+  const RgbImage plot = force_displacement_plot(r.scenarios[1]);
+  EXPECT_GT(plot.width, 0);
+  for (const char* key : {"global-force", "nip", "poke"})
+    for (const char* model : kValidatedModels)
+      for (const char* field : {"rms_error_rel", "max_error_mm", "volume_change"})
+        EXPECT_TRUE(r.summary["scenarios"][key][model].contains(field)) << key << " " << model << " " << field;
+}
+
+TEST(Validate, AModelWithoutSurroundingsStandsOnASupport) {
+  // (The surface-only model stands in for both: what is tested is the support.)
+  const SpringModel bare = without_return_springs(surface_only_of(ellipsoid_hybrid()));
+  ValidateOptions o = quick_options();
+  o.scenarios = {"nip"};
+  const ValidationResult r = validate_against_fem(bare, bare, o);
+  // The nip pulls the front out, so the organ is held at the back.
+  EXPECT_EQ(r.summary["scenarios"]["nip"]["support"]["pole"], "posterior");
+  EXPECT_GT(r.summary["scenarios"]["nip"]["support"]["points"].get<int>(), 3);
+  EXPECT_GT(r.scenarios[0].peak_fem_mm.back(), 1.0);
+}
+
+TEST(Validate, RefusesInputsThatCannotBeCompared) {
+  const SpringModel& h = ellipsoid_hybrid();
+  SpringModel other = surface_only_of(h);
+  other.rest_positions[0] += 1e-3;
+  test::expect_input_error([&] { validate_against_fem(h, other, quick_options()); }, {"--surface-only", "surface"});
+  ValidateOptions o = quick_options();
+  o.calibration_fraction = 0.3;
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"--calibrate-at"});
+  o = quick_options();
+  o.fractions = {1.0, 0.5};
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"--fractions", "ascending"});
+  o = quick_options();
+  o.poisson = 0.5;
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"Poisson"});
+  o = quick_options();
+  o.scenarios = {"no-such-scenario"};
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"no-such-scenario"});
+}
+
+}  // namespace
+}  // namespace medspring
