@@ -94,6 +94,26 @@ RefinedSurface refine_surface(const SpringModel& model, int levels) {
   return r;
 }
 
+// Each point's share of the surface: a third of its triangles' areas.
+std::vector<double> vertex_areas(const std::vector<Vec3>& points, const std::vector<Face>& faces, size_t count) {
+  std::vector<double> area(count, 0.0);
+  for (const Face& f : faces) {
+    const double A = 0.5 * (points[f[1]] - points[f[0]]).cross(points[f[2]] - points[f[0]]).norm();
+    for (int k = 0; k < 3; ++k) area[f[k]] += A / 3;
+  }
+  return area;
+}
+
+// The bounding box's size of a model's surface points at rest.
+Vec3 surface_extent(const SpringModel& m) {
+  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
+  for (int i = 0; i < m.surface_points; ++i) {
+    lo = lo.cwiseMin(m.rest_positions.segment<3>(3 * i));
+    hi = hi.cwiseMax(m.rest_positions.segment<3>(3 * i));
+  }
+  return hi - lo;
+}
+
 // A scenario's loads at its peak, on the surface points.
 struct HeldGroup {
   std::vector<int> points;
@@ -188,15 +208,10 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
         l.support_pole = far;
       }
     }
-    Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-    for (int i = 0; i < m; ++i) {
-      lo = lo.cwiseMin(model.rest_positions.segment<3>(3 * i));
-      hi = hi.cwiseMax(model.rest_positions.segment<3>(3 * i));
-    }
     Region r;
     r.kind = Region::Kind::Pole;
     r.pole = l.support_pole;
-    r.radius_mm = support_radius * 1e3 * (hi - lo).maxCoeff();
+    r.radius_mm = support_radius * 1e3 * surface_extent(model).maxCoeff();
     HeldGroup g;
     g.points = select_region(model, r, "support of scenario " + sc.name);
     // A point both loaded and held would be held twice: the load wins.
@@ -279,13 +294,7 @@ ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const Spring
   ModelLoads ml;
   // The spring loads as a traction: each point's force over its share of the surface's area,
   // linear over the triangles; integrated consistently over the FEM's boundary triangles.
-  std::vector<double> area(m, 0);
-  for (const Face& f : model.surface_faces) {
-    const Vec3 a = model.rest_positions.segment<3>(3 * f[0]), b = model.rest_positions.segment<3>(3 * f[1]),
-               c = model.rest_positions.segment<3>(3 * f[2]);
-    const double A = 0.5 * (b - a).cross(c - a).norm();
-    for (int k = 0; k < 3; ++k) area[f[k]] += A / 3;
-  }
+  const std::vector<double> area = vertex_areas(rs.points, model.surface_faces, m);  // the first m are the model's
   std::vector<Vec3> traction(rs.points.size(), Vec3::Zero());
   for (size_t p = 0; p < rs.points.size(); ++p)
     for (const auto& [q, w] : rs.parents[p]) traction[p] += w * Vec3(l.force.segment<3>(3 * q)) / area[q];
@@ -433,15 +442,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   std::vector<double> f_k;
   std::vector<Vec3> f_anchor;
   if (has_surroundings) {
-    std::vector<double> coarse_area(m, 0.0), fine_area(rs.points.size(), 0.0);
-    for (const Face& f : hybrid.surface_faces) {
-      const Vec3 a = hybrid.rest_positions.segment<3>(3 * f[0]), b = hybrid.rest_positions.segment<3>(3 * f[1]),
-                 c = hybrid.rest_positions.segment<3>(3 * f[2]);
-      for (int k = 0; k < 3; ++k) coarse_area[f[k]] += 0.5 * (b - a).cross(c - a).norm() / 3;
-    }
-    for (const Face& f : rs.faces)
-      for (int k = 0; k < 3; ++k)
-        fine_area[f[k]] += 0.5 * (rs.points[f[1]] - rs.points[f[0]]).cross(rs.points[f[2]] - rs.points[f[0]]).norm() / 3;
+    const std::vector<double> coarse_area = vertex_areas(rs.points, hybrid.surface_faces, m);
+    const std::vector<double> fine_area = vertex_areas(rs.points, rs.faces, rs.points.size());
     for (size_t p = 0; p < rs.points.size(); ++p) {
       double kappa = 0;
       for (const auto& [q, w] : rs.parents[p]) kappa += w * k_return[q] / coarse_area[q];
@@ -451,8 +453,7 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     }
   }
   const AnchoredEnergy fem(fem_solid, f_points, f_k, f_anchor);
-  const FemModel& fem_volume_of = fem_solid;
-  const double fem_volume = fem_volume_of.volume(fem_rest);
+  const double fem_volume = fem_solid.volume(fem_rest);
 
   nlohmann::json& js = result.summary;
   js["format"] = "medspring-validation";
@@ -480,18 +481,13 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   // Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
   SurfaceLoads gf = resolve("global-force");
   {
-    Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-    for (int i = 0; i < m; ++i) {
-      lo = lo.cwiseMin(hybrid.rest_positions.segment<3>(3 * i));
-      hi = hi.cwiseMax(hybrid.rest_positions.segment<3>(3 * i));
-    }
     const double small = 1e-3 / gf.full_load;  // scale to a 1 mN load
     SurfaceLoads probe = gf;
     probe.force *= small;
     probe.full_load *= small;
     const ModelLoads ml = fem_loads(mesh, rs, hybrid, probe);
     const Chain c = solve_chain(fem, fem_rest, ml, probe, {1.0}, "FEM, sizing global-force");
-    const double scale = o.push_fraction * (hi - lo).z() / (1e-3 * c.displacement_mm.back());
+    const double scale = o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
     gf.force *= small * scale;
     gf.full_load *= small * scale;
     logger().info("validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's small-load stiffness)",
@@ -542,7 +538,7 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
       std::array<ModelScore, 3> s;
       double peak = 0;
       for (int i = 0; i < m; ++i) peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)).norm());
-      s[0].volume_change = fem_volume_of.volume(cf.x[j]) / fem_volume - 1;
+      s[0].volume_change = fem_solid.volume(cf.x[j]) / fem_volume - 1;
       s[0].load = cf.load[j];
       s[0].displacement_mm = cf.displacement_mm[j];
       for (int k = 0; k < 2; ++k) {
