@@ -9,9 +9,9 @@ PACKAGES=(
   # libraries
   libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev
   libmetis-dev libnanoflann-dev libbullet-dev libbullet-extras-dev
-  # the finite-element reference: CHOLMOD's supernodal Cholesky, and TetGen's mesher (run as a
-  # program, not linked)
-  libsuitesparse-dev tetgen
+  # the finite-element reference: CHOLMOD's supernodal Cholesky on OpenBLAS (its dense kernels
+  # run 5-10x faster than the reference BLAS's), and TetGen's mesher (run as a program, not linked)
+  libsuitesparse-dev libopenblas0-pthread tetgen
   # offscreen rendering: EGL and OpenGL from Mesa (llvmpipe when there is no GPU)
   libegl-dev libgl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
   # the viewer, and a virtual display to test it on

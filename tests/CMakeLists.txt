@@ -17,6 +17,10 @@ function(medspring_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
+  if(MEDSPRING_SANITIZE)
+    # ASan+UBSan at -O1 runs the solvers 3-4x slower than the release build.
+    math(EXPR T_TIMEOUT "${T_TIMEOUT} * 4")
+  endif()
   set(env "")
   if(T_GL AND MEDSPRING_SANITIZE)
     # Mesa's driver leaves ~100 bytes behind when it unloads (frames in no module LSan can

@@ -1,4 +1,7 @@
+#include <algorithm>
 #include <cstdio>
+#include <sstream>
+#include <thread>
 
 #include "cli_common.hpp"
 #include "core/error.hpp"
@@ -65,6 +68,7 @@ void run_validate(ValidateJob& job) {
 
 Command register_validate(CLI::App& app) {
   auto a = std::make_shared<ValidateJob>();
+  a->options.threads = std::max(1u, std::thread::hardware_concurrency());
   CLI::App* sub = app.add_subcommand(
       "validate", "Compare the hybrid and surface-only models with a finite-element reference (TetGen mesh, hyperelastic FEM)");
   sub->add_option("--model", a->model, "The hybrid model.json (from `medspring build` or `pipeline`)")->required();
@@ -80,6 +84,9 @@ Command register_validate(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--push", a->options.push_fraction, "Global-force pushes the FEM's top by about this fraction of the height")
       ->capture_default_str();
+  sub->add_option("--threads", a->options.threads, "Threads for the FEM's element loops (results do not depend on it)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--json", a->json, "Print validation.json to standard output");
   return {sub, [a] { run_validate(*a); }};
 }

@@ -9,4 +9,5 @@ add_library(medspring_fem STATIC
 find_library(MEDSPRING_CHOLMOD cholmod REQUIRED)
 find_path(MEDSPRING_SUITESPARSE_INCLUDE cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 target_include_directories(medspring_fem PRIVATE ${MEDSPRING_SUITESPARSE_INCLUDE})
-target_link_libraries(medspring_fem PUBLIC medspring_model PRIVATE medspring_options ${MEDSPRING_CHOLMOD})
+find_package(OpenMP REQUIRED)
+target_link_libraries(medspring_fem PUBLIC medspring_model PRIVATE medspring_options OpenMP::OpenMP_CXX ${MEDSPRING_CHOLMOD})

@@ -4,6 +4,10 @@
 ///
 /// Per tet, F = Ds Dm^-1 (Ds, Dm: edge vectors from node 0, deformed and at rest), energy
 /// V psi(F), forces V P b_n, and stiffness V G^T (dP/dF) G with G = dvec(F)/dx (constant).
+/// The tets are evaluated in parallel (OpenMP), a colour at a time: no two tets of one colour
+/// share a node, so each writes its own entries, and every entry sums its tets in colour order
+/// whatever the thread count. The tangent keeps one sparsity pattern, which lets the solver
+/// analyse it once.
 
 #include "fem/elasticity.hpp"
 #include "fem/statics.hpp"
@@ -20,6 +24,8 @@ class FemModel final : public StaticEnergy {
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
 
+  /// @brief Threads for the element loops (results do not depend on it); default 1.
+  void set_threads(int threads) { m_threads = threads < 1 ? 1 : threads; }
   const TetMesh& mesh() const { return m_mesh; }
   /// @brief Rest positions, stacked (3n).
   Eigen::VectorXd rest_positions() const;
@@ -30,11 +36,19 @@ class FemModel final : public StaticEnergy {
 
  private:
   Mat3 deformation(const Eigen::VectorXd& x, int t) const;
+  template <class Body>
+  void for_each_tet_by_colour(const Body& body) const;
   TetMesh m_mesh;
+  Eigen::SparseMatrix<double> m_pattern;   // the tangent's nonzeros: 3x3 blocks of node pairs
+  std::vector<std::array<int, 16>> m_slot; // per tet and corner pair (n, m): where block (n, m)'s first column starts
+  std::vector<int> m_by_colour;            // the tets, grouped by colour
+  std::vector<int> m_colour_start;         // colour c: m_by_colour[m_colour_start[c] .. m_colour_start[c + 1])
+
   Material m_material;
   Lame m_lame;
   std::vector<Mat3> m_dm_inv;
   std::vector<double> m_volume;
+  int m_threads = 1;
 };
 
 }  // namespace medspring

@@ -1,5 +1,7 @@
 #include "fem/statics.hpp"
 
+#include <dlfcn.h>
+
 #include <Eigen/CholmodSupport>
 #include <algorithm>
 #include <cmath>
@@ -37,12 +39,9 @@ void AnchoredEnergy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) cons
 
 Eigen::SparseMatrix<double> AnchoredEnergy::hessian(const Eigen::VectorXd& x, bool project) const {
   Eigen::SparseMatrix<double> h = m_inner.hessian(x, project);
-  std::vector<Eigen::Triplet<double>> t;
   for (size_t k = 0; k < m_points.size(); ++k)
-    for (int a = 0; a < 3; ++a) t.emplace_back(3 * m_points[k] + a, 3 * m_points[k] + a, m_k[k]);
-  Eigen::SparseMatrix<double> d(h.rows(), h.cols());
-  d.setFromTriplets(t.begin(), t.end());
-  return h + d;
+    for (int a = 0; a < 3; ++a) h.coeffRef(3 * m_points[k] + a, 3 * m_points[k] + a) += m_k[k];
+  return h;
 }
 
 namespace {
@@ -111,10 +110,12 @@ double contact_energy(const Problem& p, const Eigen::VectorXd& x, const std::vec
   return e;
 }
 
-// Adds the contact gradient to g and (when h is given) its projected Hessian blocks, and
-// returns the force of the body on the spheres.
+// Adds the contact gradient to g and (when h is given) its Hessian blocks: in `h` the normal
+// part phi'' n n^T (positive semidefinite), in `transverse` the rest of the exact Hessian,
+// -phi'/d (I - n n^T) (negative: left out of a projected tangent). Returns the force of the
+// body on the spheres.
 Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<StaticSphere>& spheres, Eigen::VectorXd& g,
-                 std::vector<Eigen::Triplet<double>>* h, double* deepest) {
+                 std::vector<Eigen::Triplet<double>>* h, std::vector<Eigen::Triplet<double>>* transverse, double* deepest) {
   Vec3 on_spheres = Vec3::Zero();
   for (const StaticSphere& s : spheres)
     for (const ContactSample& c : p.samples) {
@@ -126,13 +127,18 @@ Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<S
       for (int k = 0; k < c.count; ++k) g.segment<3>(3 * c.point[k]) -= c.weight[k] * pe.force * normal;
       on_spheres -= pe.force * normal;
       if (deepest) *deepest = std::max(*deepest, pen);
-      // The exact Hessian's transverse part, -phi'/d (I - n n^T), is negative: dropped.
-      if (h)
-        for (int k = 0; k < c.count; ++k)
-          for (int l = 0; l < c.count; ++l)
-            for (int a = 0; a < 3; ++a)
-              for (int b = 0; b < 3; ++b)
-                h->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, c.weight[k] * c.weight[l] * pe.stiffness * normal(a) * normal(b));
+      if (!h) continue;
+      const Mat3 nn = normal * normal.transpose();
+      const Mat3 side = d > 0 ? Mat3(-pe.force / d * (Mat3::Identity() - nn)) : Mat3(Mat3::Zero());
+      for (int k = 0; k < c.count; ++k)
+        for (int l = 0; l < c.count; ++l) {
+          const double w = c.weight[k] * c.weight[l];
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) {
+              h->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, w * pe.stiffness * nn(a, b));
+              if (transverse) transverse->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, w * side(a, b));
+            }
+        }
     }
   return on_spheres;
 }
@@ -145,21 +151,57 @@ double total_energy(const Problem& p, const Eigen::VectorXd& x, const Eigen::Vec
   return e + contact_energy(p, x, spheres);
 }
 
+// The lower triangle of the free rows and columns (what CHOLMOD reads). The free coordinates
+// keep their order, so each column's rows come out sorted: no triplets, no sort.
 Eigen::SparseMatrix<double> free_block(const Problem& p, const Eigen::SparseMatrix<double>& h) {
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(h.nonZeros());
+  Eigen::SparseMatrix<double> a(p.free_count, p.free_count);
+  a.reserve(h.nonZeros() / 2 + p.free_count);
   for (int c = 0; c < h.outerSize(); ++c) {
     const int fc = p.free_index[c];
     if (fc < 0) continue;
+    a.startVec(fc);
     for (Eigen::SparseMatrix<double>::InnerIterator it(h, c); it; ++it) {
       const int fr = p.free_index[it.row()];
-      if (fr >= fc) t.emplace_back(fr, fc, it.value());  // lower triangle: what CHOLMOD reads
+      if (fr >= fc) a.insertBack(fr, fc) = it.value();
     }
   }
-  Eigen::SparseMatrix<double> a(p.free_count, p.free_count);
-  a.setFromTriplets(t.begin(), t.end());
+  a.finalize();
   return a;
 }
+
+// CHOLMOD's supernodal Cholesky factorization, with the fill-reducing ordering and symbolic
+// analysis kept while the matrix's pattern stays the same (through a whole solve, as a rule).
+class Factorizer {
+ public:
+  Factorizer() {
+    m_llt.cholmod().print = 0;  // an indefinite tangent is expected and handled, not news
+    // OpenBLAS, when it is the BLAS that CHOLMOD loaded, spins its own threads: on a busy
+    // machine (tests side by side, the element loops' threads) that made solves 5-20x slower.
+    static const bool once = [] {
+      using SetThreads = void (*)(int);
+      if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+      return true;
+    }();
+    (void)once;
+  }
+  bool factor(const Eigen::SparseMatrix<double>& a) {
+    const int* outer = a.outerIndexPtr();
+    const int* inner = a.innerIndexPtr();
+    if (m_outer.size() != size_t(a.outerSize() + 1) || m_inner.size() != size_t(a.nonZeros()) ||
+        !std::equal(m_outer.begin(), m_outer.end(), outer) || !std::equal(m_inner.begin(), m_inner.end(), inner)) {
+      m_llt.analyzePattern(a);
+      m_outer.assign(outer, outer + a.outerSize() + 1);
+      m_inner.assign(inner, inner + a.nonZeros());
+    }
+    m_llt.factorize(a);
+    return m_llt.info() == Eigen::Success;
+  }
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const { return m_llt.solve(b); }
+
+ private:
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> m_llt;
+  std::vector<int> m_outer, m_inner;
+};
 
 // Whether a rigid motion of the free points costs no energy: the body is not held.
 bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const Eigen::VectorXd& x) {
@@ -255,8 +297,7 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     }
   }
 
-  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
-  llt.cholmod().print = 0;  // an indefinite tangent is expected and handled, not news
+  Factorizer llt;
   // Loads at fraction s of the way: the force, the held points' positions, the spheres.
   Eigen::VectorXd force;
   std::vector<StaticSphere> spheres = loads.spheres;
@@ -275,13 +316,14 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
   };
   // The gradient of the total energy at x; returns the free part, and the relative residual.
   Eigen::VectorXd g(3 * p.n);
-  std::vector<Eigen::Triplet<double>> contact_h;
+  std::vector<Eigen::Triplet<double>> contact_h, contact_transverse;
   auto free_gradient = [&](const Eigen::VectorXd& x, double& residual) {
     energy.gradient(x, g);
     if (force.size()) g -= force;
     contact_h.clear();
+    contact_transverse.clear();
     r.max_penetration = 0;
-    r.contact_force = add_contact(p, x, spheres, g, &contact_h, &r.max_penetration);
+    r.contact_force = add_contact(p, x, spheres, g, &contact_h, &contact_transverse, &r.max_penetration);
     Eigen::VectorXd gf(p.free_count);
     double g_held = 0;
     for (int c = 0; c < 3 * p.n; ++c)
@@ -294,19 +336,18 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
   // The Hessian at x (after free_gradient at x, for the contact blocks), projected or exact.
   auto full_hessian = [&](const Eigen::VectorXd& x, bool project) {
     Eigen::SparseMatrix<double> h = energy.hessian(x, project);
-    if (!contact_h.empty()) {
-      Eigen::SparseMatrix<double> hc(3 * p.n, 3 * p.n);
-      hc.setFromTriplets(contact_h.begin(), contact_h.end());
-      h += hc;
-    }
+    // Into the existing entries (a contact sample's corners share a face, so they are coupled
+    // already): the pattern stays the one analysed.
+    for (const Eigen::Triplet<double>& t : contact_h) h.coeffRef(t.row(), t.col()) += t.value();
+    if (!project)
+      for (const Eigen::Triplet<double>& t : contact_transverse) h.coeffRef(t.row(), t.col()) += t.value();
     return h;
   };
   // Solves a dx = rhs, shifting a semidefinite a until it factors.
   auto solve_free = [&](Eigen::SparseMatrix<double> a, const Eigen::VectorXd& rhs) {
     const double mean_diag = a.diagonal().mean();
     for (int attempt = 0; attempt < 8; ++attempt) {
-      llt.compute(a);
-      if (llt.info() == Eigen::Success) {
+      if (llt.factor(a)) {
         Eigen::VectorXd dx = llt.solve(rhs);
         if (dx.allFinite()) return dx;
       }
@@ -321,7 +362,6 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       if (p.free_index[c] >= 0) y(c) += alpha * dx(p.free_index[c]);
     return y;
   };
-  // Newton from x at the current loads; true when it reaches the tolerance.
   // Newton from x at the current loads; true when it reaches the tolerance. Where the full
   // step does not decrease the energy enough (past a buckling point, say), a damping term
   // (Levenberg-Marquardt: the projected tangent plus d I) shortens and turns the steps toward
@@ -333,13 +373,16 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       if (!std::isfinite(r.residual)) return false;
       if (r.residual <= options.tolerance || gf.size() == 0) return true;
       Eigen::VectorXd dx;
+      bool exact = false;
       if (damping == 0) {
         // The exact tangent where it is positive definite (near a stable equilibrium:
         // quadratic convergence), else the projected one (always a descent direction).
-        llt.compute(free_block(p, full_hessian(x, false)));
-        if (llt.info() == Eigen::Success) dx = llt.solve(-gf);
+        const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, false));
+        if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+        if (llt.factor(a)) dx = llt.solve(-gf);
+        exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
       }
-      if (dx.size() == 0 || !dx.allFinite() || gf.dot(dx) >= 0) {
+      if (!exact) {
         Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
         if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
         for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += damping;
@@ -360,12 +403,10 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
           break;
         }
       }
-      if (diag_scale == 0) {
-        const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
-        diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
-      }
+      logger().trace("{}: Newton {} residual {:.3e} {} tangent, damping {:.1e}, step {}", name, r.iterations, r.residual,
+                     exact ? "exact" : "projected", damping / diag_scale, accepted ? alpha : 0.0);
       if (accepted && alpha == 1) {
-        damping = damping < 1e-8 * diag_scale ? 0.0 : damping / 4;
+        damping = damping < 1e-6 * diag_scale ? 0.0 : damping / 10;
       } else if (accepted) {
         damping = std::max(4 * damping, 1e-4 * diag_scale);
       } else {

@@ -434,7 +434,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   const TetQuality q = tet_quality(mesh);
   logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x: {} triangles) in {:.1f} s",
                 mesh.num_nodes(), mesh.num_tets(), m, o.refine, rs.faces.size(), seconds_since(t_mesh));
-  const FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
+  FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
+  fem_solid.set_threads(o.threads);
   const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
   // The same surroundings under the FEM: the return springs as a foundation, per unit area,
   // spread over its boundary nodes.

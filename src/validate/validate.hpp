@@ -45,6 +45,7 @@ struct ValidateOptions {
   double calibration_fraction = 0.25;  ///< of the global-force load; one of `fractions`
   double push_fraction = 1.0 / 3.0;    ///< global-force's load pushes the FEM's top by about this of the height
   double support_radius = 0.3;         ///< of the organ's largest extent
+  int threads = 1;                     ///< for the FEM's element loops (results do not depend on it)
 };
 
 /// @brief How far one model is from the FEM at one load.

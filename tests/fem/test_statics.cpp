@@ -67,6 +67,29 @@ TEST(FemModel, ForcesAndStiffnessMatchFiniteDifferences) {
   }
 }
 
+TEST(FemModel, ResultsDoNotDependOnTheThreadCount) {
+  const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(0.02, 0.01, 0.015), Vec3i(6, 3, 5));
+  std::mt19937 rng(2);
+  std::normal_distribution<double> n(0, 2e-4);  // a fifth of an element: none inverts
+  FemModel one(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "box"), two = one;
+  two.set_threads(2);
+  Eigen::VectorXd x = one.rest_positions();
+  for (int i = 0; i < x.size(); ++i) x[i] += n(rng);
+  ASSERT_GT(one.min_jacobian(x), 0);
+  EXPECT_EQ(one.energy(x), two.energy(x));
+  Eigen::VectorXd g1, g2;
+  one.gradient(x, g1);
+  two.gradient(x, g2);
+  EXPECT_EQ(g1, g2);
+  for (bool project : {false, true}) {
+    const Eigen::SparseMatrix<double> h1 = one.hessian(x, project), h2 = two.hessian(x, project);
+    ASSERT_EQ(h1.nonZeros(), h2.nonZeros());
+    EXPECT_TRUE(std::equal(h1.valuePtr(), h1.valuePtr() + h1.nonZeros(), h2.valuePtr()));
+    // One pattern at every state: the solver analyses it once.
+    EXPECT_TRUE(std::equal(h1.innerIndexPtr(), h1.innerIndexPtr() + h1.nonZeros(), one.hessian(one.rest_positions(), project).innerIndexPtr()));
+  }
+}
+
 TEST(FemModel, VolumeIsTheMeshsAndScalesWithTheCube) {
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(0.02, 0.01, 0.015), Vec3i(3, 2, 2));
   const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "box");
@@ -228,6 +251,27 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
   const double gap = (res.x.segment<3>(3 * top) - loads.spheres[0].center).norm() - r;
   EXPECT_LE(std::abs(gap), res.max_penetration + 1e-9);
   EXPECT_GT(a - res.x[3 * top + 2], 0.9 * depth);
+}
+
+// With the contact's full Hessian in the exact tangent (its part across the normal included),
+// Newton converges quadratically once it is near; without it, each increment's last iterations
+// crept down linearly and this poke took 83 iterations.
+TEST(Statics, APokeConvergesQuadraticallyNearTheSolution) {
+  const double a = 0.06;
+  const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(a, a, a), Vec3i(8, 8, 8));
+  const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "block");
+  StaticLoads loads;
+  loads.fixed = nodes_where(mesh, [](const Vec3& X) { return X.z() < 1e-9; });
+  for (int i : loads.fixed) loads.targets.push_back(mesh.nodes[i]);
+  for (const Face& f : mesh.boundary)
+    if (mesh.nodes[f[0]].z() > a - 1e-9 && mesh.nodes[f[1]].z() > a - 1e-9 && mesh.nodes[f[2]].z() > a - 1e-9)
+      loads.contact_faces.push_back(f);
+  const double r = 0.01;
+  loads.spheres.push_back({Vec3(a / 2, a / 2, a + r), Vec3(a / 2, a / 2, a + r - 0.01), r});
+  const StaticResult res = solve_static(fem, loads, fem.rest_positions(), {}, "poke");
+  ASSERT_TRUE(res.converged);
+  EXPECT_LT(res.iterations, 50);
+  EXPECT_GT(res.contact_force.z(), 0);
 }
 
 TEST(Statics, SpringModelsGoThroughTheSameSolver) {

@@ -315,7 +315,9 @@ TEST(Checkpoint, ExactNumbersReadBackBitForBit) {
     const Eigen::VectorXd part = a.head(n);
     const Eigen::VectorXd back = exact::read_vector(nlohmann::json::parse(exact::array(part).dump()), "a", n);
     ASSERT_EQ(back.size(), n);
-    if (n > 0) EXPECT_EQ(std::memcmp(part.data(), back.data(), sizeof(double) * n), 0) << n;  // empty: no data pointer
+    if (n > 0) {  // empty: no data pointer
+      EXPECT_EQ(std::memcmp(part.data(), back.data(), sizeof(double) * n), 0) << n;
+    }
   }
   expect_input_error([] { exact::read_number("1.5", "t"); }, {"t", "hex float"});
   expect_input_error([] { exact::read_number("0x1.8p+0junk", "t"); }, {"t", "hex float"});

@@ -29,9 +29,12 @@ TEST(Soak, RandomInteractionsLeaveNoDriftNoNaNAndFlatMemory) {
     kinds[2] |= e.kind == std::string("probe");
   }
   EXPECT_TRUE(kinds[0] && kinds[1] && kinds[2]);
-  // Memory flat: the tools of each interaction are gone once it ends.
+  // Memory flat: the tools of each interaction are gone once it ends. Under ASan the quarantine
+  // holds freed blocks, so resident memory grows by design; there LeakSanitizer checks instead.
   EXPECT_GT(r.rss_first_mb, 0);
+#if !defined(__SANITIZE_ADDRESS__)
   EXPECT_LT(r.rss_last_mb - r.rss_first_mb, 2.0);
+#endif
 }
 
 TEST(Soak, TheSameSeedGivesTheSameRun) {
