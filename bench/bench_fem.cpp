@@ -94,43 +94,44 @@ void BM_FemFactorize(benchmark::State& state) {
   count(state, b);
 }
 
-void BM_StaticCompression(benchmark::State& state) {
-  const Box b = make_box(state, 1);
+// The box standing on its bottom face, held in place.
+StaticLoads held_at_the_bottom(const Box& b) {
   StaticLoads loads;
-  const Eigen::VectorXd x0 = b.fem.rest_positions();
   for (int i : b.bottom) {
     loads.fixed.push_back(i);
     loads.targets.push_back(b.mesh.nodes[i]);
   }
-  for (int i : b.top) {
-    loads.fixed.push_back(i);
-    loads.targets.push_back(b.mesh.nodes[i] - Vec3(0, 0, 0.2 * kSide));
-  }
+  return loads;
+}
+
+// One solve (the loads are applied in StaticOptions' increments); counters: mesh and Newton iterations.
+void solve(benchmark::State& state, const Box& b, const StaticLoads& loads, const char* name) {
   StaticResult r;
-  for (auto _ : state) r = solve_static(b.fem, loads, x0, StaticOptions{}, "compression");
-  if (!r.converged) state.SkipWithError("the compression did not converge");
+  for (auto _ : state) r = solve_static(b.fem, loads, b.fem.rest_positions(), StaticOptions{}, name);
+  if (!r.converged) state.SkipWithError("the solve did not converge");
   count(state, b);
   state.counters["newton_iterations"] = r.iterations;
 }
 
+void BM_StaticCompression(benchmark::State& state) {
+  const Box b = make_box(state, 1);
+  StaticLoads loads = held_at_the_bottom(b);
+  for (int i : b.top) {
+    loads.fixed.push_back(i);
+    loads.targets.push_back(b.mesh.nodes[i] - Vec3(0, 0, 0.2 * kSide));
+  }
+  solve(state, b, loads, "compression");
+}
+
 void BM_StaticPoke(benchmark::State& state) {
   const Box b = make_box(state, 1);
-  StaticLoads loads;
-  const Eigen::VectorXd x0 = b.fem.rest_positions();
-  for (int i : b.bottom) {
-    loads.fixed.push_back(i);
-    loads.targets.push_back(b.mesh.nodes[i]);
-  }
+  StaticLoads loads = held_at_the_bottom(b);
   const double radius = 0.01;
   loads.spheres.push_back({Vec3(kSide / 2, kSide / 2, kSide + radius), Vec3(kSide / 2, kSide / 2, kSide + radius - 0.01), radius});
   for (const Face& f : b.mesh.boundary)
     if (b.mesh.nodes[f[0]].z() > kSide - 1e-9 && b.mesh.nodes[f[1]].z() > kSide - 1e-9 && b.mesh.nodes[f[2]].z() > kSide - 1e-9)
       loads.contact_faces.push_back(f);
-  StaticResult r;
-  for (auto _ : state) r = solve_static(b.fem, loads, x0, StaticOptions{}, "poke");
-  if (!r.converged) state.SkipWithError("the poke did not converge");
-  count(state, b);
-  state.counters["newton_iterations"] = r.iterations;
+  solve(state, b, loads, "poke");
 }
 
 BENCHMARK(BM_FemGradient)->ArgsProduct({{10, 20}, {1, 2}})->Unit(benchmark::kMillisecond);

@@ -255,7 +255,7 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
 
 // With the contact's full Hessian in the exact tangent (its part across the normal included),
 // Newton converges quadratically once it is near; without it, each increment's last iterations
-// crept down linearly and this poke took 83 iterations.
+// crept down linearly (bench_fem's poke of a 10^3 box: 83 iterations without, 38 with).
 TEST(Statics, APokeConvergesQuadraticallyNearTheSolution) {
   const double a = 0.06;
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(a, a, a), Vec3i(8, 8, 8));
@@ -270,7 +270,7 @@ TEST(Statics, APokeConvergesQuadraticallyNearTheSolution) {
   loads.spheres.push_back({Vec3(a / 2, a / 2, a + r), Vec3(a / 2, a / 2, a + r - 0.01), r});
   const StaticResult res = solve_static(fem, loads, fem.rest_positions(), {}, "poke");
   ASSERT_TRUE(res.converged);
-  EXPECT_LT(res.iterations, 50);
+  EXPECT_LT(res.iterations, 50) << "Newton iterations over the poke's four increments";
   EXPECT_GT(res.contact_force.z(), 0);
 }
 
