@@ -1,6 +1,8 @@
 #include "model/spring_forces.hpp"
 
+#include <array>
 #include <cmath>
+#include <map>
 
 #include "model/frame_rotation.hpp"
 
@@ -92,26 +94,34 @@ Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::
     add_blocks(t, s, s.frame >= 0 ? Mat3(s.stiffness * Mat3::Identity()) : spring_hessian(s.vector(x), s.rest, s.stiffness, project));
   if (!project && m.frames > 0) {
     // The frame's rotation turns with x too: d(-k_s R d0_s)/d d_t couples every pair of its
-    // springs. Dropping it (project) leaves k I: positive definite, an upper bound.
-    std::vector<std::vector<int>> members(m.frames);
-    for (size_t s = 0; s < m.springs.size(); ++s)
-      if (m.springs[s].frame >= 0) members[m.springs[s].frame].push_back(static_cast<int>(s));
+    // springs. Dropping it (project) leaves k I: positive definite, an upper bound. The
+    // coupling factors through the points: block(p, q) column c is -B_qc a_p, with
+    // a_p = sum over springs s at p of w k_s d0_s and B_qc = sum over springs t at q of
+    // w dR(k_t e_c d0_t^T); so one 3x3 block per pair of the frame's points, not per pair of
+    // its springs (a frame has a hundred spokes and more).
+    struct FramePoint {
+      Vec3 a = Vec3::Zero();
+      std::array<Mat3, 3> B{Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
+    };
+    std::vector<std::map<int, FramePoint>> members(m.frames);
     const std::vector<Mat3> F = frame_matrices(m, x);
-    for (int f = 0; f < m.frames; ++f)
-      for (int tt : members[f]) {
-        const Spring& st = m.springs[tt];
-        for (int c = 0; c < 3; ++c) {
-          const Mat3 dR = rotation_change(F[f], st.stiffness * Vec3::Unit(c) * st.rest_vector.transpose());
-          for (int ss : members[f]) {
-            const Spring& sp = m.springs[ss];
-            const Vec3 col = -sp.stiffness * (dR * sp.rest_vector);
-            for (int a = 0; a < sp.count; ++a)
-              for (int b = 0; b < st.count; ++b)
-                for (int r = 0; r < 3; ++r)
-                  t.emplace_back(3 * sp.points[a] + r, 3 * st.points[b] + c, sp.weights[a] * st.weights[b] * col[r]);
-          }
-        }
+    for (const Spring& sp : m.springs) {
+      if (sp.frame < 0) continue;
+      std::array<Mat3, 3> dR;
+      for (int c = 0; c < 3; ++c) dR[c] = rotation_change(F[sp.frame], sp.stiffness * Vec3::Unit(c) * sp.rest_vector.transpose());
+      for (int a = 0; a < sp.count; ++a) {
+        FramePoint& fp = members[sp.frame][sp.points[a]];
+        fp.a += sp.weights[a] * sp.stiffness * sp.rest_vector;
+        for (int c = 0; c < 3; ++c) fp.B[c] += sp.weights[a] * dR[c];
       }
+    }
+    for (const std::map<int, FramePoint>& frame : members)
+      for (const auto& [q, fq] : frame)
+        for (int c = 0; c < 3; ++c)
+          for (const auto& [p, fp] : frame) {
+            const Vec3 col = -(fq.B[c] * fp.a);
+            for (int r = 0; r < 3; ++r) t.emplace_back(3 * p + r, 3 * q + c, col[r]);
+          }
   }
   Eigen::SparseMatrix<double> K(3 * m.num_points(), 3 * m.num_points());
   K.setFromTriplets(t.begin(), t.end());
