@@ -39,6 +39,14 @@ Eigen::VectorXd traction_load(const TetMesh& mesh, const std::function<bool(cons
   return force;
 }
 
+// The body standing on its bottom face (z = 0), held in place.
+StaticLoads held_at_the_bottom(const TetMesh& mesh) {
+  StaticLoads loads;
+  loads.fixed = nodes_where(mesh, [](const Vec3& X) { return X.z() < 1e-9; });
+  for (int i : loads.fixed) loads.targets.push_back(mesh.nodes[i]);
+  return loads;
+}
+
 TEST(FemModel, ForcesAndStiffnessMatchFiniteDifferences) {
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(0.02, 0.01, 0.015), Vec3i(2, 1, 2));
   std::mt19937 rng(1);
@@ -228,9 +236,7 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
   const double a = 0.02;
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(a, a, a), Vec3i(6, 6, 6));
   const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "block");
-  StaticLoads loads;
-  loads.fixed = nodes_where(mesh, [](const Vec3& X) { return X.z() < 1e-9; });
-  for (int i : loads.fixed) loads.targets.push_back(mesh.nodes[i]);
+  StaticLoads loads = held_at_the_bottom(mesh);
   for (const Face& f : mesh.boundary)
     for (int i : f) loads.contact_points.push_back(i);
   std::sort(loads.contact_points.begin(), loads.contact_points.end());
@@ -260,9 +266,7 @@ TEST(Statics, APokeConvergesQuadraticallyNearTheSolution) {
   const double a = 0.06;
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(a, a, a), Vec3i(8, 8, 8));
   const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "block");
-  StaticLoads loads;
-  loads.fixed = nodes_where(mesh, [](const Vec3& X) { return X.z() < 1e-9; });
-  for (int i : loads.fixed) loads.targets.push_back(mesh.nodes[i]);
+  StaticLoads loads = held_at_the_bottom(mesh);
   for (const Face& f : mesh.boundary)
     if (mesh.nodes[f[0]].z() > a - 1e-9 && mesh.nodes[f[1]].z() > a - 1e-9 && mesh.nodes[f[2]].z() > a - 1e-9)
       loads.contact_faces.push_back(f);
