@@ -368,6 +368,10 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
   // steepest descent, so the solve goes downhill to a stable state; it fades as steps succeed.
   auto newton = [&](Eigen::VectorXd& x) {
     double damping = 0, diag_scale = 0;
+    // The damping's scale: the first tangent's mean diagonal.
+    auto set_scale = [&](const Eigen::SparseMatrix<double>& a) {
+      if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+    };
     for (int it = 0; it < options.max_iterations && r.iterations < options.max_total_iterations; ++it) {
       const Eigen::VectorXd gf = free_gradient(x, r.residual);
       if (!std::isfinite(r.residual)) return false;
@@ -378,13 +382,13 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
         // The exact tangent where it is positive definite (near a stable equilibrium:
         // quadratic convergence), else the projected one (always a descent direction).
         const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, false));
-        if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+        set_scale(a);
         if (llt.factor(a)) dx = llt.solve(-gf);
         exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
       }
       if (!exact) {
         Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
-        if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+        set_scale(a);
         for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += damping;
         dx = solve_free(a, -gf);
       }
