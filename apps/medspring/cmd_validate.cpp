@@ -86,7 +86,7 @@ Command register_validate(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--threads", a->options.threads, "Threads for the FEM's element loops (results do not depend on it)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1024));
   sub->add_flag("--json", a->json, "Print validation.json to standard output");
   return {sub, [a] { run_validate(*a); }};
 }
