@@ -190,6 +190,9 @@ Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<i
                                    const Vec3& force, double seconds) {
   SimulationOptions o;
   o.solver.kind = SolverKind::Projective;
+  // The factor, not the Chebyshev sweep: a trial may push hard enough to buckle the surface,
+  // and a quasi-static answer wants each step converged, not fast.
+  o.solver.global_step = GlobalStep::Direct;
   o.solver.iterations = 20;
   o.dt = 5e-3;
   Simulation sim(model, o);

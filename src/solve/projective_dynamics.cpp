@@ -6,14 +6,15 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "model/spring_forces.hpp"
+#include "solve/simd.hpp"
 #include "solve/solvers_impl.hpp"
 
 namespace medspring {
 
 namespace {
 
-// Below this many nonzeros in S a second thread costs more to wake than the sweep saves.
-constexpr long kParallelSweep = 60000;
+// Below this many points a second thread costs more to wake than the point pass saves.
+constexpr int kParallelPoints = 20000;
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
 // stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94); a
 // stiff interior (the kidney hybrid: 0.98) converges too slowly without the factor.
@@ -65,34 +66,25 @@ std::pair<double, double> jacobi_spectrum(const SpringModel& model, double dt, c
   return {eig.eigenvalues().minCoeff(), eig.eigenvalues().maxCoeff()};
 }
 
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-void jacobi_rows(int begin, int end, const int* start, const int* col, const double* value, const double* inv_diag,
-                 const double* rhs, const double* u, const double* u_prev, double relaxation, double omega,
-                 double* u_next) {
+// One Chebyshev-extrapolated Jacobi sweep over free rows [begin, end) (`rows` maps them to
+// points, or null where every point is free):
+//   next = omega (z + g D^-1 (base + springs - linear (z - x)) - prev) + prev.
+// Returns the largest squared move. The fourth lanes stay zero.
+MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end, const double* x4, const double* base4,
+                                            const double* spring4, const double* z4, const double* prev4,
+                                            const double* inv_diag, const double* linear, double relaxation,
+                                            double omega, double* next4) {
+  double change = 0;
   for (int r = begin; r < end; ++r) {
-    // Two running sums (even and odd entries) so the multiply-adds overlap.
-    double acc[4] = {rhs[3 * r], rhs[3 * r + 1], rhs[3 * r + 2], 0.0}, odd[4] = {0, 0, 0, 0};
-    int k = start[r];
-    for (; k + 1 < start[r + 1]; k += 2) {
-      const double* u0 = u + 4 * col[k];
-      const double* u1 = u + 4 * col[k + 1];
-      const double s0 = value[k], s1 = value[k + 1];
-      for (int a = 0; a < 4; ++a) {
-        acc[a] -= s0 * u0[a];
-        odd[a] -= s1 * u1[a];
-      }
-    }
-    if (k < start[r + 1])
-      for (int a = 0; a < 4; ++a) acc[a] -= value[k] * u[4 * col[k] + a];
-    for (int a = 0; a < 4; ++a) acc[a] += odd[a];
-    const double g = relaxation * inv_diag[r];
-    for (int a = 0; a < 4; ++a) {
-      const double jacobi = u[4 * r + a] + g * acc[a];
-      u_next[4 * r + a] = omega * (jacobi - u_prev[4 * r + a]) + u_prev[4 * r + a];
-    }
+    const size_t i = rows ? rows[r] : r, k = 4 * i;
+    const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
+    const Lane4 jacobi = z + relaxation * inv_diag[i] * (load4(base4 + k) + load4(spring4 + k) - linear[i] * (z - load4(x4 + k)));
+    const Lane4 next = omega * (jacobi - prev) + prev;
+    store4(next4 + k, next);
+    const Lane4 moved = (next - z) * (next - z);
+    change = std::max(change, moved[0] + moved[1] + moved[2]);
   }
+  return change;
 }
 
 }  // namespace
@@ -116,6 +108,17 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_stiffness_start.assign(K.outerIndexPtr(), K.outerIndexPtr() + n + 1);
   m_stiffness_col.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
   m_stiffness_value.assign(K.valuePtr(), K.valuePtr() + K.nonZeros());
+  m_return_stiffness.assign(n, 0.0);
+  m_return_damping.assign(n, 0.0);
+  m_return_anchor.assign(3 * static_cast<size_t>(n), 0.0);
+  for (const Spring& sp : model.springs) {
+    if (sp.count != 1 || sp.rest > 0 || sp.frame >= 0) continue;  // as SpringKernels leaves out
+    const int i = sp.points[0];
+    const double w = sp.weights[0];
+    m_return_stiffness[i] += sp.stiffness * w * w;
+    m_return_damping[i] += sp.damping * w * w;
+    for (int c = 0; c < 3; ++c) m_return_anchor[3 * i + c] += sp.stiffness * w * sp.offset[c];
+  }
   m_stiffness_row_sum.assign(n, 0.0);
   for (int i = 0; i < n; ++i)
     for (int e = m_stiffness_start[i]; e < m_stiffness_start[i + 1]; ++e) m_stiffness_row_sum[i] += m_stiffness_value[e];
@@ -146,32 +149,15 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       }
     }
   }
-  // Global matrix S = M/dt^2 + C/dt + sum (k + c/dt) A^T A, the same for x, y and z.
-  std::vector<Eigen::Triplet<double>> ff, fc;
-  auto add = [&](int i, int j, double v) {
-    if (m_free_index[i] < 0) return;
-    if (m_free_index[j] >= 0) ff.emplace_back(m_free_index[i], m_free_index[j], v);
-    else fc.emplace_back(m_free_index[i], m_fixed_index[j], v);
-  };
-  for (int i = 0; i < n; ++i) add(i, i, m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
-  for (const Spring& s : m_model.springs) {
-    const double k = s.stiffness + s.damping / dt;
-    if (k == 0) continue;
-    for (int a = 0; a < s.count; ++a)
-      for (int b = 0; b < s.count; ++b) add(s.points[a], s.points[b], k * s.weights[a] * s.weights[b]);
-  }
-  m_matrix.resize(nf, nf);
-  m_matrix.setFromTriplets(ff.begin(), ff.end());
-  const Eigen::SparseMatrix<double>& S = m_matrix;
-  m_coupling.resize(nf, nc);
-  m_coupling.setFromTriplets(fc.begin(), fc.end());
+  // The global matrix S = M/dt^2 + C/dt + sum (k + c/dt) A^T A (the same for x, y and z): its
+  // diagonal first, for the spectrum and the Jacobi sweep.
+  std::vector<double> diag(n);
+  for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
+  for (const Spring& sp : m_model.springs)
+    for (int a = 0; a < sp.count; ++a) diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
   if (m_options.global_step != GlobalStep::Direct && dt != m_spectrum_dt) {
     // The spectrum of the whole model's iteration, so a grasp does not recompute it.
-    Eigen::VectorXd diag(n);
-    for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
-    for (const Spring& sp : m_model.springs)
-      for (int a = 0; a < sp.count; ++a) diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
-    auto [lo, hi] = jacobi_spectrum(m_model, dt, diag);
+    auto [lo, hi] = jacobi_spectrum(m_model, dt, Eigen::Map<const Eigen::VectorXd>(diag.data(), n));
     // Lanczos's extreme values lie just inside the true ones; widen them so the Chebyshev
     // interval covers the spectrum (an interval too wide only slows convergence a little).
     lo = std::max(lo * 0.9, 1e-9 * hi);
@@ -190,23 +176,41 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
                   "(rho = {:.4f} > {}): expect unconverged, possibly unstable steps; 'auto' or 'direct' use the factor",
                   dt, m_rho, kAutoRho);
   }
-  if (m_global == GlobalStep::Direct) {
-    if (!m_factor.factor(S, m_options.threads))
-      throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
-    logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, S.nonZeros(),
-                   m_factor.nonzeros());
-  } else {
-    // S is symmetric, so its columns are its rows.
-    m_row_start.assign(S.outerIndexPtr(), S.outerIndexPtr() + nf + 1);
-    m_row_col.assign(S.innerIndexPtr(), S.innerIndexPtr() + S.nonZeros());
-    m_row_value.assign(S.valuePtr(), S.valuePtr() + S.nonZeros());
-    m_inv_diag.resize(nf);
-    for (int r = 0; r < nf; ++r) m_inv_diag[r] = 1.0 / S.coeff(r, r);
-    logger().debug("projective solver: {} free points, {} nonzeros in the matrix, Chebyshev global step", nf, S.nonZeros());
-    m_u.assign(4 * static_cast<size_t>(nf), 0.0);
-    m_u_prev = m_u;
-    m_u_next = m_u;
+  if (m_global == GlobalStep::Chebyshev) {
+    // Matrix-free: the residual's per-point linear part (mass, point dampers, return springs)
+    // and 1 / S's diagonal.
+    m_linear.resize(n);
+    m_inv_diag.resize(n);
+    for (int i = 0; i < n; ++i) {
+      m_linear[i] = m_model.mass[i] / (dt * dt) + (m_model.point_damping[i] + m_return_damping[i]) / dt + m_return_stiffness[i];
+      m_inv_diag[i] = 1.0 / diag[i];
+    }
+    logger().debug("projective solver: {} free points, Chebyshev global step", nf);
+    for (auto* v : {&m_x4, &m_base4, &m_spring4, &m_z4, &m_z4_prev, &m_z4_next}) v->assign(4 * static_cast<size_t>(n), 0.0);
+    return true;
   }
+  // The direct global step: S's free block, factored, and its coupling to the fixed points.
+  std::vector<Eigen::Triplet<double>> ff, fc;
+  auto add = [&](int i, int j, double v) {
+    if (m_free_index[i] < 0) return;
+    if (m_free_index[j] >= 0) ff.emplace_back(m_free_index[i], m_free_index[j], v);
+    else fc.emplace_back(m_free_index[i], m_fixed_index[j], v);
+  };
+  for (int i = 0; i < n; ++i) add(i, i, m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
+  for (const Spring& s : m_model.springs) {
+    const double k = s.stiffness + s.damping / dt;
+    if (k == 0) continue;
+    for (int a = 0; a < s.count; ++a)
+      for (int b = 0; b < s.count; ++b) add(s.points[a], s.points[b], k * s.weights[a] * s.weights[b]);
+  }
+  m_matrix.resize(nf, nf);
+  m_matrix.setFromTriplets(ff.begin(), ff.end());
+  m_coupling.resize(nf, nc);
+  m_coupling.setFromTriplets(fc.begin(), fc.end());
+  if (!m_factor.factor(m_matrix, m_options.threads))
+    throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
+  logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, m_matrix.nonZeros(),
+                 m_factor.nonzeros());
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
@@ -218,6 +222,11 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
 StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) {
   StepInfo info;
   if (prepare(dt, loads.fixed)) info.factorizations = 1;
+  if (m_global == GlobalStep::Chebyshev) {
+    const StepInfo cheb = chebyshev_step(s, loads, dt);
+    info.iterations = cheb.iterations;
+    return info;
+  }
   const int n = m_model.num_points();
   const int nf = static_cast<int>(m_free.size());
   const bool has_force = loads.force.size() == 3 * n;
@@ -256,32 +265,14 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   Eigen::VectorXd z = s.x + dt * s.v;
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(1e-12, (dt * s.v).norm());
-  if (m_global == GlobalStep::Chebyshev) {
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) m_u[4 * r + c] = m_u_prev[4 * r + c] = z[3 * m_free[r] + c] - m_start_pos(r, c);
-  }
-  double omega = 1, last_change = 0;
-  int chebyshev = 0;  // iterations since the recurrence (re)started
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
     m_projected.add_projections(z.data(), m_full.data(), it > 0);
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
-    if (m_global == GlobalStep::Direct) {
-      // Global step: one solve with the prefactored matrix, x, y and z together.
-      m_factor.solve(m_rhs.data());
-    } else {
-      // Global step: one Jacobi sweep, extrapolated by Chebyshev's recurrence (plain the first time).
-      const double rho2 = m_rho * m_rho;
-      omega = chebyshev == 0 ? 1.0 : chebyshev == 1 ? 2.0 / (2.0 - rho2) : 4.0 / (4.0 - rho2 * omega);
-      ++chebyshev;
-      chebyshev_sweep(m_rhs.data(), omega);
-      std::swap(m_u_prev, m_u);
-      std::swap(m_u, m_u_next);
-      for (int r = 0; r < nf; ++r)
-        for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_u[4 * r + c];
-    }
+    // Global step: one solve with the prefactored matrix, x, y and z together.
+    m_factor.solve(m_rhs.data());
     double change = 0;
     for (int r = 0; r < nf; ++r) {
       double* zi = z.data() + 3 * m_free[r];
@@ -295,10 +286,6 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     }
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
-    // The recurrence assumes the linear part's spectrum; where the springs' nonlinearity (a
-    // compressed spring pushes outward) makes updates grow instead, start it afresh.
-    if (m_global == GlobalStep::Chebyshev && it >= 2 && change > 4 * last_change) chebyshev = 0;
-    last_change = change;
   }
   s.v = (z - s.x) / dt;
   s.x = z;
@@ -306,21 +293,73 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   return info;
 }
 
-void ProjectiveSolver::chebyshev_sweep(const double* rhs, double omega) {
+StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, double dt) {
+  StepInfo info;
+  const int n = m_model.num_points();
   const int nf = static_cast<int>(m_free.size());
-  const int threads = m_options.threads > 1 && static_cast<long>(m_row_col.size()) >= kParallelSweep ? m_options.threads : 1;
-  // Rows split evenly; each row's sum runs in one order whatever the split: the same bits.
-  const auto rows = [&](int t) {
-    jacobi_rows(static_cast<int>(static_cast<long>(nf) * t / threads), static_cast<int>(static_cast<long>(nf) * (t + 1) / threads),
-                m_row_start.data(), m_row_col.data(), m_row_value.data(), m_inv_diag.data(), rhs, m_u.data(),
-                m_u_prev.data(), m_relaxation, omega, m_u_next.data());
-  };
-  if (threads == 1) {
-    rows(0);
-    return;
+  const bool has_force = loads.force.size() == 3 * n;
+  // With z the positions at the step's end, backward Euler's residual is
+  //   r(z) = M v/dt + f - (M/dt^2 + C/dt)(z - x) + sum A^T (k p - (k + c/dt) d(z) + (c/dt) d(x)),
+  // p each spring's local step; the springs' terms come from SpringKernels::residual, the
+  // return springs' (linear, one point) are folded into the per-point part here:
+  //   base = M v/dt + f - sum k w (w x + b), linear = M/dt^2 + C/dt + sum (k + c/dt) w^2.
+  // One Jacobi sweep is z += relaxation D^-1 r(z): S u = rhs's sweep, without S.
+  for (int i = 0; i < n; ++i) {
+    const double* xi = s.x.data() + 3 * i;
+    for (int c = 0; c < 3; ++c) {
+      m_x4[4 * i + c] = xi[c];
+      m_z4[4 * i + c] = xi[c] + dt * s.v[3 * i + c];
+      m_base4[4 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt + (has_force ? loads.force[3 * i + c] : 0.0) -
+                           m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c];
+    }
   }
-#pragma omp parallel for schedule(static, 1) num_threads(threads)
-  for (int t = 0; t < threads; ++t) rows(t);
+  for (size_t c = 0; c < loads.fixed.size(); ++c)
+    for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
+  m_projected.begin_residual_step(m_x4.data(), 1.0 / dt);
+  // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
+  m_z4_prev = m_z4;
+  m_z4_next = m_z4;
+  const double scale = std::max(1e-12, (dt * s.v).norm());
+  const double rho2 = m_rho * m_rho;
+  double omega = 1, last_change = 0;
+  int chebyshev = 0;  // iterations since the recurrence (re)started
+  for (int it = 0; it < m_options.iterations; ++it) {
+    m_projected.residual(m_z4.data(), m_spring4.data(), it > 0);
+    // Chebyshev's extrapolation of the sweep (plain the first time).
+    omega = chebyshev == 0 ? 1.0 : chebyshev == 1 ? 2.0 / (2.0 - rho2) : 4.0 / (4.0 - rho2 * omega);
+    ++chebyshev;
+    const int* rows = nf == n ? nullptr : m_free.data();
+    const auto sweep = [&](int begin, int end) {
+      return chebyshev_rows(rows, begin, end, m_x4.data(), m_base4.data(), m_spring4.data(), m_z4.data(),
+                            m_z4_prev.data(), m_inv_diag.data(), m_linear.data(), m_relaxation, omega, m_z4_next.data());
+    };
+    double change = 0;
+    if (m_options.threads > 1 && nf >= kParallelPoints) {
+      const int threads = m_options.threads;
+#pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)
+      for (int t = 0; t < threads; ++t)
+        change = std::max(change, sweep(static_cast<int>(static_cast<long>(nf) * t / threads),
+                                        static_cast<int>(static_cast<long>(nf) * (t + 1) / threads)));
+    } else {
+      change = sweep(0, nf);
+    }
+    std::swap(m_z4_prev, m_z4);
+    std::swap(m_z4, m_z4_next);
+    ++info.iterations;
+    if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
+    // The recurrence assumes the linear part's spectrum; where the springs' nonlinearity (a
+    // compressed spring pushes outward) makes updates grow instead, start it afresh.
+    if (it >= 2 && change > 4 * last_change) chebyshev = 0;
+    last_change = change;
+  }
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double z = m_z4[4 * i + c];
+      s.v[3 * i + c] = (z - s.x[3 * i + c]) / dt;
+      s.x[3 * i + c] = z;
+    }
+  s.time += dt;
+  return info;
 }
 
 }  // namespace medspring

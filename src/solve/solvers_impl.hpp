@@ -57,15 +57,18 @@ class ProjectiveSolver final : public Solver {
   // Builds (and, for the direct global step, factors) the global matrix for this step size
   // and set of fixed points.
   bool prepare(double dt, const std::vector<int>& fixed);
-  // One Jacobi sweep on S u = rhs from m_u, Chebyshev-extrapolated with m_u_prev, into m_u_next.
-  void chebyshev_sweep(const double* rhs, double omega);
+  // A step whose global step is Chebyshev-extrapolated Jacobi: matrix-free, each iteration
+  // one pass over the springs (their residual) and one over the points.
+  StepInfo chebyshev_step(SimState& state, const StepLoads& loads, double dt);
 
   const SpringModel& m_model;
   SolverOptions m_options;
-  SpringKernels m_projected;           // springs with a local step (rest length > 0, or framed)
+  SpringKernels m_projected;           // every spring but the return springs
   // K = sum k A^T A by rows (all points), its row sums, and sum k A^T b of zero-length springs.
   std::vector<int> m_stiffness_start, m_stiffness_col;
   std::vector<double> m_stiffness_value, m_stiffness_row_sum, m_anchor;
+  // Return springs per point: sum k w^2, sum c w^2 and sum k w b (3 per point).
+  std::vector<double> m_return_stiffness, m_return_damping, m_return_anchor;
   double m_dt = -1;
   std::vector<int> m_fixed;            // fixed set the factor was built for
   std::vector<int> m_free;             // free points in order
@@ -74,13 +77,13 @@ class ProjectiveSolver final : public Solver {
   Eigen::SparseMatrix<double> m_matrix;    // free x free block of the global matrix
   Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
   Cholesky3 m_factor;
-  // Chebyshev global step: S by rows (diagonal included), the Jacobi relaxation and the
-  // iteration's spectral radius for this dt, and the last three iterates of the motion u.
-  std::vector<int> m_row_start, m_row_col;
-  std::vector<double> m_row_value, m_inv_diag;
+  // Chebyshev global step: 1 / S's diagonal per point, the Jacobi relaxation and the
+  // iteration's spectral radius for this dt; per step, 4 per point: positions at the start,
+  // the constant part of the residual, the springs' part, and the last three iterates.
+  std::vector<double> m_inv_diag, m_linear;
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
-  std::vector<double> m_u, m_u_prev, m_u_next;  // 4 per free row
+  std::vector<double> m_x4, m_base4, m_spring4, m_z4, m_z4_prev, m_z4_next;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };

@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__x86_64__)
+#include <xmmintrin.h>
+#endif
 
 #include "model/frame_rotation.hpp"
+#include "solve/simd.hpp"
 
 namespace medspring {
 
@@ -24,7 +28,7 @@ inline void for_each_index(int count, bool parallel, int threads, const F& f) {
 }
 }  // namespace
 
-SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
+SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   // Blocks 0-2: plain springs of 1-3 points; 3-5: framed springs of 1-3 points.
   m_blocks.resize(6);
   for (int b = 0; b < 6; ++b) {
@@ -33,7 +37,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   }
   for (size_t s = 0; s < model.springs.size(); ++s) {
     const Spring& sp = model.springs[s];
-    if (only_projected && sp.rest <= 0 && sp.frame < 0) continue;
+    if (skip_anchors && sp.count == 1 && sp.rest <= 0 && sp.frame < 0) continue;
     SpringBlock& blk = m_blocks[sp.count - 1 + (sp.frame >= 0 ? 3 : 0)];
     if (blk.framed) {
       blk.frame.push_back(sp.frame);
@@ -45,6 +49,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
       blk.weights.push_back(sp.weights[k]);
     }
     blk.offset.insert(blk.offset.end(), {sp.offset.x(), sp.offset.y(), sp.offset.z()});
+    blk.has_offsets = blk.has_offsets || sp.offset != Vec3::Zero();
     blk.rest.push_back(sp.rest);
     blk.stiffness.push_back(sp.stiffness);
     blk.stiffness_rest.push_back(sp.stiffness * sp.rest);
@@ -81,8 +86,14 @@ SpringKernels::SpringKernels(const SpringModel& model, bool only_projected) {
   m_frame_matrix.assign(model.frames, Mat3::Zero());
   m_rotation.assign(model.frames, Mat3::Identity());
   m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
+  m_buffer4.assign(4 * static_cast<size_t>(m_block_start[nb]), 0.0);
+  m_stiffness_damped.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
+  for (const SpringBlock& blk : m_blocks)
+    m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(), [](double c) { return c != 0; });
+  if (m_has_dampers) m_damped4.assign(m_buffer4.size(), 0.0);
 }
 
+template <int Stride>
 void SpringKernels::update_rotations(const double* x, bool refine) {
   if (m_rotation.empty()) return;
   for (Mat3& F : m_frame_matrix) F.setZero();
@@ -90,7 +101,7 @@ void SpringKernels::update_rotations(const double* x, bool refine) {
     const SpringBlock& blk = m_blocks[b];
     for (int s = 0; s < blk.count(); ++s) {
       Vec3 d(blk.offset.data() + 3 * s);
-      for (int k = 0; k < blk.size; ++k) d += blk.weights[blk.size * s + k] * Vec3(x + 3 * blk.points[blk.size * s + k]);
+      for (int k = 0; k < blk.size; ++k) d += blk.weights[blk.size * s + k] * Vec3(x + Stride * blk.points[blk.size * s + k]);
       m_frame_matrix[blk.frame[s]] += blk.stiffness[s] * d * Vec3(blk.rest_vector.data() + 3 * s).transpose();
     }
   }
@@ -197,10 +208,7 @@ void forces_of_block(const SpringBlock& blk, const double* x, const double* v, D
 
 // r_s = k L / |d| from |d|^2 (0 for a spring of no length): the local step's square roots and
 // divisions, alone in a loop over contiguous arrays so they run four (AVX2) at a time.
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-void projection_scales(const double* __restrict len2, const double* __restrict stiffness_rest, int count,
+MEDSPRING_SIMD_CLONES void projection_scales(const double* __restrict len2, const double* __restrict stiffness_rest, int count,
                        double* __restrict r) {
   for (int s = 0; s < count; ++s) {
     const double l2 = len2[s];
@@ -266,14 +274,14 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
   forces_of_block<2>(m_blocks[1], x, v, mode, out + 3 * m_block_start[1], m_threads);
   forces_of_block<3>(m_blocks[2], x, v, mode, out + 3 * m_block_start[2], m_threads);
   if (!m_rotation.empty()) {
-    update_rotations(x, false);
+    update_rotations<3>(x, false);
     for (int b = 3; b < 6; ++b) framed_forces(m_blocks[b], m_rotation, x, v, mode, out + 3 * m_block_start[b]);
   }
   gather(m_buffer.data(), f);
 }
 
 void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
-  if (!m_rotation.empty()) update_rotations(z, refine);
+  if (!m_rotation.empty()) update_rotations<3>(z, refine);
   double* out = m_buffer.data();
   double* scale = m_scale.data();
   double* len2 = m_scratch.data();
@@ -282,6 +290,170 @@ void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scale + m_block_start[2], len2, m_threads);
   for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b], scale + m_block_start[b]);
   gather_scaled(out, scale, rhs);
+}
+
+namespace {
+
+// The residual's hot loops work on four doubles per point and per spring (Lane4), so each
+// point is one AVX load; they are free functions over a range, cloned for AVX2.
+
+// f(begin, end) over [0, count), in `threads` even chunks when `parallel`.
+template <class F>
+inline void for_each_range(int count, bool parallel, int threads, const F& f) {
+  if (!parallel || threads < 2) {
+    f(0, count);
+    return;
+  }
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+  for (int t = 0; t < threads; ++t)
+    f(static_cast<int>(static_cast<long>(count) * t / threads), static_cast<int>(static_cast<long>(count) * (t + 1) / threads));
+}
+
+// d = b + sum w_k z_{p_k} for springs [begin, end) of stencil size N (4 per point in, 4 per
+// spring out), and |d|^2 per spring. Surface springs have no offset b: `Offset` skips its loads.
+template <int N, bool Offset>
+MEDSPRING_SIMD_CLONES void stencils4(const int* pts, const double* w, const double* b, const double* z4, int begin,
+                                     int end, double* d4, double* len2) {
+  for (int s = begin; s < end; ++s) {
+    Lane4 d = w[N * s] * load4(z4 + 4 * static_cast<size_t>(pts[N * s]));
+    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4(z4 + 4 * static_cast<size_t>(pts[N * s + k]));
+    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+    store4(d4 + 4 * static_cast<size_t>(s), d);
+    const Lane4 q = d * d;
+    len2[s] = q[0] + q[1] + q[2];
+  }
+}
+
+void block_stencils4(const SpringBlock& blk, const double* z4, double* d4, double* len2, int threads) {
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, int, int, double*, double*);
+  static constexpr Kernel kernels[2][3] = {{stencils4<1, false>, stencils4<2, false>, stencils4<3, false>},
+                                           {stencils4<1, true>, stencils4<2, true>, stencils4<3, true>}};
+  const Kernel run = kernels[blk.has_offsets][blk.size - 1];
+  for_each_range(blk.count(), blk.count() >= kParallelSprings, threads, [&](int begin, int end) {
+    run(blk.points.data(), blk.weights.data(), blk.offset.data(), z4, begin, end, d4, len2);
+  });
+}
+
+// 1/sqrt(l2) for four values at once: the single-precision estimate (12 bits; SSE, so every
+// x86-64 has it) and two Newton steps (24 bits, then 48: a relative error near 1e-14, far
+// below the iteration's own), several times cheaper than a square root and a division.
+inline __attribute__((always_inline)) Lane4 inverse_sqrt4(Lane4 l2) {
+#if defined(__x86_64__)
+  typedef float Float4 __attribute__((vector_size(16)));
+  const __m128 estimate = _mm_rsqrt_ps(reinterpret_cast<__m128>(__builtin_convertvector(l2, Float4)));
+  Lane4 y = __builtin_convertvector(reinterpret_cast<Float4>(estimate), Lane4);
+#else
+  Lane4 y;
+  for (int a = 0; a < 4; ++a) y[a] = 1.0 / std::sqrt(l2[a]);
+#endif
+  const Lane4 half = 0.5 * l2;
+  y = y * (1.5 - half * y * y);
+  y = y * (1.5 - half * y * y);
+  return y;
+}
+
+// The residual's spring term g = (k L/|d| - (k + c/dt)) d + (c/dt) d(x) in place of d: the
+// scales four springs at a time, then the terms. A spring of no length projects along x (k L e_x).
+MEDSPRING_SIMD_CLONES void residual_terms(const double* __restrict len2, const double* __restrict stiffness_rest,
+                                          const double* __restrict stiffness_damped, const double* __restrict damped4,
+                                          int count, double* __restrict scale, double* __restrict d4) {
+  typedef long Mask4 __attribute__((vector_size(32)));
+  const auto four = [](const double* l2p, const double* klp, const double* kcp, double* out) {
+    const Lane4 l2 = load4(l2p), one = {1, 1, 1, 1}, tiny = {1e-24, 1e-24, 1e-24, 1e-24};
+    const Mask4 ok = l2 > tiny;  // else no direction: 1/|d| taken as 0
+    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & ok) | (reinterpret_cast<Mask4>(one) & ~ok));
+    const Lane4 projected = load4(klp) * inverse_sqrt4(safe);
+    store4(out, reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(projected) & ok) - load4(kcp));
+  };
+  int s0 = 0;
+  for (; s0 + 4 <= count; s0 += 4) four(len2 + s0, stiffness_rest + s0, stiffness_damped + s0, scale + s0);
+  if (s0 < count) {  // the last few, padded to four
+    double l2[4] = {1, 1, 1, 1}, kl[4] = {0, 0, 0, 0}, kc[4] = {0, 0, 0, 0}, r[4];
+    for (int a = 0; s0 + a < count; ++a) {
+      l2[a] = len2[s0 + a];
+      kl[a] = stiffness_rest[s0 + a];
+      kc[a] = stiffness_damped[s0 + a];
+    }
+    four(l2, kl, kc, r);
+    for (int a = 0; s0 + a < count; ++a) scale[s0 + a] = r[a];
+  }
+  for (int s = 0; s < count; ++s) {
+    double* g = d4 + 4 * static_cast<size_t>(s);
+    Lane4 v = scale[s] * load4(g);
+    if (damped4) v += load4(damped4 + 4 * static_cast<size_t>(s));
+    if (!(len2[s] > 1e-24)) v[0] += stiffness_rest[s];
+    store4(g, v);
+  }
+}
+
+// out_i = sum over point i's incidences of w g_s, for points [begin, end): two sums (even and
+// odd incidences) so the additions overlap, in a fixed order per point whatever the threads.
+MEDSPRING_SIMD_CLONES void gather_rows4(const int* start, const int* spring, const double* weight, const double* g4,
+                                        int begin, int end, double* out4) {
+  for (int i = begin; i < end; ++i) {
+    Lane4 a = {0, 0, 0, 0}, b = {0, 0, 0, 0};
+    int e = start[i];
+    for (; e + 1 < start[i + 1]; e += 2) {
+      a += weight[e] * load4(g4 + 4 * static_cast<size_t>(spring[e]));
+      b += weight[e + 1] * load4(g4 + 4 * static_cast<size_t>(spring[e + 1]));
+    }
+    if (e < start[i + 1]) a += weight[e] * load4(g4 + 4 * static_cast<size_t>(spring[e]));
+    store4(out4 + 4 * static_cast<size_t>(i), a + b);
+  }
+}
+
+}  // namespace
+
+void SpringKernels::begin_residual_step(const double* x4, double inv_dt) {
+  for (size_t b = 0; b < m_blocks.size(); ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    double* kc = m_stiffness_damped.data() + m_block_start[b];
+    for (int s = 0; s < blk.count(); ++s) kc[s] = blk.stiffness[s] + blk.damping[s] * inv_dt;
+  }
+  if (!m_has_dampers) return;
+  // (c/dt) d(x): the dampers pull d(z) back toward the spring's vector at the step's start.
+  for (size_t b = 0; b < m_blocks.size(); ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    double* out = m_damped4.data() + 4 * static_cast<size_t>(m_block_start[b]);
+    block_stencils4(blk, x4, out, m_scratch.data(), m_threads);
+    for (int s = 0; s < blk.count(); ++s)
+      for (int a = 0; a < 4; ++a) out[4 * s + a] *= blk.damping[s] * inv_dt;
+  }
+}
+
+void SpringKernels::residual(const double* z4, double* out4, bool refine) {
+  double* len2 = m_scratch.data();
+  for (int b = 0; b < 3; ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    if (blk.count() == 0) continue;
+    const size_t first = m_block_start[b];
+    double* g4 = m_buffer4.data() + 4 * first;
+    block_stencils4(blk, z4, g4, len2, m_threads);
+    residual_terms(len2, blk.stiffness_rest.data(), m_stiffness_damped.data() + first,
+                   m_has_dampers ? m_damped4.data() + 4 * first : nullptr, blk.count(), m_scale.data() + first, g4);
+  }
+  if (!m_rotation.empty()) {
+    update_rotations<4>(z4, refine);
+    // Framed springs: g = k R d0 - (k + c/dt) d + (c/dt) d(x).
+    for (int b = 3; b < 6; ++b) {
+      const SpringBlock& blk = m_blocks[b];
+      if (blk.count() == 0) continue;
+      const size_t first = m_block_start[b];
+      double* g4 = m_buffer4.data() + 4 * first;
+      block_stencils4(blk, z4, g4, len2, m_threads);
+      const double* kc = m_stiffness_damped.data() + first;
+      for (int s = 0; s < blk.count(); ++s) {
+        const Vec3 p = blk.stiffness[s] * (m_rotation[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));
+        double* g = g4 + 4 * s;
+        for (int a = 0; a < 3; ++a) g[a] = p[a] - kc[s] * g[a] + (m_has_dampers ? m_damped4[4 * (first + s) + a] : 0.0);
+      }
+    }
+  }
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  for_each_range(n, n >= kParallelSprings, m_threads, [&](int begin, int end) {
+    gather_rows4(m_incidence.start.data(), m_incidence.spring.data(), m_incidence.weight.data(), m_buffer4.data(), begin,
+                 end, out4);
+  });
 }
 
 }  // namespace medspring

@@ -20,6 +20,7 @@ struct SpringBlock {
   std::vector<int> points;         // size per spring
   std::vector<double> weights;     // size per spring
   std::vector<double> offset;      // 3 per spring
+  bool has_offsets = false;        // any offset nonzero
   std::vector<double> rest, stiffness, damping;
   std::vector<double> stiffness_rest;  // k L, the local step's numerator
   std::vector<int> frame;          // framed blocks: frame per spring
@@ -37,8 +38,9 @@ struct Incidence {
 
 class SpringKernels {
  public:
-  /// @param only_projected keep just springs with a local step (rest length > 0, or framed)
-  SpringKernels(const SpringModel& model, bool only_projected);
+  /// @param skip_anchors leave out the return springs (one point, no rest length, no frame):
+  /// linear pulls toward a fixed point, which the projective solver takes per point
+  SpringKernels(const SpringModel& model, bool skip_anchors);
   const std::vector<SpringBlock>& blocks() const { return m_blocks; }
   int threads() const { return m_threads; }
   void set_threads(int threads) { m_threads = threads < 1 ? 1 : threads; }
@@ -56,6 +58,14 @@ class SpringKernels {
   /// step) instead of computing them afresh.
   void add_projections(const double* z, double* rhs, bool refine = false);
 
+  /// Once per step, before residual(): positions at the step's start x (4 per point, the
+  /// fourth unused) and 1/dt, for each spring's k + c/dt and (c/dt) d(x).
+  void begin_residual_step(const double* x4, double inv_dt);
+  /// The springs' part of the projective step's residual at z (4 per point): out_i (4 per
+  /// point, overwritten) = sum over incident springs of w (k p - (k + c/dt) d(z) + (c/dt) d(x)),
+  /// with p the spring's local step (L d/|d|, or R d0 in a frame). `refine` as for add_projections.
+  void residual(const double* z4, double* out4, bool refine);
+
  private:
   std::vector<SpringBlock> m_blocks;
   Incidence m_incidence;
@@ -65,7 +75,12 @@ class SpringKernels {
   void gather_scaled(const double* per_spring, const double* scale, double* out) const;
   std::vector<int> m_block_start;  // first spring of each block in the buffer
   // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
+  template <int Stride>
   void update_rotations(const double* x, bool refine);
+  // The residual's per-spring data: 4 doubles per spring (d, then the spring's term), its
+  // k + c/dt, and (c/dt) d(x) at the step's start where any spring has a damper.
+  std::vector<double> m_buffer4, m_damped4, m_stiffness_damped;
+  bool m_has_dampers = false;
   std::vector<Mat3> m_frame_matrix, m_rotation;
   std::vector<Eigen::Quaterniond> m_quaternion;
   int m_threads = 1;
