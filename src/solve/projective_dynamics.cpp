@@ -13,7 +13,7 @@ namespace medspring {
 
 namespace {
 
-// Below this many points a second thread costs more to wake than the point pass saves.
+// Below this many points a second thread costs more than it saves (as SpringKernels' residual).
 constexpr int kParallelPoints = 20000;
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
 // stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94); a

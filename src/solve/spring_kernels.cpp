@@ -14,6 +14,10 @@ namespace medspring {
 namespace {
 // Below this many springs (or points) a second thread costs more to wake than it saves.
 constexpr int kParallelSprings = 20000;
+// The residual's loops: a second thread pays from about this many points. Below it (10242 points
+// measured 150 steps/s on two threads against 240 on one), the gather's reads of springs the
+// other core wrote cost more than the split saves.
+constexpr int kParallelResidualPoints = 20000;
 
 // f(0) ... f(count - 1), split over `threads` when `parallel`; serially without entering
 // OpenMP at all (a team of one still costs a runtime call per loop, and these loops are short).
@@ -324,14 +328,13 @@ MEDSPRING_SIMD_CLONES void stencils4(const int* pts, const double* w, const doub
   }
 }
 
-void block_stencils4(const SpringBlock& blk, const double* z4, double* d4, double* len2, int threads) {
+// The stencils of springs [begin, end) of `blk`.
+void stencils(const SpringBlock& blk, const double* z4, int begin, int end, double* d4, double* len2) {
   using Kernel = void (*)(const int*, const double*, const double*, const double*, int, int, double*, double*);
   static constexpr Kernel kernels[2][3] = {{stencils4<1, false>, stencils4<2, false>, stencils4<3, false>},
                                            {stencils4<1, true>, stencils4<2, true>, stencils4<3, true>}};
-  const Kernel run = kernels[blk.has_offsets][blk.size - 1];
-  for_each_range(blk.count(), blk.count() >= kParallelSprings, threads, [&](int begin, int end) {
-    run(blk.points.data(), blk.weights.data(), blk.offset.data(), z4, begin, end, d4, len2);
-  });
+  kernels[blk.has_offsets][blk.size - 1](blk.points.data(), blk.weights.data(), blk.offset.data(), z4, begin, end, d4,
+                                          len2);
 }
 
 // 1/sqrt(l2) for four values at once: the single-precision estimate (12 bits; SSE, so every
@@ -411,26 +414,33 @@ void SpringKernels::begin_residual_step(const double* x4, double inv_dt) {
     for (int s = 0; s < blk.count(); ++s) kc[s] = blk.stiffness[s] + blk.damping[s] * inv_dt;
   }
   if (!m_has_dampers) return;
+  const bool parallel = static_cast<int>(m_incidence.start.size()) - 1 >= kParallelResidualPoints;
   // (c/dt) d(x): the dampers pull d(z) back toward the spring's vector at the step's start.
   for (size_t b = 0; b < m_blocks.size(); ++b) {
     const SpringBlock& blk = m_blocks[b];
     double* out = m_damped4.data() + 4 * static_cast<size_t>(m_block_start[b]);
-    block_stencils4(blk, x4, out, m_scratch.data(), m_threads);
+    for_each_range(blk.count(), parallel, m_threads,
+                   [&](int begin, int end) { stencils(blk, x4, begin, end, out, m_scratch.data()); });
     for (int s = 0; s < blk.count(); ++s)
       for (int a = 0; a < 4; ++a) out[4 * s + a] *= blk.damping[s] * inv_dt;
   }
 }
 
 void SpringKernels::residual(const double* z4, double* out4, bool refine) {
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
   double* len2 = m_scratch.data();
   for (int b = 0; b < 3; ++b) {
     const SpringBlock& blk = m_blocks[b];
     if (blk.count() == 0) continue;
     const size_t first = m_block_start[b];
     double* g4 = m_buffer4.data() + 4 * first;
-    block_stencils4(blk, z4, g4, len2, m_threads);
-    residual_terms(len2, blk.stiffness_rest.data(), m_stiffness_damped.data() + first,
-                   m_has_dampers ? m_damped4.data() + 4 * first : nullptr, blk.count(), m_scale.data() + first, g4);
+    const double* damped4 = m_has_dampers ? m_damped4.data() + 4 * first : nullptr;
+    for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
+      stencils(blk, z4, begin, end, g4, len2);
+      residual_terms(len2 + begin, blk.stiffness_rest.data() + begin, m_stiffness_damped.data() + first + begin,
+                     damped4 ? damped4 + 4 * static_cast<size_t>(begin) : nullptr, end - begin,
+                     m_scale.data() + first + begin, g4 + 4 * static_cast<size_t>(begin));
+    });
   }
   if (!m_rotation.empty()) {
     update_rotations<4>(z4, refine);
@@ -440,7 +450,8 @@ void SpringKernels::residual(const double* z4, double* out4, bool refine) {
       if (blk.count() == 0) continue;
       const size_t first = m_block_start[b];
       double* g4 = m_buffer4.data() + 4 * first;
-      block_stencils4(blk, z4, g4, len2, m_threads);
+      for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads,
+                     [&](int begin, int end) { stencils(blk, z4, begin, end, g4, len2); });
       const double* kc = m_stiffness_damped.data() + first;
       for (int s = 0; s < blk.count(); ++s) {
         const Vec3 p = blk.stiffness[s] * (m_rotation[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));
@@ -449,8 +460,7 @@ void SpringKernels::residual(const double* z4, double* out4, bool refine) {
       }
     }
   }
-  const int n = static_cast<int>(m_incidence.start.size()) - 1;
-  for_each_range(n, n >= kParallelSprings, m_threads, [&](int begin, int end) {
+  for_each_range(n, n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
     gather_rows4(m_incidence.start.data(), m_incidence.spring.data(), m_incidence.weight.data(), m_buffer4.data(), begin,
                  end, out4);
   });
