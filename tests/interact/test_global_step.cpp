@@ -107,12 +107,13 @@ TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
 }
 
 TEST(GlobalStep, TheThreadCountDoesNotChangeTheBits) {
-  // 10242 points: enough nonzeros that the sweep and the spring loops split across threads.
-  const SpringModel m = sphere_model(5);
+  // 40962 points: enough that the residual's spring and point loops split across threads
+  // (from 20000 points).
+  const SpringModel m = sphere_model(6);
   auto run = [&](int threads) {
     SimulationOptions o = options(SolverKind::Projective, GlobalStep::Chebyshev, 10);
     o.solver.threads = threads;
-    return pushed(m, o, Vec3(0, 0, -0.4), 5);
+    return pushed(m, o, Vec3(0, 0, -0.4), 3);
   };
   const Eigen::VectorXd one = run(1);
   EXPECT_GT((one - m.rest_positions).norm(), 0);
