@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
+#include <tuple>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -16,43 +17,40 @@ namespace {
 // Below this many points a second thread costs more than it saves (as SpringKernels' residual).
 constexpr int kParallelPoints = 20000;
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
-// stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94); a
-// stiff interior (the kidney hybrid: 0.98) converges too slowly without the factor.
+// stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94).
 constexpr double kAutoRho = 0.95;
 
-// Extreme eigenvalues of D^-1 H, H the Hessian of the step's incremental potential at rest
-// (mass, isotropic dampers, exact spring stiffness) and D the global matrix's diagonal, by
-// Lanczos on the symmetric D^-1/2 H D^-1/2. Near a solution the local/global iteration with a
-// Jacobi global step contracts errors by I - gamma D^-1 H, so these bound its spectrum.
-// Removing fixed points' rows only narrows the range (eigenvalues interlace).
-std::pair<double, double> jacobi_spectrum(const SpringModel& model, double dt, const Eigen::VectorXd& diag) {
+// Extreme eigenvalues of P^-1 H, H the Hessian of the step's incremental potential at rest
+// (mass, isotropic dampers, exact spring stiffness) and P the sweep's preconditioner (S's
+// diagonal, or that plus the stiff interior's springs), by Lanczos in P's inner product (P^-1 H
+// is self-adjoint there): only products with P and solves with it. Near a solution the
+// local/global iteration with this global step contracts errors by I - gamma P^-1 H, so these
+// bound its spectrum. Removing fixed points' rows only narrows the range (eigenvalues interlace).
+// `apply` and `solve` act on 3n vectors, (x, y, z) per point.
+template <class Apply, class Solve>
+std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, const Apply& apply_p, const Solve& solve_p) {
   SpringModel iso = model;
   iso.damper_mode = DamperMode::Isotropic;
   const Eigen::SparseMatrix<double> K = stiffness_matrix(model, model.rest_positions, false);
   const Eigen::SparseMatrix<double> C = damping_matrix(iso, model.rest_positions);
   const int m = static_cast<int>(K.rows());
-  Eigen::VectorXd scale(m), mass(m);
-  for (int i = 0; i < m; ++i) {
-    scale[i] = 1.0 / std::sqrt(diag[i / 3]);
-    mass[i] = model.mass[i / 3] / (dt * dt);
-  }
+  Eigen::VectorXd mass(m);
+  for (int i = 0; i < m; ++i) mass[i] = model.mass[i / 3] / (dt * dt);
   const Eigen::SparseMatrix<double> H = K + C / dt;
-  const auto apply = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
-    const Eigen::VectorXd y = scale.cwiseProduct(q);
-    return scale.cwiseProduct(H * y + mass.cwiseProduct(y));
-  };
   const int steps = std::min(m, 80);
   Eigen::VectorXd q(m), q_prev = Eigen::VectorXd::Zero(m);
   for (int i = 0; i < m; ++i) q[i] = 1.0 + 0.5 * std::sin(0.7 * i);  // deterministic, all modes
-  q.normalize();
+  q /= std::sqrt(q.dot(apply_p(q)));
   std::vector<double> alpha, beta;
   double b = 0;
   for (int j = 0; j < steps; ++j) {
-    Eigen::VectorXd w = apply(q) - b * q_prev;
-    const double a = q.dot(w);
-    w -= a * q;
+    const Eigen::VectorXd hq = H * q + mass.cwiseProduct(q);
+    const double a = q.dot(hq);  // <P^-1 H q, q>_P
+    Eigen::VectorXd w = hq;
+    solve_p(w);
+    w -= a * q + b * q_prev;
     alpha.push_back(a);
-    b = w.norm();
+    b = std::sqrt(std::max(0.0, w.dot(apply_p(w))));
     if (b < 1e-12 * std::abs(a) || j + 1 == steps) break;
     beta.push_back(b);
     q_prev = q;
@@ -64,6 +62,32 @@ std::pair<double, double> jacobi_spectrum(const SpringModel& model, double dt, c
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
   eig.computeFromTridiagonal(d, e, Eigen::EigenvaluesOnly);
   return {eig.eigenvalues().minCoeff(), eig.eigenvalues().maxCoeff()};
+}
+
+// The interior's springs (skeleton and spokes): far stiffer than the surface's, they make a
+// plain Jacobi sweep crawl, so the preconditioner takes them whole.
+bool is_interior(const Spring& s) { return s.family == SpringFamily::Skeleton || s.family == SpringFamily::Spoke; }
+
+// P = S's diagonal plus the interior springs' off-diagonal entries, over the points `row`
+// maps to rows (-1: left out). P = S_interior + diag(everything else): positive definite, and
+// sparse to factor (the spokes hang surface points on a tree of atoms: little fill).
+Eigen::SparseMatrix<double> interior_preconditioner(const SpringModel& model, double dt, const std::vector<double>& diag,
+                                                    const std::vector<int>& row, int rows) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (size_t i = 0; i < row.size(); ++i)
+    if (row[i] >= 0) t.emplace_back(row[i], row[i], diag[i]);
+  for (const Spring& sp : model.springs) {
+    if (!is_interior(sp)) continue;
+    const double k = sp.stiffness + sp.damping / dt;
+    for (int a = 0; a < sp.count; ++a)
+      for (int b = 0; b < sp.count; ++b) {
+        const int ra = row[sp.points[a]], rb = row[sp.points[b]];
+        if (a != b && ra >= 0 && rb >= 0) t.emplace_back(ra, rb, k * sp.weights[a] * sp.weights[b]);
+      }
+  }
+  Eigen::SparseMatrix<double> P(rows, rows);
+  P.setFromTriplets(t.begin(), t.end());
+  return P;
 }
 
 // One Chebyshev-extrapolated Jacobi sweep over free rows [begin, end) (`rows` maps them to
@@ -80,6 +104,35 @@ MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
     const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
     const Lane4 jacobi = z + relaxation * inv_diag[i] * (load4(base4 + k) + load4(spring4 + k) - linear[i] * (z - load4(x4 + k)));
     const Lane4 next = omega * (jacobi - prev) + prev;
+    store4(next4 + k, next);
+    const Lane4 moved = (next - z) * (next - z);
+    change = std::max(change, moved[0] + moved[1] + moved[2]);
+  }
+  return change;
+}
+
+// The preconditioned sweep's two halves over free rows [begin, end): the residual
+// base + springs - linear (z - x) into `residual3` (3 per row), then, once P has been solved for,
+//   next = omega (z + g P^-1 r - prev) + prev,
+// returning the largest squared move.
+MEDSPRING_SIMD_CLONES void residual_rows(const int* rows, int begin, int end, const double* x4, const double* base4,
+                                         const double* spring4, const double* z4, const double* linear,
+                                         double* residual3) {
+  for (int r = begin; r < end; ++r) {
+    const size_t i = rows ? rows[r] : r, k = 4 * i;
+    const Lane4 res = load4(base4 + k) + load4(spring4 + k) - linear[i] * (load4(z4 + k) - load4(x4 + k));
+    for (int c = 0; c < 3; ++c) residual3[3 * static_cast<size_t>(r) + c] = res[c];
+  }
+}
+
+MEDSPRING_SIMD_CLONES double update_rows(const int* rows, int begin, int end, const double* solved3, const double* z4,
+                                         const double* prev4, double relaxation, double omega, double* next4) {
+  double change = 0;
+  for (int r = begin; r < end; ++r) {
+    const size_t i = rows ? rows[r] : r, k = 4 * i;
+    const double* y = solved3 + 3 * static_cast<size_t>(r);
+    const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
+    const Lane4 next = omega * (z + relaxation * Lane4{y[0], y[1], y[2], 0.0} - prev) + prev;
     store4(next4 + k, next);
     const Lane4 moved = (next - z) * (next - z);
     change = std::max(change, moved[0] + moved[1] + moved[2]);
@@ -108,6 +161,7 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_stiffness_start.assign(K.outerIndexPtr(), K.outerIndexPtr() + n + 1);
   m_stiffness_col.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
   m_stiffness_value.assign(K.valuePtr(), K.valuePtr() + K.nonZeros());
+  m_interior = std::any_of(model.springs.begin(), model.springs.end(), is_interior);
   m_return_stiffness.assign(n, 0.0);
   m_return_damping.assign(n, 0.0);
   m_return_anchor.assign(3 * static_cast<size_t>(n), 0.0);
@@ -155,9 +209,41 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
   for (const Spring& sp : m_model.springs)
     for (int a = 0; a < sp.count; ++a) diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
-  if (m_options.global_step != GlobalStep::Direct && dt != m_spectrum_dt) {
+  // Auto keeps the factor for a model with an interior: its frames turn between iterations, and
+  // at 10 iterations the preconditioned sweep leaves ~20x the factor's error (the kidney: 2.9%
+  // of the motion against 0.12%); it needs about 20 to match it.
+  const bool sweep_wanted =
+      m_options.global_step == GlobalStep::Chebyshev || (m_options.global_step == GlobalStep::Auto && !m_interior);
+  if (sweep_wanted && dt != m_spectrum_dt) {
     // The spectrum of the whole model's iteration, so a grasp does not recompute it.
-    auto [lo, hi] = jacobi_spectrum(m_model, dt, Eigen::Map<const Eigen::VectorXd>(diag.data(), n));
+    double lo = 0, hi = 0;
+    if (m_interior) {
+      std::vector<int> all(n);
+      for (int i = 0; i < n; ++i) all[i] = i;
+      const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, all, n);
+      Cholesky3 factor;
+      if (!factor.factor(P))
+        throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
+      using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+      std::tie(lo, hi) = sweep_spectrum(
+          m_model, dt,
+          [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+            const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
+            return Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
+          },
+          [&](Eigen::VectorXd& v) { factor.solve(v.data()); });
+    } else {
+      std::tie(lo, hi) = sweep_spectrum(
+          m_model, dt,
+          [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+            Eigen::VectorXd out(v.size());
+            for (Eigen::Index i = 0; i < v.size(); ++i) out[i] = diag[i / 3] * v[i];
+            return out;
+          },
+          [&](Eigen::VectorXd& v) {
+            for (Eigen::Index i = 0; i < v.size(); ++i) v[i] /= diag[i / 3];
+          });
+    }
     // Lanczos's extreme values lie just inside the true ones; widen them so the Chebyshev
     // interval covers the spectrum (an interval too wide only slows convergence a little).
     lo = std::max(lo * 0.9, 1e-9 * hi);
@@ -165,11 +251,12 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
     m_relaxation = 2.0 / (lo + hi);
     m_rho = (hi - lo) / (hi + lo);
     m_spectrum_dt = dt;
-    logger().debug("projective solver: Jacobi's D^-1 H in [{:.4g}, {:.4g}], relaxation {:.4g}, rho {:.6f}", lo, hi,
-                   m_relaxation, m_rho);
+    logger().debug("projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}), relaxation {:.4g}, rho {:.6f}", lo,
+                   hi, m_interior ? "S's diagonal and the interior" : "S's diagonal", m_relaxation, m_rho);
   }
-  m_global = m_options.global_step == GlobalStep::Auto ? (m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
-                                                        : m_options.global_step;
+  m_global = m_options.global_step == GlobalStep::Auto
+                 ? (sweep_wanted && m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
+                 : m_options.global_step;
   if (m_options.global_step == GlobalStep::Chebyshev && m_rho > kAutoRho && dt == m_spectrum_dt && m_warned_dt != dt) {
     m_warned_dt = dt;
     logger().warn("projective solver: the Chebyshev global step contracts slowly on this model at dt = {} s "
@@ -185,7 +272,13 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       m_linear[i] = m_model.mass[i] / (dt * dt) + (m_model.point_damping[i] + m_return_damping[i]) / dt + m_return_stiffness[i];
       m_inv_diag[i] = 1.0 / diag[i];
     }
-    logger().debug("projective solver: {} free points, Chebyshev global step", nf);
+    if (m_interior) {
+      if (!m_preconditioner.factor(interior_preconditioner(m_model, dt, diag, m_free_index, nf), m_options.threads))
+        throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
+      m_residual3.assign(3 * static_cast<size_t>(nf), 0.0);
+    }
+    logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
+                   m_interior ? fmt::format(" preconditioned by the interior ({} nonzeros in its factor)", m_preconditioner.nonzeros()) : "");
     for (auto* v : {&m_x4, &m_base4, &m_spring4, &m_z4, &m_z4_prev, &m_z4_next}) v->assign(4 * static_cast<size_t>(n), 0.0);
     return true;
   }
@@ -334,7 +427,13 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
                             m_z4_prev.data(), m_inv_diag.data(), m_linear.data(), m_relaxation, omega, m_z4_next.data());
     };
     double change = 0;
-    if (m_options.threads > 1 && nf >= kParallelPoints) {
+    if (m_interior) {
+      residual_rows(rows, 0, nf, m_x4.data(), m_base4.data(), m_spring4.data(), m_z4.data(), m_linear.data(),
+                    m_residual3.data());
+      m_preconditioner.solve(m_residual3.data());
+      change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
+                           m_z4_next.data());
+    } else if (m_options.threads > 1 && nf >= kParallelPoints) {
       const int threads = m_options.threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)
       for (int t = 0; t < threads; ++t)

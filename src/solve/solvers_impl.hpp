@@ -84,6 +84,11 @@ class ProjectiveSolver final : public Solver {
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
   std::vector<double> m_x4, m_base4, m_spring4, m_z4, m_z4_prev, m_z4_next;
+  // Models with an interior: the sweep's preconditioner (S's diagonal plus the interior's
+  // springs, factored over the free points) and the residual it is applied to, 3 per free row.
+  bool m_interior = false;
+  Cholesky3 m_preconditioner;
+  std::vector<double> m_residual3;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };

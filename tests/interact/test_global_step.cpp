@@ -86,9 +86,8 @@ TEST(GlobalStep, ChebyshevHoldsFixedPointsAndMatchesTheFactorUnderAGrasp) {
 }
 
 TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
-  // Seen through the results: auto's bits equal those of the step it chose. At 60 Hz the stiff
-  // interior's sweep would contract too slowly (rho 0.998) to converge, or stay stable, in 10
-  // iterations; the factor keeps it stable (the Stability tests run auto there).
+  // Seen through the results: auto's bits equal those of the step it chose. A model with an
+  // interior keeps the factor (the Stability tests run auto there at 60 Hz).
   const SpringModel surface = sphere_model(3);
   const Vec3 force(0, 0, -0.2);
   auto on = [&](const SpringModel& m, GlobalStep g) { return pushed(m, options(SolverKind::Projective, g, 10), force, 30); };
@@ -104,6 +103,27 @@ TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
   const Eigen::VectorXd stiff_auto = at_sixty(GlobalStep::Auto);
   EXPECT_EQ(stiff_auto, at_sixty(GlobalStep::Direct));
   EXPECT_NE(stiff_auto, at_sixty(GlobalStep::Chebyshev));
+}
+
+TEST(GlobalStep, ChebyshevOnAStiffInteriorIsPreconditionedByIt) {
+  // Spokes 100x stiffer than the surface at 60 Hz: a plain Jacobi sweep contracts by rho 0.998
+  // there and would be nowhere near the answer in 40 iterations. With the interior's springs
+  // in its preconditioner the sweep converges to the factor's answer.
+  const SpringModel stiff = test::stiff_interior_model();
+  const Vec3 force(0, 0, -0.2);
+  auto at_sixty = [&](GlobalStep g, int iterations) {
+    return pushed(stiff, options(SolverKind::Projective, g, iterations, 1.0 / 60.0), force, 20);
+  };
+  const Eigen::VectorXd exact = at_sixty(GlobalStep::Direct, 400);
+  const double motion = (exact - stiff.rest_positions).norm();
+  ASSERT_GT(motion, 1e-4);
+  double last = 1e300;
+  for (int iterations : {10, 20, 40}) {
+    const double error = (at_sixty(GlobalStep::Chebyshev, iterations) - exact).norm() / motion;
+    EXPECT_LT(error, last) << iterations << " iterations";
+    last = error;
+  }
+  EXPECT_LT(last, 1e-3);
 }
 
 TEST(GlobalStep, TheThreadCountDoesNotChangeTheBits) {
