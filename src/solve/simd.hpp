@@ -13,7 +13,28 @@
 #define MEDSPRING_SIMD_CLONES
 #endif
 
+#include <cstddef>
+#include <new>
+#include <vector>
+
 namespace medspring {
+
+/// Allocates on 64-byte boundaries, so no Lane4 of a 4-per-row buffer straddles a cache line
+/// (malloc's 16-byte alignment splits every other one, and made timings vary run to run).
+template <class T>
+struct CacheLineAllocator {
+  using value_type = T;
+  CacheLineAllocator() = default;
+  template <class U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
+  friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator&) { return true; }
+  friend bool operator!=(const CacheLineAllocator&, const CacheLineAllocator&) { return false; }
+};
+
+/// Four doubles per point or per spring.
+using Buffer4 = std::vector<double, CacheLineAllocator<double>>;
 
 typedef double Lane4 __attribute__((vector_size(32), aligned(8)));
 

@@ -83,7 +83,7 @@ class ProjectiveSolver final : public Solver {
   std::vector<double> m_inv_diag, m_linear;
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
-  std::vector<double> m_x4, m_base4, m_spring4, m_z4, m_z4_prev, m_z4_next;
+  Buffer4 m_x4, m_base4, m_spring4, m_z4, m_z4_prev, m_z4_next;
   // Models with an interior: the sweep's preconditioner (S's diagonal plus the interior's
   // springs, factored over the free points) and the residual it is applied to, 3 per free row.
   bool m_interior = false;

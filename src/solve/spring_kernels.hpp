@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "model/spring_model.hpp"
+#include "solve/simd.hpp"
 
 namespace medspring {
 
@@ -79,7 +80,8 @@ class SpringKernels {
   void update_rotations(const double* x, bool refine);
   // The residual's per-spring data: 4 doubles per spring (d, then the spring's term), its
   // k + c/dt, and (c/dt) d(x) at the step's start where any spring has a damper.
-  std::vector<double> m_buffer4, m_damped4, m_stiffness_damped;
+  Buffer4 m_buffer4, m_damped4;
+  std::vector<double> m_stiffness_damped;
   bool m_has_dampers = false;
   std::vector<Mat3> m_frame_matrix, m_rotation;
   std::vector<Eigen::Quaterniond> m_quaternion;
