@@ -7,6 +7,7 @@
 #include "cli_common.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/progress.hpp"
 #include "interact/simulation.hpp"
 #include "model/model_io.hpp"
 #include "solver_bench.hpp"
@@ -69,10 +70,12 @@ Command register_bench(CLI::App& app) {
               cases.push_back(d);
             }
             std::vector<bench::BenchRecord> records;
+            Progress progress("bench", static_cast<long>(cases.size()), show_progress() && !a->json);
             for (size_t k = 0; k < cases.size(); ++k) {
-              if (!a->json) std::fprintf(stderr, "bench: %zu/%zu\r", k + 1, cases.size());
               records.push_back(bench::run_case(cases[k], a->seconds));
+              progress.update(static_cast<long>(k + 1), records.back().model + " " + records.back().solver_name);
             }
+            progress.finish();
             if (a->json) {
               std::printf("%s\n", bench::to_json(records).c_str());
               return;

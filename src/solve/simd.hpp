@@ -36,7 +36,7 @@ struct CacheLineAllocator {
 /// Four doubles per point or per spring.
 using Buffer4 = std::vector<double, CacheLineAllocator<double>>;
 
-typedef double Lane4 __attribute__((vector_size(32), aligned(8)));
+typedef double Lane4 __attribute__((vector_size(32), aligned(8), may_alias));
 
 __attribute__((always_inline)) inline Lane4 load4(const double* p) { return *reinterpret_cast<const Lane4*>(p); }
 __attribute__((always_inline)) inline void store4(double* p, Lane4 v) { *reinterpret_cast<Lane4*>(p) = v; }
