@@ -38,7 +38,12 @@ using Buffer4 = std::vector<double, CacheLineAllocator<double>>;
 
 typedef double Lane4 __attribute__((vector_size(32), aligned(8), may_alias));
 
+// Lane4 values never cross a real call (these are always inlined), so GCC's note that AVX
+// vector returns change the ABI does not apply.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
 __attribute__((always_inline)) inline Lane4 load4(const double* p) { return *reinterpret_cast<const Lane4*>(p); }
 __attribute__((always_inline)) inline void store4(double* p, Lane4 v) { *reinterpret_cast<Lane4*>(p) = v; }
+#pragma GCC diagnostic pop
 
 }  // namespace medspring
