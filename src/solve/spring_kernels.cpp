@@ -97,7 +97,6 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   if (m_has_dampers) m_damped4.assign(m_buffer4.size(), 0.0);
 }
 
-template <int Stride>
 void SpringKernels::update_rotations(const double* x, bool refine) {
   if (m_rotation.empty()) return;
   for (Mat3& F : m_frame_matrix) F.setZero();
@@ -105,10 +104,14 @@ void SpringKernels::update_rotations(const double* x, bool refine) {
     const SpringBlock& blk = m_blocks[b];
     for (int s = 0; s < blk.count(); ++s) {
       Vec3 d(blk.offset.data() + 3 * s);
-      for (int k = 0; k < blk.size; ++k) d += blk.weights[blk.size * s + k] * Vec3(x + Stride * blk.points[blk.size * s + k]);
+      for (int k = 0; k < blk.size; ++k) d += blk.weights[blk.size * s + k] * Vec3(x + 3 * blk.points[blk.size * s + k]);
       m_frame_matrix[blk.frame[s]] += blk.stiffness[s] * d * Vec3(blk.rest_vector.data() + 3 * s).transpose();
     }
   }
+  solve_rotations(refine);
+}
+
+void SpringKernels::solve_rotations(bool refine) {
   for (size_t f = 0; f < m_rotation.size(); ++f) {
     if (refine) {
       // A few axis-angle steps from the last iterate's rotation, which is already close.
@@ -278,14 +281,14 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
   forces_of_block<2>(m_blocks[1], x, v, mode, out + 3 * m_block_start[1], m_threads);
   forces_of_block<3>(m_blocks[2], x, v, mode, out + 3 * m_block_start[2], m_threads);
   if (!m_rotation.empty()) {
-    update_rotations<3>(x, false);
+    update_rotations(x, false);
     for (int b = 3; b < 6; ++b) framed_forces(m_blocks[b], m_rotation, x, v, mode, out + 3 * m_block_start[b]);
   }
   gather(m_buffer.data(), f);
 }
 
 void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
-  if (!m_rotation.empty()) update_rotations<3>(z, refine);
+  if (!m_rotation.empty()) update_rotations(z, refine);
   double* out = m_buffer.data();
   double* scale = m_scale.data();
   double* len2 = m_scratch.data();
@@ -443,15 +446,22 @@ void SpringKernels::residual(const double* z4, double* out4, bool refine) {
     });
   }
   if (!m_rotation.empty()) {
-    update_rotations<4>(z4, refine);
-    // Framed springs: g = k R d0 - (k + c/dt) d + (c/dt) d(x).
+    // Framed springs: their vectors d first, which give the frames' F = sum k d d0^T and so
+    // their rotations, then g = k R d0 - (k + c/dt) d + (c/dt) d(x).
+    for (Mat3& F : m_frame_matrix) F.setZero();
     for (int b = 3; b < 6; ++b) {
       const SpringBlock& blk = m_blocks[b];
-      if (blk.count() == 0) continue;
-      const size_t first = m_block_start[b];
-      double* g4 = m_buffer4.data() + 4 * first;
+      double* g4 = m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]);
       for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads,
                      [&](int begin, int end) { stencils(blk, z4, begin, end, g4, len2); });
+      for (int s = 0; s < blk.count(); ++s)
+        m_frame_matrix[blk.frame[s]] += blk.stiffness[s] * Vec3(g4 + 4 * s) * Vec3(blk.rest_vector.data() + 3 * s).transpose();
+    }
+    solve_rotations(refine);
+    for (int b = 3; b < 6; ++b) {
+      const SpringBlock& blk = m_blocks[b];
+      const size_t first = m_block_start[b];
+      double* g4 = m_buffer4.data() + 4 * first;
       const double* kc = m_stiffness_damped.data() + first;
       for (int s = 0; s < blk.count(); ++s) {
         const Vec3 p = blk.stiffness[s] * (m_rotation[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));

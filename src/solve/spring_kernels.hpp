@@ -76,8 +76,8 @@ class SpringKernels {
   void gather_scaled(const double* per_spring, const double* scale, double* out) const;
   std::vector<int> m_block_start;  // first spring of each block in the buffer
   // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
-  template <int Stride>
   void update_rotations(const double* x, bool refine);
+  void solve_rotations(bool refine);  // from m_frame_matrix
   // The residual's per-spring data: 4 doubles per spring (d, then the spring's term), its
   // k + c/dt, and (c/dt) d(x) at the step's start where any spring has a damper.
   Buffer4 m_buffer4, m_damped4;
