@@ -396,7 +396,8 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   // p each spring's local step; the springs' terms come from SpringKernels::residual, the
   // return springs' (linear, one point) are folded into the per-point part here:
   //   base = M v/dt + f - sum k w (w x + b), linear = M/dt^2 + C/dt + sum (k + c/dt) w^2.
-  // One Jacobi sweep is z += relaxation D^-1 r(z): S u = rhs's sweep, without S.
+  // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
+  // springs): the Jacobi sweep on S u = rhs, without forming S.
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
     for (int c = 0; c < 3; ++c) {
