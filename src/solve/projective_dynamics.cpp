@@ -14,8 +14,6 @@ namespace medspring {
 
 namespace {
 
-// Below this many points a second thread costs more than it saves (as SpringKernels' residual).
-constexpr int kParallelPoints = 20000;
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
 // stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94).
 constexpr double kAutoRho = 0.95;
@@ -434,7 +432,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
       m_preconditioner.solve(m_residual3.data());
       change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
                            m_z4_next.data());
-    } else if (m_options.threads > 1 && nf >= kParallelPoints) {
+    } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {
       const int threads = m_options.threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)
       for (int t = 0; t < threads; ++t)

@@ -14,10 +14,6 @@ namespace medspring {
 namespace {
 // Below this many springs (or points) a second thread costs more to wake than it saves.
 constexpr int kParallelSprings = 20000;
-// The residual's loops: a second thread pays from about this many points. Below it (10242 points
-// measured 150 steps/s on two threads against 240 on one), the gather's reads of springs the
-// other core wrote cost more than the split saves.
-constexpr int kParallelResidualPoints = 20000;
 
 // f(0) ... f(count - 1), split over `threads` when `parallel`; serially without entering
 // OpenMP at all (a team of one still costs a runtime call per loop, and these loops are short).
