@@ -46,11 +46,15 @@ void Simulation::reset_budget() {
 }
 
 bool Simulation::substep(double dt, StepInfo& info) {
-  const SimState before = m_state;
+  // Members, so that a step at haptic rates allocates nothing: assignment reuses their storage.
+  SimState& before = m_before;
+  before = m_state;
   const double budget_before = m_budget;
   const int n = m_model.num_points();
-  StepLoads loads;
-  loads.force = Eigen::VectorXd::Zero(3 * n);
+  StepLoads& loads = m_loads;
+  loads.force.setZero(3 * n);
+  loads.fixed.clear();
+  loads.targets.clear();
   if (m_options.gravity != Vec3::Zero())
     for (int i = 0; i < n; ++i) loads.force.segment<3>(3 * i) += m_model.mass[i] * m_options.gravity;
   const double t_end = m_state.time + dt;
@@ -97,7 +101,8 @@ StepReport Simulation::step() {
     const int parts = m_base_parts << level;
     const double h = m_options.dt / parts;
     bool ok = true;
-    const SimState start = m_state;
+    m_step_start = m_state;
+    const SimState& start = m_step_start;
     const double budget = m_budget;
     StepInfo info;
     for (int k = 0; k < parts && ok; ++k) ok = substep(h, info);

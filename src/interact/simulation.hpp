@@ -83,6 +83,8 @@ class Simulation {
   std::unique_ptr<Solver> m_solver;
   std::vector<std::shared_ptr<Interaction>> m_tools;
   SimState m_state;
+  SimState m_before, m_step_start;  // a substep's and a step's starting states, for rolling back
+  StepLoads m_loads;                // a substep's loads
   double m_size = 1;          // model's bounding-box diagonal (m)
   double m_stable_step = 0;
   int m_recovered = 0;

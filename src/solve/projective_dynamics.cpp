@@ -89,18 +89,21 @@ Eigen::SparseMatrix<double> interior_preconditioner(const SpringModel& model, do
 }
 
 // One Chebyshev-extrapolated Jacobi sweep over free rows [begin, end) (`rows` maps them to
-// points, or null where every point is free):
-//   next = omega (z + g D^-1 (base + springs - linear (z - x)) - prev) + prev.
+// points, or null where every point is free), each point's spring part gathered from the
+// springs' terms g4 as it goes:
+//   next = omega (z + g D^-1 (base + sum w g_s - linear (z - x)) - prev) + prev.
 // Returns the largest squared move. The fourth lanes stay zero.
-MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end, const double* x4, const double* base4,
-                                            const double* spring4, const double* z4, const double* prev4,
-                                            const double* inv_diag, const double* linear, double relaxation,
-                                            double omega, double* next4) {
+MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end, IncidenceView incidence,
+                                            const double* g4, const double* x4, const double* base4, const double* z4,
+                                            const double* prev4, const double* inv_diag, const double* linear,
+                                            double relaxation, double omega, double* next4) {
   double change = 0;
   for (int r = begin; r < end; ++r) {
-    const size_t i = rows ? rows[r] : r, k = 4 * i;
+    const int i = rows ? rows[r] : r;
+    const size_t k = 4 * static_cast<size_t>(i);
     const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
-    const Lane4 jacobi = z + relaxation * inv_diag[i] * (load4(base4 + k) + load4(spring4 + k) - linear[i] * (z - load4(x4 + k)));
+    const Lane4 springs = gather_row4(incidence, g4, i);
+    const Lane4 jacobi = z + relaxation * inv_diag[i] * (load4(base4 + k) + springs - linear[i] * (z - load4(x4 + k)));
     const Lane4 next = omega * (jacobi - prev) + prev;
     store4(next4 + k, next);
     const Lane4 moved = (next - z) * (next - z);
@@ -392,8 +395,10 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   // With z the positions at the step's end, backward Euler's residual is
   //   r(z) = M v/dt + f - (M/dt^2 + C/dt)(z - x) + sum A^T (k p - (k + c/dt) d(z) + (c/dt) d(x)),
   // p each spring's local step; the springs' terms come from SpringKernels::residual, the
-  // return springs' (linear, one point) are folded into the per-point part here:
-  //   base = M v/dt + f - sum k w (w x + b), linear = M/dt^2 + C/dt + sum (k + c/dt) w^2.
+  // return springs' (linear, one point) are folded into the per-point part here, and the
+  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step:
+  //   base = M v/dt + f - sum k w (w x + b) + sum A^T (c/dt) d(x),
+  //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs): the Jacobi sweep on S u = rhs, without forming S.
   for (int i = 0; i < n; ++i) {
@@ -407,7 +412,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   }
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
-  m_projected.begin_residual_step(m_x4.data(), 1.0 / dt);
+  m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
   m_z4_next = m_z4;
@@ -416,14 +421,16 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   double omega = 1, last_change = 0;
   int chebyshev = 0;  // iterations since the recurrence (re)started
   for (int it = 0; it < m_options.iterations; ++it) {
-    m_projected.residual(m_z4.data(), m_spring4.data(), it > 0);
+    if (m_interior) m_projected.residual(m_z4.data(), m_spring4.data(), it > 0);
+    else m_projected.spring_terms(m_z4.data(), it > 0);
     // Chebyshev's extrapolation of the sweep (plain the first time).
     omega = chebyshev == 0 ? 1.0 : chebyshev == 1 ? 2.0 / (2.0 - rho2) : 4.0 / (4.0 - rho2 * omega);
     ++chebyshev;
     const int* rows = nf == n ? nullptr : m_free.data();
     const auto sweep = [&](int begin, int end) {
-      return chebyshev_rows(rows, begin, end, m_x4.data(), m_base4.data(), m_spring4.data(), m_z4.data(),
-                            m_z4_prev.data(), m_inv_diag.data(), m_linear.data(), m_relaxation, omega, m_z4_next.data());
+      return chebyshev_rows(rows, begin, end, m_projected.incidence(), m_projected.terms4(), m_x4.data(), m_base4.data(),
+                            m_z4.data(), m_z4_prev.data(), m_inv_diag.data(), m_linear.data(), m_relaxation, omega,
+                            m_z4_next.data());
     };
     double change = 0;
     if (m_interior) {

@@ -44,6 +44,10 @@ typedef double Lane4 __attribute__((vector_size(32), aligned(8), may_alias));
 #pragma GCC diagnostic ignored "-Wpsabi"
 __attribute__((always_inline)) inline Lane4 load4(const double* p) { return *reinterpret_cast<const Lane4*>(p); }
 __attribute__((always_inline)) inline void store4(double* p, Lane4 v) { *reinterpret_cast<Lane4*>(p) = v; }
+// The Lane4 `bytes` past p: hot loops keep byte offsets (32 per row), which saves a shift per load.
+__attribute__((always_inline)) inline Lane4 load4_at(const double* p, int bytes) {
+  return *reinterpret_cast<const Lane4*>(reinterpret_cast<const char*>(p) + bytes);
+}
 #pragma GCC diagnostic pop
 
 }  // namespace medspring

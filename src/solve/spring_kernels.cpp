@@ -6,6 +6,7 @@
 #include <xmmintrin.h>
 #endif
 
+#include "core/error.hpp"
 #include "model/frame_rotation.hpp"
 #include "solve/simd.hpp"
 
@@ -43,7 +44,6 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
       blk.frame.push_back(sp.frame);
       blk.rest_vector.insert(blk.rest_vector.end(), {sp.rest_vector.x(), sp.rest_vector.y(), sp.rest_vector.z()});
     }
-    blk.model_index.push_back(static_cast<int>(s));
     for (int k = 0; k < sp.count; ++k) {
       blk.points.push_back(sp.points[k]);
       blk.weights.push_back(sp.weights[k]);
@@ -55,6 +55,24 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
     blk.stiffness_rest.push_back(sp.stiffness * sp.rest);
     blk.damping.push_back(sp.damping);
   }
+  // A plain spring's d and term change sign together, and so do their weights, so a two-point
+  // spring written (-1, 1) is stored as (1, -1) with its offset negated: one form of weights.
+  for (int b = 0; b < 3; ++b) {
+    SpringBlock& blk = m_blocks[b];
+    const int N = blk.size;
+    const double midpoint[3] = {1.0, -0.5, -0.5}, difference[2] = {1.0, -1.0};
+    const double* unit = N == 3 ? midpoint : difference;
+    blk.unit_weights = N > 1;
+    for (int s = 0; s < blk.count(); ++s) {
+      double* w = blk.weights.data() + N * s;
+      if (N == 2 && w[0] == -1.0 && w[1] == 1.0) {
+        std::swap(blk.points[2 * s], blk.points[2 * s + 1]);
+        std::swap(w[0], w[1]);
+        for (int c = 0; c < 3; ++c) blk.offset[3 * s + c] = -blk.offset[3 * s + c];
+      }
+      blk.unit_weights = blk.unit_weights && std::equal(w, w + N, unit);
+    }
+  }
   const int n = model.num_points();
   std::vector<int> count(n + 1, 0);
   for (const SpringBlock& blk : m_blocks)
@@ -63,6 +81,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   for (int i = 0; i < n; ++i) m_incidence.start[i + 1] = m_incidence.start[i] + count[i + 1];
   const int total = m_incidence.start[n];
   m_incidence.spring.resize(total);
+  m_incidence.spring_bytes.resize(total);
   m_incidence.weight.resize(total);
   const int nb = static_cast<int>(m_blocks.size());
   m_block_start.assign(nb + 1, 0);
@@ -75,9 +94,14 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
         const int p = blk.points[s * blk.size + k];
         const int at = fill[p]++;
         m_incidence.spring[at] = m_block_start[b] + s;
+        m_incidence.spring_bytes[at] = 32 * (m_block_start[b] + s);
         m_incidence.weight[at] = blk.weights[s * blk.size + k];
       }
   }
+  if (m_block_start[nb] >= (1 << 26) || n >= (1 << 26))
+    throw InputError("spring model", "more than 2^26 points or springs (the solvers' byte offsets are 32-bit)");
+  for (SpringBlock& blk : m_blocks)
+    for (int p : blk.points) blk.point_bytes.push_back(32 * p);
   m_buffer.assign(3 * static_cast<size_t>(m_block_start[nb]), 0.0);
   int largest = 0;
   for (const SpringBlock& blk : m_blocks) largest = std::max(largest, blk.count());
@@ -90,7 +114,6 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   m_stiffness_damped.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
   for (const SpringBlock& blk : m_blocks)
     m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(), [](double c) { return c != 0; });
-  if (m_has_dampers) m_damped4.assign(m_buffer4.size(), 0.0);
 }
 
 void SpringKernels::update_rotations(const double* x, bool refine) {
@@ -312,14 +335,15 @@ inline void for_each_range(int count, bool parallel, int threads, const F& f) {
     f(static_cast<int>(static_cast<long>(count) * t / threads), static_cast<int>(static_cast<long>(count) * (t + 1) / threads));
 }
 
-// d = b + sum w_k z_{p_k} for springs [begin, end) of stencil size N (4 per point in, 4 per
-// spring out), and |d|^2 per spring. Surface springs have no offset b: `Offset` skips its loads.
+// d = b + sum w_k z_{p_k} for springs [begin, end) of stencil size N (pts: byte offsets into
+// z4; 4 per point in, 4 per spring out), and |d|^2 per spring. Surface springs have no offset
+// b: `Offset` skips its loads.
 template <int N, bool Offset>
 MEDSPRING_SIMD_CLONES void stencils4(const int* pts, const double* w, const double* b, const double* z4, int begin,
                                      int end, double* d4, double* len2) {
   for (int s = begin; s < end; ++s) {
-    Lane4 d = w[N * s] * load4(z4 + 4 * static_cast<size_t>(pts[N * s]));
-    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4(z4 + 4 * static_cast<size_t>(pts[N * s + k]));
+    Lane4 d = w[N * s] * load4_at(z4, pts[N * s]);
+    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
     if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
     store4(d4 + 4 * static_cast<size_t>(s), d);
     const Lane4 q = d * d;
@@ -332,8 +356,29 @@ void stencils(const SpringBlock& blk, const double* z4, int begin, int end, doub
   using Kernel = void (*)(const int*, const double*, const double*, const double*, int, int, double*, double*);
   static constexpr Kernel kernels[2][3] = {{stencils4<1, false>, stencils4<2, false>, stencils4<3, false>},
                                            {stencils4<1, true>, stencils4<2, true>, stencils4<3, true>}};
-  kernels[blk.has_offsets][blk.size - 1](blk.points.data(), blk.weights.data(), blk.offset.data(), z4, begin, end, d4,
+  kernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), z4, begin, end, d4,
                                           len2);
+}
+
+// c_s d_s for springs [begin, end) of stencil size N (the dampers' pull at the step's start, up
+// to 1/dt), as stencils4.
+template <int N, bool Offset>
+MEDSPRING_SIMD_CLONES void damped_vectors4(const int* pts, const double* w, const double* b, const double* damping,
+                                           const double* x4, int begin, int end, double* d4) {
+  for (int s = begin; s < end; ++s) {
+    Lane4 d = w[N * s] * load4_at(x4, pts[N * s]);
+    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(x4, pts[N * s + k]);
+    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+    store4(d4 + 4 * static_cast<size_t>(s), damping[s] * d);
+  }
+}
+
+void damped_vectors(const SpringBlock& blk, const double* x4, int begin, int end, double* d4) {
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*, int, int, double*);
+  static constexpr Kernel kernels[2][3] = {{damped_vectors4<1, false>, damped_vectors4<2, false>, damped_vectors4<3, false>},
+                                           {damped_vectors4<1, true>, damped_vectors4<2, true>, damped_vectors4<3, true>}};
+  kernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(), blk.offset.data(),
+                                          blk.damping.data(), x4, begin, end, d4);
 }
 
 // 1/sqrt(l2) for four values at once: the single-precision estimate (12 bits; SSE, so every
@@ -354,78 +399,152 @@ inline __attribute__((always_inline)) Lane4 inverse_sqrt4(Lane4 l2) {
   return y;
 }
 
-// The residual's spring term g = (k L/|d| - (k + c/dt)) d + (c/dt) d(x) in place of d: the
-// scales four springs at a time, then the terms. A spring of no length projects along x (k L e_x).
-MEDSPRING_SIMD_CLONES void residual_terms(const double* __restrict len2, const double* __restrict stiffness_rest,
-                                          const double* __restrict stiffness_damped, const double* __restrict damped4,
-                                          int count, double* __restrict scale, double* __restrict d4) {
-  typedef long Mask4 __attribute__((vector_size(32)));
-  const auto four = [](const double* l2p, const double* klp, const double* kcp, double* out) {
-    const Lane4 l2 = load4(l2p), one = {1, 1, 1, 1}, tiny = {1e-24, 1e-24, 1e-24, 1e-24};
-    const Mask4 ok = l2 > tiny;  // else no direction: 1/|d| taken as 0
-    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & ok) | (reinterpret_cast<Mask4>(one) & ~ok));
-    const Lane4 projected = load4(klp) * inverse_sqrt4(safe);
-    store4(out, reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(projected) & ok) - load4(kcp));
-  };
-  int s0 = 0;
-  for (; s0 + 4 <= count; s0 += 4) four(len2 + s0, stiffness_rest + s0, stiffness_damped + s0, scale + s0);
-  if (s0 < count) {  // the last few, padded to four
-    double l2[4] = {1, 1, 1, 1}, kl[4] = {0, 0, 0, 0}, kc[4] = {0, 0, 0, 0}, r[4];
-    for (int a = 0; s0 + a < count; ++a) {
-      l2[a] = len2[s0 + a];
-      kl[a] = stiffness_rest[s0 + a];
-      kc[a] = stiffness_damped[s0 + a];
+typedef long Mask4 __attribute__((vector_size(32)));
+
+// The sums of lanes 0-2 of a, b, c and e, as one value (their fourth lanes are zero): two
+// rounds of pairwise shuffles instead of twelve scalar extractions.
+inline __attribute__((always_inline)) Lane4 lane_sums4(Lane4 a, Lane4 b, Lane4 c, Lane4 e) {
+  const Mask4 even = {0, 4, 2, 6}, odd = {1, 5, 3, 7};
+  const Lane4 ab = __builtin_shuffle(a, b, even) + __builtin_shuffle(a, b, odd);  // a01 b01 a23 b23
+  const Lane4 ce = __builtin_shuffle(c, e, even) + __builtin_shuffle(c, e, odd);
+  return __builtin_shuffle(ab, ce, Mask4{0, 1, 4, 5}) + __builtin_shuffle(ab, ce, Mask4{2, 3, 6, 7});
+}
+
+// The residual's term of plain springs [begin, end) of stencil size N, four springs at a time
+// in one pass: d = b + sum w_k z_{p_k}, then g = (k L/|d| - (k + c/dt)) d (4 per spring). A
+// spring of no length has no direction: its projection is taken along x (k L e_x). `Offset`:
+// the block has offsets b (surface springs have none).
+template <int N, bool Offset, bool Unit>
+MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const double* __restrict w,
+                                            const double* __restrict b, const double* __restrict stiffness_rest,
+                                            const double* __restrict stiffness_damped, const double* __restrict z4,
+                                            int begin, int end, double* __restrict g4) {
+  const auto vector_of = [&](int s) __attribute__((always_inline)) {
+    Lane4 d;
+    if constexpr (Unit && N == 2) {
+      d = load4_at(z4, pts[2 * s]) - load4_at(z4, pts[2 * s + 1]);
+    } else if constexpr (Unit && N == 3) {
+      d = load4_at(z4, pts[3 * s]) - 0.5 * (load4_at(z4, pts[3 * s + 1]) + load4_at(z4, pts[3 * s + 2]));
+    } else {
+      d = w[N * s] * load4_at(z4, pts[N * s]);
+      for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
     }
-    four(l2, kl, kc, r);
-    for (int a = 0; s0 + a < count; ++a) scale[s0 + a] = r[a];
+    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+    return d;
+  };
+  const Lane4 one = {1, 1, 1, 1}, tiny = {1e-24, 1e-24, 1e-24, 1e-24};
+  // Springs s0 .. s0 + count - 1 (count <= 4; a short group repeats its last spring): their
+  // vectors into d and squared lengths into l2.
+  const auto vectors = [&](int s0, int count, Lane4* d, Lane4& l2) __attribute__((always_inline)) {
+    for (int j = 0; j < 4; ++j) d[j] = vector_of(s0 + (j < count ? j : count - 1));
+    l2 = lane_sums4(d[0] * d[0], d[1] * d[1], d[2] * d[2], d[3] * d[3]);
+  };
+  // Their terms from d and l2.
+  const auto terms = [&](int s0, int count, const Lane4* d, Lane4 l2) __attribute__((always_inline)) {
+    Lane4 kl, kc;
+    if (count == 4) {
+      kl = load4(stiffness_rest + s0);
+      kc = load4(stiffness_damped + s0);
+    } else {
+      for (int j = 0; j < 4; ++j) {
+        kl[j] = stiffness_rest[s0 + (j < count ? j : count - 1)];
+        kc[j] = stiffness_damped[s0 + (j < count ? j : count - 1)];
+      }
+    }
+    const Mask4 ok = l2 > tiny;
+    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & ok) | (reinterpret_cast<Mask4>(one) & ~ok));
+    const Lane4 scale = reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(kl * inverse_sqrt4(safe)) & ok) - kc;
+    for (int j = 0; j < count; ++j) {
+      Lane4 g = scale[j] * d[j];
+      if (__builtin_expect(!ok[j], 0)) g[0] += kl[j];
+      store4(g4 + 4 * static_cast<size_t>(s0 + j), g);
+    }
+  };
+  // Software-pipelined: the next group's loads and lengths are issued before this group's
+  // inverse square roots, whose chain of dependent operations would otherwise stall the loop.
+  int s0 = begin;
+  if (end - s0 >= 4) {
+    Lane4 d[4], l2;
+    vectors(s0, 4, d, l2);
+    for (; s0 + 8 <= end; s0 += 4) {
+      Lane4 d_next[4], l2_next;
+      vectors(s0 + 4, 4, d_next, l2_next);
+      terms(s0, 4, d, l2);
+      for (int j = 0; j < 4; ++j) d[j] = d_next[j];
+      l2 = l2_next;
+    }
+    terms(s0, 4, d, l2);
+    s0 += 4;
   }
-  for (int s = 0; s < count; ++s) {
-    double* g = d4 + 4 * static_cast<size_t>(s);
-    Lane4 v = scale[s] * load4(g);
-    if (damped4) v += load4(damped4 + 4 * static_cast<size_t>(s));
-    if (!(len2[s] > 1e-24)) v[0] += stiffness_rest[s];
-    store4(g, v);
+  if (s0 < end) {
+    Lane4 d[4], l2;
+    vectors(s0, end - s0, d, l2);
+    terms(s0, end - s0, d, l2);
   }
 }
 
-// out_i = sum over point i's incidences of w g_s, for points [begin, end): two sums (even and
-// odd incidences) so the additions overlap, in a fixed order per point whatever the threads.
-MEDSPRING_SIMD_CLONES void gather_rows4(const int* start, const int* spring, const double* weight, const double* g4,
-                                        int begin, int end, double* out4) {
+// The residual's terms of plain springs [begin, end) of `blk`.
+void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* z4, int begin, int end,
+                     double* g4) {
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*, const double*, int,
+                          int, double*);
+  static constexpr Kernel kernels[2][2][3] = {
+      {{plain_residuals4<1, false, false>, plain_residuals4<2, false, false>, plain_residuals4<3, false, false>},
+       {plain_residuals4<1, false, false>, plain_residuals4<2, false, true>, plain_residuals4<3, false, true>}},
+      {{plain_residuals4<1, true, false>, plain_residuals4<2, true, false>, plain_residuals4<3, true, false>},
+       {plain_residuals4<1, true, false>, plain_residuals4<2, true, true>, plain_residuals4<3, true, true>}}};
+  kernels[blk.has_offsets][blk.unit_weights][blk.size - 1](blk.point_bytes.data(), blk.weights.data(),
+                                                            blk.offset.data(), blk.stiffness_rest.data(),
+                                                            stiffness_damped, z4, begin, end, g4);
+}
+
+// out_i = sum over point i's incidences of w g_s, for points [begin, end).
+MEDSPRING_SIMD_CLONES void gather_rows4(IncidenceView incidence, const double* g4, int begin, int end, double* out4) {
+  for (int i = begin; i < end; ++i) store4(out4 + 4 * static_cast<size_t>(i), gather_row4(incidence, g4, i));
+}
+
+// out_i += scale sum over point i's incidences of w g_s, for points [begin, end).
+MEDSPRING_SIMD_CLONES void add_gathered_rows4(IncidenceView incidence, const double* g4, double scale, int begin, int end,
+                                              double* out4) {
   for (int i = begin; i < end; ++i) {
-    Lane4 a = {0, 0, 0, 0}, b = {0, 0, 0, 0};
-    int e = start[i];
-    for (; e + 1 < start[i + 1]; e += 2) {
-      a += weight[e] * load4(g4 + 4 * static_cast<size_t>(spring[e]));
-      b += weight[e + 1] * load4(g4 + 4 * static_cast<size_t>(spring[e + 1]));
-    }
-    if (e < start[i + 1]) a += weight[e] * load4(g4 + 4 * static_cast<size_t>(spring[e]));
-    store4(out4 + 4 * static_cast<size_t>(i), a + b);
+    double* out = out4 + 4 * static_cast<size_t>(i);
+    store4(out, load4(out) + scale * gather_row4(incidence, g4, i));
   }
 }
 
 }  // namespace
 
-void SpringKernels::begin_residual_step(const double* x4, double inv_dt) {
-  for (size_t b = 0; b < m_blocks.size(); ++b) {
-    const SpringBlock& blk = m_blocks[b];
-    double* kc = m_stiffness_damped.data() + m_block_start[b];
-    for (int s = 0; s < blk.count(); ++s) kc[s] = blk.stiffness[s] + blk.damping[s] * inv_dt;
+void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double* base4) {
+  if (inv_dt != m_stiffness_damped_inv_dt) {
+    m_stiffness_damped_inv_dt = inv_dt;
+    for (size_t b = 0; b < m_blocks.size(); ++b) {
+      const SpringBlock& blk = m_blocks[b];
+      double* kc = m_stiffness_damped.data() + m_block_start[b];
+      for (int s = 0; s < blk.count(); ++s) kc[s] = blk.stiffness[s] + blk.damping[s] * inv_dt;
+    }
   }
   if (!m_has_dampers) return;
-  const bool parallel = static_cast<int>(m_incidence.start.size()) - 1 >= kParallelResidualPoints;
-  // (c/dt) d(x): the dampers pull d(z) back toward the spring's vector at the step's start.
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  const bool parallel = n >= kParallelResidualPoints;
+  // sum w (c/dt) d(x): the dampers pull d(z) back toward the spring's vector at the step's
+  // start. It is the same in every iteration, so it joins the per-point part once.
   for (size_t b = 0; b < m_blocks.size(); ++b) {
     const SpringBlock& blk = m_blocks[b];
-    double* out = m_damped4.data() + 4 * static_cast<size_t>(m_block_start[b]);
-    for_each_range(blk.count(), parallel, m_threads,
-                   [&](int begin, int end) { stencils(blk, x4, begin, end, out, m_scratch.data()); });
-    for (int s = 0; s < blk.count(); ++s)
-      for (int a = 0; a < 4; ++a) out[4 * s + a] *= blk.damping[s] * inv_dt;
+    double* out = m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]);
+    for_each_range(blk.count(), parallel, m_threads, [&](int begin, int end) { damped_vectors(blk, x4, begin, end, out); });
   }
+  for_each_range(n, parallel, m_threads,
+                 [&](int begin, int end) { add_gathered_rows4(incidence(), m_buffer4.data(), inv_dt, begin, end, base4); });
 }
 
 void SpringKernels::residual(const double* z4, double* out4, bool refine) {
+  spring_terms(z4, refine);
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  for_each_range(n, n >= kParallelResidualPoints, m_threads,
+                 [&](int begin, int end) { gather_rows4(incidence(), m_buffer4.data(), begin, end, out4); });
+}
+
+void SpringKernels::spring_terms(const double* z4, bool refine) {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
   double* len2 = m_scratch.data();
   for (int b = 0; b < 3; ++b) {
@@ -433,17 +552,13 @@ void SpringKernels::residual(const double* z4, double* out4, bool refine) {
     if (blk.count() == 0) continue;
     const size_t first = m_block_start[b];
     double* g4 = m_buffer4.data() + 4 * first;
-    const double* damped4 = m_has_dampers ? m_damped4.data() + 4 * first : nullptr;
     for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
-      stencils(blk, z4, begin, end, g4, len2);
-      residual_terms(len2 + begin, blk.stiffness_rest.data() + begin, m_stiffness_damped.data() + first + begin,
-                     damped4 ? damped4 + 4 * static_cast<size_t>(begin) : nullptr, end - begin,
-                     m_scale.data() + first + begin, g4 + 4 * static_cast<size_t>(begin));
+      plain_residuals(blk, m_stiffness_damped.data() + first, z4, begin, end, g4);
     });
   }
   if (!m_rotation.empty()) {
     // Framed springs: their vectors d first, which give the frames' F = sum k d d0^T and so
-    // their rotations, then g = k R d0 - (k + c/dt) d + (c/dt) d(x).
+    // their rotations, then g = k R d0 - (k + c/dt) d.
     for (Mat3& F : m_frame_matrix) F.setZero();
     for (int b = 3; b < 6; ++b) {
       const SpringBlock& blk = m_blocks[b];
@@ -462,14 +577,10 @@ void SpringKernels::residual(const double* z4, double* out4, bool refine) {
       for (int s = 0; s < blk.count(); ++s) {
         const Vec3 p = blk.stiffness[s] * (m_rotation[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));
         double* g = g4 + 4 * s;
-        for (int a = 0; a < 3; ++a) g[a] = p[a] - kc[s] * g[a] + (m_has_dampers ? m_damped4[4 * (first + s) + a] : 0.0);
+        for (int a = 0; a < 3; ++a) g[a] = p[a] - kc[s] * g[a];
       }
     }
   }
-  for_each_range(n, n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
-    gather_rows4(m_incidence.start.data(), m_incidence.spring.data(), m_incidence.weight.data(), m_buffer4.data(), begin,
-                 end, out4);
-  });
 }
 
 }  // namespace medspring

@@ -23,11 +23,14 @@ constexpr int kParallelResidualPoints = 20000;
 struct SpringBlock {
   int size = 0;                    // points per spring (1, 2 or 3)
   bool framed = false;             // springs in frames (their target turns with the frame)
-  std::vector<int> model_index;    // index into SpringModel::springs
   std::vector<int> points;         // size per spring
+  std::vector<int> point_bytes;    // the same as byte offsets into a 4-per-point buffer (32 p)
   std::vector<double> weights;     // size per spring
   std::vector<double> offset;      // 3 per spring
   bool has_offsets = false;        // any offset nonzero
+  // Every spring's weights are the difference (1, -1) or the midpoint's (1, -1/2, -1/2), as
+  // on a surface: the residual's stencils then skip the weights' loads and products.
+  bool unit_weights = false;
   std::vector<double> rest, stiffness, damping;
   std::vector<double> stiffness_rest;  // k L, the local step's numerator
   std::vector<int> frame;          // framed blocks: frame per spring
@@ -40,8 +43,36 @@ struct SpringBlock {
 struct Incidence {
   std::vector<int> start;   // n + 1
   std::vector<int> spring;  // 3 values per spring in the buffer
+  std::vector<int> spring_bytes;  // the same as byte offsets into a 4-per-spring buffer
   std::vector<double> weight;
 };
+
+/// An Incidence's arrays as plain pointers, for hot loops (which store through Lane4, a type
+/// that may alias anything, so they would reload a vector's pointers after every store).
+struct IncidenceView {
+  const int* start;
+  const int* spring_bytes;
+  const double* weight;
+};
+
+// Lane4 values never cross a real call (always inlined): GCC's ABI note does not apply.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+/// Point i's sum over its incidences of w g_s (g4: 4 per spring), two sums (even and odd
+/// incidences) so the additions overlap, in a fixed order whatever the threads. For hot loops
+/// that carry MEDSPRING_SIMD_CLONES.
+__attribute__((always_inline)) inline Lane4 gather_row4(IncidenceView incidence, const double* g4, int i) {
+  Lane4 a = {0, 0, 0, 0}, b = {0, 0, 0, 0};
+  const int end = incidence.start[i + 1];
+  int e = incidence.start[i];
+  for (; e + 1 < end; e += 2) {
+    a += incidence.weight[e] * load4_at(g4, incidence.spring_bytes[e]);
+    b += incidence.weight[e + 1] * load4_at(g4, incidence.spring_bytes[e + 1]);
+  }
+  if (e < end) a += incidence.weight[e] * load4_at(g4, incidence.spring_bytes[e]);
+  return a + b;
+}
+#pragma GCC diagnostic pop
 
 class SpringKernels {
  public:
@@ -65,13 +96,22 @@ class SpringKernels {
   /// step) instead of computing them afresh.
   void add_projections(const double* z, double* rhs, bool refine = false);
 
-  /// Once per step, before residual(): positions at the step's start x (4 per point, the
-  /// fourth unused) and 1/dt, for each spring's k + c/dt and (c/dt) d(x).
-  void begin_residual_step(const double* x4, double inv_dt);
-  /// The springs' part of the projective step's residual at z (4 per point): out_i (4 per
-  /// point, overwritten) = sum over incident springs of w (k p - (k + c/dt) d(z) + (c/dt) d(x)),
-  /// with p the spring's local step (L d/|d|, or R d0 in a frame). `refine` as for add_projections.
+  /// Once per step, before residual(): from the positions at the step's start x (4 per point,
+  /// the fourth unused) and 1/dt, each spring's k + c/dt, and the dampers' part of the
+  /// residual, sum over incident springs of w (c/dt) d(x), added to base4 (4 per point).
+  void begin_residual_step(const double* x4, double inv_dt, double* base4);
+  /// The springs' part of the projective step's residual at z (4 per point) but for the
+  /// dampers' constant part: out_i (4 per point, overwritten) = sum over incident springs of
+  /// w g_s, g_s = k p - (k + c/dt) d(z), with p the spring's local step (L d/|d|, or R d0 in
+  /// a frame). `refine` as for add_projections.
   void residual(const double* z4, double* out4, bool refine);
+  /// residual()'s first half, for callers that gather per point themselves (gather_row4):
+  /// each spring's g_s into terms4() (4 per spring).
+  void spring_terms(const double* z4, bool refine);
+  const double* terms4() const { return m_buffer4.data(); }
+  IncidenceView incidence() const {
+    return {m_incidence.start.data(), m_incidence.spring_bytes.data(), m_incidence.weight.data()};
+  }
 
  private:
   std::vector<SpringBlock> m_blocks;
@@ -84,10 +124,11 @@ class SpringKernels {
   // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
   void update_rotations(const double* x, bool refine);
   void solve_rotations(bool refine);  // from m_frame_matrix
-  // The residual's per-spring data: 4 doubles per spring (d, then the spring's term), its
-  // k + c/dt, and (c/dt) d(x) at the step's start where any spring has a damper.
-  Buffer4 m_buffer4, m_damped4;
+  // The residual's per-spring data: 4 doubles per spring (d, then the spring's term) and its
+  // k + c/dt.
+  Buffer4 m_buffer4;
   std::vector<double> m_stiffness_damped;
+  double m_stiffness_damped_inv_dt = -1;  // the 1/dt m_stiffness_damped was computed for
   bool m_has_dampers = false;
   std::vector<Mat3> m_frame_matrix, m_rotation;
   std::vector<Eigen::Quaterniond> m_quaternion;

@@ -24,9 +24,10 @@ std::vector<double> four_per_point(const Eigen::VectorXd& v) {
 Eigen::VectorXd residual(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& z, double dt) {
   SpringKernels kernels(m, true);
   const std::vector<double> x4 = four_per_point(x), z4 = four_per_point(z);
-  std::vector<double> out4(x4.size(), 0.0);
-  kernels.begin_residual_step(x4.data(), 1.0 / dt);
+  std::vector<double> constant4(x4.size(), 0.0), out4(x4.size(), 1.0);
+  kernels.begin_residual_step(x4.data(), 1.0 / dt, constant4.data());
   kernels.residual(z4.data(), out4.data(), false);
+  for (size_t k = 0; k < out4.size(); ++k) out4[k] += constant4[k];
   Eigen::VectorXd out(x.size());
   for (Eigen::Index i = 0; i < x.size() / 3; ++i) {
     for (int c = 0; c < 3; ++c) out[3 * i + c] = out4[4 * i + c];
