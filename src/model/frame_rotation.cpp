@@ -48,6 +48,8 @@ void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
     if (!(angle > 1e-15)) break;
     q = q * Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
     q.normalize();
+    // Newton's error after a step is about the step squared: below 1e-8 rad, done to rounding.
+    if (angle < 1e-8) break;
   }
 }
 

@@ -157,13 +157,21 @@ void Cholesky3::solve(double* b) const {
       triangular_pass(cols.data(), static_cast<int>(cols.size()), step, m_col_start.data(), m_col_row.data(),
                       m_col_value.data(), m_inv_diag.data(), y);
   };
-#pragma omp parallel for schedule(static, 1) num_threads(m_threads) if (m_threads > 1)
-  for (int t = 0; t < m_threads; ++t) pass(m_thread_columns[t], 1, true);
+  // The subtrees over threads; with one, without entering OpenMP (even `if (false)` starts a
+  // team of one, a runtime call that small factors solved every iteration notice).
+  const auto subtrees = [&](int step, bool forward) {
+    if (m_threads < 2) {
+      for (const std::vector<int>& cols : m_thread_columns) pass(cols, step, forward);
+      return;
+    }
+#pragma omp parallel for schedule(static, 1) num_threads(m_threads)
+    for (int t = 0; t < m_threads; ++t) pass(m_thread_columns[t], step, forward);
+  };
+  subtrees(1, true);
   pass(m_top_columns, 1, true);
   // Backward, L^T z = y': a column needs only its ancestors, so the separators go first.
   pass(m_top_columns, -1, false);
-#pragma omp parallel for schedule(static, 1) num_threads(m_threads) if (m_threads > 1)
-  for (int t = 0; t < m_threads; ++t) pass(m_thread_columns[t], -1, false);
+  subtrees(-1, false);
   for (int i = 0; i < m_n; ++i) {
     const int p = m_perm[i];
     b[3 * i] = y[4 * p];

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "model/spring_forces.hpp"
+#include "solve/frame_correction.hpp"
 #include "solve/simd.hpp"
 #include "solve/solvers_impl.hpp"
 
@@ -91,19 +92,19 @@ Eigen::SparseMatrix<double> interior_preconditioner(const SpringModel& model, do
 // One Chebyshev-extrapolated Jacobi sweep over free rows [begin, end) (`rows` maps them to
 // points, or null where every point is free), each point's spring part gathered from the
 // springs' terms g4 as it goes:
-//   next = omega (z + g D^-1 (base + sum w g_s - linear (z - x)) - prev) + prev.
-// Returns the largest squared move. The fourth lanes stay zero.
+//   next = omega (z + (g / D) (base + sum w g_s - linear z) - prev) + prev,
+// coef holding g / D and linear per point. Returns the largest squared move. The fourth lanes
+// stay zero.
 MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end, IncidenceView incidence,
-                                            const double* g4, const double* x4, const double* base4, const double* z4,
-                                            const double* prev4, const double* inv_diag, const double* linear,
-                                            double relaxation, double omega, double* next4) {
+                                            const double* g4, const double* base4, const double* z4, const double* prev4,
+                                            const double* coef, double omega, double* next4) {
   double change = 0;
   for (int r = begin; r < end; ++r) {
     const int i = rows ? rows[r] : r;
     const size_t k = 4 * static_cast<size_t>(i);
     const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
     const Lane4 springs = gather_row4(incidence, g4, i);
-    const Lane4 jacobi = z + relaxation * inv_diag[i] * (load4(base4 + k) + springs - linear[i] * (z - load4(x4 + k)));
+    const Lane4 jacobi = z + coef[2 * i] * (load4(base4 + k) + springs - coef[2 * i + 1] * z);
     const Lane4 next = omega * (jacobi - prev) + prev;
     store4(next4 + k, next);
     const Lane4 moved = (next - z) * (next - z);
@@ -113,15 +114,15 @@ MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
 }
 
 // The preconditioned sweep's two halves over free rows [begin, end): the residual
-// base + springs - linear (z - x) into `residual3` (3 per row), then, once P has been solved for,
+// base + springs - linear z into `residual3` (3 per row), then, once P has been solved for,
 //   next = omega (z + g P^-1 r - prev) + prev,
 // returning the largest squared move.
-MEDSPRING_SIMD_CLONES void residual_rows(const int* rows, int begin, int end, const double* x4, const double* base4,
-                                         const double* spring4, const double* z4, const double* linear,
-                                         double* residual3) {
+MEDSPRING_SIMD_CLONES void residual_rows(const int* rows, int begin, int end, IncidenceView incidence, const double* g4,
+                                         const double* base4, const double* z4, const double* coef, double* residual3) {
   for (int r = begin; r < end; ++r) {
-    const size_t i = rows ? rows[r] : r, k = 4 * i;
-    const Lane4 res = load4(base4 + k) + load4(spring4 + k) - linear[i] * (load4(z4 + k) - load4(x4 + k));
+    const int i = rows ? rows[r] : r;
+    const size_t k = 4 * static_cast<size_t>(i);
+    const Lane4 res = load4(base4 + k) + gather_row4(incidence, g4, i) - coef[2 * i + 1] * load4(z4 + k);
     for (int c = 0; c < 3; ++c) residual3[3 * static_cast<size_t>(r) + c] = res[c];
   }
 }
@@ -210,11 +211,7 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
   for (const Spring& sp : m_model.springs)
     for (int a = 0; a < sp.count; ++a) diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
-  // Auto keeps the factor for a model with an interior: its frames turn between iterations, and
-  // at 10 iterations the preconditioned sweep leaves ~20x the factor's error (the kidney: 2.9%
-  // of the motion against 0.12%); it needs about 20 to match it.
-  const bool sweep_wanted =
-      m_options.global_step == GlobalStep::Chebyshev || (m_options.global_step == GlobalStep::Auto && !m_interior);
+  const bool sweep_wanted = m_options.global_step != GlobalStep::Direct;
   if (sweep_wanted && dt != m_spectrum_dt) {
     // The spectrum of the whole model's iteration, so a grasp does not recompute it.
     double lo = 0, hi = 0;
@@ -226,13 +223,20 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       if (!factor.factor(P))
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
       using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+      FrameCorrection frames;
+      frames.build(m_model, all, n, P, is_interior);
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
           [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
             const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
-            return Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
+            Eigen::VectorXd out = Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
+            frames.subtract_rotations(v.data(), out.data());
+            return out;
           },
-          [&](Eigen::VectorXd& v) { factor.solve(v.data()); });
+          [&](Eigen::VectorXd& v) {
+            factor.solve(v.data());
+            frames.correct(v.data(), [&](double* u) { factor.solve(u); });
+          });
     } else {
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
@@ -267,20 +271,22 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   if (m_global == GlobalStep::Chebyshev) {
     // Matrix-free: the residual's per-point linear part (mass, point dampers, return springs)
     // and 1 / S's diagonal.
-    m_linear.resize(n);
-    m_inv_diag.resize(n);
+    m_sweep_coef.resize(2 * static_cast<size_t>(n));
     for (int i = 0; i < n; ++i) {
-      m_linear[i] = m_model.mass[i] / (dt * dt) + (m_model.point_damping[i] + m_return_damping[i]) / dt + m_return_stiffness[i];
-      m_inv_diag[i] = 1.0 / diag[i];
+      m_sweep_coef[2 * i] = m_relaxation / diag[i];
+      m_sweep_coef[2 * i + 1] =
+          m_model.mass[i] / (dt * dt) + (m_model.point_damping[i] + m_return_damping[i]) / dt + m_return_stiffness[i];
     }
     if (m_interior) {
-      if (!m_preconditioner.factor(interior_preconditioner(m_model, dt, diag, m_free_index, nf), m_options.threads))
+      const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, m_free_index, nf);
+      if (!m_preconditioner.factor(P, m_options.threads))
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
+      m_frame_correction.build(m_model, m_free_index, nf, P, is_interior);
       m_residual3.assign(3 * static_cast<size_t>(nf), 0.0);
     }
     logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
                    m_interior ? fmt::format(" preconditioned by the interior ({} nonzeros in its factor)", m_preconditioner.nonzeros()) : "");
-    for (auto* v : {&m_x4, &m_base4, &m_spring4, &m_z4, &m_z4_prev, &m_z4_next}) v->assign(4 * static_cast<size_t>(n), 0.0);
+    for (auto* v : {&m_x4, &m_base4, &m_z4, &m_z4_prev, &m_z4_next}) v->assign(4 * static_cast<size_t>(n), 0.0);
     return true;
   }
   // The direct global step: S's free block, factored, and its coupling to the fixed points.
@@ -396,8 +402,8 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   //   r(z) = M v/dt + f - (M/dt^2 + C/dt)(z - x) + sum A^T (k p - (k + c/dt) d(z) + (c/dt) d(x)),
   // p each spring's local step; the springs' terms come from SpringKernels::residual, the
   // return springs' (linear, one point) are folded into the per-point part here, and the
-  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step:
-  //   base = M v/dt + f - sum k w (w x + b) + sum A^T (c/dt) d(x),
+  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step: r = base + springs - linear z,
+  //   base = M v/dt + f - sum k w (w x + b) + sum A^T (c/dt) d(x) + linear x,
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs): the Jacobi sweep on S u = rhs, without forming S.
@@ -407,7 +413,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
       m_x4[4 * i + c] = xi[c];
       m_z4[4 * i + c] = xi[c] + dt * s.v[3 * i + c];
       m_base4[4 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt + (has_force ? loads.force[3 * i + c] : 0.0) -
-                           m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c];
+                           m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c] + m_sweep_coef[2 * i + 1] * xi[c];
     }
   }
   for (size_t c = 0; c < loads.fixed.size(); ++c)
@@ -421,22 +427,23 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   double omega = 1, last_change = 0;
   int chebyshev = 0;  // iterations since the recurrence (re)started
   for (int it = 0; it < m_options.iterations; ++it) {
-    if (m_interior) m_projected.residual(m_z4.data(), m_spring4.data(), it > 0);
-    else m_projected.spring_terms(m_z4.data(), it > 0);
+    m_projected.spring_terms(m_z4.data(), it > 0);
     // Chebyshev's extrapolation of the sweep (plain the first time).
     omega = chebyshev == 0 ? 1.0 : chebyshev == 1 ? 2.0 / (2.0 - rho2) : 4.0 / (4.0 - rho2 * omega);
     ++chebyshev;
     const int* rows = nf == n ? nullptr : m_free.data();
     const auto sweep = [&](int begin, int end) {
-      return chebyshev_rows(rows, begin, end, m_projected.incidence(), m_projected.terms4(), m_x4.data(), m_base4.data(),
-                            m_z4.data(), m_z4_prev.data(), m_inv_diag.data(), m_linear.data(), m_relaxation, omega,
-                            m_z4_next.data());
+      return chebyshev_rows(rows, begin, end, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
+                            m_z4_prev.data(), m_sweep_coef.data(), omega, m_z4_next.data());
     };
     double change = 0;
     if (m_interior) {
-      residual_rows(rows, 0, nf, m_x4.data(), m_base4.data(), m_spring4.data(), m_z4.data(), m_linear.data(),
-                    m_residual3.data());
+      residual_rows(rows, 0, nf, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
+                    m_sweep_coef.data(), m_residual3.data());
       m_preconditioner.solve(m_residual3.data());
+      // The frames' rotations as of the step's first iteration: one preconditioner per step.
+      if (it == 0) m_step_rotations = m_projected.rotations();
+      m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); }, &m_step_rotations);
       change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
                            m_z4_next.data());
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {

@@ -5,6 +5,7 @@
 #include <Eigen/SparseCholesky>
 
 #include "solve/cholesky3.hpp"
+#include "solve/frame_correction.hpp"
 #include "solve/solver.hpp"
 #include "solve/spring_kernels.hpp"
 
@@ -77,17 +78,20 @@ class ProjectiveSolver final : public Solver {
   Eigen::SparseMatrix<double> m_matrix;    // free x free block of the global matrix
   Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
   Cholesky3 m_factor;
-  // Chebyshev global step: 1 / S's diagonal per point, the Jacobi relaxation and the
-  // iteration's spectral radius for this dt; per step, 4 per point: positions at the start,
-  // the constant part of the residual, the springs' part, and the last three iterates.
-  std::vector<double> m_inv_diag, m_linear;
+  // Chebyshev global step: per point the relaxation over S's diagonal and the residual's
+  // linear part (2 per point), the Jacobi relaxation and the iteration's spectral radius for
+  // this dt; per step, 4 per point: positions at the start, the constant part of the residual
+  // (with the linear part's linear x), the springs' part, and the last three iterates.
+  std::vector<double> m_sweep_coef;
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
-  Buffer4 m_x4, m_base4, m_spring4, m_z4, m_z4_prev, m_z4_next;
+  Buffer4 m_x4, m_base4, m_z4, m_z4_prev, m_z4_next;
   // Models with an interior: the sweep's preconditioner (S's diagonal plus the interior's
   // springs, factored over the free points) and the residual it is applied to, 3 per free row.
   bool m_interior = false;
   Cholesky3 m_preconditioner;
+  FrameCorrection m_frame_correction;  // the frames' rotations, taken out of it
+  std::vector<Mat3> m_step_rotations;  // ... as the frames stand at the step's first iteration
   std::vector<double> m_residual3;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start

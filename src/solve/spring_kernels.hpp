@@ -109,6 +109,8 @@ class SpringKernels {
   /// each spring's g_s into terms4() (4 per spring).
   void spring_terms(const double* z4, bool refine);
   const double* terms4() const { return m_buffer4.data(); }
+  /// The frames' rotations from the last spring_terms(), residual() or add_projections().
+  const std::vector<Mat3>& rotations() const { return m_rotation; }
   IncidenceView incidence() const {
     return {m_incidence.start.data(), m_incidence.spring_bytes.data(), m_incidence.weight.data()};
   }

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/framed_ball.hpp"
 #include "model/stiff_interior.hpp"
 #include "model/surface_model.hpp"
 
@@ -86,8 +87,9 @@ TEST(GlobalStep, ChebyshevHoldsFixedPointsAndMatchesTheFactorUnderAGrasp) {
 }
 
 TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
-  // Seen through the results: auto's bits equal those of the step it chose. A model with an
-  // interior keeps the factor (the Stability tests run auto there at 60 Hz).
+  // Seen through the results: auto's bits equal those of the step it chose. Plain spokes 100x
+  // the surface's stiffness at 60 Hz leave the sweep contracting too slowly (rho > 0.95): auto
+  // keeps the factor there (the Stability tests run auto there too).
   const SpringModel surface = sphere_model(3);
   const Vec3 force(0, 0, -0.2);
   auto on = [&](const SpringModel& m, GlobalStep g) { return pushed(m, options(SolverKind::Projective, g, 10), force, 30); };
@@ -124,6 +126,33 @@ TEST(GlobalStep, ChebyshevOnAStiffInteriorIsPreconditionedByIt) {
     last = error;
   }
   EXPECT_LT(last, 1e-3);
+}
+
+TEST(GlobalStep, ChebyshevTurnsFramesWithTheirPoints) {
+  // The hybrid's atom and spokes in miniature: one frame, its spokes 100x the surface's
+  // stiffness. The global step's matrix resists turning the frame with its points, which the
+  // model does not (the local step turns the frame): the factor's steps creep toward such a
+  // turn, and the sweep, whose preconditioner takes the turns out, gets there.
+  Eigen::VectorXd x;
+  SpringModel m = test::framed_ball(7, x, 0.0, 2);
+  m.damper_mode = DamperMode::Isotropic;
+  for (Spring& s : m.springs)
+    if (s.frame >= 0) s.stiffness *= 10;
+  // Sideways on the pole, so the frame turns.
+  const Vec3 force(0.15, 0, 0);
+  auto run = [&](GlobalStep g, int iterations) { return pushed(m, options(SolverKind::Projective, g, iterations), force, 60); };
+  const Eigen::VectorXd exact = run(GlobalStep::Direct, 1000);
+  const double motion = (exact - m.rest_positions).norm();
+  ASSERT_GT(motion, 1e-4);
+  const double direct = (run(GlobalStep::Direct, 10) - exact).norm() / motion;
+  const Eigen::VectorXd chebyshev10 = run(GlobalStep::Chebyshev, 10);
+  const double chebyshev = (chebyshev10 - exact).norm() / motion;
+  // Measured: the sweep 9e-8 of the motion, the factor 8.7e-3 (the sweep without the turns
+  // taken out: 2.9e-3).
+  EXPECT_LT(chebyshev, 1e-6);
+  EXPECT_LT(chebyshev, 0.01 * direct);
+  // Converging that well, it is auto's choice.
+  EXPECT_EQ(run(GlobalStep::Auto, 10), chebyshev10);
 }
 
 TEST(GlobalStep, TheThreadCountDoesNotChangeTheBits) {

@@ -1,0 +1,100 @@
+#include "solve/frame_correction.hpp"
+
+#include <map>
+#include <utility>
+
+namespace medspring {
+
+bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
+                            const Eigen::SparseMatrix<double>& P) {
+  m_frames = 0;
+  m_pair_row.clear();
+  m_pair_frame.clear();
+  m_pair_c.clear();
+  if (framed.empty() || frames == 0) return false;
+  std::vector<Eigen::Matrix3d> J(frames, Eigen::Matrix3d::Zero());
+  std::map<std::pair<int, int>, Eigen::Vector3d> pairs;  // (frame, row) -> c, in a fixed order
+  for (const Spring* s : framed) {
+    const Eigen::Vector3d& d0 = s->rest_vector;
+    J[s->frame] += s->stiffness * (d0.squaredNorm() * Eigen::Matrix3d::Identity() - d0 * d0.transpose());
+    for (int a = 0; a < s->count; ++a) {
+      const int r = row[s->points[a]];
+      if (r < 0) continue;
+      auto [it, fresh] = pairs.try_emplace({s->frame, r}, Eigen::Vector3d::Zero());
+      it->second += s->stiffness * s->weights[a] * d0;
+    }
+  }
+  for (const auto& [key, c] : pairs) {
+    m_pair_frame.push_back(key.first);
+    m_pair_row.push_back(key.second);
+    m_pair_c.push_back(c);
+  }
+  // J^-1: a frame whose rest vectors are all parallel cannot feel a turn about them; the
+  // regularisation leaves that axis alone (U has no part along it).
+  m_inv_j.assign(frames, Eigen::Matrix3d::Zero());
+  for (int f = 0; f < frames; ++f) {
+    const double scale = J[f].trace();
+    if (scale > 0) m_inv_j[f] = (J[f] + 1e-12 * scale * Eigen::Matrix3d::Identity()).inverse();
+  }
+  // P^-1 U, one column per frame and axis, each laid out rows x 3 (P acts on x, y, z alike).
+  const int m = 3 * frames;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> p_factor(P);
+  if (p_factor.info() != Eigen::Success) return false;
+  Eigen::MatrixXd U = Eigen::MatrixXd::Zero(rows, 3 * m);  // column 3 (3 f + axis) + coordinate
+  for (size_t k = 0; k < m_pair_c.size(); ++k)
+    for (int axis = 0; axis < 3; ++axis) {
+      const Eigen::Vector3d u = m_pair_c[k].cross(Eigen::Vector3d::Unit(axis));
+      for (int c = 0; c < 3; ++c) U(m_pair_row[k], 3 * (3 * m_pair_frame[k] + axis) + c) = u[c];
+    }
+  const Eigen::MatrixXd W = p_factor.solve(U);
+  // C = J - U^T P^-1 U.
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(m, m);
+  // (A frame without springs here has no columns in U: an identity block keeps C invertible.)
+  for (int f = 0; f < frames; ++f)
+    C.block<3, 3>(3 * f, 3 * f) = J[f].trace() > 0 ? Eigen::Matrix3d(J[f] + 1e-12 * J[f].trace() * Eigen::Matrix3d::Identity())
+                                                   : Eigen::Matrix3d::Identity();
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) C(i, j) -= U.middleCols(3 * i, 3).cwiseProduct(W.middleCols(3 * j, 3)).sum();
+  C = 0.5 * (C + C.transpose());
+  m_capacitance.compute(C);
+  if (m_capacitance.info() != Eigen::Success || !m_capacitance.isPositive() ||
+      (m_capacitance.vectorD().array() <= 0).any()) {
+    m_pair_row.clear();
+    m_pair_frame.clear();
+    m_pair_c.clear();
+    return false;
+  }
+  m_frames = frames;
+  m_work.assign(3 * static_cast<size_t>(rows), 0.0);
+  return true;
+}
+
+Eigen::VectorXd FrameCorrection::transpose_times(const double* y, const std::vector<Eigen::Matrix3d>* R) const {
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(3 * m_frames);
+  // [c]x^T y = y x c.
+  for (size_t k = 0; k < m_pair_c.size(); ++k) {
+    const int f = m_pair_frame[k];
+    const Eigen::Vector3d yk = Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]);
+    t.segment<3>(3 * f) += (R ? Eigen::Vector3d((*R)[f].transpose() * yk) : yk).cross(m_pair_c[k]);
+  }
+  return t;
+}
+
+void FrameCorrection::add_times(const Eigen::VectorXd& s, const std::vector<Eigen::Matrix3d>* R, double* out) const {
+  for (size_t k = 0; k < m_pair_c.size(); ++k) {
+    const int f = m_pair_frame[k];
+    const Eigen::Vector3d u = m_pair_c[k].cross(s.segment<3>(3 * f));
+    Eigen::Map<Eigen::Vector3d>(out + 3 * m_pair_row[k]) += R ? Eigen::Vector3d((*R)[f] * u) : u;
+  }
+}
+
+void FrameCorrection::subtract_rotations(const double* v, double* out, const std::vector<Eigen::Matrix3d>* R) const {
+  if (empty()) return;
+  Eigen::VectorXd t = transpose_times(v, R);
+  for (int f = 0; f < m_frames; ++f) t.segment<3>(3 * f) = m_inv_j[f] * t.segment<3>(3 * f);
+  std::vector<double> u(m_work.size(), 0.0);
+  add_times(t, R, u.data());
+  for (size_t k = 0; k < u.size(); ++k) out[k] -= u[k];
+}
+
+}  // namespace medspring

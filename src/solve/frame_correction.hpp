@@ -1,0 +1,75 @@
+#pragma once
+// The frames' rotations in the projective solver's interior preconditioner (internal to the
+// solve module).
+//
+// A framed spring pulls its vector d toward R d0, R its frame's rotation, which the local step
+// fits to the springs. The global step's matrix takes each framed spring as k A^T A, so it also
+// resists turning a frame with its points rigidly, which costs the model nothing: R turns with
+// them. With spokes far stiffer than the surface, those modes (3 per frame) contract at about
+// mass / spoke stiffness per iteration, and they held the kidney hybrid's sweep at rho 0.88.
+//
+// Linearised at rest, eliminating each frame's rotation angles theta from
+//   E = sum 1/2 k |d - (I + [theta]x) d0|^2
+// gives the springs' Hessian k A^T A - U J^-1 U^T, with per frame
+//   J = sum k (|d0|^2 I - d0 d0^T),   U = sum k A^T [d0]x   (3n x 3).
+// The preconditioner becomes A = P - U J^-1 U^T, solved with P's factor by Woodbury's identity:
+//   A^-1 r = P^-1 r + P^-1 U C^-1 U^T P^-1 r,   C = J - U^T P^-1 U   (3 x frames, dense).
+// Where the frames have turned by R_f, their d0 are R_f d0: U's blocks become R_f [c]x R_f^T and
+// J's R_f J R_f^T, and C's blocks R_f C_fg R_g^T up to R_f^T R_g ~ I between frames (exact within
+// one). So the products rotate y into each frame and back, around the factors built at rest;
+// without this a large deformation (the kidney's global force) made the sweep blow up.
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <vector>
+
+#include "model/spring_model.hpp"
+
+namespace medspring {
+
+class FrameCorrection {
+ public:
+  /// For P over the rows `row` maps points to (-1: a fixed point, left out), taking the framed
+  /// springs `include` accepts (those whose k A^T A is in P). False, and empty, where the
+  /// model has no such frame or C is not positive definite (A would not be).
+  template <class Include>
+  bool build(const SpringModel& model, const std::vector<int>& row, int rows, const Eigen::SparseMatrix<double>& P,
+             const Include& include) {
+    std::vector<const Spring*> framed;
+    for (const Spring& s : model.springs)
+      if (s.frame >= 0 && include(s)) framed.push_back(&s);
+    return build(model.frames, framed, row, rows, P);
+  }
+  bool empty() const { return m_frames == 0; }
+
+  /// y = P^-1 r (3 per row) in place -> A^-1 r; `solve_p` solves with P in place. `R`: the
+  /// frames' rotations (null: at rest).
+  template <class SolveP>
+  void correct(double* y, const SolveP& solve_p, const std::vector<Eigen::Matrix3d>* R = nullptr) const {
+    if (empty()) return;
+    const Eigen::VectorXd s = m_capacitance.solve(transpose_times(y, R));
+    std::fill(m_work.begin(), m_work.end(), 0.0);
+    add_times(s, R, m_work.data());
+    solve_p(m_work.data());
+    for (size_t k = 0; k < m_work.size(); ++k) y[k] += m_work[k];
+  }
+  /// out -= U J^-1 U^T v (3 per row): A's product is P's plus this. `R` as for correct().
+  void subtract_rotations(const double* v, double* out, const std::vector<Eigen::Matrix3d>* R = nullptr) const;
+
+ private:
+  bool build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
+             const Eigen::SparseMatrix<double>& P);
+  // U^T y and out += U s, in each frame's own axes (R^T y, then R (c x s)).
+  Eigen::VectorXd transpose_times(const double* y, const std::vector<Eigen::Matrix3d>* R) const;
+  void add_times(const Eigen::VectorXd& s, const std::vector<Eigen::Matrix3d>* R, double* out) const;
+
+  int m_frames = 0;
+  // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0.
+  std::vector<int> m_pair_row, m_pair_frame;
+  std::vector<Eigen::Vector3d> m_pair_c;
+  std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per frame
+  Eigen::LDLT<Eigen::MatrixXd> m_capacitance;
+  mutable std::vector<double> m_work;
+};
+
+}  // namespace medspring

@@ -1,0 +1,131 @@
+// The frames' rotations taken out of the interior preconditioner (FrameCorrection): the framed
+// springs' k A^T A with U J^-1 U^T subtracted is the Hessian with each frame's rotation
+// eliminated, so turning a frame with its points costs nothing, and Woodbury's solve inverts
+// that product.
+#include <gtest/gtest.h>
+
+#include "model/framed_ball.hpp"
+#include "solve/frame_correction.hpp"
+
+using namespace medspring;
+
+namespace {
+
+// The framed springs' k A^T A (one value per pair of points: x, y and z alike) plus `shift` I.
+Eigen::SparseMatrix<double> framed_stiffness(const SpringModel& m, double shift) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < m.num_points(); ++i) t.emplace_back(i, i, shift);
+  for (const Spring& s : m.springs)
+    if (s.frame >= 0)
+      for (int a = 0; a < s.count; ++a)
+        for (int b = 0; b < s.count; ++b) t.emplace_back(s.points[a], s.points[b], s.stiffness * s.weights[a] * s.weights[b]);
+  Eigen::SparseMatrix<double> P(m.num_points(), m.num_points());
+  P.setFromTriplets(t.begin(), t.end());
+  return P;
+}
+
+// P v for v laid out 3 per point.
+Eigen::VectorXd times(const Eigen::SparseMatrix<double>& P, const Eigen::VectorXd& v) {
+  using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), P.rows(), 3);
+  return Eigen::Map<const Eigen::VectorXd>(pv.data(), v.size());
+}
+
+const auto framed = [](const Spring& s) { return s.frame >= 0; };
+
+}  // namespace
+
+TEST(FrameCorrection, TurningAFrameWithItsPointsCostsNothing) {
+  Eigen::VectorXd x;
+  const SpringModel m = test::framed_ball(3, x, 0.0, 2);
+  const int n = m.num_points();
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  const double shift = 1.0;  // against k of 400 and more: P stays definite, the modes show
+  const Eigen::SparseMatrix<double> P = framed_stiffness(m, shift);
+  FrameCorrection correction;
+  ASSERT_TRUE(correction.build(m, all, n, P, framed));
+  const Vec3 axis = Vec3(0.3, -0.5, 0.8).normalized();
+  Eigen::VectorXd turn(3 * n), stretch(3 * n);
+  for (int i = 0; i < n; ++i) {
+    turn.segment<3>(3 * i) = axis.cross(Vec3(m.rest_positions.segment<3>(3 * i)));
+    stretch.segment<3>(3 * i) = m.rest_positions.segment<3>(3 * i);  // every spoke lengthens
+  }
+  Eigen::VectorXd a_turn = times(P, turn), a_stretch = times(P, stretch);
+  const double plain_turn = (a_turn - shift * turn).norm();
+  ASSERT_GT(plain_turn, 100 * shift * turn.norm());  // k A^T A resists the turn
+  correction.subtract_rotations(turn.data(), a_turn.data());
+  correction.subtract_rotations(stretch.data(), a_stretch.data());
+  EXPECT_LT((a_turn - shift * turn).norm(), 1e-9 * plain_turn);
+  // A stretch is no turn: it keeps all of its stiffness.
+  EXPECT_LT((a_stretch - times(P, stretch)).norm(), 1e-9 * a_stretch.norm());
+  // Once the frame has turned by R, turns about the turned shape are the free ones.
+  const std::vector<Mat3> R = {Eigen::AngleAxisd(0.7, Vec3(1, 2, -1).normalized()).toRotationMatrix()};
+  Eigen::VectorXd turned(3 * n);
+  for (int i = 0; i < n; ++i) turned.segment<3>(3 * i) = axis.cross(R[0] * Vec3(m.rest_positions.segment<3>(3 * i)));
+  Eigen::VectorXd a_turned = times(P, turned), at_rest = a_turned;
+  correction.subtract_rotations(turned.data(), a_turned.data(), &R);
+  correction.subtract_rotations(turned.data(), at_rest.data());
+  EXPECT_LT((a_turned - shift * turned).norm(), 1e-9 * plain_turn);
+  EXPECT_GT((at_rest - shift * turned).norm(), 0.1 * plain_turn);  // the rest's correction misses it
+}
+
+TEST(FrameCorrection, TheSolveInvertsTheCorrectedProduct) {
+  Eigen::VectorXd x;
+  const SpringModel m = test::framed_ball(4, x, 0.0, 1);
+  const int n = m.num_points();
+  // Point 2 held: its row is left out, as the solver does for grasped points.
+  std::vector<int> row(n);
+  int rows = 0;
+  for (int i = 0; i < n; ++i) row[i] = i == 2 ? -1 : rows++;
+  std::vector<Eigen::Triplet<double>> t;
+  const Eigen::SparseMatrix<double> full = framed_stiffness(m, 5.0);
+  for (int k = 0; k < full.outerSize(); ++k)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(full, k); it; ++it)
+      if (row[it.row()] >= 0 && row[it.col()] >= 0) t.emplace_back(row[it.row()], row[it.col()], it.value());
+  Eigen::SparseMatrix<double> P(rows, rows);
+  P.setFromTriplets(t.begin(), t.end());
+  FrameCorrection correction;
+  ASSERT_TRUE(correction.build(m, row, rows, P, framed));
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(P);
+  const auto solve_p = [&](double* v) {
+    using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+    Eigen::Map<Rows3> b(v, rows, 3);
+    const Rows3 y = factor.solve(Eigen::MatrixX3d(b));
+    b = y;
+  };
+  Eigen::VectorXd r = Eigen::VectorXd::LinSpaced(3 * rows, -1.0, 2.0).array().sin();
+  Eigen::VectorXd y = r;
+  solve_p(y.data());
+  correction.correct(y.data(), solve_p);
+  Eigen::VectorXd back = times(P, y);
+  correction.subtract_rotations(y.data(), back.data());
+  EXPECT_LT((back - r).norm(), 1e-9 * r.norm());
+  // The same about a turned frame (exact for one frame; between frames C's blocks assume they
+  // turned alike).
+  const std::vector<Mat3> R = {Eigen::AngleAxisd(1.1, Vec3(0.2, -1, 0.4).normalized()).toRotationMatrix()};
+  Eigen::VectorXd y_turned = r;
+  solve_p(y_turned.data());
+  correction.correct(y_turned.data(), solve_p, &R);
+  Eigen::VectorXd back_turned = times(P, y_turned);
+  correction.subtract_rotations(y_turned.data(), back_turned.data(), &R);
+  EXPECT_LT((back_turned - r).norm(), 1e-9 * r.norm());
+  // Without the correction the plain solve is far off: the frame's turns are the slow modes.
+  Eigen::VectorXd plain = r;
+  solve_p(plain.data());
+  EXPECT_GT((plain - y).norm(), 1e-3 * y.norm());
+}
+
+TEST(FrameCorrection, AModelWithoutFramesHasNothingToCorrect) {
+  Eigen::VectorXd x;
+  SpringModel m = test::framed_ball(5, x, 0.0, 1);
+  const int n = m.num_points();
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  FrameCorrection correction;
+  EXPECT_FALSE(correction.build(m, all, n, framed_stiffness(m, 1.0), [](const Spring&) { return false; }));
+  EXPECT_TRUE(correction.empty());
+  Eigen::VectorXd y = Eigen::VectorXd::Ones(3 * n), before = y;
+  correction.correct(y.data(), [](double*) { FAIL() << "solved for nothing"; });
+  EXPECT_EQ(y, before);
+}
