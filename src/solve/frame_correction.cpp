@@ -66,34 +66,47 @@ bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed
   }
   m_frames = frames;
   m_work.assign(3 * static_cast<size_t>(rows), 0.0);
+  m_pair_turned = m_pair_c;
+  m_rotation.assign(frames, Eigen::Matrix3d::Identity());
   return true;
 }
 
-Eigen::VectorXd FrameCorrection::transpose_times(const double* y, const std::vector<Eigen::Matrix3d>* R) const {
+void FrameCorrection::set_rotations(const std::vector<Eigen::Matrix3d>& R) {
+  if (empty()) return;
+  m_rotation = R;
+  for (size_t k = 0; k < m_pair_c.size(); ++k) m_pair_turned[k] = R[m_pair_frame[k]] * m_pair_c[k];
+}
+
+Eigen::VectorXd FrameCorrection::transpose_times(const double* y) const {
   Eigen::VectorXd t = Eigen::VectorXd::Zero(3 * m_frames);
   // [c]x^T y = y x c.
-  for (size_t k = 0; k < m_pair_c.size(); ++k) {
-    const int f = m_pair_frame[k];
-    const Eigen::Vector3d yk = Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]);
-    t.segment<3>(3 * f) += (R ? Eigen::Vector3d((*R)[f].transpose() * yk) : yk).cross(m_pair_c[k]);
-  }
+  for (size_t k = 0; k < m_pair_turned.size(); ++k)
+    t.segment<3>(3 * m_pair_frame[k]) += Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]).cross(m_pair_turned[k]);
   return t;
 }
 
-void FrameCorrection::add_times(const Eigen::VectorXd& s, const std::vector<Eigen::Matrix3d>* R, double* out) const {
-  for (size_t k = 0; k < m_pair_c.size(); ++k) {
-    const int f = m_pair_frame[k];
-    const Eigen::Vector3d u = m_pair_c[k].cross(s.segment<3>(3 * f));
-    Eigen::Map<Eigen::Vector3d>(out + 3 * m_pair_row[k]) += R ? Eigen::Vector3d((*R)[f] * u) : u;
-  }
+void FrameCorrection::add_times(const Eigen::VectorXd& s, double* out) const {
+  for (size_t k = 0; k < m_pair_turned.size(); ++k)
+    Eigen::Map<Eigen::Vector3d>(out + 3 * m_pair_row[k]) += m_pair_turned[k].cross(s.segment<3>(3 * m_pair_frame[k]));
 }
 
-void FrameCorrection::subtract_rotations(const double* v, double* out, const std::vector<Eigen::Matrix3d>* R) const {
+Eigen::VectorXd FrameCorrection::to_frames(Eigen::VectorXd t) const {
+  for (int f = 0; f < m_frames; ++f) t.segment<3>(3 * f) = m_rotation[f].transpose() * t.segment<3>(3 * f);
+  return t;
+}
+
+Eigen::VectorXd FrameCorrection::from_frames(Eigen::VectorXd s) const {
+  for (int f = 0; f < m_frames; ++f) s.segment<3>(3 * f) = m_rotation[f] * s.segment<3>(3 * f);
+  return s;
+}
+
+void FrameCorrection::subtract_rotations(const double* v, double* out) const {
   if (empty()) return;
-  Eigen::VectorXd t = transpose_times(v, R);
+  Eigen::VectorXd t = to_frames(transpose_times(v));
   for (int f = 0; f < m_frames; ++f) t.segment<3>(3 * f) = m_inv_j[f] * t.segment<3>(3 * f);
+  t = from_frames(t);
   std::vector<double> u(m_work.size(), 0.0);
-  add_times(t, R, u.data());
+  add_times(t, u.data());
   for (size_t k = 0; k < u.size(); ++k) out[k] -= u[k];
 }
 

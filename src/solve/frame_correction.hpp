@@ -14,10 +14,10 @@
 //   J = sum k (|d0|^2 I - d0 d0^T),   U = sum k A^T [d0]x   (3n x 3).
 // The preconditioner becomes A = P - U J^-1 U^T, solved with P's factor by Woodbury's identity:
 //   A^-1 r = P^-1 r + P^-1 U C^-1 U^T P^-1 r,   C = J - U^T P^-1 U   (3 x frames, dense).
-// Where the frames have turned by R_f, their d0 are R_f d0: U's blocks become R_f [c]x R_f^T and
-// J's R_f J R_f^T, and C's blocks R_f C_fg R_g^T up to R_f^T R_g ~ I between frames (exact within
-// one). So the products rotate y into each frame and back, around the factors built at rest;
-// without this a large deformation (the kidney's global force) made the sweep blow up.
+// Where the frames have turned by R_f, their d0 are R_f d0: U's blocks become [R_f c]x, J's
+// R_f J R_f^T, and C's blocks R_f C_fg R_g^T up to R_f^T R_g ~ I between frames (exact within
+// one). So U takes the turned c, and J and C, built at rest, are applied in each frame's rest
+// axes. Without this a large deformation (the kidney's global force) made the sweep blow up.
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
@@ -42,31 +42,36 @@ class FrameCorrection {
   }
   bool empty() const { return m_frames == 0; }
 
-  /// y = P^-1 r (3 per row) in place -> A^-1 r; `solve_p` solves with P in place. `R`: the
-  /// frames' rotations (null: at rest).
+  /// The frames' rotations R_f for the products that follow (built at rest: identities).
+  void set_rotations(const std::vector<Eigen::Matrix3d>& R);
+  /// y = P^-1 r (3 per row) in place -> A^-1 r; `solve_p` solves with P in place.
   template <class SolveP>
-  void correct(double* y, const SolveP& solve_p, const std::vector<Eigen::Matrix3d>* R = nullptr) const {
+  void correct(double* y, const SolveP& solve_p) const {
     if (empty()) return;
-    const Eigen::VectorXd s = m_capacitance.solve(transpose_times(y, R));
+    const Eigen::VectorXd s = from_frames(m_capacitance.solve(to_frames(transpose_times(y))));
     std::fill(m_work.begin(), m_work.end(), 0.0);
-    add_times(s, R, m_work.data());
+    add_times(s, m_work.data());
     solve_p(m_work.data());
     for (size_t k = 0; k < m_work.size(); ++k) y[k] += m_work[k];
   }
-  /// out -= U J^-1 U^T v (3 per row): A's product is P's plus this. `R` as for correct().
-  void subtract_rotations(const double* v, double* out, const std::vector<Eigen::Matrix3d>* R = nullptr) const;
+  /// out -= U J^-1 U^T v (3 per row): A's product is P's plus this.
+  void subtract_rotations(const double* v, double* out) const;
 
  private:
   bool build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
              const Eigen::SparseMatrix<double>& P);
-  // U^T y and out += U s, in each frame's own axes (R^T y, then R (c x s)).
-  Eigen::VectorXd transpose_times(const double* y, const std::vector<Eigen::Matrix3d>* R) const;
-  void add_times(const Eigen::VectorXd& s, const std::vector<Eigen::Matrix3d>* R, double* out) const;
+  // U^T y and out += U s with the turned frames' U (blocks [R c]x).
+  Eigen::VectorXd transpose_times(const double* y) const;
+  void add_times(const Eigen::VectorXd& s, double* out) const;
+  // Per frame, R^T t (into the frame's rest axes, where C and J were built) and R s (back).
+  Eigen::VectorXd to_frames(Eigen::VectorXd t) const;
+  Eigen::VectorXd from_frames(Eigen::VectorXd s) const;
 
   int m_frames = 0;
   // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0.
   std::vector<int> m_pair_row, m_pair_frame;
-  std::vector<Eigen::Vector3d> m_pair_c;
+  std::vector<Eigen::Vector3d> m_pair_c, m_pair_turned;  // c, and R_f c
+  std::vector<Eigen::Matrix3d> m_rotation;
   std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per frame
   Eigen::LDLT<Eigen::MatrixXd> m_capacitance;
   mutable std::vector<double> m_work;

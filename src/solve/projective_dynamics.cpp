@@ -442,8 +442,8 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
                     m_sweep_coef.data(), m_residual3.data());
       m_preconditioner.solve(m_residual3.data());
       // The frames' rotations as of the step's first iteration: one preconditioner per step.
-      if (it == 0) m_step_rotations = m_projected.rotations();
-      m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); }, &m_step_rotations);
+      if (it == 0) m_frame_correction.set_rotations(m_projected.rotations());
+      m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); });
       change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
                            m_z4_next.data());
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {

@@ -91,7 +91,6 @@ class ProjectiveSolver final : public Solver {
   bool m_interior = false;
   Cholesky3 m_preconditioner;
   FrameCorrection m_frame_correction;  // the frames' rotations, taken out of it
-  std::vector<Mat3> m_step_rotations;  // ... as the frames stand at the step's first iteration
   std::vector<double> m_residual3;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start

@@ -43,6 +43,8 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
     if (blk.framed) {
       blk.frame.push_back(sp.frame);
       blk.rest_vector.insert(blk.rest_vector.end(), {sp.rest_vector.x(), sp.rest_vector.y(), sp.rest_vector.z()});
+      const Vec3 kd0 = sp.stiffness * sp.rest_vector;
+      blk.stiff_rest_vector4.insert(blk.stiff_rest_vector4.end(), {kd0.x(), kd0.y(), kd0.z(), 0.0});
     }
     for (int k = 0; k < sp.count; ++k) {
       blk.points.push_back(sp.points[k]);
@@ -110,6 +112,8 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   m_frame_matrix.assign(model.frames, Mat3::Zero());
   m_rotation.assign(model.frames, Mat3::Identity());
   m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
+  m_frame4.assign(12 * static_cast<size_t>(model.frames), 0.0);
+  m_rotation4.assign(12 * static_cast<size_t>(model.frames), 0.0);
   m_buffer4.assign(4 * static_cast<size_t>(m_block_start[nb]), 0.0);
   m_stiffness_damped.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
   for (const SpringBlock& blk : m_blocks)
@@ -381,6 +385,44 @@ void damped_vectors(const SpringBlock& blk, const double* x4, int begin, int end
                                           blk.damping.data(), x4, begin, end, d4);
 }
 
+// Framed springs [begin, end) of stencil size N: d (4 per spring, as stencils4), and each
+// frame's F = sum k d d0^T by columns into F4 (3 Lane4 per frame: column j is sum (k d0_j) d).
+template <int N, bool Offset>
+MEDSPRING_SIMD_CLONES void framed_vectors4(const int* pts, const double* w, const double* b, const int* frame,
+                                           const double* kd0_4, const double* z4, int begin, int end, double* d4,
+                                           double* F4) {
+  for (int s = begin; s < end; ++s) {
+    Lane4 d = w[N * s] * load4_at(z4, pts[N * s]);
+    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
+    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+    store4(d4 + 4 * static_cast<size_t>(s), d);
+    const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
+    double* F = F4 + 12 * static_cast<size_t>(frame[s]);
+    for (int j = 0; j < 3; ++j) store4(F + 4 * j, load4(F + 4 * j) + kd0[j] * d);
+  }
+}
+
+void framed_vectors(const SpringBlock& blk, const double* z4, double* d4, double* F4) {
+  using Kernel = void (*)(const int*, const double*, const double*, const int*, const double*, const double*, int, int,
+                          double*, double*);
+  static constexpr Kernel kernels[2][3] = {{framed_vectors4<1, false>, framed_vectors4<2, false>, framed_vectors4<3, false>},
+                                           {framed_vectors4<1, true>, framed_vectors4<2, true>, framed_vectors4<3, true>}};
+  kernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.frame.data(),
+                                          blk.stiff_rest_vector4.data(), z4, 0, blk.count(), d4, F4);
+}
+
+// Framed springs' terms g = R (k d0) - (k + c/dt) d in place of d, R4 each frame's rotation by
+// columns (3 Lane4 per frame).
+MEDSPRING_SIMD_CLONES void framed_terms4(const int* frame, const double* kd0_4, const double* stiffness_damped,
+                                         const double* R4, int count, double* g4) {
+  for (int s = 0; s < count; ++s) {
+    const double* R = R4 + 12 * static_cast<size_t>(frame[s]);
+    const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
+    double* g = g4 + 4 * static_cast<size_t>(s);
+    store4(g, kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) - stiffness_damped[s] * load4(g));
+  }
+}
+
 // 1/sqrt(l2) for four values at once: the single-precision estimate (12 bits; SSE, so every
 // x86-64 has it) and two Newton steps (24 bits, then 48: a relative error near 1e-14, far
 // below the iteration's own), several times cheaper than a square root and a division.
@@ -546,7 +588,6 @@ void SpringKernels::residual(const double* z4, double* out4, bool refine) {
 
 void SpringKernels::spring_terms(const double* z4, bool refine) {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
-  double* len2 = m_scratch.data();
   for (int b = 0; b < 3; ++b) {
     const SpringBlock& blk = m_blocks[b];
     if (blk.count() == 0) continue;
@@ -558,27 +599,22 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
   }
   if (!m_rotation.empty()) {
     // Framed springs: their vectors d first, which give the frames' F = sum k d d0^T and so
-    // their rotations, then g = k R d0 - (k + c/dt) d.
-    for (Mat3& F : m_frame_matrix) F.setZero();
-    for (int b = 3; b < 6; ++b) {
-      const SpringBlock& blk = m_blocks[b];
-      double* g4 = m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]);
-      for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads,
-                     [&](int begin, int end) { stencils(blk, z4, begin, end, g4, len2); });
-      for (int s = 0; s < blk.count(); ++s)
-        m_frame_matrix[blk.frame[s]] += blk.stiffness[s] * Vec3(g4 + 4 * s) * Vec3(blk.rest_vector.data() + 3 * s).transpose();
-    }
+    // their rotations, then g = k R d0 - (k + c/dt) d. (One thread: the frames' sums are shared.)
+    std::fill(m_frame4.begin(), m_frame4.end(), 0.0);
+    for (int b = 3; b < 6; ++b)
+      framed_vectors(m_blocks[b], z4, m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]), m_frame4.data());
+    for (size_t f = 0; f < m_frame_matrix.size(); ++f)
+      for (int j = 0; j < 3; ++j)
+        for (int a = 0; a < 3; ++a) m_frame_matrix[f](a, j) = m_frame4[12 * f + 4 * j + a];
     solve_rotations(refine);
+    for (size_t f = 0; f < m_rotation.size(); ++f)
+      for (int j = 0; j < 3; ++j)
+        for (int a = 0; a < 3; ++a) m_rotation4[12 * f + 4 * j + a] = m_rotation[f](a, j);
     for (int b = 3; b < 6; ++b) {
       const SpringBlock& blk = m_blocks[b];
       const size_t first = m_block_start[b];
-      double* g4 = m_buffer4.data() + 4 * first;
-      const double* kc = m_stiffness_damped.data() + first;
-      for (int s = 0; s < blk.count(); ++s) {
-        const Vec3 p = blk.stiffness[s] * (m_rotation[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));
-        double* g = g4 + 4 * s;
-        for (int a = 0; a < 3; ++a) g[a] = p[a] - kc[s] * g[a];
-      }
+      framed_terms4(blk.frame.data(), blk.stiff_rest_vector4.data(), m_stiffness_damped.data() + first, m_rotation4.data(),
+                    blk.count(), m_buffer4.data() + 4 * first);
     }
   }
 }

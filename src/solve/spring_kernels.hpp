@@ -35,6 +35,7 @@ struct SpringBlock {
   std::vector<double> stiffness_rest;  // k L, the local step's numerator
   std::vector<int> frame;          // framed blocks: frame per spring
   std::vector<double> rest_vector; // framed blocks: 3 per spring
+  Buffer4 stiff_rest_vector4;      // framed blocks: k d0, 4 per spring
   int count() const { return static_cast<int>(rest.size()); }
 };
 
@@ -133,6 +134,7 @@ class SpringKernels {
   double m_stiffness_damped_inv_dt = -1;  // the 1/dt m_stiffness_damped was computed for
   bool m_has_dampers = false;
   std::vector<Mat3> m_frame_matrix, m_rotation;
+  Buffer4 m_frame4, m_rotation4;  // the residual's F and R by columns, 3 Lane4 per frame
   std::vector<Eigen::Quaterniond> m_quaternion;
   int m_threads = 1;
 };

@@ -64,8 +64,9 @@ TEST(FrameCorrection, TurningAFrameWithItsPointsCostsNothing) {
   Eigen::VectorXd turned(3 * n);
   for (int i = 0; i < n; ++i) turned.segment<3>(3 * i) = axis.cross(R[0] * Vec3(m.rest_positions.segment<3>(3 * i)));
   Eigen::VectorXd a_turned = times(P, turned), at_rest = a_turned;
-  correction.subtract_rotations(turned.data(), a_turned.data(), &R);
   correction.subtract_rotations(turned.data(), at_rest.data());
+  correction.set_rotations(R);
+  correction.subtract_rotations(turned.data(), a_turned.data());
   EXPECT_LT((a_turned - shift * turned).norm(), 1e-9 * plain_turn);
   EXPECT_GT((at_rest - shift * turned).norm(), 0.1 * plain_turn);  // the rest's correction misses it
 }
@@ -104,11 +105,12 @@ TEST(FrameCorrection, TheSolveInvertsTheCorrectedProduct) {
   // The same about a turned frame (exact for one frame; between frames C's blocks assume they
   // turned alike).
   const std::vector<Mat3> R = {Eigen::AngleAxisd(1.1, Vec3(0.2, -1, 0.4).normalized()).toRotationMatrix()};
+  correction.set_rotations(R);
   Eigen::VectorXd y_turned = r;
   solve_p(y_turned.data());
-  correction.correct(y_turned.data(), solve_p, &R);
+  correction.correct(y_turned.data(), solve_p);
   Eigen::VectorXd back_turned = times(P, y_turned);
-  correction.subtract_rotations(y_turned.data(), back_turned.data(), &R);
+  correction.subtract_rotations(y_turned.data(), back_turned.data());
   EXPECT_LT((back_turned - r).norm(), 1e-9 * r.norm());
   // Without the correction the plain solve is far off: the frame's turns are the slow modes.
   Eigen::VectorXd plain = r;
