@@ -339,29 +339,23 @@ inline void for_each_range(int count, bool parallel, int threads, const F& f) {
     f(static_cast<int>(static_cast<long>(count) * t / threads), static_cast<int>(static_cast<long>(count) * (t + 1) / threads));
 }
 
-// d = b + sum w_k z_{p_k} for springs [begin, end) of stencil size N (pts: byte offsets into
-// z4; 4 per point in, 4 per spring out), and |d|^2 per spring. Surface springs have no offset
-// b: `Offset` skips its loads.
-template <int N, bool Offset>
-MEDSPRING_SIMD_CLONES void stencils4(const int* pts, const double* w, const double* b, const double* z4, int begin,
-                                     int end, double* d4, double* len2) {
-  for (int s = begin; s < end; ++s) {
-    Lane4 d = w[N * s] * load4_at(z4, pts[N * s]);
+// Spring s's d = b + sum w_k z_{p_k} (pts: byte offsets into z4, 4 per point, N per spring).
+// `Offset`: b is loaded (surface springs have none); `Unit`: the weights are (1, -1) or
+// (1, -1/2, -1/2) and are not loaded.
+template <int N, bool Offset, bool Unit = false>
+__attribute__((always_inline)) inline Lane4 stencil4(const int* pts, const double* w, const double* b, const double* z4,
+                                                      int s) {
+  Lane4 d;
+  if constexpr (Unit && N == 2) {
+    d = load4_at(z4, pts[2 * s]) - load4_at(z4, pts[2 * s + 1]);
+  } else if constexpr (Unit && N == 3) {
+    d = load4_at(z4, pts[3 * s]) - 0.5 * (load4_at(z4, pts[3 * s + 1]) + load4_at(z4, pts[3 * s + 2]));
+  } else {
+    d = w[N * s] * load4_at(z4, pts[N * s]);
     for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
-    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
-    store4(d4 + 4 * static_cast<size_t>(s), d);
-    const Lane4 q = d * d;
-    len2[s] = q[0] + q[1] + q[2];
   }
-}
-
-// The stencils of springs [begin, end) of `blk`.
-void stencils(const SpringBlock& blk, const double* z4, int begin, int end, double* d4, double* len2) {
-  using Kernel = void (*)(const int*, const double*, const double*, const double*, int, int, double*, double*);
-  static constexpr Kernel kernels[2][3] = {{stencils4<1, false>, stencils4<2, false>, stencils4<3, false>},
-                                           {stencils4<1, true>, stencils4<2, true>, stencils4<3, true>}};
-  kernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), z4, begin, end, d4,
-                                          len2);
+  if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+  return d;
 }
 
 // c_s d_s for springs [begin, end) of stencil size N (the dampers' pull at the step's start, up
@@ -370,9 +364,7 @@ template <int N, bool Offset>
 MEDSPRING_SIMD_CLONES void damped_vectors4(const int* pts, const double* w, const double* b, const double* damping,
                                            const double* x4, int begin, int end, double* d4) {
   for (int s = begin; s < end; ++s) {
-    Lane4 d = w[N * s] * load4_at(x4, pts[N * s]);
-    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(x4, pts[N * s + k]);
-    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+    const Lane4 d = stencil4<N, Offset>(pts, w, b, x4, s);
     store4(d4 + 4 * static_cast<size_t>(s), damping[s] * d);
   }
 }
@@ -392,9 +384,7 @@ MEDSPRING_SIMD_CLONES void framed_vectors4(const int* pts, const double* w, cons
                                            const double* kd0_4, const double* z4, int begin, int end, double* d4,
                                            double* F4) {
   for (int s = begin; s < end; ++s) {
-    Lane4 d = w[N * s] * load4_at(z4, pts[N * s]);
-    for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
-    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
+    const Lane4 d = stencil4<N, Offset>(pts, w, b, z4, s);
     store4(d4 + 4 * static_cast<size_t>(s), d);
     const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
     double* F = F4 + 12 * static_cast<size_t>(frame[s]);
@@ -462,17 +452,7 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
                                             const double* __restrict stiffness_damped, const double* __restrict z4,
                                             int begin, int end, double* __restrict g4) {
   const auto vector_of = [&](int s) __attribute__((always_inline)) {
-    Lane4 d;
-    if constexpr (Unit && N == 2) {
-      d = load4_at(z4, pts[2 * s]) - load4_at(z4, pts[2 * s + 1]);
-    } else if constexpr (Unit && N == 3) {
-      d = load4_at(z4, pts[3 * s]) - 0.5 * (load4_at(z4, pts[3 * s + 1]) + load4_at(z4, pts[3 * s + 2]));
-    } else {
-      d = w[N * s] * load4_at(z4, pts[N * s]);
-      for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
-    }
-    if constexpr (Offset) d += Lane4{b[3 * s], b[3 * s + 1], b[3 * s + 2], 0.0};
-    return d;
+    return stencil4<N, Offset, Unit>(pts, w, b, z4, s);
   };
   const Lane4 one = {1, 1, 1, 1}, tiny = {1e-24, 1e-24, 1e-24, 1e-24};
   // Springs s0 .. s0 + count - 1 (count <= 4; a short group repeats its last spring): their
