@@ -53,8 +53,13 @@ bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed
   for (int f = 0; f < frames; ++f)
     C.block<3, 3>(3 * f, 3 * f) = J[f].trace() > 0 ? Eigen::Matrix3d(J[f] + 1e-12 * J[f].trace() * Eigen::Matrix3d::Identity())
                                                    : Eigen::Matrix3d::Identity();
-  for (int i = 0; i < m; ++i)
-    for (int j = 0; j < m; ++j) C(i, j) -= U.middleCols(3 * i, 3).cwiseProduct(W.middleCols(3 * j, 3)).sum();
+  // U's column (f, axis) is c x e_axis on frame f's rows only: sum over its pairs.
+  for (size_t k = 0; k < m_pair_c.size(); ++k)
+    for (int axis = 0; axis < 3; ++axis) {
+      const Eigen::Vector3d u = m_pair_c[k].cross(Eigen::Vector3d::Unit(axis));
+      const int i = 3 * m_pair_frame[k] + axis;
+      for (int j = 0; j < m; ++j) C(i, j) -= u.dot(W.row(m_pair_row[k]).segment<3>(3 * j));
+    }
   C = 0.5 * (C + C.transpose());
   m_capacitance.compute(C);
   if (m_capacitance.info() != Eigen::Success || !m_capacitance.isPositive() ||

@@ -269,8 +269,8 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
                   dt, m_rho, kAutoRho);
   }
   if (m_global == GlobalStep::Chebyshev) {
-    // Matrix-free: the residual's per-point linear part (mass, point dampers, return springs)
-    // and 1 / S's diagonal.
+    // Matrix-free: per point the relaxation over S's diagonal and the residual's linear part
+    // (mass, point dampers, return springs).
     m_sweep_coef.resize(2 * static_cast<size_t>(n));
     for (int i = 0; i < n; ++i) {
       m_sweep_coef[2 * i] = m_relaxation / diag[i];
@@ -400,13 +400,13 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   const bool has_force = loads.force.size() == 3 * n;
   // With z the positions at the step's end, backward Euler's residual is
   //   r(z) = M v/dt + f - (M/dt^2 + C/dt)(z - x) + sum A^T (k p - (k + c/dt) d(z) + (c/dt) d(x)),
-  // p each spring's local step; the springs' terms come from SpringKernels::residual, the
+  // p each spring's local step; the springs' terms come from SpringKernels::spring_terms, the
   // return springs' (linear, one point) are folded into the per-point part here, and the
   // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step: r = base + springs - linear z,
   //   base = M v/dt + f - sum k w (w x + b) + sum A^T (c/dt) d(x) + linear x,
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
-  // springs): the Jacobi sweep on S u = rhs, without forming S.
+  // springs, less its frames' turns): the Jacobi sweep on S u = rhs, without forming S.
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
     for (int c = 0; c < 3; ++c) {

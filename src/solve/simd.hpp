@@ -44,6 +44,16 @@ typedef double Lane4 __attribute__((vector_size(32), aligned(8), may_alias));
 #pragma GCC diagnostic ignored "-Wpsabi"
 __attribute__((always_inline)) inline Lane4 load4(const double* p) { return *reinterpret_cast<const Lane4*>(p); }
 __attribute__((always_inline)) inline void store4(double* p, Lane4 v) { *reinterpret_cast<Lane4*>(p) = v; }
+// Lanes I0..I3 of (a, b) as one Lane4 (0-3: a's, 4-7: b's), in GCC's and Clang's spellings.
+template <int I0, int I1, int I2, int I3>
+__attribute__((always_inline)) inline Lane4 shuffle4(Lane4 a, Lane4 b) {
+#if defined(__clang__)
+  return __builtin_shufflevector(a, b, I0, I1, I2, I3);
+#else
+  typedef long Index4 __attribute__((vector_size(32)));
+  return __builtin_shuffle(a, b, Index4{I0, I1, I2, I3});
+#endif
+}
 // The Lane4 `bytes` past p: hot loops keep byte offsets (32 per row), which saves a shift per load.
 __attribute__((always_inline)) inline Lane4 load4_at(const double* p, int bytes) {
   return *reinterpret_cast<const Lane4*>(reinterpret_cast<const char*>(p) + bytes);

@@ -436,10 +436,9 @@ typedef long Mask4 __attribute__((vector_size(32)));
 // The sums of lanes 0-2 of a, b, c and e, as one value (their fourth lanes are zero): two
 // rounds of pairwise shuffles instead of twelve scalar extractions.
 inline __attribute__((always_inline)) Lane4 lane_sums4(Lane4 a, Lane4 b, Lane4 c, Lane4 e) {
-  const Mask4 even = {0, 4, 2, 6}, odd = {1, 5, 3, 7};
-  const Lane4 ab = __builtin_shuffle(a, b, even) + __builtin_shuffle(a, b, odd);  // a01 b01 a23 b23
-  const Lane4 ce = __builtin_shuffle(c, e, even) + __builtin_shuffle(c, e, odd);
-  return __builtin_shuffle(ab, ce, Mask4{0, 1, 4, 5}) + __builtin_shuffle(ab, ce, Mask4{2, 3, 6, 7});
+  const Lane4 ab = shuffle4<0, 4, 2, 6>(a, b) + shuffle4<1, 5, 3, 7>(a, b);  // a01 b01 a23 b23
+  const Lane4 ce = shuffle4<0, 4, 2, 6>(c, e) + shuffle4<1, 5, 3, 7>(c, e);
+  return shuffle4<0, 1, 4, 5>(ab, ce) + shuffle4<2, 3, 6, 7>(ab, ce);
 }
 
 // The residual's term of plain springs [begin, end) of stencil size N, four springs at a time
