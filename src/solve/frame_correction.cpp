@@ -29,12 +29,14 @@ bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed
     m_pair_row.push_back(key.second);
     m_pair_c.push_back(c);
   }
-  // J^-1: a frame whose rest vectors are all parallel cannot feel a turn about them; the
-  // regularisation leaves that axis alone (U has no part along it).
+  // A frame whose rest vectors are all parallel cannot feel a turn about them; the
+  // regularisation leaves that axis alone (U has no part along it). A frame without springs
+  // here has no columns in U: an identity block keeps C invertible, and J^-1 is zero.
   m_inv_j.assign(frames, Eigen::Matrix3d::Zero());
   for (int f = 0; f < frames; ++f) {
     const double scale = J[f].trace();
-    if (scale > 0) m_inv_j[f] = (J[f] + 1e-12 * scale * Eigen::Matrix3d::Identity()).inverse();
+    J[f] = scale > 0 ? Eigen::Matrix3d(J[f] + 1e-12 * scale * Eigen::Matrix3d::Identity()) : Eigen::Matrix3d::Identity();
+    if (scale > 0) m_inv_j[f] = J[f].inverse();
   }
   // P^-1 U, one column per frame and axis, each laid out rows x 3 (P acts on x, y, z alike).
   const int m = 3 * frames;
@@ -49,10 +51,7 @@ bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed
   const Eigen::MatrixXd W = p_factor.solve(U);
   // C = J - U^T P^-1 U.
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(m, m);
-  // (A frame without springs here has no columns in U: an identity block keeps C invertible.)
-  for (int f = 0; f < frames; ++f)
-    C.block<3, 3>(3 * f, 3 * f) = J[f].trace() > 0 ? Eigen::Matrix3d(J[f] + 1e-12 * J[f].trace() * Eigen::Matrix3d::Identity())
-                                                   : Eigen::Matrix3d::Identity();
+  for (int f = 0; f < frames; ++f) C.block<3, 3>(3 * f, 3 * f) = J[f];
   // U's column (f, axis) is c x e_axis on frame f's rows only: sum over its pairs.
   for (size_t k = 0; k < m_pair_c.size(); ++k)
     for (int axis = 0; axis < 3; ++axis) {
@@ -82,12 +81,11 @@ void FrameCorrection::set_rotations(const std::vector<Eigen::Matrix3d>& R) {
   for (size_t k = 0; k < m_pair_c.size(); ++k) m_pair_turned[k] = R[m_pair_frame[k]] * m_pair_c[k];
 }
 
-Eigen::VectorXd FrameCorrection::transpose_times(const double* y) const {
-  Eigen::VectorXd t = Eigen::VectorXd::Zero(3 * m_frames);
+void FrameCorrection::transpose_times(const double* y, Eigen::VectorXd& t) const {
+  t.setZero(3 * m_frames);
   // [c]x^T y = y x c.
   for (size_t k = 0; k < m_pair_turned.size(); ++k)
     t.segment<3>(3 * m_pair_frame[k]) += Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]).cross(m_pair_turned[k]);
-  return t;
 }
 
 void FrameCorrection::add_times(const Eigen::VectorXd& s, double* out) const {
@@ -95,21 +93,19 @@ void FrameCorrection::add_times(const Eigen::VectorXd& s, double* out) const {
     Eigen::Map<Eigen::Vector3d>(out + 3 * m_pair_row[k]) += m_pair_turned[k].cross(s.segment<3>(3 * m_pair_frame[k]));
 }
 
-Eigen::VectorXd FrameCorrection::to_frames(Eigen::VectorXd t) const {
-  for (int f = 0; f < m_frames; ++f) t.segment<3>(3 * f) = m_rotation[f].transpose() * t.segment<3>(3 * f);
-  return t;
-}
-
-Eigen::VectorXd FrameCorrection::from_frames(Eigen::VectorXd s) const {
-  for (int f = 0; f < m_frames; ++f) s.segment<3>(3 * f) = m_rotation[f] * s.segment<3>(3 * f);
-  return s;
+void FrameCorrection::turn(Eigen::VectorXd& t, bool back) const {
+  for (int f = 0; f < m_frames; ++f)
+    t.segment<3>(3 * f) = back ? Eigen::Vector3d(m_rotation[f] * t.segment<3>(3 * f))
+                               : Eigen::Vector3d(m_rotation[f].transpose() * t.segment<3>(3 * f));
 }
 
 void FrameCorrection::subtract_rotations(const double* v, double* out) const {
   if (empty()) return;
-  Eigen::VectorXd t = to_frames(transpose_times(v));
+  Eigen::VectorXd t;
+  transpose_times(v, t);
+  turn(t, false);
   for (int f = 0; f < m_frames; ++f) t.segment<3>(3 * f) = m_inv_j[f] * t.segment<3>(3 * f);
-  t = from_frames(t);
+  turn(t, true);
   std::vector<double> u(m_work.size(), 0.0);
   add_times(t, u.data());
   for (size_t k = 0; k < u.size(); ++k) out[k] -= u[k];

@@ -48,9 +48,12 @@ class FrameCorrection {
   template <class SolveP>
   void correct(double* y, const SolveP& solve_p) const {
     if (empty()) return;
-    const Eigen::VectorXd s = from_frames(m_capacitance.solve(to_frames(transpose_times(y))));
+    transpose_times(y, m_t);
+    turn(m_t, false);
+    m_s = m_capacitance.solve(m_t);
+    turn(m_s, true);
     std::fill(m_work.begin(), m_work.end(), 0.0);
-    add_times(s, m_work.data());
+    add_times(m_s, m_work.data());
     solve_p(m_work.data());
     for (size_t k = 0; k < m_work.size(); ++k) y[k] += m_work[k];
   }
@@ -61,11 +64,10 @@ class FrameCorrection {
   bool build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
              const Eigen::SparseMatrix<double>& P);
   // U^T y and out += U s with the turned frames' U (blocks [R c]x).
-  Eigen::VectorXd transpose_times(const double* y) const;
+  void transpose_times(const double* y, Eigen::VectorXd& t) const;
   void add_times(const Eigen::VectorXd& s, double* out) const;
-  // Per frame, R^T t (into the frame's rest axes, where C and J were built) and R s (back).
-  Eigen::VectorXd to_frames(Eigen::VectorXd t) const;
-  Eigen::VectorXd from_frames(Eigen::VectorXd s) const;
+  // Per frame, t -> R^T t (into the frame's rest axes, where C and J were built), or back: R t.
+  void turn(Eigen::VectorXd& t, bool back) const;
 
   int m_frames = 0;
   // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0.
@@ -75,6 +77,7 @@ class FrameCorrection {
   std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per frame
   Eigen::LDLT<Eigen::MatrixXd> m_capacitance;
   mutable std::vector<double> m_work;
+  mutable Eigen::VectorXd m_t, m_s;  // correct()'s U^T y and C^-1 of it, kept so it allocates nothing
 };
 
 }  // namespace medspring

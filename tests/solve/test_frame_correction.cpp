@@ -96,22 +96,22 @@ TEST(FrameCorrection, TheSolveInvertsTheCorrectedProduct) {
     b = y;
   };
   Eigen::VectorXd r = Eigen::VectorXd::LinSpaced(3 * rows, -1.0, 2.0).array().sin();
-  Eigen::VectorXd y = r;
-  solve_p(y.data());
-  correction.correct(y.data(), solve_p);
-  Eigen::VectorXd back = times(P, y);
-  correction.subtract_rotations(y.data(), back.data());
-  EXPECT_LT((back - r).norm(), 1e-9 * r.norm());
+  // A^-1 r by the correction, and A times it back.
+  const auto solved_and_back = [&](Eigen::VectorXd& y) {
+    y = r;
+    solve_p(y.data());
+    correction.correct(y.data(), solve_p);
+    Eigen::VectorXd back = times(P, y);
+    correction.subtract_rotations(y.data(), back.data());
+    return back;
+  };
+  Eigen::VectorXd y;
+  EXPECT_LT((solved_and_back(y) - r).norm(), 1e-9 * r.norm());
   // The same about a turned frame (exact for one frame; between frames C's blocks assume they
   // turned alike).
-  const std::vector<Mat3> R = {Eigen::AngleAxisd(1.1, Vec3(0.2, -1, 0.4).normalized()).toRotationMatrix()};
-  correction.set_rotations(R);
-  Eigen::VectorXd y_turned = r;
-  solve_p(y_turned.data());
-  correction.correct(y_turned.data(), solve_p);
-  Eigen::VectorXd back_turned = times(P, y_turned);
-  correction.subtract_rotations(y_turned.data(), back_turned.data());
-  EXPECT_LT((back_turned - r).norm(), 1e-9 * r.norm());
+  correction.set_rotations({Eigen::AngleAxisd(1.1, Vec3(0.2, -1, 0.4).normalized()).toRotationMatrix()});
+  Eigen::VectorXd y_turned;
+  EXPECT_LT((solved_and_back(y_turned) - r).norm(), 1e-9 * r.norm());
   // Without the correction the plain solve is far off: the frame's turns are the slow modes.
   Eigen::VectorXd plain = r;
   solve_p(plain.data());
