@@ -41,7 +41,7 @@ medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_tran
 medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
   segment/test_balloon_phantom.cpp LIBS medspring_segment)
 medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp model/test_model_io.cpp
-  model/test_frames.cpp
+  model/test_frames.cpp model/test_volume_term.cpp
   LIBS medspring_model)
 medspring_test(test_solve SOURCES solve/test_known_answers.cpp solve/test_spring_kernels.cpp solve/test_frame_correction.cpp LIBS medspring_solve)
 medspring_test(test_interact SOURCES interact/test_interactions.cpp interact/test_simulation_state.cpp LIBS medspring_interact)
@@ -50,7 +50,7 @@ medspring_test(test_stress SOURCES interact/test_stress.cpp LIBS medspring_inter
 medspring_test(test_soak SOURCES scenario/test_soak.cpp LIBS medspring_scenario)
 medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_rep.cpp LIBS medspring_medial)
 medspring_test(test_scenario SOURCES scenario/test_scenario.cpp scenario/test_checkpoint.cpp LIBS medspring_scenario)
-medspring_test(test_fem SOURCES fem/test_tet_mesh.cpp fem/test_elasticity.cpp fem/test_statics.cpp LIBS medspring_fem)
+medspring_test(test_fem SOURCES fem/test_tet_mesh.cpp fem/test_elasticity.cpp fem/test_statics.cpp fem/test_statics_volume.cpp LIBS medspring_fem)
 medspring_test(test_validate SOURCES validate/test_validate.cpp LIBS medspring_validate medspring_hybrid)
 medspring_test(test_tune SOURCES tune/test_tune.cpp LIBS medspring_tune)
 medspring_test(test_hybrid SOURCES hybrid/test_hybrid_model.cpp LIBS medspring_hybrid medspring_scenario)

@@ -79,6 +79,9 @@ Command register_build(CLI::App& app) {
   sub->add_flag("--no-skeleton-bending{false}", a->hybrid.skeleton_bending, "No angular springs along the skeleton (the paper's model)");
   sub->add_flag("--no-oriented-spokes{false}", a->hybrid.oriented_spokes,
                 "Spokes keep only their lengths, not their directions (the paper's model)");
+  sub->add_option("--bulk-modulus", a->hybrid.volume_modulus,
+                  "Bulk modulus (Pa) of the enclosed volume: the filled organ resists a change of volume (0: none, the paper's model)")
+      ->capture_default_str();
   return {sub, [a] { std::printf("%s\n", run_build(*a).report.dump(2).c_str()); }};
 }
 

@@ -26,6 +26,8 @@ Eigen::SparseMatrix<double> SpringEnergy::hessian(const Eigen::VectorXd& x, bool
   return stiffness_matrix(m_model, x, project);
 }
 
+double SpringEnergy::rank_one(const Eigen::VectorXd& x, Eigen::VectorXd& u) const { return volume_rank_one(m_model, x, u); }
+
 double AnchoredEnergy::energy(const Eigen::VectorXd& x) const {
   double e = m_inner.energy(x);
   for (size_t k = 0; k < m_points.size(); ++k) e += 0.5 * m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]).squaredNorm();
@@ -343,12 +345,31 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       for (const Eigen::Triplet<double>& t : contact_transverse) h.coeffRef(t.row(), t.col()) += t.value();
     return h;
   };
+  // The energy's rank-one part coef u u^T at the x of the last tangent, on the free coordinates.
+  double rank_one = 0;
+  Eigen::VectorXd rank_one_u, u_full;
+  auto set_rank_one = [&](const Eigen::VectorXd& x) {
+    rank_one = energy.rank_one(x, u_full);
+    if (rank_one <= 0) return;
+    rank_one_u.resize(p.free_count);
+    for (int c = 0; c < 3 * p.n; ++c)
+      if (p.free_index[c] >= 0) rank_one_u(p.free_index[c]) = u_full(c);
+  };
+  // (a + coef u u^T)^-1 rhs with a factored: Sherman-Morrison.
+  auto factored_solve = [&](const Eigen::VectorXd& rhs) {
+    Eigen::VectorXd dx = llt.solve(rhs);
+    if (rank_one > 0) {
+      const Eigen::VectorXd w = llt.solve(rank_one_u);
+      dx -= w * (rank_one * rank_one_u.dot(dx) / (1 + rank_one * rank_one_u.dot(w)));
+    }
+    return dx;
+  };
   // Solves a dx = rhs, shifting a semidefinite a until it factors.
   auto solve_free = [&](Eigen::SparseMatrix<double> a, const Eigen::VectorXd& rhs) {
     const double mean_diag = a.diagonal().mean();
     for (int attempt = 0; attempt < 8; ++attempt) {
       if (llt.factor(a)) {
-        Eigen::VectorXd dx = llt.solve(rhs);
+        Eigen::VectorXd dx = factored_solve(rhs);
         if (dx.allFinite()) return dx;
       }
       // Semidefinite (a projected tangent): shift until it factors.
@@ -378,12 +399,13 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       if (r.residual <= options.tolerance || gf.size() == 0) return true;
       Eigen::VectorXd dx;
       bool exact = false;
+      set_rank_one(x);
       if (damping == 0) {
         // The exact tangent where it is positive definite (near a stable equilibrium:
         // quadratic convergence), else the projected one (always a descent direction).
         const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, false));
         set_scale(a);
-        if (llt.factor(a)) dx = llt.solve(-gf);
+        if (llt.factor(a)) dx = factored_solve(-gf);
         exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
       }
       if (!exact) {
@@ -434,10 +456,12 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     set_loads(s_next, trial);
     const Eigen::VectorXd gf = free_gradient(r.x, unused);  // new loads at the old positions
     const Eigen::SparseMatrix<double> h = full_hessian(r.x, true);
+    set_rank_one(r.x);
     Eigen::VectorXd lift = Eigen::VectorXd::Zero(3 * p.n);
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] < 0) lift(c) = trial(c) - r.x(c);
-    const Eigen::VectorXd coupled = h * lift;
+    Eigen::VectorXd coupled = h * lift;
+    if (rank_one > 0) coupled += rank_one * u_full.dot(lift) * u_full;
     Eigen::VectorXd rhs(p.free_count);
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] >= 0) rhs(p.free_index[c]) = -(gf(p.free_index[c]) + coupled(c));

@@ -34,6 +34,10 @@ class StaticEnergy {
   virtual void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const = 0;
   /// @brief The Hessian (3n x 3n, lower and upper); `project`: made positive semidefinite.
   virtual Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const = 0;
+  /// @brief A dense rank-one part of the Hessian, coef u u^T (coef >= 0), that hessian() leaves
+  /// out because it would fill the sparse factor; the solver adds it by Sherman-Morrison.
+  /// Returns coef: 0, none.
+  virtual double rank_one(const Eigen::VectorXd& /*x*/, Eigen::VectorXd& /*u*/) const { return 0; }
 };
 
 /// @brief A spring model's elastic energy (spring_forces.hpp): springs, spokes and, if the
@@ -45,6 +49,7 @@ class SpringEnergy final : public StaticEnergy {
   double energy(const Eigen::VectorXd& x) const override;
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
+  double rank_one(const Eigen::VectorXd& x, Eigen::VectorXd& u) const override;
 
  private:
   const SpringModel& m_model;
@@ -60,6 +65,7 @@ class AnchoredEnergy final : public StaticEnergy {
   double energy(const Eigen::VectorXd& x) const override;
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
+  double rank_one(const Eigen::VectorXd& x, Eigen::VectorXd& u) const override { return m_inner.rank_one(x, u); }
 
  private:
   const StaticEnergy& m_inner;

@@ -22,7 +22,9 @@ nlohmann::json HybridReport::to_json() const {
           {"fill_in_ties", fill_in_ties},
           {"tied_fraction", tied_fraction},
           {"mean_link_mm", mean_link_mm},
-          {"max_link_mm", max_link_mm}};
+          {"max_link_mm", max_link_mm},
+          {"volume_modulus_pa", volume_modulus_pa},
+          {"rest_volume_ml", rest_volume_ml}};
 }
 
 SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, const HybridOptions& o,
@@ -33,6 +35,8 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   for (const auto* f : {&o.skeleton, &o.spokes})
     if (!(f->stiffness >= 0) || !(f->damping >= 0) || !std::isfinite(f->stiffness) || !std::isfinite(f->damping))
       throw InputError("interior spring parameters", "expected finite stiffness and damping >= 0");
+  if (!(o.volume_modulus >= 0) || !std::isfinite(o.volume_modulus))
+    throw InputError("bulk modulus", "is " + std::to_string(o.volume_modulus) + "; expected a finite value >= 0 Pa (0: no volume term)");
   const int atoms = static_cast<int>(medial.atoms.size());
   for (const auto& e : medial.atom_edges)
     if (e[0] < 0 || e[0] >= atoms || e[1] < 0 || e[1] >= atoms || e[0] == e[1])
@@ -139,6 +143,9 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   m.families[static_cast<int>(SpringFamily::Skeleton)] = o.skeleton;
   m.families[static_cast<int>(SpringFamily::Spoke)] = o.spokes;
   for (int f = 0; f < kSpringFamilies; ++f) r.springs[f] = m.count(static_cast<SpringFamily>(f));
+  set_volume_modulus(m, o.volume_modulus);
+  r.volume_modulus_pa = m.volume_modulus;
+  r.rest_volume_ml = m.rest_volume * 1e6;
   require_valid_model(m, "hybrid model");
   if (report) *report = r;
   return m;

@@ -11,7 +11,7 @@
 /// than the surface's; the atoms also get return springs, like the surface points, so the
 /// whole organ is held in place by its surroundings.
 ///
-/// Beyond the paper (both on by default, both can be turned off to get its model exactly):
+/// Beyond the paper (all on by default, all can be turned off to get its model exactly):
 ///   - ties_per_point: every surface point is tied to this many atoms, its nearest ones (a
 ///     point with a paper spoke keeps it and gets the rest). The paper's kidney had 458 points
 ///     for 432 spokes; a finer surface has most points untied, free to dent inward. And one
@@ -21,6 +21,10 @@
 ///   - skeleton_bending: each atom is tied to the midpoint of each pair of its skeleton
 ///     neighbours (the surface's angular springs, on the skeleton), so the skeleton does not
 ///     fold at its joints.
+///   - volume_modulus: the interior fills the organ, so the model resists a change of the
+///     volume its surface encloses, as nearly incompressible tissue does (a pressure term, as
+///     in Bullet's soft bodies). Springs alone cannot: under a large push the hybrid lost 4-8%
+///     of its volume where a finite-element solid of the same organ (nu 0.45) lost 0.5%.
 ///   - oriented_spokes: each atom's spokes form a frame (spring_model.hpp): they keep their
 ///     directions as well as their lengths, turning together with the atom's best-fit
 ///     rotation. Spokes that keep only their lengths let the surface swing about the atoms: a
@@ -44,6 +48,9 @@ struct HybridOptions {
   int ties_per_point = 2;                      ///< atoms each surface point is tied to (0: the paper's spokes only)
   bool skeleton_bending = true;                ///< angular springs along the skeleton
   bool oriented_spokes = true;                 ///< each atom's spokes turn as one frame
+  /// Bulk modulus (Pa) of the volume the surface encloses (spring_model.hpp; 0: none). The
+  /// default is soft tissue's K = E / (3 (1 - 2 nu)) at E 5 kPa, nu 0.45.
+  double volume_modulus = 5e3 / (3 * (1 - 2 * 0.45));
 };
 
 /// @brief What the builder made.
@@ -55,6 +62,7 @@ struct HybridReport {
   int fill_in_ties = 0;           ///< ties added beyond the paper's spokes (ties_per_point)
   double tied_fraction = 0;       ///< surface points tied to an atom
   double mean_link_mm = 0, max_link_mm = 0;  ///< implied boundary to its surface point
+  double volume_modulus_pa = 0, rest_volume_ml = 0;  ///< the volume term (0: none)
   std::array<int, kSpringFamilies> springs{};  ///< by family
   nlohmann::json to_json() const;
 };

@@ -97,6 +97,7 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
   }
   doc["families"] = families;
   if (m.frames > 0) doc["frames"] = m.frames;
+  if (m.volume_modulus > 0) doc["volume"] = {{"modulus", m.volume_modulus}};
   doc["provenance"] = provenance;
   doc["report"] = report;
   return doc;
@@ -211,6 +212,15 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
       spring.rest_vector = spring.vector(m.rest_positions);
       m.springs.push_back(spring);
     }
+  }
+  if (doc.contains("volume")) {
+    const nlohmann::json& vol = doc["volume"];
+    if (!vol.is_object() || !vol.contains("modulus") || !vol["modulus"].is_number() || !(vol["modulus"].get<double>() >= 0) ||
+        !std::isfinite(vol["modulus"].get<double>()))
+      throw InputError(name + ": volume", "is " + vol.dump() + "; expected {\"modulus\": K}, a bulk modulus >= 0 Pa");
+    if (m.surface_faces.empty() && vol["modulus"].get<double>() > 0)
+      throw InputError(name + ": volume", "needs surface_faces: the volume is the one they enclose");
+    set_volume_modulus(m, vol["modulus"].get<double>());
   }
   if (const std::string bad = validate_model(m); !bad.empty()) throw InputError(name, bad);
   return m;

@@ -19,6 +19,8 @@
 ///                   "frame": [f, ...],              (optional: frame id per spring, -1 for none)
 ///                   "scale": [...]}}},              (optional: each spring's share of k and c)
 ///   "frames": nf,                                 (optional: spring frames, see spring_model.hpp)
+///   "volume": {"modulus": K},                     (optional: bulk modulus, Pa, of the volume the
+///                                                  surface faces enclose; V0 is theirs at rest)
 ///   "provenance": {...},                          (free-form: inputs and settings)
 ///   "report": {...}                               (free-form: what the builder counted)
 /// }

@@ -35,7 +35,48 @@ void add_blocks(std::vector<Eigen::Triplet<double>>& t, const Spring& s, const M
     }
 }
 
+// dV/dx of the faces' enclosed volume V = sum over faces of x0 . (x1 x x2) / 6.
+void add_volume_gradient(const SpringModel& m, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
+  for (const Face& f : m.surface_faces) {
+    const Vec3 a = x.segment<3>(3 * f[0]), b = x.segment<3>(3 * f[1]), c = x.segment<3>(3 * f[2]);
+    g.segment<3>(3 * f[0]) += scale / 6 * b.cross(c);
+    g.segment<3>(3 * f[1]) += scale / 6 * c.cross(a);
+    g.segment<3>(3 * f[2]) += scale / 6 * a.cross(b);
+  }
+}
+
+Mat3 cross_matrix(const Vec3& v) {
+  Mat3 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
 }  // namespace
+
+double enclosed_volume(const SpringModel& m, const Eigen::VectorXd& x) {
+  double v = 0;
+  for (const Face& f : m.surface_faces)
+    v += x.segment<3>(3 * f[0]).dot(x.segment<3>(3 * f[1]).cross(x.segment<3>(3 * f[2])));
+  return v / 6;
+}
+
+double volume_energy(const SpringModel& m, const Eigen::VectorXd& x) {
+  if (!(m.volume_modulus > 0)) return 0;
+  const double dv = enclosed_volume(m, x) - m.rest_volume;
+  return 0.5 * m.volume_modulus * dv * dv / m.rest_volume;
+}
+
+void add_volume_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+  if (m.volume_modulus > 0)
+    add_volume_gradient(m, x, -m.volume_modulus * (enclosed_volume(m, x) - m.rest_volume) / m.rest_volume, f);
+}
+
+double volume_rank_one(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& u) {
+  u.setZero(x.size());
+  if (!(m.volume_modulus > 0)) return 0;
+  add_volume_gradient(m, x, 1.0, u);
+  return m.volume_modulus / m.rest_volume;
+}
 
 double spring_energy(const Vec3& d, double rest, double k) {
   const double e = d.norm() - rest;
@@ -64,7 +105,7 @@ double elastic_energy(const SpringModel& m, const Eigen::VectorXd& x) {
   for (const Spring& s : m.springs)
     e += s.frame >= 0 ? 0.5 * s.stiffness * (s.vector(x) - R[s.frame] * s.rest_vector).squaredNorm()
                       : spring_energy(s.vector(x), s.rest, s.stiffness);
-  return e;
+  return e + volume_energy(m, x);
 }
 
 void add_elastic_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& f) {
@@ -74,6 +115,7 @@ void add_elastic_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::V
                                 : spring_gradient(s.vector(x), s.rest, s.stiffness);
     for (int k = 0; k < s.count; ++k) f.segment<3>(3 * s.points[k]) -= s.weights[k] * g;
   }
+  add_volume_forces(m, x, f);
 }
 
 void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
@@ -122,6 +164,21 @@ Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::
             const Vec3 col = -(fq.B[c] * fp.a);
             for (int r = 0; r < 3; ++r) t.emplace_back(3 * p + r, 3 * q + c, col[r]);
           }
+  }
+  if (!project && m.volume_modulus > 0) {
+    // The pressure's part, K (V - V0) / V0 d2V/dx2: per face, with (a, b, c) in its cyclic
+    // order, dV/dx_b = x_c x x_a / 6, so block (b, a) is [x_c]x / 6 and block (a, b) its transpose.
+    const double p = m.volume_modulus * (enclosed_volume(m, x) - m.rest_volume) / m.rest_volume / 6;
+    for (const Face& f : m.surface_faces)
+      for (int k = 0; k < 3; ++k) {
+        const int a = f[k], b = f[(k + 1) % 3], c = f[(k + 2) % 3];
+        const Mat3 h = p * cross_matrix(x.segment<3>(3 * c));  // d(dV/dx_b)/dx_a
+        for (int r = 0; r < 3; ++r)
+          for (int q = 0; q < 3; ++q) {
+            t.emplace_back(3 * b + r, 3 * a + q, h(r, q));
+            t.emplace_back(3 * a + q, 3 * b + r, h(r, q));
+          }
+      }
   }
   Eigen::SparseMatrix<double> K(3 * m.num_points(), 3 * m.num_points());
   K.setFromTriplets(t.begin(), t.end());

@@ -26,15 +26,27 @@ Vec3 spring_gradient(const Vec3& d, double rest, double k);
 /// @brief d2E/dd2 of one spring; `project` clamps its negative transverse part.
 Mat3 spring_hessian(const Vec3& d, double rest, double k, bool project);
 
-/// @brief Total elastic energy (J) at positions x (3n).
+/// @brief Total elastic energy (J) at positions x (3n): springs and the volume term.
 double elastic_energy(const SpringModel& model, const Eigen::VectorXd& x);
-/// @brief Adds the elastic forces -dE/dx at x to f (3n).
+/// @brief Adds the elastic forces -dE/dx at x to f (3n): springs and the volume term.
 void add_elastic_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& f);
 /// @brief Adds spring and point damper forces at (x, v) to f.
 void add_damping_forces(const SpringModel& model, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f);
 /// @brief Hessian of the elastic energy, 3n x 3n (`project`: clamp each spring's indefinite part
-/// and drop the frames' rotation coupling).
+/// and drop the frames' rotation coupling, and the volume term's pressure part), less the volume
+/// term's rank-one part (volume_rank_one).
 Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x, bool project);
+/// @brief Volume the surface faces enclose at x (m^3; faces wound outward).
+double enclosed_volume(const SpringModel& model, const Eigen::VectorXd& x);
+/// @brief The volume term's energy at x (0 for a model without one).
+double volume_energy(const SpringModel& model, const Eigen::VectorXd& x);
+/// @brief Adds the volume term's forces -dE/dx at x to f (3n): the pressure -K (V - V0) / V0
+/// on dV/dx.
+void add_volume_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& f);
+/// @brief The volume term's dense part of the Hessian, coef u u^T with u = dV/dx (3n), which
+/// stiffness_matrix leaves out (it would couple every pair of surface points); returns coef
+/// (K / V0), 0 for a model without a volume term.
+double volume_rank_one(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& u);
 /// @brief Damping matrix D at x, with damper forces f = -D v (spring dampers and point dampers).
 Eigen::SparseMatrix<double> damping_matrix(const SpringModel& model, const Eigen::VectorXd& x);
 /// @brief Kinetic energy 1/2 v^T M v.

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "model/spring_forces.hpp"
 
 namespace medspring {
 
@@ -57,7 +58,21 @@ std::string validate_model(const SpringModel& m) {
   for (const Face& f : m.surface_faces)
     for (int v : f)
       if (v < 0 || v >= m.surface_points) return "a surface face refers to point " + std::to_string(v) + " beyond the surface points";
+  if (!std::isfinite(m.volume_modulus) || m.volume_modulus < 0)
+    return "has volume modulus " + std::to_string(m.volume_modulus) + "; expected >= 0 Pa";
+  if (m.volume_modulus > 0) {
+    const double v0 = enclosed_volume(m, m.rest_positions);
+    if (!(v0 > 0) || std::abs(m.rest_volume - v0) > 1e-9 * v0)
+      return "has a volume term, but its surface faces enclose " + std::to_string(v0 * 1e6) +
+             " ml at rest where it expects " + std::to_string(m.rest_volume * 1e6) +
+             " ml (expected closed faces wound outward, and V0 from them)";
+  }
   return {};
+}
+
+void set_volume_modulus(SpringModel& model, double modulus) {
+  model.volume_modulus = modulus;
+  model.rest_volume = modulus != 0 ? enclosed_volume(model, model.rest_positions) : 0.0;
 }
 
 void require_valid_model(const SpringModel& model, const std::string& name) {

@@ -83,6 +83,10 @@ struct SpringModel {
   int surface_points = 0;          ///< the first surface_points points are the surface mesh's vertices
   std::vector<Face> surface_faces; ///< triangles over the surface points (for output and contact)
   int frames = 0;                  ///< number of spring frames (springs' frame ids are below it)
+  /// Bulk modulus K (Pa) of the volume V the surface faces enclose: energy K/2 (V - V0)^2 / V0,
+  /// the filled organ's resistance to a change of volume (0: none). Set by set_volume_modulus.
+  double volume_modulus = 0;
+  double rest_volume = 0;          ///< V0 (m^3), the faces' enclosed volume at the rest positions
 
   int num_points() const { return static_cast<int>(mass.size()); }
   /// @brief Number of springs of one family.
@@ -91,7 +95,8 @@ struct SpringModel {
 
 /// @brief Checks a model before it is simulated: finite, positive masses; non-negative finite
 /// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points; frame ids
-/// in range, with each framed spring's rest vector as at the rest positions.
+/// in range, with each framed spring's rest vector as at the rest positions; a volume term's
+/// modulus non-negative, over faces that enclose its V0 at rest.
 /// @return an empty string when valid, else the first problem, naming the spring or point
 std::string validate_model(const SpringModel& model);
 
@@ -101,6 +106,9 @@ void require_valid_model(const SpringModel& model, const std::string& name);
 /// @brief Sets a family's nominal stiffness and damping; each of its springs keeps its own
 /// share of them (a spring at half the nominal stiffness stays at half).
 void set_family_parameters(SpringModel& model, SpringFamily family, const FamilyParameters& parameters);
+/// @brief Gives the model a volume term of bulk modulus `modulus` (Pa; 0 removes it), with V0
+/// from its rest positions and surface faces.
+void set_volume_modulus(SpringModel& model, double modulus);
 /// @brief Multiplies a family's stiffness and damping (nominal and every spring's) by `factor`.
 void scale_family(SpringModel& model, SpringFamily family, double factor);
 

@@ -34,7 +34,7 @@ double ImplicitEulerSolver::objective(const Eigen::VectorXd& z) const {
     }
   }
   if (m_fext.size()) phi -= m_fext.dot(z);
-  return phi;
+  return phi + volume_energy(m_model, z);
 }
 
 void ImplicitEulerSolver::gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g) const {
@@ -53,6 +53,9 @@ void ImplicitEulerSolver::gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g)
     for (int k = 0; k < sp.count; ++k) g.segment<3>(3 * sp.points[k]) += sp.weights[k] * gd;
   }
   if (m_fext.size()) g -= m_fext;
+  m_volume_force.setZero(z.size());
+  add_volume_forces(m_model, z, m_volume_force);
+  g -= m_volume_force;
   mask_fixed(g);
 }
 
@@ -68,6 +71,8 @@ void ImplicitEulerSolver::hessian_times(const Eigen::VectorXd& p, Eigen::VectorX
     const Vec3 hd = m_hessian[s] * dp;
     for (int k = 0; k < sp.count; ++k) out.segment<3>(3 * sp.points[k]) += sp.weights[k] * hd;
   }
+  // The volume term's rank-one part (its pressure part left out, like the springs' clamped one).
+  if (m_volume_coef > 0) out += (m_volume_coef * m_volume_u.dot(p)) * m_volume_u;
   mask_fixed(out);
 }
 
@@ -107,12 +112,14 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
       const Mat3 H = sp.frame >= 0 ? Mat3(sp.stiffness * Mat3::Identity()) : spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true);
       m_hessian[k] = H + m_damper[k] / dt;
     }
+    m_volume_coef = volume_rank_one(m_model, z, m_volume_u);
     diag.setZero();
     for (int i = 0; i < n; ++i) diag.segment<3>(3 * i).setConstant(m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
     for (size_t k = 0; k < m_model.springs.size(); ++k) {
       const Spring& sp = m_model.springs[k];
       for (int a = 0; a < sp.count; ++a) diag.segment<3>(3 * sp.points[a]) += sp.weights[a] * sp.weights[a] * m_hessian[k].diagonal();
     }
+    if (m_volume_coef > 0) diag += m_volume_coef * m_volume_u.cwiseAbs2();
     // Preconditioned conjugate gradients on H dz = -g (fixed DOFs masked out).
     dz.setZero(3 * n);
     r = -g;

@@ -36,6 +36,8 @@ std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, co
   Eigen::VectorXd mass(m);
   for (int i = 0; i < m; ++i) mass[i] = model.mass[i / 3] / (dt * dt);
   const Eigen::SparseMatrix<double> H = K + C / dt;
+  Eigen::VectorXd u;  // the volume term's rank-one part, coef u u^T (stiffness_matrix leaves it out)
+  const double coef = volume_rank_one(model, model.rest_positions, u);
   const int steps = std::min(m, 80);
   Eigen::VectorXd q(m), q_prev = Eigen::VectorXd::Zero(m);
   for (int i = 0; i < m; ++i) q[i] = 1.0 + 0.5 * std::sin(0.7 * i);  // deterministic, all modes
@@ -43,7 +45,8 @@ std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, co
   std::vector<double> alpha, beta;
   double b = 0;
   for (int j = 0; j < steps; ++j) {
-    const Eigen::VectorXd hq = H * q + mass.cwiseProduct(q);
+    Eigen::VectorXd hq = H * q + mass.cwiseProduct(q);
+    if (coef > 0) hq += (coef * u.dot(q)) * u;
     const double a = q.dot(hq);  // <P^-1 H q, q>_P
     Eigen::VectorXd w = hq;
     solve_p(w);
@@ -164,6 +167,7 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_stiffness_col.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
   m_stiffness_value.assign(K.valuePtr(), K.valuePtr() + K.nonZeros());
   m_interior = std::any_of(model.springs.begin(), model.springs.end(), is_interior);
+  m_preconditioned = m_interior || model.volume_modulus > 0;
   m_return_stiffness.assign(n, 0.0);
   m_return_damping.assign(n, 0.0);
   m_return_anchor.assign(3 * static_cast<size_t>(n), 0.0);
@@ -215,7 +219,7 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   if (sweep_wanted && dt != m_spectrum_dt) {
     // The spectrum of the whole model's iteration, so a grasp does not recompute it.
     double lo = 0, hi = 0;
-    if (m_interior) {
+    if (m_preconditioned) {
       std::vector<int> all(n);
       for (int i = 0; i < n; ++i) all[i] = i;
       const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, all, n);
@@ -225,17 +229,27 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
       FrameCorrection frames;
       frames.build(m_model, all, n, P, is_interior);
+      const auto solve_a = [&](double* v) {
+        factor.solve(v);
+        frames.correct(v, [&](double* y) { factor.solve(y); });
+      };
+      // P as the sweep uses it: with the volume term's rank-one part (none: coef 0).
+      Eigen::VectorXd u, w;
+      const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
+      w = u;
+      if (coef > 0) solve_a(w.data());
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
           [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
             const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
             Eigen::VectorXd out = Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
             frames.subtract_rotations(v.data(), out.data());
+            if (coef > 0) out += (coef * u.dot(v)) * u;
             return out;
           },
           [&](Eigen::VectorXd& v) {
-            factor.solve(v.data());
-            frames.correct(v.data(), [&](double* u) { factor.solve(u); });
+            solve_a(v.data());
+            if (coef > 0) v -= w * (coef * u.dot(v) / (1 + coef * u.dot(w)));
           });
     } else {
       std::tie(lo, hi) = sweep_spectrum(
@@ -256,8 +270,9 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
     m_relaxation = 2.0 / (lo + hi);
     m_rho = (hi - lo) / (hi + lo);
     m_spectrum_dt = dt;
-    logger().debug("projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}), relaxation {:.4g}, rho {:.6f}", lo,
-                   hi, m_interior ? "S's diagonal and the interior" : "S's diagonal", m_relaxation, m_rho);
+    logger().debug("projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}{}), relaxation {:.4g}, rho {:.6f}", lo,
+                   hi, m_interior ? "S's diagonal and the interior" : "S's diagonal",
+                   m_model.volume_modulus > 0 ? " and the volume term" : "", m_relaxation, m_rho);
   }
   m_global = m_options.global_step == GlobalStep::Auto
                  ? (sweep_wanted && m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
@@ -277,15 +292,16 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       m_sweep_coef[2 * i + 1] =
           m_model.mass[i] / (dt * dt) + (m_model.point_damping[i] + m_return_damping[i]) / dt + m_return_stiffness[i];
     }
-    if (m_interior) {
+    if (m_preconditioned) {
       const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, m_free_index, nf);
       if (!m_preconditioner.factor(P, m_options.threads))
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
       m_frame_correction.build(m_model, m_free_index, nf, P, is_interior);
       m_residual3.assign(3 * static_cast<size_t>(nf), 0.0);
+      m_volume_w.assign(3 * static_cast<size_t>(nf), 0.0);
     }
     logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
-                   m_interior ? fmt::format(" preconditioned by the interior ({} nonzeros in its factor)", m_preconditioner.nonzeros()) : "");
+                   m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)", m_preconditioner.nonzeros()) : "");
     for (auto* v : {&m_x4, &m_base4, &m_z4, &m_z4_prev, &m_z4_next}) v->assign(4 * static_cast<size_t>(n), 0.0);
     return true;
   }
@@ -312,11 +328,19 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, m_matrix.nonZeros(),
                  m_factor.nonzeros());
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
+  m_volume_w.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
   m_fixed_pos.resize(nc, 3);
   m_start_pos.resize(nf, 3);
   return true;
+}
+
+VolumeStep ProjectiveSolver::begin_volume_step(const Eigen::VectorXd& x) {
+  VolumeStep v;
+  v.coef = volume_rank_one(m_model, x, m_volume_u);
+  if (v.coef > 0) v.excess = enclosed_volume(m_model, x) - m_model.rest_volume;
+  return v;
 }
 
 StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) {
@@ -360,6 +384,42 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= coupled(r, c);
   }
+  // The volume term, linear over the step: its constant part (with the fixed points' moves)
+  // joins the base; its rank-one part the factor, by Sherman-Morrison with w = G^-1 u.
+  const VolumeStep vol = begin_volume_step(s.x);
+  double volume_sm = 0;
+  // u . y over the free rows, y 3 per free row.
+  const auto free_dot = [&](const double* y) {
+    double d = 0;
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) d += m_volume_u[3 * m_free[r] + c] * y[3 * r + c];
+    return d;
+  };
+  // The volume term's force at z, linear over the step, into the residual.
+  const auto add_volume_residual = [&]() {
+    double moved = 0;  // u . (z - x), the fixed points' moves included
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) moved += m_volume_u[3 * i + c] * (m_z4[4 * i + c] - m_x4[4 * i + c]);
+    const double f = -vol.coef * (vol.excess + moved);
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_residual3[3 * r + c] += f * m_volume_u[3 * m_free[r] + c];
+  };
+  if (vol.coef > 0) {
+    double excess = vol.excess;
+    for (size_t c = 0; c < loads.fixed.size(); ++c)
+      excess += m_volume_u.segment<3>(3 * loads.fixed[c]).dot(loads.targets[c] - s.x.segment<3>(3 * loads.fixed[c]));
+    double uw = 0;
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) {
+        const double u = m_volume_u[3 * m_free[r] + c];
+        m_base[3 * r + c] -= vol.coef * excess * u;
+        m_volume_w[3 * r + c] = u;
+      }
+    m_factor.solve(m_volume_w.data());
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) uw += m_volume_u[3 * m_free[r] + c] * m_volume_w[3 * r + c];
+    volume_sm = vol.coef / (1 + vol.coef * uw);
+  }
 
   // Initial guess: the inertial prediction, with prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
@@ -373,6 +433,12 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
       for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
     // Global step: one solve with the prefactored matrix, x, y and z together.
     m_factor.solve(m_rhs.data());
+    if (volume_sm > 0) {
+      double uy = 0;
+      for (int r = 0; r < nf; ++r)
+        for (int c = 0; c < 3; ++c) uy += m_volume_u[3 * m_free[r] + c] * m_rhs[3 * r + c];
+      for (size_t k = 0; k < m_rhs.size(); ++k) m_rhs[k] -= volume_sm * uy * m_volume_w[k];
+    }
     double change = 0;
     for (int r = 0; r < nf; ++r) {
       double* zi = z.data() + 3 * m_free[r];
@@ -419,6 +485,24 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
+  const VolumeStep vol = begin_volume_step(s.x);
+  double volume_sm = 0;
+  // u . y over the free rows, y 3 per free row.
+  const auto free_dot = [&](const double* y) {
+    double d = 0;
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) d += m_volume_u[3 * m_free[r] + c] * y[3 * r + c];
+    return d;
+  };
+  // The volume term's force at z, linear over the step, into the residual.
+  const auto add_volume_residual = [&]() {
+    double moved = 0;  // u . (z - x), the fixed points' moves included
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) moved += m_volume_u[3 * i + c] * (m_z4[4 * i + c] - m_x4[4 * i + c]);
+    const double f = -vol.coef * (vol.excess + moved);
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_residual3[3 * r + c] += f * m_volume_u[3 * m_free[r] + c];
+  };
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
   m_z4_next = m_z4;
@@ -437,13 +521,27 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
                             m_z4_prev.data(), m_sweep_coef.data(), omega, m_z4_next.data());
     };
     double change = 0;
-    if (m_interior) {
+    if (m_preconditioned) {
       residual_rows(rows, 0, nf, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
                     m_sweep_coef.data(), m_residual3.data());
+      if (vol.coef > 0) add_volume_residual();
       m_preconditioner.solve(m_residual3.data());
+      const auto correct = [&](double* y) { m_frame_correction.correct(y, [&](double* u) { m_preconditioner.solve(u); }); };
       // The frames' rotations as of the step's first iteration: one preconditioner per step.
       if (it == 0) m_frame_correction.set_rotations(m_projected.rotations());
-      m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); });
+      correct(m_residual3.data());
+      if (vol.coef > 0) {
+        // P with the volume term's rank-one part, by Sherman-Morrison: w = P^-1 u once per step.
+        if (it == 0) {
+          for (int r = 0; r < nf; ++r)
+            for (int c = 0; c < 3; ++c) m_volume_w[3 * r + c] = m_volume_u[3 * m_free[r] + c];
+          m_preconditioner.solve(m_volume_w.data());
+          correct(m_volume_w.data());
+          volume_sm = vol.coef / (1 + vol.coef * free_dot(m_volume_w.data()));
+        }
+        const double uy = volume_sm * free_dot(m_residual3.data());
+        for (size_t k = 0; k < m_residual3.size(); ++k) m_residual3[k] -= uy * m_volume_w[k];
+      }
       change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
                            m_z4_next.data());
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {

@@ -74,7 +74,12 @@ double stable_step_bound(const SpringModel& model) {
   // gamma dt stay in range; with omega_max^2 and gamma_max bounded from above (Gershgorin on
   // M^-1/2 K M^-1/2 and M^-1/2 D M^-1/2), dt < 2 / (gamma_max + sqrt(gamma_max^2 + omega_max^2))
   // keeps every mode stable. Dampers count: on a fine mesh they, not the springs, set the limit.
-  const double w2 = gershgorin(stiffness_matrix(model, model.rest_positions, true), model.mass);
+  // The volume term's rank-one part adds at most its own eigenvalue, coef u^T M^-1 u.
+  Eigen::VectorXd u;
+  const double coef = volume_rank_one(model, model.rest_positions, u);
+  double volume_w2 = 0;
+  for (int i = 0; coef > 0 && i < model.num_points(); ++i) volume_w2 += coef * u.segment<3>(3 * i).squaredNorm() / model.mass[i];
+  const double w2 = gershgorin(stiffness_matrix(model, model.rest_positions, true), model.mass) + volume_w2;
   const double g = 0.5 * gershgorin(damping_matrix(model, model.rest_positions), model.mass);
   const double denom = g + std::sqrt(g * g + w2);
   return denom > 0 ? 2.0 / denom : std::numeric_limits<double>::infinity();

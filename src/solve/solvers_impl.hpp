@@ -43,7 +43,16 @@ class ImplicitEulerSolver final : public Solver {
   Eigen::VectorXd m_x0, m_inertia, m_fext;
   std::vector<Mat3> m_damper;   // per spring, at the step's start
   std::vector<Mat3> m_hessian;  // per spring, at the current iterate
+  Eigen::VectorXd m_volume_u;   // the volume term's dV/dx at the current iterate, and its K / V0
+  double m_volume_coef = 0;
+  mutable Eigen::VectorXd m_volume_force;
   std::vector<char> m_is_fixed;
+};
+
+// The volume term's part of one projective step (ProjectiveSolver::begin_volume_step).
+struct VolumeStep {
+  double coef = 0;    // K / V0 (0: the model has no volume term)
+  double excess = 0;  // V(x) - V0
 };
 
 class ProjectiveSolver final : public Solver {
@@ -86,12 +95,19 @@ class ProjectiveSolver final : public Solver {
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
   Buffer4 m_x4, m_base4, m_z4, m_z4_prev, m_z4_next;
-  // Models with an interior: the sweep's preconditioner (S's diagonal plus the interior's
-  // springs, factored over the free points) and the residual it is applied to, 3 per free row.
-  bool m_interior = false;
+  // Models with an interior or a volume term: the sweep's preconditioner (S's diagonal plus the
+  // interior's springs, factored over the free points) and the residual it is applied to, 3 per
+  // free row.
+  bool m_interior = false, m_preconditioned = false;
   Cholesky3 m_preconditioner;
   FrameCorrection m_frame_correction;  // the frames' rotations, taken out of it
   std::vector<double> m_residual3;
+  // The volume term, linear over a step: f = -coef (V(x) - V0 + u . (z - x)) u with u = dV/dx at
+  // the step's start x (3n); its rank-one coef u u^T joins the global matrix (or P) by
+  // Sherman-Morrison, with w its inverse's product with u (3 per free row).
+  VolumeStep begin_volume_step(const Eigen::VectorXd& x);
+  Eigen::VectorXd m_volume_u;
+  std::vector<double> m_volume_w;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };

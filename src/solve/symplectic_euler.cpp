@@ -1,5 +1,5 @@
+#include "model/spring_forces.hpp"
 #include "solve/solvers_impl.hpp"
-
 
 namespace medspring {
 
@@ -13,6 +13,7 @@ StepInfo SymplecticEulerSolver::step(SimState& s, const StepLoads& loads, double
   m_force.setZero(3 * n);
   if (loads.force.size() == 3 * n) m_force = loads.force;
   m_kernels.add_forces(s.x.data(), s.v.data(), m_model.damper_mode, m_force.data());
+  add_volume_forces(m_model, s.x, m_force);
   for (int i = 0; i < n; ++i) {
     const double c = m_model.point_damping[i];
     s.v.segment<3>(3 * i) += (dt / m_model.mass[i]) * (m_force.segment<3>(3 * i) - c * s.v.segment<3>(3 * i));

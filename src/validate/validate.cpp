@@ -1,5 +1,6 @@
 #include "validate/validate.hpp"
 
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "core/plot.hpp"
 #include "fem/fem_model.hpp"
 #include "fem/statics.hpp"
+#include "model/spring_forces.hpp"
 #include "mesh/tri_mesh.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
@@ -368,13 +370,6 @@ SpringModel organ_scaled(const SpringModel& model, double factor) {
   return s;
 }
 
-double enclosed_volume(const SpringModel& m, const Eigen::VectorXd& x) {
-  TriMesh t;
-  for (int i = 0; i < m.surface_points; ++i) t.vertices.push_back(x.segment<3>(3 * i));
-  t.faces = m.surface_faces;
-  return signed_volume(t);
-}
-
 nlohmann::json score_json(const ModelScore& s) {
   return {{"rms_error_mm", s.rms_error_mm}, {"rms_error_rel", s.rms_error_rel}, {"max_error_mm", s.max_error_mm},
           {"volume_change", s.volume_change}, {"load", s.load}, {"displacement_mm", s.displacement_mm}};
@@ -399,8 +394,12 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   if (o.refine < 0 || o.refine > 3) throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
   const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
 
-  const SpringModel& hybrid = hybrid_in;
-  const SpringModel& surface = surface_in;
+  // A volume term stands for the tissue's bulk modulus: it takes the FEM's, K = lambda + 2 mu / 3.
+  const double bulk_modulus = lame.lambda + 2 * lame.mu / 3;
+  SpringModel hybrid = hybrid_in;
+  SpringModel surface = surface_in;
+  for (SpringModel* model : {&hybrid, &surface})
+    if (model->volume_modulus > 0) set_volume_modulus(*model, bulk_modulus);
   const int m = hybrid.surface_points;
   // The surroundings: the hybrid's return springs per surface point (zero: none).
   std::vector<double> k_return(m, 0.0);
@@ -476,6 +475,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
                   {"hybrid_points", hybrid.num_points()},
                   {"hybrid_springs", hybrid.springs.size()},
                   {"surface_only_springs", surface.springs.size()},
+                  {"hybrid_volume_modulus_pa", hybrid.volume_modulus},
+                  {"surface_only_volume_modulus_pa", surface.volume_modulus},
                   {"surroundings", has_surroundings ? "the return springs, under the FEM as a foundation of the same stiffness per area"
                                                     : "none: each scenario gets a fixed support"}};
 

@@ -8,6 +8,7 @@
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
 #include "model/framed_ball.hpp"
+#include "model/spring_forces.hpp"
 #include "model/stiff_interior.hpp"
 #include "model/surface_model.hpp"
 
@@ -153,6 +154,94 @@ TEST(GlobalStep, ChebyshevTurnsFramesWithTheirPoints) {
   EXPECT_LT(chebyshev, 0.01 * direct);
   // Converging that well, it is auto's choice.
   EXPECT_EQ(run(GlobalStep::Auto, 10), chebyshev10);
+}
+
+namespace {
+
+// The sphere with a volume term (bulk modulus 20 kPa by default).
+SpringModel filled_sphere(int level, double modulus = 2e4) {
+  SpringModel m = sphere_model(level);
+  set_volume_modulus(m, modulus);
+  return m;
+}
+
+double volume_change(const SpringModel& m, const Eigen::VectorXd& x) {
+  return enclosed_volume(m, x) / enclosed_volume(m, m.rest_positions) - 1;
+}
+
+}  // namespace
+
+TEST(GlobalStep, TheVolumeTermKeepsTheVolumeInEverySolver) {
+  // A hard push on the pole dents the sphere: without the term it loses volume, with it the
+  // rest of the surface bulges out instead. The projective solver takes the term linearised
+  // over each step, exactly: its two global steps converge to one answer, and that answer is
+  // within a step's linearisation of implicit Euler's.
+  const SpringModel plain = sphere_model(2);
+  const SpringModel filled = filled_sphere(2);
+  const Vec3 force(0, 0, -0.6);
+  const Eigen::VectorXd plain_x = pushed(plain, options(SolverKind::Projective, GlobalStep::Direct, 100), force, 150);
+  const Eigen::VectorXd implicit = pushed(filled, options(SolverKind::ImplicitEuler, GlobalStep::Auto, 30), force, 150);
+  const Eigen::VectorXd direct = pushed(filled, options(SolverKind::Projective, GlobalStep::Direct, 400), force, 150);
+  const Eigen::VectorXd chebyshev = pushed(filled, options(SolverKind::Projective, GlobalStep::Chebyshev, 400), force, 150);
+  // Measured: 6.6% lost without the term, 0.58% with it in each solver; the global steps
+  // 1.3e-8 of the motion apart, the projective solver 1.8e-3 from implicit Euler.
+  const double lost = -volume_change(plain, plain_x);
+  ASSERT_GT(lost, 0.03) << "the push must dent the plain sphere";
+  for (const Eigen::VectorXd* x : {&implicit, &direct, &chebyshev}) EXPECT_LT(std::abs(volume_change(filled, *x)), 0.15 * lost);
+  const double motion = (implicit - filled.rest_positions).norm();
+  EXPECT_LT((chebyshev - direct).norm() / motion, 1e-7);
+  EXPECT_LT((direct - implicit).norm() / motion, 1e-2);
+}
+
+TEST(GlobalStep, TheVolumeTermDoesNotSlowTheSweep) {
+  // The term's rank-one part is in the sweep's preconditioner (Sherman-Morrison), so the sweep
+  // converges as fast as without it (a dent without buckling, as in the first test).
+  const Vec3 force(0, 0, -0.08);
+  auto error = [&](const SpringModel& m, int iterations) {
+    const Eigen::VectorXd exact = pushed(m, options(SolverKind::Projective, GlobalStep::Direct, 400), force, 150);
+    return (pushed(m, options(SolverKind::Projective, GlobalStep::Chebyshev, iterations), force, 150) - exact).norm() /
+           (exact - m.rest_positions).norm();
+  };
+  const SpringModel plain = sphere_model(2), filled = filled_sphere(2);
+  // Measured at 5 iterations: 4.66e-5 without the term, 4.59e-5 with it.
+  const double with = error(filled, 5), without = error(plain, 5);
+  EXPECT_LT(with, 2 * without);
+  EXPECT_LT(with, 1e-4);
+}
+
+TEST(GlobalStep, TheVolumeTermHoldsUnderAGraspInTheSweep) {
+  // Grasped points moved inward change the volume by themselves: their part of u . (z - x)
+  // must count, or the two global steps part ways.
+  const SpringModel plain = sphere_model(2), filled = filled_sphere(2);
+  const auto pts = surface_points_near(plain, Vec3(0.03, 0, 0), 0.012);
+  ASSERT_GT(pts.size(), 2u);
+  Path path;
+  path.times = {0.0, 0.05};
+  path.offsets = {Vec3::Zero(), Vec3(-0.008, 0, 0)};
+  auto run = [&](const SpringModel& m, GlobalStep g) {
+    Simulation sim(m, options(SolverKind::Projective, g, 300));
+    sim.add(std::make_shared<Grasp>(pts, path, 0.0, 1.0));
+    for (int k = 0; k < 80; ++k) sim.step();
+    return sim.state().x;
+  };
+  const Eigen::VectorXd direct = run(filled, GlobalStep::Direct), chebyshev = run(filled, GlobalStep::Chebyshev);
+  EXPECT_LT((chebyshev - direct).norm() / (direct - filled.rest_positions).norm(), 1e-8);
+  const double lost = -volume_change(plain, run(plain, GlobalStep::Direct));
+  ASSERT_GT(lost, 0.005);
+  EXPECT_LT(std::abs(volume_change(filled, direct)), 0.5 * lost);
+}
+
+TEST(GlobalStep, TheVolumeTermShortensTheExplicitStep) {
+  // Its rank-one stiffness adds a fast mode: the stable step bound must see it, and symplectic
+  // Euler must stay stable at 90% of the bound.
+  const SpringModel plain = sphere_model(2);
+  const SpringModel stiff = filled_sphere(2, 2e6);
+  const double bound = stable_step_bound(stiff);
+  EXPECT_LT(bound, 0.8 * stable_step_bound(plain));
+  const SimulationOptions o = options(SolverKind::SymplecticEuler, GlobalStep::Auto, 1, 0.9 * bound);
+  const Eigen::VectorXd x = pushed(stiff, o, Vec3(0, 0, -0.05), 400);
+  ASSERT_TRUE(x.allFinite());
+  EXPECT_LT((x - stiff.rest_positions).cwiseAbs().maxCoeff(), 0.03);
 }
 
 TEST(GlobalStep, TheThreadCountDoesNotChangeTheBits) {
