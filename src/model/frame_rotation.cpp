@@ -1,6 +1,7 @@
 #include "model/frame_rotation.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -25,6 +26,31 @@ void signed_svd(const Mat3& F, Mat3& U, Vec3& sigma, Mat3& V) {
 
 Mat3 best_rotation(const Mat3& F) {
   if (F.squaredNorm() == 0) return Mat3::Identity();
+  // F^T F = V diag(sigma^2) V^T in closed form (a tenth of Jacobi's SVD, which the solvers paid
+  // per frame and step): u_i = F v_i / sigma_i for the two largest, u_3 = u_1 x u_2, so that
+  // U V^T is proper with V proper and sigma_3 takes F's sign (planar frames, sigma_3 = 0,
+  // included). Squaring F costs precision; Newton steps on the rotation restore it. Frames
+  // whose second singular value is under 1e-4 of the first (springs nearly on one line) take
+  // the SVD.
+  Eigen::SelfAdjointEigenSolver<Mat3> eig;
+  eig.computeDirect(F.transpose() * F);  // ascending eigenvalues
+  const Vec3 lambda = eig.eigenvalues();
+  if (eig.info() == Eigen::Success && lambda.allFinite() && lambda[1] > 1e-8 * lambda[2]) {
+    // V orthonormal and proper (within a repeated eigenvalue's plane any basis will do).
+    const Vec3 v1 = eig.eigenvectors().col(2).normalized();
+    const Vec3 v2 = (eig.eigenvectors().col(1) - v1.dot(eig.eigenvectors().col(1)) * v1).normalized();
+    Mat3 V;
+    V << v1, v2, v1.cross(v2);
+    const Vec3 u1 = (F * V.col(0)).normalized();
+    const Vec3 u2 = (F * V.col(1) - u1.dot(F * V.col(1)) * u1).normalized();
+    Mat3 U;
+    U << u1, u2, u1.cross(u2);
+    if (U.allFinite()) {
+      Eigen::Quaterniond q(Mat3(U * V.transpose()));
+      refine_rotation(F, q, 3);
+      return q.toRotationMatrix();
+    }
+  }
   Mat3 U, V;
   Vec3 sigma;
   signed_svd(F, U, sigma, V);

@@ -298,7 +298,23 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
       m_frame_correction.build(m_model, m_free_index, nf, P, is_interior);
       m_residual3.assign(3 * static_cast<size_t>(nf), 0.0);
-      m_volume_w.assign(3 * static_cast<size_t>(nf), 0.0);
+      // The volume term's rank-one part joins P by Sherman-Morrison, with its u at rest: built
+      // once, it stays a close preconditioner as the organ deforms (the residual takes each
+      // step's own u), and depends on no step's state (a restored run steps on bit for bit).
+      Eigen::VectorXd u;
+      const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
+      m_sweep_volume_u.assign(3 * static_cast<size_t>(nf), 0.0);
+      m_sweep_volume_sm = 0;
+      if (coef > 0) {
+        for (int r = 0; r < nf; ++r)
+          for (int c = 0; c < 3; ++c) m_sweep_volume_u[3 * r + c] = u[3 * m_free[r] + c];
+        m_sweep_volume_w = m_sweep_volume_u;
+        m_preconditioner.solve(m_sweep_volume_w.data());
+        m_frame_correction.correct(m_sweep_volume_w.data(), [&](double* y) { m_preconditioner.solve(y); });
+        double uw = 0;
+        for (size_t k = 0; k < m_sweep_volume_u.size(); ++k) uw += m_sweep_volume_u[k] * m_sweep_volume_w[k];
+        m_sweep_volume_sm = coef / (1 + coef * uw);
+      }
     }
     logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
                    m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)", m_preconditioner.nonzeros()) : "");
@@ -339,7 +355,8 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
 VolumeStep ProjectiveSolver::begin_volume_step(const Eigen::VectorXd& x) {
   VolumeStep v;
   v.coef = volume_rank_one(m_model, x, m_volume_u);
-  if (v.coef > 0) v.excess = enclosed_volume(m_model, x) - m_model.rest_volume;
+  // V is cubic in x, so x . dV/dx = 3 V (one pass over the faces, not two).
+  if (v.coef > 0) v.excess = m_volume_u.dot(x) / 3 - m_model.rest_volume;
   return v;
 }
 
@@ -388,22 +405,6 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   // joins the base; its rank-one part the factor, by Sherman-Morrison with w = G^-1 u.
   const VolumeStep vol = begin_volume_step(s.x);
   double volume_sm = 0;
-  // u . y over the free rows, y 3 per free row.
-  const auto free_dot = [&](const double* y) {
-    double d = 0;
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) d += m_volume_u[3 * m_free[r] + c] * y[3 * r + c];
-    return d;
-  };
-  // The volume term's force at z, linear over the step, into the residual.
-  const auto add_volume_residual = [&]() {
-    double moved = 0;  // u . (z - x), the fixed points' moves included
-    for (int i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) moved += m_volume_u[3 * i + c] * (m_z4[4 * i + c] - m_x4[4 * i + c]);
-    const double f = -vol.coef * (vol.excess + moved);
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) m_residual3[3 * r + c] += f * m_volume_u[3 * m_free[r] + c];
-  };
   if (vol.coef > 0) {
     double excess = vol.excess;
     for (size_t c = 0; c < loads.fixed.size(); ++c)
@@ -485,23 +486,24 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
-  const VolumeStep vol = begin_volume_step(s.x);
-  double volume_sm = 0;
-  // u . y over the free rows, y 3 per free row.
-  const auto free_dot = [&](const double* y) {
-    double d = 0;
+  // The volume term: u over the free rows (3 per row), the fixed points' moves in its excess.
+  VolumeStep vol = begin_volume_step(s.x);
+  if (vol.coef > 0) {
+    m_volume_uf.resize(3 * static_cast<size_t>(nf));
     for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) d += m_volume_u[3 * m_free[r] + c] * y[3 * r + c];
-    return d;
-  };
-  // The volume term's force at z, linear over the step, into the residual.
-  const auto add_volume_residual = [&]() {
-    double moved = 0;  // u . (z - x), the fixed points' moves included
-    for (int i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) moved += m_volume_u[3 * i + c] * (m_z4[4 * i + c] - m_x4[4 * i + c]);
+      for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u[3 * m_free[r] + c];
+    for (size_t c = 0; c < loads.fixed.size(); ++c)
+      vol.excess += m_volume_u.segment<3>(3 * loads.fixed[c]).dot(loads.targets[c] - s.x.segment<3>(3 * loads.fixed[c]));
+  }
+  // Its force at z, linear over the step, into the residual.
+  const auto add_volume_residual = [&](const int* rows) {
+    double moved = 0;  // u . (z - x) over the free points
+    for (int r = 0; r < nf; ++r) {
+      const size_t k = 4 * static_cast<size_t>(rows ? rows[r] : r);
+      for (int c = 0; c < 3; ++c) moved += m_volume_uf[3 * r + c] * (m_z4[k + c] - m_x4[k + c]);
+    }
     const double f = -vol.coef * (vol.excess + moved);
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) m_residual3[3 * r + c] += f * m_volume_u[3 * m_free[r] + c];
+    for (size_t k = 0; k < m_volume_uf.size(); ++k) m_residual3[k] += f * m_volume_uf[k];
   };
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
@@ -524,23 +526,17 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     if (m_preconditioned) {
       residual_rows(rows, 0, nf, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
                     m_sweep_coef.data(), m_residual3.data());
-      if (vol.coef > 0) add_volume_residual();
+      if (vol.coef > 0) add_volume_residual(rows);
       m_preconditioner.solve(m_residual3.data());
-      const auto correct = [&](double* y) { m_frame_correction.correct(y, [&](double* u) { m_preconditioner.solve(u); }); };
       // The frames' rotations as of the step's first iteration: one preconditioner per step.
       if (it == 0) m_frame_correction.set_rotations(m_projected.rotations());
-      correct(m_residual3.data());
-      if (vol.coef > 0) {
-        // P with the volume term's rank-one part, by Sherman-Morrison: w = P^-1 u once per step.
-        if (it == 0) {
-          for (int r = 0; r < nf; ++r)
-            for (int c = 0; c < 3; ++c) m_volume_w[3 * r + c] = m_volume_u[3 * m_free[r] + c];
-          m_preconditioner.solve(m_volume_w.data());
-          correct(m_volume_w.data());
-          volume_sm = vol.coef / (1 + vol.coef * free_dot(m_volume_w.data()));
-        }
-        const double uy = volume_sm * free_dot(m_residual3.data());
-        for (size_t k = 0; k < m_residual3.size(); ++k) m_residual3[k] -= uy * m_volume_w[k];
+      m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); });
+      if (m_sweep_volume_sm > 0) {
+        // P with the volume term's rank-one part (Sherman-Morrison, w = P^-1 u at rest).
+        double uy = 0;
+        for (size_t k = 0; k < m_residual3.size(); ++k) uy += m_sweep_volume_u[k] * m_residual3[k];
+        uy *= m_sweep_volume_sm;
+        for (size_t k = 0; k < m_residual3.size(); ++k) m_residual3[k] -= uy * m_sweep_volume_w[k];
       }
       change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
                            m_z4_next.data());

@@ -107,7 +107,11 @@ class ProjectiveSolver final : public Solver {
   // Sherman-Morrison, with w its inverse's product with u (3 per free row).
   VolumeStep begin_volume_step(const Eigen::VectorXd& x);
   Eigen::VectorXd m_volume_u;
-  std::vector<double> m_volume_w;
+  std::vector<double> m_volume_uf, m_volume_w;  // u over the free rows; w (direct global step)
+  // The sweep's P takes coef u u^T with u at rest (over the free rows), and w = P^-1 u, and
+  // coef / (1 + coef u . w) (0: no volume term).
+  std::vector<double> m_sweep_volume_u, m_sweep_volume_w;
+  double m_sweep_volume_sm = 0;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <array>
 #include <random>
 
 #include "model/frame_rotation.hpp"
@@ -48,6 +50,31 @@ TEST(FrameRotation, AReflectionStillGivesAProperRotationThatBeatsOthers) {
     EXPECT_NEAR(R.determinant(), 1.0, 1e-10);
     EXPECT_LT((R.transpose() * R - Mat3::Identity()).norm(), 1e-10);
     for (int k = 0; k < 50; ++k) EXPECT_GE((R.transpose() * F).trace(), (random_rotation(rng).transpose() * F).trace() - 1e-12);
+  }
+}
+
+TEST(FrameRotation, BestRotationMatchesTheSignedSvdOnHardFrames) {
+  // The closed form squares F: check it against Jacobi's SVD where that hurts most. Planar
+  // frames (spokes in one plane: sigma_3 = 0), equal singular values (spokes evenly around),
+  // nearly collinear ones (sigma_2 tiny: the SVD's fallback) and reflections.
+  std::mt19937 rng(14);
+  auto reference = [](const Mat3& F) {
+    Eigen::JacobiSVD<Mat3> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Mat3 U = svd.matrixU();
+    if ((U * svd.matrixV().transpose()).determinant() < 0) U.col(2) = -U.col(2);
+    return Mat3(U * svd.matrixV().transpose());
+  };
+  for (int t = 0; t < 40; ++t) {
+    const Mat3 A = random_rotation(rng), B = random_rotation(rng);
+    const std::array<Vec3, 5> sigmas = {Vec3(2, 1, 0), Vec3(1, 1, 0.2), Vec3(1, 1, 1), Vec3(1, 1e-9, 0), Vec3(3, 2, -1)};
+    for (const Vec3& sigma : sigmas) {
+      const Mat3 F = A * sigma.asDiagonal() * B.transpose();
+      const Mat3 R = best_rotation(F);
+      EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
+      if (sigma[1] > 1e-6) EXPECT_LT((R - reference(F)).norm(), 1e-12) << sigma.transpose();
+      // Collinear springs leave a turn about their line free: any maximiser of tr(R^T F) will do.
+      EXPECT_NEAR((R.transpose() * F).trace(), (reference(F).transpose() * F).trace(), 1e-12) << sigma.transpose();
+    }
   }
 }
 
