@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <sstream>
 
 #include "expect_input_error.hpp"
@@ -83,6 +84,28 @@ TEST(Validate, ScoresEachModelAgainstTheFem) {
   }
   // A nearly incompressible solid (nu = 0.45) keeps its volume within a couple of percent.
   EXPECT_LT(std::abs(r.scenarios[0].scores[1][0].volume_change), 0.02);
+}
+
+TEST(Validate, AVolumeTermTakesTheFemsBulkModulusAndBringsTheVolumeChangeToTheFems) {
+  // The hybrid has a volume term by default, the surface-only model none; validate gives the
+  // term the FEM's own bulk modulus K = lambda + 2 mu / 3 (E 5 kPa, nu 0.45: 16.7 kPa).
+  ASSERT_GT(ellipsoid_hybrid().volume_modulus, 0);
+  const ValidationResult& r = quick_result();
+  EXPECT_NEAR(r.summary["models"]["hybrid_volume_modulus_pa"].get<double>(), 5e3 / (3 * (1 - 2 * 0.45)), 1e-6);
+  EXPECT_EQ(r.summary["models"]["surface_only_volume_modulus_pa"].get<double>(), 0.0);
+  // The same hybrid without the term, in the global force: its volume change is further from
+  // the FEM's. Measured on this slender organ: FEM -1.5%, hybrid -4.1% with the term, -11.4%
+  // without (on the kidney: -0.6%, -0.4% and -4.4%).
+  SpringModel plain = ellipsoid_hybrid();
+  set_volume_modulus(plain, 0);
+  ValidateOptions o = quick_options();
+  o.scenarios = {"global-force"};
+  const ValidationResult without = validate_against_fem(plain, surface_only_of(plain), o);
+  const double fem = r.scenarios[0].scores.back()[0].volume_change;
+  const double with_term = r.scenarios[0].scores.back()[1].volume_change;
+  const double no_term = without.scenarios[0].scores.back()[1].volume_change;
+  EXPECT_NEAR(without.scenarios[0].scores.back()[0].volume_change, fem, 1e-12) << "the same FEM";
+  EXPECT_LT(std::abs(with_term - fem), 0.75 * std::abs(no_term - fem));
 }
 
 TEST(Validate, CalibrationMatchesTheFemsPushAtItsLoad) {
