@@ -19,7 +19,8 @@
 /// Each scenario is solved at fractions of its load (continuing from the last), which gives the
 /// force-displacement curves. Before comparing, both spring models are calibrated to the FEM
 /// (the calibrator of tune.hpp, on one factor over all their springs but the return springs) at
-/// one fraction of the global-force load; nothing else is fitted.
+/// one fraction of the global-force load; a model's volume term takes the FEM's bulk modulus;
+/// nothing else is fitted.
 
 #include <array>
 #include <nlohmann/json.hpp>
