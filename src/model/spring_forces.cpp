@@ -35,14 +35,24 @@ void add_blocks(std::vector<Eigen::Triplet<double>>& t, const Spring& s, const M
     }
 }
 
-// dV/dx of the faces' enclosed volume V = sum over faces of x0 . (x1 x x2) / 6.
-void add_volume_gradient(const SpringModel& m, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
+// The faces' enclosed volume is V = sum over faces of (x0 - o) . ((x1 - o) x (x2 - o)) / 6 for
+// any fixed o; o at a rest point keeps the terms the organ's size, not its distance from the
+// image's origin, whose cancellation cost digits.
+Vec3 volume_origin(const SpringModel& m) { return m.rest_positions.head<3>(); }
+
+// g += scale dV/dx; returns V.
+double add_volume_gradient(const SpringModel& m, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
+  const Vec3 o = volume_origin(m);
+  double v = 0;
   for (const Face& f : m.surface_faces) {
-    const Vec3 a = x.segment<3>(3 * f[0]), b = x.segment<3>(3 * f[1]), c = x.segment<3>(3 * f[2]);
-    g.segment<3>(3 * f[0]) += scale / 6 * b.cross(c);
+    const Vec3 a = x.segment<3>(3 * f[0]) - o, b = x.segment<3>(3 * f[1]) - o, c = x.segment<3>(3 * f[2]) - o;
+    const Vec3 bc = b.cross(c);
+    v += a.dot(bc);
+    g.segment<3>(3 * f[0]) += scale / 6 * bc;
     g.segment<3>(3 * f[1]) += scale / 6 * c.cross(a);
     g.segment<3>(3 * f[2]) += scale / 6 * a.cross(b);
   }
+  return v / 6;
 }
 
 Mat3 cross_matrix(const Vec3& v) {
@@ -54,9 +64,11 @@ Mat3 cross_matrix(const Vec3& v) {
 }  // namespace
 
 double enclosed_volume(const SpringModel& m, const Eigen::VectorXd& x) {
+  if (m.surface_faces.empty()) return 0;
+  const Vec3 o = volume_origin(m);
   double v = 0;
   for (const Face& f : m.surface_faces)
-    v += x.segment<3>(3 * f[0]).dot(x.segment<3>(3 * f[1]).cross(x.segment<3>(3 * f[2])));
+    v += (x.segment<3>(3 * f[0]) - o).dot((x.segment<3>(3 * f[1]) - o).cross(x.segment<3>(3 * f[2]) - o));
   return v / 6;
 }
 
@@ -71,10 +83,11 @@ void add_volume_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::Ve
     add_volume_gradient(m, x, -m.volume_modulus * (enclosed_volume(m, x) - m.rest_volume) / m.rest_volume, f);
 }
 
-double volume_rank_one(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& u) {
+double volume_rank_one(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& u, double* volume) {
   u.setZero(x.size());
   if (!(m.volume_modulus > 0)) return 0;
-  add_volume_gradient(m, x, 1.0, u);
+  const double v = add_volume_gradient(m, x, 1.0, u);
+  if (volume) *volume = v;
   return m.volume_modulus / m.rest_volume;
 }
 
@@ -167,12 +180,14 @@ Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::
   }
   if (!project && m.volume_modulus > 0) {
     // The pressure's part, K (V - V0) / V0 d2V/dx2: per face, with (a, b, c) in its cyclic
-    // order, dV/dx_b = x_c x x_a / 6, so block (b, a) is [x_c]x / 6 and block (a, b) its transpose.
+    // order, dV/dx_b = (x_c - o) x (x_a - o) / 6, so block (b, a) is [x_c - o]x / 6 and block
+    // (a, b) its transpose.
+    const Vec3 o = volume_origin(m);
     const double p = m.volume_modulus * (enclosed_volume(m, x) - m.rest_volume) / m.rest_volume / 6;
     for (const Face& f : m.surface_faces)
       for (int k = 0; k < 3; ++k) {
         const int a = f[k], b = f[(k + 1) % 3], c = f[(k + 2) % 3];
-        const Mat3 h = p * cross_matrix(x.segment<3>(3 * c));  // d(dV/dx_b)/dx_a
+        const Mat3 h = p * cross_matrix(x.segment<3>(3 * c) - o);  // d(dV/dx_b)/dx_a
         for (int r = 0; r < 3; ++r)
           for (int q = 0; q < 3; ++q) {
             t.emplace_back(3 * b + r, 3 * a + q, h(r, q));

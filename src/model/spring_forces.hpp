@@ -45,8 +45,9 @@ double volume_energy(const SpringModel& model, const Eigen::VectorXd& x);
 void add_volume_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& f);
 /// @brief The volume term's dense part of the Hessian, coef u u^T with u = dV/dx (3n), which
 /// stiffness_matrix leaves out (it would couple every pair of surface points); returns coef
-/// (K / V0), 0 for a model without a volume term.
-double volume_rank_one(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& u);
+/// (K / V0), 0 for a model without a volume term; `volume`, if given, gets V at x (for a model
+/// with the term).
+double volume_rank_one(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& u, double* volume = nullptr);
 /// @brief Damping matrix D at x, with damper forces f = -D v (spring dampers and point dampers).
 Eigen::SparseMatrix<double> damping_matrix(const SpringModel& model, const Eigen::VectorXd& x);
 /// @brief Kinetic energy 1/2 v^T M v.

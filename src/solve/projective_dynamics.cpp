@@ -354,9 +354,9 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
 
 VolumeStep ProjectiveSolver::begin_volume_step(const Eigen::VectorXd& x) {
   VolumeStep v;
-  v.coef = volume_rank_one(m_model, x, m_volume_u);
-  // V is cubic in x, so x . dV/dx = 3 V (one pass over the faces, not two).
-  if (v.coef > 0) v.excess = m_volume_u.dot(x) / 3 - m_model.rest_volume;
+  double volume = 0;
+  v.coef = volume_rank_one(m_model, x, m_volume_u, &volume);
+  if (v.coef > 0) v.excess = volume - m_model.rest_volume;
   return v;
 }
 

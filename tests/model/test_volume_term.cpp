@@ -344,7 +344,9 @@ TEST(VolumeTerm, RigidMotionsChangeNeitherVolumeNorEnergy) {
                              std::pair<Mat3, Vec3>{rotation(2.5, Vec3(-0.3, 0.1, 1)), Vec3(-0.05, 0.02, 0.1)}}) {
     Eigen::VectorXd y = x;
     for (int i = 0; i < m.num_points(); ++i) y.segment<3>(3 * i) = R * x.segment<3>(3 * i) + t;
-    EXPECT_NEAR(enclosed_volume(m, y), v, 1e-12 * v);
+    // Moved 2 m from its rest place, the sum's terms are 1e5 times the volume: rounding
+    // (which differs between compilers' contractions) leaves about 1e-11 of it.
+    EXPECT_NEAR(enclosed_volume(m, y), v, 1e-10 * v);
     EXPECT_NEAR(elastic_energy(m, y), e, 1e-9 * e);
     // The forces turn with the body.
     const Eigen::VectorXd g = forces(m, y);
