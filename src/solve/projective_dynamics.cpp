@@ -234,10 +234,10 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
         frames.correct(v, [&](double* y) { factor.solve(y); });
       };
       // P as the sweep uses it: with the volume term's rank-one part (none: coef 0).
-      Eigen::VectorXd u, w;
+      Eigen::VectorXd u;
       const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
-      w = u;
-      if (coef > 0) solve_a(w.data());
+      RankOneUpdate volume;
+      volume.set(std::vector<double>(u.data(), u.data() + u.size()), coef, solve_a);
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
           [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
@@ -249,7 +249,7 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
           },
           [&](Eigen::VectorXd& v) {
             solve_a(v.data());
-            if (coef > 0) v -= w * (coef * u.dot(v) / (1 + coef * u.dot(w)));
+            volume.apply(v.data());
           });
     } else {
       std::tie(lo, hi) = sweep_spectrum(
@@ -303,18 +303,13 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       // step's own u), and depends on no step's state (a restored run steps on bit for bit).
       Eigen::VectorXd u;
       const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
-      m_sweep_volume_u.assign(3 * static_cast<size_t>(nf), 0.0);
-      m_sweep_volume_sm = 0;
-      if (coef > 0) {
-        for (int r = 0; r < nf; ++r)
-          for (int c = 0; c < 3; ++c) m_sweep_volume_u[3 * r + c] = u[3 * m_free[r] + c];
-        m_sweep_volume_w = m_sweep_volume_u;
-        m_preconditioner.solve(m_sweep_volume_w.data());
-        m_frame_correction.correct(m_sweep_volume_w.data(), [&](double* y) { m_preconditioner.solve(y); });
-        double uw = 0;
-        for (size_t k = 0; k < m_sweep_volume_u.size(); ++k) uw += m_sweep_volume_u[k] * m_sweep_volume_w[k];
-        m_sweep_volume_sm = coef / (1 + coef * uw);
-      }
+      std::vector<double> u_free(3 * static_cast<size_t>(nf));
+      for (int r = 0; r < nf; ++r)
+        for (int c = 0; c < 3; ++c) u_free[3 * r + c] = u[3 * m_free[r] + c];
+      m_sweep_volume.set(u_free, coef, [&](double* y) {
+        m_preconditioner.solve(y);
+        m_frame_correction.correct(y, [&](double* v) { m_preconditioner.solve(v); });
+      });
     }
     logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
                    m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)", m_preconditioner.nonzeros()) : "");
@@ -344,7 +339,6 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, m_matrix.nonZeros(),
                  m_factor.nonzeros());
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
-  m_volume_w.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
   m_fixed_pos.resize(nc, 3);
@@ -352,11 +346,18 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   return true;
 }
 
-VolumeStep ProjectiveSolver::begin_volume_step(const Eigen::VectorXd& x) {
+VolumeStep ProjectiveSolver::begin_volume_step(const Eigen::VectorXd& x, const StepLoads& loads) {
   VolumeStep v;
   double volume = 0;
   v.coef = volume_rank_one(m_model, x, m_volume_u, &volume);
-  if (v.coef > 0) v.excess = volume - m_model.rest_volume;
+  if (v.coef == 0) return v;
+  v.excess = volume - m_model.rest_volume;
+  for (size_t c = 0; c < loads.fixed.size(); ++c)
+    v.excess += m_volume_u.segment<3>(3 * loads.fixed[c]).dot(loads.targets[c] - x.segment<3>(3 * loads.fixed[c]));
+  const int nf = static_cast<int>(m_free.size());
+  m_volume_uf.resize(3 * static_cast<size_t>(nf));
+  for (int r = 0; r < nf; ++r)
+    for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u[3 * m_free[r] + c];
   return v;
 }
 
@@ -402,25 +403,11 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
       for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= coupled(r, c);
   }
   // The volume term, linear over the step: its constant part (with the fixed points' moves)
-  // joins the base; its rank-one part the factor, by Sherman-Morrison with w = G^-1 u.
-  const VolumeStep vol = begin_volume_step(s.x);
-  double volume_sm = 0;
-  if (vol.coef > 0) {
-    double excess = vol.excess;
-    for (size_t c = 0; c < loads.fixed.size(); ++c)
-      excess += m_volume_u.segment<3>(3 * loads.fixed[c]).dot(loads.targets[c] - s.x.segment<3>(3 * loads.fixed[c]));
-    double uw = 0;
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) {
-        const double u = m_volume_u[3 * m_free[r] + c];
-        m_base[3 * r + c] -= vol.coef * excess * u;
-        m_volume_w[3 * r + c] = u;
-      }
-    m_factor.solve(m_volume_w.data());
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) uw += m_volume_u[3 * m_free[r] + c] * m_volume_w[3 * r + c];
-    volume_sm = vol.coef / (1 + vol.coef * uw);
-  }
+  // joins the base; its rank-one part the factor, by Sherman-Morrison.
+  const VolumeStep vol = begin_volume_step(s.x, loads);
+  if (vol.coef > 0)
+    for (size_t k = 0; k < m_volume_uf.size(); ++k) m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
+  m_direct_volume.set(m_volume_uf, vol.coef, [&](double* y) { m_factor.solve(y); });
 
   // Initial guess: the inertial prediction, with prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
@@ -434,12 +421,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
       for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
     // Global step: one solve with the prefactored matrix, x, y and z together.
     m_factor.solve(m_rhs.data());
-    if (volume_sm > 0) {
-      double uy = 0;
-      for (int r = 0; r < nf; ++r)
-        for (int c = 0; c < 3; ++c) uy += m_volume_u[3 * m_free[r] + c] * m_rhs[3 * r + c];
-      for (size_t k = 0; k < m_rhs.size(); ++k) m_rhs[k] -= volume_sm * uy * m_volume_w[k];
-    }
+    m_direct_volume.apply(m_rhs.data());
     double change = 0;
     for (int r = 0; r < nf; ++r) {
       double* zi = z.data() + 3 * m_free[r];
@@ -486,16 +468,8 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
-  // The volume term: u over the free rows (3 per row), the fixed points' moves in its excess.
-  VolumeStep vol = begin_volume_step(s.x);
-  if (vol.coef > 0) {
-    m_volume_uf.resize(3 * static_cast<size_t>(nf));
-    for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u[3 * m_free[r] + c];
-    for (size_t c = 0; c < loads.fixed.size(); ++c)
-      vol.excess += m_volume_u.segment<3>(3 * loads.fixed[c]).dot(loads.targets[c] - s.x.segment<3>(3 * loads.fixed[c]));
-  }
-  // Its force at z, linear over the step, into the residual.
+  // The volume term's force at z, linear over the step, into the residual.
+  const VolumeStep vol = begin_volume_step(s.x, loads);
   const auto add_volume_residual = [&](const int* rows) {
     double moved = 0;  // u . (z - x) over the free points
     for (int r = 0; r < nf; ++r) {
@@ -531,13 +505,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
       // The frames' rotations as of the step's first iteration: one preconditioner per step.
       if (it == 0) m_frame_correction.set_rotations(m_projected.rotations());
       m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); });
-      if (m_sweep_volume_sm > 0) {
-        // P with the volume term's rank-one part (Sherman-Morrison, w = P^-1 u at rest).
-        double uy = 0;
-        for (size_t k = 0; k < m_residual3.size(); ++k) uy += m_sweep_volume_u[k] * m_residual3[k];
-        uy *= m_sweep_volume_sm;
-        for (size_t k = 0; k < m_residual3.size(); ++k) m_residual3[k] -= uy * m_sweep_volume_w[k];
-      }
+      m_sweep_volume.apply(m_residual3.data());  // P with the volume term's rank-one part
       change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
                            m_z4_next.data());
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {

@@ -52,7 +52,33 @@ class ImplicitEulerSolver final : public Solver {
 // The volume term's part of one projective step (ProjectiveSolver::begin_volume_step).
 struct VolumeStep {
   double coef = 0;    // K / V0 (0: the model has no volume term)
-  double excess = 0;  // V(x) - V0
+  double excess = 0;  // V(x) - V0, plus u . (targets - x) of the fixed points
+};
+
+// (A + coef u u^T)^-1 y from A^-1 y by Sherman-Morrison, on vectors of 3 per row.
+struct RankOneUpdate {
+  std::vector<double> u, w;  // u, and w = A^-1 u
+  double scale = 0;          // coef / (1 + coef u . w); 0: no update
+  template <class SolveA>
+  void set(const std::vector<double>& u_new, double coef, const SolveA& solve_a) {
+    scale = 0;
+    if (!(coef > 0)) return;
+    u = u_new;
+    w = u;
+    solve_a(w.data());
+    scale = coef / (1 + coef * dot(w.data()));
+  }
+  double dot(const double* y) const {
+    double d = 0;
+    for (size_t k = 0; k < u.size(); ++k) d += u[k] * y[k];
+    return d;
+  }
+  // y = A^-1 r in, (A + coef u u^T)^-1 r out.
+  void apply(double* y) const {
+    if (scale == 0) return;
+    const double uy = scale * dot(y);
+    for (size_t k = 0; k < w.size(); ++k) y[k] -= uy * w[k];
+  }
 };
 
 class ProjectiveSolver final : public Solver {
@@ -103,15 +129,12 @@ class ProjectiveSolver final : public Solver {
   FrameCorrection m_frame_correction;  // the frames' rotations, taken out of it
   std::vector<double> m_residual3;
   // The volume term, linear over a step: f = -coef (V(x) - V0 + u . (z - x)) u with u = dV/dx at
-  // the step's start x (3n); its rank-one coef u u^T joins the global matrix (or P) by
-  // Sherman-Morrison, with w its inverse's product with u (3 per free row).
-  VolumeStep begin_volume_step(const Eigen::VectorXd& x);
-  Eigen::VectorXd m_volume_u;
-  std::vector<double> m_volume_uf, m_volume_w;  // u over the free rows; w (direct global step)
-  // The sweep's P takes coef u u^T with u at rest (over the free rows), and w = P^-1 u, and
-  // coef / (1 + coef u . w) (0: no volume term).
-  std::vector<double> m_sweep_volume_u, m_sweep_volume_w;
-  double m_sweep_volume_sm = 0;
+  // the step's start x; its rank-one coef u u^T joins the direct step's factor (each step's u)
+  // or the sweep's P (u at rest) by Sherman-Morrison.
+  VolumeStep begin_volume_step(const Eigen::VectorXd& x, const StepLoads& loads);
+  Eigen::VectorXd m_volume_u;          // 3n
+  std::vector<double> m_volume_uf;     // u over the free rows
+  RankOneUpdate m_direct_volume, m_sweep_volume;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };

@@ -1,6 +1,5 @@
 #include "validate/validate.hpp"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,7 +12,6 @@
 #include "fem/fem_model.hpp"
 #include "fem/statics.hpp"
 #include "model/spring_forces.hpp"
-#include "mesh/tri_mesh.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
 
