@@ -134,7 +134,12 @@ std::string pipeline_markdown(const nlohmann::json& s) {
   }
   md += "\nHybrid: " + std::to_string(h.value("spokes_kept", 0)) + " of " + std::to_string(h.value("spokes", 0)) +
         " paper spokes kept (" + std::to_string(h.value("spokes_dropped_taken", 0)) + " dropped: their surface point was taken), " +
-        std::to_string(h.value("fill_in_ties", 0)) + " further ties.\n\n";
+        std::to_string(h.value("fill_in_ties", 0)) + " further ties" +
+        (h.value("volume_modulus_pa", 0.0) > 0
+             ? "; its enclosed volume (" + num(h["rest_volume_ml"], 1) + " ml) resists change with a bulk modulus of " +
+                   num(h["volume_modulus_pa"].get<double>() * 1e-3, 1) + " kPa (`medspring build --bulk-modulus`)"
+             : std::string()) +
+        ".\n\n";
   if (s.contains("tune")) {
     const auto& t = s["tune"];
     const auto& p = t["paper"];

@@ -36,7 +36,7 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
     if (!(f->stiffness >= 0) || !(f->damping >= 0) || !std::isfinite(f->stiffness) || !std::isfinite(f->damping))
       throw InputError("interior spring parameters", "expected finite stiffness and damping >= 0");
   if (!(o.volume_modulus >= 0) || !std::isfinite(o.volume_modulus))
-    throw InputError("bulk modulus", "is " + std::to_string(o.volume_modulus) + "; expected a finite value >= 0 Pa (0: no volume term)");
+    throw InputError("bulk modulus (--bulk-modulus)", "is " + std::to_string(o.volume_modulus) + "; expected a finite value >= 0 Pa (0: no volume term)");
   const int atoms = static_cast<int>(medial.atoms.size());
   for (const auto& e : medial.atom_edges)
     if (e[0] < 0 || e[0] >= atoms || e[1] < 0 || e[1] >= atoms || e[0] == e[1])

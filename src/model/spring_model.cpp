@@ -62,10 +62,12 @@ std::string validate_model(const SpringModel& m) {
     return "has volume modulus " + std::to_string(m.volume_modulus) + "; expected >= 0 Pa";
   if (m.volume_modulus > 0) {
     const double v0 = enclosed_volume(m, m.rest_positions);
-    if (!(v0 > 0) || std::abs(m.rest_volume - v0) > 1e-9 * v0)
+    if (!(v0 > 0))
       return "has a volume term, but its surface faces enclose " + std::to_string(v0 * 1e6) +
-             " ml at rest where it expects " + std::to_string(m.rest_volume * 1e6) +
-             " ml (expected closed faces wound outward, and V0 from them)";
+             " ml at rest; expected a positive volume (closed faces wound outward)";
+    if (std::abs(m.rest_volume - v0) > 1e-9 * v0)
+      return "has a volume term whose rest volume is " + std::to_string(m.rest_volume * 1e6) + " ml, but its faces enclose " +
+             std::to_string(v0 * 1e6) + " ml at rest; expected the faces' own volume";
   }
   return {};
 }

@@ -44,6 +44,10 @@ TEST(CliSimulate, BuildReportsTheModel) {
   EXPECT_TRUE(doc["provenance"].contains("segment"));  // the image and seed behind the surface
   EXPECT_TRUE(doc["families"].contains("spoke"));
   EXPECT_FALSE(nlohmann::json::parse(slurp(models().surface))["families"].contains("spoke"));
+  // The hybrid's volume term (soft tissue's bulk modulus by default); none on the surface alone.
+  EXPECT_NEAR(doc["volume"]["modulus"].get<double>(), 5e3 / (3 * (1 - 2 * 0.45)), 1e-6);
+  EXPECT_GT(doc["report"]["rest_volume_ml"].get<double>(), 0);
+  EXPECT_FALSE(nlohmann::json::parse(slurp(models().surface)).contains("volume"));
 }
 
 TEST(CliSimulate, WritesTheTimeSeriesAndTheSameMetricsTwice) {
@@ -92,6 +96,11 @@ TEST(CliSimulate, BadModelFilesAreRefusedByName) {
   nlohmann::json negative = good;
   negative["families"]["spoke"]["stiffness"] = -10;
   expect_refused(negative, "negative");
+  nlohmann::json volume = good;
+  volume["volume"] = {{"modulus", -1}};
+  expect_refused(volume, "volume");
+  volume["volume"] = "stiff";
+  expect_refused(volume, "volume");
   std::ofstream(dir / "broken.json") << "{\"format\": \"medspring-model\", ";
   const auto r = run_cli("-q simulate --model " + (dir / "broken.json").string() + " --scenario nip --out " + (dir / "o").string());
   EXPECT_EQ(r.status, 2);
@@ -106,6 +115,13 @@ TEST(CliSimulate, BadModelFilesAreRefusedByName) {
   const auto missing = run_cli("-q build --surface " + (dir / "nope.ply").string() + " --surface-only --out " + (dir / "m.json").string());
   EXPECT_EQ(missing.status, 2);
   EXPECT_NE(missing.output.find("nope.ply"), std::string::npos) << missing.output;
+  // A negative bulk modulus is refused by its option's name, and no model is written.
+  const fs::path built = models().hybrid.parent_path();
+  const auto bulk = run_cli("-q build --surface " + (built / "seg" / "surface.ply").string() + " --medial " +
+                            (built / "med" / "medial.json").string() + " --bulk-modulus -5 --out " + (dir / "m.json").string());
+  EXPECT_EQ(bulk.status, 2);
+  EXPECT_NE(bulk.output.find("--bulk-modulus"), std::string::npos) << bulk.output;
+  EXPECT_FALSE(fs::exists(dir / "m.json"));
 }
 
 TEST(CliSimulate, BadScenariosAreRefusedByName) {
