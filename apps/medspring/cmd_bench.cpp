@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <algorithm>
@@ -22,6 +24,7 @@ Command register_bench(CLI::App& app) {
     std::vector<std::string> models;
     double seconds = 1.0;
     int iterations = 10;
+    double tolerance = 0;
     double dt = 1e-3;
     bool json = false;
     bool accuracy = true;
@@ -33,6 +36,9 @@ Command register_bench(CLI::App& app) {
   sub->add_option("--engines", a->engines, "symplectic, implicit, projective (direct global step), chebyshev (projective, Chebyshev global step), bullet")->capture_default_str();
   sub->add_option("--seconds", a->seconds, "Time per case")->capture_default_str();
   sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")->capture_default_str();
+  sub->add_option("--tolerance", a->tolerance,
+                  "Projective: stop a step's iterations once the update is below this fraction of its motion (0: run them all)")
+      ->capture_default_str();
   sub->add_option("--dt", a->dt, "Time step (s)")->capture_default_str();
   sub->add_option("--models", a->models, "Time these model.json files (e.g. hybrid and surface-only) instead of icospheres")
       ->delimiter(',');
@@ -40,6 +46,7 @@ Command register_bench(CLI::App& app) {
   sub->add_flag("!--no-accuracy", a->accuracy, "Skip the fast solver's distance to converged implicit Euler");
   return {sub, [a] {
             if (!(a->dt > 0)) throw InputError("--dt", "expected a positive step in seconds");
+            if (!(a->tolerance >= 0) || !(a->tolerance < 1)) throw InputError("--tolerance", "expected a fraction in [0, 1)");
             if (!(a->seconds > 0)) throw InputError("--seconds", "expected a positive time per case");
             std::vector<int> levels;
             const std::map<int, int> level_of = {{642, 3}, {2562, 4}, {10242, 5}, {40962, 6}, {162, 2}};
@@ -66,6 +73,7 @@ Command register_bench(CLI::App& app) {
               if (std::find(engines.begin(), engines.end(), name) == engines.end()) continue;
               bench::BenchCase d = c;
               d.iterations = a->iterations;
+              d.tolerance = a->tolerance;
               d.dt = a->dt;
               cases.push_back(d);
             }
@@ -80,17 +88,16 @@ Command register_bench(CLI::App& app) {
               std::printf("%s\n", bench::to_json(records).c_str());
               return;
             }
-            std::printf("%-16s %-10s %-11s %8s %8s %7s %12s %10s %9s %9s\n", "model", "engine", "solver", "vertices", "springs", "threads",
-                        "steps/s", "us/step", "substeps", "pole_mm");
+            std::printf("%-16s %-10s %-11s %8s %8s %7s %12s %10s %9s %9s %9s\n", "model", "engine", "solver", "vertices", "springs",
+                        "threads", "steps/s", "us/step", "substeps", "its/step", "pole_mm");
             for (const auto& r : records)
               if (r.unstable)
                 std::printf("%-16s %-10s %-11s %8d %8d %7d %12s\n", r.model.c_str(), r.config.engine.c_str(), r.solver_name.c_str(),
                             r.vertices, r.springs, r.config.threads, "unstable");
               else
-                std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
-                          r.solver_name.c_str(),
-                          r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
-                          r.tip_displacement_mm);
+                std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
+                            r.solver_name.c_str(), r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step,
+                            r.substeps, r.iterations_per_step, r.tip_displacement_mm);
             // The fast solvers' accuracy, for each global step that was timed (NaN: the guard
             // could not save a step at these settings).
             const auto accuracy = [](const auto& measure) -> std::pair<double, double> {
@@ -105,21 +112,23 @@ Command register_bench(CLI::App& app) {
               if (c.engine != "bullet" && c.solver == SolverKind::Projective &&
                   std::find(steps.begin(), steps.end(), c.global_step) == steps.end())
                 steps.push_back(c.global_step);
+            const std::string settings = std::to_string(a->iterations) + " iterations" +
+                                         (a->tolerance > 0 ? fmt::format(", tolerance {:g}", a->tolerance) : std::string());
             for (GlobalStep g : a->accuracy ? steps : std::vector<GlobalStep>{}) {
               const char* label = g == GlobalStep::Chebyshev ? "chebyshev" : "projective";
               if (a->models.empty())
                 for (int level : levels) {
                   if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
-                  const auto [mm, rel] = accuracy([&] { return bench::projective_error(level, "", a->iterations, g); });
-                  std::printf("%s (%d iterations) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
+                  const auto [mm, rel] = accuracy([&] { return bench::projective_error(level, "", a->iterations, g, a->tolerance); });
+                  std::printf("%s (%s) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
                               "(%.2e of the motion)\n",
-                              label, a->iterations, 10 * (1 << (2 * level)) + 2, mm, rel);
+                              label, settings.c_str(), 10 * (1 << (2 * level)) + 2, mm, rel);
                 }
               for (const std::string& m : a->models) {
-                const auto [mm, rel] = accuracy([&] { return bench::projective_error(0, m, a->iterations, g); });
-                std::printf("%s (%d iterations) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
+                const auto [mm, rel] = accuracy([&] { return bench::projective_error(0, m, a->iterations, g, a->tolerance); });
+                std::printf("%s (%s) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
                             "(%.2e of the motion)\n",
-                            label, a->iterations, m.c_str(), mm, rel);
+                            label, settings.c_str(), m.c_str(), mm, rel);
               }
             }
           }};

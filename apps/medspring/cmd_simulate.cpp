@@ -11,7 +11,7 @@ Command register_simulate(CLI::App& app) {
   struct Args {
     std::string model, scenario, out, solver, global_step, resume;
     int frame_every = 0, iterations = 0, threads = 0;
-    double dt = 0, checkpoint_every = 0, stop_at = 0;
+    double dt = 0, checkpoint_every = 0, stop_at = 0, tolerance = -1;
   };
   auto a = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand("simulate", "Run a scenario (a preset or a scenario file) on a model");
@@ -22,6 +22,8 @@ Command register_simulate(CLI::App& app) {
   sub->add_option("--solver", a->solver, "Override the scenario's solver: symplectic, implicit or projective");
   sub->add_option("--global-step", a->global_step, "Override the projective solver's global step: auto, direct or chebyshev");
   sub->add_option("--iterations", a->iterations, "Override the scenario's iterations");
+  sub->add_option("--tolerance", a->tolerance,
+                  "Override the projective solver's early stop: the update's fraction of the step's motion (0: every iteration)");
   sub->add_option("--dt", a->dt, "Override the scenario's time step (s)");
   sub->add_option("--threads", a->threads, "Threads for the solver");
   sub->add_option("--checkpoint-every", a->checkpoint_every,
@@ -40,6 +42,10 @@ Command register_simulate(CLI::App& app) {
             if (a->iterations != 0) {
               if (a->iterations < 1) throw InputError("--iterations", "expected a whole number >= 1");
               s.simulation.solver.iterations = a->iterations;
+            }
+            if (a->tolerance != -1) {
+              if (!(a->tolerance >= 0 && a->tolerance < 1)) throw InputError("--tolerance", "expected a fraction in [0, 1)");
+              s.simulation.solver.tolerance = a->tolerance;
             }
             if (a->dt != 0) {
               if (!(a->dt > 0)) throw InputError("--dt", "expected a positive time step in seconds");

@@ -37,6 +37,7 @@ class MedspringStepper final : public Stepper {
     o.solver.kind = c.solver;
     o.solver.global_step = c.global_step;
     o.solver.iterations = c.iterations;
+    o.solver.tolerance = c.tolerance;
     o.solver.threads = c.threads;
     o.dt = c.dt;
     m_sim = std::make_unique<Simulation>(m_model, o);
@@ -50,7 +51,12 @@ class MedspringStepper final : public Stepper {
     m_sim->add(std::make_shared<RegionForce>(pts, kPush, 0.0, 1e9, 0.02));
     m_name = case_solver_name(c);
   }
-  void step() override { m_substeps = std::max(m_substeps, m_sim->step().substeps); }
+  void step() override {
+    const StepReport r = m_sim->step();
+    m_substeps = std::max(m_substeps, r.substeps);
+    m_iterations += r.solver.iterations;
+  }
+  long iterations() const override { return m_iterations; }
   int vertices() const override { return m_model.num_points(); }
   int springs() const override { return static_cast<int>(m_model.springs.size()); }
   int substeps() const override { return m_substeps; }
@@ -63,6 +69,7 @@ class MedspringStepper final : public Stepper {
   SpringModel m_model;
   std::unique_ptr<Simulation> m_sim;
   int m_pole = 0, m_substeps = 1;
+  long m_iterations = 0;
   std::string m_name;
 };
 
@@ -104,8 +111,10 @@ BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
   r.solver_name = stepper->solver_name();
   using clock = std::chrono::steady_clock;
   std::vector<double> rates;
+  long warm_iterations = 0;
   try {
     for (int k = 0; k < 20; ++k) stepper->step();  // warm up: caches, the load's ramp
+    warm_iterations = stepper->iterations();
     for (int rep = 0; rep < repeats; ++rep) {
       long steps = 0;
       const auto t0 = clock::now();
@@ -125,6 +134,7 @@ BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
   r.steps_per_second = median(rates);
   r.us_per_step = 1e6 / r.steps_per_second;
   r.substeps = stepper->substeps();
+  r.iterations_per_step = static_cast<double>(stepper->iterations() - warm_iterations) / std::max(1L, r.steps);
   r.tip_displacement_mm = stepper->pole_displacement_mm();
   return r;
 }
@@ -177,16 +187,17 @@ std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const 
 }
 
 std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations,
-                                           GlobalStep global_step, int steps, double dt) {
+                                           GlobalStep global_step, double tolerance, int steps, double dt) {
   SpringModel model = model_path.empty() ? build_surface_model(make_icosphere(level, kRadiusMm)) : read_model(model_path);
   model.damper_mode = DamperMode::Isotropic;
   const Vec3 pole = model_path.empty() ? kPushedPole
                                        : Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, Vec3::UnitZ())));
-  auto run = [&](SolverKind kind, int its, GlobalStep global = GlobalStep::Direct) {
+  auto run = [&](SolverKind kind, int its, GlobalStep global = GlobalStep::Direct, double tol = 0) {
     SimulationOptions o;
     o.solver.kind = kind;
     o.solver.global_step = global;
     o.solver.iterations = its;
+    o.solver.tolerance = tol;
     o.solver.newton_tolerance = 1e-10;
     o.solver.cg_tolerance = 1e-10;
     o.solver.cg_iterations = 5000;
@@ -197,7 +208,7 @@ std::pair<double, double> projective_error(int level, const std::string& model_p
     return Eigen::VectorXd(sim.state().x);
   };
   const Eigen::VectorXd reference = model_path.empty() ? run(SolverKind::ImplicitEuler, 50) : run(SolverKind::Projective, 200);
-  const Eigen::VectorXd fast = run(SolverKind::Projective, iterations, global_step);
+  const Eigen::VectorXd fast = run(SolverKind::Projective, iterations, global_step, tolerance);
   const int n = model.num_points();
   const double rms = (fast - reference).norm() / std::sqrt(static_cast<double>(n));
   const double motion = (reference - model.rest_positions).norm() / std::sqrt(static_cast<double>(n));
@@ -214,6 +225,8 @@ std::string to_json(const std::vector<BenchRecord>& records) {
                  {"springs", r.springs},
                  {"dt", r.config.dt},
                  {"iterations", r.config.iterations},
+                 {"tolerance", r.config.tolerance},
+                 {"iterations_per_step", r.iterations_per_step},
                  {"threads", r.config.threads},
                  {"unstable", r.unstable},
                  {"steps", r.steps},

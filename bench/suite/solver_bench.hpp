@@ -19,6 +19,7 @@ struct BenchCase {
   int level = 3;                               ///< icosphere subdivisions: 3, 4, 5, 6 give 642, 2562, 10242, 40962 vertices
   int threads = 1;
   int iterations = 10;                         ///< projective / Bullet position iterations; Newton's limit for implicit
+  double tolerance = 0;                        ///< projective: stop early below this fraction of the step's motion (0: never)
   double dt = 1e-3;                            ///< s
   std::string model_path;                      ///< a model.json to time instead of an icosphere (medspring only)
 };
@@ -34,6 +35,7 @@ struct BenchRecord {
   double steps_per_second = 0;   ///< median over repeats
   double us_per_step = 0;        ///< median over repeats
   int substeps = 1;              ///< most substeps the stability guard needed (medspring)
+  double iterations_per_step = 0;///< mean solver iterations per timed step (medspring; 0 for Bullet)
   double tip_displacement_mm = 0;///< how far the loaded pole moved: the response, to compare engines
   bool unstable = false;         ///< the guard could not save a step: no rate
 };
@@ -46,6 +48,7 @@ class Stepper {
   virtual int vertices() const = 0;
   virtual int springs() const = 0;
   virtual int substeps() const { return 1; }  ///< most substeps the guard has needed
+  virtual long iterations() const { return 0; } ///< solver iterations over every step so far
   virtual double pole_displacement_mm() const = 0;
   virtual std::string solver_name() const = 0;
 };
@@ -74,9 +77,11 @@ std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const 
 /// dampers for both) and load (the benchmark's push). The reference is implicit Euler run to
 /// convergence for an icosphere (`model_path` empty), the projective solver at 200 iterations
 /// for a model file (both minimise the same incremental potential; Newton with CG is slow on
-/// the hybrid's stiff interior). Returns {distance_mm, distance / motion}.
+/// the hybrid's stiff interior); `tolerance` is the fast solver's early stop. Returns
+/// {distance_mm, distance / motion}.
 std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations,
-                                           GlobalStep global_step = GlobalStep::Direct, int steps = 100, double dt = 1e-3);
+                                           GlobalStep global_step = GlobalStep::Direct, double tolerance = 0, int steps = 100,
+                                           double dt = 1e-3);
 
 /// @brief Records as a JSON array (one object per record).
 std::string to_json(const std::vector<BenchRecord>& records);

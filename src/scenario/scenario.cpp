@@ -153,6 +153,11 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
       if (!whole_in(sv["iterations"], 1, INT_MAX, s.simulation.solver.iterations))
         throw InputError(sw + ".iterations", "expected a whole number >= 1");
     }
+    if (sv.contains("tolerance")) {
+      const double t = read_number(sv["tolerance"], sw + ".tolerance");
+      if (!(t >= 0 && t < 1)) throw InputError(sw + ".tolerance", "expected a fraction of the step's motion in [0, 1)");
+      s.simulation.solver.tolerance = t;
+    }
     if (sv.contains("threads")) {
       if (!whole_in(sv["threads"], 1, INT_MAX, s.simulation.solver.threads))
         throw InputError(sw + ".threads", "expected a whole number >= 1");
@@ -246,6 +251,7 @@ nlohmann::json scenario_to_json(const Scenario& s) {
                          {{"kind", solver_name(s.simulation.solver.kind)},
                           {"global_step", global_step_name(s.simulation.solver.global_step)},
                           {"iterations", s.simulation.solver.iterations},
+                          {"tolerance", s.simulation.solver.tolerance},
                           {"dt_s", s.simulation.dt},
                           {"threads", s.simulation.solver.threads}}},
                         {"actions", actions}};
@@ -351,6 +357,9 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
   s.name = name;
   s.simulation.solver.kind = SolverKind::Projective;
   s.simulation.solver.iterations = 10;
+  // A step ends once converged to 3e-5 of its motion (as close to the converged step as the
+  // direct factor gets in 10 iterations, or closer), with 10 iterations at most.
+  s.simulation.solver.tolerance = kPresetTolerance;
   s.simulation.dt = 1e-3;
   if (name == "global-force") {
     // Figure 7 B: a large force on the top pushes the whole organ down; released at 1.5 s. The

@@ -7,7 +7,10 @@
 /// {
 ///   "format": "medspring-scenario", "version": 1, "name": "nip",
 ///   "duration_s": 3.0,
-///   "solver": {"kind": "projective", "global_step": "auto", "iterations": 10, "dt_s": 0.001, "threads": 1},
+///   "solver": {"kind": "projective", "global_step": "auto", "iterations": 10, "tolerance": 0,
+///              "dt_s": 0.001, "threads": 1},
+///     (tolerance: the projective solver stops a step's iterations once the update is below this
+///      fraction of the step's motion; iterations is then the most; 0, the default, runs them all)
 ///   "gravity": [0, 0, 0],                                   (m/s^2, LPS; optional)
 ///   "actions": [
 ///     {"type": "force", "region": REGION, "force_n": [fx, fy, fz], "start_s": 0, "end_s": 2, "ramp_s": 0.3},
@@ -71,6 +74,11 @@ struct Scenario {
 /// @throws InputError naming the field (an unknown action, a negative time, ...)
 Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name);
 nlohmann::json scenario_to_json(const Scenario& s);
+
+/// @brief The presets' early stop for the projective solver (SolverOptions::tolerance): each
+/// step as close to converged as the direct factor gets in 10 iterations, or closer, in about
+/// half the sweep's iterations on the kidney hybrid.
+constexpr double kPresetTolerance = 3e-5;
 
 /// @brief Names of the built-in presets: global-force, nip, release, poke.
 const std::vector<std::string>& preset_names();

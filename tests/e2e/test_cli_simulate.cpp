@@ -146,6 +146,11 @@ TEST(CliSimulate, BadScenariosAreRefusedByName) {
   const auto preset = run_cli("-q simulate --model " + models().hybrid.string() + " --scenario squash --out " + (dir / "p").string());
   EXPECT_EQ(preset.status, 2);
   EXPECT_NE(preset.output.find("neither a preset"), std::string::npos) << preset.output;
+  const auto tolerance = run_cli("-q simulate --model " + models().hybrid.string() + " --scenario nip --tolerance 1.5 --out " +
+                                 (dir / "t").string());
+  EXPECT_EQ(tolerance.status, 2);
+  EXPECT_NE(tolerance.output.find("--tolerance"), std::string::npos) << tolerance.output;
+  EXPECT_FALSE(fs::exists(dir / "t"));
 }
 
 TEST(CliSimulate, ResumedRunEndsAsTheUninterruptedOne) {

@@ -11,6 +11,7 @@
 #include "model/spring_forces.hpp"
 #include "model/stiff_interior.hpp"
 #include "model/surface_model.hpp"
+#include "scenario/scenario.hpp"
 
 using namespace medspring;
 
@@ -154,6 +155,48 @@ TEST(GlobalStep, ChebyshevTurnsFramesWithTheirPoints) {
   EXPECT_LT(chebyshev, 0.01 * direct);
   // Converging that well, it is auto's choice.
   EXPECT_EQ(run(GlobalStep::Auto, 10), chebyshev10);
+}
+
+TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
+  // The presets' tolerance: a step ends once its update is below that fraction of its motion.
+  // On the framed ball (the hybrid in miniature) the sweep then stops well short of its cap and
+  // still ends closer to the converged answer than the factor's 10 fixed iterations.
+  Eigen::VectorXd x;
+  SpringModel m = test::framed_ball(7, x, 0.0, 2);
+  m.damper_mode = DamperMode::Isotropic;
+  for (Spring& s : m.springs)
+    if (s.frame >= 0) s.stiffness *= 10;
+  const Vec3 force(0.15, 0, -0.1);
+  auto run = [&](GlobalStep g, int iterations, double tolerance, long* done = nullptr) {
+    SimulationOptions o = options(SolverKind::Projective, g, iterations);
+    o.solver.tolerance = tolerance;
+    Simulation sim(m, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), force, 0, 1, 0.02));
+    long its = 0;
+    for (int k = 0; k < 60; ++k) its += sim.step().solver.iterations;
+    EXPECT_EQ(sim.recovered_steps(), 0);
+    if (done) *done = its;
+    return Eigen::VectorXd(sim.state().x);
+  };
+  const Eigen::VectorXd exact = run(GlobalStep::Direct, 1000, 0.0);
+  const double motion = (exact - m.rest_positions).norm();
+  ASSERT_GT(motion, 1e-4);
+  const double direct = (run(GlobalStep::Direct, 10, 0.0) - exact).norm() / motion;
+  long its = 0;
+  const double early = (run(GlobalStep::Chebyshev, 10, kPresetTolerance, &its) - exact).norm() / motion;
+  long full = 0;
+  run(GlobalStep::Chebyshev, 10, 0.0, &full);
+  // Measured: 243 of 600 iterations, 2.4e-4 of the motion from converged against the factor's
+  // 8.0e-3; a tenth of the tolerance, 339 iterations and 2.3e-5.
+  EXPECT_EQ(full, 600);
+  EXPECT_LT(its, 0.6 * full) << "the early stop must save iterations";
+  EXPECT_GE(its, 60) << "every step iterates at least once";
+  EXPECT_LT(early, direct);
+  // A tighter tolerance is closer still, at more iterations.
+  long tight_its = 0;
+  const double tight = (run(GlobalStep::Chebyshev, 10, 0.1 * kPresetTolerance, &tight_its) - exact).norm() / motion;
+  EXPECT_LT(tight, early);
+  EXPECT_GT(tight_its, its);
 }
 
 namespace {

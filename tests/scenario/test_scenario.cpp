@@ -40,7 +40,7 @@ const SpringModel& sphere(int level) {
 nlohmann::json all_actions_doc() {
   return nlohmann::json::parse(R"({
     "format": "medspring-scenario", "version": 1, "name": "all-four", "duration_s": 2.0,
-    "solver": {"kind": "implicit", "iterations": 7, "dt_s": 0.002, "threads": 2},
+    "solver": {"kind": "implicit", "iterations": 7, "tolerance": 2e-4, "dt_s": 0.002, "threads": 2},
     "gravity": [0, 0, -9.81],
     "actions": [
       {"type": "force", "region": {"pole": "superior", "radius_mm": 8}, "force_n": [0, 0, -0.5],
@@ -74,6 +74,7 @@ void expect_same_scenario(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.duration, b.duration);
   EXPECT_EQ(a.simulation.solver.kind, b.simulation.solver.kind);
   EXPECT_EQ(a.simulation.solver.iterations, b.simulation.solver.iterations);
+  EXPECT_EQ(a.simulation.solver.tolerance, b.simulation.solver.tolerance);
   EXPECT_EQ(a.simulation.solver.threads, b.simulation.solver.threads);
   EXPECT_EQ(a.simulation.dt, b.simulation.dt);
   EXPECT_EQ(a.simulation.gravity, b.simulation.gravity);
@@ -144,6 +145,7 @@ TEST(Scenario, ReadsEveryActionType) {
   EXPECT_EQ(s.duration, 2.0);
   EXPECT_EQ(s.simulation.solver.kind, SolverKind::ImplicitEuler);
   EXPECT_EQ(s.simulation.solver.iterations, 7);
+  EXPECT_EQ(s.simulation.solver.tolerance, 2e-4);
   EXPECT_EQ(s.simulation.solver.threads, 2);
   EXPECT_EQ(s.simulation.dt, 0.002);
   EXPECT_EQ(s.simulation.gravity, Vec3(0, 0, -9.81));
@@ -286,6 +288,10 @@ TEST(Scenario, BadSolverSettingsAreRefused) {
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.iterations"});
   doc["solver"] = {{"dt_s", 0}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.dt_s"});
+  for (const nlohmann::json& bad : {nlohmann::json(-1e-4), nlohmann::json(1.0), nlohmann::json("tight")}) {
+    doc["solver"] = {{"tolerance", bad}};
+    expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.tolerance"});
+  }
   doc["solver"] = {{"threads", 0}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.threads"});
 }
