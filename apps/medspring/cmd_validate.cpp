@@ -82,6 +82,9 @@ Command register_validate(CLI::App& app) {
   sub->add_option("--fractions", a->fractions, "Load fractions to solve at, ascending (the curves)")->capture_default_str();
   sub->add_option("--calibrate-at", a->options.calibration_fraction, "Fraction of the global-force load the spring models are calibrated at")
       ->capture_default_str();
+  sub->add_flag("!--one-factor", a->options.fit_shape,
+                "Calibrate one stiffness factor only (the push), without fitting the spokes' (or the surface-only model's angular "
+                "springs') share to the FEM's displacement field");
   sub->add_option("--push", a->options.push_fraction, "Global-force pushes the FEM's top by about this fraction of the height")
       ->capture_default_str();
   sub->add_option("--threads", a->options.threads, "Threads for the FEM's element loops (results do not depend on it)")

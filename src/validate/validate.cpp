@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -501,24 +502,103 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   std::array<SpringModel, 2> tuned;
   js["calibration"] = {{"scenario", "global-force"}, {"fraction", o.calibration_fraction},
                        {"load_n", o.calibration_fraction * gf.full_load}, {"fem_push_mm", target}};
+  const Eigen::VectorXd& fem_at_calibration = gf_fem.x[cal_index];
   for (int k = 0; k < 2; ++k) {
     const SpringModel& base = k == 0 ? hybrid : surface;
     const char* key = kValidatedModels[k + 1];
     const ModelLoads ml = spring_loads(base, gf);
-    const std::vector<ScaleTrial> trials = calibrate_scale(
-        [&](double s) {
-          const SpringModel scaled = organ_scaled(base, s);
-          const Chain c = solve_chain(SpringEnergy(scaled), scaled.rest_positions, ml, gf, {o.calibration_fraction},
-                                      std::string(key) + ", calibrating");
-          return c.displacement_mm.back();
-        },
-        0.995 * target, 1.005 * target, 12);
-    tuned[k] = organ_scaled(base, trials.back().scale);
+    // The push matched with `shaped` (the second factor applied): its trials, the model, and
+    // its RMS distance from the FEM's surface field at the calibration load.
+    struct Calibrated {
+      std::vector<ScaleTrial> trials;
+      SpringModel model;
+      double field_error_mm = 0;  // infinite where the solve did not converge (a buckled surface)
+    };
+    const auto calibrate_push = [&](const SpringModel& shaped) {
+      Calibrated c;
+      Eigen::VectorXd last;
+      bool converged = true;
+      c.trials = calibrate_scale(
+          [&](double s) {
+            const SpringModel scaled = organ_scaled(shaped, s);
+            const Chain ch = solve_chain(SpringEnergy(scaled), scaled.rest_positions, ml, gf, {o.calibration_fraction},
+                                         std::string(key) + ", calibrating");
+            last = ch.x.back();
+            converged = ch.converged;
+            return ch.displacement_mm.back();
+          },
+          0.995 * target, 1.005 * target, 12);
+      c.model = organ_scaled(shaped, c.trials.back().scale);
+      double sum = 0;
+      for (int i = 0; i < m; ++i)
+        sum += ((last.segment<3>(3 * i) - c.model.rest_positions.segment<3>(3 * i)) -
+                (fem_at_calibration.segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
+                   .squaredNorm();
+      c.field_error_mm = converged ? 1e3 * std::sqrt(sum / m) : std::numeric_limits<double>::infinity();
+      return c;
+    };
+    // The second factor: the family that sets how far a local load spreads (the hybrid's
+    // spokes tie each surface point to the skeleton; the surface-only model's angular springs
+    // bend its surface): decades down from 1 while the field gets closer (else up, to 100),
+    // then golden-section steps within a decade of the best. A factor whose solve does not
+    // converge (a surface too soft to bend buckles) ends the walk that way.
+    SpringFamily shape_family = SpringFamily::Spoke;
+    bool has_family = false;
+    for (SpringFamily f : {SpringFamily::Spoke, SpringFamily::Angular}) {
+      for (const Spring& sp : base.springs) has_family = has_family || sp.family == f;
+      if (has_family) {
+        shape_family = f;
+        break;
+      }
+    }
+    std::map<double, Calibrated> tried;  // by log10 of the second factor
+    const auto at = [&](double lg) -> const Calibrated& {
+      auto it = tried.find(lg);
+      if (it != tried.end()) return it->second;
+      SpringModel shaped = base;
+      scale_family(shaped, shape_family, std::pow(10.0, lg));
+      return tried.emplace(lg, calibrate_push(shaped)).first->second;
+    };
+    double best_lg = 0;
+    if (o.fit_shape && has_family) {
+      for (int step : {-1, 1}) {
+        for (int d = step; d >= -6 && d <= 2 && at(d).field_error_mm < at(best_lg).field_error_mm; d += step) best_lg = d;
+        if (best_lg != 0) break;
+      }
+      double a = std::max(-6.0, best_lg - 1), b = std::min(2.0, best_lg + 1);
+      const double g = (std::sqrt(5.0) - 1) / 2;
+      double c = b - g * (b - a), d = a + g * (b - a);
+      for (int it = 0; it < 4; ++it) {
+        if (at(c).field_error_mm < at(d).field_error_mm) {
+          b = d, d = c, c = b - g * (b - a);
+        } else {
+          a = c, c = d, d = a + g * (b - a);
+        }
+      }
+      for (const auto& [lg, cal] : tried)
+        if (cal.field_error_mm < at(best_lg).field_error_mm) best_lg = lg;
+    }
+    const Calibrated& chosen = at(best_lg);
+    tuned[k] = chosen.model;
     nlohmann::json tj = nlohmann::json::array();
-    for (const ScaleTrial& t : trials) tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
-    js["calibration"][key] = {{"scale", trials.back().scale}, {"trials", tj}};
-    logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key, target,
-                  trials.back().scale, trials.size());
+    for (const ScaleTrial& t : chosen.trials) tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
+    js["calibration"][key] = {{"scale", chosen.trials.back().scale}, {"trials", tj}};
+    if (o.fit_shape && has_family) {
+      nlohmann::json fits = nlohmann::json::array();
+      for (const auto& [lg, cal] : tried)
+        fits.push_back({{"factor", std::pow(10.0, lg)}, {"scale", cal.trials.back().scale}, {"field_rms_error_mm", cal.field_error_mm}});
+      js["calibration"][key]["shape"] = {{"family", family_name(shape_family)},
+                                         {"factor", std::pow(10.0, best_lg)},
+                                         {"field_rms_error_mm", chosen.field_error_mm},
+                                         {"fits", fits}};
+      logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g}, its {} springs x{:.3g} more "
+                    "(field {:.2f} mm RMS from the FEM's; {} fits)",
+                    key, target, chosen.trials.back().scale, family_name(shape_family), std::pow(10.0, best_lg),
+                    chosen.field_error_mm, tried.size());
+    } else {
+      logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key, target,
+                    chosen.trials.back().scale, chosen.trials.size());
+    }
   }
 
   // Each scenario: the three models at each fraction, scored against the FEM.

@@ -18,9 +18,12 @@
 ///     opposite where the load acts.
 /// Each scenario is solved at fractions of its load (continuing from the last), which gives the
 /// force-displacement curves. Before comparing, both spring models are calibrated to the FEM
-/// (the calibrator of tune.hpp, on one factor over all their springs but the return springs) at
-/// one fraction of the global-force load; a model's volume term takes the FEM's bulk modulus;
-/// nothing else is fitted.
+/// at one fraction of the global-force load: one factor over all their springs but the return
+/// springs matches the FEM's push (the calibrator of tune.hpp), and, with `fit_shape`, a second
+/// factor on one family relative to the rest (the hybrid's spokes, the surface-only model's
+/// angular springs) is chosen, each with its push matched, to bring the surface's displacement
+/// field closest to the FEM's at that load. A model's volume term takes the FEM's bulk modulus;
+/// nothing else is fitted, and the other loads and scenarios are predictions.
 
 #include <array>
 #include <nlohmann/json.hpp>
@@ -46,6 +49,7 @@ struct ValidateOptions {
   double calibration_fraction = 0.25;  ///< of the global-force load; one of `fractions`
   double push_fraction = 1.0 / 3.0;    ///< global-force's load pushes the FEM's top by about this of the height
   double support_radius = 0.3;         ///< of the organ's largest extent
+  bool fit_shape = true;               ///< also fit the second factor (spokes or angular springs) to the field
   int threads = 1;                     ///< for the FEM's element loops (results do not depend on it)
 };
 

@@ -123,6 +123,40 @@ TEST(Validate, CalibrationMatchesTheFemsPushAtItsLoad) {
   EXPECT_GT(cal["surface_only"]["trials"].size(), 0u);
 }
 
+TEST(Validate, TheShapeFitBringsEachModelsFieldClosestToTheFemsAtTheCalibrationLoad) {
+  // The second factor (the hybrid's spokes, the surface-only model's angular springs) is chosen
+  // among the fits tried, each with its push matched, for the field closest to the FEM's; the
+  // factor 1 is among them, so the fit is never further than one factor alone.
+  const ValidationResult& r = quick_result();
+  const ScenarioValidation& gf = r.scenarios[0];
+  for (int k = 1; k < 3; ++k) {
+    const char* key = kValidatedModels[k];
+    const nlohmann::json& shape = r.summary["calibration"][key]["shape"];
+    ASSERT_TRUE(shape.is_object()) << key;
+    EXPECT_EQ(shape["family"].get<std::string>(), k == 1 ? "spoke" : "angular");
+    double best = 1e300, at_one = -1;
+    for (const nlohmann::json& f : shape["fits"]) {
+      best = std::min(best, f["field_rms_error_mm"].get<double>());
+      if (f["factor"].get<double>() == 1.0) at_one = f["field_rms_error_mm"].get<double>();
+    }
+    EXPECT_GE(shape["fits"].size(), 4u) << key;
+    EXPECT_EQ(shape["field_rms_error_mm"].get<double>(), best) << key;
+    ASSERT_GE(at_one, 0) << key << ": the factor 1 is tried";
+    EXPECT_LE(best, at_one) << key;
+    // The score at the calibration load is that same field.
+    EXPECT_NEAR(gf.scores[0][k].rms_error_mm, best, 1e-3 * best + 1e-6) << key;
+  }
+  // Without it, one factor: no shape, and the field at the calibration load is no closer.
+  ValidateOptions o = quick_options();
+  o.scenarios = {"global-force"};
+  o.fit_shape = false;
+  const ValidationResult one = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_FALSE(one.summary["calibration"][kValidatedModels[k]].contains("shape"));
+    EXPECT_GE(one.scenarios[0].scores[0][k].rms_error_mm, gf.scores[0][k].rms_error_mm - 1e-9) << kValidatedModels[k];
+  }
+}
+
 TEST(Validate, WritesOneCsvRowPerScenarioFractionAndModelAndAPlot) {
   const ValidationResult& r = quick_result();
   std::istringstream csv(validation_csv(r));
@@ -145,6 +179,7 @@ TEST(Validate, AModelWithoutSurroundingsStandsOnASupport) {
   const SpringModel bare = without_return_springs(surface_only_of(ellipsoid_hybrid()));
   ValidateOptions o = quick_options();
   o.scenarios = {"nip"};
+  o.fit_shape = false;  // the bare surface buckles at the calibration load when its bending is softened
   const ValidationResult r = validate_against_fem(bare, bare, o);
   // The nip pulls the front out, so the organ is held at the back.
   EXPECT_EQ(r.summary["scenarios"]["nip"]["support"]["pole"], "posterior");
