@@ -12,6 +12,7 @@
 #include "core/plot.hpp"
 #include "fem/fem_model.hpp"
 #include "fem/statics.hpp"
+#include "interact/interaction.hpp"
 #include "model/spring_forces.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
@@ -119,7 +120,20 @@ Vec3 surface_extent(const SpringModel& m) {
 struct HeldGroup {
   std::vector<int> points;
   Vec3 offset = Vec3::Zero();  // m, at the full load
+  // The region as a ball (m), where it is one: a finer mesh holds its own points within it.
+  bool ball = false;
+  Vec3 center = Vec3::Zero();
+  double radius = 0;
 };
+
+// `g` with the ball of region `r` (a sphere or a pole's neighbourhood) in `model`.
+void set_ball(HeldGroup& g, const SpringModel& model, const Region& r, const std::string& where) {
+  if (r.kind == Region::Kind::Points) return;
+  g.ball = true;
+  g.center = r.kind == Region::Kind::Pole ? Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, pole_direction(r.pole, where))))
+                                          : Vec3(1e-3 * r.center_mm);
+  g.radius = 1e-3 * r.radius_mm;
+}
 struct SurfaceLoads {
   std::string kind;               // the first tool's: "force", "nip" or "probe"
   Eigen::VectorXd force;          // 3 m surface forces (N) at the full load
@@ -166,6 +180,7 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
     } else if (a.type == Action::Type::Nip) {
       HeldGroup g;
       g.points = select_region(model, a.region, where);
+      set_ball(g, model, a.region, where);
       for (const Vec3& p : a.path_mm)
         if (1e-3 * p.norm() > g.offset.norm()) g.offset = 1e-3 * (p - a.path_mm.front());
       if (g.offset.norm() == 0) {
@@ -215,6 +230,7 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
     r.radius_mm = support_radius * 1e3 * surface_extent(model).maxCoeff();
     HeldGroup g;
     g.points = select_region(model, r, "support of scenario " + sc.name);
+    set_ball(g, model, r, "support of scenario " + sc.name);
     // A point both loaded and held would be held twice: the load wins.
     std::vector<char> loaded(m, 0);
     for (int i : l.region) loaded[i] = 1;
@@ -251,8 +267,11 @@ StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::V
   return s;
 }
 
-// Points `parents` of which all lie in one held group join it, at the interpolated offset.
-void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents, const SurfaceLoads& l, int m) {
+// The model's points join their held groups; a point of a finer surface (past the first m)
+// joins a group where all its `parents` lie in it or where it lies in the group's ball
+// (`points`, its rest positions), so a finer mesh grasps the same area, not the same points.
+void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents, const std::vector<Vec3>& points,
+              const SurfaceLoads& l, int m) {
   std::vector<int> group(m, -1);
   std::vector<Vec3> offsets;
   std::vector<char> is_grasp;
@@ -266,10 +285,19 @@ void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, doubl
     offsets.push_back(g.offset);
     is_grasp.push_back(0);
   }
+  std::vector<const HeldGroup*> groups;
+  for (const HeldGroup& g : l.grasps) groups.push_back(&g);
+  for (const HeldGroup& g : l.supports) groups.push_back(&g);
   for (size_t p = 0; p < parents.size(); ++p) {
-    const int g = group[parents[p].front().first];
+    int g = group[parents[p].front().first];
     bool all = g >= 0;
     for (const auto& [q, w] : parents[p]) all = all && group[q] == g;
+    if (!all && static_cast<int>(p) >= m) {
+      g = -1;
+      for (size_t k = 0; k < groups.size() && g < 0; ++k)
+        if (groups[k]->ball && (points[p] - groups[k]->center).norm() <= groups[k]->radius) g = static_cast<int>(k);
+      all = g >= 0;
+    }
     if (!all) continue;
     ml.held.push_back(static_cast<int>(p));
     ml.offset.push_back(offsets[g]);
@@ -284,7 +312,7 @@ ModelLoads spring_loads(const SpringModel& model, const SurfaceLoads& l) {
   ml.force.head(3 * m) = l.force;
   std::vector<std::vector<std::pair<int, double>>> identity(m);
   for (int i = 0; i < m; ++i) identity[i] = {{i, 1.0}};
-  add_held(ml, identity, l, m);
+  add_held(ml, identity, {}, l, m);
   for (int i = 0; i < m; ++i) ml.contact.push_back(i);
   ml.contact_faces = model.surface_faces;
   return ml;
@@ -305,7 +333,7 @@ ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const Spring
     for (int k = 0; k < 3; ++k)
       ml.force.segment<3>(3 * f[k]) += A / 12 * (2 * traction[f[k]] + traction[f[(k + 1) % 3]] + traction[f[(k + 2) % 3]]);
   }
-  add_held(ml, rs.parents, l, m);
+  add_held(ml, rs.parents, rs.points, l, m);
   for (size_t p = 0; p < rs.points.size(); ++p) ml.contact.push_back(static_cast<int>(p));
   ml.contact_faces = rs.faces;
   return ml;
@@ -609,7 +637,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     sv.name = name;
     sv.load_kind = l.kind;
     sv.fractions = o.fractions;
-    const Chain cf = name == "global-force" ? gf_fem : solve_chain(fem, fem_rest, fem_loads(mesh, rs, hybrid, l), l, o.fractions, "FEM, " + name);
+    const ModelLoads fem_held = name == "global-force" ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
+    const Chain cf = name == "global-force" ? gf_fem : solve_chain(fem, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
     std::array<Chain, 2> cs;
     for (int k = 0; k < 2; ++k)
       cs[k] = solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l), l, o.fractions,
@@ -647,6 +676,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
                          {"newton_iterations", {{"fem", cf.iterations}, {"hybrid", cs[0].iterations}, {"surface_only", cs[1].iterations}}},
                          {"converged", {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
     if (!l.support_pole.empty()) sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
+    if (!fem_held.held.empty())
+      sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()}, {"fem_nodes", fem_held.held.size()}};
     for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
     nlohmann::json byf = nlohmann::json::array();
     for (size_t j = 0; j < o.fractions.size(); ++j) {

@@ -187,6 +187,25 @@ TEST(Validate, AModelWithoutSurroundingsStandsOnASupport) {
   EXPECT_GT(r.scenarios[0].peak_fem_mm.back(), 1.0);
 }
 
+TEST(Validate, AFinerFemMeshGraspsTheNipsWholeRegion) {
+  // The nip's region is a ball around the anterior pole: on the refined surface the FEM holds
+  // every node within it, not only the model's points there (which would pull one node of a
+  // fine mesh: a point load, whose answer depends on the mesh).
+  ValidateOptions o = quick_options();
+  o.refine = 1;
+  o.fractions = {1.0};
+  o.calibration_fraction = 1.0;
+  o.scenarios = {"nip"};
+  o.fit_shape = false;
+  const ValidationResult r = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  const nlohmann::json& held = r.summary["scenarios"]["nip"]["held"];
+  const int model_points = held["model_points"].get<int>(), fem_nodes = held["fem_nodes"].get<int>();
+  ASSERT_GE(model_points, 1);
+  EXPECT_GT(fem_nodes, model_points);
+  // The grasp moves by the nip's offset, and nothing on the surface moves further.
+  EXPECT_NEAR(r.scenarios[0].peak_fem_mm.back(), r.scenarios[0].scores.back()[0].displacement_mm, 1e-6);
+}
+
 TEST(Validate, RefusesInputsThatCannotBeCompared) {
   const SpringModel& h = ellipsoid_hybrid();
   SpringModel other = surface_only_of(h);
