@@ -44,6 +44,16 @@ Eigen::VectorXd pushed(const SpringModel& m, const SimulationOptions& o, const V
   return sim.state().x;
 }
 
+// The hybrid's atom and spokes in miniature: one frame, its spokes 100x the surface's stiffness.
+SpringModel stiff_framed_ball() {
+  Eigen::VectorXd x;
+  SpringModel m = test::framed_ball(7, x, 0.0, 2);
+  m.damper_mode = DamperMode::Isotropic;
+  for (Spring& s : m.springs)
+    if (s.frame >= 0) s.stiffness *= 10;
+  return m;
+}
+
 }  // namespace
 
 TEST(GlobalStep, ChebyshevApproachesImplicitEulerWithIterations) {
@@ -131,15 +141,10 @@ TEST(GlobalStep, ChebyshevOnAStiffInteriorIsPreconditionedByIt) {
 }
 
 TEST(GlobalStep, ChebyshevTurnsFramesWithTheirPoints) {
-  // The hybrid's atom and spokes in miniature: one frame, its spokes 100x the surface's
-  // stiffness. The global step's matrix resists turning the frame with its points, which the
+  // The hybrid's atom and spokes in miniature. The global step's matrix resists turning the frame with its points, which the
   // model does not (the local step turns the frame): the factor's steps creep toward such a
   // turn, and the sweep, whose preconditioner takes the turns out, gets there.
-  Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(7, x, 0.0, 2);
-  m.damper_mode = DamperMode::Isotropic;
-  for (Spring& s : m.springs)
-    if (s.frame >= 0) s.stiffness *= 10;
+  const SpringModel m = stiff_framed_ball();
   // Sideways on the pole, so the frame turns.
   const Vec3 force(0.15, 0, 0);
   auto run = [&](GlobalStep g, int iterations) { return pushed(m, options(SolverKind::Projective, g, iterations), force, 60); };
@@ -161,11 +166,7 @@ TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
   // The presets' tolerance: a step ends once its update is below that fraction of its motion.
   // On the framed ball (the hybrid in miniature) the sweep then stops well short of its cap and
   // still ends closer to the converged answer than the factor's 10 fixed iterations.
-  Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(7, x, 0.0, 2);
-  m.damper_mode = DamperMode::Isotropic;
-  for (Spring& s : m.springs)
-    if (s.frame >= 0) s.stiffness *= 10;
+  const SpringModel m = stiff_framed_ball();
   const Vec3 force(0.15, 0, -0.1);
   auto run = [&](GlobalStep g, int iterations, double tolerance, long* done = nullptr) {
     SimulationOptions o = options(SolverKind::Projective, g, iterations);
