@@ -9,7 +9,8 @@
 ///     region's falloff); the FEM takes the same load as a traction, piecewise linear over the
 ///     surface, integrated consistently over its finer boundary (the same total);
 ///   - a nip: its points held at the path's largest offset (a nip that never moves holds its
-///     points in place: a fixed region);
+///     points in place: a fixed region); on the FEM's finer boundary, every node within the
+///     nip's region, so a finer mesh grasps the same area;
 ///   - a probe: a rigid sphere at the point of its path deepest from where it starts;
 ///   - the surroundings: the spring models' return springs (zero-length springs to each surface
 ///     point's rest position) stay, and the FEM stands on the same springs, as a foundation of
