@@ -96,11 +96,13 @@ TuneResult tune_paper(const SpringModel& model, const TuneTarget& t, const std::
   return r;
 }
 
-std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max, int iterations) {
+std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max, int iterations,
+                                        double start) {
+  if (!(start > 0) || !std::isfinite(start)) throw InputError("calibrator", "expected a positive starting scale");
   std::vector<ScaleTrial> trials;
   const double target = 0.5 * (min + max);
   // The response falls as the scale rises: work on u = log(scale), g(u) = log(d) - log(target).
-  double u = 0;
+  double u = std::log(start);
   double lo = -1e300, hi = 1e300;  // bracket: g(lo) > 0 (too soft), g(hi) < 0 (too stiff)
   double u_prev = 0, g_prev = 0;
   bool have_prev = false;

@@ -57,13 +57,13 @@ struct ScaleTrial {
   double scale = 1, response = 0;
 };
 
-/// @brief The calibrator's search by itself: from scale 1, finds a scale s at which
+/// @brief The calibrator's search by itself: from scale `start`, finds a scale s at which
 /// `respond(s)`, a response that falls as s rises (a displacement against a stiffness factor),
 /// lands in [min, max], by secant steps on log s against log response, kept inside the bracket
 /// found so far. At most `iterations` evaluations; returns every trial, the last one landed
 /// when any did.
 std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max,
-                                        int iterations = 12);
+                                        int iterations = 12, double start = 1);
 
 /// @brief The converging calibrator, at most `iterations` evaluations.
 TuneResult calibrate(const SpringModel& model, const TuneTarget& target, int iterations = 12);

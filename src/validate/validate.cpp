@@ -542,20 +542,30 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
       SpringModel model;
       double field_error_mm = 0;  // infinite where the solve did not converge (a buckled surface)
     };
-    const auto calibrate_push = [&](const SpringModel& shaped) {
+    // `give_up`: a candidate of the second factor stops at its first unconverged solve (one
+    // that buckles would spend every trial on Newton's iteration limit), scoring infinity.
+    struct Unconverged {};
+    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start) {
       Calibrated c;
       Eigen::VectorXd last;
       bool converged = true;
-      c.trials = calibrate_scale(
-          [&](double s) {
-            const SpringModel scaled = organ_scaled(shaped, s);
-            const Chain ch = solve_chain(SpringEnergy(scaled), scaled.rest_positions, ml, gf, {o.calibration_fraction},
-                                         std::string(key) + ", calibrating");
-            last = ch.x.back();
-            converged = ch.converged;
-            return ch.displacement_mm.back();
-          },
-          0.995 * target, 1.005 * target, 12);
+      std::vector<ScaleTrial> done;
+      try {
+        c.trials = calibrate_scale(
+            [&](double s) {
+              const SpringModel scaled = organ_scaled(shaped, s);
+              const Chain ch = solve_chain(SpringEnergy(scaled), scaled.rest_positions, ml, gf, {o.calibration_fraction},
+                                           std::string(key) + ", calibrating");
+              last = ch.x.back();
+              converged = ch.converged;
+              done.push_back({s, ch.displacement_mm.back()});
+              if (!converged && give_up) throw Unconverged{};
+              return ch.displacement_mm.back();
+            },
+            0.995 * target, 1.005 * target, 12, start);
+      } catch (const Unconverged&) {
+        c.trials = done;
+      }
       c.model = organ_scaled(shaped, c.trials.back().scale);
       double sum = 0;
       for (int i = 0; i < m; ++i)
@@ -585,7 +595,14 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
       if (it != tried.end()) return it->second;
       SpringModel shaped = base;
       scale_family(shaped, shape_family, std::pow(10.0, lg));
-      return tried.emplace(lg, calibrate_push(shaped)).first->second;
+      // The push's scale moves smoothly with the second factor: start from the nearest tried.
+      double start = 1, nearest = 1e300;
+      for (const auto& [other, cal] : tried)
+        if (std::abs(other - lg) < nearest && std::isfinite(cal.field_error_mm)) {
+          nearest = std::abs(other - lg);
+          start = cal.trials.back().scale;
+        }
+      return tried.emplace(lg, calibrate_push(shaped, lg != 0, start)).first->second;
     };
     double best_lg = 0;
     if (o.fit_shape && has_family) {
@@ -614,7 +631,10 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     if (o.fit_shape && has_family) {
       nlohmann::json fits = nlohmann::json::array();
       for (const auto& [lg, cal] : tried)
-        fits.push_back({{"factor", std::pow(10.0, lg)}, {"scale", cal.trials.back().scale}, {"field_rms_error_mm", cal.field_error_mm}});
+        fits.push_back({{"factor", std::pow(10.0, lg)},
+                        {"scale", cal.trials.back().scale},
+                        {"converged", std::isfinite(cal.field_error_mm)},
+                        {"field_rms_error_mm", std::isfinite(cal.field_error_mm) ? nlohmann::json(cal.field_error_mm) : nlohmann::json()}});
       js["calibration"][key]["shape"] = {{"family", family_name(shape_family)},
                                          {"factor", std::pow(10.0, best_lg)},
                                          {"field_rms_error_mm", chosen.field_error_mm},

@@ -86,3 +86,17 @@ TEST(Tune, BadTargetsAreRefused) {
   t.force_n.setZero();
   expect_input_error([&] { calibrate(sphere(), t); }, {"force"});
 }
+
+TEST(Tune, TheCalibratorsSearchStartsWhereItIsTold) {
+  // A response like a spring's, d = 12 / s: the target 3 lies at s = 4. From 1 the search
+  // takes more than one trial; started there, it lands at once; a bad start is refused.
+  const auto respond = [](double s) { return 12.0 / s; };
+  const std::vector<ScaleTrial> from_one = calibrate_scale(respond, 2.99, 3.01);
+  ASSERT_GT(from_one.size(), 1u);
+  EXPECT_NEAR(from_one.back().scale, 4.0, 0.02);
+  EXPECT_EQ(from_one.front().scale, 1.0);
+  const std::vector<ScaleTrial> from_four = calibrate_scale(respond, 2.99, 3.01, 12, 4.0);
+  ASSERT_EQ(from_four.size(), 1u);
+  EXPECT_EQ(from_four.front().scale, 4.0);
+  expect_input_error([&] { calibrate_scale(respond, 2.99, 3.01, 12, -1.0); }, {"starting scale"});
+}

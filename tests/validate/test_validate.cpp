@@ -136,6 +136,10 @@ TEST(Validate, TheShapeFitBringsEachModelsFieldClosestToTheFemsAtTheCalibrationL
     EXPECT_EQ(shape["family"].get<std::string>(), k == 1 ? "spoke" : "angular");
     double best = 1e300, at_one = -1;
     for (const nlohmann::json& f : shape["fits"]) {
+      if (!f["converged"].get<bool>()) {
+        EXPECT_TRUE(f["field_rms_error_mm"].is_null()) << key;
+        continue;
+      }
       best = std::min(best, f["field_rms_error_mm"].get<double>());
       if (f["factor"].get<double>() == 1.0) at_one = f["field_rms_error_mm"].get<double>();
     }
