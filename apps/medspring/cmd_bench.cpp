@@ -46,7 +46,7 @@ Command register_bench(CLI::App& app) {
   sub->add_flag("!--no-accuracy", a->accuracy, "Skip the fast solver's distance to converged implicit Euler");
   return {sub, [a] {
             if (!(a->dt > 0)) throw InputError("--dt", "expected a positive step in seconds");
-            if (!(a->tolerance >= 0) || !(a->tolerance < 1)) throw InputError("--tolerance", "expected a fraction in [0, 1)");
+            require_tolerance(a->tolerance, "--tolerance");
             if (!(a->seconds > 0)) throw InputError("--seconds", "expected a positive time per case");
             std::vector<int> levels;
             const std::map<int, int> level_of = {{642, 3}, {2562, 4}, {10242, 5}, {40962, 6}, {162, 2}};

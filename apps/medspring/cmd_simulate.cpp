@@ -43,10 +43,7 @@ Command register_simulate(CLI::App& app) {
               if (a->iterations < 1) throw InputError("--iterations", "expected a whole number >= 1");
               s.simulation.solver.iterations = a->iterations;
             }
-            if (a->tolerance != -1) {
-              if (!(a->tolerance >= 0 && a->tolerance < 1)) throw InputError("--tolerance", "expected a fraction in [0, 1)");
-              s.simulation.solver.tolerance = a->tolerance;
-            }
+            if (a->tolerance != -1) s.simulation.solver.tolerance = require_tolerance(a->tolerance, "--tolerance");
             if (a->dt != 0) {
               if (!(a->dt > 0)) throw InputError("--dt", "expected a positive time step in seconds");
               s.simulation.dt = a->dt;

@@ -154,9 +154,7 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
         throw InputError(sw + ".iterations", "expected a whole number >= 1");
     }
     if (sv.contains("tolerance")) {
-      const double t = read_number(sv["tolerance"], sw + ".tolerance");
-      if (!(t >= 0 && t < 1)) throw InputError(sw + ".tolerance", "expected a fraction of the step's motion in [0, 1)");
-      s.simulation.solver.tolerance = t;
+      s.simulation.solver.tolerance = require_tolerance(read_number(sv["tolerance"], sw + ".tolerance"), sw + ".tolerance");
     }
     if (sv.contains("threads")) {
       if (!whole_in(sv["threads"], 1, INT_MAX, s.simulation.solver.threads))
@@ -259,6 +257,10 @@ nlohmann::json scenario_to_json(const Scenario& s) {
   return doc;
 }
 
+Vec3 region_center_mm(const SpringModel& m, const Region& r, const std::string& where) {
+  return r.kind == Region::Kind::Pole ? extreme_point_mm(m, pole_direction(r.pole, where)) : r.center_mm;
+}
+
 std::vector<int> select_region(const SpringModel& m, const Region& r, const std::string& where, std::vector<double>* falloff) {
   if (falloff) falloff->clear();
   if (r.kind == Region::Kind::Points) {
@@ -273,7 +275,7 @@ std::vector<int> select_region(const SpringModel& m, const Region& r, const std:
     if (falloff) falloff->assign(out.size(), 1.0);
     return out;
   }
-  const Vec3 c = r.kind == Region::Kind::Pole ? extreme_point_mm(m, pole_direction(r.pole, where)) : r.center_mm;
+  const Vec3 c = region_center_mm(m, r, where);
   std::vector<int> out;
   double nearest = 1e300;
   for (int i = 0; i < m.surface_points; ++i) {

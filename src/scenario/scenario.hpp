@@ -98,6 +98,10 @@ Scenario load_scenario(const std::string& text, const SpringModel& model);
 /// "posterior" +y, "anterior" -y. @throws InputError(where, ...) for another name
 Vec3 pole_direction(const std::string& pole, const std::string& where);
 
+/// @brief The centre (rest positions, mm) of a sphere or pole `region` in `model`: the given
+/// centre, or the surface's extreme point toward the pole. @throws InputError for a bad pole
+Vec3 region_center_mm(const SpringModel& model, const Region& region, const std::string& where);
+
 /// @brief The surface points of `region` in `model`, and in `falloff` each one's weight.
 /// @throws InputError(where, ...) when it selects none or indexes no surface point
 std::vector<int> select_region(const SpringModel& model, const Region& region, const std::string& where,

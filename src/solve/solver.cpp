@@ -45,9 +45,15 @@ const char* global_step_name(GlobalStep step) {
   return "unknown";
 }
 
+double require_tolerance(double tolerance, const std::string& where) {
+  if (!(tolerance >= 0 && tolerance < 1)) throw InputError(where, "expected a fraction of the step's motion in [0, 1)");
+  return tolerance;
+}
+
 std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOptions& options) {
   require_valid_model(model, "model");
   if (options.iterations < 1) throw InputError("solver iterations", "expected at least 1");
+  require_tolerance(options.tolerance, "solver tolerance");
   switch (options.kind) {
     case SolverKind::SymplecticEuler: return std::make_unique<SymplecticEulerSolver>(model, options);
     case SolverKind::ImplicitEuler: return std::make_unique<ImplicitEulerSolver>(model, options);

@@ -86,6 +86,10 @@ struct SolverOptions {
   int threads = 1;              ///< threads for the per-spring loops (results do not depend on it)
 };
 
+/// @brief `tolerance` when it is a valid SolverOptions::tolerance (a fraction in [0, 1)).
+/// @throws InputError naming `where` otherwise
+double require_tolerance(double tolerance, const std::string& where);
+
 /// @brief What one step cost.
 struct StepInfo {
   int iterations = 0;          ///< nonlinear iterations done

@@ -12,7 +12,6 @@
 #include "core/plot.hpp"
 #include "fem/fem_model.hpp"
 #include "fem/statics.hpp"
-#include "interact/interaction.hpp"
 #include "model/spring_forces.hpp"
 #include "scenario/scenario.hpp"
 #include "tune/tune.hpp"
@@ -130,8 +129,7 @@ struct HeldGroup {
 void set_ball(HeldGroup& g, const SpringModel& model, const Region& r, const std::string& where) {
   if (r.kind == Region::Kind::Points) return;
   g.ball = true;
-  g.center = r.kind == Region::Kind::Pole ? Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, pole_direction(r.pole, where))))
-                                          : Vec3(1e-3 * r.center_mm);
+  g.center = 1e-3 * region_center_mm(model, r, where);
   g.radius = 1e-3 * r.radius_mm;
 }
 struct SurfaceLoads {
@@ -580,15 +578,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     // bend its surface): decades down from 1 while the field gets closer (else up, to 100),
     // then golden-section steps within a decade of the best. A factor whose solve does not
     // converge (a surface too soft to bend buckles) ends the walk that way.
-    SpringFamily shape_family = SpringFamily::Spoke;
-    bool has_family = false;
-    for (SpringFamily f : {SpringFamily::Spoke, SpringFamily::Angular}) {
-      for (const Spring& sp : base.springs) has_family = has_family || sp.family == f;
-      if (has_family) {
-        shape_family = f;
-        break;
-      }
-    }
+    const SpringFamily shape_family = base.count(SpringFamily::Spoke) > 0 ? SpringFamily::Spoke : SpringFamily::Angular;
+    const bool has_family = base.count(shape_family) > 0;
     std::map<double, Calibrated> tried;  // by log10 of the second factor
     const auto at = [&](double lg) -> const Calibrated& {
       auto it = tried.find(lg);
