@@ -1,8 +1,10 @@
 #include "fem/statics.hpp"
 
 #include <dlfcn.h>
+#include <omp.h>
 
 #include <Eigen/CholmodSupport>
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -23,10 +25,30 @@ void SpringEnergy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const 
 }
 
 Eigen::SparseMatrix<double> SpringEnergy::hessian(const Eigen::VectorXd& x, bool project) const {
-  return stiffness_matrix(m_model, x, project);
+  return stiffness_matrix(m_model, x, project, false);
 }
 
-double SpringEnergy::rank_one(const Eigen::VectorXd& x, Eigen::VectorXd& u) const { return volume_rank_one(m_model, x, u); }
+Eigen::SparseMatrix<double> SpringEnergy::low_rank(const Eigen::VectorXd& x, bool project, Eigen::VectorXd& coef) const {
+  Eigen::VectorXd u, frame_coef;
+  const double volume = volume_rank_one(m_model, x, u);
+  const Eigen::SparseMatrix<double> frames =
+      project ? Eigen::SparseMatrix<double>(x.size(), 0) : frame_coupling(m_model, x, frame_coef);
+  const int first = volume > 0 ? 1 : 0;
+  coef.resize(first + frames.cols());
+  std::vector<Eigen::Triplet<double>> t;
+  if (volume > 0) {
+    coef[0] = volume;
+    for (int i = 0; i < u.size(); ++i)
+      if (u[i] != 0) t.emplace_back(i, 0, u[i]);
+  }
+  for (int k = 0; k < frames.outerSize(); ++k) {
+    coef[first + k] = frame_coef[k];
+    for (Eigen::SparseMatrix<double>::InnerIterator it(frames, k); it; ++it) t.emplace_back(it.row(), first + k, it.value());
+  }
+  Eigen::SparseMatrix<double> q(x.size(), coef.size());
+  q.setFromTriplets(t.begin(), t.end());
+  return q;
+}
 
 double AnchoredEnergy::energy(const Eigen::VectorXd& x) const {
   double e = m_inner.energy(x);
@@ -171,6 +193,20 @@ Eigen::SparseMatrix<double> free_block(const Problem& p, const Eigen::SparseMatr
   return a;
 }
 
+// CHOLMOD's supernodal factorization runs its assembly on a fixed four OpenMP threads (a
+// build-time constant, deaf to OMP_NUM_THREADS); on two cores their barriers made each
+// factorization 3-4x slower than one thread. So its calls run with parallel regions kept to
+// their calling thread, and the setting is restored after (the element loops' threads).
+struct SerialOpenMp {
+  SerialOpenMp() : m_levels(omp_get_max_active_levels()) { omp_set_max_active_levels(0); }
+  ~SerialOpenMp() { omp_set_max_active_levels(m_levels); }
+  SerialOpenMp(const SerialOpenMp&) = delete;
+  SerialOpenMp& operator=(const SerialOpenMp&) = delete;
+
+ private:
+  int m_levels;
+};
+
 // CHOLMOD's supernodal Cholesky factorization, with the fill-reducing ordering and symbolic
 // analysis kept while the matrix's pattern stays the same (through a whole solve, as a rule).
 class Factorizer {
@@ -187,6 +223,7 @@ class Factorizer {
     (void)once;
   }
   bool factor(const Eigen::SparseMatrix<double>& a) {
+    const SerialOpenMp serial;
     const int* outer = a.outerIndexPtr();
     const int* inner = a.innerIndexPtr();
     if (m_outer.size() != size_t(a.outerSize() + 1) || m_inner.size() != size_t(a.nonZeros()) ||
@@ -198,11 +235,86 @@ class Factorizer {
     m_llt.factorize(a);
     return m_llt.info() == Eigen::Success;
   }
-  Eigen::VectorXd solve(const Eigen::VectorXd& b) const { return m_llt.solve(b); }
+  template <class Rhs>
+  Eigen::MatrixXd solve(const Rhs& b) const {
+    const SerialOpenMp serial;
+    return m_llt.solve(b);
+  }
 
  private:
   Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> m_llt;
   std::vector<int> m_outer, m_inner;
+};
+
+// The energy's low-rank part Q diag(coef) Q^T (StaticEnergy::low_rank) on the free coordinates.
+struct LowRank {
+  Eigen::SparseMatrix<double> q;  // free rows
+  Eigen::VectorXd coef;
+};
+
+// A tangent S + Q diag(coef) Q^T to solve with, S sparse (the lower triangle of the free
+// block). The terms of negative weight (a frame's turning relieves its springs) join S as extra
+// unknowns y, with y = coef Q^T dx:
+//   [ S    Q_-            ] [dx]   [rhs]
+//   [ Q_-^T  -diag(1/coef) ] [ y] = [ 0 ],
+// positive definite exactly where the tangent is (its Schur complement is the tangent), and
+// as sparse as S with a node per term joined to the points it moves. The positive ones (the
+// volume term's, over every surface point) go by Woodbury's identity on that factor.
+class Tangent {
+ public:
+  /// False where the tangent is not positive definite (or not numerically).
+  bool factor(const Eigen::SparseMatrix<double>& s, const LowRank& low) {
+    m_n = static_cast<int>(s.rows());
+    std::vector<int> neg, pos;
+    for (int k = 0; k < low.coef.size(); ++k) (low.coef[k] < 0 ? neg : pos).push_back(k);
+    m_extra = static_cast<int>(neg.size());
+    if (m_extra == 0) {
+      if (!m_llt.factor(s)) return false;
+    } else {
+      std::vector<Eigen::Triplet<double>> t;
+      t.reserve(s.nonZeros() + low.q.nonZeros() + m_extra);
+      for (int c = 0; c < s.outerSize(); ++c)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(s, c); it; ++it) t.emplace_back(it.row(), c, it.value());
+      for (int j = 0; j < m_extra; ++j) {
+        for (Eigen::SparseMatrix<double>::InnerIterator it(low.q, neg[j]); it; ++it) t.emplace_back(m_n + j, it.row(), it.value());
+        t.emplace_back(m_n + j, m_n + j, -1.0 / low.coef[neg[j]]);
+      }
+      Eigen::SparseMatrix<double> a(m_n + m_extra, m_n + m_extra);
+      a.setFromTriplets(t.begin(), t.end());
+      if (!m_llt.factor(a)) return false;
+    }
+    m_pos_coef.resize(Eigen::Index(pos.size()));
+    m_pos.setZero(m_n, Eigen::Index(pos.size()));
+    for (size_t j = 0; j < pos.size(); ++j) {
+      m_pos_coef[Eigen::Index(j)] = low.coef[pos[j]];
+      m_pos.col(Eigen::Index(j)) = low.q.col(pos[j]);
+    }
+    if (pos.empty()) return true;
+    m_pos_w = solve_base(m_pos);
+    Eigen::MatrixXd c = m_pos.transpose() * m_pos_w;
+    c.diagonal() += m_pos_coef.cwiseInverse();
+    m_capacitance.compute(c);
+    return m_capacitance.info() == Eigen::Success && m_pos_w.allFinite();
+  }
+  Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const {
+    Eigen::VectorXd dx = solve_base(rhs);
+    if (m_pos_coef.size() > 0) dx -= m_pos_w * m_capacitance.solve(m_pos.transpose() * dx);
+    return dx;
+  }
+
+ private:
+  // The factor's solve for the free coordinates (the extra unknowns' right-hand side zero).
+  Eigen::MatrixXd solve_base(const Eigen::MatrixXd& b) const {
+    if (m_extra == 0) return m_llt.solve(b);
+    Eigen::MatrixXd padded = Eigen::MatrixXd::Zero(m_n + m_extra, b.cols());
+    padded.topRows(m_n) = b;
+    return m_llt.solve(padded).topRows(m_n);
+  }
+  Factorizer m_llt;
+  int m_n = 0, m_extra = 0;
+  Eigen::MatrixXd m_pos, m_pos_w;  // the positive terms' columns, and S^-1 of them
+  Eigen::VectorXd m_pos_coef;
+  Eigen::LLT<Eigen::MatrixXd> m_capacitance;
 };
 
 // Whether a rigid motion of the free points costs no energy: the body is not held.
@@ -299,7 +411,9 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     }
   }
 
-  Factorizer llt;
+  // The exact tangent's and the projected one's: their patterns differ (the exact one has the
+  // frames' extra unknowns), and each keeps its own symbolic analysis.
+  Tangent exact_tangent, projected_tangent;
   // Loads at fraction s of the way: the force, the held points' positions, the spheres.
   Eigen::VectorXd force;
   std::vector<StaticSphere> spheres = loads.spheres;
@@ -345,31 +459,32 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       for (const Eigen::Triplet<double>& t : contact_transverse) h.coeffRef(t.row(), t.col()) += t.value();
     return h;
   };
-  // The energy's rank-one part coef u u^T at the x of the last tangent, on the free coordinates.
-  double rank_one = 0;
-  Eigen::VectorXd rank_one_u, u_full;
-  auto set_rank_one = [&](const Eigen::VectorXd& x) {
-    rank_one = energy.rank_one(x, u_full);
-    if (rank_one <= 0) return;
-    rank_one_u.resize(p.free_count);
-    for (int c = 0; c < 3 * p.n; ++c)
-      if (p.free_index[c] >= 0) rank_one_u(p.free_index[c]) = u_full(c);
-  };
-  // (a + coef u u^T)^-1 rhs with a factored: Sherman-Morrison.
-  auto factored_solve = [&](const Eigen::VectorXd& rhs) {
-    Eigen::VectorXd dx = llt.solve(rhs);
-    if (rank_one > 0) {
-      const Eigen::VectorXd w = llt.solve(rank_one_u);
-      dx -= w * (rank_one * rank_one_u.dot(dx) / (1 + rank_one * rank_one_u.dot(w)));
+  // The energy's low-rank part at x: on the free coordinates, and (for the predictor) on all.
+  Eigen::SparseMatrix<double> low_q;
+  Eigen::VectorXd low_coef;
+  auto low_rank_at = [&](const Eigen::VectorXd& x, bool project) {
+    low_q = energy.low_rank(x, project, low_coef);
+    // A term whose weight vanishes adds nothing (and has no 1 / coef).
+    std::vector<Eigen::Triplet<double>> t;
+    std::vector<double> kept;
+    for (int k = 0; k < low_q.outerSize(); ++k) {
+      if (low_coef[k] == 0) continue;
+      for (Eigen::SparseMatrix<double>::InnerIterator it(low_q, k); it; ++it)
+        if (p.free_index[it.row()] >= 0) t.emplace_back(p.free_index[it.row()], int(kept.size()), it.value());
+      kept.push_back(low_coef[k]);
     }
-    return dx;
+    LowRank low;
+    low.coef = Eigen::Map<const Eigen::VectorXd>(kept.data(), Eigen::Index(kept.size()));
+    low.q.resize(p.free_count, low.coef.size());
+    low.q.setFromTriplets(t.begin(), t.end());
+    return low;
   };
   // Solves a dx = rhs, shifting a semidefinite a until it factors.
-  auto solve_free = [&](Eigen::SparseMatrix<double> a, const Eigen::VectorXd& rhs) {
+  auto solve_free = [&](Eigen::SparseMatrix<double> a, const LowRank& low, const Eigen::VectorXd& rhs) {
     const double mean_diag = a.diagonal().mean();
     for (int attempt = 0; attempt < 8; ++attempt) {
-      if (llt.factor(a)) {
-        Eigen::VectorXd dx = factored_solve(rhs);
+      if (projected_tangent.factor(a, low)) {
+        Eigen::VectorXd dx = projected_tangent.solve(rhs);
         if (dx.allFinite()) return dx;
       }
       // Semidefinite (a projected tangent): shift until it factors.
@@ -399,20 +514,20 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       if (r.residual <= options.tolerance || gf.size() == 0) return true;
       Eigen::VectorXd dx;
       bool exact = false;
-      set_rank_one(x);
       if (damping == 0) {
         // The exact tangent where it is positive definite (near a stable equilibrium:
         // quadratic convergence), else the projected one (always a descent direction).
         const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, false));
         set_scale(a);
-        if (llt.factor(a)) dx = factored_solve(-gf);
+        if (exact_tangent.factor(a, low_rank_at(x, false))) dx = exact_tangent.solve(-gf);
         exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
       }
       if (!exact) {
+        const LowRank low = low_rank_at(x, true);
         Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
         set_scale(a);
         for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += damping;
-        dx = solve_free(a, -gf);
+        dx = solve_free(a, low, -gf);
       }
       ++r.iterations;
       // Backtracking (Armijo), with slack for rounding: near the solution the energy's change
@@ -456,27 +571,28 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     set_loads(s_next, trial);
     const Eigen::VectorXd gf = free_gradient(r.x, unused);  // new loads at the old positions
     const Eigen::SparseMatrix<double> h = full_hessian(r.x, true);
-    set_rank_one(r.x);
+    const LowRank low = low_rank_at(r.x, true);
     Eigen::VectorXd lift = Eigen::VectorXd::Zero(3 * p.n);
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] < 0) lift(c) = trial(c) - r.x(c);
     Eigen::VectorXd coupled = h * lift;
-    if (rank_one > 0) coupled += rank_one * u_full.dot(lift) * u_full;
+    if (low_coef.size() > 0) coupled += low_q * low_coef.cwiseProduct(low_q.transpose() * lift);
     Eigen::VectorXd rhs(p.free_count);
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] >= 0) rhs(p.free_index[c]) = -(gf(p.free_index[c]) + coupled(c));
-    Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(p, h), rhs), 1.0);
+    Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(p, h), low, rhs), 1.0);
     if (!std::isfinite(total_energy(p, predicted, force, spheres))) predicted = trial;
     const bool ok = std::isfinite(total_energy(p, predicted, force, spheres)) && newton(predicted);
     if (!ok && r.iterations >= options.max_total_iterations) {
-      logger().warn("{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual {:.2e})", name, s_next,
+      if (options.warn)
+        logger().warn("{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual {:.2e})", name, s_next,
                     r.iterations, r.residual);
       r.x = predicted;
       r.converged = false;
       break;
     }
     if (ok || ds < 1.0 / (16 * options.load_steps)) {
-      if (!ok)
+      if (!ok && options.warn)
         logger().warn("{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", name, s_next,
                       r.iterations, r.residual);
       r.x = predicted;

@@ -34,14 +34,19 @@ class StaticEnergy {
   virtual void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const = 0;
   /// @brief The Hessian (3n x 3n, lower and upper); `project`: made positive semidefinite.
   virtual Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const = 0;
-  /// @brief A dense rank-one part of the Hessian, coef u u^T (coef >= 0), that hessian() leaves
-  /// out because it would fill the sparse factor; the solver adds it by Sherman-Morrison.
-  /// Returns coef: 0, none.
-  virtual double rank_one(const Eigen::VectorXd& /*x*/, Eigen::VectorXd& /*u*/) const { return 0; }
+  /// @brief Low-rank parts of the Hessian that hessian() leaves out because they would fill the
+  /// sparse factor: Q diag(coef) Q^T over the returned Q's columns (3n x r); `project` keeps
+  /// only those that are positive semidefinite (coef > 0). The solver adds them by Woodbury's
+  /// identity. None by default.
+  virtual Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool /*project*/, Eigen::VectorXd& coef) const {
+    coef.resize(0);
+    return Eigen::SparseMatrix<double>(x.size(), 0);
+  }
 };
 
 /// @brief A spring model's elastic energy (spring_forces.hpp): springs, spokes and, if the
-/// model has them, return springs to anchors.
+/// model has them, return springs to anchors. The volume term's rank-one part and the frames'
+/// rotation coupling (three terms a frame) are its low-rank part.
 class SpringEnergy final : public StaticEnergy {
  public:
   explicit SpringEnergy(const SpringModel& model) : m_model(model) {}
@@ -49,7 +54,7 @@ class SpringEnergy final : public StaticEnergy {
   double energy(const Eigen::VectorXd& x) const override;
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
-  double rank_one(const Eigen::VectorXd& x, Eigen::VectorXd& u) const override;
+  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool project, Eigen::VectorXd& coef) const override;
 
  private:
   const SpringModel& m_model;
@@ -65,7 +70,9 @@ class AnchoredEnergy final : public StaticEnergy {
   double energy(const Eigen::VectorXd& x) const override;
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
-  double rank_one(const Eigen::VectorXd& x, Eigen::VectorXd& u) const override { return m_inner.rank_one(x, u); }
+  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool project, Eigen::VectorXd& coef) const override {
+    return m_inner.low_rank(x, project, coef);
+  }
 
  private:
   const StaticEnergy& m_inner;
@@ -99,6 +106,7 @@ struct StaticOptions {
   int max_total_iterations = 500;///< in all: past it the solve stops, unconverged, where it is
   double tolerance = 1e-6;       ///< |free gradient| / force scale (applied, reactions, contact)
   double contact_stiffness = 0;  ///< N/m per point; <= 0: 100 times the points' mean stiffness
+  bool warn = true;              ///< log a warning where the solve stops unconverged (false: the caller has a fallback)
 };
 
 struct StaticResult {

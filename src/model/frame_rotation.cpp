@@ -110,4 +110,16 @@ Mat3 rotation_change(const Mat3& F, const Mat3& dF) {
   return U * W * V.transpose();
 }
 
+RotationCurvature rotation_curvature(const Mat3& F) {
+  RotationCurvature c;
+  if (F.squaredNorm() == 0) return c;
+  Vec3 sigma;
+  signed_svd(F, c.U, sigma, c.V);
+  for (int p = 0; p < 3; ++p) {
+    const double s = sigma[RotationCurvature::kPairs[p][0]] + sigma[RotationCurvature::kPairs[p][1]];
+    c.weight[p] = std::abs(s) < 1e-300 ? 0.0 : 1.0 / s;
+  }
+  return c;
+}
+
 }  // namespace medspring

@@ -2,7 +2,6 @@
 
 #include <array>
 #include <cmath>
-#include <map>
 
 #include "model/frame_rotation.hpp"
 
@@ -142,42 +141,37 @@ void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Ei
   for (int i = 0; i < m.num_points(); ++i) f.segment<3>(3 * i) -= m.point_damping[i] * v.segment<3>(3 * i);
 }
 
-Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::VectorXd& x, bool project) {
+Eigen::SparseMatrix<double> frame_coupling(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& coef) {
+  // E = sum 1/2 k (|d|^2 + |d0|^2) - max_R tr(R^T F) at the best R, with F linear in x: the
+  // coupling is minus the curvature of that maximum (rotation_curvature) along dF = sum k dd d0^T.
+  const std::vector<Mat3> F = frame_matrices(m, x);
+  std::vector<RotationCurvature> c(m.frames);
+  coef.resize(3 * m.frames);
+  for (int f = 0; f < m.frames; ++f) {
+    c[f] = rotation_curvature(F[f]);
+    coef.segment<3>(3 * f) = -c[f].weight;
+  }
+  std::vector<Eigen::Triplet<double>> t;
+  for (const Spring& s : m.springs) {
+    if (s.frame < 0) continue;
+    const RotationCurvature& rc = c[s.frame];
+    for (int p = 0; p < 3; ++p) {
+      const int i = RotationCurvature::kPairs[p][0], j = RotationCurvature::kPairs[p][1];
+      const Vec3 z = s.stiffness * (rc.U.col(i) * s.rest_vector.dot(rc.V.col(j)) - rc.U.col(j) * s.rest_vector.dot(rc.V.col(i)));
+      for (int a = 0; a < s.count; ++a)
+        for (int r = 0; r < 3; ++r) t.emplace_back(3 * s.points[a] + r, 3 * s.frame + p, s.weights[a] * z[r]);
+    }
+  }
+  Eigen::SparseMatrix<double> q(3 * m.num_points(), 3 * m.frames);
+  q.setFromTriplets(t.begin(), t.end());
+  return q;
+}
+
+Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::VectorXd& x, bool project, bool with_frame_coupling) {
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(m.springs.size() * 27);
   for (const Spring& s : m.springs)
     add_blocks(t, s, s.frame >= 0 ? Mat3(s.stiffness * Mat3::Identity()) : spring_hessian(s.vector(x), s.rest, s.stiffness, project));
-  if (!project && m.frames > 0) {
-    // The frame's rotation turns with x too: d(-k_s R d0_s)/d d_t couples every pair of its
-    // springs. Dropping it (project) leaves k I: positive definite, an upper bound. The
-    // coupling factors through the points: block(p, q) column c is -B_qc a_p, with
-    // a_p = sum over springs s at p of w k_s d0_s and B_qc = sum over springs t at q of
-    // w dR(k_t e_c d0_t^T); so one 3x3 block per pair of the frame's points, not per pair of
-    // its springs (a frame has a hundred spokes and more).
-    struct FramePoint {
-      Vec3 a = Vec3::Zero();
-      std::array<Mat3, 3> B{Mat3::Zero(), Mat3::Zero(), Mat3::Zero()};
-    };
-    std::vector<std::map<int, FramePoint>> members(m.frames);
-    const std::vector<Mat3> F = frame_matrices(m, x);
-    for (const Spring& sp : m.springs) {
-      if (sp.frame < 0) continue;
-      std::array<Mat3, 3> dR;
-      for (int c = 0; c < 3; ++c) dR[c] = rotation_change(F[sp.frame], sp.stiffness * Vec3::Unit(c) * sp.rest_vector.transpose());
-      for (int a = 0; a < sp.count; ++a) {
-        FramePoint& fp = members[sp.frame][sp.points[a]];
-        fp.a += sp.weights[a] * sp.stiffness * sp.rest_vector;
-        for (int c = 0; c < 3; ++c) fp.B[c] += sp.weights[a] * dR[c];
-      }
-    }
-    for (const std::map<int, FramePoint>& frame : members)
-      for (const auto& [q, fq] : frame)
-        for (int c = 0; c < 3; ++c)
-          for (const auto& [p, fp] : frame) {
-            const Vec3 col = -(fq.B[c] * fp.a);
-            for (int r = 0; r < 3; ++r) t.emplace_back(3 * p + r, 3 * q + c, col[r]);
-          }
-  }
   if (!project && m.volume_modulus > 0) {
     // The pressure's part, K (V - V0) / V0 d2V/dx2: per face, with (a, b, c) in its cyclic
     // order, dV/dx_b = (x_c - o) x (x_a - o) / 6, so block (b, a) is [x_c - o]x / 6 and block
@@ -197,6 +191,11 @@ Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::
   }
   Eigen::SparseMatrix<double> K(3 * m.num_points(), 3 * m.num_points());
   K.setFromTriplets(t.begin(), t.end());
+  if (!project && with_frame_coupling && m.frames > 0) {
+    Eigen::VectorXd coef;
+    const Eigen::SparseMatrix<double> q = frame_coupling(m, x, coef);
+    K += Eigen::SparseMatrix<double>(q * coef.asDiagonal() * q.transpose());
+  }
   return K;
 }
 

@@ -34,8 +34,17 @@ void add_elastic_forces(const SpringModel& model, const Eigen::VectorXd& x, Eige
 void add_damping_forces(const SpringModel& model, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f);
 /// @brief Hessian of the elastic energy, 3n x 3n (`project`: clamp each spring's indefinite part
 /// and drop the frames' rotation coupling, and the volume term's pressure part), less the volume
-/// term's rank-one part (volume_rank_one).
-Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x, bool project);
+/// term's rank-one part (volume_rank_one). `with_frame_coupling` false leaves the frames'
+/// coupling out of the exact Hessian too, for a solver that takes it as frame_coupling's
+/// low-rank sum (as a matrix it fills each frame's block of points densely).
+Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x, bool project,
+                                             bool with_frame_coupling = true);
+/// @brief The frames' rotation coupling of the exact Hessian as Q diag(coef) Q^T, three columns
+/// per frame: with F = sum k d d0^T and RotationCurvature's U, V and pairs (i, j), column (f, p)
+/// is sum over f's springs t of k_t A_t^T (u_i (d0_t . v_j) - u_j (d0_t . v_i)), A_t the map from
+/// x to d_t, and coef = -weight (a frame that turns relieves its springs). Returns Q (3n x 3
+/// frames; no columns for a model without frames).
+Eigen::SparseMatrix<double> frame_coupling(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& coef);
 /// @brief Volume the surface faces enclose at x (m^3; faces wound outward).
 double enclosed_volume(const SpringModel& model, const Eigen::VectorXd& x);
 /// @brief The volume term's energy at x (0 for a model without one).

@@ -355,16 +355,23 @@ double push_of(const SurfaceLoads& l, const Eigen::VectorXd& x, const Eigen::Vec
   return d / w;
 }
 
+// `warm`: a start near the equilibrium at the first fraction (that of a slightly stiffer or
+// softer model), solved from in one increment at that load rather than loaded up from rest.
 Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const ModelLoads& ml, const SurfaceLoads& l,
-                  const std::vector<double>& fractions, const std::string& name) {
+                  const std::vector<double>& fractions, const std::string& name, const Eigen::VectorXd* warm = nullptr) {
   Chain c;
-  Eigen::VectorXd x = rest;
-  double f0 = 0;
+  Eigen::VectorXd x = warm ? *warm : rest;
+  double f0 = warm ? fractions.front() : 0.0;
   for (double f : fractions) {
     StaticOptions o;
-    o.load_steps = f0 == 0 ? 4 : 2;
+    o.load_steps = f0 == 0 ? 4 : f0 == f ? 1 : 2;
+    if (warm) {
+      // A warm start that does not converge soon is not worth more: the caller loads up from rest.
+      o.max_total_iterations = 30;
+      o.warn = false;
+    }
     const StaticResult r = solve_static(e, loads_at(ml, l, rest, f0, f), x, o, name);
-    if (!r.converged) logger().warn("{}: not converged at {:.0f}% of the load (residual {:.1e})", name, 100 * f, r.residual);
+    if (!r.converged && !warm) logger().warn("{}: not converged at {:.0f}% of the load (residual {:.1e})", name, 100 * f, r.residual);
     c.converged = c.converged && r.converged;
     c.iterations += r.iterations;
     x = r.x;
@@ -538,24 +545,41 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     struct Calibrated {
       std::vector<ScaleTrial> trials;
       SpringModel model;
+      Eigen::VectorXd x;          // the last trial's state
       double field_error_mm = 0;  // infinite where the solve did not converge (a buckled surface)
     };
     // `give_up`: a candidate of the second factor stops at its first unconverged solve (one
     // that buckles would spend every trial on Newton's iteration limit), scoring infinity.
     struct Unconverged {};
-    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start) {
+    // `warm`, if given: a state at the calibration load to start from (a nearby candidate's).
+    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start, const Eigen::VectorXd* warm) {
       Calibrated c;
       Eigen::VectorXd last;
       bool converged = true;
       std::vector<ScaleTrial> done;
+      // Each trial starts from the last converged state, scaled to its stiffness (a linear
+      // response moves as 1 / scale), a third of the Newton steps of loading up from rest.
+      Eigen::VectorXd from = warm ? *warm : Eigen::VectorXd();
+      double from_scale = start;
       try {
         c.trials = calibrate_scale(
             [&](double s) {
               const SpringModel scaled = organ_scaled(shaped, s);
-              const Chain ch = solve_chain(SpringEnergy(scaled), scaled.rest_positions, ml, gf, {o.calibration_fraction},
-                                           std::string(key) + ", calibrating");
+              const SpringEnergy energy(scaled);
+              const std::string name = std::string(key) + ", calibrating";
+              Chain ch;
+              if (from.size()) {
+                const Eigen::VectorXd x0 = scaled.rest_positions + (from_scale / s) * (from - scaled.rest_positions);
+                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name, &x0);
+              }
+              if (!from.size() || !ch.converged)
+                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name);
               last = ch.x.back();
               converged = ch.converged;
+              if (converged) {
+                from = last;
+                from_scale = s;
+              }
               done.push_back({s, ch.displacement_mm.back()});
               if (!converged && give_up) throw Unconverged{};
               return ch.displacement_mm.back();
@@ -565,6 +589,7 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
         c.trials = done;
       }
       c.model = organ_scaled(shaped, c.trials.back().scale);
+      c.x = last;
       double sum = 0;
       for (int i = 0; i < m; ++i)
         sum += ((last.segment<3>(3 * i) - c.model.rest_positions.segment<3>(3 * i)) -
@@ -586,14 +611,17 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
       if (it != tried.end()) return it->second;
       SpringModel shaped = base;
       scale_family(shaped, shape_family, std::pow(10.0, lg));
-      // The push's scale moves smoothly with the second factor: start from the nearest tried.
+      // The push's scale and state move smoothly with the second factor: start from the
+      // nearest tried.
       double start = 1, nearest = 1e300;
+      const Eigen::VectorXd* warm = nullptr;
       for (const auto& [other, cal] : tried)
         if (std::abs(other - lg) < nearest && std::isfinite(cal.field_error_mm)) {
           nearest = std::abs(other - lg);
           start = cal.trials.back().scale;
+          warm = &cal.x;
         }
-      return tried.emplace(lg, calibrate_push(shaped, lg != 0, start)).first->second;
+      return tried.emplace(lg, calibrate_push(shaped, lg != 0, start, warm)).first->second;
     };
     double best_lg = 0;
     if (o.fit_shape && has_family) {

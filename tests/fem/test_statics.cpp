@@ -306,6 +306,56 @@ TEST(Statics, SpringModelsGoThroughTheSameSolver) {
   EXPECT_LT(elastic_energy(ball, back.x), 1e-12 * elastic_energy(ball, x));
 }
 
+// A spring model with its frames' rotation coupling in the sparse Hessian, each frame's points
+// coupled densely (the route the solver took before the coupling became a low-rank part).
+class DenseFrameCoupling final : public StaticEnergy {
+ public:
+  explicit DenseFrameCoupling(const SpringModel& model) : m_model(model), m_inner(model) {}
+  int num_points() const override { return m_inner.num_points(); }
+  double energy(const Eigen::VectorXd& x) const override { return m_inner.energy(x); }
+  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override { m_inner.gradient(x, g); }
+  Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override {
+    return stiffness_matrix(m_model, x, project);
+  }
+  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool, Eigen::VectorXd& coef) const override {
+    return m_inner.low_rank(x, true, coef);  // the volume term's part only
+  }
+
+ private:
+  const SpringModel& m_model;
+  SpringEnergy m_inner;
+};
+
+TEST(Statics, TheFramesCouplingAsALowRankPartGivesTheSameNewtonSteps) {
+  Eigen::VectorXd x;
+  const SpringModel ball = test::framed_ball(7, x, 4e-3);
+  const SpringEnergy energy(ball);
+  // The sparse part plus the low-rank part is the exact Hessian, and the sparse part is sparser.
+  Eigen::VectorXd coef;
+  const Eigen::SparseMatrix<double> q = energy.low_rank(x, false, coef);
+  ASSERT_EQ(q.cols(), 3 * ball.frames);
+  EXPECT_TRUE((coef.array() < 0).all());  // turning the frame relieves its springs
+  const Eigen::MatrixXd exact(stiffness_matrix(ball, x, false));
+  const Eigen::MatrixXd split = Eigen::MatrixXd(energy.hessian(x, false)) + Eigen::MatrixXd(q) * coef.asDiagonal() * Eigen::MatrixXd(q).transpose();
+  EXPECT_LT((split - exact).norm(), 1e-12 * exact.norm());
+  EXPECT_LT(2 * energy.hessian(x, false).nonZeros(), stiffness_matrix(ball, x, false).nonZeros());
+  // A pole pushed in: both routes take the same Newton steps to the same state.
+  StaticLoads loads;
+  loads.force = Eigen::VectorXd::Zero(x.size());
+  loads.force.segment<3>(0) = -0.5 * ball.rest_positions.segment<3>(0).normalized();
+  StaticOptions options;
+  options.tolerance = 1e-10;
+  const StaticResult a = solve_static(energy, loads, x, options, "low rank");
+  const StaticResult b = solve_static(DenseFrameCoupling(ball), loads, x, options, "dense");
+  ASSERT_TRUE(a.converged);
+  ASSERT_TRUE(b.converged);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_LT((a.x - b.x).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT((a.x - ball.rest_positions).cwiseAbs().maxCoeff(), 1e-3);  // it moved
+  // Newton near the solution: a few iterations per increment.
+  EXPECT_LE(a.iterations, 6 * options.load_steps);
+}
+
 TEST(Statics, RefusesABodyThatIsNotHeld) {
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(0.01, 0.01, 0.01), Vec3i(1, 1, 1));
   const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "cube");

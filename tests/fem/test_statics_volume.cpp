@@ -180,10 +180,12 @@ TEST(StaticsVolume, AnchoredEnergyForwardsTheRankOnePart) {
   ASSERT_EQ(static_cast<int>(points.size()), full.num_points());
   const SpringEnergy inner(shell);
   const AnchoredEnergy anchored(inner, points, k, anchors);
-  Eigen::VectorXd x = full.rest_positions * 0.97, u, w;
-  EXPECT_EQ(anchored.rank_one(x, u), volume_rank_one(shell, x, w));
-  EXPECT_EQ(u, w);
-  EXPECT_GT(u.norm(), 0);
+  Eigen::VectorXd x = full.rest_positions * 0.97, coef, w;
+  const Eigen::MatrixXd u(anchored.low_rank(x, true, coef));
+  ASSERT_EQ(coef.size(), 1);
+  EXPECT_EQ(coef[0], volume_rank_one(shell, x, w));
+  EXPECT_EQ(Eigen::VectorXd(u.col(0)), w);
+  EXPECT_GT(w.norm(), 0);
   const StaticLoads loads = pole_squeeze(full, F);
   const StaticResult a = solve_static(anchored, loads, full.rest_positions, {}, "anchored");
   const StaticResult b = solve_static(SpringEnergy(full), loads, full.rest_positions, {}, "return springs");
