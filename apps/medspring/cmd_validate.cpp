@@ -79,6 +79,9 @@ Command register_validate(CLI::App& app) {
   sub->add_option("--nu", a->options.poisson, "Poisson's ratio of the FEM")->capture_default_str();
   sub->add_option("--material", a->material, "neo-hookean or corotational")->capture_default_str();
   sub->add_option("--refine", a->options.refine, "Subdivisions of the surface for the FEM mesh (each: 4x the triangles)")->capture_default_str();
+  sub->add_option("--refine-local", a->options.refine_local,
+                  "More subdivisions near each probe's path and nip's region (the FEM's contact and grasp)")
+      ->capture_default_str();
   sub->add_option("--fractions", a->fractions, "Load fractions to solve at, ascending (the curves)")->capture_default_str();
   sub->add_option("--calibrate-at", a->options.calibration_fraction, "Fraction of the global-force load the spring models are calibrated at")
       ->capture_default_str();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -49,14 +50,76 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// The model's surface split `levels` times, each triangle into four in its own plane (the shape
-// stays the same), the original points first; each point's parents: the original points it
+// The model's surface split into finer triangles in their own planes (the shape stays the
+// same), the original points first; each point's parents: the original points it
 // interpolates, with weights.
 struct RefinedSurface {
   std::vector<Vec3> points;
   std::vector<Face> faces;
   std::vector<std::vector<std::pair<int, double>>> parents;
 };
+
+// Splits the `marked` faces of `r` in four (red), and closes the mesh around them (green): a
+// face with two or three split edges is split in four too, one with a single split edge in
+// two. Each edge's midpoint is made once, its parents the average of its ends'.
+void split_faces(RefinedSurface& r, std::vector<char> marked) {
+  std::set<std::pair<int, int>> split;
+  const auto mark = [&](const Face& f) {
+    for (int k = 0; k < 3; ++k) split.insert(std::minmax(f[k], f[(k + 1) % 3]));
+  };
+  for (size_t i = 0; i < r.faces.size(); ++i)
+    if (marked[i]) mark(r.faces[i]);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < r.faces.size(); ++i) {
+      if (marked[i]) continue;
+      int count = 0;
+      for (int k = 0; k < 3; ++k) count += split.count(std::minmax(r.faces[i][k], r.faces[i][(k + 1) % 3])) > 0;
+      if (count >= 2) {
+        marked[i] = 1;
+        mark(r.faces[i]);
+        changed = true;
+      }
+    }
+  }
+  std::map<std::pair<int, int>, int> midpoint;
+  auto mid = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    const int id = static_cast<int>(r.points.size());
+    r.points.push_back(0.5 * (r.points[a] + r.points[b]));
+    std::map<int, double> w;
+    for (const auto& [p, x] : r.parents[a]) w[p] += 0.5 * x;
+    for (const auto& [p, x] : r.parents[b]) w[p] += 0.5 * x;
+    r.parents.emplace_back(w.begin(), w.end());
+    midpoint.emplace(key, id);
+    return id;
+  };
+  std::vector<Face> next;
+  next.reserve(4 * r.faces.size());
+  for (size_t i = 0; i < r.faces.size(); ++i) {
+    const Face& f = r.faces[i];
+    if (marked[i]) {
+      const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
+      next.push_back({f[0], ab, ca});
+      next.push_back({ab, f[1], bc});
+      next.push_back({ca, bc, f[2]});
+      next.push_back({ab, bc, ca});
+      continue;
+    }
+    int k = 0;
+    while (k < 3 && !split.count(std::minmax(f[k], f[(k + 1) % 3]))) ++k;
+    if (k == 3) {
+      next.push_back(f);
+      continue;
+    }
+    const int c = mid(f[k], f[(k + 1) % 3]);  // the one split edge: halves, same winding
+    next.push_back({f[k], c, f[(k + 2) % 3]});
+    next.push_back({c, f[(k + 1) % 3], f[(k + 2) % 3]});
+  }
+  r.faces = std::move(next);
+}
 
 RefinedSurface refine_surface(const SpringModel& model, int levels) {
   RefinedSurface r;
@@ -66,33 +129,30 @@ RefinedSurface refine_surface(const SpringModel& model, int levels) {
     r.parents.push_back({{i, 1.0}});
   }
   r.faces = model.surface_faces;
-  for (int level = 0; level < levels; ++level) {
-    std::map<std::pair<int, int>, int> midpoint;
-    auto mid = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      auto it = midpoint.find(key);
-      if (it != midpoint.end()) return it->second;
-      const int id = static_cast<int>(r.points.size());
-      r.points.push_back(0.5 * (r.points[a] + r.points[b]));
-      std::map<int, double> w;
-      for (const auto& [p, x] : r.parents[a]) w[p] += 0.5 * x;
-      for (const auto& [p, x] : r.parents[b]) w[p] += 0.5 * x;
-      r.parents.emplace_back(w.begin(), w.end());
-      midpoint.emplace(key, id);
-      return id;
-    };
-    std::vector<Face> next;
-    next.reserve(4 * r.faces.size());
-    for (const Face& f : r.faces) {
-      const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
-      next.push_back({f[0], ab, ca});
-      next.push_back({ab, f[1], bc});
-      next.push_back({ca, bc, f[2]});
-      next.push_back({ab, bc, ca});
-    }
-    r.faces = std::move(next);
-  }
+  for (int level = 0; level < levels; ++level) split_faces(r, std::vector<char>(r.faces.size(), 1));
   return r;
+}
+
+// `levels` more splits of the faces with a corner within one of the balls (centre, radius in
+// m), closed red-green. Each level's balls shrink by three of its edges, so the next level's
+// faces stay clear of this one's halved (green) faces, which are not split again.
+void refine_near(RefinedSurface& r, std::vector<std::pair<Vec3, double>> balls, int levels) {
+  for (int level = 0; level < levels && !balls.empty(); ++level) {
+    std::vector<char> marked(r.faces.size(), 0);
+    double edge = 0;
+    int count = 0;
+    for (size_t i = 0; i < r.faces.size(); ++i) {
+      const Face& f = r.faces[i];
+      for (int k = 0; k < 3 && !marked[i]; ++k)
+        for (const auto& [c, radius] : balls)
+          if ((r.points[f[k]] - c).norm() <= radius) marked[i] = 1;
+      if (!marked[i]) continue;
+      for (int k = 0; k < 3; ++k) edge += (r.points[f[k]] - r.points[f[(k + 1) % 3]]).norm();
+      count += 3;
+    }
+    split_faces(r, marked);
+    for (auto& b : balls) b.second -= 3 * edge / std::max(1, count);
+  }
 }
 
 // Each point's share of the surface: a third of its triangles' areas.
@@ -424,6 +484,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   if (cal == o.fractions.end()) throw InputError("--calibrate-at", "must be one of the load fractions");
   const int cal_index = static_cast<int>(cal - o.fractions.begin());
   if (o.refine < 0 || o.refine > 3) throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
+  if (o.refine_local < 0 || o.refine_local > 3)
+    throw InputError("--refine-local", "expected 0 to 3 more subdivisions near the tools");
   const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
 
   // A volume term stands for the tissue's bulk modulus: it takes the FEM's, K = lambda + 2 mu / 3.
@@ -451,10 +513,19 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   // The FEM mesh: TetGen inside the refined surface, its points kept as the first nodes.
   ValidationResult result;
   auto t_mesh = Clock::now();
-  const RefinedSurface rs = refine_surface(hybrid, o.refine);
+  RefinedSurface rs = refine_surface(hybrid, o.refine);
   double edge = 0;
   for (const Face& f : rs.faces) edge += (rs.points[f[0]] - rs.points[f[1]]).norm();
   edge /= std::max<size_t>(1, rs.faces.size());
+  // Finer still where a tool acts on a small region: around each probe's path (what it touches
+  // and the dent's rim) and each nip's region (its grasp and the stretch around it).
+  std::vector<std::pair<Vec3, double>> tool_balls;
+  for (const SurfaceLoads& l : scenario_loads) {
+    for (const StaticSphere& p : l.probes) tool_balls.push_back({p.start, (p.center - p.start).norm() + 2 * p.radius});
+    for (const HeldGroup& g : l.grasps)
+      if (g.ball) tool_balls.push_back({g.center, g.radius + g.offset.norm()});
+  }
+  refine_near(rs, tool_balls, o.refine_local);
   TetgenOptions to;
   to.max_radius_edge = o.max_radius_edge;
   to.min_dihedral_deg = o.min_dihedral_deg;
@@ -463,8 +534,9 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   result.fem_mesh = tetrahedralize(rs.points, rs.faces, to, "the model's surface");
   const TetMesh& mesh = result.fem_mesh;
   const TetQuality q = tet_quality(mesh);
-  logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x: {} triangles) in {:.1f} s",
-                mesh.num_nodes(), mesh.num_tets(), m, o.refine, rs.faces.size(), seconds_since(t_mesh));
+  logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the tools: {} "
+                "triangles) in {:.1f} s",
+                mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(), seconds_since(t_mesh));
   FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
   fem_solid.set_threads(o.threads);
   const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
@@ -496,6 +568,7 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
                {"mu_pa", lame.mu},
                {"lambda_pa", lame.lambda},
                {"refine", o.refine},
+               {"refine_local", o.refine_local},
                {"nodes", mesh.num_nodes()},
                {"tets", mesh.num_tets()},
                {"surface_triangles", rs.faces.size()},

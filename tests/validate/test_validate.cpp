@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <map>
 #include <sstream>
 
 #include "expect_input_error.hpp"
@@ -208,6 +209,44 @@ TEST(Validate, AFinerFemMeshGraspsTheNipsWholeRegion) {
   EXPECT_GT(fem_nodes, model_points);
   // The grasp moves by the nip's offset, and nothing on the surface moves further.
   EXPECT_NEAR(r.scenarios[0].peak_fem_mm.back(), r.scenarios[0].scores.back()[0].displacement_mm, 1e-6);
+}
+
+TEST(Validate, RefiningNearTheToolsSplitsTheirRegionsAndKeepsTheSurfaceClosed) {
+  ValidateOptions o = quick_options();
+  o.fractions = {1.0};
+  o.calibration_fraction = 1.0;
+  o.scenarios = {"nip"};
+  o.fit_shape = false;
+  const ValidationResult coarse = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  o.refine_local = 2;
+  const ValidationResult fine = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  const TetMesh &a = coarse.fem_mesh, &b = fine.fem_mesh;
+  // More triangles, but far fewer than splitting them all twice.
+  EXPECT_GT(b.boundary.size(), a.boundary.size() + 20);
+  EXPECT_LT(b.boundary.size(), 4 * a.boundary.size());
+  // Closed and consistently wound: each edge in two triangles, once each way.
+  std::map<std::pair<int, int>, int> directed;
+  for (const Face& f : b.boundary)
+    for (int k = 0; k < 3; ++k) ++directed[{f[k], f[(k + 1) % 3]}];
+  for (const auto& [e, n] : directed) {
+    EXPECT_EQ(n, 1);
+    EXPECT_EQ(directed.count({e.second, e.first}), 1u);
+  }
+  // Split in the triangles' planes: the same solid.
+  const auto enclosed = [](const TetMesh& t) {
+    double v = 0;
+    for (const Face& f : t.boundary) v += t.nodes[f[0]].dot(t.nodes[f[1]].cross(t.nodes[f[2]])) / 6;
+    return v;
+  };
+  EXPECT_NEAR(enclosed(b), enclosed(a), 1e-9 * enclosed(a));
+  // Where the nip grasps: more of the finer mesh's nodes in its region.
+  EXPECT_GT(fine.summary["scenarios"]["nip"]["held"]["fem_nodes"].get<int>(),
+            coarse.summary["scenarios"]["nip"]["held"]["fem_nodes"].get<int>());
+  EXPECT_EQ(fine.summary["fem"]["refine_local"].get<int>(), 2);
+  EXPECT_TRUE(fine.summary["scenarios"]["nip"]["converged"]["fem"].get<bool>());
+  o.refine_local = 4;
+  test::expect_input_error([&] { validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o); },
+                           {"--refine-local", "0 to 3"});
 }
 
 TEST(Validate, RefusesInputsThatCannotBeCompared) {
