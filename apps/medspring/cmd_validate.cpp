@@ -80,7 +80,7 @@ Command register_validate(CLI::App& app) {
   sub->add_option("--material", a->material, "neo-hookean or corotational")->capture_default_str();
   sub->add_option("--refine", a->options.refine, "Subdivisions of the surface for the FEM mesh (each: 4x the triangles)")->capture_default_str();
   sub->add_option("--refine-local", a->options.refine_local,
-                  "More subdivisions near each probe's path and nip's region (the FEM's contact and grasp)")
+                  "More subdivisions near each probe's path and nip's region, where the FEM needs them to converge (0 to 3)")
       ->capture_default_str();
   sub->add_option("--fractions", a->fractions, "Load fractions to solve at, ascending (the curves)")->capture_default_str();
   sub->add_option("--calibrate-at", a->options.calibration_fraction, "Fraction of the global-force load the spring models are calibrated at")

@@ -44,7 +44,7 @@ struct ValidateOptions {
   Material material = Material::NeoHookean;
   std::vector<std::string> scenarios = {"global-force", "nip", "poke"};  ///< presets or scenario files
   int refine = 1;                  ///< FEM surface: each level splits every triangle in four, in its plane
-  int refine_local = 0;            ///< and this many more near each probe's path and nip's region (red-green)
+  int refine_local = 2;            ///< and this many more near each probe's path and nip's region (red-green)
   double max_radius_edge = 1.5;    ///< TetGen's quality bounds
   double min_dihedral_deg = 12;
   std::vector<double> fractions = {0.25, 0.5, 0.75, 1.0};  ///< of each scenario's load, ascending

@@ -18,7 +18,7 @@ TEST(CliValidate, WritesTheComparisonAndItsPictures) {
   TempDir dir("medspring-validate");
   const std::string out = (dir / "val").string();
   const auto r = run_cli("-q validate --model " + models().hybrid.string() + " --surface-only " + models().surface.string() +
-                         " --out " + out + " --refine 0 --fractions 0.5,1 --calibrate-at 0.5 --json");
+                         " --out " + out + " --refine 0 --refine-local 0 --fractions 0.5,1 --calibrate-at 0.5 --json");
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(slurp(fs::path(out) / "validation.json"));
   EXPECT_EQ(j["format"], "medspring-validation");
@@ -46,7 +46,7 @@ TEST(CliValidate, RefusesBadInputsWithAMessageAndNoFiles) {
   };
   for (const Case& c : {Case{" --E -5", "Young's modulus"}, Case{" --nu 0.5", "Poisson"}, Case{" --material rubber", "rubber"},
                         Case{" --scenario nowhere.json", "nowhere.json"}, Case{" --fractions 0.5,x", "--fractions"},
-                        Case{" --refine 9", "--refine"}}) {
+                        Case{" --refine 9", "--refine"}, Case{" --refine-local 5", "--refine-local"}}) {
     const auto r = run_cli("-q validate" + model + c.args);
     EXPECT_NE(r.status, 0) << c.args;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;

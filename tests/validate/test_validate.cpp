@@ -33,6 +33,7 @@ const SpringModel& ellipsoid_hybrid() {
 ValidateOptions quick_options() {
   ValidateOptions o;
   o.refine = 0;
+  o.refine_local = 0;
   o.fractions = {0.5, 1.0};
   o.calibration_fraction = 0.5;
   o.push_fraction = 0.1;  // a slender organ on soft surroundings: a third of its height would buckle it
