@@ -59,6 +59,6 @@ medspring_test(test_viewer SOURCES viewer/test_live_simulation.cpp LIBS medsprin
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
 medspring_test(test_cli_simulate SOURCES e2e/test_cli_simulate.cpp LIBS medspring_image)
-medspring_test(test_cli_validate SOURCES e2e/test_cli_validate.cpp LIBS medspring_image LABEL slow TIMEOUT 900)
+medspring_test(test_cli_validate SOURCES e2e/test_cli_validate.cpp LIBS medspring_image medspring_mesh LABEL slow TIMEOUT 900)
 medspring_test(test_cli_view SOURCES e2e/test_cli_view.cpp LIBS medspring_image GL)
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)

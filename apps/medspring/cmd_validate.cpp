@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/staged_output.hpp"
+#include "mesh/io/vtk_polydata.hpp"
 #include "model/model_io.hpp"
 #include "validate/validate.hpp"
 
@@ -37,6 +38,31 @@ std::vector<double> parse_fractions(const std::string& text) {
   return out;
 }
 
+// The surface at rest with the three displacements at the full load and the spring models'
+// differences from the FEM's, so ParaView shows where each model's error lies.
+std::string surface_comparison(const ValidationResult& r, const ScenarioValidation& s) {
+  PolyData d;
+  d.points = r.surface_points;
+  d.triangles = r.surface_faces;
+  d.comment = "medspring validate: scenario " + s.name + ", displacements at the full load (m)";
+  const size_t m = r.surface_points.size();
+  const auto array = [&](const std::string& name, const auto& value) {
+    DataArray a{name, 3, {}};
+    for (size_t i = 0; i < m; ++i)
+      for (int c = 0; c < 3; ++c) a.values.push_back(value(i)[c]);
+    d.point_data.push_back(std::move(a));
+  };
+  array("fem", [&](size_t i) { return s.fem_displacement[i]; });
+  for (int k = 0; k < 2; ++k) {
+    const std::string name = kValidatedModels[k + 1];
+    array(name, [&](size_t i) { return s.model_displacement[k][i]; });
+    array(name + "_error", [&](size_t i) { return Vec3(s.model_displacement[k][i] - s.fem_displacement[i]); });
+  }
+  std::ostringstream out;
+  write_polydata(out, d);
+  return out.str();
+}
+
 void run_validate(ValidateJob& job) {
   ValidateOptions& o = job.options;
   o.material = parse_material(job.material);
@@ -53,12 +79,16 @@ void run_validate(ValidateJob& job) {
   for (const ScenarioValidation& s : r.scenarios) {
     write_png(out.stage("force_displacement_" + s.name + ".png"), force_displacement_plot(s));
     write_tet_vtk(out.stage("fem_" + s.name + ".vtk").string(), r.fem_mesh, &s.fem_displacement);
+    out.write("surface_" + s.name + ".vtp", surface_comparison(r, s));
   }
   summary["files"] = {{"validation.csv", "one row per scenario, load fraction and model"},
                       {"force_displacement_<scenario>.png",
                        "load (N: the force, or the tool's reaction) against displacement (mm: the region's push, the tool's "
                        "travel); FEM black, hybrid blue, surface-only orange"},
-                      {"fem_<scenario>.vtk", "the FEM mesh with its displacement at the full load (ParaView)"}};
+                      {"fem_<scenario>.vtk", "the FEM mesh with its displacement at the full load (ParaView)"},
+                      {"surface_<scenario>.vtp",
+                       "the surface at rest with each model's displacement at the full load and the spring models' errors "
+                       "against the FEM (m; ParaView: Warp By Vector)"}};
   out.write("validation.json", summary.dump(2) + "\n");
   out.commit();
   if (job.json) std::printf("%s\n", summary.dump(2).c_str());
@@ -73,7 +103,7 @@ Command register_validate(CLI::App& app) {
       "validate", "Compare the hybrid and surface-only models with a finite-element reference (TetGen mesh, hyperelastic FEM)");
   sub->add_option("--model", a->model, "The hybrid model.json (from `medspring build` or `pipeline`)")->required();
   sub->add_option("--surface-only", a->surface_only, "The surface-only model to compare (default: the hybrid's surface and its springs)");
-  sub->add_option("--out", a->out, "Output folder: validation.json, validation.csv, force_displacement_*.png, fem_*.vtk")->required();
+  sub->add_option("--out", a->out, "Output folder: validation.json, validation.csv, force_displacement_*.png, fem_*.vtk, surface_*.vtp")->required();
   sub->add_option("--scenario", a->scenarios, "Preset (global-force, nip, poke) or scenario file; repeat for several (default: the three presets)");
   sub->add_option("--E", a->options.young_pa, "Young's modulus of the FEM (Pa)")->capture_default_str();
   sub->add_option("--nu", a->options.poisson, "Poisson's ratio of the FEM")->capture_default_str();

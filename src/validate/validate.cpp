@@ -532,6 +532,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   to.split_boundary = false;  // the refined surface is the boundary, so loads map exactly
   to.max_volume = edge * edge * edge / (6 * std::sqrt(2.0));  // a regular tet of the surface's edge
   result.fem_mesh = tetrahedralize(rs.points, rs.faces, to, "the model's surface");
+  result.surface_points.assign(rs.points.begin(), rs.points.begin() + m);
+  result.surface_faces = hybrid.surface_faces;
   const TetMesh& mesh = result.fem_mesh;
   const TetQuality q = tet_quality(mesh);
   logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the tools: {} "
@@ -782,6 +784,9 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
       sv.scores.push_back(s);
       sv.peak_fem_mm.push_back(1e3 * peak);
     }
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < m; ++i)
+        sv.model_displacement[k].push_back(cs[k].x.back().segment<3>(3 * i) - tuned[k].rest_positions.segment<3>(3 * i));
     sv.fem_displacement.resize(mesh.num_nodes());
     for (int i = 0; i < mesh.num_nodes(); ++i) sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem_rest.segment<3>(3 * i);
     nlohmann::json sj = {{"load_kind", l.kind}, {"peak_fem_mm", sv.peak_fem_mm.back()}, {"seconds", seconds_since(t_sc)},

@@ -75,10 +75,13 @@ struct ScenarioValidation {
   std::vector<std::array<ModelScore, 3>> scores;  ///< per fraction, per model
   std::vector<double> peak_fem_mm;                ///< per fraction
   std::vector<Vec3> fem_displacement;             ///< per FEM node at the full load (m)
+  std::array<std::vector<Vec3>, 2> model_displacement;  ///< hybrid, surface-only: per surface point at the full load (m)
 };
 
 struct ValidationResult {
   TetMesh fem_mesh;
+  std::vector<Vec3> surface_points;  ///< the models' surface at rest (the FEM's first nodes)
+  std::vector<Face> surface_faces;
   std::vector<ScenarioValidation> scenarios;
   nlohmann::json summary;  ///< everything above in numbers, plus the calibration and timings
 };

@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "mesh/io/vtk_polydata.hpp"
 
 #include "e2e/phantom_models.hpp"
 #include "test_support.hpp"
@@ -30,6 +33,11 @@ TEST(CliValidate, WritesTheComparisonAndItsPictures) {
     }
     EXPECT_TRUE(fs::exists(fs::path(out) / ("force_displacement_" + std::string(s) + ".png"))) << s;
     EXPECT_EQ(slurp(fs::path(out) / ("fem_" + std::string(s) + ".vtk")).rfind("# vtk DataFile", 0), 0u) << s;
+    // The surface with each model's displacement and error: its points are the model's.
+    std::istringstream vtp(slurp(fs::path(out) / ("surface_" + std::string(s) + ".vtp")));
+    const PolyData surface = read_polydata(vtp, s);
+    EXPECT_EQ(surface.points.size(), j["models"]["surface_points"].get<size_t>()) << s;
+    EXPECT_FALSE(surface.triangles.empty()) << s;
   }
   EXPECT_TRUE(fs::exists(fs::path(out) / "validation.csv"));
   // --json prints the same summary.

@@ -88,6 +88,24 @@ TEST(Validate, ScoresEachModelAgainstTheFem) {
   EXPECT_LT(std::abs(r.scenarios[0].scores[1][0].volume_change), 0.02);
 }
 
+TEST(Validate, KeepsEachModelsSurfaceDisplacementWhoseDifferenceIsTheScore) {
+  const ValidationResult& r = quick_result();
+  const size_t m = ellipsoid_hybrid().surface_points;
+  ASSERT_EQ(r.surface_points.size(), m);
+  EXPECT_EQ(r.surface_faces, ellipsoid_hybrid().surface_faces);
+  for (const ScenarioValidation& s : r.scenarios)
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_EQ(s.model_displacement[k].size(), m);
+      double sum = 0, peak = 0;
+      for (size_t i = 0; i < m; ++i) {
+        sum += (s.model_displacement[k][i] - s.fem_displacement[i]).squaredNorm();
+        peak = std::max(peak, s.model_displacement[k][i].norm());
+      }
+      EXPECT_NEAR(1e3 * std::sqrt(sum / m), s.scores.back()[k + 1].rms_error_mm, 1e-9) << s.name << " " << k;
+      EXPECT_GT(peak, 0) << s.name << " " << k;  // it moved
+    }
+}
+
 TEST(Validate, AVolumeTermTakesTheFemsBulkModulusAndBringsTheVolumeChangeToTheFems) {
   // The hybrid has a volume term by default, the surface-only model none; validate gives the
   // term the FEM's own bulk modulus K = lambda + 2 mu / 3 (E 5 kPa, nu 0.45: 16.7 kPa).
