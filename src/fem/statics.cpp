@@ -248,8 +248,10 @@ class Factorizer {
 
 // The energy's low-rank part Q diag(coef) Q^T (StaticEnergy::low_rank) on the free coordinates.
 struct LowRank {
-  Eigen::SparseMatrix<double> q;  // free rows
+  Eigen::SparseMatrix<double> q;  // free rows, the terms of nonzero weight
   Eigen::VectorXd coef;
+  Eigen::SparseMatrix<double> all_q;  // all rows and terms, as the energy gave them
+  Eigen::VectorXd all_coef;
 };
 
 // A tangent S + Q diag(coef) Q^T to solve with, S sparse (the lower triangle of the free
@@ -460,20 +462,18 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     return h;
   };
   // The energy's low-rank part at x: on the free coordinates, and (for the predictor) on all.
-  Eigen::SparseMatrix<double> low_q;
-  Eigen::VectorXd low_coef;
   auto low_rank_at = [&](const Eigen::VectorXd& x, bool project) {
-    low_q = energy.low_rank(x, project, low_coef);
+    LowRank low;
+    low.all_q = energy.low_rank(x, project, low.all_coef);
     // A term whose weight vanishes adds nothing (and has no 1 / coef).
     std::vector<Eigen::Triplet<double>> t;
     std::vector<double> kept;
-    for (int k = 0; k < low_q.outerSize(); ++k) {
-      if (low_coef[k] == 0) continue;
-      for (Eigen::SparseMatrix<double>::InnerIterator it(low_q, k); it; ++it)
+    for (int k = 0; k < low.all_q.outerSize(); ++k) {
+      if (low.all_coef[k] == 0) continue;
+      for (Eigen::SparseMatrix<double>::InnerIterator it(low.all_q, k); it; ++it)
         if (p.free_index[it.row()] >= 0) t.emplace_back(p.free_index[it.row()], int(kept.size()), it.value());
-      kept.push_back(low_coef[k]);
+      kept.push_back(low.all_coef[k]);
     }
-    LowRank low;
     low.coef = Eigen::Map<const Eigen::VectorXd>(kept.data(), Eigen::Index(kept.size()));
     low.q.resize(p.free_count, low.coef.size());
     low.q.setFromTriplets(t.begin(), t.end());
@@ -576,7 +576,7 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] < 0) lift(c) = trial(c) - r.x(c);
     Eigen::VectorXd coupled = h * lift;
-    if (low_coef.size() > 0) coupled += low_q * low_coef.cwiseProduct(low_q.transpose() * lift);
+    if (low.all_coef.size() > 0) coupled += low.all_q * low.all_coef.cwiseProduct(low.all_q.transpose() * lift);
     Eigen::VectorXd rhs(p.free_count);
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] >= 0) rhs(p.free_index[c]) = -(gf(p.free_index[c]) + coupled(c));
