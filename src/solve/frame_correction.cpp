@@ -60,15 +60,26 @@ bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed
       for (int j = 0; j < m; ++j) C(i, j) -= u.dot(W.row(m_pair_row[k]).segment<3>(3 * j));
     }
   C = 0.5 * (C + C.transpose());
-  m_capacitance.compute(C);
-  if (m_capacitance.info() != Eigen::Success || !m_capacitance.isPositive() ||
-      (m_capacitance.vectorD().array() <= 0).any()) {
+  const Eigen::LDLT<Eigen::MatrixXd> capacitance(C);
+  if (capacitance.info() != Eigen::Success || !capacitance.isPositive() || (capacitance.vectorD().array() <= 0).any()) {
     m_pair_row.clear();
     m_pair_frame.clear();
     m_pair_c.clear();
     return false;
   }
+  m_inv_capacitance = capacitance.solve(Eigen::MatrixXd::Identity(m, m));
+  m_inv_capacitance = 0.5 * (m_inv_capacitance + m_inv_capacitance.transpose()).eval();
   m_frames = frames;
+  // The pairs came out of the map frame by frame; index them by frame and by row.
+  m_frame_start.assign(frames + 1, 0);
+  for (int f : m_pair_frame) ++m_frame_start[f + 1];
+  for (int f = 0; f < frames; ++f) m_frame_start[f + 1] += m_frame_start[f];
+  m_row_start.assign(rows + 1, 0);
+  for (int r : m_pair_row) ++m_row_start[r + 1];
+  for (int r = 0; r < rows; ++r) m_row_start[r + 1] += m_row_start[r];
+  m_row_pair.assign(m_pair_row.size(), 0);
+  std::vector<int> fill(m_row_start.begin(), m_row_start.end() - 1);
+  for (size_t k = 0; k < m_pair_row.size(); ++k) m_row_pair[fill[m_pair_row[k]]++] = static_cast<int>(k);
   m_work.assign(3 * static_cast<size_t>(rows), 0.0);
   m_pair_turned = m_pair_c;
   m_rotation.assign(frames, Eigen::Matrix3d::Identity());
@@ -82,32 +93,40 @@ void FrameCorrection::set_rotations(const std::vector<Eigen::Matrix3d>& R) {
 }
 
 void FrameCorrection::transpose_times(const double* y, Eigen::VectorXd& t) const {
-  t.setZero(3 * m_frames);
-  // [c]x^T y = y x c.
-  for (size_t k = 0; k < m_pair_turned.size(); ++k)
-    t.segment<3>(3 * m_pair_frame[k]) += Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]).cross(m_pair_turned[k]);
+  t.resize(3 * m_frames);
+  for (int f = 0; f < m_frames; ++f) {
+    // [c]x^T y = y x c.
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k = m_frame_start[f]; k < m_frame_start[f + 1]; ++k)
+      sum += Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]).cross(m_pair_turned[k]);
+    t.segment<3>(3 * f) = m_rotation[f].transpose() * sum;
+  }
 }
 
-void FrameCorrection::add_times(const Eigen::VectorXd& s, double* out) const {
-  for (size_t k = 0; k < m_pair_turned.size(); ++k)
-    Eigen::Map<Eigen::Vector3d>(out + 3 * m_pair_row[k]) += m_pair_turned[k].cross(s.segment<3>(3 * m_pair_frame[k]));
+void FrameCorrection::set_times(const Eigen::VectorXd& s, double* out) const {
+  const int rows = static_cast<int>(m_row_start.size()) - 1;
+  for (int r = 0; r < rows; ++r) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int e = m_row_start[r]; e < m_row_start[r + 1]; ++e) {
+      const int k = m_row_pair[e];
+      sum += m_pair_turned[k].cross(s.segment<3>(3 * m_pair_frame[k]));
+    }
+    Eigen::Map<Eigen::Vector3d>(out + 3 * r) = sum;
+  }
 }
 
-void FrameCorrection::turn(Eigen::VectorXd& t, bool back) const {
-  for (int f = 0; f < m_frames; ++f)
-    t.segment<3>(3 * f) = back ? Eigen::Vector3d(m_rotation[f] * t.segment<3>(3 * f))
-                               : Eigen::Vector3d(m_rotation[f].transpose() * t.segment<3>(3 * f));
+void FrameCorrection::turn_back(Eigen::VectorXd& s) const {
+  for (int f = 0; f < m_frames; ++f) s.segment<3>(3 * f) = m_rotation[f] * Eigen::Vector3d(s.segment<3>(3 * f));
 }
 
 void FrameCorrection::subtract_rotations(const double* v, double* out) const {
   if (empty()) return;
   Eigen::VectorXd t;
   transpose_times(v, t);
-  turn(t, false);
   for (int f = 0; f < m_frames; ++f) t.segment<3>(3 * f) = m_inv_j[f] * t.segment<3>(3 * f);
-  turn(t, true);
+  turn_back(t);
   std::vector<double> u(m_work.size(), 0.0);
-  add_times(t, u.data());
+  set_times(t, u.data());
   for (size_t k = 0; k < u.size(); ++k) out[k] -= u[k];
 }
 

@@ -47,15 +47,20 @@ class FrameCorrection {
   /// y = P^-1 r (3 per row) in place -> A^-1 r; `solve_p` solves with P in place.
   template <class SolveP>
   void correct(double* y, const SolveP& solve_p) const {
-    if (empty()) return;
-    transpose_times(y, m_t);
-    turn(m_t, false);
-    m_s = m_capacitance.solve(m_t);
-    turn(m_s, true);
-    std::fill(m_work.begin(), m_work.end(), 0.0);
-    add_times(m_s, m_work.data());
-    solve_p(m_work.data());
+    if (!correction(y, m_work.data(), solve_p)) return;
     for (size_t k = 0; k < m_work.size(); ++k) y[k] += m_work[k];
+  }
+  /// correct()'s term on its own, for callers that fold the sum into a pass of their own:
+  /// out = A^-1 r - P^-1 r (3 per row) from y = P^-1 r. False, writing nothing, when empty.
+  template <class SolveP>
+  bool correction(const double* y, double* out, const SolveP& solve_p) const {
+    if (empty()) return false;
+    transpose_times(y, m_t);  // into the frames' rest axes
+    m_s.noalias() = m_inv_capacitance * m_t;
+    turn_back(m_s);
+    set_times(m_s, out);
+    solve_p(out);
+    return true;
   }
   /// out -= U J^-1 U^T v (3 per row): A's product is P's plus this.
   void subtract_rotations(const double* v, double* out) const;
@@ -63,19 +68,26 @@ class FrameCorrection {
  private:
   bool build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
              const Eigen::SparseMatrix<double>& P);
-  // U^T y and out += U s with the turned frames' U (blocks [R c]x).
+  // t = R^T U^T y per frame (into the frame's rest axes, where C and J were built), with the
+  // turned frames' U (blocks [R c]x); and out = U s, every row written.
   void transpose_times(const double* y, Eigen::VectorXd& t) const;
-  void add_times(const Eigen::VectorXd& s, double* out) const;
-  // Per frame, t -> R^T t (into the frame's rest axes, where C and J were built), or back: R t.
-  void turn(Eigen::VectorXd& t, bool back) const;
+  void set_times(const Eigen::VectorXd& s, double* out) const;
+  // Per frame, s -> R s (out of the frame's rest axes).
+  void turn_back(Eigen::VectorXd& s) const;
 
   int m_frames = 0;
-  // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0.
-  std::vector<int> m_pair_row, m_pair_frame;
+  // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0. The
+  // pairs run frame by frame (m_frame_start), so U^T y sums each frame in registers; a second
+  // order runs row by row (m_row_start: every row of P, even one without pairs), so U s writes
+  // each row once.
+  std::vector<int> m_pair_row, m_pair_frame, m_frame_start;
+  std::vector<int> m_row_start, m_row_pair;  // pairs (indices) row by row
   std::vector<Eigen::Vector3d> m_pair_c, m_pair_turned;  // c, and R_f c
   std::vector<Eigen::Matrix3d> m_rotation;
   std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per frame
-  Eigen::LDLT<Eigen::MatrixXd> m_capacitance;
+  // C^-1, dense: C is small (3 x frames) and a product with it runs in vector lanes, where a
+  // factor's two triangular solves run one row after another.
+  Eigen::MatrixXd m_inv_capacitance;
   mutable std::vector<double> m_work;
   mutable Eigen::VectorXd m_t, m_s;  // correct()'s U^T y and C^-1 of it, kept so it allocates nothing
 };

@@ -117,25 +117,38 @@ MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
 }
 
 // The preconditioned sweep's two halves over free rows [begin, end): the residual
-// base + springs - linear z into `residual3` (3 per row), then, once P has been solved for,
-//   next = omega (z + g P^-1 r - prev) + prev,
+// base + springs - linear z (+ f u, the volume term's force, where u is given) into
+// `residual3` (3 per row), then, once P has been solved for (y) and corrected for the frames
+// (extra, where given) and the volume term (less m w, where w is given),
+//   next = omega (z + relaxation (y + extra - m w) - prev) + prev,
 // returning the largest squared move.
 MEDSPRING_SIMD_CLONES void residual_rows(const int* rows, int begin, int end, IncidenceView incidence, const double* g4,
-                                         const double* base4, const double* z4, const double* coef, double* residual3) {
+                                         const double* base4, const double* z4, const double* coef, const double* u3,
+                                         double f, double* residual3) {
   for (int r = begin; r < end; ++r) {
     const int i = rows ? rows[r] : r;
     const size_t k = 4 * static_cast<size_t>(i);
     const Lane4 res = load4(base4 + k) + gather_row4(incidence, g4, i) - coef[2 * i + 1] * load4(z4 + k);
-    for (int c = 0; c < 3; ++c) residual3[3 * static_cast<size_t>(r) + c] = res[c];
+    double* out = residual3 + 3 * static_cast<size_t>(r);
+    if (u3) {
+      for (int c = 0; c < 3; ++c) out[c] = res[c] + f * u3[3 * static_cast<size_t>(r) + c];
+    } else {
+      for (int c = 0; c < 3; ++c) out[c] = res[c];
+    }
   }
 }
 
-MEDSPRING_SIMD_CLONES double update_rows(const int* rows, int begin, int end, const double* solved3, const double* z4,
-                                         const double* prev4, double relaxation, double omega, double* next4) {
+MEDSPRING_SIMD_CLONES double update_rows(const int* rows, int begin, int end, const double* solved3, const double* extra3,
+                                         const double* w3, double m, const double* z4, const double* prev4,
+                                         double relaxation, double omega, double* next4) {
   double change = 0;
   for (int r = begin; r < end; ++r) {
-    const size_t i = rows ? rows[r] : r, k = 4 * i;
-    const double* y = solved3 + 3 * static_cast<size_t>(r);
+    const size_t i = rows ? rows[r] : r, k = 4 * i, j = 3 * static_cast<size_t>(r);
+    double y[3] = {solved3[j], solved3[j + 1], solved3[j + 2]};
+    if (extra3)
+      for (int c = 0; c < 3; ++c) y[c] += extra3[j + c];
+    if (w3)
+      for (int c = 0; c < 3; ++c) y[c] -= m * w3[j + c];
     const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
     const Lane4 next = omega * (z + relaxation * Lane4{y[0], y[1], y[2], 0.0} - prev) + prev;
     store4(next4 + k, next);
@@ -298,6 +311,7 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
       m_frame_correction.build(m_model, m_free_index, nf, P, is_interior);
       m_residual3.assign(3 * static_cast<size_t>(nf), 0.0);
+      m_correction3.assign(3 * static_cast<size_t>(nf), 0.0);
       // The volume term's rank-one part joins P by Sherman-Morrison, with its u at rest: built
       // once, it stays a close preconditioner as the organ deforms (the residual takes each
       // step's own u), and depends on no step's state (a restored run steps on bit for bit).
@@ -470,14 +484,15 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
   // The volume term's force at z, linear over the step, into the residual.
   const VolumeStep vol = begin_volume_step(s.x, loads);
-  const auto add_volume_residual = [&](const int* rows) {
-    double moved = 0;  // u . (z - x) over the free points
+  const auto volume_force = [&](const int* rows) {
+    // u . (z - x) over the free points, two rows at a time into separate sums (they overlap).
+    double sum[2][3] = {{0, 0, 0}, {0, 0, 0}};
     for (int r = 0; r < nf; ++r) {
       const size_t k = 4 * static_cast<size_t>(rows ? rows[r] : r);
-      for (int c = 0; c < 3; ++c) moved += m_volume_uf[3 * r + c] * (m_z4[k + c] - m_x4[k + c]);
+      for (int c = 0; c < 3; ++c) sum[r & 1][c] += m_volume_uf[3 * r + c] * (m_z4[k + c] - m_x4[k + c]);
     }
-    const double f = -vol.coef * (vol.excess + moved);
-    for (size_t k = 0; k < m_volume_uf.size(); ++k) m_residual3[k] += f * m_volume_uf[k];
+    const double moved = (sum[0][0] + sum[1][0]) + (sum[0][1] + sum[1][1]) + (sum[0][2] + sum[1][2]);
+    return -vol.coef * (vol.excess + moved);  // f: the force is f u
   };
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
@@ -498,16 +513,21 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     };
     double change = 0;
     if (m_preconditioned) {
+      const bool volume = vol.coef > 0;
       residual_rows(rows, 0, nf, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
-                    m_sweep_coef.data(), m_residual3.data());
-      if (vol.coef > 0) add_volume_residual(rows);
+                    m_sweep_coef.data(), volume ? m_volume_uf.data() : nullptr, volume ? volume_force(rows) : 0.0,
+                    m_residual3.data());
       m_preconditioner.solve(m_residual3.data());
       // The frames' rotations as of the step's first iteration: one preconditioner per step.
       if (it == 0) m_frame_correction.set_rotations(m_projected.rotations());
-      m_frame_correction.correct(m_residual3.data(), [&](double* u) { m_preconditioner.solve(u); });
-      m_sweep_volume.apply(m_residual3.data());  // P with the volume term's rank-one part
-      change = update_rows(rows, 0, nf, m_residual3.data(), m_z4.data(), m_z4_prev.data(), m_relaxation, omega,
-                           m_z4_next.data());
+      const double* frames = m_frame_correction.correction(m_residual3.data(), m_correction3.data(),
+                                                           [&](double* u) { m_preconditioner.solve(u); })
+                                 ? m_correction3.data()
+                                 : nullptr;
+      // P with the volume term's rank-one part, applied in the update's pass.
+      const double multiple = m_sweep_volume.multiple(m_residual3.data(), frames);
+      change = update_rows(rows, 0, nf, m_residual3.data(), frames, multiple != 0 ? m_sweep_volume.w.data() : nullptr,
+                           multiple, m_z4.data(), m_z4_prev.data(), m_relaxation, omega, m_z4_next.data());
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {
       const int threads = m_options.threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)

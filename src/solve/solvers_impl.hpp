@@ -55,6 +55,17 @@ struct VolumeStep {
   double excess = 0;  // V(x) - V0, plus u . (targets - x) of the fixed points
 };
 
+// a . b over n values, in four running sums so the additions overlap (a single sum waits on
+// each addition in turn; these run every iteration).
+inline double dot_product(const double* a, const double* b, size_t n) {
+  double s[4] = {0, 0, 0, 0};
+  size_t k = 0;
+  for (; k + 4 <= n; k += 4)
+    for (int l = 0; l < 4; ++l) s[l] += a[k + l] * b[k + l];
+  for (; k < n; ++k) s[0] += a[k] * b[k];
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
 // (A + coef u u^T)^-1 y from A^-1 y by Sherman-Morrison, on vectors of 3 per row.
 struct RankOneUpdate {
   std::vector<double> u, w;  // u, and w = A^-1 u
@@ -68,16 +79,17 @@ struct RankOneUpdate {
     solve_a(w.data());
     scale = coef / (1 + coef * dot(w.data()));
   }
-  double dot(const double* y) const {
-    double d = 0;
-    for (size_t k = 0; k < u.size(); ++k) d += u[k] * y[k];
-    return d;
-  }
+  double dot(const double* y) const { return dot_product(u.data(), y, u.size()); }
   // y = A^-1 r in, (A + coef u u^T)^-1 r out.
   void apply(double* y) const {
     if (scale == 0) return;
     const double uy = scale * dot(y);
     for (size_t k = 0; k < w.size(); ++k) y[k] -= uy * w[k];
+  }
+  // For y + extra = A^-1 r (extra may be null): the multiple of w to subtract, so a caller's
+  // own pass over the rows applies the update.
+  double multiple(const double* y, const double* extra) const {
+    return scale == 0 ? 0.0 : scale * (dot(y) + (extra ? dot(extra) : 0.0));
   }
 };
 
@@ -127,7 +139,7 @@ class ProjectiveSolver final : public Solver {
   bool m_interior = false, m_preconditioned = false;
   Cholesky3 m_preconditioner;
   FrameCorrection m_frame_correction;  // the frames' rotations, taken out of it
-  std::vector<double> m_residual3;
+  std::vector<double> m_residual3, m_correction3;  // P^-1 r, and A^-1 r less it (the frames' term)
   // The volume term, linear over a step: f = -coef (V(x) - V0 + u . (z - x)) u with u = dV/dx at
   // the step's start x; its rank-one coef u u^T joins the direct step's factor (each step's u)
   // or the sweep's P (u at rest) by Sherman-Morrison.
