@@ -5,6 +5,43 @@
 
 namespace medspring {
 
+namespace {
+
+// skew4: 12 doubles a pair, the columns of [R c]x.
+// t (4 per frame) = sum over each frame's pairs of [R c]x^T y_row = -sum [R c]x y_row.
+MEDSPRING_SIMD_CLONES void skew_transpose_times(int frames, const int* frame_start, const int* pair_row,
+                                                const double* skew4, const double* y, double* t4) {
+  for (int f = 0; f < frames; ++f) {
+    Lane4 sum = {0, 0, 0, 0};
+    for (int k = frame_start[f]; k < frame_start[f + 1]; ++k) {
+      const double* yr = y + 3 * static_cast<size_t>(pair_row[k]);
+      const double* col = skew4 + 12 * static_cast<size_t>(k);
+      sum -= yr[0] * load4(col) + yr[1] * load4(col + 4) + yr[2] * load4(col + 8);
+    }
+    store4(t4 + 4 * static_cast<size_t>(f), sum);
+  }
+}
+
+// out (3 per row) = sum over each row's pairs of [R c]x s_frame, s 4 per frame.
+MEDSPRING_SIMD_CLONES void skew_times(int rows, const int* row_start, const int* row_pair, const int* pair_frame,
+                                      const double* skew4, const double* s4, double* out) {
+  for (int r = 0; r < rows; ++r) {
+    Lane4 sum = {0, 0, 0, 0};
+    for (int e = row_start[r]; e < row_start[r + 1]; ++e) {
+      const int k = row_pair[e];
+      const double* sf = s4 + 4 * static_cast<size_t>(pair_frame[k]);
+      const double* col = skew4 + 12 * static_cast<size_t>(k);
+      sum += sf[0] * load4(col) + sf[1] * load4(col + 4) + sf[2] * load4(col + 8);
+    }
+    double* o = out + 3 * static_cast<size_t>(r);
+    o[0] = sum[0];
+    o[1] = sum[1];
+    o[2] = sum[2];
+  }
+}
+
+}  // namespace
+
 bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
                             const Eigen::SparseMatrix<double>& P) {
   m_frames = 0;
@@ -81,38 +118,37 @@ bool FrameCorrection::build(int frames, const std::vector<const Spring*>& framed
   std::vector<int> fill(m_row_start.begin(), m_row_start.end() - 1);
   for (size_t k = 0; k < m_pair_row.size(); ++k) m_row_pair[fill[m_pair_row[k]]++] = static_cast<int>(k);
   m_work.assign(3 * static_cast<size_t>(rows), 0.0);
-  m_pair_turned = m_pair_c;
-  m_rotation.assign(frames, Eigen::Matrix3d::Identity());
+  m_pair_skew4.assign(12 * m_pair_c.size(), 0.0);
+  m_t4.assign(4 * static_cast<size_t>(frames), 0.0);
+  m_s4.assign(4 * static_cast<size_t>(frames), 0.0);
+  set_rotations(std::vector<Eigen::Matrix3d>(frames, Eigen::Matrix3d::Identity()));
   return true;
 }
 
 void FrameCorrection::set_rotations(const std::vector<Eigen::Matrix3d>& R) {
   if (empty()) return;
   m_rotation = R;
-  for (size_t k = 0; k < m_pair_c.size(); ++k) m_pair_turned[k] = R[m_pair_frame[k]] * m_pair_c[k];
+  for (size_t k = 0; k < m_pair_c.size(); ++k) {
+    const Eigen::Vector3d c = R[m_pair_frame[k]] * m_pair_c[k];
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::Vector3d column = c.cross(Eigen::Vector3d::Unit(j));
+      for (int a = 0; a < 3; ++a) m_pair_skew4[12 * k + 4 * j + a] = column[a];
+    }
+  }
 }
 
 void FrameCorrection::transpose_times(const double* y, Eigen::VectorXd& t) const {
+  skew_transpose_times(m_frames, m_frame_start.data(), m_pair_row.data(), m_pair_skew4.data(), y, m_t4.data());
   t.resize(3 * m_frames);
-  for (int f = 0; f < m_frames; ++f) {
-    // [c]x^T y = y x c.
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (int k = m_frame_start[f]; k < m_frame_start[f + 1]; ++k)
-      sum += Eigen::Map<const Eigen::Vector3d>(y + 3 * m_pair_row[k]).cross(m_pair_turned[k]);
-    t.segment<3>(3 * f) = m_rotation[f].transpose() * sum;
-  }
+  for (int f = 0; f < m_frames; ++f)
+    t.segment<3>(3 * f) = m_rotation[f].transpose() * Eigen::Map<const Eigen::Vector3d>(m_t4.data() + 4 * f);
 }
 
 void FrameCorrection::set_times(const Eigen::VectorXd& s, double* out) const {
-  const int rows = static_cast<int>(m_row_start.size()) - 1;
-  for (int r = 0; r < rows; ++r) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (int e = m_row_start[r]; e < m_row_start[r + 1]; ++e) {
-      const int k = m_row_pair[e];
-      sum += m_pair_turned[k].cross(s.segment<3>(3 * m_pair_frame[k]));
-    }
-    Eigen::Map<Eigen::Vector3d>(out + 3 * r) = sum;
-  }
+  for (int f = 0; f < m_frames; ++f)
+    for (int a = 0; a < 3; ++a) m_s4[4 * f + a] = s[3 * f + a];
+  skew_times(static_cast<int>(m_row_start.size()) - 1, m_row_start.data(), m_row_pair.data(), m_pair_frame.data(),
+             m_pair_skew4.data(), m_s4.data(), out);
 }
 
 void FrameCorrection::turn_back(Eigen::VectorXd& s) const {

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "model/spring_model.hpp"
+#include "solve/simd.hpp"
 
 namespace medspring {
 
@@ -82,13 +83,17 @@ class FrameCorrection {
   // each row once.
   std::vector<int> m_pair_row, m_pair_frame, m_frame_start;
   std::vector<int> m_row_start, m_row_pair;  // pairs (indices) row by row
-  std::vector<Eigen::Vector3d> m_pair_c, m_pair_turned;  // c, and R_f c
+  std::vector<Eigen::Vector3d> m_pair_c;  // c
+  // Per pair the block [R_f c]x by columns, 3 Lane4s (12 doubles): U s and U^T y are then three
+  // vector products a pair ([c]x^T = -[c]x).
+  Buffer4 m_pair_skew4;
   std::vector<Eigen::Matrix3d> m_rotation;
   std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per frame
   // C^-1, dense: C is small (3 x frames) and a product with it runs in vector lanes, where a
   // factor's two triangular solves run one row after another.
   Eigen::MatrixXd m_inv_capacitance;
   mutable std::vector<double> m_work;
+  mutable Buffer4 m_t4, m_s4;        // U^T y and s, 4 per frame
   mutable Eigen::VectorXd m_t, m_s;  // correct()'s U^T y and C^-1 of it, kept so it allocates nothing
 };
 
