@@ -9,6 +9,7 @@
 #include <set>
 
 #include "mesh/topology.hpp"
+#include "solver_bench.hpp"
 
 namespace medspring::bench {
 
@@ -20,7 +21,7 @@ struct BulletSoftBody::Impl {
   btDefaultSoftBodySolver soft_solver;
   std::unique_ptr<btSoftRigidDynamicsWorld> world;
   btSoftBody* body = nullptr;
-  double dt = 1e-3;
+  double dt = 1e-3, time = 0;
   std::vector<int> pushed;
   std::vector<btVector3> rest;  // for the return forces
   double k_return = 4.0;        // N/m, medspring's default return springs
@@ -96,7 +97,9 @@ void BulletSoftBody::step() {
   // just carry the whole body away. In millimetres, F = -k[N/m] dx[mm] comes out in kg mm/s^2.
   for (int i = 0; i < m->body->m_nodes.size(); ++i)
     m->body->addForce(-btScalar(m->k_return) * (m->body->m_nodes[i].m_x - m->rest[i]), i);
-  for (int i : m->pushed) m->body->addForce(m->push_per_node, i);
+  m->time += m->dt;  // the push as at the step's end, as medspring's tools apply it
+  const btScalar press = btScalar(press_factor(m->time));
+  for (int i : m->pushed) m->body->addForce(press * m->push_per_node, i);
   m->world->stepSimulation(btScalar(m->dt), 0, btScalar(m->dt));
 }
 

@@ -19,7 +19,8 @@ class BulletSoftBody {
  public:
   BulletSoftBody(const TriMesh& mesh_mm, int iterations, double dt);
   ~BulletSoftBody();
-  /// @brief Pushes nodes within `radius_mm` of `center_mm` with `force_n` in all (N).
+  /// @brief Pushes nodes within `radius_mm` of `center_mm` with `force_n` in all (N) at the
+  /// press's peak (press_factor(), solver_bench.hpp).
   void set_push(const Vec3& center_mm, double radius_mm, const Vec3& force_n);
   void step();
   int links() const;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "bullet_peer.hpp"
@@ -17,7 +18,7 @@ namespace {
 
 constexpr double kRadiusMm = 30.0;  // a kidney-sized sphere
 const Vec3 kPushedPole(0, 0, 0.03);  // m
-const Vec3 kPush(0, 0, -0.5);        // N, spread over the pole's neighbourhood
+const Vec3 kPush(0, 0, -0.5);        // N at its peak, spread over the pole's neighbourhood
 constexpr double kPushRadius = 0.01; // m
 
 double median(std::vector<double> v) {
@@ -25,7 +26,26 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// A hand pressing on the pole twice a second (press_factor() of kPush), so the surface keeps
+// moving: a push that is held lets it settle, and a settled surface stops the early-stopping
+// solvers after one iteration, which no haptic loop under a moving tool sees.
+class PressingForce final : public Interaction {
+ public:
+  explicit PressingForce(std::vector<int> points) { m_points = std::move(points); }
+  void apply(const SpringModel& m, const SimState&, double t_end, StepLoads& loads) override {
+    const double f = press_factor(t_end);
+    double total = 0;
+    for (int i : m_points) total += m.mass[i];
+    for (int i : m_points) loads.force.segment<3>(3 * i) += f * kPush * (m.mass[i] / total);
+    m_reaction = -f * kPush;
+  }
+  bool active(double) const override { return true; }
+  const char* kind() const override { return "force"; }
+};
+
 }  // namespace
+
+double press_factor(double t) { return 0.5 * (1 - std::cos(2 * M_PI * t / kPressPeriod)); }
 
 namespace {
 
@@ -48,7 +68,7 @@ class MedspringStepper final : public Stepper {
     }
     const auto pts = surface_points_near(m_model, pole, kPushRadius);
     m_pole = pts.front();
-    m_sim->add(std::make_shared<RegionForce>(pts, kPush, 0.0, 1e9, 0.02));
+    m_sim->add(std::make_shared<PressingForce>(pts));
     m_name = case_solver_name(c);
   }
   void step() override {
@@ -203,7 +223,7 @@ std::pair<double, double> projective_error(int level, const std::string& model_p
     o.solver.cg_iterations = 5000;
     o.dt = dt;
     Simulation sim(model, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(model, pole, kPushRadius), kPush, 0.0, 1e9, 0.02));
+    sim.add(std::make_shared<PressingForce>(surface_points_near(model, pole, kPushRadius)));
     for (int k = 0; k < steps; ++k) sim.step();
     return Eigen::VectorXd(sim.state().x);
   };

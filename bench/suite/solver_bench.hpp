@@ -11,6 +11,11 @@
 
 namespace medspring::bench {
 
+/// The bench's load: a hand pressing on the pole, kPressPeriod apart. Its share of the peak
+/// push at time t (s), (1 - cos(2 pi t / T)) / 2, for every engine alike.
+constexpr double kPressPeriod = 0.5;
+double press_factor(double t);
+
 /// @brief One configuration to time.
 struct BenchCase {
   std::string engine = "medspring";            ///< "medspring" or "bullet"

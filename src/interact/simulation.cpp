@@ -134,16 +134,18 @@ StepReport Simulation::step() {
 nlohmann::json Simulation::save_state() const {
   nlohmann::json tools = nlohmann::json::array();
   for (const auto& t : m_tools) tools.push_back(t->save_state());
-  return {{"x", exact::array(m_state.x)},
-          {"v", exact::array(m_state.v)},
-          {"time", exact::number(m_state.time)},
-          {"recovered_steps", m_recovered},
-          {"base_parts", m_base_parts},
-          {"level", m_level},
-          {"calm_steps", m_calm_steps},
-          {"budget", exact::number(m_budget)},
-          {"budget_valid", m_budget_valid},
-          {"tools", tools}};
+  nlohmann::json j = {{"x", exact::array(m_state.x)},
+                      {"v", exact::array(m_state.v)},
+                      {"time", exact::number(m_state.time)},
+                      {"recovered_steps", m_recovered},
+                      {"base_parts", m_base_parts},
+                      {"level", m_level},
+                      {"calm_steps", m_calm_steps},
+                      {"budget", exact::number(m_budget)},
+                      {"budget_valid", m_budget_valid},
+                      {"tools", tools}};
+  if (m_state.acceleration.size() > 0) j["acceleration"] = exact::array(m_state.acceleration);
+  return j;
 }
 
 void Simulation::restore_state(const nlohmann::json& j, const std::string& where) {
@@ -155,6 +157,8 @@ void Simulation::restore_state(const nlohmann::json& j, const std::string& where
   s.x = exact::read_vector(j["x"], where + ".x", n3);
   s.v = exact::read_vector(j["v"], where + ".v", n3);
   s.time = exact::read_number(j["time"], where + ".time");
+  // The projective solver's first guess (SimState::acceleration): absent before its first step.
+  if (j.contains("acceleration")) s.acceleration = exact::read_vector(j["acceleration"], where + ".acceleration", n3);
   auto whole = [&](const char* key, int lo, int hi) {
     const nlohmann::json& v = j[key];
     if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)

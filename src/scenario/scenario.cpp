@@ -359,8 +359,7 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
   s.name = name;
   s.simulation.solver.kind = SolverKind::Projective;
   s.simulation.solver.iterations = 10;
-  // A step ends once converged to 3e-5 of its motion (as close to the converged step as the
-  // direct factor gets in 10 iterations, or closer), with 10 iterations at most.
+  // A step ends once its update is below kPresetTolerance of its motion, with 10 iterations at most.
   s.simulation.solver.tolerance = kPresetTolerance;
   s.simulation.dt = 1e-3;
   if (name == "global-force") {

@@ -75,10 +75,12 @@ struct Scenario {
 Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name);
 nlohmann::json scenario_to_json(const Scenario& s);
 
-/// @brief The presets' early stop for the projective solver (SolverOptions::tolerance): each
-/// step as close to converged as the direct factor gets in 10 iterations, or closer, in about
-/// half the sweep's iterations on the kidney hybrid.
-constexpr double kPresetTolerance = 3e-5;
+/// @brief The presets' early stop for the projective solver (SolverOptions::tolerance): on the
+/// kidney's scenarios every metric stays within 0.006 mm of the run with all 10 iterations,
+/// at about two iterations a step for the hybrid (each step starts from the motion carried
+/// on, SimState::acceleration). A looser stop lets one sweep end steps whose first update is
+/// small while their error is not: 1e-5 left 0.15 mm through global-force's release.
+constexpr double kPresetTolerance = 5e-6;
 
 /// @brief Names of the built-in presets: global-force, nip, release, poke.
 const std::vector<std::string>& preset_names();

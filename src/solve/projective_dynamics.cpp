@@ -15,6 +15,11 @@ namespace medspring {
 
 namespace {
 
+// The tolerance's motion scale never drops below this fraction of the organ's size: an organ
+// settling to rest moves ever less a step, and an update below a fraction of no motion would
+// take every iteration to resolve motions of nanometres.
+constexpr double kMotionFloor = 1e-5;
+
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
 // stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94).
 constexpr double kAutoRho = 0.95;
@@ -179,6 +184,12 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_stiffness_start.assign(K.outerIndexPtr(), K.outerIndexPtr() + n + 1);
   m_stiffness_col.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
   m_stiffness_value.assign(K.valuePtr(), K.valuePtr() + K.nonZeros());
+  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
+  for (int i = 0; i < n; ++i) {
+    lo = lo.cwiseMin(model.rest_positions.segment<3>(3 * i));
+    hi = hi.cwiseMax(model.rest_positions.segment<3>(3 * i));
+  }
+  m_motion_floor = std::max(1e-12, kMotionFloor * (n > 0 ? (hi - lo).norm() : 0.0));
   m_interior = std::any_of(model.springs.begin(), model.springs.end(), is_interior);
   m_preconditioned = m_interior || model.volume_modulus > 0;
   m_return_stiffness.assign(n, 0.0);
@@ -423,10 +434,11 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     for (size_t k = 0; k < m_volume_uf.size(); ++k) m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
   m_direct_volume.set(m_volume_uf, vol.coef, [&](double* y) { m_factor.solve(y); });
 
-  // Initial guess: the inertial prediction, with prescribed points at their targets.
+  // First guess: the motion carried on (SimState::acceleration), prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
+  if (s.acceleration.size() == 3 * n) z += (dt * dt) * s.acceleration;
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
-  const double scale = std::max(1e-12, (dt * s.v).norm());
+  const double scale = std::max(m_motion_floor, (dt * s.v).norm());
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
@@ -450,6 +462,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
   }
+  s.acceleration = ((z - s.x) / dt - s.v) / dt;
   s.v = (z - s.x) / dt;
   s.x = z;
   s.time += dt;
@@ -470,11 +483,12 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs, less its frames' turns): the Jacobi sweep on S u = rhs, without forming S.
+  const bool carry = s.acceleration.size() == 3 * n;
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
     for (int c = 0; c < 3; ++c) {
       m_x4[4 * i + c] = xi[c];
-      m_z4[4 * i + c] = xi[c] + dt * s.v[3 * i + c];
+      m_z4[4 * i + c] = xi[c] + dt * (s.v[3 * i + c] + (carry ? dt * s.acceleration[3 * i + c] : 0.0));
       m_base4[4 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt + (has_force ? loads.force[3 * i + c] : 0.0) -
                            m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c] + m_sweep_coef[2 * i + 1] * xi[c];
     }
@@ -497,7 +511,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
   m_z4_next = m_z4;
-  const double scale = std::max(1e-12, (dt * s.v).norm());
+  const double scale = std::max(m_motion_floor, (dt * s.v).norm());
   const double rho2 = m_rho * m_rho;
   double omega = 1, last_change = 0;
   int chebyshev = 0;  // iterations since the recurrence (re)started
@@ -546,10 +560,12 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     if (it >= 2 && change > 4 * last_change) chebyshev = 0;
     last_change = change;
   }
+  s.acceleration.resize(3 * n);
   for (int i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c) {
-      const double z = m_z4[4 * i + c];
-      s.v[3 * i + c] = (z - s.x[3 * i + c]) / dt;
+      const double z = m_z4[4 * i + c], v = (z - s.x[3 * i + c]) / dt;
+      s.acceleration[3 * i + c] = (v - s.v[3 * i + c]) / dt;
+      s.v[3 * i + c] = v;
       s.x[3 * i + c] = z;
     }
   s.time += dt;

@@ -17,8 +17,10 @@
 ///     "Fast Simulation of Mass-Spring Systems"; Bouaziz et al. 2014): each spring projects its
 ///     d onto the sphere of its rest length, then one sparse solve with a Cholesky factor
 ///     computed once (per step size and set of fixed points) and reused every iteration.
-///     Zero-length and midpoint springs are the same kind of constraint. Dampers act on the
-///     whole relative velocity here (DamperMode::Isotropic), which keeps the matrix constant.
+///     Each step starts from x + dt v + dt^2 a, the last step's motion carried on
+///     (SimState::acceleration). Zero-length and midpoint springs are the same kind of
+///     constraint. Dampers act on the whole relative velocity here (DamperMode::Isotropic),
+///     which keeps the matrix constant.
 ///     GlobalStep::Chebyshev replaces the factor by one Jacobi sweep per iteration, accelerated
 ///     by Chebyshev's semi-iterative method (Wang 2015, "A Chebyshev Semi-Iterative Approach for
 ///     Accelerating Projective and Position-based Dynamics"): each iteration then costs one pass
@@ -38,6 +40,11 @@ struct SimState {
   Eigen::VectorXd x;
   Eigen::VectorXd v;
   double time = 0;
+  /// The last projective step's change of velocity over its dt (3n, m/s^2; empty: none yet).
+  /// The projective solver starts its next step from x + dt v + dt^2 a, the motion carried
+  /// on, which is closer to the step's answer than x + dt v when the organ moves smoothly, so
+  /// fewer iterations reach a tolerance. Only the first guess: the answer is the same.
+  Eigen::VectorXd acceleration;
 };
 
 /// @brief A state at rest: x at the rest positions, v zero.

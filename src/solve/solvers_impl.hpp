@@ -132,6 +132,7 @@ class ProjectiveSolver final : public Solver {
   std::vector<double> m_sweep_coef;
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
+  double m_motion_floor = 1e-12;  // the tolerance's least motion scale (m): kMotionFloor of the organ's size
   Buffer4 m_x4, m_base4, m_z4, m_z4_prev, m_z4_next;
   // Models with an interior or a volume term: the sweep's preconditioner (S's diagonal plus the
   // interior's springs, factored over the free points) and the residual it is applied to, 3 per

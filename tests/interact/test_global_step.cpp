@@ -187,8 +187,8 @@ TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
   const double early = (run(GlobalStep::Chebyshev, 10, kPresetTolerance, &its) - exact).norm() / motion;
   long full = 0;
   run(GlobalStep::Chebyshev, 10, 0.0, &full);
-  // Measured: 243 of 600 iterations, 2.4e-4 of the motion from converged against the factor's
-  // 8.0e-3; a tenth of the tolerance, 339 iterations and 2.3e-5.
+  // Measured: 208 of 600 iterations, 1.4e-4 of the motion from converged against the factor's
+  // 2.3e-3; a tenth of the tolerance, 315 iterations and 1.5e-6.
   EXPECT_EQ(full, 600);
   EXPECT_LT(its, 0.6 * full) << "the early stop must save iterations";
   EXPECT_GE(its, 60) << "every step iterates at least once";
@@ -198,6 +198,61 @@ TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
   const double tight = (run(GlobalStep::Chebyshev, 10, 0.1 * kPresetTolerance, &tight_its) - exact).norm() / motion;
   EXPECT_LT(tight, early);
   EXPECT_GT(tight_its, its);
+}
+
+TEST(GlobalStep, EachStepStartsFromTheMotionCarriedOn) {
+  // The first guess x + dt v + dt^2 a, a the last step's change of velocity over dt: under a
+  // smooth load it is closer to the step's answer than x + dt v, so the early stop comes
+  // sooner; the answer itself does not depend on where the iterations start.
+  const SpringModel m = stiff_framed_ball();
+  for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev}) {
+    auto run = [&](int iterations, double tolerance, bool carry, long* its = nullptr) {
+      SimulationOptions o = options(SolverKind::Projective, g, iterations);
+      o.solver.tolerance = tolerance;
+      Simulation sim(m, o);
+      sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.15, 0, -0.1), 0, 1, 0.2));
+      long done = 0;
+      for (int k = 0; k < 120; ++k) {
+        if (!carry) sim.state().acceleration.resize(0);
+        done += sim.step().solver.iterations;
+        EXPECT_EQ(sim.state().acceleration.size(), m.rest_positions.size());
+      }
+      if (its) *its = done;
+      return Eigen::VectorXd(sim.state().x);
+    };
+    const Eigen::VectorXd exact = run(300, 0.0, true);
+    const double motion = (exact - m.rest_positions).norm();
+    ASSERT_GT(motion, 1e-4);
+    EXPECT_LT((run(300, 0.0, false) - exact).norm(), 1e-9 * motion) << global_step_name(g);
+    long carried = 0, plain = 0;
+    const double with = (run(10, kPresetTolerance, true, &carried) - exact).norm() / motion;
+    const double without = (run(10, kPresetTolerance, false, &plain) - exact).norm() / motion;
+    // Measured over 120 steps: the factor 509 iterations against 1130, 4.5e-4 of the motion from
+    // converged against 1.1e-3; the sweep 380 against 561, 6.2e-5 against 6.6e-6 (its first
+    // update is smaller, so it stops sooner, still well inside the early stop's own accuracy).
+    EXPECT_LT(carried, 0.8 * plain) << global_step_name(g);
+    EXPECT_LT(with, 1e-3) << global_step_name(g);
+  }
+}
+
+TEST(GlobalStep, ASettledOrganCostsAnIterationAStep) {
+  // Under a held push the surface comes to rest. The early stop's motion scale never drops
+  // below 1e-5 of the organ's size, so a settled step ends after one iteration instead of
+  // spending all of them on motions of nanometres.
+  const SpringModel m = sphere_model(2);
+  SimulationOptions o = options(SolverKind::Projective, GlobalStep::Chebyshev, 10);
+  o.solver.tolerance = kPresetTolerance;
+  Simulation sim(m, o);
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.3), 0, 1e9, 0.02));
+  long first = 0, last = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const int its = sim.step().solver.iterations;
+    if (k < 200) first += its;
+    if (k >= 3800) last += its;
+  }
+  // Measured: 898 iterations in the first 200 steps, 200 in the last 200.
+  EXPECT_GT(first, 400) << "a moving surface iterates";
+  EXPECT_LE(last, 300);
 }
 
 namespace {
