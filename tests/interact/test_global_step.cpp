@@ -232,6 +232,7 @@ TEST(GlobalStep, EachStepStartsFromTheMotionCarriedOn) {
     // update is smaller, so it stops sooner, still well inside the early stop's own accuracy).
     EXPECT_LT(carried, 0.8 * plain) << global_step_name(g);
     EXPECT_LT(with, 1e-3) << global_step_name(g);
+    EXPECT_LT(without, 2e-3) << global_step_name(g);
   }
 }
 
