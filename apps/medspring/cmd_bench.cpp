@@ -77,12 +77,11 @@ Command register_bench(CLI::App& app) {
               d.dt = a->dt;
               cases.push_back(d);
             }
-            std::vector<bench::BenchRecord> records;
+            // The cases take turns, a batch each per round, so they share the machine's spells.
             Progress progress("bench", static_cast<long>(cases.size()), show_progress() && !a->json);
-            for (size_t k = 0; k < cases.size(); ++k) {
-              records.push_back(bench::run_case(cases[k], a->seconds));
-              progress.update(static_cast<long>(k + 1), records.back().model + " " + records.back().solver_name);
-            }
+            const std::vector<bench::BenchRecord> records = bench::run_cases(cases, a->seconds, 5, [&](size_t k) {
+              progress.update(static_cast<long>(k + 1), bench::case_solver_name(cases[k]));
+            });
             progress.finish();
             if (a->json) {
               std::printf("%s\n", bench::to_json(records).c_str());
@@ -98,6 +97,16 @@ Command register_bench(CLI::App& app) {
                 std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
                             r.solver_name.c_str(), r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step,
                             r.substeps, r.iterations_per_step, r.tip_displacement_mm);
+            // Two models (a hybrid and its surface alone): the first's cost against the second's
+            // per solver and thread count, the median of the rounds' ratios (the same spells).
+            if (a->models.size() == 2)
+              for (const auto& r : records)
+                for (const auto& q : records)
+                  if (r.config.model_path == a->models[0] && q.config.model_path == a->models[1] &&
+                      r.solver_name == q.solver_name && r.config.threads == q.config.threads)
+                    std::printf("%s / %s steps/s, %s, %d thread%s: %.3f (median of 5 rounds' ratios)\n", r.model.c_str(),
+                                q.model.c_str(), r.solver_name.c_str(), r.config.threads, r.config.threads > 1 ? "s" : "",
+                                bench::batch_ratio(r, q));
             // The fast solvers' accuracy, for each global step that was timed (NaN: the guard
             // could not save a step at these settings).
             const auto accuracy = [](const auto& measure) -> std::pair<double, double> {

@@ -121,42 +121,67 @@ std::unique_ptr<Stepper> make_stepper(const BenchCase& c) {
   return std::make_unique<MedspringStepper>(c);
 }
 
-BenchRecord run_case(const BenchCase& c, double seconds, int repeats) {
-  const auto stepper = make_stepper(c);
-  BenchRecord r;
-  r.config = c;
-  r.vertices = stepper->vertices();
-  r.springs = stepper->springs();
-  r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices) : std::filesystem::path(c.model_path).stem().string();
-  r.solver_name = stepper->solver_name();
+std::vector<BenchRecord> run_cases(const std::vector<BenchCase>& cases, double seconds, int repeats,
+                                   const std::function<void(size_t)>& done) {
   using clock = std::chrono::steady_clock;
-  std::vector<double> rates;
-  long warm_iterations = 0;
-  try {
-    for (int k = 0; k < 20; ++k) stepper->step();  // warm up: caches, the load's ramp
-    warm_iterations = stepper->iterations();
-    for (int rep = 0; rep < repeats; ++rep) {
-      long steps = 0;
-      const auto t0 = clock::now();
-      double elapsed = 0;
-      while (elapsed < seconds / repeats || steps < 3) {
-        stepper->step();
-        ++steps;
-        elapsed = std::chrono::duration<double>(clock::now() - t0).count();
-      }
-      r.steps += steps;
-      rates.push_back(steps / elapsed);
+  std::vector<std::unique_ptr<Stepper>> steppers;
+  std::vector<BenchRecord> records(cases.size());
+  std::vector<long> warm_iterations(cases.size(), 0);
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const BenchCase& c = cases[k];
+    steppers.push_back(make_stepper(c));
+    BenchRecord& r = records[k];
+    r.config = c;
+    r.vertices = steppers[k]->vertices();
+    r.springs = steppers[k]->springs();
+    r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices) : std::filesystem::path(c.model_path).stem().string();
+    r.solver_name = steppers[k]->solver_name();
+    try {
+      for (int i = 0; i < 20; ++i) steppers[k]->step();  // warm up: caches, the load's first rise
+    } catch (const SimulationError&) {
+      r.unstable = true;  // a setting the guard cannot save (e.g. too few iterations): no rate
     }
-  } catch (const SimulationError&) {
-    r.unstable = true;  // a setting the guard cannot save (e.g. too few iterations): no rate
-    return r;
+    warm_iterations[k] = steppers[k]->iterations();
   }
-  r.steps_per_second = median(rates);
-  r.us_per_step = 1e6 / r.steps_per_second;
-  r.substeps = stepper->substeps();
-  r.iterations_per_step = static_cast<double>(stepper->iterations() - warm_iterations) / std::max(1L, r.steps);
-  r.tip_displacement_mm = stepper->pole_displacement_mm();
-  return r;
+  for (int rep = 0; rep < repeats; ++rep)
+    for (size_t k = 0; k < cases.size(); ++k) {
+      BenchRecord& r = records[k];
+      if (!r.unstable) {
+        try {
+          long steps = 0;
+          const auto t0 = clock::now();
+          double elapsed = 0;
+          while (elapsed < seconds / repeats || steps < 3) {
+            steppers[k]->step();
+            ++steps;
+            elapsed = std::chrono::duration<double>(clock::now() - t0).count();
+          }
+          r.steps += steps;
+          r.batch_rates.push_back(steps / elapsed);
+        } catch (const SimulationError&) {
+          r.unstable = true;
+          r.batch_rates.clear();
+        }
+      }
+      if (rep + 1 == repeats && done) done(k);
+    }
+  for (size_t k = 0; k < cases.size(); ++k) {
+    BenchRecord& r = records[k];
+    if (r.unstable) continue;
+    r.steps_per_second = median(r.batch_rates);
+    r.us_per_step = 1e6 / r.steps_per_second;
+    r.substeps = steppers[k]->substeps();
+    r.iterations_per_step = static_cast<double>(steppers[k]->iterations() - warm_iterations[k]) / std::max(1L, r.steps);
+    r.tip_displacement_mm = steppers[k]->pole_displacement_mm();
+  }
+  return records;
+}
+
+double batch_ratio(const BenchRecord& a, const BenchRecord& b) {
+  if (a.unstable || b.unstable || a.batch_rates.size() != b.batch_rates.size() || a.batch_rates.empty()) return std::nan("");
+  std::vector<double> ratios;
+  for (size_t k = 0; k < a.batch_rates.size(); ++k) ratios.push_back(a.batch_rates[k] / b.batch_rates[k]);
+  return median(ratios);
 }
 
 namespace {

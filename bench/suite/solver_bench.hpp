@@ -3,6 +3,7 @@
 /// @brief The solver benchmark suite shared by `medspring bench` and bench/bench_solve: the
 /// same icosphere surfaces, loads and step for medspring's three solvers and Bullet's soft body.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +38,7 @@ struct BenchRecord {
   int vertices = 0;
   int springs = 0;               ///< springs (medspring) or links (Bullet)
   long steps = 0;                ///< steps timed
+  std::vector<double> batch_rates; ///< steps per second of each batch, in the order they ran
   double steps_per_second = 0;   ///< median over repeats
   double us_per_step = 0;        ///< median over repeats
   int substeps = 1;              ///< most substeps the stability guard needed (medspring)
@@ -61,9 +63,15 @@ class Stepper {
 /// @brief Builds the case's model and load in its engine.
 std::unique_ptr<Stepper> make_stepper(const BenchCase& c);
 
-/// @brief Times one case: warm up, then `repeats` batches of at least `seconds / repeats`;
-/// the median batch gives the rate.
-BenchRecord run_case(const BenchCase& c, double seconds = 1.0, int repeats = 5);
+/// @brief Times the cases: each warmed up, then `repeats` rounds in which every case runs one
+/// batch of at least `seconds / repeats`, so the cases share the machine's fast and slow
+/// spells (a shared machine drifts by a third from minute to minute); each case's median
+/// batch gives its rate. `done(k)` is told as case k's last batch ends.
+std::vector<BenchRecord> run_cases(const std::vector<BenchCase>& cases, double seconds = 1.0, int repeats = 5,
+                                   const std::function<void(size_t)>& done = {});
+/// @brief The median over the rounds of a's batch rate over b's (records of run_cases()): a
+/// cost ratio measured under the same conditions. NaN when either is unstable.
+double batch_ratio(const BenchRecord& a, const BenchRecord& b);
 
 /// @brief The name of a case's medspring solver: the solver's, or "chebyshev" for the projective
 /// solver with the Chebyshev global step.
