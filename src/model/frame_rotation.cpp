@@ -92,24 +92,6 @@ std::vector<Mat3> frame_rotations(const SpringModel& m, const Eigen::VectorXd& x
   return R;
 }
 
-Mat3 rotation_change(const Mat3& F, const Mat3& dF) {
-  if (F.squaredNorm() == 0) return Mat3::Zero();
-  Mat3 U, V;
-  Vec3 sigma;
-  signed_svd(F, U, sigma, V);
-  // R = U V^T; dR = U W V^T with W skew, W_ij = (M_ij - M_ji) / (sigma_i + sigma_j), M = U^T dF V.
-  const Mat3 M = U.transpose() * dF * V;
-  Mat3 W = Mat3::Zero();
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j) {
-      const double s = sigma[i] + sigma[j];
-      if (std::abs(s) < 1e-300) continue;
-      W(i, j) = (M(i, j) - M(j, i)) / s;
-      W(j, i) = -W(i, j);
-    }
-  return U * W * V.transpose();
-}
-
 RotationCurvature rotation_curvature(const Mat3& F) {
   RotationCurvature c;
   if (F.squaredNorm() == 0) return c;

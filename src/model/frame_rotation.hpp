@@ -30,14 +30,11 @@ std::vector<Mat3> frame_matrices(const SpringModel& model, const Eigen::VectorXd
 /// @brief best_rotation of each frame at positions x.
 std::vector<Mat3> frame_rotations(const SpringModel& model, const Eigen::VectorXd& x);
 
-/// @brief The change of best_rotation(F) for a change dF of F (zero where F is degenerate).
-Mat3 rotation_change(const Mat3& F, const Mat3& dF);
-
 /// @brief The curvature of phi(F) = max_R tr(R^T F), the term a frame's rotation adds to its
 /// springs' Hessian: with F = U diag(sigma) V^T (signed, as best_rotation takes it),
 ///   d2 phi[dF, dF] = sum over the pairs (i, j) of (u_i^T dF v_j - u_j^T dF v_i)^2 / (sigma_i + sigma_j),
 /// so three rank-one terms. Pair p is (i, j) = (0, 1), (0, 2), (1, 2): `weight[p]` is
-/// 1 / (sigma_i + sigma_j), 0 where that sum vanishes (as rotation_change skips it).
+/// 1 / (sigma_i + sigma_j), 0 where that sum vanishes (F degenerate).
 struct RotationCurvature {
   Mat3 U = Mat3::Identity(), V = Mat3::Identity();
   Vec3 weight = Vec3::Zero();

@@ -71,7 +71,9 @@ TEST(FrameRotation, BestRotationMatchesTheSignedSvdOnHardFrames) {
       const Mat3 F = A * sigma.asDiagonal() * B.transpose();
       const Mat3 R = best_rotation(F);
       EXPECT_NEAR(R.determinant(), 1.0, 1e-12);
-      if (sigma[1] > 1e-6) EXPECT_LT((R - reference(F)).norm(), 1e-12) << sigma.transpose();
+      if (sigma[1] > 1e-6) {
+        EXPECT_LT((R - reference(F)).norm(), 1e-12) << sigma.transpose();
+      }
       // Collinear springs leave a turn about their line free: any maximiser of tr(R^T F) will do.
       EXPECT_NEAR((R.transpose() * F).trace(), (reference(F).transpose() * F).trace(), 1e-12) << sigma.transpose();
     }
@@ -94,16 +96,26 @@ TEST(FrameRotation, RefinementConvergesToTheBestRotation) {
   }
 }
 
-TEST(FrameRotation, RotationChangeMatchesFiniteDifferences) {
+TEST(FrameRotation, RotationCurvatureMatchesFiniteDifferences) {
+  // phi(F) = tr(R(F)^T F) with R the best rotation: its second difference along dF is the
+  // curvature's three rank-one terms (what the static solver's low-rank part adds per frame).
   std::mt19937 rng(14);
   std::uniform_real_distribution<double> u(-1, 1);
+  const auto phi = [](const Mat3& F) { return (best_rotation(F).transpose() * F).trace(); };
   for (int t = 0; t < 20; ++t) {
     const Mat3 F = random_rotation(rng) * random_spd(rng);
     Mat3 dF;
     for (int i = 0; i < 9; ++i) dF(i) = u(rng);
-    const double h = 1e-6;
-    const Mat3 fd = (best_rotation(F + h * dF) - best_rotation(F - h * dF)) / (2 * h);
-    EXPECT_LT((rotation_change(F, dF) - fd).norm(), 1e-6);
+    const double h = 1e-4;
+    const double fd = (phi(F + h * dF) - 2 * phi(F) + phi(F - h * dF)) / (h * h);
+    const RotationCurvature c = rotation_curvature(F);
+    double exact = 0;
+    for (int p = 0; p < 3; ++p) {
+      const int i = RotationCurvature::kPairs[p][0], j = RotationCurvature::kPairs[p][1];
+      const double a = c.U.col(i).dot(dF * c.V.col(j)) - c.U.col(j).dot(dF * c.V.col(i));
+      exact += c.weight[p] * a * a;
+    }
+    EXPECT_NEAR(fd, exact, 1e-5 * (1 + std::abs(exact))) << "trial " << t;
   }
 }
 
