@@ -20,6 +20,17 @@ namespace {
 // take every iteration to resolve motions of nanometres.
 constexpr double kMotionFloor = 1e-5;
 
+// The first guess carries the last step's acceleration on only where the step resolves the
+// motion: where it changed the velocity by at most this fraction of it. A step long against
+// the springs' periods (implicit Euler damps them in one step) or a sudden load changes it
+// by more, and carrying that on overshoots into states the iterations cannot bring back.
+constexpr double kCarryLimit = 0.5;
+
+// Whether the first guess adds dt^2 a (SimState::acceleration) to x + dt v.
+bool carry_on(const SimState& s, double dt) {
+  return s.acceleration.size() == s.v.size() && dt * s.acceleration.norm() <= kCarryLimit * s.v.norm();
+}
+
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
 // stays within a few times the direct solve's (icospheres to 10242 points: rho 0.57-0.94).
 constexpr double kAutoRho = 0.95;
@@ -436,7 +447,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
 
   // First guess: the motion carried on (SimState::acceleration), prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
-  if (s.acceleration.size() == 3 * n) z += (dt * dt) * s.acceleration;
+  if (carry_on(s, dt)) z += (dt * dt) * s.acceleration;
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(m_motion_floor, (dt * s.v).norm());
   for (int it = 0; it < m_options.iterations; ++it) {
@@ -483,7 +494,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs, less its frames' turns): the Jacobi sweep on S u = rhs, without forming S.
-  const bool carry = s.acceleration.size() == 3 * n;
+  const bool carry = carry_on(s, dt);
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
     for (int c = 0; c < 3; ++c) {

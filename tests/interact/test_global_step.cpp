@@ -236,6 +236,23 @@ TEST(GlobalStep, EachStepStartsFromTheMotionCarriedOn) {
   }
 }
 
+TEST(GlobalStep, TheFirstGuessCarriesOnOnlyMotionTheStepResolves) {
+  // A step long against the springs' periods, under a push switched on at once: implicit Euler
+  // changes the velocity by all of it each step, and carrying that change on would overshoot
+  // into a state ten iterations cannot bring back (the stress sweep's cell: the guard had to
+  // split these steps). The guess then leaves the acceleration out.
+  SpringModel m = build_surface_model(make_icosphere(2, 30.0));
+  for (Spring& s : m.springs) s.stiffness = 1e3;
+  for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev})
+    for (double dt : {1.0 / 60, 1.0 / 30}) {
+      Simulation sim(m, options(SolverKind::Projective, g, 10, dt));
+      sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0, 0, -100), 0.0, 1e9, 0.02));
+      for (int k = 0; k < 30; ++k) sim.step();
+      EXPECT_TRUE(sim.state().x.allFinite());
+      EXPECT_EQ(sim.recovered_steps(), 0) << global_step_name(g) << ", dt " << dt;
+    }
+}
+
 TEST(GlobalStep, ASettledOrganCostsAnIterationAStep) {
   // Under a held push the surface comes to rest. The early stop's motion scale never drops
   // below 1e-5 of the organ's size, so a settled step ends after one iteration instead of
