@@ -30,17 +30,17 @@ Command register_bench(CLI::App& app) {
     bool accuracy = true;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* sub = app.add_subcommand("bench", "Time the solvers (and Bullet's soft body) on icosphere surfaces: steps per second");
+  CLI::App* sub = app.add_subcommand("bench", "Time the solvers (and Bullet's soft body) on icosphere surfaces pressed at a pole twice a second: steps per second");
   sub->add_option("--sizes", a->sizes, "Vertex counts (icospheres: 642, 2562, 10242, 40962)")->capture_default_str();
   sub->add_option("--threads", a->threads, "Thread counts to try")->capture_default_str();
   sub->add_option("--engines", a->engines, "symplectic, implicit, projective (direct global step), chebyshev (projective, Chebyshev global step), bullet")->capture_default_str();
-  sub->add_option("--seconds", a->seconds, "Time per case")->capture_default_str();
+  sub->add_option("--seconds", a->seconds, "Time per case (5 rounds; the cases take turns, a batch each per round)")->capture_default_str();
   sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")->capture_default_str();
   sub->add_option("--tolerance", a->tolerance,
                   "Projective: stop a step's iterations once the update is below this fraction of its motion (0: run them all)")
       ->capture_default_str();
   sub->add_option("--dt", a->dt, "Time step (s)")->capture_default_str();
-  sub->add_option("--models", a->models, "Time these model.json files (e.g. hybrid and surface-only) instead of icospheres")
+  sub->add_option("--models", a->models, "Time these model.json files instead of icospheres; with two (a hybrid and its surface alone), also the first's steps/s over the second's")
       ->delimiter(',');
   sub->add_flag("--json", a->json, "Print the records as a JSON array instead of a table");
   sub->add_flag("!--no-accuracy", a->accuracy, "Skip the fast solver's distance to converged implicit Euler");

@@ -13,12 +13,8 @@ namespace medspring {
 Simulation::Simulation(const SpringModel& model, const SimulationOptions& options)
     : m_model(model), m_options(options), m_solver(make_solver(model, options.solver)), m_state(rest_state(model)) {
   if (!(options.dt > 0) || !std::isfinite(options.dt)) throw InputError("dt", "expected a positive time step in seconds");
-  const int n = model.num_points();
-  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-  for (int i = 0; i < n; ++i) {
-    lo = lo.cwiseMin(model.rest_positions.segment<3>(3 * i));
-    hi = hi.cwiseMax(model.rest_positions.segment<3>(3 * i));
-  }
+  Vec3 lo, hi;
+  rest_bounds(model, lo, hi);
   m_size = std::max((hi - lo).norm(), 1e-6);
   if (options.solver.kind == SolverKind::SymplecticEuler) {
     m_stable_step = stable_step_bound(model);

@@ -19,6 +19,16 @@ const char* family_name(SpringFamily f) {
   return "unknown";
 }
 
+void rest_bounds(const SpringModel& model, Vec3& lo, Vec3& hi, bool surface_only) {
+  const int n = surface_only ? model.surface_points : model.num_points();
+  lo = hi = Vec3::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Vec3 p = model.rest_positions.segment<3>(3 * i);
+    lo = i == 0 ? p : Vec3(lo.cwiseMin(p));
+    hi = i == 0 ? p : Vec3(hi.cwiseMax(p));
+  }
+}
+
 int SpringModel::count(SpringFamily f) const {
   return static_cast<int>(std::count_if(springs.begin(), springs.end(), [&](const Spring& s) { return s.family == f; }));
 }

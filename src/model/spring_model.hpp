@@ -93,6 +93,10 @@ struct SpringModel {
   int count(SpringFamily f) const;
 };
 
+/// @brief The box of the rest positions (m): of every point, or of the surface's points only
+/// (`surface_only`). Zero where there are none.
+void rest_bounds(const SpringModel& model, Vec3& lo, Vec3& hi, bool surface_only = false);
+
 /// @brief Checks a model before it is simulated: finite, positive masses; non-negative finite
 /// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points; frame ids
 /// in range, with each framed spring's rest vector as at the rest positions; a volume term's

@@ -349,12 +349,9 @@ double settled_push(const SpringModel& m, const std::vector<int>& points, const 
 Scenario make_preset(const std::string& name, const SpringModel& m, double global_fraction) {
   if (std::find(preset_names().begin(), preset_names().end(), name) == preset_names().end())
     throw InputError("scenario " + name, "is neither a preset (global-force, nip, release, poke) nor a scenario file");
-  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-  for (int i = 0; i < m.surface_points; ++i) {
-    lo = lo.cwiseMin(1e3 * m.rest_positions.segment<3>(3 * i));
-    hi = hi.cwiseMax(1e3 * m.rest_positions.segment<3>(3 * i));
-  }
-  const Vec3 extent = hi - lo;
+  Vec3 lo, hi;
+  rest_bounds(m, lo, hi, true);
+  const Vec3 extent = 1e3 * (hi - lo);  // mm
   Scenario s;
   s.name = name;
   s.simulation.solver.kind = SolverKind::Projective;

@@ -26,9 +26,9 @@ constexpr double kMotionFloor = 1e-5;
 // by more, and carrying that on overshoots into states the iterations cannot bring back.
 constexpr double kCarryLimit = 0.5;
 
-// Whether the first guess adds dt^2 a (SimState::acceleration) to x + dt v.
-bool carry_on(const SimState& s, double dt) {
-  return s.acceleration.size() == s.v.size() && dt * s.acceleration.norm() <= kCarryLimit * s.v.norm();
+// Whether the first guess adds dt^2 a (SimState::acceleration) to x + dt v; `speed` is |v|.
+bool carry_on(const SimState& s, double dt, double speed) {
+  return s.acceleration.size() == s.v.size() && dt * s.acceleration.norm() <= kCarryLimit * speed;
 }
 
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
@@ -195,12 +195,9 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_stiffness_start.assign(K.outerIndexPtr(), K.outerIndexPtr() + n + 1);
   m_stiffness_col.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
   m_stiffness_value.assign(K.valuePtr(), K.valuePtr() + K.nonZeros());
-  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-  for (int i = 0; i < n; ++i) {
-    lo = lo.cwiseMin(model.rest_positions.segment<3>(3 * i));
-    hi = hi.cwiseMax(model.rest_positions.segment<3>(3 * i));
-  }
-  m_motion_floor = std::max(1e-12, kMotionFloor * (n > 0 ? (hi - lo).norm() : 0.0));
+  Vec3 lo, hi;
+  rest_bounds(model, lo, hi);
+  m_motion_floor = std::max(1e-12, kMotionFloor * (hi - lo).norm());
   m_interior = std::any_of(model.springs.begin(), model.springs.end(), is_interior);
   m_preconditioned = m_interior || model.volume_modulus > 0;
   m_return_stiffness.assign(n, 0.0);
@@ -447,9 +444,10 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
 
   // First guess: the motion carried on (SimState::acceleration), prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
-  if (carry_on(s, dt)) z += (dt * dt) * s.acceleration;
+  const double speed = s.v.norm();
+  if (carry_on(s, dt, speed)) z += (dt * dt) * s.acceleration;
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
-  const double scale = std::max(m_motion_floor, (dt * s.v).norm());
+  const double scale = std::max(m_motion_floor, dt * speed);
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
@@ -494,7 +492,8 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs, less its frames' turns): the Jacobi sweep on S u = rhs, without forming S.
-  const bool carry = carry_on(s, dt);
+  const double speed = s.v.norm();
+  const bool carry = carry_on(s, dt, speed);
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
     for (int c = 0; c < 3; ++c) {
@@ -522,7 +521,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
   m_z4_next = m_z4;
-  const double scale = std::max(m_motion_floor, (dt * s.v).norm());
+  const double scale = std::max(m_motion_floor, dt * speed);
   const double rho2 = m_rho * m_rho;
   double omega = 1, last_change = 0;
   int chebyshev = 0;  // iterations since the recurrence (re)started

@@ -167,11 +167,8 @@ std::vector<double> vertex_areas(const std::vector<Vec3>& points, const std::vec
 
 // The bounding box's size of a model's surface points at rest.
 Vec3 surface_extent(const SpringModel& m) {
-  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-  for (int i = 0; i < m.surface_points; ++i) {
-    lo = lo.cwiseMin(m.rest_positions.segment<3>(3 * i));
-    hi = hi.cwiseMax(m.rest_positions.segment<3>(3 * i));
-  }
+  Vec3 lo, hi;
+  rest_bounds(m, lo, hi, true);
   return hi - lo;
 }
 

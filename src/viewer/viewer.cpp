@@ -179,11 +179,10 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     so.dt = o.dt;
     LiveSimulation live(o.models, so, o.rate_hz);
     const SpringModel& first = live.model(0);
-    Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-    for (int i = 0; i < first.surface_points; ++i) {
-      lo = lo.cwiseMin(1e3 * first.rest_positions.segment<3>(3 * i));
-      hi = hi.cwiseMax(1e3 * first.rest_positions.segment<3>(3 * i));
-    }
+    Vec3 lo, hi;
+    rest_bounds(first, lo, hi, true);
+    lo *= 1e3;
+    hi *= 1e3;
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(window, &fw, &fh);
     const int views = live.models();
