@@ -1,6 +1,5 @@
 #include "model/frame_rotation.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
@@ -57,6 +56,29 @@ Mat3 best_rotation(const Mat3& F) {
   return U * V.transpose();
 }
 
+namespace {
+
+// A w = g for symmetric A by Cholesky, in closed form (Eigen's LLT of a 3x3 is a call per
+// Newton step, which every frame pays every solver iteration). False where A is not positive
+// definite.
+bool solve_spd3(const Mat3& A, const Vec3& g, Vec3& w) {
+  if (!(A(0, 0) > 0)) return false;
+  const double l00 = std::sqrt(A(0, 0)), l10 = A(1, 0) / l00, l20 = A(2, 0) / l00;
+  const double d11 = A(1, 1) - l10 * l10;
+  if (!(d11 > 0)) return false;
+  const double l11 = std::sqrt(d11), l21 = (A(2, 1) - l20 * l10) / l11;
+  const double d22 = A(2, 2) - l20 * l20 - l21 * l21;
+  if (!(d22 > 0)) return false;
+  const double l22 = std::sqrt(d22);
+  const double y0 = g[0] / l00, y1 = (g[1] - l10 * y0) / l11, y2 = (g[2] - l20 * y0 - l21 * y1) / l22;
+  w[2] = y2 / l22;
+  w[1] = (y1 - l21 * w[2]) / l11;
+  w[0] = (y0 - l10 * w[1] - l20 * w[2]) / l00;
+  return true;
+}
+
+}  // namespace
+
 void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
   // Newton on tr((R exp[w])^T F) over the body-frame rotation vector w: with G = R^T F, the
   // gradient is the axial vector of G - G^T and the Hessian sym(G) - tr(G) I. Near the
@@ -67,12 +89,13 @@ void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
     const Vec3 g(G(2, 1) - G(1, 2), G(0, 2) - G(2, 0), G(1, 0) - G(0, 1));
     const Mat3 A = G.trace() * Mat3::Identity() - 0.5 * (G + G.transpose());
     Vec3 w;
-    Eigen::LLT<Mat3> llt(A);
-    if (llt.info() == Eigen::Success) w = llt.solve(g);
-    else w = g / (std::abs(G.trace()) + 1e-300);
+    if (!solve_spd3(A, g, w)) w = g / (std::abs(G.trace()) + 1e-300);
     const double angle = w.norm();
     if (!(angle > 1e-15)) break;
-    q = q * Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
+    // exp(w) as the quaternion (1, w / 2), normalised: a turn by 2 atan(|w| / 2) about w, which
+    // matches exp(w) to second order (Newton stays quadratic) without a sine and a cosine, and
+    // never turns by more than half a turn however long a gradient step is.
+    q = q * Eigen::Quaterniond(1.0, 0.5 * w[0], 0.5 * w[1], 0.5 * w[2]);
     q.normalize();
     // Newton's error after a step is about the step squared: below 1e-8 rad, done to rounding.
     if (angle < 1e-8) break;

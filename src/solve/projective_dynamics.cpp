@@ -108,6 +108,34 @@ Eigen::SparseMatrix<double> interior_preconditioner(const SpringModel& model, do
   return P;
 }
 
+// a x b lane by lane: with t = a b_yzx - a_yzx b = (z, x, y) of the product, a x b = t_yzx.
+// The fourth lanes stay zero where a's and b's are.
+__attribute__((always_inline)) inline Lane4 cross4(Lane4 a, Lane4 b) {
+  const Lane4 t = a * shuffle4<1, 2, 0, 3>(b, b) - shuffle4<1, 2, 0, 3>(a, a) * b;
+  return shuffle4<1, 2, 0, 3>(t, t);
+}
+
+// The enclosed volume V at x4 (4 per point) and 6 dV/dx into u4 (4 per point, zeroed here), the
+// model's add_volume_gradient in vector lanes: each step's volume term takes it, at a third of
+// the time. Face corners relative to `origin4`, as there.
+MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, const double* x4, const double* origin4,
+                                              int points, double* u4) {
+  std::fill(u4, u4 + 4 * static_cast<size_t>(points), 0.0);
+  const Lane4 o = load4(origin4);
+  Lane4 six_v = {0, 0, 0, 0};
+  for (int f = 0; f < count; ++f) {
+    const size_t i = 4 * static_cast<size_t>(faces[f][0]), j = 4 * static_cast<size_t>(faces[f][1]),
+                 k = 4 * static_cast<size_t>(faces[f][2]);
+    const Lane4 a = load4(x4 + i) - o, b = load4(x4 + j) - o, c = load4(x4 + k) - o;
+    const Lane4 bc = cross4(b, c);
+    six_v += a * bc;
+    store4(u4 + i, load4(u4 + i) + bc);
+    store4(u4 + j, load4(u4 + j) + cross4(c, a));
+    store4(u4 + k, load4(u4 + k) + cross4(a, b));
+  }
+  return (six_v[0] + six_v[1] + six_v[2]) / 6;
+}
+
 // One Chebyshev-extrapolated Jacobi sweep over free rows [begin, end) (`rows` maps them to
 // points, or null where every point is free), each point's spring part gathered from the
 // springs' terms g4 as it goes:
@@ -376,21 +404,28 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
   m_fixed_pos.resize(nc, 3);
   m_start_pos.resize(nf, 3);
+  m_x4.assign(4 * static_cast<size_t>(n), 0.0);
   return true;
 }
 
-VolumeStep ProjectiveSolver::begin_volume_step(const Eigen::VectorXd& x, const StepLoads& loads) {
+VolumeStep ProjectiveSolver::begin_volume_step(const StepLoads& loads) {
   VolumeStep v;
-  double volume = 0;
-  v.coef = volume_rank_one(m_model, x, m_volume_u, &volume);
-  if (v.coef == 0) return v;
+  if (!(m_model.volume_modulus > 0) || m_model.surface_faces.empty()) return v;
+  v.coef = m_model.volume_modulus / m_model.rest_volume;
+  const int n = m_model.num_points();
+  const double origin4[4] = {m_model.rest_positions[0], m_model.rest_positions[1], m_model.rest_positions[2], 0.0};
+  m_volume_u4.resize(4 * static_cast<size_t>(n));
+  const double volume = volume_gradient4(m_model.surface_faces.data(), static_cast<int>(m_model.surface_faces.size()),
+                                         m_x4.data(), origin4, n, m_volume_u4.data());
   v.excess = volume - m_model.rest_volume;
-  for (size_t c = 0; c < loads.fixed.size(); ++c)
-    v.excess += m_volume_u.segment<3>(3 * loads.fixed[c]).dot(loads.targets[c] - x.segment<3>(3 * loads.fixed[c]));
+  for (size_t c = 0; c < loads.fixed.size(); ++c) {
+    const size_t i = static_cast<size_t>(loads.fixed[c]);
+    for (int a = 0; a < 3; ++a) v.excess += m_volume_u4[4 * i + a] / 6 * (loads.targets[c][a] - m_x4[4 * i + a]);
+  }
   const int nf = static_cast<int>(m_free.size());
   m_volume_uf.resize(3 * static_cast<size_t>(nf));
   for (int r = 0; r < nf; ++r)
-    for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u[3 * m_free[r] + c];
+    for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u4[4 * static_cast<size_t>(m_free[r]) + c] / 6;
   return v;
 }
 
@@ -437,7 +472,9 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   }
   // The volume term, linear over the step: its constant part (with the fixed points' moves)
   // joins the base; its rank-one part the factor, by Sherman-Morrison.
-  const VolumeStep vol = begin_volume_step(s.x, loads);
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) m_x4[4 * i + c] = s.x[3 * i + c];
+  const VolumeStep vol = begin_volume_step(loads);
   if (vol.coef > 0)
     for (size_t k = 0; k < m_volume_uf.size(); ++k) m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
   m_direct_volume.set(m_volume_uf, vol.coef, [&](double* y) { m_factor.solve(y); });
@@ -507,7 +544,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
   // The volume term's force at z, linear over the step, into the residual.
-  const VolumeStep vol = begin_volume_step(s.x, loads);
+  const VolumeStep vol = begin_volume_step(loads);
   const auto volume_force = [&](const int* rows) {
     // u . (z - x) over the free points, two rows at a time into separate sums (they overlap).
     double sum[2][3] = {{0, 0, 0}, {0, 0, 0}};

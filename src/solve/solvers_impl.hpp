@@ -144,8 +144,9 @@ class ProjectiveSolver final : public Solver {
   // The volume term, linear over a step: f = -coef (V(x) - V0 + u . (z - x)) u with u = dV/dx at
   // the step's start x; its rank-one coef u u^T joins the direct step's factor (each step's u)
   // or the sweep's P (u at rest) by Sherman-Morrison.
-  VolumeStep begin_volume_step(const Eigen::VectorXd& x, const StepLoads& loads);
-  Eigen::VectorXd m_volume_u;          // 3n
+  // From m_x4, the step's start (4 per point).
+  VolumeStep begin_volume_step(const StepLoads& loads);
+  Buffer4 m_volume_u4;                 // 6 dV/dx, 4 per point
   std::vector<double> m_volume_uf;     // u over the free rows
   RankOneUpdate m_direct_volume, m_sweep_volume;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
