@@ -5,7 +5,7 @@ add_library(medspring_solve STATIC
   projective_dynamics.cpp
   spring_kernels.cpp
   cholesky3.cpp
-  frame_correction.cpp
+  low_rank_correction.cpp
 )
 find_package(OpenMP REQUIRED)
 find_library(MEDSPRING_METIS metis REQUIRED)

@@ -12,43 +12,46 @@ namespace {
 // Below this many nonzeros a second thread costs more (waking it, twice per solve) than it saves.
 constexpr long kParallelNonzeros = 150000;
 
-// One triangular pass over `count` rows in the given order: y_i = (y_i - sum_k L_ik y_k) / L_ii,
-// with (start, index, value) the off-diagonal entries of row i of the triangle being solved.
-// Forward it is L by rows in ascending order; backward, L^T by rows (L by columns), descending.
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-void triangular_pass(const int* order, int count, int step, const int* start, const int* index, const float* value,
-                     const double* inv_diag, double* y) {
-  for (int c = 0; c < count; ++c) {
-    const int i = order[step > 0 ? c : count - 1 - c];
-    double acc[4] = {y[4 * i], y[4 * i + 1], y[4 * i + 2], y[4 * i + 3]};
-    for (int k = start[i]; k < start[i + 1]; ++k) {
-      const double* yk = y + 4 * index[k];
-      const double l = static_cast<double>(value[k]);
-      for (int a = 0; a < 4; ++a) acc[a] -= l * yk[a];
-    }
-    const double d = inv_diag[i];
-    for (int a = 0; a < 4; ++a) y[4 * i + a] = acc[a] * d;
-  }
-}
+// factor(keep_order): S's own order is kept while its factor has at most this many times
+// METIS's nonzeros.
+constexpr double kKeptOrderFill = 1.25;
 
 }  // namespace
 
-bool Cholesky3::factor(const Eigen::SparseMatrix<double>& S, int threads) {
+// A plain triangular pass: forward, L by rows in ascending order; backward, L^T by rows (L by
+// columns), descending.
+MEDSPRING_SIMD_CLONES double triangular_pass(const int* order, int count, int step, TriangleView t, double* y) {
+  fused_triangular_pass(order, count, step, t, y, [&](int i) { return load4(y + 4 * static_cast<size_t>(i)); },
+                        [](int, Lane4) {});
+  return 0;
+}
+
+bool Cholesky3::factor(const Eigen::SparseMatrix<double>& S, int threads, bool keep_order) {
   // METIS's nested dissection fills 10-30% less than AMD on surface meshes, and its separator
   // tree is what lets threads share the solve.
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::MetisOrdering<int>> llt(S);
   if (llt.info() != Eigen::Success) return false;
+  const Eigen::SparseMatrix<double>* L = &llt.matrixL().nestedExpression();
+  Eigen::VectorXi perm = llt.permutationP().indices();
+  // S's own order, where it fills little more: the caller's passes then walk its rows in the
+  // order they are stored.
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> natural;
+  if (keep_order) {
+    natural.compute(S);
+    if (natural.info() == Eigen::Success &&
+        natural.matrixL().nestedExpression().nonZeros() <= kKeptOrderFill * L->nonZeros()) {
+      L = &natural.matrixL().nestedExpression();
+      perm = Eigen::VectorXi::LinSpaced(S.rows(), 0, static_cast<int>(S.rows()) - 1);
+    }
+  }
   m_n = static_cast<int>(S.rows());
-  const Eigen::SparseMatrix<double>& L = llt.matrixL().nestedExpression();
   m_col_start.assign(m_n + 1, 0);
   m_col_row.clear();
   m_col_value.clear();
   m_inv_diag.assign(m_n, 0);
   std::vector<int> row_count(m_n + 1, 0);
   for (int j = 0; j < m_n; ++j) {
-    for (Eigen::SparseMatrix<double>::InnerIterator it(L, j); it; ++it) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(*L, j); it; ++it) {
       if (it.row() == j) {
         m_inv_diag[j] = 1.0 / it.value();
       } else if (it.row() > j) {
@@ -72,7 +75,7 @@ bool Cholesky3::factor(const Eigen::SparseMatrix<double>& S, int threads) {
       m_row_value[at] = m_col_value[k];
     }
   // L L^T = P S P^T: with sigma = P's indices, (P b)[sigma(i)] = b[i].
-  m_perm.assign(llt.permutationP().indices().data(), llt.permutationP().indices().data() + m_n);
+  m_perm.assign(perm.data(), perm.data() + m_n);
   m_work.assign(4 * static_cast<size_t>(m_n), 0.0);
   plan_threads(nonzeros() >= kParallelNonzeros ? std::max(1, threads) : 1);
   return true;
@@ -138,6 +141,14 @@ void Cholesky3::plan_threads(int threads) {
   }
 }
 
+void Cholesky3::solve_in_order(double* y) const {
+  const auto pass = [&](const int* order, int count, int step, TriangleView t) {
+    return triangular_pass(order, count, step, t, y);
+  };
+  forward(pass);
+  backward(pass);
+}
+
 void Cholesky3::solve(double* b) const {
   double* y = m_work.data();
   for (int i = 0; i < m_n; ++i) {
@@ -147,31 +158,7 @@ void Cholesky3::solve(double* b) const {
     y[4 * p + 2] = b[3 * i + 2];
     y[4 * p + 3] = 0.0;
   }
-  // Forward, L y' = y: a row needs only its own subtree, so the pieces go side by side, then
-  // the separators above them.
-  const auto pass = [&](const std::vector<int>& cols, int step, bool forward) {
-    if (forward)
-      triangular_pass(cols.data(), static_cast<int>(cols.size()), step, m_row_start.data(), m_row_col.data(),
-                      m_row_value.data(), m_inv_diag.data(), y);
-    else
-      triangular_pass(cols.data(), static_cast<int>(cols.size()), step, m_col_start.data(), m_col_row.data(),
-                      m_col_value.data(), m_inv_diag.data(), y);
-  };
-  // The subtrees over threads; with one, without entering OpenMP (even `if (false)` starts a
-  // team of one, a runtime call that small factors solved every iteration notice).
-  const auto subtrees = [&](int step, bool forward) {
-    if (m_threads < 2) {
-      for (const std::vector<int>& cols : m_thread_columns) pass(cols, step, forward);
-      return;
-    }
-#pragma omp parallel for schedule(static, 1) num_threads(m_threads)
-    for (int t = 0; t < m_threads; ++t) pass(m_thread_columns[t], step, forward);
-  };
-  subtrees(1, true);
-  pass(m_top_columns, 1, true);
-  // Backward, L^T z = y': a column needs only its ancestors, so the separators go first.
-  pass(m_top_columns, -1, false);
-  subtrees(-1, false);
+  solve_in_order(y);
   for (int i = 0; i < m_n; ++i) {
     const int p = m_perm[i];
     b[3 * i] = y[4 * p];

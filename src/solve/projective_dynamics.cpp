@@ -7,7 +7,7 @@
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "model/spring_forces.hpp"
-#include "solve/frame_correction.hpp"
+#include "solve/low_rank_correction.hpp"
 #include "solve/simd.hpp"
 #include "solve/solvers_impl.hpp"
 
@@ -115,7 +115,7 @@ __attribute__((always_inline)) inline Lane4 cross4(Lane4 a, Lane4 b) {
   return shuffle4<1, 2, 0, 3>(t, t);
 }
 
-// The enclosed volume V at x4 (4 per point) and 6 dV/dx into u4 (4 per point, zeroed here), the
+// The enclosed volume V at x4 (4 per point) and dV/dx into u4 (4 per point, zeroed here), the
 // model's add_volume_gradient in vector lanes: each step's volume term takes it, at a third of
 // the time. Face corners relative to `origin4`, as there.
 MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, const double* x4, const double* origin4,
@@ -133,6 +133,7 @@ MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, cons
     store4(u4 + j, load4(u4 + j) + cross4(c, a));
     store4(u4 + k, load4(u4 + k) + cross4(a, b));
   }
+  for (int i = 0; i < points; ++i) store4(u4 + 4 * static_cast<size_t>(i), (1.0 / 6) * load4(u4 + 4 * static_cast<size_t>(i)));
   return (six_v[0] + six_v[1] + six_v[2]) / 6;
 }
 
@@ -160,46 +161,71 @@ MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
   return change;
 }
 
-// The preconditioned sweep's two halves over free rows [begin, end): the residual
-// base + springs - linear z (+ f u, the volume term's force, where u is given) into
-// `residual3` (3 per row), then, once P has been solved for (y) and corrected for the frames
-// (extra, where given) and the volume term (less m w, where w is given),
-//   next = omega (z + relaxation (y + extra - m w) - prev) + prev,
-// returning the largest squared move.
-MEDSPRING_SIMD_CLONES void residual_rows(const int* rows, int begin, int end, IncidenceView incidence, const double* g4,
-                                         const double* base4, const double* z4, const double* coef, const double* u3,
-                                         double f, double* residual3) {
-  for (int r = begin; r < end; ++r) {
-    const int i = rows ? rows[r] : r;
-    const size_t k = 4 * static_cast<size_t>(i);
-    const Lane4 res = load4(base4 + k) + gather_row4(incidence, g4, i) - coef[2 * i + 1] * load4(z4 + k);
-    double* out = residual3 + 3 * static_cast<size_t>(r);
-    if (u3) {
-      for (int c = 0; c < 3; ++c) out[c] = res[c] + f * u3[3 * static_cast<size_t>(r) + c];
-    } else {
-      for (int c = 0; c < 3; ++c) out[c] = res[c];
-    }
-  }
+// The preconditioned sweep's work, fused into the passes of P's factor (rows in its order, 4
+// doubles a row; `point` maps them to points), each kernel one pass of Cholesky3::forward() or
+// backward():
+// - residual_forward: L y = r, r = base + springs - linear z (+ f u, the volume term's force,
+//   where u is given) made for each row as the pass reaches it;
+// - low_rank_forward: L v = V s, the low-rank part's right-hand side;
+// - update_backward: L^T v = v, and as each row's v is final, with y = P^-1 r (where given;
+//   else v is y itself),
+//     next = omega (z + relaxation (y + v) - prev) + prev,
+//   returning the largest squared move.
+// One pass each instead of a pass for each of these and a copy into and out of the factor's
+// order around each solve: the kidney hybrid's rows are few (473), so passes, not arithmetic,
+// were the time.
+MEDSPRING_SIMD_CLONES double residual_forward(const int* order, int count, int step, TriangleView L, const int* point,
+                                              IncidenceView incidence, const double* g4, const double* base4,
+                                              const double* z4, const double* coef, const double* u4, double f,
+                                              double* y4) {
+  fused_triangular_pass(
+      order, count, step, L, y4,
+      [&](int p) {
+        const int i = point[p];
+        const size_t k = 4 * static_cast<size_t>(i);
+        Lane4 res = load4(base4 + k) + gather_row4(incidence, g4, i) - coef[2 * i + 1] * load4(z4 + k);
+        if (u4) res += f * load4(u4 + 4 * static_cast<size_t>(p));
+        return res;
+      },
+      [](int, Lane4) {});
+  return 0;
 }
 
-MEDSPRING_SIMD_CLONES double update_rows(const int* rows, int begin, int end, const double* solved3, const double* extra3,
-                                         const double* w3, double m, const double* z4, const double* prev4,
-                                         double relaxation, double omega, double* next4) {
+MEDSPRING_SIMD_CLONES double low_rank_forward(const int* order, int count, int step, TriangleView L,
+                                              const LowRankCorrection::Rows& low_rank, double* v4) {
+  fused_triangular_pass(
+      order, count, step, L, v4, [&](int p) { return LowRankCorrection::row_term(low_rank, p); }, [](int, Lane4) {});
+  return 0;
+}
+
+MEDSPRING_SIMD_CLONES double update_backward(const int* order, int count, int step, TriangleView Lt, const int* point,
+                                             const double* solved4, const double* z4, const double* prev4,
+                                             double relaxation, double omega, double* v4, double* next4) {
   double change = 0;
-  for (int r = begin; r < end; ++r) {
-    const size_t i = rows ? rows[r] : r, k = 4 * i, j = 3 * static_cast<size_t>(r);
-    double y[3] = {solved3[j], solved3[j + 1], solved3[j + 2]};
-    if (extra3)
-      for (int c = 0; c < 3; ++c) y[c] += extra3[j + c];
-    if (w3)
-      for (int c = 0; c < 3; ++c) y[c] -= m * w3[j + c];
-    const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
-    const Lane4 next = omega * (z + relaxation * Lane4{y[0], y[1], y[2], 0.0} - prev) + prev;
-    store4(next4 + k, next);
-    const Lane4 moved = (next - z) * (next - z);
-    change = std::max(change, moved[0] + moved[1] + moved[2]);
-  }
+  fused_triangular_pass(
+      order, count, step, Lt, v4, [&](int p) { return load4(v4 + 4 * static_cast<size_t>(p)); },
+      [&](int p, Lane4 v) {
+        const size_t k = 4 * static_cast<size_t>(point[p]);
+        const Lane4 y = solved4 ? load4(solved4 + 4 * static_cast<size_t>(p)) + v : v;
+        const Lane4 z = load4(z4 + k), prev = load4(prev4 + k);
+        const Lane4 next = omega * (z + relaxation * y - prev) + prev;
+        store4(next4 + k, next);
+        const Lane4 moved = (next - z) * (next - z);
+        change = std::max(change, moved[0] + moved[1] + moved[2]);
+      });
   return change;
+}
+
+// u . (z - x) over the rows (u in the factor's order, z and x by point), in two sums.
+MEDSPRING_SIMD_CLONES double volume_moved(int rows, const int* point, const double* u4, const double* z4,
+                                          const double* x4) {
+  Lane4 sum[2] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+  for (int p = 0; p < rows; ++p) {
+    const size_t k = 4 * static_cast<size_t>(point[p]);
+    sum[p & 1] += load4(u4 + 4 * static_cast<size_t>(p)) * (load4(z4 + k) - load4(x4 + k));
+  }
+  const Lane4 total = sum[0] + sum[1];
+  return total[0] + total[1] + total[2];
 }
 
 }  // namespace
@@ -287,30 +313,20 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       if (!factor.factor(P))
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
       using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-      FrameCorrection frames;
-      frames.build(m_model, all, n, P, is_interior);
-      const auto solve_a = [&](double* v) {
-        factor.solve(v);
-        frames.correct(v, [&](double* y) { factor.solve(y); });
-      };
-      // P as the sweep uses it: with the volume term's rank-one part (none: coef 0).
+      // P as the sweep uses it: less the frames' turns, with the volume term's rank-one part.
       Eigen::VectorXd u;
       const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
-      RankOneUpdate volume;
-      volume.set(std::vector<double>(u.data(), u.data() + u.size()), coef, solve_a);
+      LowRankCorrection low_rank;
+      low_rank.build(m_model, all, n, P, factor.order(), is_interior, std::vector<double>(u.data(), u.data() + u.size()), coef);
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
           [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
             const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
             Eigen::VectorXd out = Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
-            frames.subtract_rotations(v.data(), out.data());
-            if (coef > 0) out += (coef * u.dot(v)) * u;
+            low_rank.add_product(v.data(), out.data());
             return out;
           },
-          [&](Eigen::VectorXd& v) {
-            solve_a(v.data());
-            volume.apply(v.data());
-          });
+          [&](Eigen::VectorXd& v) { low_rank.solve(v.data(), [&](double* y4) { factor.solve_in_order(y4); }); });
     } else {
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
@@ -354,23 +370,21 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
     }
     if (m_preconditioned) {
       const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, m_free_index, nf);
-      if (!m_preconditioner.factor(P, m_options.threads))
+      if (!m_preconditioner.factor(P, m_options.threads, true))
         throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
-      m_frame_correction.build(m_model, m_free_index, nf, P, is_interior);
-      m_residual3.assign(3 * static_cast<size_t>(nf), 0.0);
-      m_correction3.assign(3 * static_cast<size_t>(nf), 0.0);
-      // The volume term's rank-one part joins P by Sherman-Morrison, with its u at rest: built
-      // once, it stays a close preconditioner as the organ deforms (the residual takes each
-      // step's own u), and depends on no step's state (a restored run steps on bit for bit).
+      // The volume term's rank-one part joins P with its u at rest: built once, it stays a close
+      // preconditioner as the organ deforms (the residual takes each step's own u), and depends
+      // on no step's state (a restored run steps on bit for bit).
       Eigen::VectorXd u;
       const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
       std::vector<double> u_free(3 * static_cast<size_t>(nf));
       for (int r = 0; r < nf; ++r)
         for (int c = 0; c < 3; ++c) u_free[3 * r + c] = u[3 * m_free[r] + c];
-      m_sweep_volume.set(u_free, coef, [&](double* y) {
-        m_preconditioner.solve(y);
-        m_frame_correction.correct(y, [&](double* v) { m_preconditioner.solve(v); });
-      });
+      m_low_rank.build(m_model, m_free_index, nf, P, m_preconditioner.order(), is_interior, u_free, coef);
+      m_factor_point.assign(nf, 0);
+      for (int r = 0; r < nf; ++r) m_factor_point[m_preconditioner.order()[r]] = m_free[r];
+      m_solved4.assign(4 * static_cast<size_t>(nf), 0.0);
+      m_low_rank4.assign(4 * static_cast<size_t>(nf), 0.0);
     }
     logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
                    m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)", m_preconditioner.nonzeros()) : "");
@@ -420,12 +434,18 @@ VolumeStep ProjectiveSolver::begin_volume_step(const StepLoads& loads) {
   v.excess = volume - m_model.rest_volume;
   for (size_t c = 0; c < loads.fixed.size(); ++c) {
     const size_t i = static_cast<size_t>(loads.fixed[c]);
-    for (int a = 0; a < 3; ++a) v.excess += m_volume_u4[4 * i + a] / 6 * (loads.targets[c][a] - m_x4[4 * i + a]);
+    for (int a = 0; a < 3; ++a) v.excess += m_volume_u4[4 * i + a] * (loads.targets[c][a] - m_x4[4 * i + a]);
   }
   const int nf = static_cast<int>(m_free.size());
-  m_volume_uf.resize(3 * static_cast<size_t>(nf));
-  for (int r = 0; r < nf; ++r)
-    for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u4[4 * static_cast<size_t>(m_free[r]) + c] / 6;
+  if (m_global == GlobalStep::Chebyshev) {
+    m_volume_u4f.resize(4 * static_cast<size_t>(nf));
+    for (int p = 0; p < nf; ++p)
+      for (int c = 0; c < 3; ++c) m_volume_u4f[4 * p + c] = m_volume_u4[4 * static_cast<size_t>(m_factor_point[p]) + c];
+  } else {
+    m_volume_uf.resize(3 * static_cast<size_t>(nf));
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u4[4 * static_cast<size_t>(m_free[r]) + c];
+  }
   return v;
 }
 
@@ -545,16 +565,6 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
   // The volume term's force at z, linear over the step, into the residual.
   const VolumeStep vol = begin_volume_step(loads);
-  const auto volume_force = [&](const int* rows) {
-    // u . (z - x) over the free points, two rows at a time into separate sums (they overlap).
-    double sum[2][3] = {{0, 0, 0}, {0, 0, 0}};
-    for (int r = 0; r < nf; ++r) {
-      const size_t k = 4 * static_cast<size_t>(rows ? rows[r] : r);
-      for (int c = 0; c < 3; ++c) sum[r & 1][c] += m_volume_uf[3 * r + c] * (m_z4[k + c] - m_x4[k + c]);
-    }
-    const double moved = (sum[0][0] + sum[1][0]) + (sum[0][1] + sum[1][1]) + (sum[0][2] + sum[1][2]);
-    return -vol.coef * (vol.excess + moved);  // f: the force is f u
-  };
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
   m_z4_next = m_z4;
@@ -574,21 +584,37 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     };
     double change = 0;
     if (m_preconditioned) {
+      // z += relaxation A^-1 r(z), A = P and its low-rank part, with Chebyshev's extrapolation.
       const bool volume = vol.coef > 0;
-      residual_rows(rows, 0, nf, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
-                    m_sweep_coef.data(), volume ? m_volume_uf.data() : nullptr, volume ? volume_force(rows) : 0.0,
-                    m_residual3.data());
-      m_preconditioner.solve(m_residual3.data());
-      // The frames' rotations as of the step's first iteration: one preconditioner per step.
-      if (it == 0) m_frame_correction.set_rotations(m_projected.rotations());
-      const double* frames = m_frame_correction.correction(m_residual3.data(), m_correction3.data(),
-                                                           [&](double* u) { m_preconditioner.solve(u); })
-                                 ? m_correction3.data()
-                                 : nullptr;
-      // P with the volume term's rank-one part, applied in the update's pass.
-      const double multiple = m_sweep_volume.multiple(m_residual3.data(), frames);
-      change = update_rows(rows, 0, nf, m_residual3.data(), frames, multiple != 0 ? m_sweep_volume.w.data() : nullptr,
-                           multiple, m_z4.data(), m_z4_prev.data(), m_relaxation, omega, m_z4_next.data());
+      const double f =
+          volume ? -vol.coef * (vol.excess + volume_moved(nf, m_factor_point.data(), m_volume_u4f.data(), m_z4.data(), m_x4.data()))
+                 : 0.0;
+      m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
+        return residual_forward(order, count, step, t, m_factor_point.data(), m_projected.incidence(), m_projected.terms4(),
+                                m_base4.data(), m_z4.data(), m_sweep_coef.data(), volume ? m_volume_u4f.data() : nullptr, f,
+                                m_solved4.data());
+      });
+      const auto update = [&](const double* solved4, double* v4) {
+        return m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
+          return update_backward(order, count, step, t, m_factor_point.data(), solved4, m_z4.data(), m_z4_prev.data(),
+                                 m_relaxation, omega, v4, m_z4_next.data());
+        });
+      };
+      if (m_low_rank.empty()) {
+        change = update(nullptr, m_solved4.data());
+      } else {
+        m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
+          return triangular_pass(order, count, step, t, m_solved4.data());
+        });
+        // The frames' rotations as of the step's first iteration: one preconditioner per step.
+        if (it == 0) m_low_rank.set_rotations(m_projected.rotations());
+        m_low_rank.set_coefficients(m_solved4.data());
+        const LowRankCorrection::Rows low_rank = m_low_rank.rows();
+        m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
+          return low_rank_forward(order, count, step, t, low_rank, m_low_rank4.data());
+        });
+        change = update(m_solved4.data(), m_low_rank4.data());
+      }
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {
       const int threads = m_options.threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)

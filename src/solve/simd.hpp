@@ -60,4 +60,15 @@ __attribute__((always_inline)) inline Lane4 load4_at(const double* p, int bytes)
 }
 #pragma GCC diagnostic pop
 
+// a . b over n values, in four running sums so the additions overlap (a single sum waits on
+// each addition in turn; these run every iteration).
+inline double dot_product(const double* a, const double* b, size_t n) {
+  double s[4] = {0, 0, 0, 0};
+  size_t k = 0;
+  for (; k + 4 <= n; k += 4)
+    for (int l = 0; l < 4; ++l) s[l] += a[k + l] * b[k + l];
+  for (; k < n; ++k) s[0] += a[k] * b[k];
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
 }  // namespace medspring

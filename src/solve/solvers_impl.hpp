@@ -5,7 +5,7 @@
 #include <Eigen/SparseCholesky>
 
 #include "solve/cholesky3.hpp"
-#include "solve/frame_correction.hpp"
+#include "solve/low_rank_correction.hpp"
 #include "solve/solver.hpp"
 #include "solve/spring_kernels.hpp"
 
@@ -55,17 +55,6 @@ struct VolumeStep {
   double excess = 0;  // V(x) - V0, plus u . (targets - x) of the fixed points
 };
 
-// a . b over n values, in four running sums so the additions overlap (a single sum waits on
-// each addition in turn; these run every iteration).
-inline double dot_product(const double* a, const double* b, size_t n) {
-  double s[4] = {0, 0, 0, 0};
-  size_t k = 0;
-  for (; k + 4 <= n; k += 4)
-    for (int l = 0; l < 4; ++l) s[l] += a[k + l] * b[k + l];
-  for (; k < n; ++k) s[0] += a[k] * b[k];
-  return (s[0] + s[1]) + (s[2] + s[3]);
-}
-
 // (A + coef u u^T)^-1 y from A^-1 y by Sherman-Morrison, on vectors of 3 per row.
 struct RankOneUpdate {
   std::vector<double> u, w;  // u, and w = A^-1 u
@@ -85,11 +74,6 @@ struct RankOneUpdate {
     if (scale == 0) return;
     const double uy = scale * dot(y);
     for (size_t k = 0; k < w.size(); ++k) y[k] -= uy * w[k];
-  }
-  // For y + extra = A^-1 r (extra may be null): the multiple of w to subtract, so a caller's
-  // own pass over the rows applies the update.
-  double multiple(const double* y, const double* extra) const {
-    return scale == 0 ? 0.0 : scale * (dot(y) + (extra ? dot(extra) : 0.0));
   }
 };
 
@@ -135,20 +119,23 @@ class ProjectiveSolver final : public Solver {
   double m_motion_floor = 1e-12;  // the tolerance's least motion scale (m): kMotionFloor of the organ's size
   Buffer4 m_x4, m_base4, m_z4, m_z4_prev, m_z4_next;
   // Models with an interior or a volume term: the sweep's preconditioner (S's diagonal plus the
-  // interior's springs, factored over the free points) and the residual it is applied to, 3 per
-  // free row.
+  // interior's springs, factored over the free points, and its low-rank part: the frames' turns
+  // taken out, the volume term's rank one put in). Its vectors are kept in the factor's order, 4
+  // doubles a row: P^-1 r and P^-1 V s (the low-rank part's term), and the point of each row.
   bool m_interior = false, m_preconditioned = false;
   Cholesky3 m_preconditioner;
-  FrameCorrection m_frame_correction;  // the frames' rotations, taken out of it
-  std::vector<double> m_residual3, m_correction3;  // P^-1 r, and A^-1 r less it (the frames' term)
+  LowRankCorrection m_low_rank;
+  Buffer4 m_solved4, m_low_rank4;
+  std::vector<int> m_factor_point;
   // The volume term, linear over a step: f = -coef (V(x) - V0 + u . (z - x)) u with u = dV/dx at
   // the step's start x; its rank-one coef u u^T joins the direct step's factor (each step's u)
-  // or the sweep's P (u at rest) by Sherman-Morrison.
+  // or the sweep's P (u at rest, in the low-rank part).
   // From m_x4, the step's start (4 per point).
   VolumeStep begin_volume_step(const StepLoads& loads);
-  Buffer4 m_volume_u4;                 // 6 dV/dx, 4 per point
-  std::vector<double> m_volume_uf;     // u over the free rows
-  RankOneUpdate m_direct_volume, m_sweep_volume;
+  Buffer4 m_volume_u4;                 // dV/dx, 4 per point
+  std::vector<double> m_volume_uf;     // u over the free rows (the direct step)
+  Buffer4 m_volume_u4f;                // u in the sweep's factor order (4 per row)
+  RankOneUpdate m_direct_volume;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
   Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
 };
