@@ -58,22 +58,19 @@ Mat3 best_rotation(const Mat3& F) {
 
 namespace {
 
-// A w = g for symmetric A by Cholesky, in closed form (Eigen's LLT of a 3x3 is a call per
-// Newton step, which every frame pays every solver iteration). False where A is not positive
-// definite.
+// A w = g for symmetric A by its adjugate, one division (Eigen's LLT of a 3x3 is a call and
+// three square roots per Newton step, which every frame pays every solver iteration). False
+// where A is not positive definite (leading minors a, a d - b^2 and det A, Sylvester).
 bool solve_spd3(const Mat3& A, const Vec3& g, Vec3& w) {
-  if (!(A(0, 0) > 0)) return false;
-  const double l00 = std::sqrt(A(0, 0)), l10 = A(1, 0) / l00, l20 = A(2, 0) / l00;
-  const double d11 = A(1, 1) - l10 * l10;
-  if (!(d11 > 0)) return false;
-  const double l11 = std::sqrt(d11), l21 = (A(2, 1) - l20 * l10) / l11;
-  const double d22 = A(2, 2) - l20 * l20 - l21 * l21;
-  if (!(d22 > 0)) return false;
-  const double l22 = std::sqrt(d22);
-  const double y0 = g[0] / l00, y1 = (g[1] - l10 * y0) / l11, y2 = (g[2] - l20 * y0 - l21 * y1) / l22;
-  w[2] = y2 / l22;
-  w[1] = (y1 - l21 * w[2]) / l11;
-  w[0] = (y0 - l10 * w[1] - l20 * w[2]) / l00;
+  const double a = A(0, 0), b = A(1, 0), c = A(2, 0), d = A(1, 1), e = A(2, 1), f = A(2, 2);
+  const double c00 = d * f - e * e, c01 = c * e - b * f, c02 = b * e - c * d;
+  const double c11 = a * f - c * c, c12 = b * c - a * e, c22 = a * d - b * b;
+  const double det = a * c00 + b * c01 + c * c02;
+  if (!(a > 0 && c22 > 0 && det > 0)) return false;
+  const double inv = 1.0 / det;
+  w[0] = (c00 * g[0] + c01 * g[1] + c02 * g[2]) * inv;
+  w[1] = (c01 * g[0] + c11 * g[1] + c12 * g[2]) * inv;
+  w[2] = (c02 * g[0] + c12 * g[1] + c22 * g[2]) * inv;
   return true;
 }
 

@@ -9,23 +9,29 @@ namespace medspring {
 namespace {
 
 // t (4 per frame) = U^T y = sum over the pairs of [R c]x^T y_row = -sum [R c]x y_row, skew4 12
-// doubles a pair (the columns of [R c]x), the pairs row by row, y 4 per row. Each frame sums
-// into two running sums by the pair's parity (`sums`, 8 per frame): consecutive pairs are often
-// one frame's, and one sum would wait on each addition in turn.
-MEDSPRING_SIMD_CLONES void skew_transpose_times(int rows, const int* row_start, const int* pair_frame,
-                                                const double* skew4, const double* y, int frames, double* sums,
-                                                double* t4) {
-  std::fill(sums, sums + 8 * static_cast<size_t>(frames), 0.0);
+// doubles a pair (the columns of [R c]x), the pairs row by row, y 4 per row; and u . y where u
+// is given (4 per row). Each frame sums into four running sums by the pair's index (`sums`, 16
+// per frame): consecutive pairs are often one frame's, and one sum in memory would wait on
+// each addition in turn.
+MEDSPRING_SIMD_CLONES double skew_transpose_times(int rows, const int* row_start, const int* pair_frame,
+                                                  const double* skew4, const double* y, const double* u4, int frames,
+                                                  double* sums, double* t4) {
+  std::fill(sums, sums + 16 * static_cast<size_t>(frames), 0.0);
+  Lane4 uy = {0, 0, 0, 0};
   for (int p = 0; p < rows; ++p) {
     const double* yr = y + 4 * static_cast<size_t>(p);
+    if (u4) uy += load4(u4 + 4 * static_cast<size_t>(p)) * load4(yr);
     for (int k = row_start[p]; k < row_start[p + 1]; ++k) {
       const double* col = skew4 + 12 * static_cast<size_t>(k);
-      double* sum = sums + 8 * static_cast<size_t>(pair_frame[k]) + 4 * (k & 1);
+      double* sum = sums + 16 * static_cast<size_t>(pair_frame[k]) + 4 * (k & 3);
       store4(sum, load4(sum) - (yr[0] * load4(col) + yr[1] * load4(col + 4) + yr[2] * load4(col + 8)));
     }
   }
-  for (int f = 0; f < frames; ++f)
-    store4(t4 + 4 * static_cast<size_t>(f), load4(sums + 8 * static_cast<size_t>(f)) + load4(sums + 8 * static_cast<size_t>(f) + 4));
+  for (int f = 0; f < frames; ++f) {
+    const double* sum = sums + 16 * static_cast<size_t>(f);
+    store4(t4 + 4 * static_cast<size_t>(f), (load4(sum) + load4(sum + 4)) + (load4(sum + 8) + load4(sum + 12)));
+  }
+  return uy[0] + uy[1] + uy[2];
 }
 
 // skew4 (12 doubles a pair) = the columns of [R_f c]x, R_f by columns in rot4 (12 a frame), c
@@ -149,7 +155,7 @@ bool LowRankCorrection::build(int frames, const std::vector<const Spring*>& fram
   m_pair_skew4.assign(12 * m_pair_c.size(), 0.0);
   m_rotation4.assign(12 * static_cast<size_t>(frames), 0.0);
   m_t4.assign(4 * static_cast<size_t>(frames), 0.0);
-  m_sums.assign(8 * static_cast<size_t>(frames), 0.0);
+  m_sums.assign(16 * static_cast<size_t>(frames), 0.0);
   m_s4.assign(4 * static_cast<size_t>(frames), 0.0);
   m_t.setZero(size);
   m_s.setZero(size);
@@ -183,13 +189,12 @@ void LowRankCorrection::set_cross_terms() {
 }
 
 void LowRankCorrection::transpose_times(const double* y4, Eigen::VectorXd& t) const {
-  if (m_frames > 0) {
-    skew_transpose_times(m_rows, m_row_start.data(), m_pair_frame.data(), m_pair_skew4.data(), y4, m_frames, m_sums.data(),
-                         m_t4.data());
-    for (int f = 0; f < m_frames; ++f)
-      t.segment<3>(3 * f) = m_rotation[f].transpose() * Eigen::Map<const Eigen::Vector3d>(m_t4.data() + 4 * f);
-  }
-  if (!m_volume_u4.empty()) t[3 * m_frames] = dot_product(m_volume_u4.data(), y4, m_volume_u4.size());
+  const double uy = skew_transpose_times(m_rows, m_row_start.data(), m_pair_frame.data(), m_pair_skew4.data(), y4,
+                                         m_volume_u4.empty() ? nullptr : m_volume_u4.data(), m_frames, m_sums.data(),
+                                         m_t4.data());
+  for (int f = 0; f < m_frames; ++f)
+    t.segment<3>(3 * f) = m_rotation[f].transpose() * Eigen::Map<const Eigen::Vector3d>(m_t4.data() + 4 * f);
+  if (!m_volume_u4.empty()) t[3 * m_frames] = uy;
 }
 
 void LowRankCorrection::set_coefficients(const double* y4) const {

@@ -139,7 +139,7 @@ class LowRankCorrection {
   // triangular solves run one row after another.
   Eigen::MatrixXd m_inv_c;
   mutable Buffer4 m_t4, m_s4;        // U^T y and s, 4 per frame
-  mutable Buffer4 m_sums;            // U^T y's two running sums, 8 per frame
+  mutable Buffer4 m_sums;            // U^T y's four running sums, 16 per frame
   mutable double m_s_volume = 0;     // s's volume part
   mutable Eigen::VectorXd m_t, m_s;  // V^T y and M^-1 of it, kept so the sweep allocates nothing
 };

@@ -24,11 +24,28 @@ constexpr double kMotionFloor = 1e-5;
 // motion: where it changed the velocity by at most this fraction of it. A step long against
 // the springs' periods (implicit Euler damps them in one step) or a sudden load changes it
 // by more, and carrying that on overshoots into states the iterations cannot bring back.
+// Likewise the acceleration's own change is carried on only where it was at most this
+// fraction of the acceleration.
 constexpr double kCarryLimit = 0.5;
 
-// Whether the first guess adds dt^2 a (SimState::acceleration) to x + dt v; `speed` is |v|.
-bool carry_on(const SimState& s, double dt, double speed) {
-  return s.acceleration.size() == s.v.size() && dt * s.acceleration.norm() <= kCarryLimit * speed;
+// What the first guess x + dt v + dt^2 a adds (SimState::acceleration): no a, the last step's,
+// or, where `extrapolate`, its extrapolation 2 a - a_earlier (the step's acceleration then
+// misses only the change of its change). `speed` is |v|. Only the sweep extrapolates: the
+// direct step's matrix resists turning a frame with its points (the sweep's takes that out), so
+// it resolves the guess's error slowly in those modes, and extrapolating the acceleration of
+// steps it left unconverged took the kidney hybrid from 2.6 to 6.9 iterations a step.
+enum class Carry { None, Last, Extrapolated };
+Carry carry_on(const SimState& s, double dt, double speed, bool extrapolate) {
+  const Eigen::Index n = s.v.size();
+  if (s.acceleration.size() != n || !(dt * s.acceleration.norm() <= kCarryLimit * speed)) return Carry::None;
+  if (!extrapolate || s.earlier_acceleration.size() != n) return Carry::Last;
+  const double change = (s.acceleration - s.earlier_acceleration).squaredNorm();
+  return change <= kCarryLimit * kCarryLimit * s.acceleration.squaredNorm() ? Carry::Extrapolated : Carry::Last;
+}
+
+// Component k of the acceleration that `carry` adds.
+inline double carried(const SimState& s, Carry carry, Eigen::Index k) {
+  return carry == Carry::None ? 0.0 : carry == Carry::Last ? s.acceleration[k] : 2 * s.acceleration[k] - s.earlier_acceleration[k];
 }
 
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
@@ -502,7 +519,9 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   // First guess: the motion carried on (SimState::acceleration), prescribed points at their targets.
   Eigen::VectorXd z = s.x + dt * s.v;
   const double speed = s.v.norm();
-  if (carry_on(s, dt, speed)) z += (dt * dt) * s.acceleration;
+  const Carry carry = carry_on(s, dt, speed, false);
+  if (carry != Carry::None)
+    for (Eigen::Index k = 0; k < z.size(); ++k) z[k] += (dt * dt) * carried(s, carry, k);
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(m_motion_floor, dt * speed);
   for (int it = 0; it < m_options.iterations; ++it) {
@@ -528,6 +547,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
   }
+  std::swap(s.earlier_acceleration, s.acceleration);
   s.acceleration = ((z - s.x) / dt - s.v) / dt;
   s.v = (z - s.x) / dt;
   s.x = z;
@@ -550,12 +570,12 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs, less its frames' turns): the Jacobi sweep on S u = rhs, without forming S.
   const double speed = s.v.norm();
-  const bool carry = carry_on(s, dt, speed);
+  const Carry carry = carry_on(s, dt, speed, true);
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
     for (int c = 0; c < 3; ++c) {
       m_x4[4 * i + c] = xi[c];
-      m_z4[4 * i + c] = xi[c] + dt * (s.v[3 * i + c] + (carry ? dt * s.acceleration[3 * i + c] : 0.0));
+      m_z4[4 * i + c] = xi[c] + dt * (s.v[3 * i + c] + dt * carried(s, carry, 3 * i + c));
       m_base4[4 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt + (has_force ? loads.force[3 * i + c] : 0.0) -
                            m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c] + m_sweep_coef[2 * i + 1] * xi[c];
     }
@@ -633,6 +653,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     if (it >= 2 && change > 4 * last_change) chebyshev = 0;
     last_change = change;
   }
+  std::swap(s.earlier_acceleration, s.acceleration);
   s.acceleration.resize(3 * n);
   for (int i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c) {

@@ -45,6 +45,10 @@ struct SimState {
   /// on, which is closer to the step's answer than x + dt v when the organ moves smoothly, so
   /// fewer iterations reach a tolerance. Only the first guess: the answer is the same.
   Eigen::VectorXd acceleration;
+  /// The step before's acceleration (3n; empty: none yet). Where the acceleration changes
+  /// smoothly (a hand's press), the first guess carries that change on too, with 2a - this in
+  /// place of a.
+  Eigen::VectorXd earlier_acceleration;
 };
 
 /// @brief A state at rest: x at the rest positions, v zero.

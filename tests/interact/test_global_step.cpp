@@ -236,6 +236,38 @@ TEST(GlobalStep, EachStepStartsFromTheMotionCarriedOn) {
   }
 }
 
+TEST(GlobalStep, TheSweepCarriesTheAccelerationsChangeOn) {
+  // Under a smoothly growing push the acceleration itself changes smoothly: the sweep's first
+  // guess takes 2a - a_earlier for a (SimState::earlier_acceleration), which misses only the
+  // change of that change, so its first update is smaller and the early stop comes sooner.
+  const SpringModel m = stiff_framed_ball();
+  auto run = [&](int iterations, double tolerance, bool extrapolate, long* its = nullptr) {
+    SimulationOptions o = options(SolverKind::Projective, GlobalStep::Chebyshev, iterations);
+    o.solver.tolerance = tolerance;
+    Simulation sim(m, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.15, 0, -0.1), 0, 1, 0.2));
+    long done = 0;
+    for (int k = 0; k < 120; ++k) {
+      if (!extrapolate) sim.state().earlier_acceleration.resize(0);
+      done += sim.step().solver.iterations;
+    }
+    EXPECT_EQ(sim.state().earlier_acceleration.size(), m.rest_positions.size());
+    if (its) *its = done;
+    return Eigen::VectorXd(sim.state().x);
+  };
+  const Eigen::VectorXd exact = run(300, 0.0, true);
+  const double motion = (exact - m.rest_positions).norm();
+  EXPECT_LT((run(300, 0.0, false) - exact).norm(), 1e-9 * motion);
+  long extrapolated = 0, last = 0;
+  const double with = (run(10, kPresetTolerance, true, &extrapolated) - exact).norm() / motion;
+  const double without = (run(10, kPresetTolerance, false, &last) - exact).norm() / motion;
+  // Measured over 120 steps: 258 iterations against 380, 5.9e-7 of the motion from converged
+  // against 6.2e-5.
+  EXPECT_LT(extrapolated, 0.9 * last);
+  EXPECT_LT(with, 1e-3);
+  EXPECT_LT(without, 1e-3);
+}
+
 TEST(GlobalStep, TheFirstGuessCarriesOnOnlyMotionTheStepResolves) {
   // A step long against the springs' periods, under a push switched on at once: implicit Euler
   // changes the velocity by all of it each step, and carrying that change on would overshoot
