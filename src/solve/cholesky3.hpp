@@ -2,7 +2,8 @@
 // A sparse Cholesky factor solved for three right-hand sides at once (x, y, z of each point,
 // padded to four so each update is one vector operation), so each nonzero of L is read once
 // per pass instead of three times (internal to the solve module). Factorization is Eigen's
-// SimplicialLLT with METIS ordering. The solve streams L from memory on every call, so L's
+// SimplicialLLT with METIS ordering (or the matrix's own, where a caller asks and it fills
+// little more). The solve streams L from memory on every call, so L's
 // entries are kept in single precision (sums run in double): a third less traffic. Callers
 // solve for small corrections (the projective solver for the step's motion, not positions),
 // so float's relative error lands on the correction only.
