@@ -142,6 +142,7 @@ nlohmann::json Simulation::save_state() const {
                       {"tools", tools}};
   if (m_state.acceleration.size() > 0) j["acceleration"] = exact::array(m_state.acceleration);
   if (m_state.earlier_acceleration.size() > 0) j["earlier_acceleration"] = exact::array(m_state.earlier_acceleration);
+  if (m_state.frame_rotations.size() > 0) j["frame_rotations"] = exact::array(m_state.frame_rotations);
   return j;
 }
 
@@ -154,11 +155,13 @@ void Simulation::restore_state(const nlohmann::json& j, const std::string& where
   s.x = exact::read_vector(j["x"], where + ".x", n3);
   s.v = exact::read_vector(j["v"], where + ".v", n3);
   s.time = exact::read_number(j["time"], where + ".time");
-  // The projective solver's first guess (SimState::acceleration and earlier_acceleration):
-  // absent before its first steps.
+  // The projective solver's first guess (SimState::acceleration and earlier_acceleration) and
+  // its frames' rotations: absent before its first steps.
   if (j.contains("acceleration")) s.acceleration = exact::read_vector(j["acceleration"], where + ".acceleration", n3);
   if (j.contains("earlier_acceleration"))
     s.earlier_acceleration = exact::read_vector(j["earlier_acceleration"], where + ".earlier_acceleration", n3);
+  if (j.contains("frame_rotations"))
+    s.frame_rotations = exact::read_vector(j["frame_rotations"], where + ".frame_rotations", 4L * m_model.frames);
   auto whole = [&](const char* key, int lo, int hi) {
     const nlohmann::json& v = j[key];
     if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)

@@ -66,7 +66,7 @@ class Simulation {
   /// done on it. Dampers only take energy away, so a stable run stays below this.
   double energy_budget() const { return m_budget; }
   /// @brief Everything a later step depends on, doubles exact (for checkpoints): the state
-  /// (x, v, time and the last two steps' accelerations), the guard's counters and substep level,
+  /// (x, v, time, the last two steps' accelerations and the frames' rotations), the guard's counters and substep level,
   /// the energy budget, and each tool's save_state() in order. A Simulation made with the same model, options and tools that
   /// restore_state()s it steps on bit for bit as this one would. (The solvers carry nothing
   /// from one step to the next but caches that are functions of dt and the fixed points.)

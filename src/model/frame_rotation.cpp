@@ -76,7 +76,7 @@ bool solve_spd3(const Mat3& A, const Vec3& g, Vec3& w) {
 
 }  // namespace
 
-void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
+bool refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
   // Newton on tr((R exp[w])^T F) over the body-frame rotation vector w: with G = R^T F, the
   // gradient is the axial vector of G - G^T and the Hessian sym(G) - tr(G) I. Near the
   // optimum that Hessian is negative definite and the steps converge quadratically; where it
@@ -88,15 +88,16 @@ void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
     Vec3 w;
     if (!solve_spd3(A, g, w)) w = g / (std::abs(G.trace()) + 1e-300);
     const double angle = w.norm();
-    if (!(angle > 1e-15)) break;
+    if (!(angle > 1e-15)) return angle <= 1e-15;  // a NaN is no convergence
     // exp(w) as the quaternion (1, w / 2), normalised: a turn by 2 atan(|w| / 2) about w, which
     // matches exp(w) to second order (Newton stays quadratic) without a sine and a cosine, and
     // never turns by more than half a turn however long a gradient step is.
     q = q * Eigen::Quaterniond(1.0, 0.5 * w[0], 0.5 * w[1], 0.5 * w[2]);
     q.normalize();
     // Newton's error after a step is about the step squared: below 1e-8 rad, done to rounding.
-    if (angle < 1e-8) break;
+    if (angle < 1e-8) return true;
   }
+  return false;
 }
 
 std::vector<Mat3> frame_matrices(const SpringModel& m, const Eigen::VectorXd& x) {

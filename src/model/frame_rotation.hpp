@@ -21,8 +21,9 @@ namespace medspring {
 Mat3 best_rotation(const Mat3& F);
 
 /// @brief Refines `q` toward best_rotation(F) by at most `iterations` Newton steps on the
-/// rotation: cheap when q is already close, as between solver iterations.
-void refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations);
+/// rotation: cheap when q is already close, as between solver iterations. True once a step
+/// turned it by less than 1e-8 rad (converged to rounding); false if the steps ran out first.
+bool refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations);
 
 /// @brief F_f = sum k_s d_s d0_s^T over each frame's springs at positions x.
 std::vector<Mat3> frame_matrices(const SpringModel& model, const Eigen::VectorXd& x);

@@ -524,10 +524,11 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     for (Eigen::Index k = 0; k < z.size(); ++k) z[k] += (dt * dt) * carried(s, carry, k);
   for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(m_motion_floor, dt * speed);
+  const bool warm = m_projected.start_rotations_from(s.frame_rotations);
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
-    m_projected.add_projections(z.data(), m_full.data(), it > 0);
+    m_projected.add_projections(z.data(), m_full.data(), it > 0 || warm);
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_rhs[3 * r + c] = m_base[3 * r + c] + m_full[3 * m_free[r] + c];
     // Global step: one solve with the prefactored matrix, x, y and z together.
@@ -547,6 +548,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
   }
+  if (m_model.frames > 0) m_projected.save_rotations(s.frame_rotations);
   std::swap(s.earlier_acceleration, s.acceleration);
   s.acceleration = ((z - s.x) / dt - s.v) / dt;
   s.v = (z - s.x) / dt;
@@ -592,8 +594,9 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   const double rho2 = m_rho * m_rho;
   double omega = 1, last_change = 0;
   int chebyshev = 0;  // iterations since the recurrence (re)started
+  const bool warm = m_projected.start_rotations_from(s.frame_rotations);
   for (int it = 0; it < m_options.iterations; ++it) {
-    m_projected.spring_terms(m_z4.data(), it > 0);
+    m_projected.spring_terms(m_z4.data(), it > 0 || warm);
     // Chebyshev's extrapolation of the sweep (plain the first time).
     omega = chebyshev == 0 ? 1.0 : chebyshev == 1 ? 2.0 / (2.0 - rho2) : 4.0 / (4.0 - rho2 * omega);
     ++chebyshev;
@@ -653,6 +656,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     if (it >= 2 && change > 4 * last_change) chebyshev = 0;
     last_change = change;
   }
+  if (m_model.frames > 0) m_projected.save_rotations(s.frame_rotations);
   std::swap(s.earlier_acceleration, s.acceleration);
   s.acceleration.resize(3 * n);
   for (int i = 0; i < n; ++i)

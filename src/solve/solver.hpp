@@ -49,6 +49,10 @@ struct SimState {
   /// smoothly (a hand's press), the first guess carries that change on too, with 2a - this in
   /// place of a.
   Eigen::VectorXd earlier_acceleration;
+  /// The frames' rotations at the end of the last projective step (4 per frame: a quaternion's
+  /// w, x, y, z; empty: none yet). The next step fits its frames' rotations by Newton steps
+  /// from these, instead of afresh.
+  Eigen::VectorXd frame_rotations;
 };
 
 /// @brief A state at rest: x at the rest positions, v zero.

@@ -134,11 +134,25 @@ void SpringKernels::update_rotations(const double* x, bool refine) {
   solve_rotations(refine);
 }
 
+bool SpringKernels::start_rotations_from(const Eigen::VectorXd& q) {
+  if (m_rotation.empty() || q.size() != 4 * static_cast<Eigen::Index>(m_quaternion.size())) return false;
+  for (size_t f = 0; f < m_quaternion.size(); ++f) m_quaternion[f] = Eigen::Quaterniond(q[4 * f], q[4 * f + 1], q[4 * f + 2], q[4 * f + 3]);
+  return true;
+}
+
+void SpringKernels::save_rotations(Eigen::VectorXd& q) const {
+  q.resize(4 * static_cast<Eigen::Index>(m_quaternion.size()));
+  for (size_t f = 0; f < m_quaternion.size(); ++f) {
+    const Eigen::Quaterniond& r = m_quaternion[f];
+    q.segment<4>(4 * f) << r.w(), r.x(), r.y(), r.z();
+  }
+}
+
 void SpringKernels::solve_rotations(bool refine) {
   for (size_t f = 0; f < m_rotation.size(); ++f) {
-    if (refine) {
-      // A few axis-angle steps from the last iterate's rotation, which is already close.
-      refine_rotation(m_frame_matrix[f], m_quaternion[f], 3);
+    // A few Newton steps from the last iterate's (or step's) rotation, which is close; afresh
+    // where they do not converge (a frame turned far within a step).
+    if (refine && refine_rotation(m_frame_matrix[f], m_quaternion[f], 3)) {
       m_rotation[f] = m_quaternion[f].toRotationMatrix();
     } else {
       m_rotation[f] = best_rotation(m_frame_matrix[f]);

@@ -94,7 +94,8 @@ class SpringKernels {
   /// Projective local step: per spring k p with p = L d / |d| (framed: p = R d0), gathered
   /// into rhs (the offsets' - k b are constant: the solver adds them once per step).
   /// `refine`: start the frames' rotations from the last call's (between iterations of one
-  /// step) instead of computing them afresh.
+  /// step) or start_rotations_from()'s, instead of computing them afresh; a frame whose
+  /// refinement does not converge in three Newton steps is computed afresh.
   void add_projections(const double* z, double* rhs, bool refine = false);
 
   /// Once per step, before residual(): from the positions at the step's start x (4 per point,
@@ -112,6 +113,12 @@ class SpringKernels {
   const double* terms4() const { return m_buffer4.data(); }
   /// The frames' rotations from the last spring_terms(), residual() or add_projections().
   const std::vector<Mat3>& rotations() const { return m_rotation; }
+  /// The next refining call starts its rotations from q (4 per frame: a quaternion's w, x, y,
+  /// z), as a step's first iteration does from the last step's (SimState::frame_rotations).
+  /// False, changing nothing, where q is not 4 per frame.
+  bool start_rotations_from(const Eigen::VectorXd& q);
+  /// The frames' rotations as quaternions, 4 per frame, into q.
+  void save_rotations(Eigen::VectorXd& q) const;
   IncidenceView incidence() const {
     return {m_incidence.start.data(), m_incidence.spring_bytes.data(), m_incidence.weight.data()};
   }

@@ -9,6 +9,7 @@
 #include "expect_input_error.hpp"
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
+#include "model/framed_ball.hpp"
 #include "model/surface_model.hpp"
 
 using namespace medspring;
@@ -99,6 +100,41 @@ TEST_P(StateRoundTrip, RestoredCopyStepsOnBitForBit) {
 INSTANTIATE_TEST_SUITE_P(Solvers, StateRoundTrip,
                          ::testing::Values(SolverKind::Projective, SolverKind::SymplecticEuler, SolverKind::ImplicitEuler),
                          [](const auto& info) { return std::string(solver_name(info.param)); });
+
+TEST(SimulationState, AFramedModelStepsOnBitForBitWithItsFramesRotations) {
+  // The projective solver fits each step's frame rotations by Newton steps from the last
+  // step's (SimState::frame_rotations): the checkpoint must carry them. Without them the
+  // restored run fits afresh, and its bits part from the original's.
+  Eigen::VectorXd x;
+  const SpringModel m = test::framed_ball(3, x, 0.0, 2);
+  for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev}) {
+    SimulationOptions o = options(SolverKind::Projective);
+    o.solver.global_step = g;
+    o.solver.tolerance = 5e-6;
+    Simulation a(m, o);
+    a.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.2, 0, -0.3), 0.0, 1e300, 0.05));
+    for (int k = 0; k < 30; ++k) a.step();
+    ASSERT_EQ(a.state().frame_rotations.size(), 4);
+    const nlohmann::json saved = nlohmann::json::parse(a.save_state().dump());
+    nlohmann::json without = saved;
+    without.erase("frame_rotations");
+    auto restored = [&](const nlohmann::json& j) {
+      auto sim = std::make_unique<Simulation>(m, o);
+      sim->add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.2, 0, -0.3), 0.0, 1e300, 0.05));
+      sim->restore_state(j, "state");
+      return sim;
+    };
+    auto b = restored(saved), c = restored(without);
+    for (int k = 0; k < 20; ++k) {
+      a.step();
+      b->step();
+      c->step();
+    }
+    expect_same(a, *b);
+    EXPECT_NE(std::memcmp(a.state().x.data(), c->state().x.data(), sizeof(double) * static_cast<size_t>(m.rest_positions.size())), 0)
+        << global_step_name(g) << ": a fit afresh should differ in the last bits";
+  }
+}
 
 TEST(SimulationState, KeepsTheGuardsSubstepLevel) {
   // Symplectic Euler at a step past its bound: split up front, the split kept in the state.
