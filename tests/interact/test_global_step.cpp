@@ -4,6 +4,8 @@
 // only where it converges fast.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "core/error.hpp"
 #include "interact/simulation.hpp"
 #include "mesh/icosphere.hpp"
@@ -52,6 +54,25 @@ SpringModel stiff_framed_ball() {
   for (Spring& s : m.springs)
     if (s.frame >= 0) s.stiffness *= 10;
   return m;
+}
+
+// Positions after 120 projective steps under a push ramped over 0.2 s, with `forget` applied
+// to the state before each step (a part of the first guess switched off); the iterations they
+// took into `its`. Every step leaves its acceleration for the next.
+Eigen::VectorXd ramped_push(const SpringModel& m, GlobalStep g, int iterations, double tolerance,
+                            const std::function<void(SimState&)>& forget, long* its = nullptr) {
+  SimulationOptions o = options(SolverKind::Projective, g, iterations);
+  o.solver.tolerance = tolerance;
+  Simulation sim(m, o);
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.15, 0, -0.1), 0, 1, 0.2));
+  long done = 0;
+  for (int k = 0; k < 120; ++k) {
+    forget(sim.state());
+    done += sim.step().solver.iterations;
+    EXPECT_EQ(sim.state().acceleration.size(), m.rest_positions.size());
+  }
+  if (its) *its = done;
+  return sim.state().x;
 }
 
 }  // namespace
@@ -205,31 +226,19 @@ TEST(GlobalStep, EachStepStartsFromTheMotionCarriedOn) {
   // smooth load it is closer to the step's answer than x + dt v, so the early stop comes
   // sooner; the answer itself does not depend on where the iterations start.
   const SpringModel m = stiff_framed_ball();
+  const auto keep = [](SimState&) {};
+  const auto forget = [](SimState& s) { s.acceleration.resize(0); };
   for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev}) {
-    auto run = [&](int iterations, double tolerance, bool carry, long* its = nullptr) {
-      SimulationOptions o = options(SolverKind::Projective, g, iterations);
-      o.solver.tolerance = tolerance;
-      Simulation sim(m, o);
-      sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.15, 0, -0.1), 0, 1, 0.2));
-      long done = 0;
-      for (int k = 0; k < 120; ++k) {
-        if (!carry) sim.state().acceleration.resize(0);
-        done += sim.step().solver.iterations;
-        EXPECT_EQ(sim.state().acceleration.size(), m.rest_positions.size());
-      }
-      if (its) *its = done;
-      return Eigen::VectorXd(sim.state().x);
-    };
-    const Eigen::VectorXd exact = run(300, 0.0, true);
+    const Eigen::VectorXd exact = ramped_push(m, g, 300, 0.0, keep);
     const double motion = (exact - m.rest_positions).norm();
     ASSERT_GT(motion, 1e-4);
-    EXPECT_LT((run(300, 0.0, false) - exact).norm(), 1e-9 * motion) << global_step_name(g);
+    EXPECT_LT((ramped_push(m, g, 300, 0.0, forget) - exact).norm(), 1e-9 * motion) << global_step_name(g);
     long carried = 0, plain = 0;
-    const double with = (run(10, kPresetTolerance, true, &carried) - exact).norm() / motion;
-    const double without = (run(10, kPresetTolerance, false, &plain) - exact).norm() / motion;
-    // Measured over 120 steps: the factor 509 iterations against 1130, 4.5e-4 of the motion from
-    // converged against 1.1e-3; the sweep 380 against 561, 6.2e-5 against 6.6e-6 (its first
-    // update is smaller, so it stops sooner, still well inside the early stop's own accuracy).
+    const double with = (ramped_push(m, g, 10, kPresetTolerance, keep, &carried) - exact).norm() / motion;
+    const double without = (ramped_push(m, g, 10, kPresetTolerance, forget, &plain) - exact).norm() / motion;
+    // Measured over 120 steps: the factor 511 iterations against 1130, 4.5e-4 of the motion from
+    // converged against 1.1e-3; the sweep (which also extrapolates a, below) 258 against 561,
+    // 5.9e-7 against 6.6e-6.
     EXPECT_LT(carried, 0.8 * plain) << global_step_name(g);
     EXPECT_LT(with, 1e-3) << global_step_name(g);
     EXPECT_LT(without, 2e-3) << global_step_name(g);
@@ -241,26 +250,15 @@ TEST(GlobalStep, TheSweepCarriesTheAccelerationsChangeOn) {
   // guess takes 2a - a_earlier for a (SimState::earlier_acceleration), which misses only the
   // change of that change, so its first update is smaller and the early stop comes sooner.
   const SpringModel m = stiff_framed_ball();
-  auto run = [&](int iterations, double tolerance, bool extrapolate, long* its = nullptr) {
-    SimulationOptions o = options(SolverKind::Projective, GlobalStep::Chebyshev, iterations);
-    o.solver.tolerance = tolerance;
-    Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.15, 0, -0.1), 0, 1, 0.2));
-    long done = 0;
-    for (int k = 0; k < 120; ++k) {
-      if (!extrapolate) sim.state().earlier_acceleration.resize(0);
-      done += sim.step().solver.iterations;
-    }
-    EXPECT_EQ(sim.state().earlier_acceleration.size(), m.rest_positions.size());
-    if (its) *its = done;
-    return Eigen::VectorXd(sim.state().x);
-  };
-  const Eigen::VectorXd exact = run(300, 0.0, true);
+  const GlobalStep g = GlobalStep::Chebyshev;
+  const auto keep = [](SimState&) {};
+  const auto forget = [](SimState& s) { s.earlier_acceleration.resize(0); };
+  const Eigen::VectorXd exact = ramped_push(m, g, 300, 0.0, keep);
   const double motion = (exact - m.rest_positions).norm();
-  EXPECT_LT((run(300, 0.0, false) - exact).norm(), 1e-9 * motion);
+  EXPECT_LT((ramped_push(m, g, 300, 0.0, forget) - exact).norm(), 1e-9 * motion);
   long extrapolated = 0, last = 0;
-  const double with = (run(10, kPresetTolerance, true, &extrapolated) - exact).norm() / motion;
-  const double without = (run(10, kPresetTolerance, false, &last) - exact).norm() / motion;
+  const double with = (ramped_push(m, g, 10, kPresetTolerance, keep, &extrapolated) - exact).norm() / motion;
+  const double without = (ramped_push(m, g, 10, kPresetTolerance, forget, &last) - exact).norm() / motion;
   // Measured over 120 steps: 258 iterations against 380, 5.9e-7 of the motion from converged
   // against 6.2e-5.
   EXPECT_LT(extrapolated, 0.9 * last);
