@@ -136,6 +136,9 @@ void SpringKernels::update_rotations(const double* x, bool refine) {
 
 bool SpringKernels::start_rotations_from(const Eigen::VectorXd& q) {
   if (m_rotation.empty() || q.size() != 4 * static_cast<Eigen::Index>(m_quaternion.size())) return false;
+  // Unit quaternions only (a state's own are; anything else is no rotation to start from).
+  for (size_t f = 0; f < m_quaternion.size(); ++f)
+    if (!(std::abs(q.segment<4>(4 * f).squaredNorm() - 1) < 1e-6)) return false;
   for (size_t f = 0; f < m_quaternion.size(); ++f) m_quaternion[f] = Eigen::Quaterniond(q[4 * f], q[4 * f + 1], q[4 * f + 2], q[4 * f + 3]);
   return true;
 }

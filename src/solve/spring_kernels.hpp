@@ -115,7 +115,7 @@ class SpringKernels {
   const std::vector<Mat3>& rotations() const { return m_rotation; }
   /// The next refining call starts its rotations from q (4 per frame: a quaternion's w, x, y,
   /// z), as a step's first iteration does from the last step's (SimState::frame_rotations).
-  /// False, changing nothing, where q is not 4 per frame.
+  /// False, changing nothing, where q is not 4 per frame or not unit quaternions.
   bool start_rotations_from(const Eigen::VectorXd& q);
   /// The frames' rotations as quaternions, 4 per frame, into q.
   void save_rotations(Eigen::VectorXd& q) const;
