@@ -90,10 +90,10 @@ bool LowRankCorrection::build(int frames, const std::vector<const Spring*>& fram
   }
   // P^-1 V, one column per frame and axis (and the volume term's u), each laid out rows x 3 (P
   // acts on x, y, z alike).
-  const int m = 3 * frames, size = m + (volume ? 1 : 0);
+  const int m = 3 * frames, dim = m + (volume ? 1 : 0);  // M's
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> p_factor(P);
   if (p_factor.info() != Eigen::Success) return false;
-  Eigen::MatrixXd V = Eigen::MatrixXd::Zero(rows, 3 * size);  // column 3 (3 f + axis) + coordinate
+  Eigen::MatrixXd V = Eigen::MatrixXd::Zero(rows, 3 * dim);  // column 3 (3 f + axis) + coordinate
   for (size_t k = 0; k < m_pair_c.size(); ++k)
     for (int axis = 0; axis < 3; ++axis) {
       const Eigen::Vector3d u = m_pair_c[k].cross(Eigen::Vector3d::Unit(axis));
@@ -122,7 +122,6 @@ bool LowRankCorrection::build(int frames, const std::vector<const Spring*>& fram
     m_inv_c = 0.5 * (m_inv_c + m_inv_c.transpose()).eval();
   }
   m_frames = frames;
-  m_size = size;
   if (volume) {
     // u and w = P^-1 u laid out, and d = -1/coef - u . w (M's last entry: negative).
     m_volume_coef = volume_coef;
@@ -157,8 +156,8 @@ bool LowRankCorrection::build(int frames, const std::vector<const Spring*>& fram
   m_t4.assign(4 * static_cast<size_t>(frames), 0.0);
   m_sums.assign(16 * static_cast<size_t>(frames), 0.0);
   m_s4.assign(4 * static_cast<size_t>(frames), 0.0);
-  m_t.setZero(size);
-  m_s.setZero(size);
+  m_t.setZero(dim);
+  m_s.setZero(dim);
   set_rotations(std::vector<Eigen::Matrix3d>(frames, Eigen::Matrix3d::Identity()));
   return true;
 }
@@ -215,17 +214,22 @@ void LowRankCorrection::add_product(const double* v3, double* out3) const {
   if (empty()) return;
   const std::vector<double> v4 = to_layout(v3);
   // -U R J^-1 R^T U^T v, and coef u (u . v): row_term() with those as s.
-  Eigen::VectorXd t(m_size);
+  Eigen::VectorXd t(size());
   transpose_times(v4.data(), t);
   for (int f = 0; f < m_frames; ++f)
     Eigen::Map<Eigen::Vector3d>(m_s4.data() + 4 * f) = -(m_rotation[f] * (m_inv_j[f] * t.segment<3>(3 * f)));
   m_s_volume = m_volume_u4.empty() ? 0.0 : m_volume_coef * t[3 * m_frames];
-  std::vector<double> w4(v4.size(), 0.0);
-  const Rows view = rows();
-  for (int p = 0; p < m_rows; ++p) store4(w4.data() + 4 * static_cast<size_t>(p), row_term(view, p));
+  const std::vector<double> w4 = row_terms();
   std::vector<double> w3(3 * static_cast<size_t>(m_rows));
   from_layout(w4, w3.data());
   for (size_t k = 0; k < w3.size(); ++k) out3[k] += w3[k];
+}
+
+std::vector<double> LowRankCorrection::row_terms() const {
+  std::vector<double> v4(4 * static_cast<size_t>(m_rows), 0.0);
+  const Rows view = rows();
+  for (int p = 0; p < m_rows; ++p) store4(v4.data() + 4 * static_cast<size_t>(p), row_term(view, p));
+  return v4;
 }
 
 std::vector<double> LowRankCorrection::to_layout(const double* v3) const {

@@ -53,7 +53,7 @@ class LowRankCorrection {
       if (s.frame >= 0 && include(s)) framed.push_back(&s);
     return build(model.frames, framed, row, rows, P, order, volume_u, volume_coef);
   }
-  bool empty() const { return m_size == 0; }
+  bool empty() const { return size() == 0; }
 
   /// The frames' rotations R_f for the products that follow (built at rest: identities).
   void set_rotations(const std::vector<Eigen::Matrix3d>& R);
@@ -96,9 +96,7 @@ class LowRankCorrection {
     solve_p(y4.data());
     if (!empty()) {
       set_coefficients(y4.data());
-      std::vector<double> v4(y4.size(), 0.0);
-      const Rows view = rows();
-      for (int p = 0; p < m_rows; ++p) store4(v4.data() + 4 * p, row_term(view, p));
+      std::vector<double> v4 = row_terms();
       solve_p(v4.data());
       for (size_t k = 0; k < y4.size(); ++k) y4[k] += v4[k];
     }
@@ -113,13 +111,16 @@ class LowRankCorrection {
              double volume_coef);
   // t = V^T y, the frames' parts in their rest axes (where M and J were built).
   void transpose_times(const double* y4, Eigen::VectorXd& t) const;
+  // V s laid out, every row's row_term(), s as last set.
+  std::vector<double> row_terms() const;
   // b, q = C^-1 b and M's Schur complement d - b . q for the rotations set.
   void set_cross_terms();
   std::vector<double> to_layout(const double* v3) const;
   void from_layout(const std::vector<double>& v4, double* v3) const;
 
   int m_frames = 0, m_rows = 0;
-  int m_size = 0;  // M's: 3 per frame, and 1 for the volume term (0: empty)
+  // M's size: 3 per frame, and 1 for the volume term (0: empty).
+  int size() const { return 3 * m_frames + (m_volume_u4.empty() ? 0 : 1); }
   std::vector<int> m_order;  // P's row -> the layout's row
   // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0. The
   // pairs run row by row of the layout (row r's are m_row_start[r] .. m_row_start[r + 1] - 1).

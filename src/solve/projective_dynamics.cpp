@@ -509,8 +509,9 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   }
   // The volume term, linear over the step: its constant part (with the fixed points' moves)
   // joins the base; its rank-one part the factor, by Sherman-Morrison.
-  for (int i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) m_x4[4 * i + c] = s.x[3 * i + c];
+  if (m_model.volume_modulus > 0)  // begin_volume_step reads the step's start from m_x4
+    for (int i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) m_x4[4 * i + c] = s.x[3 * i + c];
   const VolumeStep vol = begin_volume_step(loads);
   if (vol.coef > 0)
     for (size_t k = 0; k < m_volume_uf.size(); ++k) m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
