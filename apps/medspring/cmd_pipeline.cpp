@@ -30,6 +30,8 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
     throw InputError("--tune-force-n " + std::to_string(job.tune_force_n), "expected a positive force in N");
   if (job.tune && !(job.tune_mm > 0 && std::isfinite(job.tune_mm)))
     throw InputError("--tune-mm " + std::to_string(job.tune_mm), "expected a positive depth in mm");
+  if (job.ties_per_point < 0)
+    throw InputError("--ties-per-point " + std::to_string(job.ties_per_point), "expected 0 or more atoms per surface point");
   nlohmann::json summary;
   SegmentJob seg = job.segment;
   seg.out = (dir / "segment").string();
@@ -47,6 +49,7 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   build.surface = med.surface;
   build.medial = (dir / "medial" / "medial.json").string();
   build.out = (dir / "untuned" / "hybrid.json").string();
+  build.hybrid.ties_per_point = job.ties_per_point;
   fs::create_directories(dir / "untuned");
   const BuildResult built_hybrid = run_build(build);
   build.surface_only = true;
@@ -190,6 +193,9 @@ Command register_pipeline(CLI::App& app) {
   sub->add_option("--reference", job->segment.reference, "Reference mask or label map to score the segmentation against");
   sub->add_option("--reference-label", job->segment.reference_label, "Label id in the reference");
   sub->add_option("--vertices", job->vertices, "Surface vertices (the paper's kidney: 458)")->capture_default_str();
+  sub->add_option("--ties-per-point", job->ties_per_point,
+                  "Atoms each surface point is tied to (more: closer to a finite-element solid, slower steps; docs/validation.md)")
+      ->capture_default_str();
   sub->add_option("--scenarios", job->scenarios, "Presets or scenario files to run on both models")->delimiter(',')->capture_default_str();
   sub->add_option("--frame-every", job->frame_every, "Steps between frames (default: about 30 per simulated second; -1: none)");
   sub->add_flag("--no-tune{false}", job->tune, "Keep the default parameters (no tuning)");

@@ -106,6 +106,7 @@ nlohmann::json write_pipeline_figures(const std::filesystem::path& dir, const Sp
 struct PipelineJob {
   SegmentJob segment;            ///< image, seed, reference; out and vertices are set by the pipeline
   int vertices = 458;            ///< surface resolution (the paper's kidney: 458 points)
+  int ties_per_point = HybridOptions{}.ties_per_point;  ///< atoms each surface point is tied to
   std::string out;
   std::vector<std::string> scenarios = {"global-force", "release", "nip", "poke"};
   int frame_every = 0;

@@ -38,6 +38,9 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   if (!(o.volume_modulus >= 0) || !std::isfinite(o.volume_modulus))
     throw InputError("bulk modulus (--bulk-modulus)", "is " + std::to_string(o.volume_modulus) + "; expected a finite value >= 0 Pa (0: no volume term)");
   const int atoms = static_cast<int>(medial.atoms.size());
+  if (o.ties_per_point < 0 || o.ties_per_point > atoms)
+    throw InputError("ties per point (--ties-per-point)", "is " + std::to_string(o.ties_per_point) + "; expected 0 to the " +
+                                                             std::to_string(atoms) + " atoms (0: the paper's spokes only)");
   for (const auto& e : medial.atom_edges)
     if (e[0] < 0 || e[0] >= atoms || e[1] < 0 || e[1] >= atoms || e[0] == e[1])
       throw InputError("medial representation", "an atom edge (" + std::to_string(e[0]) + ", " + std::to_string(e[1]) +

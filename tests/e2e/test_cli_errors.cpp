@@ -157,9 +157,9 @@ TEST(CliErrors, HelpListsTheSubcommands) {
     EXPECT_NE(r.output.find(c), std::string::npos) << c;
 }
 
-TEST(CliErrors, PipelineRefusesABadTuningTargetBeforeDoingAnything) {
+TEST(CliErrors, PipelineRefusesABadTuningTargetOrTiesBeforeDoingAnything) {
   TempDir out("medspring-cli-out");
-  for (const char* bad : {"--tune-force-n -1", "--tune-mm 0"}) {
+  for (const char* bad : {"--tune-force-n -1", "--tune-mm 0", "--ties-per-point -1"}) {
     const auto r = run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
                            " " + bad + " --out " + (out.path() / "p").string());
     EXPECT_EQ(r.status, 2) << r.output;

@@ -2,8 +2,10 @@
 // (the interior keeps the shape under a large force) on a synthetic organ.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
+#include <vector>
 
 #include "core/error.hpp"
 #include "hybrid/hybrid_model.hpp"
@@ -68,14 +70,20 @@ TEST(HybridModel, ThePapersLinkingRuleGivesEachSurfacePointAtMostOneSpoke) {
   EXPECT_LT(r.max_link_mm, 5.0);  // spoke ends lie on this surface, within about an edge of a vertex
 }
 
+// Each surface point's atoms, from its spokes.
+std::map<int, std::set<int>> atoms_of_points(const SpringModel& m) {
+  std::map<int, std::set<int>> atoms_of;
+  for (const Spring& s : m.springs)
+    if (s.family == SpringFamily::Spoke) atoms_of[s.points[1]].insert(s.points[0]);
+  return atoms_of;
+}
+
 TEST(HybridModel, EverySurfacePointIsTiedToTwoAtomsByDefault) {
   const TriMesh surface = ellipsoid_surface();
   HybridReport r;
   const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), HybridOptions{}, &r);
   const int ns = surface.num_vertices();
-  std::map<int, std::set<int>> atoms_of;
-  for (const Spring& s : m.springs)
-    if (s.family == SpringFamily::Spoke) atoms_of[s.points[1]].insert(s.points[0]);
+  const std::map<int, std::set<int>> atoms_of = atoms_of_points(m);
   EXPECT_EQ(static_cast<int>(atoms_of.size()), ns);
   for (const auto& [v, a] : atoms_of) EXPECT_EQ(a.size(), 2u) << "surface point " << v;
   EXPECT_DOUBLE_EQ(r.tied_fraction, 1.0);
@@ -85,6 +93,35 @@ TEST(HybridModel, EverySurfacePointIsTiedToTwoAtomsByDefault) {
   EXPECT_GE(bending, static_cast<int>(ellipsoid_medial().atoms.size()) - 2);
   EXPECT_EQ(validate_model(m), "");
   EXPECT_GT(m.families[static_cast<int>(SpringFamily::Spoke)].stiffness, 10 * m.families[0].stiffness);
+}
+
+TEST(HybridModel, MoreTiesTieEachSurfacePointToItsNearestAtoms) {
+  // --ties-per-point 6: six distinct atoms per point, the paper's spoke among them where it has
+  // one, and the fill-in ties its nearest others.
+  const TriMesh surface = ellipsoid_surface();
+  HybridOptions o;
+  o.ties_per_point = 6;
+  HybridReport r;
+  const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), o, &r);
+  const std::map<int, std::set<int>> atoms_of = atoms_of_points(m);
+  ASSERT_EQ(static_cast<int>(atoms_of.size()), surface.num_vertices());
+  const int ns = surface.num_vertices();
+  const std::vector<MedialAtom>& atoms = ellipsoid_medial().atoms;
+  for (const auto& [v, tied] : atoms_of) {
+    ASSERT_EQ(tied.size(), 6u) << "surface point " << v;
+    // No untied atom is nearer than the farthest tied one, but for the paper's spoke (which
+    // links by the spoke's end, not by distance).
+    std::vector<double> tied_d, untied_d;
+    for (int a = 0; a < static_cast<int>(atoms.size()); ++a)
+      (tied.count(ns + a) ? tied_d : untied_d).push_back((atoms[a].position - surface.vertices[v]).norm());
+    std::sort(tied_d.begin(), tied_d.end());
+    EXPECT_LE(tied_d[4], *std::min_element(untied_d.begin(), untied_d.end()) + 1e-12) << "surface point " << v;
+  }
+  EXPECT_EQ(validate_model(m), "");
+  for (int bad : {-1, static_cast<int>(atoms.size()) + 1}) {
+    o.ties_per_point = bad;
+    EXPECT_THROW(build_hybrid_model(surface, ellipsoid_medial(), o), InputError) << bad;
+  }
 }
 
 TEST(HybridModel, EachAtomsSpokesTurnAsOneFrame) {
