@@ -101,11 +101,10 @@ TEST(HybridModel, MoreTiesTieEachSurfacePointToItsNearestAtoms) {
   const TriMesh surface = ellipsoid_surface();
   HybridOptions o;
   o.ties_per_point = 6;
-  HybridReport r;
-  const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), o, &r);
-  const std::map<int, std::set<int>> atoms_of = atoms_of_points(m);
-  ASSERT_EQ(static_cast<int>(atoms_of.size()), surface.num_vertices());
+  const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), o);
   const int ns = surface.num_vertices();
+  const std::map<int, std::set<int>> atoms_of = atoms_of_points(m);
+  ASSERT_EQ(static_cast<int>(atoms_of.size()), ns);
   const std::vector<MedialAtom>& atoms = ellipsoid_medial().atoms;
   for (const auto& [v, tied] : atoms_of) {
     ASSERT_EQ(tied.size(), 6u) << "surface point " << v;
