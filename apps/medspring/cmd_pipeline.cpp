@@ -32,6 +32,10 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
     throw InputError("--tune-mm " + std::to_string(job.tune_mm), "expected a positive depth in mm");
   if (job.ties_per_point < 0)
     throw InputError("--ties-per-point " + std::to_string(job.ties_per_point), "expected 0 or more atoms per surface point");
+  // Every stage's results replace a previous run's together, or not at all: a stage that fails
+  // leaves the folder as it was.
+  FolderEntriesTransaction outputs(dir, {"segment", "medial", "untuned", "tune", "hybrid.json", "surface_only.json", "simulate",
+                                         "figures", "pipeline.json", "report.md"});
   nlohmann::json summary;
   SegmentJob seg = job.segment;
   seg.out = (dir / "segment").string();
@@ -109,6 +113,7 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   md += "Input: `" + (job.segment.image.empty() ? job.segment.label_map : job.segment.image) + "`\n\n";
   md += pipeline_markdown(summary);
   write_file_atomic(dir / "report.md", md);
+  outputs.commit();
   return summary;
 }
 

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "core/log.hpp"
 
 namespace fs = std::filesystem;
 
@@ -86,6 +87,63 @@ void write_whole(const fs::path& tmp, const fs::path& shown, const std::string& 
 
 void StagedOutput::write(const std::string& name, const std::string& content) {
   write_whole(stage(name), final_path(name), content);
+}
+
+namespace {
+
+// Moves every entry of `from` into `to`, replacing what `to` has of the same name.
+void restore_entries(const fs::path& from, const fs::path& to, std::error_code& ec) {
+  for (const auto& e : fs::directory_iterator(from, ec)) {
+    const fs::path target = to / e.path().filename();
+    std::error_code rm;
+    fs::remove_all(target, rm);
+    fs::rename(e.path(), target, ec);
+    if (ec) return;
+  }
+  if (!ec) fs::remove(from, ec);
+}
+
+}  // namespace
+
+FolderEntriesTransaction::FolderEntriesTransaction(fs::path directory, std::vector<std::string> entries)
+    : m_directory(std::move(directory)), m_entries(std::move(entries)) {
+  std::error_code ec;
+  if (!fs::exists(m_directory, ec)) {
+    if (!fs::create_directories(m_directory, ec) || ec)
+      throw InputError(m_directory.string(), "cannot create the output folder (" + ec.message() + ")");
+    m_created_directory = true;
+    return;
+  }
+  if (!fs::is_directory(m_directory, ec))
+    throw InputError(m_directory.string(), "exists and is not a folder; expected an output folder");
+  if (fs::exists(backup(), ec)) {
+    logger().warn("{}: an earlier run was interrupted; putting back the results from before it", m_directory.string());
+    restore_entries(backup(), m_directory, ec);
+    if (ec) throw InputError(backup().string(), "cannot put the earlier results back (" + ec.message() + ")");
+  }
+  for (const std::string& name : m_entries) {
+    const fs::path entry = m_directory / name;
+    if (!fs::exists(fs::symlink_status(entry, ec))) continue;
+    fs::create_directories(backup(), ec);
+    fs::rename(entry, backup() / name, ec);
+    if (ec) throw InputError(entry.string(), "cannot move the previous result aside (" + ec.message() + ")");
+  }
+}
+
+FolderEntriesTransaction::~FolderEntriesTransaction() {
+  if (m_committed) return;
+  std::error_code ec;
+  for (const std::string& name : m_entries) fs::remove_all(m_directory / name, ec);
+  if (fs::exists(backup(), ec)) restore_entries(backup(), m_directory, ec);
+  if (m_created_directory && fs::is_empty(m_directory, ec)) fs::remove(m_directory, ec);
+  if (ec) logger().error("{}: could not put the previous results back ({}); they are in {}", m_directory.string(), ec.message(),
+                         backup().string());
+}
+
+void FolderEntriesTransaction::commit() {
+  std::error_code ec;
+  fs::remove_all(backup(), ec);
+  m_committed = true;
 }
 
 void write_file_atomic(const fs::path& path, const std::string& content) {

@@ -46,6 +46,37 @@ class StagedOutput {
   std::vector<std::pair<std::filesystem::path, std::filesystem::path>> m_files;  // temporary, final
 };
 
+/// @brief Entries (files or folders) of one folder that a command of several stages rewrites,
+/// replaced together or not at all.
+///
+/// Each stage commits its own outputs as it goes (StagedOutput), so a later stage's failure
+/// would leave the earlier stages' new results beside a previous run's, or alone. This moves
+/// any of the entries already there aside, into `directory/.medspring-previous`, when it is
+/// made; commit() deletes them once every stage has succeeded. Without a commit (an error), the
+/// destructor deletes what the stages wrote and puts the previous entries back, and removes the
+/// folder if it made it and nothing else is in it. A backup that an interrupted run left behind
+/// is restored first.
+/// Other files in the folder are never touched.
+class FolderEntriesTransaction {
+ public:
+  /// @throws InputError naming the folder when it cannot be made or an entry cannot be moved
+  FolderEntriesTransaction(std::filesystem::path directory, std::vector<std::string> entries);
+  ~FolderEntriesTransaction();
+  FolderEntriesTransaction(const FolderEntriesTransaction&) = delete;
+  FolderEntriesTransaction& operator=(const FolderEntriesTransaction&) = delete;
+
+  /// @brief Keeps what the stages wrote and deletes the previous entries.
+  void commit();
+  /// @brief The folder previous entries are kept in until commit().
+  std::filesystem::path backup() const { return m_directory / ".medspring-previous"; }
+
+ private:
+  std::filesystem::path m_directory;
+  std::vector<std::string> m_entries;
+  bool m_created_directory = false;
+  bool m_committed = false;
+};
+
 /// @brief Writes `content` to `path` through a temporary file and a rename.
 /// @throws InputError when the file cannot be written
 void write_file_atomic(const std::filesystem::path& path, const std::string& content);

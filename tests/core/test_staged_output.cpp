@@ -32,6 +32,7 @@ std::string read_all(const fs::path& p) {
 }
 
 void write_text(const fs::path& p, const std::string& s) {
+  fs::create_directories(p.parent_path());
   std::ofstream out(p, std::ios::binary);
   out << s;
 }
@@ -403,4 +404,55 @@ TEST(Hstack, PlacesImagesSideBySideWithGap) {
   EXPECT_EQ(s.at(3, 1)[2], 99);
   EXPECT_EQ(s.at(4, 0)[0], 20);
   EXPECT_EQ(s.at(4, 1)[0], 99);  // below the shorter image: background
+}
+
+TEST(FolderEntriesTransaction, CommitKeepsTheNewEntriesAndDropsThePreviousOnes) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "out";
+  write_text(dir / "stage" / "old.txt", "old stage");
+  write_text(dir / "summary.json", "old summary");
+  write_text(dir / "mine.txt", "not the command's");
+  {
+    FolderEntriesTransaction t(dir, {"stage", "summary.json", "other"});
+    EXPECT_FALSE(fs::exists(dir / "stage")) << "a previous entry is moved aside, so the stage starts clean";
+    EXPECT_EQ(read_all(t.backup() / "summary.json"), "old summary");
+    write_text(dir / "stage" / "new.txt", "new stage");
+    write_text(dir / "summary.json", "new summary");
+    t.commit();
+  }
+  EXPECT_EQ(list_names(dir), (std::vector<std::string>{"mine.txt", "stage", "summary.json"}));
+  EXPECT_EQ(list_names(dir / "stage"), std::vector<std::string>{"new.txt"});
+  EXPECT_EQ(read_all(dir / "summary.json"), "new summary");
+  EXPECT_EQ(read_all(dir / "mine.txt"), "not the command's");
+}
+
+TEST(FolderEntriesTransaction, WithoutCommitThePreviousEntriesComeBack) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "out";
+  write_text(dir / "stage" / "old.txt", "old stage");
+  {
+    FolderEntriesTransaction t(dir, {"stage", "summary.json"});
+    write_text(dir / "stage" / "new.txt", "new stage");
+    write_text(dir / "summary.json", "new summary");
+  }
+  EXPECT_EQ(list_names(dir), std::vector<std::string>{"stage"});
+  EXPECT_EQ(list_names(dir / "stage"), std::vector<std::string>{"old.txt"});
+}
+
+TEST(FolderEntriesTransaction, WithoutCommitAFolderItMadeGoesUnlessSomeoneElseWroteThere) {
+  TempDir tmp;
+  const fs::path made = tmp.path() / "made";
+  {
+    FolderEntriesTransaction t(made, {"stage"});
+    EXPECT_TRUE(fs::is_directory(made));
+    write_text(made / "stage" / "a.txt", "a");
+  }
+  EXPECT_FALSE(fs::exists(made));
+  const fs::path shared = tmp.path() / "shared";
+  {
+    FolderEntriesTransaction t(shared, {"stage"});
+    write_text(shared / "stage" / "a.txt", "a");
+    write_text(shared / "theirs.txt", "someone else's");
+  }
+  EXPECT_EQ(list_names(shared), std::vector<std::string>{"theirs.txt"});
 }

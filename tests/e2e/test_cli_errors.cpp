@@ -167,3 +167,57 @@ TEST(CliErrors, PipelineRefusesABadTuningTargetOrTiesBeforeDoingAnything) {
     EXPECT_FALSE(fs::exists(out.path() / "p")) << bad;
   }
 }
+
+namespace {
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+
+// A pipeline that fails once segment and medial are done: more ties than the phantom has atoms.
+medspring::test::RunResult failing_pipeline(const fs::path& out) {
+  return run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
+                 " --ties-per-point 1000 --out " + out.string());
+}
+
+}  // namespace
+
+TEST(CliErrors, APipelineThatFailsLateLeavesItsFolderAsItWas) {
+  TempDir out("medspring-cli-out");
+  // A new folder: nothing is left of the stages that finished.
+  const fs::path fresh = out.path() / "fresh";
+  auto r = failing_pipeline(fresh);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--ties-per-point"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(fresh)) << "partial results left in " << fresh;
+
+  // A previous run's results stay whole, and files that are not the pipeline's stay.
+  const fs::path p = out.path() / "p";
+  write_text(p / "pipeline.json", "previous run");
+  write_text(p / "segment" / "surface.ply", "previous surface");
+  write_text(p / "notes.txt", "mine");
+  r = failing_pipeline(p);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(read_text(p / "pipeline.json"), "previous run");
+  EXPECT_EQ(read_text(p / "segment" / "surface.ply"), "previous surface");
+  EXPECT_FALSE(fs::exists(p / "segment" / "mask.nii.gz")) << "the failed run's segmentation was kept";
+  EXPECT_FALSE(fs::exists(p / "medial"));
+  EXPECT_FALSE(fs::exists(p / "untuned"));
+  EXPECT_EQ(read_text(p / "notes.txt"), "mine");
+  EXPECT_FALSE(fs::exists(p / ".medspring-previous"));
+
+  // A run interrupted while its results were aside: the next run puts them back first.
+  fs::remove(p / "pipeline.json");
+  write_text(p / ".medspring-previous" / "pipeline.json", "before the interruption");
+  write_text(p / "pipeline.json", "half of the interrupted run");
+  r = failing_pipeline(p);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_EQ(read_text(p / "pipeline.json"), "before the interruption");
+  EXPECT_FALSE(fs::exists(p / ".medspring-previous"));
+}
