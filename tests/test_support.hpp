@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
 namespace medspring::test {
@@ -50,6 +52,14 @@ inline RunResult run_cli_with_prefix(const std::string& prefix, const std::strin
 }
 
 inline RunResult run_cli(const std::string& args) { return run_cli_with_prefix("", args); }
+
+/// The whole content of a file (empty if it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 /// The shared real data folder (../shared/data beside the project).
 inline std::filesystem::path shared_data() { return std::filesystem::path(MEDSPRING_SHARED_DATA); }

@@ -206,7 +206,7 @@ Command register_pipeline(CLI::App& app) {
   sub->add_flag("--no-tune{false}", job->tune, "Keep the default parameters (no tuning)");
   sub->add_option("--tune-force-n", job->tune_force_n, "Tuning load into the anterior pole (N)")->capture_default_str();
   sub->add_option("--tune-mm", job->tune_mm, "Settled depth the tuning load should reach (mm, +-5%)")->capture_default_str();
-  sub->add_option("--out", job->out, "Output folder")->required();
+  sub->add_option("--out", job->out, "Output folder (a run that fails leaves it as it was)")->required();
   return {sub, [job] {
             const nlohmann::json s = run_pipeline(*job);
             std::printf("pipeline: report at %s\n", (fs::path(job->out) / "report.md").string().c_str());

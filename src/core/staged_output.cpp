@@ -126,7 +126,11 @@ FolderEntriesTransaction::FolderEntriesTransaction(fs::path directory, std::vect
     if (!fs::exists(fs::symlink_status(entry, ec))) continue;
     fs::create_directories(backup(), ec);
     fs::rename(entry, backup() / name, ec);
-    if (ec) throw InputError(entry.string(), "cannot move the previous result aside (" + ec.message() + ")");
+    if (ec) {
+      const std::string why = ec.message();
+      restore_entries(backup(), m_directory, ec);  // the entries moved so far go back now
+      throw InputError(entry.string(), "cannot move the previous result aside (" + why + ")");
+    }
   }
 }
 
@@ -134,10 +138,14 @@ FolderEntriesTransaction::~FolderEntriesTransaction() {
   if (m_committed) return;
   std::error_code ec;
   for (const std::string& name : m_entries) fs::remove_all(m_directory / name, ec);
-  if (fs::exists(backup(), ec)) restore_entries(backup(), m_directory, ec);
+  if (fs::exists(backup(), ec)) {
+    std::error_code restored;
+    restore_entries(backup(), m_directory, restored);
+    if (restored)
+      logger().error("{}: could not put the previous results back ({}); they are in {}", m_directory.string(), restored.message(),
+                     backup().string());
+  }
   if (m_created_directory && fs::is_empty(m_directory, ec)) fs::remove(m_directory, ec);
-  if (ec) logger().error("{}: could not put the previous results back ({}); they are in {}", m_directory.string(), ec.message(),
-                         backup().string());
 }
 
 void FolderEntriesTransaction::commit() {

@@ -26,10 +26,7 @@ namespace {
 
 using medspring::test::TempDir;
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
+using medspring::test::slurp;
 
 void write_text(const fs::path& p, const std::string& s) {
   fs::create_directories(p.parent_path());
@@ -147,11 +144,11 @@ TEST(StagedOutput, CommitRenamesStagedFilesIntoPlace) {
     out.commit();
     EXPECT_FALSE(fs::exists(a)) << "the temporary was renamed, not copied";
     EXPECT_FALSE(fs::exists(b));
-    EXPECT_EQ(read_all(dir / "a.txt"), "alpha");
-    EXPECT_EQ(read_all(dir / "mask.nii.gz"), std::string("beta\0gamma", 10));
+    EXPECT_EQ(slurp(dir / "a.txt"), "alpha");
+    EXPECT_EQ(slurp(dir / "mask.nii.gz"), std::string("beta\0gamma", 10));
   }
   // Committed files survive destruction, and so does the folder.
-  EXPECT_EQ(read_all(dir / "a.txt"), "alpha");
+  EXPECT_EQ(slurp(dir / "a.txt"), "alpha");
   EXPECT_EQ(list_names(dir), (std::vector<std::string>{"a.txt", "mask.nii.gz"}));
 }
 
@@ -162,10 +159,10 @@ TEST(StagedOutput, CommitReplacesAnExistingFile) {
   {
     StagedOutput out(tmp.path());
     write_text(out.stage("result.txt"), "new");
-    EXPECT_EQ(read_all(tmp.path() / "result.txt"), "old");
+    EXPECT_EQ(slurp(tmp.path() / "result.txt"), "old");
     out.commit();
   }
-  EXPECT_EQ(read_all(tmp.path() / "result.txt"), "new");
+  EXPECT_EQ(slurp(tmp.path() / "result.txt"), "new");
   EXPECT_EQ(list_names(tmp.path()), std::vector<std::string>{"result.txt"});
 }
 
@@ -201,7 +198,7 @@ TEST(StagedOutput, DestructionKeepsFolderItDidNotCreate) {
   EXPECT_FALSE(fs::exists(staged));
   EXPECT_TRUE(fs::is_directory(tmp.path()));
   EXPECT_EQ(list_names(tmp.path()), std::vector<std::string>{"keep.txt"});
-  EXPECT_EQ(read_all(tmp.path() / "keep.txt"), "mine");
+  EXPECT_EQ(slurp(tmp.path() / "keep.txt"), "mine");
 }
 
 TEST(StagedOutput, DestructionKeepsEmptyPreexistingFolder) {
@@ -250,7 +247,7 @@ TEST(StagedOutput, StageIntoAPathThatIsAFileThrows) {
   write_text(file, "x");
   StagedOutput out(file);
   EXPECT_THROW(out.stage("a.txt"), InputError);
-  EXPECT_EQ(read_all(file), "x");
+  EXPECT_EQ(slurp(file), "x");
 }
 
 // --- write_file_atomic ---------------------------------------------------------------------
@@ -262,12 +259,12 @@ TEST(WriteFileAtomic, WritesContentAndLeavesNoTemporary) {
   std::string content;
   for (int i = 0; i < 5000; ++i) content += static_cast<char>(i * 7 % 256);
   write_file_atomic(target, content);
-  EXPECT_EQ(read_all(target), content);
+  EXPECT_EQ(slurp(target), content);
   EXPECT_EQ(list_names(tmp.path()), std::vector<std::string>{"data.nii.gz"});
 
   // Overwriting replaces the content, still with nothing left behind.
   write_file_atomic(target, "short");
-  EXPECT_EQ(read_all(target), "short");
+  EXPECT_EQ(slurp(target), "short");
   EXPECT_EQ(list_names(tmp.path()), std::vector<std::string>{"data.nii.gz"});
 }
 
@@ -390,7 +387,7 @@ TEST(WritePng, FileHoldsTheEncodedBytes) {
   img.set(1, 1, 255, 0, 9);
   const fs::path p = tmp.path() / "img.png";
   write_png(p, img);
-  EXPECT_EQ(read_all(p), encode_png(img));
+  EXPECT_EQ(slurp(p), encode_png(img));
 }
 
 TEST(Hstack, PlacesImagesSideBySideWithGap) {
@@ -415,15 +412,15 @@ TEST(FolderEntriesTransaction, CommitKeepsTheNewEntriesAndDropsThePreviousOnes) 
   {
     FolderEntriesTransaction t(dir, {"stage", "summary.json", "other"});
     EXPECT_FALSE(fs::exists(dir / "stage")) << "a previous entry is moved aside, so the stage starts clean";
-    EXPECT_EQ(read_all(t.backup() / "summary.json"), "old summary");
+    EXPECT_EQ(slurp(t.backup() / "summary.json"), "old summary");
     write_text(dir / "stage" / "new.txt", "new stage");
     write_text(dir / "summary.json", "new summary");
     t.commit();
   }
   EXPECT_EQ(list_names(dir), (std::vector<std::string>{"mine.txt", "stage", "summary.json"}));
   EXPECT_EQ(list_names(dir / "stage"), std::vector<std::string>{"new.txt"});
-  EXPECT_EQ(read_all(dir / "summary.json"), "new summary");
-  EXPECT_EQ(read_all(dir / "mine.txt"), "not the command's");
+  EXPECT_EQ(slurp(dir / "summary.json"), "new summary");
+  EXPECT_EQ(slurp(dir / "mine.txt"), "not the command's");
 }
 
 TEST(FolderEntriesTransaction, WithoutCommitThePreviousEntriesComeBack) {

@@ -17,13 +17,6 @@ namespace medspring::test {
 namespace fs = std::filesystem;
 
 
-inline std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 inline void dump(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(); }
 
 // A phantom kidney segmented at a coarse resolution, its medial representation and both models.

@@ -8,6 +8,7 @@
 #include "test_support.hpp"
 
 using medspring::test::run_cli;
+using medspring::test::slurp;
 using medspring::test::TempDir;
 namespace fs = std::filesystem;
 
@@ -170,11 +171,6 @@ TEST(CliErrors, PipelineRefusesABadTuningTargetOrTiesBeforeDoingAnything) {
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
-
 void write_text(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
   std::ofstream(p) << text;
@@ -204,12 +200,12 @@ TEST(CliErrors, APipelineThatFailsLateLeavesItsFolderAsItWas) {
   write_text(p / "notes.txt", "mine");
   r = failing_pipeline(p);
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_EQ(read_text(p / "pipeline.json"), "previous run");
-  EXPECT_EQ(read_text(p / "segment" / "surface.ply"), "previous surface");
+  EXPECT_EQ(slurp(p / "pipeline.json"), "previous run");
+  EXPECT_EQ(slurp(p / "segment" / "surface.ply"), "previous surface");
   EXPECT_FALSE(fs::exists(p / "segment" / "mask.nii.gz")) << "the failed run's segmentation was kept";
   EXPECT_FALSE(fs::exists(p / "medial"));
   EXPECT_FALSE(fs::exists(p / "untuned"));
-  EXPECT_EQ(read_text(p / "notes.txt"), "mine");
+  EXPECT_EQ(slurp(p / "notes.txt"), "mine");
   EXPECT_FALSE(fs::exists(p / ".medspring-previous"));
 
   // A run interrupted while its results were aside: the next run puts them back first.
@@ -218,6 +214,6 @@ TEST(CliErrors, APipelineThatFailsLateLeavesItsFolderAsItWas) {
   write_text(p / "pipeline.json", "half of the interrupted run");
   r = failing_pipeline(p);
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_EQ(read_text(p / "pipeline.json"), "before the interruption");
+  EXPECT_EQ(slurp(p / "pipeline.json"), "before the interruption");
   EXPECT_FALSE(fs::exists(p / ".medspring-previous"));
 }

@@ -103,12 +103,7 @@ void expect_radius_edge_bound(const TetMesh& m, double bound) {
   EXPECT_LE(touching_over, m.num_tets() / 50);
 }
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using medspring::test::slurp;
 
 }  // namespace
 
@@ -505,7 +500,7 @@ TEST(WriteTetVtk, WritesAnUnstructuredGridWithVectors) {
   for (size_t i = 0; i < u.size(); ++i) u[i] = 0.125 * m.nodes[i];
   const std::string path = (dir / "mesh.vtk").string();
   write_tet_vtk(path, m, &u, "u");
-  const std::string text = read_text(path);
+  const std::string text = slurp(path);
   EXPECT_EQ(text.rfind("# vtk DataFile", 0), 0u);
   const std::string n = std::to_string(m.num_nodes()), t = std::to_string(m.num_tets());
   EXPECT_NE(text.find("DATASET UNSTRUCTURED_GRID\n"), std::string::npos);
@@ -526,7 +521,7 @@ TEST(WriteTetVtk, WritesAnUnstructuredGridWithVectors) {
   EXPECT_EQ(files, 1);
 
   write_tet_vtk((dir / "plain.vtk").string(), m);
-  EXPECT_EQ(read_text(dir / "plain.vtk").find("POINT_DATA"), std::string::npos);
+  EXPECT_EQ(slurp(dir / "plain.vtk").find("POINT_DATA"), std::string::npos);
 }
 
 TEST(WriteTetVtk, NamesThePathItCannotWrite) {

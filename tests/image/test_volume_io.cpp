@@ -32,10 +32,7 @@ void expect_same_geometry(const ImageGeometry& a, const ImageGeometry& b) {
   EXPECT_LT((a.direction - b.direction).norm(), 1e-5);
 }
 
-std::string read_all(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using medspring::test::slurp;
 
 void expect_input_error(const std::filesystem::path& p, const std::string& fragment) {
   try {
@@ -92,7 +89,7 @@ TEST(VolumeIo, FileThatIsNotAnImage) {
 TEST(VolumeIo, TruncatedNiftiGzIsRefused) {
   TempDir dir;
   write_volume(dir / "full.nii.gz", sample_volume());
-  const std::string bytes = read_all(dir / "full.nii.gz");
+  const std::string bytes = slurp(dir / "full.nii.gz");
   for (double keep : {0.3, 0.6, 0.9}) {
     const auto name = dir / ("cut" + std::to_string(static_cast<int>(keep * 10)) + ".nii.gz");
     std::ofstream(name, std::ios::binary) << bytes.substr(0, static_cast<size_t>(bytes.size() * keep));
@@ -103,7 +100,7 @@ TEST(VolumeIo, TruncatedNiftiGzIsRefused) {
 TEST(VolumeIo, TruncatedUncompressedNiftiIsRefused) {
   TempDir dir;
   write_volume(dir / "full.nii", sample_volume());
-  const std::string bytes = read_all(dir / "full.nii");
+  const std::string bytes = slurp(dir / "full.nii");
   std::ofstream(dir / "cut.nii", std::ios::binary) << bytes.substr(0, bytes.size() - 100);
   expect_input_error(dir / "cut.nii", "truncated");
 }
@@ -174,7 +171,7 @@ TEST(VolumeIo, NiftiWithNonFiniteSformIsRefusedNotAborted) {
   TempDir dir;
   for (const char* ext : {".nii", ".nii.gz"}) {
     write_volume(dir / "v.nii", sample_volume());
-    std::string bytes = read_all(dir / "v.nii");
+    std::string bytes = slurp(dir / "v.nii");
     const std::int16_t sform_code = 1;
     const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
     std::memcpy(bytes.data() + 254, &sform_code, 2);

@@ -31,12 +31,7 @@ const SpringModel& ball() {
   return m;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using medspring::test::slurp;
 
 void write_text(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
@@ -45,7 +40,7 @@ std::map<std::string, std::string> folder(const fs::path& dir) {
   std::map<std::string, std::string> out;
   if (!fs::exists(dir)) return out;
   for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = read_text(e.path());
+    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = slurp(e.path());
   return out;
 }
 
@@ -86,7 +81,7 @@ RunOptions options() {
 
 // summary.json without its timings, which cannot be the same.
 nlohmann::json summary_values(const fs::path& dir) {
-  nlohmann::json s = nlohmann::json::parse(read_text(dir / "summary.json"));
+  nlohmann::json s = nlohmann::json::parse(slurp(dir / "summary.json"));
   s.erase("steps_per_second");
   s.erase("wall_seconds");
   return s;
@@ -146,7 +141,7 @@ TEST_P(ResumedRun, EqualsTheUninterruptedRunBitForBit) {
   const nlohmann::json whole = run_scenario(m, s, (dir / "whole").string(), o);
   RunOptions plain = options();
   run_scenario(m, s, (dir / "plain").string(), plain);
-  EXPECT_EQ(read_text(dir / "whole" / "metrics.csv"), read_text(dir / "plain" / "metrics.csv"));
+  EXPECT_EQ(slurp(dir / "whole" / "metrics.csv"), slurp(dir / "plain" / "metrics.csv"));
   EXPECT_GT(whole["max_tool_force_n"].get<double>(), 0.0);
 
   // Stopped while the grasp holds and the probe presses, then resumed into the same folder.
@@ -222,7 +217,7 @@ TEST(Checkpoint, BadCheckpointsAreRefusedByNameAndWriteNothing) {
   o.stop_at = 0.02;
   run_scenario(m, s, (dir / "run").string(), o);
   const fs::path good = dir / "run" / "checkpoint.json";
-  const std::string text = read_text(good);
+  const std::string text = slurp(good);
   const auto before = folder(dir / "run");
 
   // Each bad checkpoint, resumed into the run's folder and into a fresh one: an InputError

@@ -106,12 +106,7 @@ void expect_same_scenario(const Scenario& a, const Scenario& b) {
   }
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using medspring::test::slurp;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;
@@ -528,13 +523,13 @@ TEST(RunScenario, WritesEveryOutput) {
   // Nothing half-written or temporary is left.
   for (const std::string& f : files_under(out)) EXPECT_EQ(f.find("partial"), std::string::npos) << f;
 
-  const std::string pvd = read_text(out / "frames.pvd");
+  const std::string pvd = slurp(out / "frames.pvd");
   size_t datasets = 0;
   for (size_t p = pvd.find("<DataSet"); p != std::string::npos; p = pvd.find("<DataSet", p + 1)) ++datasets;
   EXPECT_EQ(datasets, 11u);
 
   // metrics.csv: a header, then the rest state and a row every 10 ms.
-  const std::vector<std::string> rows = lines_of(read_text(out / "metrics.csv"));
+  const std::vector<std::string> rows = lines_of(slurp(out / "metrics.csv"));
   ASSERT_EQ(rows.size(), 1u + 11u);
   for (const char* col : {"time_s", "volume_ratio", "inverted_triangles", "tool_force_n"})
     EXPECT_NE(rows[0].find(col), std::string::npos) << col;
@@ -547,8 +542,8 @@ TEST(RunScenario, WritesEveryOutput) {
   EXPECT_EQ(summary["max_inverted_triangles"], 0);
 
   // summary.json is the returned summary; scenario.json reads back as the scenario run.
-  EXPECT_EQ(nlohmann::json::parse(read_text(out / "summary.json"))["steps"], 100);
-  expect_same_scenario(s, scenario_from_json(nlohmann::json::parse(read_text(out / "scenario.json")), "scenario.json"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["steps"], 100);
+  expect_same_scenario(s, scenario_from_json(nlohmann::json::parse(slurp(out / "scenario.json")), "scenario.json"));
 }
 
 TEST(RunScenario, IsDeterministic) {
@@ -560,7 +555,7 @@ TEST(RunScenario, IsDeterministic) {
   o.progress = false;
   run_scenario(m, s, (dir / "a").string(), o);
   run_scenario(m, s, (dir / "b").string(), o);
-  const std::string a = read_text(dir / "a" / "metrics.csv"), b = read_text(dir / "b" / "metrics.csv");
+  const std::string a = slurp(dir / "a" / "metrics.csv"), b = slurp(dir / "b" / "metrics.csv");
   EXPECT_FALSE(a.empty());
   EXPECT_EQ(a, b);
   EXPECT_FALSE(fs::exists(dir / "a" / "frames.pvd"));
