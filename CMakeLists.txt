@@ -1,9 +1,13 @@
-cmake_minimum_required(VERSION 3.20)
+cmake_minimum_required(VERSION 3.24)  # the WHOLE_ARCHIVE link feature (Debian 12 has 3.25)
 # C as well as C++: ITK's config runs a C test compile for HDF5.
 project(medspring VERSION 0.1.0 DESCRIPTION "Real-time soft-tissue simulation: hybrid mass-spring + medial model" LANGUAGES C CXX)
 
 option(MEDSPRING_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MEDSPRING_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(MEDSPRING_BUILD_RENDER "Offscreen figures (EGL, OpenGL): `medspring render` and the pipeline's figures" ON)
+option(MEDSPRING_BUILD_VIEWER "The interactive viewer (GLFW, Dear ImGui; needs MEDSPRING_BUILD_RENDER)" ON)
+option(MEDSPRING_WITH_BULLET "Bullet's soft body as the benchmark's peer (without it `bench` times medspring alone)" ON)
+option(MEDSPRING_BUILD_PYTHON "The Python module (pybind11, Debian's python3)" OFF)
 option(MEDSPRING_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MEDSPRING_WERROR "Treat warnings as errors" OFF)
 option(MEDSPRING_FUZZ "Build the libFuzzer targets of the file readers (clang only; see scripts/fuzz.sh)" OFF)
@@ -11,6 +15,9 @@ option(MEDSPRING_FUZZ "Build the libFuzzer targets of the file readers (clang on
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+# One position-independent tree serves the CLI, the shared library, the C library and the
+# Python module: the stage libraries are static, and the shared ones take them whole.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -63,9 +70,17 @@ if(MEDSPRING_FUZZ)
   target_compile_options(medspring_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
+if(MEDSPRING_BUILD_VIEWER AND NOT MEDSPRING_BUILD_RENDER)
+  message(FATAL_ERROR "MEDSPRING_BUILD_VIEWER needs MEDSPRING_BUILD_RENDER (the viewer draws with the renderer's scene)")
+endif()
+
 add_subdirectory(src)
 add_subdirectory(bench/suite)  # used by `medspring bench`, so built even without MEDSPRING_BUILD_BENCH
 add_subdirectory(apps)
+if(MEDSPRING_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+include(cmake/install.cmake)
 
 if(MEDSPRING_BUILD_TESTS)
   enable_testing()

@@ -7,7 +7,7 @@
 
 #include <Eigen/CholmodSupport>
 
-#include "fem/fem_model.hpp"
+#include "medspring/fem/fem_model.hpp"
 
 using namespace medspring;
 

@@ -4,9 +4,9 @@
 
 #include <filesystem>
 
-#include "image/volume_io.hpp"
-#include "medial/medial_rep.hpp"
-#include "segment/segment_volume.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/medial/medial_rep.hpp"
+#include "medspring/segment/segment_volume.hpp"
 
 using namespace medspring;
 

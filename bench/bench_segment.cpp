@@ -3,13 +3,13 @@
 
 #include <filesystem>
 
-#include "image/phantom.hpp"
-#include "image/volume_io.hpp"
-#include "mesh/icosphere.hpp"
-#include "mesh/remesh.hpp"
-#include "mesh/self_intersection.hpp"
-#include "segment/mesh_to_mask.hpp"
-#include "segment/segment_volume.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/remesh.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/segment/mesh_to_mask.hpp"
+#include "medspring/segment/segment_volume.hpp"
 
 using namespace medspring;
 

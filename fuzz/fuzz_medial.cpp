@@ -1,8 +1,8 @@
 // libFuzzer target: medial.json through json::parse and medial_from_json, then the
 // representation it accepted written and read back.
-#include "core/json_read.hpp"
+#include "medspring/core/json_read.hpp"
 #include "fuzz_support.hpp"
-#include "medial/medial_io.hpp"
+#include "medspring/medial/medial_io.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   medspring::set_log_level("off");

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "fuzz_support.hpp"
-#include "mesh/io/mesh_io.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   medspring::set_log_level("off");

@@ -1,8 +1,8 @@
 // libFuzzer target: model.json through json::parse and model_from_json (what read_model does
 // after reading the file), then the model it accepted written and read back.
-#include "core/json_read.hpp"
+#include "medspring/core/json_read.hpp"
 #include "fuzz_support.hpp"
-#include "model/model_io.hpp"
+#include "medspring/model/model_io.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   medspring::set_log_level("off");

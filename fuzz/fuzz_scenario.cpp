@@ -1,11 +1,11 @@
 // libFuzzer target: scenario JSON through json::parse and scenario_from_json (what
 // load_scenario does after reading the file), then its regions resolved against a small model
 // (as add_actions does) and the scenario written and read back.
-#include "core/json_read.hpp"
+#include "medspring/core/json_read.hpp"
 #include "fuzz_support.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/surface_model.hpp"
-#include "scenario/scenario.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/scenario/scenario.hpp"
 
 namespace {
 

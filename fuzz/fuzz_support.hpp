@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "core/error.hpp"
-#include "core/log.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
 
 namespace medspring::fuzz {
 

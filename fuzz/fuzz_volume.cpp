@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "fuzz_support.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/image/volume_io.hpp"
 
 namespace {
 

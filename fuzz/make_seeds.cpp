@@ -6,14 +6,14 @@
 #include <iostream>
 #include <sstream>
 
-#include "core/log.hpp"
-#include "image/volume_io.hpp"
-#include "medial/medial_io.hpp"
-#include "mesh/icosphere.hpp"
-#include "mesh/io/mesh_io.hpp"
-#include "model/model_io.hpp"
-#include "model/surface_model.hpp"
-#include "scenario/scenario.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/medial/medial_io.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/scenario/scenario.hpp"
 
 namespace fs = std::filesystem;
 using namespace medspring;

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/error.hpp"
+#include "medspring/core/error.hpp"
 
 namespace medspring::test {
 

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "core/error.hpp"
-#include "mesh/io/mesh_io.hpp"
-#include "mesh/topology.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/mesh/topology.hpp"
 
 namespace medspring::cli {
 

@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "core/types.hpp"
-#include "image/volume.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/core/types.hpp"
+#include "medspring/image/volume.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 namespace medspring::cli {
 

@@ -7,11 +7,11 @@
 #include <sstream>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/progress.hpp"
-#include "interact/simulation.hpp"
-#include "model/model_io.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/progress.hpp"
+#include "medspring/interact/simulation.hpp"
+#include "medspring/model/model_io.hpp"
 #include "solver_bench.hpp"
 
 namespace medspring::cli {
@@ -20,7 +20,7 @@ Command register_bench(CLI::App& app) {
   struct Args {
     std::string sizes = "642,2562,10242";
     std::string threads = "1,2";
-    std::string engines = "symplectic,implicit,projective,chebyshev,bullet";
+    std::string engines = bench::has_bullet() ? "symplectic,implicit,projective,chebyshev,bullet" : "symplectic,implicit,projective,chebyshev";
     std::vector<std::string> models;
     double seconds = 1.0;
     int iterations = 10;

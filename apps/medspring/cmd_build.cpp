@@ -2,12 +2,13 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/json_read.hpp"
-#include "core/log.hpp"
-#include "hybrid/hybrid_model.hpp"
-#include "medial/medial_io.hpp"
-#include "model/model_io.hpp"
+#include "medspring/core/version.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/json_read.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/hybrid/hybrid_model.hpp"
+#include "medspring/medial/medial_io.hpp"
+#include "medspring/model/model_io.hpp"
 
 namespace medspring::cli {
 

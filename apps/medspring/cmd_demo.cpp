@@ -3,12 +3,12 @@
 #include <fstream>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/staged_output.hpp"
-#include "image/mask_ops.hpp"
-#include "image/phantom.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/image/volume_io.hpp"
 
 namespace fs = std::filesystem;
 

@@ -2,12 +2,12 @@
 #include <filesystem>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "image/volume_io.hpp"
-#include "mesh/io/mesh_io.hpp"
-#include "mesh/quality.hpp"
-#include "mesh/self_intersection.hpp"
-#include "mesh/topology.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/mesh/quality.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/topology.hpp"
 
 namespace medspring::cli {
 

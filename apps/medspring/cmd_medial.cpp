@@ -3,15 +3,15 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/staged_output.hpp"
-#include "image/mask_ops.hpp"
-#include "image/volume_io.hpp"
-#include "medial/medial_io.hpp"
-#include "mesh/io/vtk_polydata.hpp"
-#include "segment/mesh_to_mask.hpp"
-#include "segment/segment_volume.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/medial/medial_io.hpp"
+#include "medspring/mesh/io/vtk_polydata.hpp"
+#include "medspring/segment/mesh_to_mask.hpp"
+#include "medspring/segment/segment_volume.hpp"
 
 namespace medspring::cli {
 

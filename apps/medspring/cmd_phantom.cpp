@@ -2,11 +2,11 @@
 #include <filesystem>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "core/staged_output.hpp"
-#include "image/mask_ops.hpp"
-#include "image/phantom.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/image/volume_io.hpp"
 
 namespace medspring::cli {
 

@@ -3,11 +3,11 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/staged_output.hpp"
-#include "model/model_io.hpp"
-#include "scenario/run.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/scenario/run.hpp"
 
 namespace fs = std::filesystem;
 

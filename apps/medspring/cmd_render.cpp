@@ -3,12 +3,12 @@
 #include <map>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/staged_output.hpp"
-#include "mesh/io/mesh_io.hpp"
-#include "model/model_io.hpp"
-#include "render/figures.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/render/figures.hpp"
 
 namespace fs = std::filesystem;
 

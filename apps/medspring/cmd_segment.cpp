@@ -2,18 +2,19 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/staged_output.hpp"
-#include "image/mask_metrics.hpp"
-#include "image/mask_ops.hpp"
-#include "image/slice_render.hpp"
-#include "image/volume_io.hpp"
-#include "mesh/io/mesh_io.hpp"
-#include "mesh/quality.hpp"
-#include "mesh/self_intersection.hpp"
-#include "mesh/topology.hpp"
-#include "segment/segment_volume.hpp"
+#include "medspring/core/version.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/image/mask_metrics.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/image/slice_render.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/mesh/quality.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/segment/segment_volume.hpp"
 
 namespace medspring::cli {
 

@@ -1,9 +1,9 @@
 #include <cstdio>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "model/model_io.hpp"
-#include "scenario/run.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/scenario/run.hpp"
 
 namespace medspring::cli {
 

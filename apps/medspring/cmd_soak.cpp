@@ -3,11 +3,11 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "core/progress.hpp"
-#include "core/staged_output.hpp"
-#include "model/model_io.hpp"
-#include "scenario/soak.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/progress.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/scenario/soak.hpp"
 
 namespace medspring::cli {
 

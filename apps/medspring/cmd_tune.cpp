@@ -1,14 +1,14 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/plot.hpp"
-#include "core/staged_output.hpp"
-#include "interact/interaction.hpp"
-#include "model/model_io.hpp"
-#include "scenario/scenario.hpp"
-#include "tune/tune.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/plot.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/interact/interaction.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/scenario/scenario.hpp"
+#include "medspring/tune/tune.hpp"
 
 namespace medspring::cli {
 

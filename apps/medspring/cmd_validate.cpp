@@ -4,12 +4,12 @@
 #include <thread>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "core/staged_output.hpp"
-#include "mesh/io/vtk_polydata.hpp"
-#include "model/model_io.hpp"
-#include "validate/validate.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/mesh/io/vtk_polydata.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/validate/validate.hpp"
 
 namespace medspring::cli {
 

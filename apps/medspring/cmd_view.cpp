@@ -2,12 +2,12 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "image/phantom.hpp"
-#include "image/volume_io.hpp"
-#include "model/model_io.hpp"
-#include "viewer/viewer.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/image/volume_io.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/viewer/viewer.hpp"
 
 namespace fs = std::filesystem;
 

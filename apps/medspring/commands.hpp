@@ -9,11 +9,11 @@
 #include <vector>
 
 #include "cli_common.hpp"
-#include "hybrid/hybrid_model.hpp"
-#include "medial/medial_rep.hpp"
-#include "scenario/scenario.hpp"
-#include "segment/segment_volume.hpp"
-#include "tune/tune.hpp"
+#include "medspring/hybrid/hybrid_model.hpp"
+#include "medspring/medial/medial_rep.hpp"
+#include "medspring/scenario/scenario.hpp"
+#include "medspring/segment/segment_volume.hpp"
+#include "medspring/tune/tune.hpp"
 
 namespace medspring::cli {
 

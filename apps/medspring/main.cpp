@@ -5,9 +5,10 @@
 #include <cstdio>
 
 #include "cli_common.hpp"
-#include "core/error.hpp"
-#include "core/log.hpp"
-#include "interact/simulation.hpp"
+#include "medspring/core/version.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/interact/simulation.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"medspring " MEDSPRING_VERSION

@@ -8,7 +8,7 @@
 
 #include <set>
 
-#include "mesh/topology.hpp"
+#include "medspring/mesh/topology.hpp"
 #include "solver_bench.hpp"
 
 namespace medspring::bench {

@@ -5,7 +5,7 @@
 
 #include <memory>
 
-#include "mesh/tri_mesh.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 namespace medspring::bench {
 

@@ -5,11 +5,14 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#if MEDSPRING_WITH_BULLET
 #include "bullet_peer.hpp"
-#include "interact/simulation.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/model_io.hpp"
-#include "model/surface_model.hpp"
+#endif
+#include "medspring/core/error.hpp"
+#include "medspring/interact/simulation.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/model/surface_model.hpp"
 #include <filesystem>
 
 namespace medspring::bench {
@@ -93,6 +96,7 @@ class MedspringStepper final : public Stepper {
   std::string m_name;
 };
 
+#if MEDSPRING_WITH_BULLET
 class BulletStepper final : public Stepper {
  public:
   explicit BulletStepper(const BenchCase& c) : m_mesh(make_icosphere(c.level, kRadiusMm)), m_body(m_mesh, c.iterations, c.dt) {
@@ -108,6 +112,7 @@ class BulletStepper final : public Stepper {
   TriMesh m_mesh;
   BulletSoftBody m_body;
 };
+#endif
 
 }  // namespace
 
@@ -117,7 +122,11 @@ std::string case_solver_name(const BenchCase& c) {
 }
 
 std::unique_ptr<Stepper> make_stepper(const BenchCase& c) {
+#if MEDSPRING_WITH_BULLET
   if (c.engine == "bullet") return std::make_unique<BulletStepper>(c);
+#else
+  if (c.engine == "bullet") throw InputError("--engines bullet", "this medspring was built without its Bullet peer (MEDSPRING_WITH_BULLET=OFF)");
+#endif
   return std::make_unique<MedspringStepper>(c);
 }
 
@@ -209,7 +218,7 @@ std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::
       c.level = level;
       c.threads = t;
       add_solvers(out, c);
-      if (t == 1) {  // Bullet's soft body solver is single-threaded
+      if (t == 1 && has_bullet()) {  // Bullet's soft body solver is single-threaded
         BenchCase b;
         b.engine = "bullet";
         b.level = level;

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "solve/solver.hpp"
+#include "medspring/solve/solver.hpp"
 
 namespace medspring::bench {
 
@@ -76,6 +76,9 @@ double batch_ratio(const BenchRecord& a, const BenchRecord& b);
 /// @brief The name of a case's medspring solver: the solver's, or "chebyshev" for the projective
 /// solver with the Chebyshev global step.
 std::string case_solver_name(const BenchCase& c);
+
+/// @brief Whether this build has Bullet's soft body as the peer (MEDSPRING_WITH_BULLET).
+constexpr bool has_bullet() { return MEDSPRING_WITH_BULLET; }
 
 /// @brief The matrix: each size x {symplectic, implicit, projective, chebyshev, bullet}, at dt = 1 ms
 /// and 10 iterations, with `threads`.

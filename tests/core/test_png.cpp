@@ -1,8 +1,8 @@
 // PNG out and back in: every pixel survives; what is not a PNG we write is refused by name.
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "core/png.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/png.hpp"
 
 using namespace medspring;
 

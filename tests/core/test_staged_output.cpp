@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "core/error.hpp"
-#include "core/png.hpp"
-#include "core/staged_output.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/png.hpp"
+#include "medspring/core/staged_output.hpp"
 
 namespace fs = std::filesystem;
 using namespace medspring;

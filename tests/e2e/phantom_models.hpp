@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "image/phantom.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/image/volume_io.hpp"
 #include "test_support.hpp"
 
 namespace medspring::test {

@@ -4,8 +4,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "image/phantom.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/image/volume_io.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;

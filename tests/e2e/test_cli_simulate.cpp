@@ -9,9 +9,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "image/phantom.hpp"
-#include "core/png.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/core/png.hpp"
+#include "medspring/image/volume_io.hpp"
 #include "e2e/phantom_models.hpp"
 #include "test_support.hpp"
 

@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "mesh/io/vtk_polydata.hpp"
+#include "medspring/mesh/io/vtk_polydata.hpp"
 
 #include "e2e/phantom_models.hpp"
 #include "test_support.hpp"

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "core/png.hpp"
+#include "medspring/core/png.hpp"
 #include "e2e/phantom_models.hpp"
 #include "test_support.hpp"
 

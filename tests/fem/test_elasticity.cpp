@@ -7,7 +7,7 @@
 #include <random>
 
 #include "expect_input_error.hpp"
-#include "fem/elasticity.hpp"
+#include "medspring/fem/elasticity.hpp"
 
 namespace medspring {
 namespace {

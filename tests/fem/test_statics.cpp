@@ -10,8 +10,8 @@
 
 #include "../model/framed_ball.hpp"
 #include "expect_input_error.hpp"
-#include "fem/fem_model.hpp"
-#include "model/spring_forces.hpp"
+#include "medspring/fem/fem_model.hpp"
+#include "medspring/model/spring_forces.hpp"
 
 namespace medspring {
 namespace {

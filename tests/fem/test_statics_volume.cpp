@@ -7,10 +7,10 @@
 
 #include <cmath>
 
-#include "fem/statics.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/spring_forces.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/fem/statics.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/spring_forces.hpp"
+#include "medspring/model/surface_model.hpp"
 
 namespace medspring {
 namespace {

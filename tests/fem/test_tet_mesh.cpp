@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "expect_input_error.hpp"
-#include "fem/tet_mesh.hpp"
-#include "mesh/icosphere.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/fem/tet_mesh.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;

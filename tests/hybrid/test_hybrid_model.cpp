@@ -7,12 +7,12 @@
 #include <set>
 #include <vector>
 
-#include "core/error.hpp"
-#include "hybrid/hybrid_model.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/hybrid/hybrid_model.hpp"
 #include "medial/shapes.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/model_io.hpp"
-#include "scenario/run.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/scenario/run.hpp"
 
 using namespace medspring;
 using medspring::test::shape_mask;

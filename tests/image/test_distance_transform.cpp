@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "image/distance_transform.hpp"
+#include "medspring/image/distance_transform.hpp"
 
 using namespace medspring;
 

@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "image/filters.hpp"
+#include "medspring/image/filters.hpp"
 
 using namespace medspring;
 

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "image/mask_metrics.hpp"
-#include "image/mask_ops.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/image/mask_metrics.hpp"
+#include "medspring/image/mask_ops.hpp"
 
 using namespace medspring;
 

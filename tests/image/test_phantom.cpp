@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "image/mask_ops.hpp"
-#include "image/phantom.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/image/phantom.hpp"
 
 using namespace medspring;
 

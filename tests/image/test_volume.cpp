@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "image/volume.hpp"
+#include "medspring/image/volume.hpp"
 
 using namespace medspring;
 

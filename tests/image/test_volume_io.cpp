@@ -5,8 +5,8 @@
 #include <limits>
 #include <zlib.h>
 
-#include "core/error.hpp"
-#include "image/volume_io.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/image/volume_io.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;

@@ -6,14 +6,14 @@
 
 #include <functional>
 
-#include "core/error.hpp"
-#include "interact/simulation.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/interact/simulation.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "model/framed_ball.hpp"
-#include "model/spring_forces.hpp"
+#include "medspring/model/spring_forces.hpp"
 #include "model/stiff_interior.hpp"
-#include "model/surface_model.hpp"
-#include "scenario/scenario.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/scenario/scenario.hpp"
 
 using namespace medspring;
 

@@ -5,13 +5,13 @@
 
 #include <cmath>
 
-#include "core/error.hpp"
-#include "interact/simulation.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/spring_forces.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/interact/simulation.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/spring_forces.hpp"
 #include "model/framed_ball.hpp"
 #include "model/stiff_interior.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/model/surface_model.hpp"
 
 using namespace medspring;
 

@@ -5,12 +5,12 @@
 
 #include <cstring>
 
-#include "core/error.hpp"
+#include "medspring/core/error.hpp"
 #include "expect_input_error.hpp"
-#include "interact/simulation.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/interact/simulation.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "model/framed_ball.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/model/surface_model.hpp"
 
 using namespace medspring;
 using medspring::test::expect_input_error;

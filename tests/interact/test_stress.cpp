@@ -10,10 +10,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "interact/simulation.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/interact/simulation.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "model/stiff_interior.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/model/surface_model.hpp"
 
 using namespace medspring;
 

@@ -3,7 +3,7 @@
 
 #include <functional>
 
-#include "image/volume.hpp"
+#include "medspring/image/volume.hpp"
 
 namespace medspring::test {
 

@@ -3,10 +3,10 @@
 
 #include <cmath>
 
-#include "core/error.hpp"
-#include "medial/medial_io.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/medial/medial_io.hpp"
 #include "medial/shapes.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/mesh/icosphere.hpp"
 
 using namespace medspring;
 using medspring::test::shape_mask;

@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "core/error.hpp"
+#include "medspring/core/error.hpp"
 #include "medial/shapes.hpp"
-#include "medial/skeleton.hpp"
+#include "medspring/medial/skeleton.hpp"
 
 using namespace medspring;
 using medspring::test::segment_distance;

@@ -2,7 +2,7 @@
 // Two meshes as one (b's vertices after a's): disjoint or touching shapes for topology and
 // intersection tests.
 
-#include "mesh/tri_mesh.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 namespace medspring::test {
 

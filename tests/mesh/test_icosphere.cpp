@@ -5,10 +5,10 @@
 #include <cmath>
 #include <vector>
 
-#include "mesh/icosphere.hpp"
-#include "mesh/quality.hpp"
-#include "mesh/topology.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/quality.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 using namespace medspring;
 

@@ -17,12 +17,12 @@
 #include <string>
 #include <vector>
 
-#include "core/error.hpp"
-#include "mesh/icosphere.hpp"
-#include "mesh/io/mesh_io.hpp"
-#include "mesh/io/vtk_polydata.hpp"
-#include "mesh/topology.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/mesh/io/vtk_polydata.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 namespace fs = std::filesystem;
 using namespace medspring;

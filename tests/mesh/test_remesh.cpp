@@ -12,14 +12,14 @@
 #include <set>
 #include <vector>
 
-#include "core/error.hpp"
-#include "mesh/halfedge_mesh.hpp"
-#include "mesh/icosphere.hpp"
-#include "mesh/quality.hpp"
-#include "mesh/remesh.hpp"
-#include "mesh/self_intersection.hpp"
-#include "mesh/topology.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/halfedge_mesh.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/quality.hpp"
+#include "medspring/mesh/remesh.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 using namespace medspring;
 

@@ -7,9 +7,9 @@
 #include <set>
 #include <vector>
 
-#include "mesh/icosphere.hpp"
-#include "mesh/self_intersection.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 using namespace medspring;
 using medspring::test::merge;

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "mesh/icosphere.hpp"
-#include "mesh/topology.hpp"
-#include "mesh/tri_mesh.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/mesh/tri_mesh.hpp"
 
 using namespace medspring;
 using medspring::test::merge;

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "model/spring_forces.hpp"
+#include "medspring/model/spring_forces.hpp"
 
 namespace medspring::test {
 

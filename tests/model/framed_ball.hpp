@@ -5,8 +5,8 @@
 
 #include <random>
 
-#include "mesh/icosphere.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/surface_model.hpp"
 
 namespace medspring::test {
 

@@ -2,8 +2,8 @@
 // A test model with a stiff interior: an icosphere (162 points) whose centre is tied to every
 // surface point by plain springs far stiffer than the surface's, like the hybrid's spokes.
 
-#include "mesh/icosphere.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/surface_model.hpp"
 
 namespace medspring::test {
 

@@ -7,8 +7,8 @@
 #include <array>
 #include <random>
 
-#include "model/frame_rotation.hpp"
-#include "model/spring_forces.hpp"
+#include "medspring/model/frame_rotation.hpp"
+#include "medspring/model/spring_forces.hpp"
 #include "model/finite_differences.hpp"
 #include "model/framed_ball.hpp"
 

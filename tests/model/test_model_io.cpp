@@ -11,11 +11,11 @@
 #include <fstream>
 #include <functional>
 
-#include "core/error.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/model_io.hpp"
-#include "model/spring_forces.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/model/spring_forces.hpp"
+#include "medspring/model/surface_model.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;

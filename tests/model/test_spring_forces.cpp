@@ -3,11 +3,11 @@
 
 #include <random>
 
-#include "core/error.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "model/finite_differences.hpp"
-#include "model/spring_forces.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/model/spring_forces.hpp"
+#include "medspring/model/surface_model.hpp"
 
 using namespace medspring;
 

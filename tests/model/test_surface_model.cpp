@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "mesh/icosphere.hpp"
-#include "mesh/topology.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/model/surface_model.hpp"
 
 using namespace medspring;
 

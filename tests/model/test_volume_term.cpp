@@ -9,13 +9,13 @@
 #include <limits>
 #include <random>
 
-#include "core/error.hpp"
+#include "medspring/core/error.hpp"
 #include "expect_input_error.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "model/finite_differences.hpp"
-#include "model/model_io.hpp"
-#include "model/spring_forces.hpp"
-#include "model/surface_model.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/model/spring_forces.hpp"
+#include "medspring/model/surface_model.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;

@@ -5,13 +5,13 @@
 
 #include <cmath>
 
-#include "core/error.hpp"
-#include "interact/interaction.hpp"
-#include "mesh/icosphere.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/interact/interaction.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "model/framed_ball.hpp"
-#include "model/surface_model.hpp"
-#include "render/figures.hpp"
-#include "render/slices.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/render/figures.hpp"
+#include "medspring/render/slices.hpp"
 
 using namespace medspring;
 

@@ -10,13 +10,13 @@
 #include <map>
 #include <sstream>
 
-#include "core/error.hpp"
-#include "core/exact_json.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/core/exact_json.hpp"
 #include "expect_input_error.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/surface_model.hpp"
-#include "scenario/run.hpp"
-#include "scenario/scenario.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/scenario/run.hpp"
+#include "medspring/scenario/scenario.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;

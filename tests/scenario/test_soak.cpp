@@ -2,9 +2,9 @@
 // must come back to rest every time, the state stay finite and memory flat.
 #include <gtest/gtest.h>
 
-#include "mesh/icosphere.hpp"
-#include "model/surface_model.hpp"
-#include "scenario/soak.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/scenario/soak.hpp"
 
 using namespace medspring;
 

@@ -1,12 +1,12 @@
 #include <gtest/gtest.h>
 
-#include "core/error.hpp"
-#include "image/mask_metrics.hpp"
-#include "image/phantom.hpp"
-#include "mesh/quality.hpp"
-#include "mesh/self_intersection.hpp"
-#include "mesh/topology.hpp"
-#include "segment/segment_volume.hpp"
+#include "medspring/core/error.hpp"
+#include "medspring/image/mask_metrics.hpp"
+#include "medspring/image/phantom.hpp"
+#include "medspring/mesh/quality.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/topology.hpp"
+#include "medspring/segment/segment_volume.hpp"
 
 using namespace medspring;
 

@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "segment/intensity_model.hpp"
+#include "medspring/segment/intensity_model.hpp"
 
 using namespace medspring;
 

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "image/mask_ops.hpp"
-#include "mesh/icosphere.hpp"
-#include "segment/mesh_to_mask.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/segment/mesh_to_mask.hpp"
 
 using namespace medspring;
 

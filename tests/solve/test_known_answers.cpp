@@ -6,10 +6,10 @@
 #include <cmath>
 #include <random>
 
-#include "mesh/icosphere.hpp"
-#include "model/spring_forces.hpp"
-#include "model/surface_model.hpp"
-#include "solve/solver.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/spring_forces.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/solve/solver.hpp"
 
 using namespace medspring;
 

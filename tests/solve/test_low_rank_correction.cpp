@@ -7,7 +7,7 @@
 #include <memory>
 
 #include "model/framed_ball.hpp"
-#include "solve/low_rank_correction.hpp"
+#include "medspring/solve/low_rank_correction.hpp"
 
 using namespace medspring;
 

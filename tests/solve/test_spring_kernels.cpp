@@ -7,7 +7,7 @@
 #include <random>
 
 #include "model/framed_ball.hpp"
-#include "solve/spring_kernels.hpp"
+#include "medspring/solve/spring_kernels.hpp"
 
 using namespace medspring;
 

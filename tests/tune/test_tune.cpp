@@ -2,9 +2,9 @@
 #include <gtest/gtest.h>
 
 #include "expect_input_error.hpp"
-#include "mesh/icosphere.hpp"
-#include "model/surface_model.hpp"
-#include "tune/tune.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "medspring/tune/tune.hpp"
 
 using namespace medspring;
 using medspring::test::expect_input_error;

@@ -9,10 +9,10 @@
 #include <sstream>
 
 #include "expect_input_error.hpp"
-#include "hybrid/hybrid_model.hpp"
+#include "medspring/hybrid/hybrid_model.hpp"
 #include "medial/shapes.hpp"
-#include "mesh/icosphere.hpp"
-#include "validate/validate.hpp"
+#include "medspring/mesh/icosphere.hpp"
+#include "medspring/validate/validate.hpp"
 
 namespace medspring {
 namespace {

@@ -1,0 +1,157 @@
+#include "medspring/hybrid/hybrid_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "medspring/core/error.hpp"
+#include "medspring/mesh/point_index.hpp"
+
+namespace medspring {
+
+nlohmann::json HybridReport::to_json() const {
+  nlohmann::json by_family = nlohmann::json::object();
+  for (int f = 0; f < kSpringFamilies; ++f) by_family[family_name(static_cast<SpringFamily>(f))] = springs[f];
+  return {{"surface_points", surface_points},
+          {"atoms", atoms},
+          {"points", surface_points + atoms},
+          {"springs", by_family},
+          {"spokes", spokes},
+          {"spokes_kept", spokes_kept},
+          {"spokes_dropped_taken", spokes_dropped_taken},
+          {"spokes_dropped_missed", spokes_dropped_missed},
+          {"fill_in_ties", fill_in_ties},
+          {"tied_fraction", tied_fraction},
+          {"mean_link_mm", mean_link_mm},
+          {"max_link_mm", max_link_mm},
+          {"volume_modulus_pa", volume_modulus_pa},
+          {"rest_volume_ml", rest_volume_ml}};
+}
+
+SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, const HybridOptions& o,
+                               HybridReport* report) {
+  if (medial.atoms.empty()) throw InputError("medial representation", "has no atoms");
+  if (!(o.interior_mass_fraction >= 0 && o.interior_mass_fraction < 1))
+    throw InputError("interior mass fraction", "expected a value in [0, 1)");
+  for (const auto* f : {&o.skeleton, &o.spokes})
+    if (!(f->stiffness >= 0) || !(f->damping >= 0) || !std::isfinite(f->stiffness) || !std::isfinite(f->damping))
+      throw InputError("interior spring parameters", "expected finite stiffness and damping >= 0");
+  if (!(o.volume_modulus >= 0) || !std::isfinite(o.volume_modulus))
+    throw InputError("bulk modulus (--bulk-modulus)", "is " + std::to_string(o.volume_modulus) + "; expected a finite value >= 0 Pa (0: no volume term)");
+  const int atoms = static_cast<int>(medial.atoms.size());
+  if (o.ties_per_point < 0 || o.ties_per_point > atoms)
+    throw InputError("ties per point (--ties-per-point)", "is " + std::to_string(o.ties_per_point) + "; expected 0 to the " +
+                                                             std::to_string(atoms) + " atoms (0: the paper's spokes only)");
+  for (const auto& e : medial.atom_edges)
+    if (e[0] < 0 || e[0] >= atoms || e[1] < 0 || e[1] >= atoms || e[0] == e[1])
+      throw InputError("medial representation", "an atom edge (" + std::to_string(e[0]) + ", " + std::to_string(e[1]) +
+                                                    ") refers to no atom pair of " + std::to_string(atoms));
+
+  SurfaceModelOptions so = o.surface;
+  so.total_mass_kg = o.surface.total_mass_kg * (1.0 - o.interior_mass_fraction);
+  SpringModel m = build_surface_model(surface, so);
+  const int ns = m.surface_points;
+  const double to_m = o.surface.mesh_units_to_m;
+
+  // Atoms as mass points, weighed by cross-section (r^2).
+  double r2 = 0;
+  for (const MedialAtom& a : medial.atoms) r2 += a.radius * a.radius;
+  const double interior_mass = o.surface.total_mass_kg * o.interior_mass_fraction;
+  m.rest_positions.conservativeResize(3 * (ns + atoms));
+  m.mass.conservativeResize(ns + atoms);
+  m.point_damping.conservativeResize(ns + atoms);
+  const double light = 1e-3 * o.surface.total_mass_kg / ns;  // with no interior mass, atoms still need some
+  for (int a = 0; a < atoms; ++a) {
+    const MedialAtom& atom = medial.atoms[a];
+    m.rest_positions.segment<3>(3 * (ns + a)) = to_m * atom.position;
+    const double share = r2 > 0 ? atom.radius * atom.radius / r2 : 1.0 / atoms;
+    m.mass[ns + a] = std::max(light, interior_mass * share);
+    m.point_damping[ns + a] = o.surface.point_damping_per_s * m.mass[ns + a];
+  }
+  const Eigen::VectorXd& x0 = m.rest_positions;
+  auto add_pair = [&](int i, int j, SpringFamily fam, const FamilyParameters& p) {
+    m.springs.push_back(make_spring({{i, 1.0}, {j, -1.0}}, Vec3::Zero(), fam, p, x0));
+  };
+  for (const auto& e : medial.atom_edges) add_pair(ns + e[0], ns + e[1], SpringFamily::Skeleton, o.skeleton);
+
+  // Spokes: atom -> the surface point nearest its implied boundary, first come first served.
+  HybridReport r;
+  r.surface_points = ns;
+  r.atoms = atoms;
+  const PointIndex index(surface.vertices);
+  std::vector<int> spoke_atom(ns, -1);  // the atom whose paper spoke reached each surface point
+  double link_sum = 0;
+  for (int a = 0; a < atoms; ++a)
+    for (const Spoke& sp : medial.atoms[a].spokes) {
+      ++r.spokes;
+      if (!sp.hit) {
+        ++r.spokes_dropped_missed;
+        continue;
+      }
+      const int v = index.nearest(sp.boundary);
+      if (v < 0 || spoke_atom[v] >= 0) {
+        ++r.spokes_dropped_taken;
+        continue;
+      }
+      spoke_atom[v] = a;
+      ++r.spokes_kept;
+      const double link = (surface.vertices[v] - sp.boundary).norm();
+      link_sum += link;
+      r.max_link_mm = std::max(r.max_link_mm, link);
+      add_pair(ns + a, v, SpringFamily::Spoke, o.spokes);
+    }
+  if (r.spokes_kept == 0) throw InputError("medial representation", "no spoke reaches the surface; expected spokes ending on it");
+  r.mean_link_mm = link_sum / r.spokes_kept;
+  int tied = r.spokes_kept;
+  if (o.ties_per_point > 0) {
+    std::vector<Vec3> atom_positions;
+    for (const MedialAtom& atom : medial.atoms) atom_positions.push_back(atom.position);
+    const PointIndex atom_index(atom_positions);
+    for (int v = 0; v < ns; ++v) {
+      if (spoke_atom[v] < 0) ++tied;
+      int have = spoke_atom[v] >= 0 ? 1 : 0;
+      for (int a : atom_index.nearest(surface.vertices[v], o.ties_per_point + 1)) {
+        if (have >= o.ties_per_point) break;
+        if (a == spoke_atom[v]) continue;
+        add_pair(ns + a, v, SpringFamily::Spoke, o.spokes);
+        ++r.fill_in_ties;
+        ++have;
+      }
+    }
+  }
+  r.tied_fraction = static_cast<double>(tied) / ns;
+  if (o.skeleton_bending) {
+    std::vector<std::vector<int>> neighbours(atoms);
+    for (const auto& e : medial.atom_edges) {
+      neighbours[e[0]].push_back(e[1]);
+      neighbours[e[1]].push_back(e[0]);
+    }
+    for (int a = 0; a < atoms; ++a)
+      for (size_t p = 0; p < neighbours[a].size(); ++p)
+        for (size_t q = p + 1; q < neighbours[a].size(); ++q)
+          m.springs.push_back(make_spring({{ns + a, 1.0}, {ns + neighbours[a][p], -0.5}, {ns + neighbours[a][q], -0.5}},
+                                          Vec3::Zero(), SpringFamily::Skeleton, o.skeleton, x0));
+  }
+  if (o.atom_return_springs)
+    for (int a = ns; a < ns + atoms; ++a)
+      m.springs.push_back(make_spring({{a, 1.0}}, -x0.segment<3>(3 * a), SpringFamily::Return, o.surface.return_springs, x0));
+  if (o.oriented_spokes) {
+    m.frames = atoms;
+    for (Spring& sp : m.springs)
+      if (sp.family == SpringFamily::Spoke) sp.frame = sp.points[0] - ns;  // atom first, as add_pair made it
+  }
+  // Springs grouped by family, as model.json stores them, so a model read back from its file
+  // sums its forces in the same order and steps bit for bit the same.
+  std::stable_sort(m.springs.begin(), m.springs.end(),
+                   [](const Spring& a, const Spring& b) { return static_cast<int>(a.family) < static_cast<int>(b.family); });
+  m.families[static_cast<int>(SpringFamily::Skeleton)] = o.skeleton;
+  m.families[static_cast<int>(SpringFamily::Spoke)] = o.spokes;
+  for (int f = 0; f < kSpringFamilies; ++f) r.springs[f] = m.count(static_cast<SpringFamily>(f));
+  set_volume_modulus(m, o.volume_modulus);
+  r.volume_modulus_pa = m.volume_modulus;
+  r.rest_volume_ml = m.rest_volume * 1e6;
+  require_valid_model(m, "hybrid model");
+  if (report) *report = r;
+  return m;
+}
+
+}  // namespace medspring

@@ -1,0 +1,486 @@
+#include "medspring/scenario/run.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "medspring/core/error.hpp"
+#include "medspring/core/exact_json.hpp"
+#include "medspring/core/json_read.hpp"
+#include "medspring/core/progress.hpp"
+#include "medspring/core/staged_output.hpp"
+#include "medspring/mesh/io/vtk_polydata.hpp"
+#include "medspring/mesh/self_intersection.hpp"
+#include "medspring/model/model_io.hpp"
+#include "medspring/model/surface_model.hpp"
+
+namespace fs = std::filesystem;
+
+namespace medspring {
+
+namespace {
+
+Vec3 face_normal(const Eigen::VectorXd& x, const Face& f) {
+  const Vec3 a = x.segment<3>(3 * f[0]), b = x.segment<3>(3 * f[1]), c = x.segment<3>(3 * f[2]);
+  return (b - a).cross(c - a);
+}
+
+// A frame's constant part (triangles, interior springs as lines) made once; each frame
+// fills in the points and their displacement.
+class FrameWriter {
+ public:
+  explicit FrameWriter(const SpringModel& m) : m_model(m) {
+    m_frame.triangles = m.surface_faces;
+    DataArray family{"family", 1, {}};
+    for (const Spring& s : m.springs)
+      if (s.family == SpringFamily::Skeleton || s.family == SpringFamily::Spoke) {
+        m_frame.lines.push_back({s.points[0], s.points[1]});
+        family.values.push_back(static_cast<double>(s.family));
+      }
+    if (!m_frame.lines.empty()) {
+      // Cell data covers lines, then triangles; triangles get -1.
+      family.values.resize(m_frame.lines.size() + m_frame.triangles.size(), -1.0);
+      m_frame.cell_data.push_back(family);
+    }
+    m_frame.point_data.push_back(DataArray{"displacement_mm", 3, {}});
+    m_frame.comment = "medspring frame: LPS mm";
+  }
+  std::string operator()(const Eigen::VectorXd& x) {
+    const int n = m_model.num_points();
+    m_frame.points.resize(n);
+    std::vector<double>& disp = m_frame.point_data[0].values;
+    disp.resize(3 * static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      m_frame.points[i] = 1e3 * x.segment<3>(3 * i);
+      for (int c = 0; c < 3; ++c) disp[3 * i + c] = 1e3 * (x[3 * i + c] - m_model.rest_positions[3 * i + c]);
+    }
+    std::ostringstream text;
+    write_polydata(text, m_frame);
+    return text.str();
+  }
+
+ private:
+  const SpringModel& m_model;
+  PolyData m_frame;
+};
+
+}  // namespace
+
+ShapeMeter::ShapeMeter(const SpringModel& model) : m_model(model) {
+  m_rest_volume_ml = signed_volume(surface_mesh_mm(model, model.rest_positions)) * 1e-3;
+  for (const Face& f : model.surface_faces) m_rest_normals.push_back(face_normal(model.rest_positions, f));
+}
+
+ShapeMetrics ShapeMeter::operator()(const Eigen::VectorXd& x) const {
+  const SpringModel& m = m_model;
+  ShapeMetrics r;
+  const TriMesh now = surface_mesh_mm(m, x);
+  r.volume_ml = signed_volume(now) * 1e-3;
+  r.volume_ratio = m_rest_volume_ml != 0 ? r.volume_ml / m_rest_volume_ml : 1.0;
+  double sum = 0;
+  for (int i = 0; i < m.surface_points; ++i) {
+    const double d = 1e3 * (x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm();
+    r.max_disp_mm = std::max(r.max_disp_mm, d);
+    sum += d * d;
+  }
+  r.rms_disp_mm = m.surface_points ? std::sqrt(sum / m.surface_points) : 0.0;
+  for (size_t f = 0; f < m.surface_faces.size(); ++f)
+    if (face_normal(x, m.surface_faces[f]).dot(m_rest_normals[f]) < 0) ++r.inverted_triangles;
+  r.self_intersections = count_self_intersections(now);
+  return r;
+}
+
+ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x) { return ShapeMeter(model)(x); }
+
+namespace {
+
+constexpr const char* kCheckpointFormat = "medspring-checkpoint";
+constexpr int kCheckpointVersion = 1;
+
+std::string checksum_of(nlohmann::json doc) {
+  doc.erase("checksum");
+  const std::string text = doc.dump();
+  return exact::hash_text(exact::fnv1a(text.data(), text.size()));
+}
+
+// What must be the same for a resumed run to be the same run: the scenario as run (the
+// thread count aside: results do not depend on it) and the settings outside it.
+nlohmann::json run_identity(const Scenario& sc, long steps, int frame_every, int metrics_every, const RunOptions& o) {
+  nlohmann::json scenario = scenario_to_json(sc);
+  scenario["solver"].erase("threads");
+  const SolverOptions& so = sc.simulation.solver;
+  return {{"scenario", scenario},
+          {"run",
+           {{"steps", steps},
+            {"frame_every", frame_every},
+            {"metrics_every", metrics_every},
+            {"rest_tolerance_mm", exact::number(o.rest_tolerance_mm)},
+            {"max_halvings", sc.simulation.max_halvings},
+            {"blowup_factor", exact::number(sc.simulation.blowup_factor)},
+            {"solver_tolerance", exact::number(so.tolerance)},
+            {"newton_tolerance", exact::number(so.newton_tolerance)},
+            {"cg_iterations", so.cg_iterations},
+            {"cg_tolerance", exact::number(so.cg_tolerance)}}}};
+}
+
+// The first place where `saved` and `now` differ, as "path: saved vs now".
+std::string first_difference(const nlohmann::json& saved, const nlohmann::json& now, const std::string& name) {
+  const nlohmann::json patch = nlohmann::json::diff(saved, now);
+  if (patch.empty()) return "";
+  const std::string path = patch[0].value("path", std::string("/"));
+  const nlohmann::json::json_pointer ptr(path);
+  const std::string a = saved.contains(ptr) ? saved[ptr].dump() : "nothing";
+  const std::string b = now.contains(ptr) ? now[ptr].dump() : "nothing";
+  auto clip = [](std::string t) { return t.size() > 80 ? t.substr(0, 77) + "..." : t; };
+  return name + path + ": " + clip(a) + " then, " + clip(b) + " now";
+}
+
+// The metric accumulators that summary.json reports, and what the run has written so far.
+struct RunnerState {
+  long step = 0;
+  int frames = 0;
+  std::string pvd_entries;  // <DataSet .../> lines
+  double min_ratio = 1, max_ratio = 1, max_disp = 0, max_force = 0, ke_max = 0;
+  int max_inverted = 0, max_intersections = 0;
+  double return_time = -1, final_rms = 0;
+  double step_seconds = 0, wall_seconds = 0;  // over all parts of the run
+
+  nlohmann::json to_json(const std::string& csv) const {
+    return {{"step", step},
+            {"frames", frames},
+            {"pvd_entries", pvd_entries},
+            {"metrics_csv", csv},
+            {"min_volume_ratio", exact::number(min_ratio)},
+            {"max_volume_ratio", exact::number(max_ratio)},
+            {"max_displacement_mm", exact::number(max_disp)},
+            {"max_tool_force_n", exact::number(max_force)},
+            {"max_kinetic_energy_j", exact::number(ke_max)},
+            {"max_inverted_triangles", max_inverted},
+            {"max_self_intersections", max_intersections},
+            {"return_to_rest_s", exact::number(return_time)},
+            {"final_rms_displacement_mm", exact::number(final_rms)},
+            {"step_seconds", exact::number(step_seconds)},
+            {"wall_seconds", exact::number(wall_seconds)}};
+  }
+  // Returns the metrics rows so far.
+  std::string from_json(const nlohmann::json& j, const std::string& where, long steps) {
+    if (!j.is_object()) throw InputError(where, "expected the runner's state (an object)");
+    auto get = [&](const char* key) -> const nlohmann::json& {
+      if (!j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+      return j[key];
+    };
+    auto whole = [&](const char* key, long hi) {
+      const nlohmann::json& v = get(key);
+      if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > hi)
+        throw InputError(where + "." + key, "expected a whole number from 0 to " + std::to_string(hi));
+      return static_cast<long>(v.get<long long>());
+    };
+    auto text = [&](const char* key) {
+      const nlohmann::json& v = get(key);
+      if (!v.is_string()) throw InputError(where + "." + key, "expected a string");
+      return v.get<std::string>();
+    };
+    auto num = [&](const char* key) { return exact::read_number(get(key), where + "." + key); };
+    step = whole("step", steps);
+    frames = static_cast<int>(whole("frames", steps + 1));
+    pvd_entries = text("pvd_entries");
+    const std::string csv = text("metrics_csv");
+    min_ratio = num("min_volume_ratio");
+    max_ratio = num("max_volume_ratio");
+    max_disp = num("max_displacement_mm");
+    max_force = num("max_tool_force_n");
+    ke_max = num("max_kinetic_energy_j");
+    max_inverted = static_cast<int>(whole("max_inverted_triangles", 2147483647));
+    max_intersections = static_cast<int>(whole("max_self_intersections", 2147483647));
+    return_time = num("return_to_rest_s");
+    final_rms = num("final_rms_displacement_mm");
+    step_seconds = num("step_seconds");
+    wall_seconds = num("wall_seconds");
+    return csv;
+  }
+};
+
+std::string frame_name(int k) {
+  char name[64];
+  std::snprintf(name, sizeof name, "frames/frame_%05d.vtp", k);
+  return name;
+}
+
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in && !in.eof()) throw InputError(p.string(), "cannot be read");
+  return text.str();
+}
+
+bool same_folder(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  return fs::equivalent(a, b, ec) && !ec;
+}
+
+}  // namespace
+
+std::string model_fingerprint(const SpringModel& m) {
+  std::uint64_t h = exact::fnv1a("medspring-model", 15);
+  auto bytes = [&](const void* p, size_t n) { h = exact::fnv1a(p, n, h); };
+  auto whole = [&](long long v) { bytes(&v, sizeof v); };
+  auto doubles = [&](const Eigen::VectorXd& v) {
+    whole(v.size());
+    bytes(v.data(), sizeof(double) * static_cast<size_t>(v.size()));
+  };
+  doubles(m.rest_positions);
+  doubles(m.mass);
+  doubles(m.point_damping);
+  whole(static_cast<int>(m.damper_mode));
+  whole(m.surface_points);
+  whole(m.frames);
+  whole(static_cast<long long>(m.surface_faces.size()));
+  for (const Face& f : m.surface_faces) bytes(f.data(), sizeof f);
+  whole(static_cast<long long>(m.springs.size()));
+  for (const Spring& s : m.springs) {
+    bytes(s.points.data(), sizeof s.points);
+    bytes(s.weights.data(), sizeof s.weights);
+    whole(s.count);
+    bytes(s.offset.data(), 3 * sizeof(double));
+    bytes(&s.rest, sizeof s.rest);
+    bytes(&s.stiffness, sizeof s.stiffness);
+    bytes(&s.damping, sizeof s.damping);
+    whole(static_cast<int>(s.family));
+    whole(s.frame);
+    bytes(s.rest_vector.data(), 3 * sizeof(double));
+  }
+  return exact::hash_text(h);
+}
+
+nlohmann::json read_checkpoint(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw InputError(path, "no such file; expected a checkpoint.json written by `medspring simulate --checkpoint-every`");
+  const nlohmann::json doc = json::read_file(path);
+  json::require_format(doc, path, kCheckpointFormat, "a medspring checkpoint", kCheckpointVersion);
+  if (!doc.contains("checksum") || !doc["checksum"].is_string())
+    throw InputError(path, "has no checksum; expected a whole checkpoint written by medspring");
+  const std::string sum = checksum_of(doc);
+  if (doc["checksum"].get<std::string>() != sum)
+    throw InputError(path, "is corrupt: its contents do not match its checksum (" + doc["checksum"].get<std::string>() +
+                               ", contents " + sum + ")");
+  for (const char* key : {"model", "identity", "step", "simulation", "runner"})
+    if (!doc.contains(key)) throw InputError(path, std::string("has no \"") + key + "\"; expected a whole checkpoint");
+  const nlohmann::json& m = doc["model"];
+  const nlohmann::json& id = doc["identity"];
+  if (!m.is_object() || !m.contains("fingerprint") || !m["fingerprint"].is_string() || !m.contains("file") ||
+      !m["file"].is_string() || !m.contains("file_hash") || !m["file_hash"].is_string())
+    throw InputError(path + ": model", "expected {\"file\", \"file_hash\", \"fingerprint\"} as strings");
+  if (!id.is_object() || !id.contains("scenario") || !id.contains("run") || !id["run"].is_object())
+    throw InputError(path + ": identity", "expected {\"scenario\", \"run\"}");
+  return doc;
+}
+
+nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const std::string& out_dir, const RunOptions& o) {
+  if (model.surface_faces.empty()) throw InputError("model", "has no surface triangles to simulate and show");
+  if (!(o.checkpoint_every >= 0) || !std::isfinite(o.checkpoint_every))
+    throw InputError("--checkpoint-every", "expected a positive simulated time in seconds");
+  if (!(o.stop_at >= 0) || !std::isfinite(o.stop_at)) throw InputError("--stop-at", "expected a positive simulated time in seconds");
+  const bool checkpointing = o.checkpoint_every > 0 || !o.resume.empty() || o.stop_at > 0;
+  Simulation sim(model, sc.simulation);
+  add_actions(sim, model, sc);
+  const double dt = sc.simulation.dt;
+  const long steps = std::lround(std::ceil(sc.duration / dt - 1e-9));
+  // Read the checkpoint first: the run's settings come from it where they are not given.
+  nlohmann::json checkpoint;
+  if (!o.resume.empty()) checkpoint = read_checkpoint(o.resume);
+  auto saved_setting = [&](const char* key, int given) {
+    if (checkpoint.is_null() || given != 0) return given;
+    const nlohmann::json& run = checkpoint["identity"]["run"];  // an object: read_checkpoint checked
+    return run.contains(key) && run[key].is_number_integer() ? run[key].get<int>() : given;
+  };
+  const int frame_every_given = saved_setting("frame_every", o.frame_every);
+  const int metrics_every_given = saved_setting("metrics_every", o.metrics_every);
+  const int frame_every =
+      frame_every_given != 0 ? frame_every_given : std::max(1, static_cast<int>(std::lround(1.0 / 30.0 / dt)));
+  const int metrics_every = metrics_every_given > 0 ? metrics_every_given : std::max(1, static_cast<int>(std::lround(0.01 / dt)));
+  // The last moment a tool lets go: the recovery is timed from there.
+  double last_release = 0;
+  for (const Action& a : sc.actions) {
+    if (a.type == Action::Type::Release) last_release = std::max(last_release, a.start);
+    else if (a.end < 1e299) last_release = std::max(last_release, a.end);
+  }
+  const long checkpoint_steps =
+      o.checkpoint_every > 0 ? std::max(1L, std::lround(o.checkpoint_every / dt)) : 0;
+  const long stop_step = o.stop_at > 0 ? std::max(1L, std::lround(std::ceil(o.stop_at / dt - 1e-9))) : 0;
+
+  nlohmann::json model_id, identity;
+  if (checkpointing) {
+    model_id = {{"file", o.model_file},
+                {"file_hash", o.model_file.empty() ? "" : exact::file_hash(o.model_file)},
+                {"fingerprint", model_fingerprint(model)}};
+    identity = run_identity(sc, steps, frame_every, metrics_every, o);
+  }
+
+  RunnerState acc;
+  std::ostringstream csv;
+  csv.precision(9);
+  const fs::path dir(out_dir);
+  auto out = std::make_unique<StagedOutput>(dir);
+  if (!checkpoint.is_null()) {
+    // Resuming: the same model, scenario and settings, or it would not be the same run.
+    const nlohmann::json& m = checkpoint["model"];
+    const std::string saved_file = m["file"].get<std::string>(), saved_hash = m["file_hash"].get<std::string>();
+    const std::string shown = o.model_file.empty() ? std::string("this model") : o.model_file;
+    if (!saved_hash.empty() && !o.model_file.empty() && saved_hash != model_id["file_hash"])
+      throw InputError(o.resume, "was saved for another model file (" + saved_file + ", " + saved_hash + ") than " + shown +
+                                     " (" + model_id["file_hash"].get<std::string>() + "); expected the model it was saved with");
+    if (m["fingerprint"] != model_id["fingerprint"])
+      throw InputError(o.resume, "was saved for another model (" + (saved_file.empty() ? std::string("in memory") : saved_file) +
+                                     ", " + m["fingerprint"].get<std::string>() + ") than " + shown + " (" +
+                                     model_id["fingerprint"].get<std::string>() + "); expected the model it was saved with");
+    std::string diff = first_difference(checkpoint["identity"]["scenario"], identity["scenario"], "scenario");
+    if (diff.empty()) diff = first_difference(checkpoint["identity"]["run"], identity["run"], "run");
+    if (!diff.empty())
+      throw InputError(o.resume, "was saved for another scenario or run settings (" + diff +
+                                     "); expected the scenario and options it was saved with");
+    const std::string saved_csv = acc.from_json(checkpoint["runner"], o.resume + ": runner", steps);
+    if (!checkpoint["step"].is_number_integer() || checkpoint["step"].get<long long>() != acc.step)
+      throw InputError(o.resume + ": step", "does not match runner.step");
+    sim.restore_state(checkpoint["simulation"], o.resume + ": simulation");
+    csv.str(saved_csv);
+    csv.seekp(0, std::ios::end);
+    // The frames before the checkpoint: in the output folder, or else beside the checkpoint.
+    const fs::path saved_dir = fs::path(o.resume).parent_path().empty() ? fs::path(".") : fs::path(o.resume).parent_path();
+    const bool elsewhere = !same_folder(saved_dir, dir);
+    for (int f = 0; frame_every > 0 && f < acc.frames; ++f) {
+      const std::string name = frame_name(f);
+      std::error_code ec;
+      if (fs::is_regular_file(dir / name, ec)) continue;
+      if (elsewhere && fs::is_regular_file(saved_dir / name, ec)) {
+        out->write(name, read_bytes(saved_dir / name));
+        continue;
+      }
+      throw InputError((dir / name).string(), "is missing; expected the frames written before the checkpoint " + o.resume +
+                                                  " in the output folder" + (elsewhere ? " or beside the checkpoint" : ""));
+    }
+  } else {
+    csv << "time_s,volume_ml,volume_ratio,max_disp_mm,rms_disp_mm,inverted_triangles,self_intersections,kinetic_energy_j,"
+           "tool_force_n,tool_fx_n,tool_fy_n,tool_fz_n\n";
+  }
+  auto pvd_text = [&] {
+    return "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n" + acc.pvd_entries +
+           "</Collection>\n</VTKFile>\n";
+  };
+  FrameWriter frame(model);
+  auto write_frame = [&](double t) {
+    const std::string name = frame_name(acc.frames++);
+    out->write(name, frame(sim.state().x));
+    std::ostringstream entry;
+    entry << "<DataSet timestep=\"" << t << "\" file=\"" << name << "\"/>\n";
+    acc.pvd_entries += entry.str();
+  };
+  const ShapeMeter measure(model);
+  auto row = [&](double t, double ke) {
+    const ShapeMetrics s = measure(sim.state().x);
+    const Vec3 f = sim.tool_force();
+    csv << t << ',' << s.volume_ml << ',' << s.volume_ratio << ',' << s.max_disp_mm << ',' << s.rms_disp_mm << ','
+        << s.inverted_triangles << ',' << s.self_intersections << ',' << ke << ',' << f.norm() << ',' << f.x() << ','
+        << f.y() << ',' << f.z() << '\n';
+    acc.min_ratio = std::min(acc.min_ratio, s.volume_ratio);
+    acc.max_ratio = std::max(acc.max_ratio, s.volume_ratio);
+    acc.max_disp = std::max(acc.max_disp, s.max_disp_mm);
+    acc.max_force = std::max(acc.max_force, f.norm());
+    acc.ke_max = std::max(acc.ke_max, ke);
+    acc.max_inverted = std::max(acc.max_inverted, s.inverted_triangles);
+    acc.max_intersections = std::max(acc.max_intersections, s.self_intersections);
+    acc.final_rms = s.rms_disp_mm;
+    if (t > last_release && last_release > 0) {
+      if (s.rms_disp_mm < o.rest_tolerance_mm) {
+        if (acc.return_time < 0) acc.return_time = t - last_release;
+      } else {
+        acc.return_time = -1;  // it has to stay back
+      }
+    }
+  };
+  const fs::path checkpoint_path = dir / "checkpoint.json";
+  auto write_checkpoint = [&] {
+    nlohmann::json doc = {{"format", kCheckpointFormat},
+                          {"version", kCheckpointVersion},
+                          {"model", model_id},
+                          {"identity", identity},
+                          {"step", acc.step},
+                          {"time_s", sim.state().time},
+                          {"simulation", sim.save_state()},
+                          {"runner", acc.to_json(csv.str())}};
+    doc["checksum"] = checksum_of(doc);
+    write_file_atomic(checkpoint_path, doc.dump(1) + "\n");
+  };
+  // Commits what the run has written so far, whole, and then the state that goes on from it.
+  auto commit_part = [&](bool with_checkpoint) {
+    if (frame_every > 0) out->write("frames.pvd", pvd_text());
+    out->write("metrics.csv", csv.str());
+    out->write("scenario.json", scenario_to_json(sc).dump(2) + "\n");
+    out->commit();
+    if (with_checkpoint) write_checkpoint();
+    out = std::make_unique<StagedOutput>(dir);
+  };
+  if (checkpoint.is_null()) {
+    row(0, 0);
+    if (frame_every > 0) write_frame(0);
+  }
+  Progress progress("simulate " + sc.name, steps, o.progress);
+  const auto t0 = std::chrono::steady_clock::now();
+  const double wall_before = acc.wall_seconds;
+  auto wall_now = [&] { return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  for (long k = acc.step + 1; k <= steps; ++k) {
+    const auto s0 = std::chrono::steady_clock::now();
+    const StepReport r = sim.step();
+    acc.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    acc.step = k;
+    const double t = sim.state().time;
+    if (k % metrics_every == 0 || k == steps) row(t, r.kinetic_energy);
+    if (frame_every > 0 && (k % frame_every == 0 || k == steps)) write_frame(t);
+    if (k % 100 == 0) progress.update(k);
+    if (k < steps && ((checkpoint_steps > 0 && k % checkpoint_steps == 0) || k == stop_step)) {
+      acc.wall_seconds = wall_now();
+      commit_part(true);
+      if (k == stop_step) {
+        progress.finish("stopped at a checkpoint");
+        return {{"stopped_at_s", t}, {"step", k}, {"checkpoint", checkpoint_path.string()}};
+      }
+    }
+  }
+  progress.finish();
+  acc.wall_seconds = wall_now();
+  const double wall = acc.wall_seconds, step_seconds = acc.step_seconds;
+  nlohmann::json summary = {
+      {"scenario", sc.name},
+      {"points", model.num_points()},
+      {"surface_points", model.surface_points},
+      {"springs", springs_by_family(model)},
+      {"solver", solver_name(sc.simulation.solver.kind)},
+      {"iterations", sc.simulation.solver.iterations},
+      {"dt_s", dt},
+      {"duration_s", steps * dt},
+      {"steps", steps},
+      {"frames", acc.frames},
+      {"min_volume_ratio", acc.min_ratio},
+      {"max_volume_ratio", acc.max_ratio},
+      {"max_displacement_mm", acc.max_disp},
+      {"max_inverted_triangles", acc.max_inverted},
+      {"max_self_intersections", acc.max_intersections},
+      {"max_tool_force_n", acc.max_force},
+      {"max_kinetic_energy_j", acc.ke_max},
+      {"final_rms_displacement_mm", acc.final_rms},
+      {"last_release_s", last_release},
+      {"return_to_rest_s", acc.return_time >= 0 ? nlohmann::json(acc.return_time) : nlohmann::json()},
+      {"recovered_steps", sim.recovered_steps()},
+      {"steps_per_second", step_seconds > 0 ? steps / step_seconds : 0.0},
+      {"wall_seconds", wall}};
+  out->write("summary.json", summary.dump(2) + "\n");
+  commit_part(checkpointing);
+  return summary;
+}
+
+}  // namespace medspring

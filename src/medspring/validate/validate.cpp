@@ -1,0 +1,843 @@
+#include "medspring/validate/validate.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/core/plot.hpp"
+#include "medspring/fem/fem_model.hpp"
+#include "medspring/fem/statics.hpp"
+#include "medspring/model/spring_forces.hpp"
+#include "medspring/scenario/scenario.hpp"
+#include "medspring/tune/tune.hpp"
+
+namespace medspring {
+
+SpringModel surface_only_of(const SpringModel& hybrid) {
+  const int m = hybrid.surface_points;
+  SpringModel s;
+  s.rest_positions = hybrid.rest_positions.head(3 * m);
+  s.mass = hybrid.mass.head(m);
+  s.point_damping = hybrid.point_damping.head(m);
+  s.damper_mode = hybrid.damper_mode;
+  s.families = hybrid.families;
+  s.surface_points = m;
+  s.surface_faces = hybrid.surface_faces;
+  for (const Spring& sp : hybrid.springs) {
+    if (sp.frame >= 0 || sp.family == SpringFamily::Skeleton || sp.family == SpringFamily::Spoke) continue;
+    bool on_surface = true;
+    for (int k = 0; k < sp.count; ++k) on_surface = on_surface && sp.points[k] < m;
+    if (on_surface) s.springs.push_back(sp);
+  }
+  return s;
+}
+
+SpringModel without_return_springs(const SpringModel& model) {
+  SpringModel s = model;
+  s.springs.erase(std::remove_if(s.springs.begin(), s.springs.end(), [](const Spring& sp) { return sp.family == SpringFamily::Return; }),
+                  s.springs.end());
+  return s;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// The model's surface split into finer triangles in their own planes (the shape stays the
+// same), the original points first; each point's parents: the original points it
+// interpolates, with weights.
+struct RefinedSurface {
+  std::vector<Vec3> points;
+  std::vector<Face> faces;
+  std::vector<std::vector<std::pair<int, double>>> parents;
+};
+
+// Splits the `marked` faces of `r` in four (red), and closes the mesh around them (green): a
+// face with two or three split edges is split in four too, one with a single split edge in
+// two. Each edge's midpoint is made once, its parents the average of its ends'.
+void split_faces(RefinedSurface& r, std::vector<char> marked) {
+  std::set<std::pair<int, int>> split;
+  const auto mark = [&](const Face& f) {
+    for (int k = 0; k < 3; ++k) split.insert(std::minmax(f[k], f[(k + 1) % 3]));
+  };
+  for (size_t i = 0; i < r.faces.size(); ++i)
+    if (marked[i]) mark(r.faces[i]);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (size_t i = 0; i < r.faces.size(); ++i) {
+      if (marked[i]) continue;
+      int count = 0;
+      for (int k = 0; k < 3; ++k) count += split.count(std::minmax(r.faces[i][k], r.faces[i][(k + 1) % 3])) > 0;
+      if (count >= 2) {
+        marked[i] = 1;
+        mark(r.faces[i]);
+        changed = true;
+      }
+    }
+  }
+  std::map<std::pair<int, int>, int> midpoint;
+  auto mid = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    const int id = static_cast<int>(r.points.size());
+    r.points.push_back(0.5 * (r.points[a] + r.points[b]));
+    std::map<int, double> w;
+    for (const auto& [p, x] : r.parents[a]) w[p] += 0.5 * x;
+    for (const auto& [p, x] : r.parents[b]) w[p] += 0.5 * x;
+    r.parents.emplace_back(w.begin(), w.end());
+    midpoint.emplace(key, id);
+    return id;
+  };
+  std::vector<Face> next;
+  next.reserve(4 * r.faces.size());
+  for (size_t i = 0; i < r.faces.size(); ++i) {
+    const Face& f = r.faces[i];
+    if (marked[i]) {
+      const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
+      next.push_back({f[0], ab, ca});
+      next.push_back({ab, f[1], bc});
+      next.push_back({ca, bc, f[2]});
+      next.push_back({ab, bc, ca});
+      continue;
+    }
+    int k = 0;
+    while (k < 3 && !split.count(std::minmax(f[k], f[(k + 1) % 3]))) ++k;
+    if (k == 3) {
+      next.push_back(f);
+      continue;
+    }
+    const int c = mid(f[k], f[(k + 1) % 3]);  // the one split edge: halves, same winding
+    next.push_back({f[k], c, f[(k + 2) % 3]});
+    next.push_back({c, f[(k + 1) % 3], f[(k + 2) % 3]});
+  }
+  r.faces = std::move(next);
+}
+
+RefinedSurface refine_surface(const SpringModel& model, int levels) {
+  RefinedSurface r;
+  const int m = model.surface_points;
+  for (int i = 0; i < m; ++i) {
+    r.points.push_back(model.rest_positions.segment<3>(3 * i));
+    r.parents.push_back({{i, 1.0}});
+  }
+  r.faces = model.surface_faces;
+  for (int level = 0; level < levels; ++level) split_faces(r, std::vector<char>(r.faces.size(), 1));
+  return r;
+}
+
+// `levels` more splits of the faces with a corner within one of the balls (centre, radius in
+// m), closed red-green. Each level's balls shrink by three of its edges, so the next level's
+// faces stay clear of this one's halved (green) faces, which are not split again.
+void refine_near(RefinedSurface& r, std::vector<std::pair<Vec3, double>> balls, int levels) {
+  for (int level = 0; level < levels && !balls.empty(); ++level) {
+    std::vector<char> marked(r.faces.size(), 0);
+    double edge = 0;
+    int count = 0;
+    for (size_t i = 0; i < r.faces.size(); ++i) {
+      const Face& f = r.faces[i];
+      for (int k = 0; k < 3 && !marked[i]; ++k)
+        for (const auto& [c, radius] : balls)
+          if ((r.points[f[k]] - c).norm() <= radius) marked[i] = 1;
+      if (!marked[i]) continue;
+      for (int k = 0; k < 3; ++k) edge += (r.points[f[k]] - r.points[f[(k + 1) % 3]]).norm();
+      count += 3;
+    }
+    split_faces(r, marked);
+    for (auto& b : balls) b.second -= 3 * edge / std::max(1, count);
+  }
+}
+
+// Each point's share of the surface: a third of its triangles' areas.
+std::vector<double> vertex_areas(const std::vector<Vec3>& points, const std::vector<Face>& faces, size_t count) {
+  std::vector<double> area(count, 0.0);
+  for (const Face& f : faces) {
+    const double A = 0.5 * (points[f[1]] - points[f[0]]).cross(points[f[2]] - points[f[0]]).norm();
+    for (int k = 0; k < 3; ++k) area[f[k]] += A / 3;
+  }
+  return area;
+}
+
+// The bounding box's size of a model's surface points at rest.
+Vec3 surface_extent(const SpringModel& m) {
+  Vec3 lo, hi;
+  rest_bounds(m, lo, hi, true);
+  return hi - lo;
+}
+
+// A scenario's loads at its peak, on the surface points.
+struct HeldGroup {
+  std::vector<int> points;
+  Vec3 offset = Vec3::Zero();  // m, at the full load
+  // The region as a ball (m), where it is one: a finer mesh holds its own points within it.
+  bool ball = false;
+  Vec3 center = Vec3::Zero();
+  double radius = 0;
+};
+
+// `g` with the ball of region `r` (a sphere or a pole's neighbourhood) in `model`.
+void set_ball(HeldGroup& g, const SpringModel& model, const Region& r, const std::string& where) {
+  if (r.kind == Region::Kind::Points) return;
+  g.ball = true;
+  g.center = 1e-3 * region_center_mm(model, r, where);
+  g.radius = 1e-3 * r.radius_mm;
+}
+struct SurfaceLoads {
+  std::string kind;               // the first tool's: "force", "nip" or "probe"
+  Eigen::VectorXd force;          // 3 m surface forces (N) at the full load
+  std::vector<int> region;        // the first force's points, with its weights (for the push)
+  std::vector<double> region_weights;
+  Vec3 direction = Vec3::UnitZ(); // the first tool's direction of motion or force
+  double full_load = 0;           // force (N) of the first force action
+  std::vector<HeldGroup> grasps;  // nips that move
+  std::vector<HeldGroup> supports;
+  std::vector<StaticSphere> probes;  // start and centre at the full load (m)
+  std::string support_pole;       // when added here
+};
+
+Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
+  Vec3 c = Vec3::Zero();
+  for (int i : points) c += m.rest_positions.segment<3>(3 * i);
+  return c / std::max<size_t>(1, points.size());
+}
+
+SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double support_radius, bool needs_support) {
+  SurfaceLoads l;
+  const int m = model.surface_points;
+  l.force = Eigen::VectorXd::Zero(3 * m);
+  Vec3 load_at = Vec3::Zero();
+  bool first = true;
+  for (size_t k = 0; k < sc.actions.size(); ++k) {
+    const Action& a = sc.actions[k];
+    const std::string where = "scenario " + sc.name + ", action " + std::to_string(k);
+    if (a.type == Action::Type::Release) continue;
+    if (a.type == Action::Type::Force) {
+      std::vector<double> w;
+      const std::vector<int> pts = select_region(model, a.region, where, &w);
+      double total = 0;
+      for (size_t j = 0; j < pts.size(); ++j) total += model.mass[pts[j]] * w[j];
+      for (size_t j = 0; j < pts.size(); ++j) l.force.segment<3>(3 * pts[j]) += a.force_n * (model.mass[pts[j]] * w[j] / total);
+      if (first) {
+        l.kind = "force";
+        l.region = pts;
+        for (size_t j = 0; j < pts.size(); ++j) l.region_weights.push_back(model.mass[pts[j]] * w[j]);
+        l.direction = a.force_n.norm() > 0 ? Vec3(a.force_n.normalized()) : Vec3::UnitZ();
+        l.full_load = a.force_n.norm();
+        load_at = surface_centroid(model, pts);
+      }
+    } else if (a.type == Action::Type::Nip) {
+      HeldGroup g;
+      g.points = select_region(model, a.region, where);
+      set_ball(g, model, a.region, where);
+      for (const Vec3& p : a.path_mm)
+        if (1e-3 * p.norm() > g.offset.norm()) g.offset = 1e-3 * (p - a.path_mm.front());
+      if (g.offset.norm() == 0) {
+        l.supports.push_back(g);
+        continue;
+      }
+      if (first) {
+        l.kind = "nip";
+        l.direction = g.offset.normalized();
+        load_at = surface_centroid(model, g.points);
+      }
+      l.grasps.push_back(g);
+    } else {
+      StaticSphere s;
+      s.radius = 1e-3 * a.radius_mm;
+      s.start = s.center = 1e-3 * a.path_mm.front();
+      for (const Vec3& p : a.path_mm)
+        if ((1e-3 * p - s.start).norm() > (s.center - s.start).norm()) s.center = 1e-3 * p;
+      if (first) {
+        l.kind = "probe";
+        l.direction = (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized()) : Vec3::UnitY();
+        load_at = s.start;
+      }
+      l.probes.push_back(s);
+    }
+    first = false;
+  }
+  if (l.kind.empty()) throw InputError("scenario " + sc.name, "has nothing that loads the organ (a force, a moving nip or a probe)");
+  if (l.supports.empty() && needs_support) {
+    // Statics needs the body held: by the surface around the pole opposite where the load acts.
+    std::vector<int> all(m);
+    for (int i = 0; i < m; ++i) all[i] = i;
+    const Vec3 c = surface_centroid(model, all), d = load_at - c;
+    const std::array<std::pair<const char*, const char*>, 6> poles{
+        {{"superior", "inferior"}, {"inferior", "superior"}, {"left", "right"}, {"right", "left"}, {"anterior", "posterior"}, {"posterior", "anterior"}}};
+    double best = -1e300;
+    for (const auto& [near, far] : poles) {
+      const double s = pole_direction(near, "pole").dot(d);
+      if (s > best) {
+        best = s;
+        l.support_pole = far;
+      }
+    }
+    Region r;
+    r.kind = Region::Kind::Pole;
+    r.pole = l.support_pole;
+    r.radius_mm = support_radius * 1e3 * surface_extent(model).maxCoeff();
+    HeldGroup g;
+    g.points = select_region(model, r, "support of scenario " + sc.name);
+    set_ball(g, model, r, "support of scenario " + sc.name);
+    // A point both loaded and held would be held twice: the load wins.
+    std::vector<char> loaded(m, 0);
+    for (int i : l.region) loaded[i] = 1;
+    for (const HeldGroup& gr : l.grasps)
+      for (int i : gr.points) loaded[i] = 1;
+    g.points.erase(std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }), g.points.end());
+    l.supports.push_back(g);
+  }
+  return l;
+}
+
+// The static loads of one model at fraction f of the full load, continuing from fraction f0.
+// `parents`: per loaded point, the surface points it interpolates (identity for spring models);
+// `force`: 3n forces at the full load.
+struct ModelLoads {
+  Eigen::VectorXd force;
+  std::vector<int> held;
+  std::vector<Vec3> offset;  // at the full load
+  std::vector<char> grasped; // per held point: a grasp (else a support)
+  std::vector<int> contact;
+  std::vector<Face> contact_faces;
+};
+
+StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::VectorXd& rest, double f0, double f) {
+  StaticLoads s;
+  s.force = f * ml.force;
+  if (f0 > 0) s.force_start = f0 * ml.force;
+  s.fixed = ml.held;
+  for (size_t k = 0; k < ml.held.size(); ++k) s.targets.push_back(Vec3(rest.segment<3>(3 * ml.held[k])) + f * ml.offset[k]);
+  for (const StaticSphere& p : l.probes)
+    s.spheres.push_back({p.start + f0 * (p.center - p.start), p.start + f * (p.center - p.start), p.radius});
+  s.contact_points = ml.contact;
+  s.contact_faces = ml.contact_faces;
+  return s;
+}
+
+// The model's points join their held groups; a point of a finer surface (past the first m)
+// joins a group where all its `parents` lie in it or where it lies in the group's ball
+// (`points`, its rest positions), so a finer mesh grasps the same area, not the same points.
+void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents, const std::vector<Vec3>& points,
+              const SurfaceLoads& l, int m) {
+  std::vector<int> group(m, -1);
+  std::vector<Vec3> offsets;
+  std::vector<char> is_grasp;
+  for (const HeldGroup& g : l.grasps) {
+    for (int i : g.points) group[i] = static_cast<int>(offsets.size());
+    offsets.push_back(g.offset);
+    is_grasp.push_back(1);
+  }
+  for (const HeldGroup& g : l.supports) {
+    for (int i : g.points) group[i] = static_cast<int>(offsets.size());
+    offsets.push_back(g.offset);
+    is_grasp.push_back(0);
+  }
+  std::vector<const HeldGroup*> groups;
+  for (const HeldGroup& g : l.grasps) groups.push_back(&g);
+  for (const HeldGroup& g : l.supports) groups.push_back(&g);
+  for (size_t p = 0; p < parents.size(); ++p) {
+    int g = group[parents[p].front().first];
+    bool all = g >= 0;
+    for (const auto& [q, w] : parents[p]) all = all && group[q] == g;
+    if (!all && static_cast<int>(p) >= m) {
+      g = -1;
+      for (size_t k = 0; k < groups.size() && g < 0; ++k)
+        if (groups[k]->ball && (points[p] - groups[k]->center).norm() <= groups[k]->radius) g = static_cast<int>(k);
+      all = g >= 0;
+    }
+    if (!all) continue;
+    ml.held.push_back(static_cast<int>(p));
+    ml.offset.push_back(offsets[g]);
+    ml.grasped.push_back(is_grasp[g]);
+  }
+}
+
+ModelLoads spring_loads(const SpringModel& model, const SurfaceLoads& l) {
+  const int m = model.surface_points;
+  ModelLoads ml;
+  ml.force = Eigen::VectorXd::Zero(3 * model.num_points());
+  ml.force.head(3 * m) = l.force;
+  std::vector<std::vector<std::pair<int, double>>> identity(m);
+  for (int i = 0; i < m; ++i) identity[i] = {{i, 1.0}};
+  add_held(ml, identity, {}, l, m);
+  for (int i = 0; i < m; ++i) ml.contact.push_back(i);
+  ml.contact_faces = model.surface_faces;
+  return ml;
+}
+
+ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const SpringModel& model, const SurfaceLoads& l) {
+  const int m = model.surface_points;
+  ModelLoads ml;
+  // The spring loads as a traction: each point's force over its share of the surface's area,
+  // linear over the triangles; integrated consistently over the FEM's boundary triangles.
+  const std::vector<double> area = vertex_areas(rs.points, model.surface_faces, m);  // the first m are the model's
+  std::vector<Vec3> traction(rs.points.size(), Vec3::Zero());
+  for (size_t p = 0; p < rs.points.size(); ++p)
+    for (const auto& [q, w] : rs.parents[p]) traction[p] += w * Vec3(l.force.segment<3>(3 * q)) / area[q];
+  ml.force = Eigen::VectorXd::Zero(3 * mesh.num_nodes());
+  for (const Face& f : rs.faces) {
+    const double A = 0.5 * (rs.points[f[1]] - rs.points[f[0]]).cross(rs.points[f[2]] - rs.points[f[0]]).norm();
+    for (int k = 0; k < 3; ++k)
+      ml.force.segment<3>(3 * f[k]) += A / 12 * (2 * traction[f[k]] + traction[f[(k + 1) % 3]] + traction[f[(k + 2) % 3]]);
+  }
+  add_held(ml, rs.parents, rs.points, l, m);
+  for (size_t p = 0; p < rs.points.size(); ++p) ml.contact.push_back(static_cast<int>(p));
+  ml.contact_faces = rs.faces;
+  return ml;
+}
+
+// One model's state at each fraction, and how its load measure came out.
+struct Chain {
+  std::vector<Eigen::VectorXd> x;
+  std::vector<double> load, displacement_mm;
+  int iterations = 0;
+  bool converged = true;  // at every fraction
+};
+
+double push_of(const SurfaceLoads& l, const Eigen::VectorXd& x, const Eigen::VectorXd& rest) {
+  double d = 0, w = 0;
+  for (size_t k = 0; k < l.region.size(); ++k) {
+    const int i = l.region[k];
+    d += l.region_weights[k] * (x.segment<3>(3 * i) - rest.segment<3>(3 * i)).dot(l.direction);
+    w += l.region_weights[k];
+  }
+  return d / w;
+}
+
+// `warm`: a start near the equilibrium at the first fraction (that of a slightly stiffer or
+// softer model), solved from in one increment at that load rather than loaded up from rest.
+Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const ModelLoads& ml, const SurfaceLoads& l,
+                  const std::vector<double>& fractions, const std::string& name, const Eigen::VectorXd* warm = nullptr) {
+  Chain c;
+  Eigen::VectorXd x = warm ? *warm : rest;
+  double f0 = warm ? fractions.front() : 0.0;
+  for (double f : fractions) {
+    StaticOptions o;
+    o.load_steps = f0 == 0 ? 4 : f0 == f ? 1 : 2;
+    if (warm) {
+      // A warm start that does not converge soon is not worth more: the caller loads up from rest.
+      o.max_total_iterations = 30;
+      o.warn = false;
+    }
+    const StaticResult r = solve_static(e, loads_at(ml, l, rest, f0, f), x, o, name);
+    if (!r.converged && !warm) logger().warn("{}: not converged at {:.0f}% of the load (residual {:.1e})", name, 100 * f, r.residual);
+    c.converged = c.converged && r.converged;
+    c.iterations += r.iterations;
+    x = r.x;
+    c.x.push_back(x);
+    if (l.kind == "force") {
+      c.load.push_back(f * l.full_load);
+      c.displacement_mm.push_back(1e3 * push_of(l, x, rest));
+    } else if (l.kind == "nip") {
+      Vec3 held = Vec3::Zero();
+      for (size_t k = 0; k < ml.held.size(); ++k)
+        if (ml.grasped[k]) held += r.reactions[k];
+      c.load.push_back(-held.dot(l.direction));
+      c.displacement_mm.push_back(1e3 * f * l.grasps.front().offset.norm());
+    } else {
+      c.load.push_back(-r.contact_force.dot(l.direction));
+      c.displacement_mm.push_back(1e3 * f * (l.probes.front().center - l.probes.front().start).norm());
+    }
+    f0 = f;
+  }
+  return c;
+}
+
+// `model` with every spring but the return springs (the surroundings) `factor` times as stiff.
+SpringModel organ_scaled(const SpringModel& model, double factor) {
+  SpringModel s = model;
+  for (int f = 0; f < kSpringFamilies; ++f)
+    if (static_cast<SpringFamily>(f) != SpringFamily::Return) scale_family(s, static_cast<SpringFamily>(f), factor);
+  return s;
+}
+
+nlohmann::json score_json(const ModelScore& s) {
+  return {{"rms_error_mm", s.rms_error_mm}, {"rms_error_rel", s.rms_error_rel}, {"max_error_mm", s.max_error_mm},
+          {"volume_change", s.volume_change}, {"load", s.load}, {"displacement_mm", s.displacement_mm}};
+}
+
+}  // namespace
+
+ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in, const ValidateOptions& o) {
+  const auto t0 = Clock::now();
+  require_valid_model(hybrid_in, "--model");
+  require_valid_model(surface_in, "--surface-only");
+  if (hybrid_in.surface_points != surface_in.surface_points || hybrid_in.surface_faces != surface_in.surface_faces ||
+      (hybrid_in.rest_positions.head(3 * hybrid_in.surface_points) - surface_in.rest_positions.head(3 * surface_in.surface_points))
+              .cwiseAbs()
+              .maxCoeff() > 1e-9)
+    throw InputError("--surface-only", "must have the hybrid model's surface (the same points and triangles)");
+  if (o.fractions.empty() || !std::is_sorted(o.fractions.begin(), o.fractions.end()) || o.fractions.front() <= 0 || o.fractions.back() > 1)
+    throw InputError("--fractions", "expected ascending load fractions in (0, 1]");
+  const auto cal = std::find_if(o.fractions.begin(), o.fractions.end(), [&](double f) { return std::abs(f - o.calibration_fraction) < 1e-12; });
+  if (cal == o.fractions.end()) throw InputError("--calibrate-at", "must be one of the load fractions");
+  const int cal_index = static_cast<int>(cal - o.fractions.begin());
+  if (o.refine < 0 || o.refine > 3) throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
+  if (o.refine_local < 0 || o.refine_local > 3)
+    throw InputError("--refine-local", "expected 0 to 3 more subdivisions near the tools");
+  const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
+
+  // A volume term stands for the tissue's bulk modulus: it takes the FEM's, K = lambda + 2 mu / 3.
+  const double bulk_modulus = lame.lambda + 2 * lame.mu / 3;
+  SpringModel hybrid = hybrid_in;
+  SpringModel surface = surface_in;
+  for (SpringModel* model : {&hybrid, &surface})
+    if (model->volume_modulus > 0) set_volume_modulus(*model, bulk_modulus);
+  const int m = hybrid.surface_points;
+  // The surroundings: the hybrid's return springs per surface point (zero: none).
+  std::vector<double> k_return(m, 0.0);
+  for (const Spring& sp : hybrid.springs)
+    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m) k_return[sp.points[0]] += sp.stiffness;
+  const bool has_surroundings = *std::max_element(k_return.begin(), k_return.end()) > 0;
+
+  auto resolve = [&](const std::string& name) {
+    const auto& presets = preset_names();
+    const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end() ? make_preset(name, hybrid_in, 0.0)
+                                                                                      : load_scenario(name, hybrid_in);
+    return resolve_loads(hybrid, sc, o.support_radius, !has_surroundings);
+  };
+  // Every scenario resolved before the long work, so a bad one fails at once.
+  std::vector<SurfaceLoads> scenario_loads;
+  for (const std::string& name : o.scenarios) scenario_loads.push_back(resolve(name));
+  // The FEM mesh: TetGen inside the refined surface, its points kept as the first nodes.
+  ValidationResult result;
+  auto t_mesh = Clock::now();
+  RefinedSurface rs = refine_surface(hybrid, o.refine);
+  double edge = 0;
+  for (const Face& f : rs.faces) edge += (rs.points[f[0]] - rs.points[f[1]]).norm();
+  edge /= std::max<size_t>(1, rs.faces.size());
+  // Finer still where a tool acts on a small region: around each probe's path (what it touches
+  // and the dent's rim) and each nip's region (its grasp and the stretch around it).
+  std::vector<std::pair<Vec3, double>> tool_balls;
+  for (const SurfaceLoads& l : scenario_loads) {
+    for (const StaticSphere& p : l.probes) tool_balls.push_back({p.start, (p.center - p.start).norm() + 2 * p.radius});
+    for (const HeldGroup& g : l.grasps)
+      if (g.ball) tool_balls.push_back({g.center, g.radius + g.offset.norm()});
+  }
+  refine_near(rs, tool_balls, o.refine_local);
+  TetgenOptions to;
+  to.max_radius_edge = o.max_radius_edge;
+  to.min_dihedral_deg = o.min_dihedral_deg;
+  to.split_boundary = false;  // the refined surface is the boundary, so loads map exactly
+  to.max_volume = edge * edge * edge / (6 * std::sqrt(2.0));  // a regular tet of the surface's edge
+  result.fem_mesh = tetrahedralize(rs.points, rs.faces, to, "the model's surface");
+  result.surface_points.assign(rs.points.begin(), rs.points.begin() + m);
+  result.surface_faces = hybrid.surface_faces;
+  const TetMesh& mesh = result.fem_mesh;
+  const TetQuality q = tet_quality(mesh);
+  logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the tools: {} "
+                "triangles) in {:.1f} s",
+                mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(), seconds_since(t_mesh));
+  FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
+  fem_solid.set_threads(o.threads);
+  const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
+  // The same surroundings under the FEM: the return springs as a foundation, per unit area,
+  // spread over its boundary nodes.
+  std::vector<int> f_points;
+  std::vector<double> f_k;
+  std::vector<Vec3> f_anchor;
+  if (has_surroundings) {
+    const std::vector<double> coarse_area = vertex_areas(rs.points, hybrid.surface_faces, m);
+    const std::vector<double> fine_area = vertex_areas(rs.points, rs.faces, rs.points.size());
+    for (size_t p = 0; p < rs.points.size(); ++p) {
+      double kappa = 0;
+      for (const auto& [q, w] : rs.parents[p]) kappa += w * k_return[q] / coarse_area[q];
+      f_points.push_back(static_cast<int>(p));
+      f_k.push_back(kappa * fine_area[p]);
+      f_anchor.push_back(rs.points[p]);
+    }
+  }
+  const AnchoredEnergy fem(fem_solid, f_points, f_k, f_anchor);
+  const double fem_volume = fem_solid.volume(fem_rest);
+
+  nlohmann::json& js = result.summary;
+  js["format"] = "medspring-validation";
+  js["version"] = 1;
+  js["fem"] = {{"material", material_name(o.material)},
+               {"young_pa", o.young_pa},
+               {"poisson", o.poisson},
+               {"mu_pa", lame.mu},
+               {"lambda_pa", lame.lambda},
+               {"refine", o.refine},
+               {"refine_local", o.refine_local},
+               {"nodes", mesh.num_nodes()},
+               {"tets", mesh.num_tets()},
+               {"surface_triangles", rs.faces.size()},
+               {"max_radius_edge", q.max_radius_edge},
+               {"min_dihedral_deg", q.min_dihedral_deg},
+               {"max_dihedral_deg", q.max_dihedral_deg},
+               {"mesh_seconds", seconds_since(t_mesh)}};
+  js["models"] = {{"surface_points", m},
+                  {"hybrid_points", hybrid.num_points()},
+                  {"hybrid_springs", hybrid.springs.size()},
+                  {"surface_only_springs", surface.springs.size()},
+                  {"hybrid_volume_modulus_pa", hybrid.volume_modulus},
+                  {"surface_only_volume_modulus_pa", surface.volume_modulus},
+                  {"surroundings", has_surroundings ? "the return springs, under the FEM as a foundation of the same stiffness per area"
+                                                    : "none: each scenario gets a fixed support"}};
+
+  // Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
+  SurfaceLoads gf = resolve("global-force");
+  {
+    const double small = 1e-3 / gf.full_load;  // scale to a 1 mN load
+    SurfaceLoads probe = gf;
+    probe.force *= small;
+    probe.full_load *= small;
+    const ModelLoads ml = fem_loads(mesh, rs, hybrid, probe);
+    const Chain c = solve_chain(fem, fem_rest, ml, probe, {1.0}, "FEM, sizing global-force");
+    const double scale = o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
+    gf.force *= small * scale;
+    gf.full_load *= small * scale;
+    logger().info("validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's small-load stiffness)",
+                  gf.full_load, 100 * o.push_fraction);
+  }
+
+  // Calibration: each spring model's overall stiffness factor to the FEM's push at one fraction.
+  const ModelLoads gf_fem_loads = fem_loads(mesh, rs, hybrid, gf);
+  const Chain gf_fem = solve_chain(fem, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
+  const double target = gf_fem.displacement_mm[cal_index];
+  std::array<SpringModel, 2> tuned;
+  js["calibration"] = {{"scenario", "global-force"}, {"fraction", o.calibration_fraction},
+                       {"load_n", o.calibration_fraction * gf.full_load}, {"fem_push_mm", target}};
+  const Eigen::VectorXd& fem_at_calibration = gf_fem.x[cal_index];
+  for (int k = 0; k < 2; ++k) {
+    const SpringModel& base = k == 0 ? hybrid : surface;
+    const char* key = kValidatedModels[k + 1];
+    const ModelLoads ml = spring_loads(base, gf);
+    // The push matched with `shaped` (the second factor applied): its trials, the model, and
+    // its RMS distance from the FEM's surface field at the calibration load.
+    struct Calibrated {
+      std::vector<ScaleTrial> trials;
+      SpringModel model;
+      Eigen::VectorXd x;          // the last trial's state
+      double field_error_mm = 0;  // infinite where the solve did not converge (a buckled surface)
+    };
+    // `give_up`: a candidate of the second factor stops at its first unconverged solve (one
+    // that buckles would spend every trial on Newton's iteration limit), scoring infinity.
+    struct Unconverged {};
+    // `warm`, if given: a state at the calibration load to start from (a nearby candidate's).
+    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start, const Eigen::VectorXd* warm) {
+      Calibrated c;
+      Eigen::VectorXd last;
+      bool converged = true;
+      std::vector<ScaleTrial> done;
+      // Each trial starts from the last converged state, scaled to its stiffness (a linear
+      // response moves as 1 / scale), a third of the Newton steps of loading up from rest.
+      Eigen::VectorXd from = warm ? *warm : Eigen::VectorXd();
+      double from_scale = start;
+      try {
+        c.trials = calibrate_scale(
+            [&](double s) {
+              const SpringModel scaled = organ_scaled(shaped, s);
+              const SpringEnergy energy(scaled);
+              const std::string name = std::string(key) + ", calibrating";
+              Chain ch;
+              if (from.size()) {
+                const Eigen::VectorXd x0 = scaled.rest_positions + (from_scale / s) * (from - scaled.rest_positions);
+                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name, &x0);
+              }
+              if (!from.size() || !ch.converged)
+                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name);
+              last = ch.x.back();
+              converged = ch.converged;
+              if (converged) {
+                from = last;
+                from_scale = s;
+              }
+              done.push_back({s, ch.displacement_mm.back()});
+              if (!converged && give_up) throw Unconverged{};
+              return ch.displacement_mm.back();
+            },
+            0.995 * target, 1.005 * target, 12, start);
+      } catch (const Unconverged&) {
+        c.trials = done;
+      }
+      c.model = organ_scaled(shaped, c.trials.back().scale);
+      c.x = last;
+      double sum = 0;
+      for (int i = 0; i < m; ++i)
+        sum += ((last.segment<3>(3 * i) - c.model.rest_positions.segment<3>(3 * i)) -
+                (fem_at_calibration.segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
+                   .squaredNorm();
+      c.field_error_mm = converged ? 1e3 * std::sqrt(sum / m) : std::numeric_limits<double>::infinity();
+      return c;
+    };
+    // The second factor: the family that sets how far a local load spreads (the hybrid's
+    // spokes tie each surface point to the skeleton; the surface-only model's angular springs
+    // bend its surface): decades down from 1 while the field gets closer (else up, to 100),
+    // then golden-section steps within a decade of the best. A factor whose solve does not
+    // converge (a surface too soft to bend buckles) ends the walk that way.
+    const SpringFamily shape_family = base.count(SpringFamily::Spoke) > 0 ? SpringFamily::Spoke : SpringFamily::Angular;
+    const bool has_family = base.count(shape_family) > 0;
+    std::map<double, Calibrated> tried;  // by log10 of the second factor
+    const auto at = [&](double lg) -> const Calibrated& {
+      auto it = tried.find(lg);
+      if (it != tried.end()) return it->second;
+      SpringModel shaped = base;
+      scale_family(shaped, shape_family, std::pow(10.0, lg));
+      // The push's scale and state move smoothly with the second factor: start from the
+      // nearest tried.
+      double start = 1, nearest = 1e300;
+      const Eigen::VectorXd* warm = nullptr;
+      for (const auto& [other, cal] : tried)
+        if (std::abs(other - lg) < nearest && std::isfinite(cal.field_error_mm)) {
+          nearest = std::abs(other - lg);
+          start = cal.trials.back().scale;
+          warm = &cal.x;
+        }
+      return tried.emplace(lg, calibrate_push(shaped, lg != 0, start, warm)).first->second;
+    };
+    double best_lg = 0;
+    if (o.fit_shape && has_family) {
+      for (int step : {-1, 1}) {
+        for (int d = step; d >= -6 && d <= 2 && at(d).field_error_mm < at(best_lg).field_error_mm; d += step) best_lg = d;
+        if (best_lg != 0) break;
+      }
+      double a = std::max(-6.0, best_lg - 1), b = std::min(2.0, best_lg + 1);
+      const double g = (std::sqrt(5.0) - 1) / 2;
+      double c = b - g * (b - a), d = a + g * (b - a);
+      for (int it = 0; it < 4; ++it) {
+        if (at(c).field_error_mm < at(d).field_error_mm) {
+          b = d, d = c, c = b - g * (b - a);
+        } else {
+          a = c, c = d, d = a + g * (b - a);
+        }
+      }
+      for (const auto& [lg, cal] : tried)
+        if (cal.field_error_mm < at(best_lg).field_error_mm) best_lg = lg;
+    }
+    const Calibrated& chosen = at(best_lg);
+    tuned[k] = chosen.model;
+    nlohmann::json tj = nlohmann::json::array();
+    for (const ScaleTrial& t : chosen.trials) tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
+    js["calibration"][key] = {{"scale", chosen.trials.back().scale}, {"trials", tj}};
+    if (o.fit_shape && has_family) {
+      nlohmann::json fits = nlohmann::json::array();
+      for (const auto& [lg, cal] : tried)
+        fits.push_back({{"factor", std::pow(10.0, lg)},
+                        {"scale", cal.trials.back().scale},
+                        {"converged", std::isfinite(cal.field_error_mm)},
+                        {"field_rms_error_mm", std::isfinite(cal.field_error_mm) ? nlohmann::json(cal.field_error_mm) : nlohmann::json()}});
+      js["calibration"][key]["shape"] = {{"family", family_name(shape_family)},
+                                         {"factor", std::pow(10.0, best_lg)},
+                                         {"field_rms_error_mm", chosen.field_error_mm},
+                                         {"fits", fits}};
+      logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g}, its {} springs x{:.3g} more "
+                    "(field {:.2f} mm RMS from the FEM's; {} fits)",
+                    key, target, chosen.trials.back().scale, family_name(shape_family), std::pow(10.0, best_lg),
+                    chosen.field_error_mm, tried.size());
+    } else {
+      logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key, target,
+                    chosen.trials.back().scale, chosen.trials.size());
+    }
+  }
+
+  // Each scenario: the three models at each fraction, scored against the FEM.
+  for (const std::string& name : o.scenarios) {
+    const auto t_sc = Clock::now();
+    const SurfaceLoads l = name == "global-force" ? gf : scenario_loads[&name - o.scenarios.data()];
+    ScenarioValidation sv;
+    sv.name = name;
+    sv.load_kind = l.kind;
+    sv.fractions = o.fractions;
+    const ModelLoads fem_held = name == "global-force" ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
+    const Chain cf = name == "global-force" ? gf_fem : solve_chain(fem, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
+    std::array<Chain, 2> cs;
+    for (int k = 0; k < 2; ++k)
+      cs[k] = solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l), l, o.fractions,
+                          std::string(kValidatedModels[k + 1]) + ", " + name);
+    for (size_t j = 0; j < o.fractions.size(); ++j) {
+      std::array<ModelScore, 3> s;
+      double peak = 0;
+      for (int i = 0; i < m; ++i) peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)).norm());
+      s[0].volume_change = fem_solid.volume(cf.x[j]) / fem_volume - 1;
+      s[0].load = cf.load[j];
+      s[0].displacement_mm = cf.displacement_mm[j];
+      for (int k = 0; k < 2; ++k) {
+        const SpringModel& mk = tuned[k];
+        const Eigen::VectorXd& x = cs[k].x[j];
+        double sum = 0, worst = 0;
+        for (int i = 0; i < m; ++i) {
+          const double e = ((x.segment<3>(3 * i) - mk.rest_positions.segment<3>(3 * i)) - (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i))).norm();
+          sum += e * e;
+          worst = std::max(worst, e);
+        }
+        ModelScore& sc = s[k + 1];
+        sc.rms_error_mm = 1e3 * std::sqrt(sum / m);
+        sc.rms_error_rel = peak > 0 ? 1e-3 * sc.rms_error_mm / peak : 0;
+        sc.max_error_mm = 1e3 * worst;
+        sc.volume_change = enclosed_volume(mk, x) / enclosed_volume(mk, mk.rest_positions) - 1;
+        sc.load = cs[k].load[j];
+        sc.displacement_mm = cs[k].displacement_mm[j];
+      }
+      sv.scores.push_back(s);
+      sv.peak_fem_mm.push_back(1e3 * peak);
+    }
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < m; ++i)
+        sv.model_displacement[k].push_back(cs[k].x.back().segment<3>(3 * i) - tuned[k].rest_positions.segment<3>(3 * i));
+    sv.fem_displacement.resize(mesh.num_nodes());
+    for (int i = 0; i < mesh.num_nodes(); ++i) sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem_rest.segment<3>(3 * i);
+    nlohmann::json sj = {{"load_kind", l.kind}, {"peak_fem_mm", sv.peak_fem_mm.back()}, {"seconds", seconds_since(t_sc)},
+                         {"newton_iterations", {{"fem", cf.iterations}, {"hybrid", cs[0].iterations}, {"surface_only", cs[1].iterations}}},
+                         {"converged", {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
+    if (!l.support_pole.empty()) sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
+    if (!fem_held.held.empty())
+      sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()}, {"fem_nodes", fem_held.held.size()}};
+    for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
+    nlohmann::json byf = nlohmann::json::array();
+    for (size_t j = 0; j < o.fractions.size(); ++j) {
+      nlohmann::json fj = {{"fraction", o.fractions[j]}, {"peak_fem_mm", sv.peak_fem_mm[j]}};
+      for (int k = 0; k < 3; ++k) fj[kValidatedModels[k]] = score_json(sv.scores[j][k]);
+      byf.push_back(fj);
+    }
+    sj["by_fraction"] = byf;
+    js["scenarios"][name] = sj;
+    logger().info("validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only {:.1f}%; volume change "
+                  "FEM {:+.2f}%, hybrid {:+.2f}%, surface-only {:+.2f}% ({:.1f} s)",
+                  name, sv.peak_fem_mm.back(), 100 * sv.scores.back()[1].rms_error_rel, 100 * sv.scores.back()[2].rms_error_rel,
+                  100 * sv.scores.back()[0].volume_change, 100 * sv.scores.back()[1].volume_change,
+                  100 * sv.scores.back()[2].volume_change, seconds_since(t_sc));
+    result.scenarios.push_back(std::move(sv));
+  }
+  js["seconds"] = seconds_since(t0);
+  return result;
+}
+
+std::string validation_csv(const ValidationResult& r) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "scenario,fraction,model,load,displacement_mm,rms_error_mm,rms_error_rel,max_error_mm,volume_change,peak_fem_mm\n";
+  for (const ScenarioValidation& s : r.scenarios)
+    for (size_t j = 0; j < s.fractions.size(); ++j)
+      for (int k = 0; k < 3; ++k) {
+        const ModelScore& m = s.scores[j][k];
+        out << s.name << ',' << s.fractions[j] << ',' << kValidatedModels[k] << ',' << m.load << ',' << m.displacement_mm << ','
+            << m.rms_error_mm << ',' << m.rms_error_rel << ',' << m.max_error_mm << ',' << m.volume_change << ','
+            << s.peak_fem_mm[j] << '\n';
+      }
+  return out.str();
+}
+
+RgbImage force_displacement_plot(const ScenarioValidation& s) {
+  const std::array<std::array<std::uint8_t, 3>, 3> colors{{{30, 30, 30}, {40, 90, 200}, {230, 140, 20}}};
+  std::vector<PlotSeries> series;
+  for (int k = 0; k < 3; ++k) {
+    PlotSeries p;
+    p.color = colors[k];
+    p.points.push_back({0.0, 0.0});
+    for (size_t j = 0; j < s.fractions.size(); ++j) p.points.push_back({s.scores[j][k].displacement_mm, s.scores[j][k].load});
+    series.push_back(p);
+  }
+  return plot_lines(series);
+}
+
+}  // namespace medspring
