@@ -1,7 +1,7 @@
 // The finite-element reference's costs on a Kuhn box of soft tissue (E 5 kPa, nu 0.45,
 // neo-Hookean), 6 cm across: element assembly (gradient, exact and projected tangent), the
 // sparse factorization of the held body's tangent, and whole static solves (a 20% compression
-// by the top face, a sphere poked 1 cm into the top). `medspring validate` spends its time in
+// by the top face, a sphere probed 1 cm into the top). `medspring validate` spends its time in
 // these; its kidney mesh at --refine 1 has about 7.5k nodes and 42k tets, like the 20^3 box.
 #include <benchmark/benchmark.h>
 
@@ -34,7 +34,8 @@ struct Box {
     for (int i = 0; i < mesh.num_nodes(); ++i) {
       const Vec3 p = mesh.nodes[i];
       const double a = 0.3 * p.z() / kSide;
-      x.segment<3>(3 * i) = Vec3(std::cos(a) * p.x() - std::sin(a) * p.y(), std::sin(a) * p.x() + std::cos(a) * p.y(), 0.85 * p.z());
+      x.segment<3>(3 * i) = Vec3(std::cos(a) * p.x() - std::sin(a) * p.y(),
+                                 std::sin(a) * p.x() + std::cos(a) * p.y(), 0.85 * p.z());
     }
     return x;
   }
@@ -82,7 +83,8 @@ void BM_FemFactorize(benchmark::State& state) {
   std::vector<Eigen::Triplet<double>> t;
   for (int c = 0; c < h.outerSize(); ++c)
     for (Eigen::SparseMatrix<double>::InnerIterator it(h, c); it; ++it)
-      if (free_index[c] >= 0 && free_index[it.row()] >= free_index[c]) t.emplace_back(free_index[it.row()], free_index[c], it.value());
+      if (free_index[c] >= 0 && free_index[it.row()] >= free_index[c])
+        t.emplace_back(free_index[it.row()], free_index[c], it.value());
   Eigen::SparseMatrix<double> a(n, n);
   a.setFromTriplets(t.begin(), t.end());
   Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
@@ -104,10 +106,12 @@ StaticLoads held_at_the_bottom(const Box& b) {
   return loads;
 }
 
-// One solve (the loads are applied in StaticOptions' increments); counters: mesh and Newton iterations.
+// One solve (the loads are applied in StaticOptions' increments); counters: mesh and Newton
+// iterations.
 void solve(benchmark::State& state, const Box& b, const StaticLoads& loads, const char* name) {
   StaticResult r;
-  for (auto _ : state) r = solve_static(b.fem, loads, b.fem.rest_positions(), StaticOptions{}, name);
+  for (auto _ : state)
+    r = solve_static(b.fem, loads, b.fem.rest_positions(), StaticOptions{}, name);
   if (!r.converged) state.SkipWithError("the solve did not converge");
   count(state, b);
   state.counters["newton_iterations"] = r.iterations;
@@ -127,18 +131,26 @@ void BM_StaticPoke(benchmark::State& state) {
   const Box b = make_box(state, 1);
   StaticLoads loads = held_at_the_bottom(b);
   const double radius = 0.01;
-  loads.spheres.push_back({Vec3(kSide / 2, kSide / 2, kSide + radius), Vec3(kSide / 2, kSide / 2, kSide + radius - 0.01), radius});
+  loads.spheres.push_back({Vec3(kSide / 2, kSide / 2, kSide + radius),
+                           Vec3(kSide / 2, kSide / 2, kSide + radius - 0.01), radius});
   for (const Face& f : b.mesh.boundary)
-    if (b.mesh.nodes[f[0]].z() > kSide - 1e-9 && b.mesh.nodes[f[1]].z() > kSide - 1e-9 && b.mesh.nodes[f[2]].z() > kSide - 1e-9)
+    if (b.mesh.nodes[f[0]].z() > kSide - 1e-9 && b.mesh.nodes[f[1]].z() > kSide - 1e-9 &&
+        b.mesh.nodes[f[2]].z() > kSide - 1e-9)
       loads.contact_faces.push_back(f);
-  solve(state, b, loads, "poke");
+  solve(state, b, loads, "probe");
 }
 
 BENCHMARK(BM_FemGradient)->ArgsProduct({{10, 20}, {1, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FemTangent)->ArgsProduct({{10, 20}, {0, 1}, {1, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FemFactorize)->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_StaticCompression)->ArgsProduct({{10, 20}, {1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_StaticPoke)->ArgsProduct({{10, 20}, {1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_StaticCompression)
+    ->ArgsProduct({{10, 20}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_StaticPoke)
+    ->ArgsProduct({{10, 20}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 

@@ -13,7 +13,8 @@ using namespace medspring;
 namespace {
 
 void BM_MedialRealLeftKidney(benchmark::State& state) {
-  const std::filesystem::path path = std::filesystem::path(MEDSPRING_SHARED_DATA) / "abdomen_ct_3mm" / "kidney_left_mask.nii.gz";
+  const std::filesystem::path path =
+      std::filesystem::path(MEDSPRING_SHARED_DATA) / "abdomen_ct_3mm" / "kidney_left_mask.nii.gz";
   if (!std::filesystem::exists(path)) {
     state.SkipWithError("shared data not present");
     return;

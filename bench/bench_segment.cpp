@@ -35,14 +35,16 @@ BENCHMARK(BM_SegmentPhantom)->Unit(benchmark::kMillisecond);
 
 // The figure: reading the real CT, segmenting the left kidney, to a finished mask.
 void BM_SegmentRealLeftKidney(benchmark::State& state) {
-  const std::filesystem::path ct = std::filesystem::path(MEDSPRING_SHARED_DATA) / "abdomen_ct_3mm" / "ct.nii.gz";
+  const std::filesystem::path ct =
+      std::filesystem::path(MEDSPRING_SHARED_DATA) / "abdomen_ct_3mm" / "ct.nii.gz";
   if (!std::filesystem::exists(ct)) {
     state.SkipWithError("shared CT not present");
     return;
   }
   for (auto _ : state) {
     const ImageF image = read_volume(ct);
-    const SegmentResult r = segment_from_seed(image, ras_to_lps(Vec3(-78.1, 125.6, 357.4)), options_for(image.geometry));
+    const SegmentResult r = segment_from_seed(image, ras_to_lps(Vec3(-78.1, 125.6, 357.4)),
+                                              options_for(image.geometry));
     benchmark::DoNotOptimize(r.mask.data.data());
     state.counters["vertices"] = r.surface.num_vertices();
   }

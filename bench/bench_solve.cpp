@@ -18,15 +18,17 @@ void run(benchmark::State& state, BenchCase c) {
   state.counters["vertices"] = stepper->vertices();
   state.counters["springs"] = stepper->springs();
   state.counters["substeps"] = stepper->substeps();
-  state.counters["steps_per_second"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps_per_second"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 const int kRegistered = [] {
   for (const BenchCase& c : default_cases({3, 4, 5, 6}, {1, 2})) {
-    const std::string name = c.engine == "bullet" ? "bullet/" + std::to_string(10 * (1 << (2 * c.level)) + 2)
-                                                  : case_solver_name(c) + "/" +
-                                                        std::to_string(10 * (1 << (2 * c.level)) + 2) + "/threads:" +
-                                                        std::to_string(c.threads);
+    const std::string name = c.engine == "bullet"
+                                 ? "bullet/" + std::to_string(10 * (1 << (2 * c.level)) + 2)
+                                 : case_solver_name(c) + "/" +
+                                       std::to_string(10 * (1 << (2 * c.level)) + 2) +
+                                       "/threads:" + std::to_string(c.threads);
     benchmark::RegisterBenchmark(name.c_str(), run, c)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
   }
   return 0;

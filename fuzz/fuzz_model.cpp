@@ -1,7 +1,7 @@
 // libFuzzer target: model.json through json::parse and model_from_json (what read_model does
 // after reading the file), then the model it accepted written and read back.
-#include "medspring/core/json_read.hpp"
 #include "fuzz_support.hpp"
+#include "medspring/core/json_read.hpp"
 #include "medspring/model/model_io.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
@@ -18,9 +18,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   try {
-    const SpringModel again = model_from_json(json::parse(model_to_json(model).dump(), "again.json"), "again.json");
-    fuzz::check(again.num_points() == model.num_points() && again.springs.size() == model.springs.size(),
-                "the model read back differs in size");
+    const SpringModel again =
+        model_from_json(json::parse(model_to_json(model).dump(), "again.json"), "again.json");
+    fuzz::check(
+        again.num_points() == model.num_points() && again.springs.size() == model.springs.size(),
+        "the model read back differs in size");
   } catch (const InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     fuzz::check(false, "a model read from this input, once written, is refused on reading back");

@@ -19,7 +19,8 @@ std::filesystem::path g_dir;
 std::string gzip(const std::string& raw) {
   std::string out(compressBound(raw.size()) + 32, '\0');
   z_stream z{};
-  deflateInit2(&z, Z_BEST_SPEED, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);  // 15 + 16: gzip wrapper
+  deflateInit2(&z, Z_BEST_SPEED, Z_DEFLATED, 15 + 16, 8,
+               Z_DEFAULT_STRATEGY);  // 15 + 16: gzip wrapper
   z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(raw.data()));
   z.avail_in = static_cast<uInt>(raw.size());
   z.next_out = reinterpret_cast<Bytef*>(out.data());
@@ -35,7 +36,8 @@ std::string gzip(const std::string& raw) {
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   medspring::set_log_level("off");
   // One folder per process: parallel fuzzers (-jobs) must not share a file.
-  g_dir = std::filesystem::temp_directory_path() / ("medspring-fuzz-volume-" + std::to_string(getpid()));
+  g_dir = std::filesystem::temp_directory_path() /
+          ("medspring-fuzz-volume-" + std::to_string(getpid()));
   std::filesystem::create_directories(g_dir);
   return 0;
 }
@@ -59,8 +61,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const VolumeInfo info = read_volume_info(path, options);
     const ImageF image = read_volume(path, options);
-    fuzz::check(image.geometry.size == info.geometry.size, "read_volume's grid differs from read_volume_info's");
-    fuzz::check(image.data.size() == image.geometry.num_voxels(), "read_volume holds the wrong number of voxels");
+    fuzz::check(image.geometry.size == info.geometry.size,
+                "read_volume's grid differs from read_volume_info's");
+    fuzz::check(image.data.size() == image.geometry.num_voxels(),
+                "read_volume holds the wrong number of voxels");
   } catch (const InputError&) {
   }
   return 0;

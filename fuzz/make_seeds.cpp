@@ -64,10 +64,16 @@ void volume_seeds(const fs::path& dir) {
   // Uncompressed MetaImage and NRRD, written by hand: the writers above always compress.
   std::string raw(64, '\0');
   for (int i = 0; i < 64; ++i) raw[i] = static_cast<char>(i);
-  put(dir, "uchar-raw.mha", '\3' + std::string("ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementSpacing = 1 1 2\n"
-                                                "Offset = 0 0 0\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n") + raw);
-  put(dir, "uchar-raw.nrrd", '\4' + std::string("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 1 2\n"
-                                                "encoding: raw\n\n") + raw);
+  put(dir, "uchar-raw.mha",
+      '\3' +
+          std::string("ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementSpacing = 1 1 2\n"
+                      "Offset = 0 0 0\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n") +
+          raw);
+  put(dir, "uchar-raw.nrrd",
+      '\4' +
+          std::string("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: 1 1 2\n"
+                      "encoding: raw\n\n") +
+          raw);
   fs::remove_all(tmp);
 }
 
@@ -76,8 +82,10 @@ void mesh_seeds(const fs::path& root) {
   TriMesh quad;  // a polygon fan and a RAS header, the readers' other paths
   quad.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
   quad.faces = {{0, 1, 2}, {0, 2, 3}};
-  const std::pair<MeshFormat, const char*> formats[] = {
-      {MeshFormat::Obj, "obj"}, {MeshFormat::Ply, "ply"}, {MeshFormat::Stl, "stl"}, {MeshFormat::Vtp, "vtp"}};
+  const std::pair<MeshFormat, const char*> formats[] = {{MeshFormat::Obj, "obj"},
+                                                        {MeshFormat::Ply, "ply"},
+                                                        {MeshFormat::Stl, "stl"},
+                                                        {MeshFormat::Vtp, "vtp"}};
   for (const auto& [format, ext] : formats) {
     const fs::path dir = root / (std::string("fuzz_mesh_") + ext);
     for (bool binary : {true, false}) {
@@ -92,16 +100,21 @@ void mesh_seeds(const fs::path& root) {
       put(dir, std::string("quad-ras-") + (binary ? "binary." : "ascii.") + ext, q.str());
     }
   }
-  put(root / "fuzz_mesh_obj", "fan.obj", "# SPACE=RAS\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2//1 3/1/1 -1\n");
+  put(root / "fuzz_mesh_obj", "fan.obj",
+      "# SPACE=RAS\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2//1 3/1/1 -1\n");
   put(root / "fuzz_mesh_ply", "fan-big-endian.ply",
-      std::string("ply\nformat binary_big_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+      std::string("ply\nformat binary_big_endian 1.0\nelement vertex 4\nproperty float x\nproperty "
+                  "float y\nproperty float z\n"
                   "element face 1\nproperty list uchar int vertex_indices\nend_header\n") +
-          std::string("\0\0\0\0\0\0\0\0\0\0\0\0\x3f\x80\0\0\0\0\0\0\0\0\0\0\x3f\x80\0\0\x3f\x80\0\0\0\0\0\0"
-                      "\0\0\0\0\x3f\x80\0\0\0\0\0\0\x04\0\0\0\0\0\0\0\x01\0\0\0\x02\0\0\0\x03",
-                      65));
+          std::string(
+              "\0\0\0\0\0\0\0\0\0\0\0\0\x3f\x80\0\0\0\0\0\0\0\0\0\0\x3f\x80\0\0\x3f\x80\0\0\0\0\0\0"
+              "\0\0\0\0\x3f\x80\0\0\0\0\0\0\x04\0\0\0\0\0\0\0\x01\0\0\0\x02\0\0\0\x03",
+              65));
 }
 
-SpringModel small_model() { return build_surface_model(make_icosphere(0, 0.02)); }
+SpringModel small_model() {
+  return build_surface_model(make_icosphere(0, 0.02));
+}
 
 void model_seeds(const fs::path& dir) {
   const SpringModel m = small_model();
@@ -155,14 +168,16 @@ void scenario_seeds(const fs::path& dir) {
   const SpringModel m = small_model();
   // global-force is left out: sizing its force runs the solver, which the fuzz build need not hold.
   for (const std::string& name : preset_names())
-    if (name != "global-force") put(dir, name + ".json", scenario_to_json(make_preset(name, m)).dump(1));
-  put(dir, "hand.json", R"({"format": "medspring-scenario", "version": 1, "name": "hand", "duration_s": 0.5,
+    if (name != "global-force")
+      put(dir, name + ".json", scenario_to_json(make_preset(name, m)).dump(1));
+  put(dir, "hand.json",
+      R"({"format": "medspring-scenario", "version": 1, "name": "hand", "duration_s": 0.5,
  "solver": {"kind": "implicit", "global_step": "direct", "iterations": 3, "dt_s": 0.002, "threads": 1},
  "gravity": [0, 0, -9.81],
  "actions": [
   {"type": "force", "region": {"points": [0, 1, 2]}, "force_n": [0, 0, -1], "start_s": 0, "end_s": 0.2, "ramp_s": 0.1},
   {"type": "force", "region": {"pole": "left", "radius_mm": 8, "falloff": "plateau"}, "force_n": [1, 0, 0]},
-  {"type": "nip", "region": {"center_mm": [0, 0, 20], "radius_mm": 5, "falloff": "none"}, "start_s": 0.1,
+  {"type": "grasp", "region": {"center_mm": [0, 0, 20], "radius_mm": 5, "falloff": "none"}, "start_s": 0.1,
    "path": [{"t_s": 0.1, "offset_mm": [0, 0, 0]}, {"t_s": 0.3, "offset_mm": [0, 0, 5]}]},
   {"type": "release", "at_s": 0.4, "of": 2},
   {"type": "probe", "radius_mm": 3, "start_s": 0, "end_s": 0.5,

@@ -41,7 +41,7 @@ medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_tran
 medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
   segment/test_balloon_phantom.cpp LIBS medspring_segment)
 medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp model/test_model_io.cpp
-  model/test_frames.cpp model/test_volume_term.cpp
+  model/test_clusters.cpp model/test_volume_term.cpp
   LIBS medspring_model)
 medspring_test(test_solve SOURCES solve/test_known_answers.cpp solve/test_spring_kernels.cpp solve/test_low_rank_correction.cpp LIBS medspring_solve)
 medspring_test(test_interact SOURCES interact/test_interactions.cpp interact/test_simulation_state.cpp LIBS medspring_interact)

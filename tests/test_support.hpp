@@ -16,7 +16,8 @@ class TempDir {
  public:
   explicit TempDir(const std::string& tag = "medspring") {
     std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / (tag + "-" + std::to_string(rd()) + std::to_string(rd()));
+    path_ = std::filesystem::temp_directory_path() /
+            (tag + "-" + std::to_string(rd()) + std::to_string(rd()));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {
@@ -51,7 +52,9 @@ inline RunResult run_cli_with_prefix(const std::string& prefix, const std::strin
   return r;
 }
 
-inline RunResult run_cli(const std::string& args) { return run_cli_with_prefix("", args); }
+inline RunResult run_cli(const std::string& args) {
+  return run_cli_with_prefix("", args);
+}
 
 /// The whole content of a file (empty if it cannot be read).
 inline std::string slurp(const std::filesystem::path& p) {
@@ -62,6 +65,8 @@ inline std::string slurp(const std::filesystem::path& p) {
 }
 
 /// The shared real data folder (../shared/data beside the project).
-inline std::filesystem::path shared_data() { return std::filesystem::path(MEDSPRING_SHARED_DATA); }
+inline std::filesystem::path shared_data() {
+  return std::filesystem::path(MEDSPRING_SHARED_DATA);
+}
 
 }  // namespace medspring::test

@@ -23,8 +23,12 @@ namespace {
 bool g_progress = true;
 }
 
-bool show_progress() { return g_progress; }
-void set_show_progress(bool on) { g_progress = on; }
+bool show_progress() {
+  return g_progress;
+}
+void set_show_progress(bool on) {
+  g_progress = on;
+}
 
 Vec3 parse_vec3(const std::string& text, const std::string& flag) {
   std::string t = text;
@@ -52,7 +56,9 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& flag
       if (used != word.size() || v < 0) throw std::invalid_argument(word);
       out.push_back(v);
     } catch (const std::exception&) {
-      throw InputError(flag + " " + text, "expected non-negative whole numbers separated by commas, like 0,50,100,150");
+      throw InputError(
+          flag + " " + text,
+          "expected non-negative whole numbers separated by commas, like 0,50,100,150");
     }
   }
   return out;
@@ -66,8 +72,11 @@ void SeedArgs::add_to(CLI::App* app) {
 
 Vec3 SeedArgs::resolve(const ImageGeometry& grid, std::string& name) const {
   const int given_count = !ras.empty() + !lps.empty() + !voxel.empty();
-  if (given_count == 0) throw InputError("seed", "missing; give one of --seed-ras, --seed-lps or --seed-voxel");
-  if (given_count > 1) throw InputError("seed", "given more than once; use only one of --seed-ras, --seed-lps, --seed-voxel");
+  if (given_count == 0)
+    throw InputError("seed", "missing; give one of --seed-ras, --seed-lps or --seed-voxel");
+  if (given_count > 1)
+    throw InputError("seed",
+                     "given more than once; use only one of --seed-ras, --seed-lps, --seed-voxel");
   if (!ras.empty()) {
     name = "--seed-ras " + ras;
     return ras_to_lps(parse_vec3(ras, "--seed-ras"));

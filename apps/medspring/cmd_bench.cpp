@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <algorithm>
 #include <map>
 #include <sstream>
 
@@ -20,7 +20,8 @@ Command register_bench(CLI::App& app) {
   struct Args {
     std::string sizes = "642,2562,10242";
     std::string threads = "1,2";
-    std::string engines = bench::has_bullet() ? "symplectic,implicit,projective,chebyshev,bullet" : "symplectic,implicit,projective,chebyshev";
+    std::string engines = bench::has_bullet() ? "symplectic,implicit,projective,chebyshev,bullet"
+                                              : "symplectic,implicit,projective,chebyshev";
     std::vector<std::string> models;
     double seconds = 1.0;
     int iterations = 10;
@@ -30,117 +31,147 @@ Command register_bench(CLI::App& app) {
     bool accuracy = true;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* sub = app.add_subcommand("bench", "Time the solvers (and Bullet's soft body) on icosphere surfaces pressed at a pole twice a second: steps per second");
-  sub->add_option("--sizes", a->sizes, "Vertex counts (icospheres: 642, 2562, 10242, 40962)")->capture_default_str();
+  CLI::App* sub = app.add_subcommand("bench",
+                                     "Time the solvers (and Bullet's soft body) on icosphere "
+                                     "surfaces pressed at a pole twice a second: steps per second");
+  sub->add_option("--sizes", a->sizes, "Vertex counts (icospheres: 642, 2562, 10242, 40962)")
+      ->capture_default_str();
   sub->add_option("--threads", a->threads, "Thread counts to try")->capture_default_str();
-  sub->add_option("--engines", a->engines, "symplectic, implicit, projective (direct global step), chebyshev (projective, Chebyshev global step), bullet")->capture_default_str();
-  sub->add_option("--seconds", a->seconds, "Time per case (5 rounds; the cases take turns, a batch each per round)")->capture_default_str();
-  sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")->capture_default_str();
+  sub->add_option("--engines", a->engines,
+                  "symplectic, implicit, projective (direct global step), chebyshev (projective, "
+                  "Chebyshev global step), bullet")
+      ->capture_default_str();
+  sub->add_option("--seconds", a->seconds,
+                  "Time per case (5 rounds; the cases take turns, a batch each per round)")
+      ->capture_default_str();
+  sub->add_option("--iterations", a->iterations, "Projective and Bullet iterations")
+      ->capture_default_str();
   sub->add_option("--tolerance", a->tolerance,
-                  "Projective: stop a step's iterations once the update is below this fraction of its motion (0: run them all)")
+                  "Projective: stop a step's iterations once the update is below this fraction of "
+                  "its motion (0: run them all)")
       ->capture_default_str();
   sub->add_option("--dt", a->dt, "Time step (s)")->capture_default_str();
-  sub->add_option("--models", a->models, "Time these model.json files instead of icospheres; with two (a hybrid and its surface alone), also the first's steps/s over the second's")
+  sub->add_option("--models", a->models,
+                  "Time these model.json files instead of icospheres; with two (a hybrid and its "
+                  "surface alone), also the first's steps/s over the second's")
       ->delimiter(',');
   sub->add_flag("--json", a->json, "Print the records as a JSON array instead of a table");
-  sub->add_flag("!--no-accuracy", a->accuracy, "Skip the fast solver's distance to converged implicit Euler");
-  return {sub, [a] {
-            if (!(a->dt > 0)) throw InputError("--dt", "expected a positive step in seconds");
-            require_tolerance(a->tolerance, "--tolerance");
-            if (!(a->seconds > 0)) throw InputError("--seconds", "expected a positive time per case");
-            std::vector<int> levels;
-            const std::map<int, int> level_of = {{642, 3}, {2562, 4}, {10242, 5}, {40962, 6}, {162, 2}};
-            for (int v : parse_int_list(a->sizes, "--sizes")) {
-              const auto it = level_of.find(v);
-              if (it == level_of.end()) throw InputError("--sizes " + a->sizes, "expected icosphere sizes: 162, 642, 2562, 10242 or 40962");
-              levels.push_back(it->second);
-            }
-            const std::vector<int> threads = parse_int_list(a->threads, "--threads");
-            std::vector<std::string> engines;
-            {
-              std::string e = a->engines;
-              for (char& c : e)
-                if (c == ',') c = ' ';
-              std::istringstream in(e);
-              std::string w;
-              while (in >> w) engines.push_back(w);
-            }
-            std::vector<bench::BenchCase> cases;
-            for (const std::string& m : a->models) read_model(m);  // a bad file stops here, before any timing
-            const auto matrix = a->models.empty() ? bench::default_cases(levels, threads) : bench::model_cases(a->models, threads);
-            for (const auto& c : matrix) {
-              const std::string name = c.engine == "bullet" ? "bullet" : bench::case_solver_name(c);
-              if (std::find(engines.begin(), engines.end(), name) == engines.end()) continue;
-              bench::BenchCase d = c;
-              d.iterations = a->iterations;
-              d.tolerance = a->tolerance;
-              d.dt = a->dt;
-              cases.push_back(d);
-            }
-            // The cases take turns, a batch each per round, so they share the machine's spells.
-            Progress progress("bench", static_cast<long>(cases.size()), show_progress() && !a->json);
-            const std::vector<bench::BenchRecord> records = bench::run_cases(cases, a->seconds, 5, [&](size_t k) {
+  sub->add_flag("!--no-accuracy", a->accuracy,
+                "Skip the fast solver's distance to converged implicit Euler");
+  return {
+      sub, [a] {
+        if (!(a->dt > 0)) throw InputError("--dt", "expected a positive step in seconds");
+        require_tolerance(a->tolerance, "--tolerance");
+        if (!(a->seconds > 0)) throw InputError("--seconds", "expected a positive time per case");
+        std::vector<int> levels;
+        const std::map<int, int> level_of = {{642, 3}, {2562, 4}, {10242, 5}, {40962, 6}, {162, 2}};
+        for (int v : parse_int_list(a->sizes, "--sizes")) {
+          const auto it = level_of.find(v);
+          if (it == level_of.end())
+            throw InputError("--sizes " + a->sizes,
+                             "expected icosphere sizes: 162, 642, 2562, 10242 or 40962");
+          levels.push_back(it->second);
+        }
+        const std::vector<int> threads = parse_int_list(a->threads, "--threads");
+        std::vector<std::string> engines;
+        {
+          std::string e = a->engines;
+          for (char& c : e)
+            if (c == ',') c = ' ';
+          std::istringstream in(e);
+          std::string w;
+          while (in >> w) engines.push_back(w);
+        }
+        std::vector<bench::BenchCase> cases;
+        for (const std::string& m : a->models)
+          read_model(m);  // a bad file stops here, before any timing
+        const auto matrix = a->models.empty() ? bench::default_cases(levels, threads)
+                                              : bench::model_cases(a->models, threads);
+        for (const auto& c : matrix) {
+          const std::string name = c.engine == "bullet" ? "bullet" : bench::case_solver_name(c);
+          if (std::find(engines.begin(), engines.end(), name) == engines.end()) continue;
+          bench::BenchCase d = c;
+          d.iterations = a->iterations;
+          d.tolerance = a->tolerance;
+          d.dt = a->dt;
+          cases.push_back(d);
+        }
+        // The cases take turns, a batch each per round, so they share the machine's spells.
+        Progress progress("bench", static_cast<long>(cases.size()), show_progress() && !a->json);
+        const std::vector<bench::BenchRecord> records =
+            bench::run_cases(cases, a->seconds, 5, [&](size_t k) {
               progress.update(static_cast<long>(k + 1), bench::case_solver_name(cases[k]));
             });
-            progress.finish();
-            if (a->json) {
-              std::printf("%s\n", bench::to_json(records).c_str());
-              return;
+        progress.finish();
+        if (a->json) {
+          std::printf("%s\n", bench::to_json(records).c_str());
+          return;
+        }
+        std::printf("%-16s %-10s %-11s %8s %8s %7s %12s %10s %9s %9s %9s\n", "model", "engine",
+                    "solver", "vertices", "springs", "threads", "steps/s", "us/step", "substeps",
+                    "its/step", "pole_mm");
+        for (const auto& r : records)
+          if (r.unstable)
+            std::printf("%-16s %-10s %-11s %8d %8d %7d %12s\n", r.model.c_str(),
+                        r.config.engine.c_str(), r.solver_name.c_str(), r.vertices, r.springs,
+                        r.config.threads, "unstable");
+          else
+            std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f %9.2f\n",
+                        r.model.c_str(), r.config.engine.c_str(), r.solver_name.c_str(), r.vertices,
+                        r.springs, r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
+                        r.iterations_per_step, r.tip_displacement_mm);
+        // Two models (a hybrid and its surface alone): the first's cost against the second's
+        // per solver and thread count, the median of the rounds' ratios (the same spells).
+        if (a->models.size() == 2)
+          for (const auto& r : records)
+            for (const auto& q : records)
+              if (r.config.model_path == a->models[0] && q.config.model_path == a->models[1] &&
+                  r.solver_name == q.solver_name && r.config.threads == q.config.threads)
+                std::printf("%s / %s steps/s, %s, %d thread%s: %.3f (median of 5 rounds' ratios)\n",
+                            r.model.c_str(), q.model.c_str(), r.solver_name.c_str(),
+                            r.config.threads, r.config.threads > 1 ? "s" : "",
+                            bench::batch_ratio(r, q));
+        // The fast solvers' accuracy, for each global step that was timed (NaN: the guard
+        // could not save a step at these settings).
+        const auto accuracy = [](const auto& measure) -> std::pair<double, double> {
+          try {
+            return measure();
+          } catch (const SimulationError&) {
+            return {std::nan(""), std::nan("")};
+          }
+        };
+        std::vector<GlobalStep> steps;
+        for (const auto& c : cases)
+          if (c.engine != "bullet" && c.solver == SolverKind::Projective &&
+              std::find(steps.begin(), steps.end(), c.global_step) == steps.end())
+            steps.push_back(c.global_step);
+        const std::string settings =
+            std::to_string(a->iterations) + " iterations" +
+            (a->tolerance > 0 ? fmt::format(", tolerance {:g}", a->tolerance) : std::string());
+        for (GlobalStep g : a->accuracy ? steps : std::vector<GlobalStep>{}) {
+          const char* label = g == GlobalStep::Chebyshev ? "chebyshev" : "projective";
+          if (a->models.empty())
+            for (int level : levels) {
+              if (level > 5)
+                continue;  // the converged reference takes too long beyond 10242 vertices
+              const auto [mm, rel] = accuracy([&] {
+                return bench::projective_error(level, "", a->iterations, g, a->tolerance);
+              });
+              std::printf(
+                  "%s (%s) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
+                  "(%.2e of the motion)\n",
+                  label, settings.c_str(), 10 * (1 << (2 * level)) + 2, mm, rel);
             }
-            std::printf("%-16s %-10s %-11s %8s %8s %7s %12s %10s %9s %9s %9s\n", "model", "engine", "solver", "vertices", "springs",
-                        "threads", "steps/s", "us/step", "substeps", "its/step", "pole_mm");
-            for (const auto& r : records)
-              if (r.unstable)
-                std::printf("%-16s %-10s %-11s %8d %8d %7d %12s\n", r.model.c_str(), r.config.engine.c_str(), r.solver_name.c_str(),
-                            r.vertices, r.springs, r.config.threads, "unstable");
-              else
-                std::printf("%-16s %-10s %-11s %8d %8d %7d %12.0f %10.1f %9d %9.2f %9.2f\n", r.model.c_str(), r.config.engine.c_str(),
-                            r.solver_name.c_str(), r.vertices, r.springs, r.config.threads, r.steps_per_second, r.us_per_step,
-                            r.substeps, r.iterations_per_step, r.tip_displacement_mm);
-            // Two models (a hybrid and its surface alone): the first's cost against the second's
-            // per solver and thread count, the median of the rounds' ratios (the same spells).
-            if (a->models.size() == 2)
-              for (const auto& r : records)
-                for (const auto& q : records)
-                  if (r.config.model_path == a->models[0] && q.config.model_path == a->models[1] &&
-                      r.solver_name == q.solver_name && r.config.threads == q.config.threads)
-                    std::printf("%s / %s steps/s, %s, %d thread%s: %.3f (median of 5 rounds' ratios)\n", r.model.c_str(),
-                                q.model.c_str(), r.solver_name.c_str(), r.config.threads, r.config.threads > 1 ? "s" : "",
-                                bench::batch_ratio(r, q));
-            // The fast solvers' accuracy, for each global step that was timed (NaN: the guard
-            // could not save a step at these settings).
-            const auto accuracy = [](const auto& measure) -> std::pair<double, double> {
-              try {
-                return measure();
-              } catch (const SimulationError&) {
-                return {std::nan(""), std::nan("")};
-              }
-            };
-            std::vector<GlobalStep> steps;
-            for (const auto& c : cases)
-              if (c.engine != "bullet" && c.solver == SolverKind::Projective &&
-                  std::find(steps.begin(), steps.end(), c.global_step) == steps.end())
-                steps.push_back(c.global_step);
-            const std::string settings = std::to_string(a->iterations) + " iterations" +
-                                         (a->tolerance > 0 ? fmt::format(", tolerance {:g}", a->tolerance) : std::string());
-            for (GlobalStep g : a->accuracy ? steps : std::vector<GlobalStep>{}) {
-              const char* label = g == GlobalStep::Chebyshev ? "chebyshev" : "projective";
-              if (a->models.empty())
-                for (int level : levels) {
-                  if (level > 5) continue;  // the converged reference takes too long beyond 10242 vertices
-                  const auto [mm, rel] = accuracy([&] { return bench::projective_error(level, "", a->iterations, g, a->tolerance); });
-                  std::printf("%s (%s) vs converged implicit Euler after 100 steps, %d vertices: %.2e mm RMS "
-                              "(%.2e of the motion)\n",
-                              label, settings.c_str(), 10 * (1 << (2 * level)) + 2, mm, rel);
-                }
-              for (const std::string& m : a->models) {
-                const auto [mm, rel] = accuracy([&] { return bench::projective_error(0, m, a->iterations, g, a->tolerance); });
-                std::printf("%s (%s) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
-                            "(%.2e of the motion)\n",
-                            label, settings.c_str(), m.c_str(), mm, rel);
-              }
-            }
-          }};
+          for (const std::string& m : a->models) {
+            const auto [mm, rel] = accuracy(
+                [&] { return bench::projective_error(0, m, a->iterations, g, a->tolerance); });
+            std::printf(
+                "%s (%s) vs projective converged (200 iterations) after 100 steps, %s: %.2e mm RMS "
+                "(%.2e of the motion)\n",
+                label, settings.c_str(), m.c_str(), mm, rel);
+          }
+        }
+      }};
 }
 
 }  // namespace medspring::cli

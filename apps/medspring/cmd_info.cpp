@@ -48,11 +48,19 @@ nlohmann::json volume_info(const std::string& path) {
   const VolumeInfo v = read_volume_info(path);
   const ImageGeometry& g = v.geometry;
   nlohmann::json d = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) d.push_back({g.direction(r, 0), g.direction(r, 1), g.direction(r, 2)});
-  const Vec3 c = g.index_to_lps(Vec3(0.5 * (g.size[0] - 1), 0.5 * (g.size[1] - 1), 0.5 * (g.size[2] - 1)));
-  return {{"file", path},         {"kind", "volume"},       {"format", v.format},
-          {"pixel_type", v.pixel_type}, {"size", g.size}, {"spacing_mm", to_json(g.spacing_mm)},
-          {"origin_lps_mm", to_json(g.origin_mm)}, {"direction", d}, {"center_lps_mm", to_json(c)},
+  for (int r = 0; r < 3; ++r)
+    d.push_back({g.direction(r, 0), g.direction(r, 1), g.direction(r, 2)});
+  const Vec3 c =
+      g.index_to_lps(Vec3(0.5 * (g.size[0] - 1), 0.5 * (g.size[1] - 1), 0.5 * (g.size[2] - 1)));
+  return {{"file", path},
+          {"kind", "volume"},
+          {"format", v.format},
+          {"pixel_type", v.pixel_type},
+          {"size", g.size},
+          {"spacing_mm", to_json(g.spacing_mm)},
+          {"origin_lps_mm", to_json(g.origin_mm)},
+          {"direction", d},
+          {"center_lps_mm", to_json(c)},
           {"center_ras_mm", to_json(lps_to_ras(c))}};
 }
 
@@ -60,8 +68,11 @@ nlohmann::json volume_info(const std::string& path) {
 
 Command register_info(CLI::App& app) {
   auto path = std::make_shared<std::string>();
-  CLI::App* sub = app.add_subcommand("info", "Describe a volume (header, geometry) or a mesh (topology, quality) as JSON");
-  sub->add_option("file", *path, "Volume (.nii.gz, .nrrd, .mha, DICOM folder) or mesh (.ply, .obj, .stl, .vtp)")->required();
+  CLI::App* sub = app.add_subcommand(
+      "info", "Describe a volume (header, geometry) or a mesh (topology, quality) as JSON");
+  sub->add_option("file", *path,
+                  "Volume (.nii.gz, .nrrd, .mha, DICOM folder) or mesh (.ply, .obj, .stl, .vtp)")
+      ->required();
   return {sub, [path] {
             std::string ext = std::filesystem::path(*path).extension().string();
             for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

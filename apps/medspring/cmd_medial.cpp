@@ -23,15 +23,18 @@ Mask load_organ_mask(const std::string& path, int label) {
   const std::vector<int> ids = label_ids(image);
   for (float v : image.data)
     if (std::abs(v - std::round(v)) > 1e-3)
-      throw InputError(path, "holds non-integer values; expected a binary mask (0 and 1) or a label map");
+      throw InputError(path,
+                       "holds non-integer values; expected a binary mask (0 and 1) or a label map");
   Mask m;
   if (label >= 0) {
     m = select_label(image, label);
-    if (count_set(m) == 0) throw InputError("--label " + std::to_string(label), "is absent from " + path);
+    if (count_set(m) == 0)
+      throw InputError("--label " + std::to_string(label), "is absent from " + path);
   } else {
     if (ids.size() > 1)
-      throw InputError(path, "is not binary: it holds " + std::to_string(ids.size()) +
-                                 " labels; expected a mask of one organ, or pass --label N to pick one");
+      throw InputError(path,
+                       "is not binary: it holds " + std::to_string(ids.size()) +
+                           " labels; expected a mask of one organ, or pass --label N to pick one");
     m = Mask(image.geometry, 0);
     for (size_t i = 0; i < m.data.size(); ++i) m.data[i] = image.data[i] != 0;
   }
@@ -39,10 +42,12 @@ Mask load_organ_mask(const std::string& path, int label) {
   std::vector<int> comp;
   std::vector<std::size_t> sizes;
   if (label_components(m, comp, sizes) > 1) {
-    logger().warn("{}: {} separate parts; keeping the largest ({} of {} voxels)", path, sizes.size(), sizes[0], count_set(m));
+    logger().warn("{}: {} separate parts; keeping the largest ({} of {} voxels)", path,
+                  sizes.size(), sizes[0], count_set(m));
     m = largest_component(m);
   }
-  if (touches_border(m)) logger().warn("{}: the organ touches the edge of the image; it is taken to end there", path);
+  if (touches_border(m))
+    logger().warn("{}: the organ touches the edge of the image; it is taken to end there", path);
   return m;
 }
 
@@ -71,7 +76,9 @@ nlohmann::json run_medial(const MedialJob& job) {
   // The skeleton comes from the organ as its surface encloses it, so every atom is
   // inside the surface its spokes reach (a balloon smooths a one-voxel lip away).
   Mask enclosed = mesh_to_mask(surface, mask.geometry);
-  if (count_set(enclosed) == 0) throw InputError(job.surface, "encloses none of the mask's voxels; expected the organ's surface");
+  if (count_set(enclosed) == 0)
+    throw InputError(job.surface,
+                     "encloses none of the mask's voxels; expected the organ's surface");
   enclosed = largest_component(enclosed);
   MedialRep rep = build_medial(enclosed, &surface, with_caps);
   const double seconds = seconds_since(start);
@@ -79,27 +86,30 @@ nlohmann::json run_medial(const MedialJob& job) {
   const MedialMetrics m = measure_medial(rep, enclosed, measured);
   if (!job.medial.cap_spokes)
     for (MedialAtom& atom : rep.atoms)
-      atom.spokes.erase(std::remove_if(atom.spokes.begin(), atom.spokes.end(), [](const Spoke& s) { return s.cap; }),
+      atom.spokes.erase(std::remove_if(atom.spokes.begin(), atom.spokes.end(),
+                                       [](const Spoke& s) { return s.cap; }),
                         atom.spokes.end());
-  nlohmann::json metrics = {{"atoms", m.atoms},
-                            {"spokes", m.spokes - (job.medial.cap_spokes ? 0 : m.cap_spokes)},
-                            {"cap_spokes", job.medial.cap_spokes ? m.cap_spokes : 0},
-                            {"missed_spokes", m.missed_spokes},
-                            {"branches", rep.skeleton.branches.size()},
-                            {"skeleton_length_mm", rep.skeleton.total_length()},
-                            {"min_clearance_mm", m.min_clearance_mm},
-                            {"max_spoke_gap_mm", m.max_spoke_gap_mm},
-                            {"mean_spoke_gap_mm", m.mean_spoke_gap_mm},
-                            {"coverage", m.coverage_without_caps},
-                            {"coverage_with_cap_spokes", m.coverage},
-                            {"surface", job.surface.empty() ? std::string("balloon fitted to the mask") : job.surface},
-                            {"seconds", seconds}};
+  nlohmann::json metrics = {
+      {"atoms", m.atoms},
+      {"spokes", m.spokes - (job.medial.cap_spokes ? 0 : m.cap_spokes)},
+      {"cap_spokes", job.medial.cap_spokes ? m.cap_spokes : 0},
+      {"missed_spokes", m.missed_spokes},
+      {"branches", rep.skeleton.branches.size()},
+      {"skeleton_length_mm", rep.skeleton.total_length()},
+      {"min_clearance_mm", m.min_clearance_mm},
+      {"max_spoke_gap_mm", m.max_spoke_gap_mm},
+      {"mean_spoke_gap_mm", m.mean_spoke_gap_mm},
+      {"coverage", m.coverage_without_caps},
+      {"coverage_with_cap_spokes", m.coverage},
+      {"surface", job.surface.empty() ? std::string("balloon fitted to the mask") : job.surface},
+      {"seconds", seconds}};
   nlohmann::json doc = medial_to_json(rep, job.medial);
   doc["source"] = {{"mask", job.mask}, {"label", job.label}, {"surface", job.surface}};
   doc["metrics"] = metrics;
   StagedOutput out(job.out);
   out.write("medial.json", doc.dump(1) + "\n");
-  for (const auto& [name, data] : {std::pair{"skeleton.vtp", skeleton_polydata(rep)}, std::pair{"spokes.vtp", spokes_polydata(rep)}}) {
+  for (const auto& [name, data] : {std::pair{"skeleton.vtp", skeleton_polydata(rep)},
+                                   std::pair{"spokes.vtp", spokes_polydata(rep)}}) {
     std::ostringstream text;
     write_polydata(text, data);
     out.write(name, text.str());
@@ -110,19 +120,30 @@ nlohmann::json run_medial(const MedialJob& job) {
 
 Command register_medial(CLI::App& app) {
   auto a = std::make_shared<MedialJob>();
-  CLI::App* sub = app.add_subcommand("medial", "Skeleton, medial atoms and spokes of an organ mask (the simplified m-rep)");
-  sub->add_option("--mask", a->mask, "Organ mask (or a label map with --label): .nii.gz, .nrrd, .mha")->required();
+  CLI::App* sub = app.add_subcommand(
+      "medial", "Skeleton, medial atoms and spokes of an organ mask (the simplified m-rep)");
+  sub->add_option("--mask", a->mask,
+                  "Organ mask (or a label map with --label): .nii.gz, .nrrd, .mha")
+      ->required();
   sub->add_option("--label", a->label, "Label id to take from a label map");
-  sub->add_option("--surface", a->surface, "Surface mesh to cast spokes to (default: a balloon fitted to the mask)");
-  sub->add_option("--atoms", a->medial.atoms, "Atoms in total, ends and junctions included")->capture_default_str();
+  sub->add_option("--surface", a->surface,
+                  "Surface mesh to cast spokes to (default: a balloon fitted to the mask)");
+  sub->add_option("--atoms", a->medial.atoms, "Atoms in total, ends and junctions included")
+      ->capture_default_str();
   sub->add_option("--spokes", a->medial.spokes, "Spokes per atom")->capture_default_str();
-  sub->add_option("--theta", a->medial.theta_deg, "Angle between spokes and the skeleton (degrees)")->capture_default_str();
-  sub->add_flag("--cap-spokes", a->medial.cap_spokes, "Add spokes at end atoms fanning toward the poles");
-  sub->add_option("--prune-ratio", a->medial.skeleton.prune_ratio, "Prune terminal branches shorter than this times the local radius")
+  sub->add_option("--theta", a->medial.theta_deg, "Angle between spokes and the skeleton (degrees)")
       ->capture_default_str();
-  sub->add_option("--cover-scale", a->medial.skeleton.invalidate_scale, "A ridge path covers voxels within this times the radius of it (larger: fewer branches)")
+  sub->add_flag("--cap-spokes", a->medial.cap_spokes,
+                "Add spokes at end atoms fanning toward the poles");
+  sub->add_option("--prune-ratio", a->medial.skeleton.prune_ratio,
+                  "Prune terminal branches shorter than this times the local radius")
       ->capture_default_str();
-  sub->add_option("--out", a->out, "Output folder: medial.json, skeleton.vtp, spokes.vtp")->required();
+  sub->add_option(
+         "--cover-scale", a->medial.skeleton.invalidate_scale,
+         "A ridge path covers voxels within this times the radius of it (larger: fewer branches)")
+      ->capture_default_str();
+  sub->add_option("--out", a->out, "Output folder: medial.json, skeleton.vtp, spokes.vtp")
+      ->required();
   return {sub, [a] {
             const nlohmann::json metrics = run_medial(*a);
             std::printf("%s\n", metrics.dump(2).c_str());

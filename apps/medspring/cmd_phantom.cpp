@@ -18,13 +18,16 @@ Command register_phantom(CLI::App& app) {
     bool dicom = false;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* sub = app.add_subcommand("phantom", "Write the kidney phantom: ct.nii.gz, its exact mask.nii.gz, phantom.json");
+  CLI::App* sub = app.add_subcommand(
+      "phantom", "Write the kidney phantom: ct.nii.gz, its exact mask.nii.gz, phantom.json");
   sub->add_option("--out", args->out, "Output folder")->required();
   sub->add_option("--seed", args->seed, "Noise seed")->capture_default_str();
-  sub->add_option("--noise-hu", args->noise_hu, "Noise standard deviation (HU)")->capture_default_str();
+  sub->add_option("--noise-hu", args->noise_hu, "Noise standard deviation (HU)")
+      ->capture_default_str();
   sub->add_flag("--dicom", args->dicom, "Also write the CT as a DICOM series in ct_dicom/");
   return {sub, [args] {
-            if (args->noise_hu < 0) throw InputError("--noise-hu", "expected a non-negative standard deviation");
+            if (args->noise_hu < 0)
+              throw InputError("--noise-hu", "expected a non-negative standard deviation");
             KidneyPhantomOptions o;
             o.seed = args->seed;
             o.noise_hu = args->noise_hu;
@@ -33,8 +36,11 @@ Command register_phantom(CLI::App& app) {
             write_volume(out.stage("ct.nii.gz"), p.ct);
             write_mask(out.stage("mask.nii.gz"), p.truth);
             nlohmann::json j = {
-                {"description", "kidney-shaped phantom: parenchyma in perirenal fat beside a muscle, CT intensities (HU)"},
-                {"grid", {{"size", p.ct.geometry.size}, {"spacing_mm", to_json(p.ct.geometry.spacing_mm)}}},
+                {"description",
+                 "kidney-shaped phantom: parenchyma in perirenal fat beside a muscle, CT "
+                 "intensities (HU)"},
+                {"grid",
+                 {{"size", p.ct.geometry.size}, {"spacing_mm", to_json(p.ct.geometry.spacing_mm)}}},
                 {"kidney_center_lps_mm", to_json(p.center_lps)},
                 {"kidney_center_ras_mm", to_json(lps_to_ras(p.center_lps))},
                 {"hilum_ras_mm", to_json(lps_to_ras(p.hilum_lps))},
@@ -44,10 +50,14 @@ Command register_phantom(CLI::App& app) {
                 {"seed", o.seed}};
             out.write("phantom.json", j.dump(2) + "\n");
             out.commit();
-            if (args->dicom) write_dicom_series(std::filesystem::path(args->out) / "ct_dicom", p.ct, "medspring kidney phantom");
+            if (args->dicom)
+              write_dicom_series(std::filesystem::path(args->out) / "ct_dicom", p.ct,
+                                 "medspring kidney phantom");
             const Vec3 ras = lps_to_ras(p.center_lps);
-            std::printf("phantom: wrote %s/{ct.nii.gz, mask.nii.gz, phantom.json}; kidney centre RAS %.1f,%.1f,%.1f\n",
-                        args->out.c_str(), ras.x(), ras.y(), ras.z());
+            std::printf(
+                "phantom: wrote %s/{ct.nii.gz, mask.nii.gz, phantom.json}; kidney centre RAS "
+                "%.1f,%.1f,%.1f\n",
+                args->out.c_str(), ras.x(), ras.y(), ras.z());
           }};
 }
 

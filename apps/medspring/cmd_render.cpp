@@ -22,7 +22,8 @@ std::vector<TriMesh> balloon_meshes(const fs::path& segment_dir) {
   std::vector<fs::path> files;
   std::error_code ec;
   if (fs::is_directory(segment_dir / "snapshots", ec))
-    for (const auto& e : fs::directory_iterator(segment_dir / "snapshots")) files.push_back(e.path());
+    for (const auto& e : fs::directory_iterator(segment_dir / "snapshots"))
+      files.push_back(e.path());
   std::sort(files.begin(), files.end());
   if (fs::exists(segment_dir / "surface.ply", ec)) files.push_back(segment_dir / "surface.ply");
   std::vector<TriMesh> meshes;
@@ -63,7 +64,9 @@ RgbImage render_figure(const RenderJob& job) {
   if (!job.balloon.empty()) {
     const std::vector<TriMesh> meshes = balloon_meshes(job.balloon);
     if (meshes.empty())
-      throw InputError("--balloon " + job.balloon, "holds no snapshots/ or surface.ply; expected a `medspring segment` output folder");
+      throw InputError(
+          "--balloon " + job.balloon,
+          "holds no snapshots/ or surface.ply; expected a `medspring segment` output folder");
     return surfaces_figure(renderer, meshes, o);
   }
   const SpringModel model = read_model(job.model);
@@ -79,7 +82,9 @@ RgbImage render_figure(const RenderJob& job) {
     std::istringstream in(t);
     double v;
     while (in >> v) times.push_back(v);
-    if (!in.eof() || times.empty()) throw InputError("--times " + job.times, "expected times in seconds separated by commas, like 0,1.5");
+    if (!in.eof() || times.empty())
+      throw InputError("--times " + job.times,
+                       "expected times in seconds separated by commas, like 0,1.5");
   }
   const ScenarioFrames frames = scenario_frames(model, s, times);
   std::vector<FramePanel> panels;
@@ -91,36 +96,45 @@ RgbImage render_figure(const RenderJob& job) {
 
 void run_render(const RenderJob& job) {
   if ((job.model.empty()) == (job.balloon.empty()))
-    throw InputError("render", "expected either --model (figure 6, or frames of --scenario) or --balloon (figure 2)");
+    throw InputError(
+        "render",
+        "expected either --model (figure 6, or frames of --scenario) or --balloon (figure 2)");
   if (!job.scenario.empty() && job.model.empty()) throw InputError("--scenario", "needs --model");
   const RgbImage image = render_figure(job);
   write_file_atomic(job.out, encode_png(image));
 }
 
-nlohmann::json write_pipeline_figures(const fs::path& dir, const SpringModel& hybrid, const SpringModel& surface,
+nlohmann::json write_pipeline_figures(const fs::path& dir, const SpringModel& hybrid,
+                                      const SpringModel& surface,
                                       const std::map<std::string, Scenario>& scenarios) {
   OffscreenRenderer renderer(400, 480);
   const FigureOptions o;
   StagedOutput out(dir / "figures");
   nlohmann::json made = nlohmann::json::object();
-  write_png(out.stage("balloon.png"), surfaces_figure(renderer, balloon_meshes(dir / "segment"), o));
+  write_png(out.stage("balloon.png"),
+            surfaces_figure(renderer, balloon_meshes(dir / "segment"), o));
   made["balloon"] = "figures/balloon.png";
   write_png(out.stage("model.png"), model_figure(renderer, hybrid, o));
   made["model"] = "figures/model.png";
   // Figure 7 on the hybrid: rest, then each scenario at its fullest (release: at its end).
   std::vector<FramePanel> fig7 = {{&hybrid, hybrid.rest_positions}};
   std::vector<std::string> shown = {"rest"};
-  for (const char* name : {"global-force", "nip", "release"}) {
+  for (const char* name : {"global-force", "grasp", "release"}) {
     const auto it = scenarios.find(name);
     if (it == scenarios.end()) continue;
     const std::vector<double> t = default_frame_times(it->second);
-    const double when = std::string(name) == "release" ? t.back() : t[std::min<size_t>(1, t.size() - 1)];
+    const double when =
+        std::string(name) == "release" ? t.back() : t[std::min<size_t>(1, t.size() - 1)];
     fig7.push_back({&hybrid, scenario_frames(hybrid, it->second, {when}).positions[0]});
     shown.push_back(std::string(name) + " at " + std::to_string(when).substr(0, 4) + " s");
     if (std::string(name) == "global-force") {
       // The paper's comparison: the same push on the hybrid and on the surface alone.
-      write_png(out.stage("global-force.png"),
-                frames_figure(renderer, {{&hybrid, fig7.back().x}, {&surface, scenario_frames(surface, it->second, {when}).positions[0]}}, o));
+      write_png(
+          out.stage("global-force.png"),
+          frames_figure(renderer,
+                        {{&hybrid, fig7.back().x},
+                         {&surface, scenario_frames(surface, it->second, {when}).positions[0]}},
+                        o));
       made["global_force"] = "figures/global-force.png";
     }
   }
@@ -135,13 +149,22 @@ nlohmann::json write_pipeline_figures(const fs::path& dir, const SpringModel& hy
 
 Command register_render(CLI::App& app) {
   auto job = std::make_shared<RenderJob>();
-  CLI::App* sub = app.add_subcommand("render", "Figures as PNG without a display: a model (the paper's figure 6), frames of a "
-                                               "scenario (figure 7) or the balloon's snapshots (figure 2)");
-  sub->add_option("--model", job->model, "model.json: surface, skeleton and spokes, hybrid; with --scenario, its frames");
-  sub->add_option("--scenario", job->scenario, "Preset (global-force, nip, release, poke) or scenario file to show frames of");
-  sub->add_option("--times,--time", job->times, "Frame times (s), e.g. 0,1.5,4 (default: rest, the first action at its fullest, the end)");
-  sub->add_option("--balloon", job->balloon, "A `medspring segment` output folder: its snapshots side by side");
-  sub->add_option("--view", job->view, "Look from this side: anterior, posterior, left, right, superior, inferior")
+  CLI::App* sub = app.add_subcommand(
+      "render",
+      "Figures as PNG without a display: a model (the paper's figure 6), frames of a "
+      "scenario (figure 7) or the balloon's snapshots (figure 2)");
+  sub->add_option("--model", job->model,
+                  "model.json: surface, skeleton and spokes, hybrid; with --scenario, its frames");
+  sub->add_option(
+      "--scenario", job->scenario,
+      "Preset (global-force, grasp, release, probe) or scenario file to show frames of");
+  sub->add_option(
+      "--times,--time", job->times,
+      "Frame times (s), e.g. 0,1.5,4 (default: rest, the first action at its fullest, the end)");
+  sub->add_option("--balloon", job->balloon,
+                  "A `medspring segment` output folder: its snapshots side by side");
+  sub->add_option("--view", job->view,
+                  "Look from this side: anterior, posterior, left, right, superior, inferior")
       ->capture_default_str();
   sub->add_option("--width", job->width, "Panel width (pixels)")->capture_default_str();
   sub->add_option("--height", job->height, "Panel height (pixels)")->capture_default_str();

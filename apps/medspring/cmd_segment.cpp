@@ -2,10 +2,10 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "medspring/core/version.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
 #include "medspring/core/staged_output.hpp"
+#include "medspring/core/version.hpp"
 #include "medspring/image/mask_metrics.hpp"
 #include "medspring/image/mask_ops.hpp"
 #include "medspring/image/slice_render.hpp"
@@ -22,18 +22,26 @@ namespace {
 
 const char* status_name(BalloonStatus s) {
   switch (s) {
-    case BalloonStatus::Converged: return "converged";
-    case BalloonStatus::MaxIterations: return "iteration_limit";
-    case BalloonStatus::ReachedBorder: return "reached_border";
-    case BalloonStatus::Collapsed: return "collapsed";
+    case BalloonStatus::Converged:
+      return "converged";
+    case BalloonStatus::MaxIterations:
+      return "iteration_limit";
+    case BalloonStatus::ReachedBorder:
+      return "reached_border";
+    case BalloonStatus::Collapsed:
+      return "collapsed";
   }
   return "unknown";
 }
 
 nlohmann::json grid_json(const ImageGeometry& g) {
   nlohmann::json d = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) d.push_back({g.direction(r, 0), g.direction(r, 1), g.direction(r, 2)});
-  return {{"size", g.size}, {"spacing_mm", to_json(g.spacing_mm)}, {"origin_lps_mm", to_json(g.origin_mm)}, {"direction", d}};
+  for (int r = 0; r < 3; ++r)
+    d.push_back({g.direction(r, 0), g.direction(r, 1), g.direction(r, 2)});
+  return {{"size", g.size},
+          {"spacing_mm", to_json(g.spacing_mm)},
+          {"origin_lps_mm", to_json(g.origin_mm)},
+          {"direction", d}};
 }
 
 nlohmann::json model_json(const IntensityModel& m) {
@@ -43,14 +51,18 @@ nlohmann::json model_json(const IntensityModel& m) {
 Mask load_reference(const SegmentJob& job, const ImageGeometry& grid) {
   const ImageF ref = read_volume(job.reference);
   if (!ref.geometry.same_grid(grid, 1e-2))
-    throw InputError(job.reference, "is on a different grid (" + ref.geometry.describe() + ") from the image (" +
-                                        grid.describe() + "); expected a mask on the same grid");
+    throw InputError(job.reference, "is on a different grid (" + ref.geometry.describe() +
+                                        ") from the image (" + grid.describe() +
+                                        "); expected a mask on the same grid");
   Mask m(ref.geometry, 0);
   for (size_t i = 0; i < m.data.size(); ++i)
-    m.data[i] = job.reference_label >= 0 ? std::lround(ref.data[i]) == job.reference_label : ref.data[i] != 0;
+    m.data[i] = job.reference_label >= 0 ? std::lround(ref.data[i]) == job.reference_label
+                                         : ref.data[i] != 0;
   if (count_set(m) == 0)
-    throw InputError(job.reference, job.reference_label >= 0 ? "has no voxel with label " + std::to_string(job.reference_label)
-                                                             : std::string("is empty; expected a mask of the organ"));
+    throw InputError(job.reference,
+                     job.reference_label >= 0
+                         ? "has no voxel with label " + std::to_string(job.reference_label)
+                         : std::string("is empty; expected a mask of the organ"));
   return m;
 }
 
@@ -60,11 +72,17 @@ nlohmann::json run_segment(const SegmentJob& job) {
   const auto start = std::chrono::steady_clock::now();
   const bool from_label = !job.label_map.empty();
   if (from_label == !job.image.empty())
-    throw InputError("--image / --label-map", "give exactly one: a volume with a seed, or a label map with --label");
-  if (from_label && job.label < 0) throw InputError("--label-map " + job.label_map, "needs --label N (the organ's label id)");
-  if (from_label && job.seed.given()) throw InputError("seed", "is not used with --label-map; the label's deepest voxel is the start");
-  if (job.vertices > 0 && job.edge_mm > 0) throw InputError("--vertices / --edge-mm", "give one resolution, not both");
-  if (job.vertices < 0 || (job.vertices > 0 && job.vertices < 12)) throw InputError("--vertices " + std::to_string(job.vertices), "expected at least 12");
+    throw InputError("--image / --label-map",
+                     "give exactly one: a volume with a seed, or a label map with --label");
+  if (from_label && job.label < 0)
+    throw InputError("--label-map " + job.label_map, "needs --label N (the organ's label id)");
+  if (from_label && job.seed.given())
+    throw InputError("seed",
+                     "is not used with --label-map; the label's deepest voxel is the start");
+  if (job.vertices > 0 && job.edge_mm > 0)
+    throw InputError("--vertices / --edge-mm", "give one resolution, not both");
+  if (job.vertices < 0 || (job.vertices > 0 && job.vertices < 12))
+    throw InputError("--vertices " + std::to_string(job.vertices), "expected at least 12");
   if (job.edge_mm < 0) throw InputError("--edge-mm", "expected a positive length in mm");
   if (job.max_iterations < 1) throw InputError("--max-iterations", "expected at least 1");
   if (job.out.empty()) throw InputError("--out", "missing; expected an output folder");
@@ -109,7 +127,9 @@ nlohmann::json run_segment(const SegmentJob& job) {
   if (from_label) {
     j["input"]["label"] = job.label;
   } else {
-    j["input"]["seed"] = {{"given", seed_name}, {"lps_mm", to_json(r.seed_lps)}, {"ras_mm", to_json(lps_to_ras(r.seed_lps))},
+    j["input"]["seed"] = {{"given", seed_name},
+                          {"lps_mm", to_json(r.seed_lps)},
+                          {"ras_mm", to_json(lps_to_ras(r.seed_lps))},
                           {"voxel", to_json(grid.lps_to_index(r.seed_lps))}};
     j["intensity_model"] = model_json(r.model);
     j["grow_iterations"] = r.grow_iterations;
@@ -140,9 +160,14 @@ nlohmann::json run_segment(const SegmentJob& job) {
     j["dice"] = c.dice;
     j["mean_surface_distance_mm"] = c.mean_surface_distance_mm;
     j["hausdorff95_mm"] = c.hausdorff95_mm;
-    j["reference"] = {{"path", job.reference}, {"label", job.reference_label}, {"dice", c.dice}, {"jaccard", c.jaccard},
-                      {"mean_surface_distance_mm", c.mean_surface_distance_mm}, {"hausdorff95_mm", c.hausdorff95_mm},
-                      {"hausdorff_mm", c.hausdorff_mm}, {"volume_ml", c.volume_b_ml}};
+    j["reference"] = {{"path", job.reference},
+                      {"label", job.reference_label},
+                      {"dice", c.dice},
+                      {"jaccard", c.jaccard},
+                      {"mean_surface_distance_mm", c.mean_surface_distance_mm},
+                      {"hausdorff95_mm", c.hausdorff95_mm},
+                      {"hausdorff_mm", c.hausdorff_mm},
+                      {"volume_ml", c.volume_b_ml}};
   }
 
   // Everything is computed; now write it all, or nothing.
@@ -156,9 +181,11 @@ nlohmann::json run_segment(const SegmentJob& job) {
   nlohmann::json snaps = nlohmann::json::array();
   for (const auto& s : r.balloon.snapshots) {
     char name[64];
-    std::snprintf(name, sizeof name, "snapshots/surface_iter_%04d.%s", s.iteration, job.format.c_str());
+    std::snprintf(name, sizeof name, "snapshots/surface_iter_%04d.%s", s.iteration,
+                  job.format.c_str());
     write_mesh(out.stage(name), s.mesh, wo);
-    snaps.push_back({{"iteration", s.iteration}, {"file", name}, {"vertices", s.mesh.num_vertices()}});
+    snaps.push_back(
+        {{"iteration", s.iteration}, {"file", name}, {"vertices", s.mesh.num_vertices()}});
   }
   // A look at the result: three slices through the organ's centre, outline red (reference green).
   {
@@ -170,9 +197,13 @@ nlohmann::json run_segment(const SegmentJob& job) {
       so_render.window_center = 0.5;
       so_render.window_width = 2.0 * std::max(1, job.label);
     }
-    write_png(out.stage("preview.png"), render_orthogonal_slices(image, volume_centroid(r.surface), outlines, so_render));
+    write_png(out.stage("preview.png"),
+              render_orthogonal_slices(image, volume_centroid(r.surface), outlines, so_render));
   }
-  j["outputs"] = {{"surface", surface_name}, {"mask", "mask.nii.gz"}, {"preview", "preview.png"}, {"snapshots", snaps}};
+  j["outputs"] = {{"surface", surface_name},
+                  {"mask", "mask.nii.gz"},
+                  {"preview", "preview.png"},
+                  {"snapshots", snaps}};
   j["seconds"] = seconds_since(start);
   out.write("segment.json", j.dump(2) + "\n");
   out.commit();
@@ -182,42 +213,78 @@ nlohmann::json run_segment(const SegmentJob& job) {
 
 Command register_segment(CLI::App& app) {
   auto job = std::make_shared<SegmentJob>();
-  CLI::App* sub = app.add_subcommand("segment", "Balloon segmentation: a closed, even surface mesh and mask of one organ");
-  sub->add_option("--image", job->image, "CT or MR volume: .nii, .nii.gz, .nrrd, .mha/.mhd, or a DICOM folder");
+  CLI::App* sub = app.add_subcommand(
+      "segment", "Balloon segmentation: a closed, even surface mesh and mask of one organ");
+  sub->add_option("--image", job->image,
+                  "CT or MR volume: .nii, .nii.gz, .nrrd, .mha/.mhd, or a DICOM folder");
   job->seed.add_to(sub);
-  sub->add_option("--label-map", job->label_map, "Fit a label map instead (e.g. TotalSegmentator output)");
+  sub->add_option("--label-map", job->label_map,
+                  "Fit a label map instead (e.g. TotalSegmentator output)");
   sub->add_option("--label", job->label, "Label id of the organ in --label-map");
   sub->add_option("--out", job->out, "Output folder")->required();
   sub->add_option("--format", job->format, "Surface format: ply, obj, stl or vtp")
-      ->check(CLI::IsMember({"ply", "obj", "stl", "vtp"}))->capture_default_str();
+      ->check(CLI::IsMember({"ply", "obj", "stl", "vtp"}))
+      ->capture_default_str();
   sub->add_flag("--ascii", job->ascii, "Write ascii PLY/STL instead of binary");
   sub->add_option("--vertices", job->vertices, "Target vertex count (the paper's kidney has 458)");
-  sub->add_option("--edge-mm", job->edge_mm, "Target edge length in mm (default: the mean voxel size)");
-  sub->add_option("--reference", job->reference, "Reference mask (or label map with --reference-label) to score against");
-  sub->add_option("--reference-label", job->reference_label, "Label id in --reference (default: any non-zero voxel)");
-  sub->add_option("--snapshots", job->snapshots, "Iterations whose surface to save, e.g. 0,50,100,150");
-  sub->add_option("--max-iterations", job->max_iterations, "Iteration limit")->capture_default_str();
-  sub->add_option("--smoothing-mm", job->smoothing_mm, "Gaussian smoothing of the image (default: half the largest voxel size)");
+  sub->add_option("--edge-mm", job->edge_mm,
+                  "Target edge length in mm (default: the mean voxel size)");
+  sub->add_option("--reference", job->reference,
+                  "Reference mask (or label map with --reference-label) to score against");
+  sub->add_option("--reference-label", job->reference_label,
+                  "Label id in --reference (default: any non-zero voxel)");
+  sub->add_option("--snapshots", job->snapshots,
+                  "Iterations whose surface to save, e.g. 0,50,100,150");
+  sub->add_option("--max-iterations", job->max_iterations, "Iteration limit")
+      ->capture_default_str();
+  sub->add_option("--smoothing-mm", job->smoothing_mm,
+                  "Gaussian smoothing of the image (default: half the largest voxel size)");
   auto& t = job->tuning;
   const std::string adv = "Advanced";
-  sub->add_option("--model-radius-mm", t.model_radius_mm, "Neighbourhood of the seed the organ model is learned from")->group(adv)->capture_default_str();
-  sub->add_option("--tolerance-sigma", t.tolerance_sigma, "Sigmas from the organ mode that still inflate, where no valley bounds it")->group(adv)->capture_default_str();
-  sub->add_option("--refine-band-mm", t.refine_band_mm, "How far refinement may move the grown surface (0: 1.5 voxels; -1: no refinement)")->group(adv)->capture_default_str();
-  sub->add_option("--pressure", t.balloon.pressure_weight, "Inflation weight")->group(adv)->capture_default_str();
-  sub->add_option("--edge-weight", t.balloon.edge_weight, "Attraction to edges")->group(adv)->capture_default_str();
-  sub->add_option("--tension", t.balloon.tension_weight, "Membrane smoothing")->group(adv)->capture_default_str();
-  sub->add_option("--rigidity", t.balloon.rigidity_weight, "Thin-plate smoothing")->group(adv)->capture_default_str();
+  sub->add_option("--model-radius-mm", t.model_radius_mm,
+                  "Neighbourhood of the seed the organ model is learned from")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--tolerance-sigma", t.tolerance_sigma,
+                  "Sigmas from the organ mode that still inflate, where no valley bounds it")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option(
+         "--refine-band-mm", t.refine_band_mm,
+         "How far refinement may move the grown surface (0: 1.5 voxels; -1: no refinement)")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--pressure", t.balloon.pressure_weight, "Inflation weight")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--edge-weight", t.balloon.edge_weight, "Attraction to edges")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--tension", t.balloon.tension_weight, "Membrane smoothing")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--rigidity", t.balloon.rigidity_weight, "Thin-plate smoothing")
+      ->group(adv)
+      ->capture_default_str();
   return {sub, [job] {
             const nlohmann::json j = run_segment(*job);
-            std::printf("segment: %s, %d iterations, %d vertices, %.1f ml, edge cv %.3f, valence-6 %.2f, %s%s in %.2f s\n",
-                        j["status"].get<std::string>().c_str(), j["iterations"].get<int>(), j["vertices"].get<int>(),
-                        j["volume_ml"].get<double>(), j["edge_length_cv"].get<double>(), j["valence6_fraction"].get<double>(),
-                        j["closed"].get<bool>() && j["manifold"].get<bool>() ? "closed manifold" : "NOT closed/manifold",
-                        j["self_intersections"].get<int>() == 0 ? "" : ", SELF-INTERSECTING", j["seconds"].get<double>());
+            std::printf(
+                "segment: %s, %d iterations, %d vertices, %.1f ml, edge cv %.3f, valence-6 %.2f, "
+                "%s%s in %.2f s\n",
+                j["status"].get<std::string>().c_str(), j["iterations"].get<int>(),
+                j["vertices"].get<int>(), j["volume_ml"].get<double>(),
+                j["edge_length_cv"].get<double>(), j["valence6_fraction"].get<double>(),
+                j["closed"].get<bool>() && j["manifold"].get<bool>() ? "closed manifold"
+                                                                     : "NOT closed/manifold",
+                j["self_intersections"].get<int>() == 0 ? "" : ", SELF-INTERSECTING",
+                j["seconds"].get<double>());
             if (j.contains("dice"))
-              std::printf("reference: dice %.4f, mean surface distance %.2f mm, hausdorff95 %.2f mm\n", j["dice"].get<double>(),
-                          j["mean_surface_distance_mm"].get<double>(), j["hausdorff95_mm"].get<double>());
-            std::printf("wrote %s/{%s, mask.nii.gz, segment.json}\n", job->out.c_str(), j["outputs"]["surface"].get<std::string>().c_str());
+              std::printf(
+                  "reference: dice %.4f, mean surface distance %.2f mm, hausdorff95 %.2f mm\n",
+                  j["dice"].get<double>(), j["mean_surface_distance_mm"].get<double>(),
+                  j["hausdorff95_mm"].get<double>());
+            std::printf("wrote %s/{%s, mask.nii.gz, segment.json}\n", job->out.c_str(),
+                        j["outputs"]["surface"].get<std::string>().c_str());
           }};
 }
 

@@ -24,7 +24,8 @@ struct ViewArgs {
 };
 
 // Segments `image` at the seed, builds the medial representation and both models into `dir`.
-void build_from_image(const std::string& image, const SeedArgs& seed, const fs::path& dir, ViewArgs& a) {
+void build_from_image(const std::string& image, const SeedArgs& seed, const fs::path& dir,
+                      ViewArgs& a) {
   SegmentJob seg;
   seg.image = image;
   seg.seed = seed;
@@ -52,38 +53,52 @@ void build_from_image(const std::string& image, const SeedArgs& seed, const fs::
 
 Command register_view(CLI::App& app) {
   auto a = std::make_shared<ViewArgs>();
-  CLI::App* sub = app.add_subcommand("view", "Interactive viewer: nip, push and probe the model, the hybrid beside the surface alone");
-  sub->add_option("model", a->model, "model.json (a surface_only.json beside it is shown next to it)");
+  CLI::App* sub = app.add_subcommand(
+      "view",
+      "Interactive viewer: grasp, push and probe the model, the hybrid beside the surface alone");
+  sub->add_option("model", a->model,
+                  "model.json (a surface_only.json beside it is shown next to it)");
   sub->add_option("--compare", a->compare, "Another model to show beside it, under the same tools");
   sub->add_flag("--demo", a->demo, "Build the models from the generated kidney phantom first");
-  sub->add_option("--image", a->image, "The CT to show slices of (default: the one the model came from); without a model, "
-                                       "build the models from it first (with a seed)");
+  sub->add_option(
+      "--image", a->image,
+      "The CT to show slices of (default: the one the model came from); without a model, "
+      "build the models from it first (with a seed)");
   a->seed.add_to(sub);
-  sub->add_option("--out", a->out, "Where --demo or --image keep what they build (default: a folder under /tmp)");
-  sub->add_option("--script", a->script, "Commands to run: wait S, nip POLE|x,y,z, drag DX,DY,DZ, push, probe, release, "
-                                         "screenshot FILE, quit (one per line)");
-  sub->add_option("--screenshot", a->screenshot, "Save a screenshot after the first frames, then quit");
-  sub->add_option("--iterations", a->iterations, "Projective solver iterations per step")->capture_default_str();
-  sub->add_option("--rate-hz", a->rate_hz, "The simulation thread's fixed rate")->capture_default_str();
+  sub->add_option("--out", a->out,
+                  "Where --demo or --image keep what they build (default: a folder under /tmp)");
+  sub->add_option("--script", a->script,
+                  "Commands to run: wait S, grasp POLE|x,y,z, drag DX,DY,DZ, push, probe, release, "
+                  "screenshot FILE, quit (one per line)");
+  sub->add_option("--screenshot", a->screenshot,
+                  "Save a screenshot after the first frames, then quit");
+  sub->add_option("--iterations", a->iterations, "Projective solver iterations per step")
+      ->capture_default_str();
+  sub->add_option("--rate-hz", a->rate_hz, "The simulation thread's fixed rate")
+      ->capture_default_str();
   sub->add_option("--width", a->width, "Window width")->capture_default_str();
   sub->add_option("--height", a->height, "Window height")->capture_default_str();
   return {sub, [a] {
             ViewArgs args = *a;
             if (args.demo || (!args.image.empty() && args.model.empty())) {
-              const fs::path dir = args.out.empty() ? fs::temp_directory_path() / "medspring-view" : fs::path(args.out);
+              const fs::path dir = args.out.empty() ? fs::temp_directory_path() / "medspring-view"
+                                                    : fs::path(args.out);
               fs::create_directories(dir);
               if (args.demo) {
                 const KidneyPhantom p = make_kidney_phantom();
                 write_volume(dir / "ct.nii.gz", p.ct);
                 const Vec3 ras = lps_to_ras(p.center_lps);
-                args.seed.ras = std::to_string(ras.x()) + "," + std::to_string(ras.y()) + "," + std::to_string(ras.z());
+                args.seed.ras = std::to_string(ras.x()) + "," + std::to_string(ras.y()) + "," +
+                                std::to_string(ras.z());
                 args.image = (dir / "ct.nii.gz").string();
               }
               logger().info("view: building the models in {}", dir.string());
               build_from_image(args.image, args.seed, dir, args);
             }
-            if (args.model.empty()) throw InputError("view", "expected a model.json, --demo, or --image with a seed");
-            if (!(args.rate_hz >= 10 && args.rate_hz <= 100000)) throw InputError("--rate-hz", "expected 10 to 100000");
+            if (args.model.empty())
+              throw InputError("view", "expected a model.json, --demo, or --image with a seed");
+            if (!(args.rate_hz >= 10 && args.rate_hz <= 100000))
+              throw InputError("--rate-hz", "expected 10 to 100000");
             if (args.iterations < 1) throw InputError("--iterations", "expected at least 1");
             ViewerOptions o;
             nlohmann::json provenance;
@@ -92,20 +107,24 @@ Command register_view(CLI::App& app) {
             std::string compare = args.compare;
             const fs::path beside = fs::path(args.model).parent_path() / "surface_only.json";
             std::error_code ec;
-            if (compare.empty() && fs::path(args.model).filename() != "surface_only.json" && fs::exists(beside, ec))
+            if (compare.empty() && fs::path(args.model).filename() != "surface_only.json" &&
+                fs::exists(beside, ec))
               compare = beside.string();
             if (!compare.empty()) {
               o.models.push_back(read_model(compare));
               o.names.push_back(fs::path(compare).stem().string());
               if (o.models[1].surface_points != o.models[0].surface_points)
-                throw InputError("--compare " + compare, "has another surface (" + std::to_string(o.models[1].surface_points) +
-                                                             " points, not " + std::to_string(o.models[0].surface_points) +
-                                                             "); expected the same surface, so one tool acts on both");
+                throw InputError("--compare " + compare,
+                                 "has another surface (" +
+                                     std::to_string(o.models[1].surface_points) + " points, not " +
+                                     std::to_string(o.models[0].surface_points) +
+                                     "); expected the same surface, so one tool acts on both");
             }
             // The CT for the slices: the one given, else the one the model was segmented from.
             std::string ct = args.image;
             if (ct.empty()) {
-              const nlohmann::json image = provenance.value("/segment/input/image"_json_pointer, nlohmann::json());
+              const nlohmann::json image =
+                  provenance.value("/segment/input/image"_json_pointer, nlohmann::json());
               if (image.is_string()) ct = image.get<std::string>();
               if (!ct.empty() && !fs::exists(ct, ec)) {
                 logger().info("view: the CT {} the model came from is not here; no slices", ct);
@@ -120,8 +139,10 @@ Command register_view(CLI::App& app) {
             o.script = args.script;
             o.screenshot = args.screenshot;
             const ViewerReport r = run_viewer(o);
-            std::printf("{\"sim_rate_hz\": %.1f, \"frames_per_second\": %.1f, \"step_us\": %.1f, \"frames\": %ld, \"steps\": %ld}\n",
-                        r.sim_rate_hz, r.frames_per_second, r.step_us, r.frames, r.steps);
+            std::printf(
+                "{\"sim_rate_hz\": %.1f, \"frames_per_second\": %.1f, \"step_us\": %.1f, "
+                "\"frames\": %ld, \"steps\": %ld}\n",
+                r.sim_rate_hz, r.frames_per_second, r.step_us, r.frames, r.steps);
           }};
 }
 

@@ -19,21 +19,21 @@ namespace medspring::cli {
 
 /// @brief Everything `medspring segment` is asked to do.
 struct SegmentJob {
-  std::string image;             ///< CT/MR volume (with a seed)
-  std::string label_map;         ///< or a label map (with a label id)
+  std::string image;      ///< CT/MR volume (with a seed)
+  std::string label_map;  ///< or a label map (with a label id)
   int label = -1;
   SeedArgs seed;
-  std::string out;               ///< output folder
-  std::string format = "ply";    ///< surface format: ply, obj, stl, vtp
-  bool ascii = false;            ///< ascii PLY/STL
-  int vertices = 0;              ///< target vertex count (0: use edge_mm)
-  double edge_mm = 0;            ///< target edge length (0: the mean voxel size)
-  std::string reference;         ///< reference mask or label map to score against
-  int reference_label = -1;      ///< label id in the reference (-1: any non-zero voxel)
-  std::string snapshots;         ///< iterations to save, "0,50,100,150"
+  std::string out;             ///< output folder
+  std::string format = "ply";  ///< surface format: ply, obj, stl, vtp
+  bool ascii = false;          ///< ascii PLY/STL
+  int vertices = 0;            ///< target vertex count (0: use edge_mm)
+  double edge_mm = 0;          ///< target edge length (0: the mean voxel size)
+  std::string reference;       ///< reference mask or label map to score against
+  int reference_label = -1;    ///< label id in the reference (-1: any non-zero voxel)
+  std::string snapshots;       ///< iterations to save, "0,50,100,150"
   int max_iterations = 800;
   double smoothing_mm = 0;
-  SegmentOptions tuning;         ///< advanced: forces and model settings (defaults are the library's)
+  SegmentOptions tuning;  ///< advanced: forces and model settings (defaults are the library's)
 };
 
 /// @brief Runs a segment job and writes its outputs; returns the summary written to segment.json.
@@ -61,7 +61,8 @@ struct BuildJob {
 struct BuildResult {
   SpringModel model;
   nlohmann::json report;
-  nlohmann::json provenance;  ///< as written: the surface, the segmentation that made it, the medial file
+  nlohmann::json
+      provenance;  ///< as written: the surface, the segmentation that made it, the medial file
 };
 
 /// @brief Builds and writes a model file.
@@ -70,11 +71,11 @@ BuildResult run_build(const BuildJob& job);
 /// @brief Everything `medspring tune` is asked to do.
 struct TuneJob {
   std::string model, out;
-  std::string force = "0,1,0";     ///< N, LPS x,y,z, on the loaded point's neighbourhood
-  std::string pole = "anterior";   ///< load the extreme surface point this way (unless `point`)
-  std::string method = "both";     ///< paper, calibrate or both
+  std::string force = "0,1,0";    ///< N, LPS x,y,z, on the loaded point's neighbourhood
+  std::string pole = "anterior";  ///< load the extreme surface point this way (unless `point`)
+  std::string method = "both";    ///< paper, calibrate or both
   int point = -1, iterations = 12;
-  TuneTarget target;               ///< radius and thresholds (its point and force are set from the above)
+  TuneTarget target;  ///< radius and thresholds (its point and force are set from the above)
 };
 
 /// @brief Runs the paper's scheme and/or the calibrator; writes tune.csv, tune.png, tune.json
@@ -97,18 +98,19 @@ std::vector<double> default_frame_times(const Scenario& s);
 
 /// @brief The pipeline's figures into dir/figures: balloon.png (its snapshots and the final
 /// surface, the paper's figure 2), model.png (figure 6), scenarios.png (figure 7: rest, global
-/// force, nip and release on the hybrid) and global-force.png (hybrid beside surface-only).
+/// force, grasp and release on the hybrid) and global-force.png (hybrid beside surface-only).
 /// Returns the files made. @throws InputError when no OpenGL (EGL) context can be made
-nlohmann::json write_pipeline_figures(const std::filesystem::path& dir, const SpringModel& hybrid, const SpringModel& surface,
+nlohmann::json write_pipeline_figures(const std::filesystem::path& dir, const SpringModel& hybrid,
+                                      const SpringModel& surface,
                                       const std::map<std::string, Scenario>& scenarios);
 
 /// @brief Everything `medspring pipeline` is asked to do (`demo` runs it on the phantom).
 struct PipelineJob {
-  SegmentJob segment;            ///< image, seed, reference; out and vertices are set by the pipeline
-  int vertices = 458;            ///< surface resolution (the paper's kidney: 458 points)
+  SegmentJob segment;  ///< image, seed, reference; out and vertices are set by the pipeline
+  int vertices = 458;  ///< surface resolution (the paper's kidney: 458 points)
   int ties_per_point = HybridOptions{}.ties_per_point;  ///< atoms each surface point is tied to
   std::string out;
-  std::vector<std::string> scenarios = {"global-force", "release", "nip", "poke"};
+  std::vector<std::string> scenarios = {"global-force", "release", "grasp", "probe"};
   int frame_every = 0;
   // Tuning target: the hybrid settles `tune_mm` (+-5%) deep under `tune_force_n` pressed into
   // the anterior pole over a 10 mm radius (a few surface points at the paper's resolution).

@@ -30,15 +30,18 @@ struct BulletSoftBody::Impl {
   btVector3 pole_rest{0, 0, 0};
 };
 
-BulletSoftBody::BulletSoftBody(const TriMesh& mesh, int iterations, double dt) : m(std::make_unique<Impl>()) {
+BulletSoftBody::BulletSoftBody(const TriMesh& mesh, int iterations, double dt)
+    : m(std::make_unique<Impl>()) {
   m->dt = dt;
-  m->world = std::make_unique<btSoftRigidDynamicsWorld>(&m->dispatcher, &m->broadphase, &m->solver, &m->config, &m->soft_solver);
+  m->world = std::make_unique<btSoftRigidDynamicsWorld>(&m->dispatcher, &m->broadphase, &m->solver,
+                                                        &m->config, &m->soft_solver);
   btSoftBodyWorldInfo& info = m->world->getWorldInfo();
   info.m_gravity.setZero();
   info.air_density = 0;
   info.m_sparsesdf.Initialize();
   std::vector<btScalar> v;
-  for (const Vec3& p : mesh.vertices) v.insert(v.end(), {btScalar(p.x()), btScalar(p.y()), btScalar(p.z())});
+  for (const Vec3& p : mesh.vertices)
+    v.insert(v.end(), {btScalar(p.x()), btScalar(p.y()), btScalar(p.z())});
   std::vector<int> t;
   for (const Face& f : mesh.faces) t.insert(t.end(), {f[0], f[1], f[2]});
   m->body = btSoftBodyHelpers::CreateFromTriMesh(info, v.data(), t.data(), mesh.num_faces(), false);
@@ -103,8 +106,12 @@ void BulletSoftBody::step() {
   m->world->stepSimulation(btScalar(m->dt), 0, btScalar(m->dt));
 }
 
-int BulletSoftBody::links() const { return m->body->m_links.size(); }
+int BulletSoftBody::links() const {
+  return m->body->m_links.size();
+}
 
-double BulletSoftBody::pole_displacement_mm() const { return (m->body->m_nodes[m->pole].m_x - m->pole_rest).length(); }
+double BulletSoftBody::pole_displacement_mm() const {
+  return (m->body->m_nodes[m->pole].m_x - m->pole_rest).length();
+}
 
 }  // namespace medspring::bench

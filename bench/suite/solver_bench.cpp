@@ -8,21 +8,22 @@
 #if MEDSPRING_WITH_BULLET
 #include "bullet_peer.hpp"
 #endif
+#include <filesystem>
+
 #include "medspring/core/error.hpp"
 #include "medspring/interact/simulation.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/model_io.hpp"
 #include "medspring/model/surface_model.hpp"
-#include <filesystem>
 
 namespace medspring::bench {
 
 namespace {
 
-constexpr double kRadiusMm = 30.0;  // a kidney-sized sphere
-const Vec3 kPushedPole(0, 0, 0.03);  // m
-const Vec3 kPush(0, 0, -0.5);        // N at its peak, spread over the pole's neighbourhood
-constexpr double kPushRadius = 0.01; // m
+constexpr double kRadiusMm = 30.0;    // a kidney-sized sphere
+const Vec3 kPushedPole(0, 0, 0.03);   // m
+const Vec3 kPush(0, 0, -0.5);         // N at its peak, spread over the pole's neighbourhood
+constexpr double kPushRadius = 0.01;  // m
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -48,14 +49,17 @@ class PressingForce final : public Interaction {
 
 }  // namespace
 
-double press_factor(double t) { return 0.5 * (1 - std::cos(2 * M_PI * t / kPressPeriod)); }
+double press_factor(double t) {
+  return 0.5 * (1 - std::cos(2 * M_PI * t / kPressPeriod));
+}
 
 namespace {
 
 class MedspringStepper final : public Stepper {
  public:
   explicit MedspringStepper(const BenchCase& c)
-      : m_model(c.model_path.empty() ? build_surface_model(make_icosphere(c.level, kRadiusMm)) : read_model(c.model_path)) {
+      : m_model(c.model_path.empty() ? build_surface_model(make_icosphere(c.level, kRadiusMm))
+                                     : read_model(c.model_path)) {
     SimulationOptions o;
     o.solver.kind = c.solver;
     o.solver.global_step = c.global_step;
@@ -84,7 +88,9 @@ class MedspringStepper final : public Stepper {
   int springs() const override { return static_cast<int>(m_model.springs.size()); }
   int substeps() const override { return m_substeps; }
   double pole_displacement_mm() const override {
-    return 1e3 * (m_sim->state().x.segment<3>(3 * m_pole) - m_model.rest_positions.segment<3>(3 * m_pole)).norm();
+    return 1e3 *
+           (m_sim->state().x.segment<3>(3 * m_pole) - m_model.rest_positions.segment<3>(3 * m_pole))
+               .norm();
   }
   std::string solver_name() const override { return m_name; }
 
@@ -99,7 +105,8 @@ class MedspringStepper final : public Stepper {
 #if MEDSPRING_WITH_BULLET
 class BulletStepper final : public Stepper {
  public:
-  explicit BulletStepper(const BenchCase& c) : m_mesh(make_icosphere(c.level, kRadiusMm)), m_body(m_mesh, c.iterations, c.dt) {
+  explicit BulletStepper(const BenchCase& c)
+      : m_mesh(make_icosphere(c.level, kRadiusMm)), m_body(m_mesh, c.iterations, c.dt) {
     m_body.set_push(kPushedPole * 1e3, kPushRadius * 1e3, kPush);
   }
   void step() override { m_body.step(); }
@@ -117,7 +124,8 @@ class BulletStepper final : public Stepper {
 }  // namespace
 
 std::string case_solver_name(const BenchCase& c) {
-  if (c.solver == SolverKind::Projective && c.global_step == GlobalStep::Chebyshev) return "chebyshev";
+  if (c.solver == SolverKind::Projective && c.global_step == GlobalStep::Chebyshev)
+    return "chebyshev";
   return solver_name(c.solver);
 }
 
@@ -125,7 +133,10 @@ std::unique_ptr<Stepper> make_stepper(const BenchCase& c) {
 #if MEDSPRING_WITH_BULLET
   if (c.engine == "bullet") return std::make_unique<BulletStepper>(c);
 #else
-  if (c.engine == "bullet") throw InputError("--engines bullet", "this medspring was built without its Bullet peer (MEDSPRING_WITH_BULLET=OFF)");
+  if (c.engine == "bullet")
+    throw InputError(
+        "--engines bullet",
+        "this medspring was built without its Bullet peer (MEDSPRING_WITH_BULLET=OFF)");
 #endif
   return std::make_unique<MedspringStepper>(c);
 }
@@ -143,7 +154,8 @@ std::vector<BenchRecord> run_cases(const std::vector<BenchCase>& cases, double s
     r.config = c;
     r.vertices = steppers[k]->vertices();
     r.springs = steppers[k]->springs();
-    r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices) : std::filesystem::path(c.model_path).stem().string();
+    r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices)
+                                   : std::filesystem::path(c.model_path).stem().string();
     r.solver_name = steppers[k]->solver_name();
     try {
       for (int i = 0; i < 20; ++i) steppers[k]->step();  // warm up: caches, the load's first rise
@@ -180,16 +192,20 @@ std::vector<BenchRecord> run_cases(const std::vector<BenchCase>& cases, double s
     r.steps_per_second = median(r.batch_rates);
     r.us_per_step = 1e6 / r.steps_per_second;
     r.substeps = steppers[k]->substeps();
-    r.iterations_per_step = static_cast<double>(steppers[k]->iterations() - warm_iterations[k]) / std::max(1L, r.steps);
+    r.iterations_per_step =
+        static_cast<double>(steppers[k]->iterations() - warm_iterations[k]) / std::max(1L, r.steps);
     r.tip_displacement_mm = steppers[k]->pole_displacement_mm();
   }
   return records;
 }
 
 double batch_ratio(const BenchRecord& a, const BenchRecord& b) {
-  if (a.unstable || b.unstable || a.batch_rates.size() != b.batch_rates.size() || a.batch_rates.empty()) return std::nan("");
+  if (a.unstable || b.unstable || a.batch_rates.size() != b.batch_rates.size() ||
+      a.batch_rates.empty())
+    return std::nan("");
   std::vector<double> ratios;
-  for (size_t k = 0; k < a.batch_rates.size(); ++k) ratios.push_back(a.batch_rates[k] / b.batch_rates[k]);
+  for (size_t k = 0; k < a.batch_rates.size(); ++k)
+    ratios.push_back(a.batch_rates[k] / b.batch_rates[k]);
   return median(ratios);
 }
 
@@ -197,7 +213,8 @@ namespace {
 
 // `base` with each of medspring's three solvers, the projective one with both global steps.
 void add_solvers(std::vector<BenchCase>& out, const BenchCase& base) {
-  for (SolverKind s : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+  for (SolverKind s :
+       {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
     BenchCase c = base;
     c.solver = s;
     out.push_back(c);
@@ -210,7 +227,8 @@ void add_solvers(std::vector<BenchCase>& out, const BenchCase& base) {
 
 }  // namespace
 
-std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::vector<int>& threads) {
+std::vector<BenchCase> default_cases(const std::vector<int>& levels,
+                                     const std::vector<int>& threads) {
   std::vector<BenchCase> out;
   for (int level : levels)
     for (int t : threads) {
@@ -228,7 +246,8 @@ std::vector<BenchCase> default_cases(const std::vector<int>& levels, const std::
   return out;
 }
 
-std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const std::vector<int>& threads) {
+std::vector<BenchCase> model_cases(const std::vector<std::string>& paths,
+                                   const std::vector<int>& threads) {
   std::vector<BenchCase> out;
   for (const std::string& p : paths)
     for (int t : threads) {
@@ -241,11 +260,15 @@ std::vector<BenchCase> model_cases(const std::vector<std::string>& paths, const 
 }
 
 std::pair<double, double> projective_error(int level, const std::string& model_path, int iterations,
-                                           GlobalStep global_step, double tolerance, int steps, double dt) {
-  SpringModel model = model_path.empty() ? build_surface_model(make_icosphere(level, kRadiusMm)) : read_model(model_path);
+                                           GlobalStep global_step, double tolerance, int steps,
+                                           double dt) {
+  SpringModel model = model_path.empty() ? build_surface_model(make_icosphere(level, kRadiusMm))
+                                         : read_model(model_path);
   model.damper_mode = DamperMode::Isotropic;
-  const Vec3 pole = model_path.empty() ? kPushedPole
-                                       : Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, Vec3::UnitZ())));
+  const Vec3 pole =
+      model_path.empty()
+          ? kPushedPole
+          : Vec3(model.rest_positions.segment<3>(3 * extreme_surface_point(model, Vec3::UnitZ())));
   auto run = [&](SolverKind kind, int its, GlobalStep global = GlobalStep::Direct, double tol = 0) {
     SimulationOptions o;
     o.solver.kind = kind;
@@ -261,11 +284,13 @@ std::pair<double, double> projective_error(int level, const std::string& model_p
     for (int k = 0; k < steps; ++k) sim.step();
     return Eigen::VectorXd(sim.state().x);
   };
-  const Eigen::VectorXd reference = model_path.empty() ? run(SolverKind::ImplicitEuler, 50) : run(SolverKind::Projective, 200);
+  const Eigen::VectorXd reference =
+      model_path.empty() ? run(SolverKind::ImplicitEuler, 50) : run(SolverKind::Projective, 200);
   const Eigen::VectorXd fast = run(SolverKind::Projective, iterations, global_step, tolerance);
   const int n = model.num_points();
   const double rms = (fast - reference).norm() / std::sqrt(static_cast<double>(n));
-  const double motion = (reference - model.rest_positions).norm() / std::sqrt(static_cast<double>(n));
+  const double motion =
+      (reference - model.rest_positions).norm() / std::sqrt(static_cast<double>(n));
   return {1e3 * rms, rms / std::max(motion, 1e-15)};
 }
 

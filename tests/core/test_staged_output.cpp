@@ -1,8 +1,6 @@
 // Tests of core/staged_output.hpp (outputs that appear whole or not at all) and core/png.hpp.
 
 #include <gtest/gtest.h>
-
-#include "test_support.hpp"
 #include <unistd.h>
 #include <zlib.h>
 
@@ -18,6 +16,7 @@
 #include "medspring/core/error.hpp"
 #include "medspring/core/png.hpp"
 #include "medspring/core/staged_output.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace medspring;
@@ -36,13 +35,15 @@ void write_text(const fs::path& p, const std::string& s) {
 
 std::vector<std::string> list_names(const fs::path& dir) {
   std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  for (const auto& entry : fs::directory_iterator(dir))
+    names.push_back(entry.path().filename().string());
   std::sort(names.begin(), names.end());
   return names;
 }
 
 bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 std::uint32_t be32(const std::string& s, size_t at) {
@@ -347,9 +348,10 @@ TEST(EncodePng, SignatureHeaderAndPixels) {
   const size_t expected = static_cast<size_t>(h) * (w * 3 + 1);
   std::string raw(expected + 64, '\0');  // room to notice extra bytes
   uLongf raw_size = static_cast<uLongf>(raw.size());
-  ASSERT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &raw_size, reinterpret_cast<const Bytef*>(idat.data()),
-                       static_cast<uLong>(idat.size())),
-            Z_OK);
+  ASSERT_EQ(
+      uncompress(reinterpret_cast<Bytef*>(raw.data()), &raw_size,
+                 reinterpret_cast<const Bytef*>(idat.data()), static_cast<uLong>(idat.size())),
+      Z_OK);
   ASSERT_EQ(raw_size, expected);
   for (int y = 0; y < h; ++y) {
     const size_t row = static_cast<size_t>(y) * (w * 3 + 1);
@@ -373,11 +375,13 @@ TEST(EncodePng, UniformGreyImage) {
     if (c.type == "IDAT") idat += c.data;
   std::string raw(7 * (4 * 3 + 1), '\0');
   uLongf n = static_cast<uLongf>(raw.size());
-  ASSERT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
-                       static_cast<uLong>(idat.size())),
-            Z_OK);
+  ASSERT_EQ(
+      uncompress(reinterpret_cast<Bytef*>(raw.data()), &n,
+                 reinterpret_cast<const Bytef*>(idat.data()), static_cast<uLong>(idat.size())),
+      Z_OK);
   ASSERT_EQ(n, raw.size());
-  for (size_t i = 0; i < raw.size(); ++i) EXPECT_EQ(static_cast<unsigned char>(raw[i]), i % 13 == 0 ? 0 : 128) << i;
+  for (size_t i = 0; i < raw.size(); ++i)
+    EXPECT_EQ(static_cast<unsigned char>(raw[i]), i % 13 == 0 ? 0 : 128) << i;
 }
 
 TEST(WritePng, FileHoldsTheEncodedBytes) {
@@ -411,7 +415,8 @@ TEST(FolderEntriesTransaction, CommitKeepsTheNewEntriesAndDropsThePreviousOnes) 
   write_text(dir / "mine.txt", "not the command's");
   {
     FolderEntriesTransaction t(dir, {"stage", "summary.json", "other"});
-    EXPECT_FALSE(fs::exists(dir / "stage")) << "a previous entry is moved aside, so the stage starts clean";
+    EXPECT_FALSE(fs::exists(dir / "stage"))
+        << "a previous entry is moved aside, so the stage starts clean";
     EXPECT_EQ(slurp(t.backup() / "summary.json"), "old summary");
     write_text(dir / "stage" / "new.txt", "new stage");
     write_text(dir / "summary.json", "new summary");

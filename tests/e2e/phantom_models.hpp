@@ -16,8 +16,9 @@ namespace medspring::test {
 
 namespace fs = std::filesystem;
 
-
-inline void dump(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(); }
+inline void dump(const fs::path& p, const nlohmann::json& j) {
+  std::ofstream(p) << j.dump();
+}
 
 // A phantom kidney segmented at a coarse resolution, its medial representation and both models.
 struct Models {
@@ -33,10 +34,14 @@ struct Models {
     seed << ras.x() << "," << ras.y() << "," << ras.z();
     const std::string d = dir.path().string();
     for (const std::string& cmd :
-         {"-q segment --image " + d + "/ct.nii.gz --seed-ras=" + seed.str() + " --vertices 300 --out " + d + "/seg",
-          "-q medial --mask " + d + "/seg/mask.nii.gz --surface " + d + "/seg/surface.ply --out " + d + "/med",
-          "-q build --surface " + d + "/seg/surface.ply --medial " + d + "/med/medial.json --out " + d + "/hybrid.json",
-          "-q build --surface " + d + "/seg/surface.ply --surface-only --out " + d + "/surface.json"}) {
+         {"-q segment --image " + d + "/ct.nii.gz --seed-ras=" + seed.str() +
+              " --vertices 300 --out " + d + "/seg",
+          "-q medial --mask " + d + "/seg/mask.nii.gz --surface " + d + "/seg/surface.ply --out " +
+              d + "/med",
+          "-q build --surface " + d + "/seg/surface.ply --medial " + d + "/med/medial.json --out " +
+              d + "/hybrid.json",
+          "-q build --surface " + d + "/seg/surface.ply --surface-only --out " + d +
+              "/surface.json"}) {
       const auto r = run_cli(cmd);
       log += r.output;
       if (r.status != 0) return;

@@ -48,7 +48,8 @@ void expect_refused(const std::string& args, const std::vector<std::string>& fra
   const auto r = run_cli("-q segment " + args + " --out " + target.string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("error: "), std::string::npos) << r.output;
-  for (const auto& f : fragments) EXPECT_NE(r.output.find(f), std::string::npos) << "missing '" << f << "' in: " << r.output;
+  for (const auto& f : fragments)
+    EXPECT_NE(r.output.find(f), std::string::npos) << "missing '" << f << "' in: " << r.output;
   // One line: the error, and nothing that looks like a crash.
   EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(target)) << "partial outputs left in " << target;
@@ -57,13 +58,15 @@ void expect_refused(const std::string& args, const std::vector<std::string>& fra
 }  // namespace
 
 TEST(CliErrors, MissingImageFile) {
-  expect_refused("--image /no/such/ct.nii.gz --seed-ras 0,0,0", {"/no/such/ct.nii.gz", "no such file"});
+  expect_refused("--image /no/such/ct.nii.gz --seed-ras 0,0,0",
+                 {"/no/such/ct.nii.gz", "no such file"});
 }
 
 TEST(CliErrors, FileThatIsNotAnImage) {
   TempDir d;
   std::ofstream(d / "notes.txt") << "hello\n";
-  expect_refused("--image " + (d / "notes.txt").string() + " --seed-ras 0,0,0", {"notes.txt", "not an image"});
+  expect_refused("--image " + (d / "notes.txt").string() + " --seed-ras 0,0,0",
+                 {"notes.txt", "not an image"});
 }
 
 TEST(CliErrors, TruncatedNiftiGz) {
@@ -71,7 +74,8 @@ TEST(CliErrors, TruncatedNiftiGz) {
   std::ifstream in(phantom_dir() / "ct.nii.gz", std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), {});
   std::ofstream(d / "cut.nii.gz", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
-  expect_refused("--image " + (d / "cut.nii.gz").string() + " --seed-ras " + seed_ras(), {"cut.nii.gz", "truncated"});
+  expect_refused("--image " + (d / "cut.nii.gz").string() + " --seed-ras " + seed_ras(),
+                 {"cut.nii.gz", "truncated"});
 }
 
 TEST(CliErrors, TwoDimensionalImage) {
@@ -98,7 +102,8 @@ TEST(CliErrors, TwoDimensionalImage) {
   std::ofstream f(d / "slice.nii", std::ios::binary);
   f << h << std::string(16 * 16 * 2, '\0');
   f.close();
-  expect_refused("--image " + (d / "slice.nii").string() + " --seed-voxel 8,8,0", {"slice.nii", "2-D", "3-D volume"});
+  expect_refused("--image " + (d / "slice.nii").string() + " --seed-voxel 8,8,0",
+                 {"slice.nii", "2-D", "3-D volume"});
 }
 
 TEST(CliErrors, SeedOutsideTheVolume) {
@@ -107,11 +112,13 @@ TEST(CliErrors, SeedOutsideTheVolume) {
 }
 
 TEST(CliErrors, SeedInAir) {
-  expect_refused("--image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-voxel 1,1,36", {"--seed-voxel 1,1,36", "air"});
+  expect_refused("--image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-voxel 1,1,36",
+                 {"--seed-voxel 1,1,36", "air"});
 }
 
 TEST(CliErrors, MalformedSeed) {
-  expect_refused("--image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras 1,2", {"--seed-ras 1,2", "three numbers"});
+  expect_refused("--image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras 1,2",
+                 {"--seed-ras 1,2", "three numbers"});
 }
 
 TEST(CliErrors, LabelAbsentFromTheMap) {
@@ -126,43 +133,48 @@ TEST(CliErrors, ReferenceOnAnotherGrid) {
   // Same phantom, same grid: accepted. A DICOM-free way to get another grid: the shared CT.
   const fs::path ct = medspring::test::shared_data() / "abdomen_ct_3mm" / "ct.nii.gz";
   if (!fs::exists(ct)) GTEST_SKIP() << "shared data not present";
-  expect_refused("--image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() + " --reference " + ct.string(),
+  expect_refused("--image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
+                     " --reference " + ct.string(),
                  {"ct.nii.gz", "different grid"});
 }
 
 TEST(CliErrors, SucceedsAndWritesEverythingOnGoodInput) {
   TempDir out;
   const fs::path target = out.path() / "seg";
-  const auto r = run_cli("-q segment --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
-                         " --reference " + (phantom_dir() / "mask.nii.gz").string() + " --snapshots 0,50 --format vtp --out " +
-                         target.string());
+  const auto r =
+      run_cli("-q segment --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " +
+              seed_ras() + " --reference " + (phantom_dir() / "mask.nii.gz").string() +
+              " --snapshots 0,50 --format vtp --out " + target.string());
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* f : {"surface.vtp", "mask.nii.gz", "segment.json", "preview.png", "snapshots/surface_iter_0000.vtp",
-                        "snapshots/surface_iter_0050.vtp"})
+  for (const char* f : {"surface.vtp", "mask.nii.gz", "segment.json", "preview.png",
+                        "snapshots/surface_iter_0000.vtp", "snapshots/surface_iter_0050.vtp"})
     EXPECT_TRUE(fs::exists(target / f)) << f;
   // No temporaries left behind.
   for (const auto& e : fs::recursive_directory_iterator(target))
     EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
   std::ifstream in(target / "segment.json");
   const std::string json((std::istreambuf_iterator<char>(in)), {});
-  for (const char* key : {"\"iterations\"", "\"vertices\"", "\"faces\"", "\"volume_ml\"", "\"edge_length_cv\"",
-                          "\"valence6_fraction\"", "\"closed\": true", "\"manifold\": true", "\"self_intersections\": 0",
-                          "\"seconds\"", "\"dice\"", "\"mean_surface_distance_mm\"", "\"hausdorff95_mm\""})
+  for (const char* key : {"\"iterations\"", "\"vertices\"", "\"faces\"", "\"volume_ml\"",
+                          "\"edge_length_cv\"", "\"valence6_fraction\"", "\"closed\": true",
+                          "\"manifold\": true", "\"self_intersections\": 0", "\"seconds\"",
+                          "\"dice\"", "\"mean_surface_distance_mm\"", "\"hausdorff95_mm\""})
     EXPECT_NE(json.find(key), std::string::npos) << key;
 }
 
 TEST(CliErrors, HelpListsTheSubcommands) {
   const auto r = run_cli("--help");
   EXPECT_EQ(r.status, 0);
-  for (const char* c : {"segment", "phantom", "info", "demo", "medial", "build", "simulate", "pipeline", "tune", "render", "view", "bench"})
+  for (const char* c : {"segment", "phantom", "info", "demo", "medial", "build", "simulate",
+                        "pipeline", "tune", "render", "view", "bench"})
     EXPECT_NE(r.output.find(c), std::string::npos) << c;
 }
 
 TEST(CliErrors, PipelineRefusesABadTuningTargetOrTiesBeforeDoingAnything) {
   TempDir out("medspring-cli-out");
   for (const char* bad : {"--tune-force-n -1", "--tune-mm 0", "--ties-per-point -1"}) {
-    const auto r = run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
-                           " " + bad + " --out " + (out.path() / "p").string());
+    const auto r =
+        run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " +
+                seed_ras() + " " + bad + " --out " + (out.path() / "p").string());
     EXPECT_EQ(r.status, 2) << r.output;
     EXPECT_NE(r.output.find(std::string(bad).substr(0, 12)), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(out.path() / "p")) << bad;
@@ -178,8 +190,8 @@ void write_text(const fs::path& p, const std::string& text) {
 
 // A pipeline that fails once segment and medial are done: more ties than the phantom has atoms.
 medspring::test::RunResult failing_pipeline(const fs::path& out) {
-  return run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " + seed_ras() +
-                 " --ties-per-point 1000 --out " + out.string());
+  return run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " +
+                 seed_ras() + " --ties-per-point 1000 --out " + out.string());
 }
 
 }  // namespace
@@ -202,7 +214,8 @@ TEST(CliErrors, APipelineThatFailsLateLeavesItsFolderAsItWas) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_EQ(slurp(p / "pipeline.json"), "previous run");
   EXPECT_EQ(slurp(p / "segment" / "surface.ply"), "previous surface");
-  EXPECT_FALSE(fs::exists(p / "segment" / "mask.nii.gz")) << "the failed run's segmentation was kept";
+  EXPECT_FALSE(fs::exists(p / "segment" / "mask.nii.gz"))
+      << "the failed run's segmentation was kept";
   EXPECT_FALSE(fs::exists(p / "medial"));
   EXPECT_FALSE(fs::exists(p / "untuned"));
   EXPECT_EQ(slurp(p / "notes.txt"), "mine");

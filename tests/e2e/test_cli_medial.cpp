@@ -60,7 +60,8 @@ nlohmann::json run_ok(const std::string& args, std::string* log = nullptr) {
   const auto r = run_cli("-q medial " + args + " --out " + (out.path() / "m").string());
   EXPECT_EQ(r.status, 0) << r.output;
   if (log) *log = r.output;
-  for (const char* f : {"medial.json", "skeleton.vtp", "spokes.vtp"}) EXPECT_TRUE(fs::exists(out.path() / "m" / f)) << f;
+  for (const char* f : {"medial.json", "skeleton.vtp", "spokes.vtp"})
+    EXPECT_TRUE(fs::exists(out.path() / "m" / f)) << f;
   std::ifstream in(out.path() / "m" / "medial.json");
   return nlohmann::json::parse(in);
 }
@@ -77,12 +78,14 @@ void expect_refused(const std::string& args, const std::string& fragment) {
 }  // namespace
 
 TEST(CliMedial, PhantomKidneyGivesAtomsSpokesAndViews) {
-  const auto j = run_ok("--mask " + files().mask.string() + " --atoms 24 --spokes 18 --theta 90 --cap-spokes");
+  const auto j =
+      run_ok("--mask " + files().mask.string() + " --atoms 24 --spokes 18 --theta 90 --cap-spokes");
   EXPECT_EQ(j["format"], "medspring-medial");
   EXPECT_EQ(j["atoms"].size(), 24u);
   EXPECT_GT(j["metrics"]["min_clearance_mm"].get<double>(), 0.0);
   EXPECT_LT(j["metrics"]["max_spoke_gap_mm"].get<double>(), 1.5);
-  EXPECT_GE(j["metrics"]["coverage_with_cap_spokes"].get<double>(), j["metrics"]["coverage"].get<double>());
+  EXPECT_GE(j["metrics"]["coverage_with_cap_spokes"].get<double>(),
+            j["metrics"]["coverage"].get<double>());
   EXPECT_GT(j["metrics"]["cap_spokes"].get<int>(), 0);
 }
 

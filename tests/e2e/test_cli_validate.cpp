@@ -4,9 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "medspring/mesh/io/vtk_polydata.hpp"
-
 #include "e2e/phantom_models.hpp"
+#include "medspring/mesh/io/vtk_polydata.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;
@@ -20,19 +19,23 @@ TEST(CliValidate, WritesTheComparisonAndItsPictures) {
   ASSERT_TRUE(models().ok) << models().log;
   TempDir dir("medspring-validate");
   const std::string out = (dir / "val").string();
-  const auto r = run_cli("-q validate --model " + models().hybrid.string() + " --surface-only " + models().surface.string() +
-                         " --out " + out + " --refine 0 --refine-local 0 --fractions 0.5,1 --calibrate-at 0.5 --json");
+  const auto r =
+      run_cli("-q validate --model " + models().hybrid.string() + " --surface-only " +
+              models().surface.string() + " --out " + out +
+              " --refine 0 --refine-local 0 --fractions 0.5,1 --calibrate-at 0.5 --json");
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(slurp(fs::path(out) / "validation.json"));
   EXPECT_EQ(j["format"], "medspring-validation");
-  for (const char* s : {"global-force", "nip", "poke"}) {
+  for (const char* s : {"global-force", "grasp", "probe"}) {
     for (const char* m : {"hybrid", "surface_only", "fem"}) {
       EXPECT_TRUE(j["scenarios"][s][m]["rms_error_rel"].is_number()) << s << " " << m;
       EXPECT_TRUE(j["scenarios"][s][m]["max_error_mm"].is_number()) << s << " " << m;
       EXPECT_TRUE(j["scenarios"][s][m]["volume_change"].is_number()) << s << " " << m;
     }
     EXPECT_TRUE(fs::exists(fs::path(out) / ("force_displacement_" + std::string(s) + ".png"))) << s;
-    EXPECT_EQ(slurp(fs::path(out) / ("fem_" + std::string(s) + ".vtk")).rfind("# vtk DataFile", 0), 0u) << s;
+    EXPECT_EQ(slurp(fs::path(out) / ("fem_" + std::string(s) + ".vtk")).rfind("# vtk DataFile", 0),
+              0u)
+        << s;
     // The surface with each model's displacement and error: its points are the model's.
     std::istringstream vtp(slurp(fs::path(out) / ("surface_" + std::string(s) + ".vtp")));
     const PolyData surface = read_polydata(vtp, s);
@@ -52,15 +55,18 @@ TEST(CliValidate, RefusesBadInputsWithAMessageAndNoFiles) {
   struct Case {
     std::string args, message;
   };
-  for (const Case& c : {Case{" --E -5", "Young's modulus"}, Case{" --nu 0.5", "Poisson"}, Case{" --material rubber", "rubber"},
-                        Case{" --scenario nowhere.json", "nowhere.json"}, Case{" --fractions 0.5,x", "--fractions"},
-                        Case{" --refine 9", "--refine"}, Case{" --refine-local 5", "--refine-local"}}) {
+  for (const Case& c :
+       {Case{" --E -5", "Young's modulus"}, Case{" --nu 0.5", "Poisson"},
+        Case{" --material rubber", "rubber"}, Case{" --scenario nowhere.json", "nowhere.json"},
+        Case{" --fractions 0.5,x", "--fractions"}, Case{" --refine 9", "--refine"},
+        Case{" --refine-local 5", "--refine-local"}}) {
     const auto r = run_cli("-q validate" + model + c.args);
     EXPECT_NE(r.status, 0) << c.args;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
     EXPECT_FALSE(fs::exists(fs::path(out) / "validation.json")) << c.args;
   }
-  const auto missing = run_cli("-q validate --model " + (dir / "none.json").string() + " --out " + out);
+  const auto missing =
+      run_cli("-q validate --model " + (dir / "none.json").string() + " --out " + out);
   EXPECT_NE(missing.status, 0);
   EXPECT_NE(missing.output.find("none.json"), std::string::npos) << missing.output;
 }

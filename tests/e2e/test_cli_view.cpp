@@ -1,5 +1,5 @@
 // `medspring render` and `view` through the CLI: the PNGs they write show what they should,
-// the real viewer runs a scripted nip under Xvfb, and bad requests are refused. Kept apart
+// the real viewer runs a scripted grasp under Xvfb, and bad requests are refused. Kept apart
 // from the other CLI tests because they load Mesa, whose driver leaves a few bytes behind at
 // unload, which the sanitizer build's leak check would otherwise count against us.
 #include <gtest/gtest.h>
@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "medspring/core/png.hpp"
 #include "e2e/phantom_models.hpp"
+#include "medspring/core/png.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;
@@ -24,19 +24,21 @@ namespace fs = std::filesystem;
 TEST(CliRender, WritesTheModelFigureAndScenarioFrames) {
   ASSERT_TRUE(models().ok) << models().log;
   TempDir out("medspring-render");
-  const auto fig6 = run_cli("-q render --model " + models().hybrid.string() + " --width 160 --height 200 --out " +
-                            (out / "model.png").string());
+  const auto fig6 = run_cli("-q render --model " + models().hybrid.string() +
+                            " --width 160 --height 200 --out " + (out / "model.png").string());
   ASSERT_EQ(fig6.status, 0) << fig6.output;
   const std::string png = slurp(out / "model.png");
   ASSERT_GT(png.size(), 1000u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
   // The surface-only model: the default hybrid's stiff interior shoves the whole organ instead.
-  const auto fig7 = run_cli("-q render --model " + models().surface.string() + " --scenario poke --time 0,0.5 --width 160 "
-                            "--height 200 --out " + (out / "poke.png").string());
+  const auto fig7 = run_cli("-q render --model " + models().surface.string() +
+                            " --scenario probe --time 0,0.5 --width 160 "
+                            "--height 200 --out " +
+                            (out / "probe.png").string());
   ASSERT_EQ(fig7.status, 0) << fig7.output;
   // What the files show: the organ covers a plausible share of each panel, and the pressed
   // frame differs from the rest frame in a patch (where the probe went in), not all over.
-  const RgbImage frames = decode_png(slurp(out / "poke.png"), "poke.png");
+  const RgbImage frames = decode_png(slurp(out / "probe.png"), "probe.png");
   ASSERT_EQ(frames.width, 2 * 160 + 4);
   ASSERT_EQ(frames.height, 200);
   int organ = 0;
@@ -45,7 +47,8 @@ TEST(CliRender, WritesTheModelFigureAndScenarioFrames) {
     for (int x = 0; x < 160; ++x) {
       const std::uint8_t *p = frames.at(x, y), *q = frames.at(x + 164, y);
       organ += !(p[0] == p[1] && p[1] == p[2]);  // the background is grey, the tissue is not
-      if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > 60) changed.push_back({x, y});
+      if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > 60)
+        changed.push_back({x, y});
     }
   EXPECT_GT(organ, 0.1 * 160 * 200);
   EXPECT_LT(organ, 0.8 * 160 * 200);
@@ -75,8 +78,9 @@ TEST(CliRender, BadRequestsAreRefusedAndWriteNothing) {
            {"--model " + (out / "broken.json").string(), "version"},
            {"--model /no/such/model.json", "/no/such/model.json"},
            {"--balloon " + out.path().string(), "no snapshots"},
-           {"--model " + models().hybrid.string() + " --scenario poke --times 0,99", "outside the scenario"},
-           {"--model " + models().hybrid.string() + " --scenario poke --times 0,x", "--times"},
+           {"--model " + models().hybrid.string() + " --scenario probe --times 0,99",
+            "outside the scenario"},
+           {"--model " + models().hybrid.string() + " --scenario probe --times 0,x", "--times"},
            {"--model " + models().hybrid.string() + " --view sideways", "sideways"}}) {
     const auto r = run_cli("-q render " + c.args + " --out " + png.string());
     EXPECT_EQ(r.status, 2) << c.args << ": " << r.output;
@@ -89,13 +93,15 @@ namespace {
 
 // Pixels that differ by more than `tolerance` (summed over RGB) between two images, within
 // columns [x0, x1); their bounding box into `box` (x0, y0, x1, y1).
-int changed_pixels(const RgbImage& a, const RgbImage& b, int x0, int x1, std::array<int, 4>& box, int tolerance = 60) {
+int changed_pixels(const RgbImage& a, const RgbImage& b, int x0, int x1, std::array<int, 4>& box,
+                   int tolerance = 60) {
   int n = 0;
   box = {1 << 30, 1 << 30, -1, -1};
   for (int y = 0; y < a.height; ++y)
     for (int x = x0; x < x1; ++x) {
       const std::uint8_t *p = a.at(x, y), *q = b.at(x, y);
-      if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) <= tolerance) continue;
+      if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) <= tolerance)
+        continue;
       ++n;
       box = {std::min(box[0], x), std::min(box[1], y), std::max(box[2], x), std::max(box[3], y)};
     }
@@ -104,34 +110,41 @@ int changed_pixels(const RgbImage& a, const RgbImage& b, int x0, int x1, std::ar
 
 }  // namespace
 
-TEST(CliView, AScriptedNipUnderXvfbPullsTheTissueWhereItActsAndReleaseLetsItBack) {
-  if (!fs::exists("/usr/bin/xvfb-run")) GTEST_SKIP() << "xvfb-run is not installed (scripts/install-deps.sh installs xvfb)";
+// The script says "nip", the grasp's older name, which stays accepted.
+TEST(CliView, AScriptedGraspUnderXvfbPullsTheTissueWhereItActsAndReleaseLetsItBack) {
+  if (!fs::exists("/usr/bin/xvfb-run"))
+    GTEST_SKIP() << "xvfb-run is not installed (scripts/install-deps.sh installs xvfb)";
   ASSERT_TRUE(models().ok) << models().log;
   TempDir out("medspring-view");
   const std::string d = out.path().string();
-  std::ofstream(out / "script.txt") << "wait 0.5\nscreenshot " << d << "/rest.png\nnip anterior\nwait 0.2\ndrag 12,0,0\nwait 1.2\n"
-                                    << "screenshot " << d << "/nip.png\nrelease\nwait 3\nscreenshot " << d << "/released.png\nquit\n";
+  std::ofstream(out / "script.txt")
+      << "wait 0.5\nscreenshot " << d
+      << "/rest.png\nnip anterior\nwait 0.2\ndrag 12,0,0\nwait 1.2\n"
+      << "screenshot " << d << "/grasp.png\nrelease\nwait 3\nscreenshot " << d
+      << "/released.png\nquit\n";
   const auto r = run_cli_with_prefix("xvfb-run -a -s \"-screen 0 960x540x24\"",
-                                     "-q view " + models().hybrid.string() + " --compare " + models().surface.string() +
+                                     "-q view " + models().hybrid.string() + " --compare " +
+                                         models().surface.string() +
                                          " --width 960 --height 540 --script " + d + "/script.txt");
   ASSERT_EQ(r.status, 0) << r.output;
   // It reports what it measured (the figures themselves are for the benchmark notes, not a test).
   EXPECT_NE(r.output.find("\"sim_rate_hz\""), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\"frames_per_second\""), std::string::npos) << r.output;
-  const RgbImage rest = decode_png(slurp(out / "rest.png"), "rest.png"), nip = decode_png(slurp(out / "nip.png"), "nip.png"),
+  const RgbImage rest = decode_png(slurp(out / "rest.png"), "rest.png"),
+                 grasp = decode_png(slurp(out / "grasp.png"), "grasp.png"),
                  back = decode_png(slurp(out / "released.png"), "released.png");
   ASSERT_EQ(rest.width, 960);
-  // The right view (the surface alone; the panel covers part of the left one): the nip moves a
+  // The right view (the surface alone; the panel covers part of the left one): the grasp moves a
   // patch of it, not the whole organ, and after the release it is back.
   std::array<int, 4> box;
-  const int pulled = changed_pixels(rest, nip, 480, 960, box);
+  const int pulled = changed_pixels(rest, grasp, 480, 960, box);
   EXPECT_GT(pulled, 500);
-  // Where the tool is: its red marker in the nip screenshot.
+  // Where the tool is: its red marker in the grasp screenshot.
   double tx = 0, ty = 0;
   int red = 0;
-  for (int y = 0; y < nip.height; ++y)
+  for (int y = 0; y < grasp.height; ++y)
     for (int x = 480; x < 960; ++x) {
-      const std::uint8_t* p = nip.at(x, y);
+      const std::uint8_t* p = grasp.at(x, y);
       if (p[0] > 200 && p[1] < 60 && p[2] < 60) {
         tx += x;
         ty += y;
@@ -146,7 +159,7 @@ TEST(CliView, AScriptedNipUnderXvfbPullsTheTissueWhereItActsAndReleaseLetsItBack
   int near_tool = 0, far = 0;
   for (int y = 0; y < rest.height; ++y)
     for (int x = 480; x < 960; ++x) {
-      const std::uint8_t *p = rest.at(x, y), *q = nip.at(x, y);
+      const std::uint8_t *p = rest.at(x, y), *q = grasp.at(x, y);
       if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) <= 60) continue;
       const double r = std::hypot(x - tx, y - ty);
       near_tool += r < 120;
@@ -159,7 +172,8 @@ TEST(CliView, AScriptedNipUnderXvfbPullsTheTissueWhereItActsAndReleaseLetsItBack
 
 TEST(CliView, WithoutADisplayItSaysSoAndPointsToRender) {
   ASSERT_TRUE(models().ok) << models().log;
-  const auto r = run_cli_with_prefix("env -u DISPLAY -u WAYLAND_DISPLAY", "-q view " + models().hybrid.string());
+  const auto r = run_cli_with_prefix("env -u DISPLAY -u WAYLAND_DISPLAY",
+                                     "-q view " + models().hybrid.string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("display"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("medspring render"), std::string::npos) << r.output;
@@ -173,10 +187,12 @@ TEST(CliView, ABadModelOrScriptIsRefusedBeforeAnyWindowOpens) {
   struct Case {
     std::string args, fragment;
   };
-  for (const Case& c : std::vector<Case>{{(out / "broken.json").string(), "version"},
-                                         {"/no/such/model.json", "/no/such/model.json"},
-                                         {models().hybrid.string() + " --script " + (out / "bad.txt").string(), "bad.txt:2"},
-                                         {models().hybrid.string() + " --compare " + models().hybrid.string() + " --rate-hz 1", "--rate-hz"}}) {
+  for (const Case& c : std::vector<Case>{
+           {(out / "broken.json").string(), "version"},
+           {"/no/such/model.json", "/no/such/model.json"},
+           {models().hybrid.string() + " --script " + (out / "bad.txt").string(), "bad.txt:2"},
+           {models().hybrid.string() + " --compare " + models().hybrid.string() + " --rate-hz 1",
+            "--rate-hz"}}) {
     const auto r = run_cli_with_prefix("env -u DISPLAY", "-q view " + c.args);
     EXPECT_EQ(r.status, 2) << c.args << ": " << r.output;
     EXPECT_NE(r.output.find(c.fragment), std::string::npos) << c.args << ": " << r.output;

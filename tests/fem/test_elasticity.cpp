@@ -49,7 +49,8 @@ TEST(Elasticity, SmallStrainsFollowHookesLaw) {
     Eigen::Matrix<double, 9, 1> ve = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(e.data());
     Eigen::Matrix<double, 9, 1> vw = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(w.data());
     const Eigen::Matrix<double, 9, 1> got = a * ve;
-    EXPECT_LT((Eigen::Map<const Mat3>(got.data()) - want).norm(), 1e-9 * want.norm()) << material_name(m);
+    EXPECT_LT((Eigen::Map<const Mat3>(got.data()) - want).norm(), 1e-9 * want.norm())
+        << material_name(m);
     EXPECT_LT((a * vw).norm(), 1e-9 * kLame.lambda) << material_name(m);
   }
 }
@@ -59,10 +60,14 @@ TEST(Elasticity, EnergyAndStressAreRotationInvariant) {
   for (Material m : kMaterials)
     for (int trial = 0; trial < 20; ++trial) {
       const Mat3 F = random_deformation(rng, 0.4);
-      const Mat3 Q = Eigen::AngleAxisd(0.3 + trial, Vec3(1, 2, -0.5).normalized()).toRotationMatrix();
+      const Mat3 Q =
+          Eigen::AngleAxisd(0.3 + trial, Vec3(1, 2, -0.5).normalized()).toRotationMatrix();
       const double psi = strain_energy_density(m, F, kLame);
-      EXPECT_NEAR(strain_energy_density(m, Q * F, kLame), psi, 1e-9 * (1 + psi)) << material_name(m);
-      EXPECT_LT((first_piola(m, Q * F, kLame) - Q * first_piola(m, F, kLame)).norm(), 1e-8 * kLame.lambda) << material_name(m);
+      EXPECT_NEAR(strain_energy_density(m, Q * F, kLame), psi, 1e-9 * (1 + psi))
+          << material_name(m);
+      EXPECT_LT((first_piola(m, Q * F, kLame) - Q * first_piola(m, F, kLame)).norm(),
+                1e-8 * kLame.lambda)
+          << material_name(m);
     }
 }
 
@@ -75,8 +80,10 @@ TEST(Elasticity, StressIsTheEnergysDerivative) {
       const Mat3 P = first_piola(m, F, kLame);
       for (int k = 0; k < 9; ++k) {
         const double fd = (strain_energy_density(m, F + h * vec_matrix(k), kLame) -
-                           strain_energy_density(m, F - h * vec_matrix(k), kLame)) / (2 * h);
-        EXPECT_NEAR(P(k % 3, k / 3), fd, 1e-6 * (kLame.lambda + P.norm())) << material_name(m) << " entry " << k;
+                           strain_energy_density(m, F - h * vec_matrix(k), kLame)) /
+                          (2 * h);
+        EXPECT_NEAR(P(k % 3, k / 3), fd, 1e-6 * (kLame.lambda + P.norm()))
+            << material_name(m) << " entry " << k;
       }
     }
 }
@@ -89,11 +96,15 @@ TEST(Elasticity, TangentIsTheStresssDerivative) {
       const Mat3 F = random_deformation(rng, 0.4);
       const Mat9 a = piola_tangent(m, F, kLame);
       for (int k = 0; k < 9; ++k) {
-        const Mat3 fd = (first_piola(m, F + h * vec_matrix(k), kLame) - first_piola(m, F - h * vec_matrix(k), kLame)) / (2 * h);
+        const Mat3 fd = (first_piola(m, F + h * vec_matrix(k), kLame) -
+                         first_piola(m, F - h * vec_matrix(k), kLame)) /
+                        (2 * h);
         const Eigen::Matrix<double, 9, 1> col = a.col(k);
-        EXPECT_LT((Eigen::Map<const Mat3>(col.data()) - fd).norm(), 1e-5 * a.norm()) << material_name(m) << " column " << k;
+        EXPECT_LT((Eigen::Map<const Mat3>(col.data()) - fd).norm(), 1e-5 * a.norm())
+            << material_name(m) << " column " << k;
       }
-      EXPECT_LT((a - a.transpose()).norm(), 1e-8 * a.norm()) << material_name(m) << ": the tangent of an energy is symmetric";
+      EXPECT_LT((a - a.transpose()).norm(), 1e-8 * a.norm())
+          << material_name(m) << ": the tangent of an energy is symmetric";
     }
 }
 
@@ -102,7 +113,8 @@ TEST(Elasticity, NeoHookeanRefusesInversionAndCorotationalDoesNot) {
   F(2, 2) = -0.5;
   EXPECT_TRUE(std::isinf(strain_energy_density(Material::NeoHookean, F, kLame)));
   EXPECT_TRUE(std::isfinite(strain_energy_density(Material::Corotational, F, kLame)));
-  EXPECT_GT(strain_energy_density(Material::Corotational, F, kLame), strain_energy_density(Material::Corotational, Mat3::Identity(), kLame));
+  EXPECT_GT(strain_energy_density(Material::Corotational, F, kLame),
+            strain_energy_density(Material::Corotational, Mat3::Identity(), kLame));
 }
 
 TEST(Elasticity, PolarDecompositionGivesAProperRotation) {
@@ -121,10 +133,12 @@ TEST(Elasticity, PolarDecompositionGivesAProperRotation) {
 
 TEST(Elasticity, ProjectionClampsOnlyNegativeModes) {
   Mat3 F = Mat3::Identity();
-  F(0, 0) = 0.4;  // strong compression: the neo-Hookean tangent is still convex, the corotational not
+  F(0, 0) =
+      0.4;  // strong compression: the neo-Hookean tangent is still convex, the corotational not
   F(1, 0) = 0.6;
   const Mat9 a = piola_tangent(Material::Corotational, F, kLame);
-  ASSERT_LT(Eigen::SelfAdjointEigenSolver<Mat9>(a).eigenvalues().minCoeff(), 0) << "the case must need projecting";
+  ASSERT_LT(Eigen::SelfAdjointEigenSolver<Mat9>(a).eigenvalues().minCoeff(), 0)
+      << "the case must need projecting";
   const Mat9 p = project_psd(a);
   EXPECT_GE(Eigen::SelfAdjointEigenSolver<Mat9>(p).eigenvalues().minCoeff(), -1e-9 * a.norm());
   const Mat9 spd = p + 1e-3 * a.norm() * Mat9::Identity();

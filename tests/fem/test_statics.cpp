@@ -8,7 +8,7 @@
 #include <cmath>
 #include <random>
 
-#include "../model/framed_ball.hpp"
+#include "../model/clustered_ball.hpp"
 #include "expect_input_error.hpp"
 #include "medspring/fem/fem_model.hpp"
 #include "medspring/model/spring_forces.hpp"
@@ -27,11 +27,14 @@ std::vector<int> nodes_where(const TetMesh& mesh, const std::function<bool(const
 
 // The consistent nodal loads of a uniform traction on the boundary faces whose every node
 // `pick`s: each node takes a third of its triangles' areas.
-Eigen::VectorXd traction_load(const TetMesh& mesh, const std::function<bool(const Vec3&)>& pick, const Vec3& total) {
+Eigen::VectorXd traction_load(const TetMesh& mesh, const std::function<bool(const Vec3&)>& pick,
+                              const Vec3& total) {
   Eigen::VectorXd w = Eigen::VectorXd::Zero(mesh.num_nodes());
   for (const Face& f : mesh.boundary) {
     if (!pick(mesh.nodes[f[0]]) || !pick(mesh.nodes[f[1]]) || !pick(mesh.nodes[f[2]])) continue;
-    const double area = 0.5 * (mesh.nodes[f[1]] - mesh.nodes[f[0]]).cross(mesh.nodes[f[2]] - mesh.nodes[f[0]]).norm();
+    const double area =
+        0.5 *
+        (mesh.nodes[f[1]] - mesh.nodes[f[0]]).cross(mesh.nodes[f[2]] - mesh.nodes[f[0]]).norm();
     for (int k = 0; k < 3; ++k) w[f[k]] += area / 3;
   }
   Eigen::VectorXd force = Eigen::VectorXd::Zero(3 * mesh.num_nodes());
@@ -63,14 +66,18 @@ TEST(FemModel, ForcesAndStiffnessMatchFiniteDifferences) {
       Eigen::VectorXd xp = x, xm = x;
       xp[c] += step;
       xm[c] -= step;
-      EXPECT_NEAR(g[c], (fem.energy(xp) - fem.energy(xm)) / (2 * step), 1e-6 * g.norm()) << material_name(m) << " coordinate " << c;
+      EXPECT_NEAR(g[c], (fem.energy(xp) - fem.energy(xm)) / (2 * step), 1e-6 * g.norm())
+          << material_name(m) << " coordinate " << c;
       fem.gradient(xp, gp);
       fem.gradient(xm, gm);
       const Eigen::VectorXd col = h.col(c);
-      EXPECT_LT((col - (gp - gm) / (2 * step)).norm(), 1e-5 * Eigen::MatrixXd(h).norm()) << material_name(m) << " column " << c;
+      EXPECT_LT((col - (gp - gm) / (2 * step)).norm(), 1e-5 * Eigen::MatrixXd(h).norm())
+          << material_name(m) << " column " << c;
     }
     // The projected stiffness is positive semidefinite.
-    EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Eigen::MatrixXd(fem.hessian(x, true))).eigenvalues().minCoeff(),
+    EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Eigen::MatrixXd(fem.hessian(x, true)))
+                  .eigenvalues()
+                  .minCoeff(),
               -1e-9 * Eigen::MatrixXd(h).norm());
   }
 }
@@ -94,7 +101,8 @@ TEST(FemModel, ResultsDoNotDependOnTheThreadCount) {
     ASSERT_EQ(h1.nonZeros(), h2.nonZeros());
     EXPECT_TRUE(std::equal(h1.valuePtr(), h1.valuePtr() + h1.nonZeros(), h2.valuePtr()));
     // One pattern at every state: the solver analyses it once.
-    EXPECT_TRUE(std::equal(h1.innerIndexPtr(), h1.innerIndexPtr() + h1.nonZeros(), one.hessian(one.rest_positions(), project).innerIndexPtr()));
+    EXPECT_TRUE(std::equal(h1.innerIndexPtr(), h1.innerIndexPtr() + h1.nonZeros(),
+                           one.hessian(one.rest_positions(), project).innerIndexPtr()));
   }
 }
 
@@ -128,11 +136,13 @@ TEST(Statics, PatchTestReproducesAnAffineDeformationExactly) {
     const StaticResult r = solve_static(fem, loads, fem.rest_positions(), {}, "patch test");
     EXPECT_TRUE(r.converged) << material_name(m);
     for (int i = 0; i < mesh.num_nodes(); ++i)
-      EXPECT_LT((r.x.segment<3>(3 * i) - (A * mesh.nodes[i] + c)).norm(), 1e-9) << material_name(m) << " node " << i;
+      EXPECT_LT((r.x.segment<3>(3 * i) - (A * mesh.nodes[i] + c)).norm(), 1e-9)
+          << material_name(m) << " node " << i;
     // The reactions balance: no external force.
     Vec3 sum = Vec3::Zero();
     for (const Vec3& f : r.reactions) sum += f;
-    EXPECT_LT(sum.norm(), 1e-9 * r.reactions.front().norm() * r.reactions.size()) << material_name(m);
+    EXPECT_LT(sum.norm(), 1e-9 * r.reactions.front().norm() * r.reactions.size())
+        << material_name(m);
   }
 }
 
@@ -166,7 +176,8 @@ TEST(Statics, UniaxialCompressionMatchesTheAnalyticNeoHookeanStress) {
     for (int i = 0; i < mesh.num_nodes(); ++i)
       for (int axis = 0; axis < 3; ++axis)
         if (mesh.nodes[i][axis] < 1e-9) loads.fixed_coords.push_back(3 * i + axis);
-    loads.force = traction_load(mesh, [&](const Vec3& X) { return X.z() > a - 1e-9; }, Vec3(0, 0, -T * a * a));
+    loads.force = traction_load(
+        mesh, [&](const Vec3& X) { return X.z() > a - 1e-9; }, Vec3(0, 0, -T * a * a));
     StaticOptions options;
     options.tolerance = 1e-10;
     const StaticResult r = solve_static(fem, loads, fem.rest_positions(), options, "compression");
@@ -177,13 +188,21 @@ TEST(Statics, UniaxialCompressionMatchesTheAnalyticNeoHookeanStress) {
     EXPECT_NEAR(r.x[3 * corner + 1] / a, l2, 1e-9);
     // The analytic answer: l2(l1) from the free lateral faces, then l1 from the load.
     auto lateral_free = [&](double l1_) {
-      return increasing_root([&](double l2_) { double ax, lat; neo_hookean_uniaxial(lame, l1_, l2_, ax, lat); return lat; }, 0.5, 2.0);
+      return increasing_root(
+          [&](double l2_) {
+            double ax, lat;
+            neo_hookean_uniaxial(lame, l1_, l2_, ax, lat);
+            return lat;
+          },
+          0.5, 2.0);
     };
-    const double want_l1 = increasing_root([&](double l1_) {
-      double ax, lat;
-      neo_hookean_uniaxial(lame, l1_, lateral_free(l1_), ax, lat);
-      return ax + T;
-    }, 0.3, 1.0);
+    const double want_l1 = increasing_root(
+        [&](double l1_) {
+          double ax, lat;
+          neo_hookean_uniaxial(lame, l1_, lateral_free(l1_), ax, lat);
+          return ax + T;
+        },
+        0.3, 1.0);
     EXPECT_NEAR(l1, want_l1, 1e-8) << "T = " << T;
     EXPECT_NEAR(l2, lateral_free(want_l1), 1e-8) << "T = " << T;
     EXPECT_LT(l1, 1 - 0.04 * T / 300);  // it did compress, by more under more load
@@ -217,7 +236,8 @@ double cantilever_tip(Material m, const Vec3i& cells, double P, double& reaction
 
 TEST(Statics, CantileverApproachesBeamTheoryAsTheMeshIsRefined) {
   const double L = 0.1, h = 0.01, E = 1e5;
-  const double P = 3 * E * (h * h * h * h / 12) * 1e-4 / (L * L * L);  // Euler-Bernoulli tip: 0.1 mm
+  const double P =
+      3 * E * (h * h * h * h / 12) * 1e-4 / (L * L * L);  // Euler-Bernoulli tip: 0.1 mm
   const double want = timoshenko_tip(P, L, h, E);
   double rz = 0;
   const double coarse = cantilever_tip(Material::Corotational, Vec3i(20, 2, 2), P, rz);
@@ -240,7 +260,8 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
   for (const Face& f : mesh.boundary)
     for (int i : f) loads.contact_points.push_back(i);
   std::sort(loads.contact_points.begin(), loads.contact_points.end());
-  loads.contact_points.erase(std::unique(loads.contact_points.begin(), loads.contact_points.end()), loads.contact_points.end());
+  loads.contact_points.erase(std::unique(loads.contact_points.begin(), loads.contact_points.end()),
+                             loads.contact_points.end());
   const double r = 0.005, depth = 0.003;
   loads.spheres.push_back({Vec3(a / 2, a / 2, a + r), Vec3(a / 2, a / 2, a + r - depth), r});
   const StaticResult res = solve_static(fem, loads, fem.rest_positions(), {}, "probe");
@@ -251,7 +272,9 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
   EXPECT_GT(res.contact_force.z(), 0);
   EXPECT_LT((held + res.contact_force).norm(), 1e-6 * res.contact_force.norm());
   EXPECT_LT(res.max_penetration, 0.02 * depth);
-  const int top = nodes_where(mesh, [&](const Vec3& X) { return (X - Vec3(a / 2, a / 2, a)).norm() < 1e-9; }).front();
+  const int top = nodes_where(mesh, [&](const Vec3& X) {
+                    return (X - Vec3(a / 2, a / 2, a)).norm() < 1e-9;
+                  }).front();
   // The point under the probe's centre slides a little on it (the mesh is not symmetric) but
   // stays on its surface, pushed down by about the depth.
   const double gap = (res.x.segment<3>(3 * top) - loads.spheres[0].center).norm() - r;
@@ -261,20 +284,21 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
 
 // With the contact's full Hessian in the exact tangent (its part across the normal included),
 // Newton converges quadratically once it is near; without it, each increment's last iterations
-// crept down linearly (bench_fem's poke of a 10^3 box: 83 iterations without, 38 with).
+// crept down linearly (bench_fem's probe of a 10^3 box: 83 iterations without, 38 with).
 TEST(Statics, APokeConvergesQuadraticallyNearTheSolution) {
   const double a = 0.06;
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(a, a, a), Vec3i(8, 8, 8));
   const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "block");
   StaticLoads loads = held_at_the_bottom(mesh);
   for (const Face& f : mesh.boundary)
-    if (mesh.nodes[f[0]].z() > a - 1e-9 && mesh.nodes[f[1]].z() > a - 1e-9 && mesh.nodes[f[2]].z() > a - 1e-9)
+    if (mesh.nodes[f[0]].z() > a - 1e-9 && mesh.nodes[f[1]].z() > a - 1e-9 &&
+        mesh.nodes[f[2]].z() > a - 1e-9)
       loads.contact_faces.push_back(f);
   const double r = 0.01;
   loads.spheres.push_back({Vec3(a / 2, a / 2, a + r), Vec3(a / 2, a / 2, a + r - 0.01), r});
-  const StaticResult res = solve_static(fem, loads, fem.rest_positions(), {}, "poke");
+  const StaticResult res = solve_static(fem, loads, fem.rest_positions(), {}, "probe");
   ASSERT_TRUE(res.converged);
-  EXPECT_LT(res.iterations, 50) << "Newton iterations over the poke's four increments";
+  EXPECT_LT(res.iterations, 50) << "Newton iterations over the probe's four increments";
   EXPECT_GT(res.contact_force.z(), 0);
 }
 
@@ -286,7 +310,8 @@ TEST(Statics, SpringModelsGoThroughTheSameSolver) {
   m.rest_positions[3] = 0.01;
   m.mass = Eigen::VectorXd::Constant(2, 1e-3);
   m.point_damping = Eigen::VectorXd::Zero(2);
-  m.springs.push_back(make_spring({{1, 1.0}, {0, -1.0}}, Vec3::Zero(), SpringFamily::Structural, {200.0, 0.0}, m.rest_positions));
+  m.springs.push_back(make_spring({{1, 1.0}, {0, -1.0}}, Vec3::Zero(), SpringFamily::Structural,
+                                  {200.0, 0.0}, m.rest_positions));
   StaticLoads loads;
   loads.fixed = {0};
   loads.targets = {Vec3::Zero()};
@@ -297,27 +322,30 @@ TEST(Statics, SpringModelsGoThroughTheSameSolver) {
   ASSERT_TRUE(r.converged);
   EXPECT_NEAR(r.x[3], 0.01 + 0.5 / 200, 1e-12);
   EXPECT_NEAR(r.reactions[0].x(), 0.5, 1e-9);
-  // A framed model (spokes turned with their frame) settles back to rest from a jittered start:
-  // its forces are the gradient of its energy, rotations included.
+  // A clustered model (spokes turned with their cluster) settles back to rest from a jittered
+  // start: its forces are the gradient of its energy, rotations included.
   Eigen::VectorXd x;
-  const SpringModel ball = test::framed_ball(4, x);
+  const SpringModel ball = test::clustered_ball(4, x);
   const StaticResult back = solve_static(SpringEnergy(ball), StaticLoads{}, x, {}, "ball");
   EXPECT_TRUE(back.converged);
   EXPECT_LT(elastic_energy(ball, back.x), 1e-12 * elastic_energy(ball, x));
 }
 
-// A spring model with its frames' rotation coupling in the sparse Hessian, each frame's points
+// A spring model with its clusters' rotation coupling in the sparse Hessian, each cluster's points
 // coupled densely (the route the solver took before the coupling became a low-rank part).
-class DenseFrameCoupling final : public StaticEnergy {
+class DenseClusterCoupling final : public StaticEnergy {
  public:
-  explicit DenseFrameCoupling(const SpringModel& model) : m_model(model), m_inner(model) {}
+  explicit DenseClusterCoupling(const SpringModel& model) : m_model(model), m_inner(model) {}
   int num_points() const override { return m_inner.num_points(); }
   double energy(const Eigen::VectorXd& x) const override { return m_inner.energy(x); }
-  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override { m_inner.gradient(x, g); }
+  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override {
+    m_inner.gradient(x, g);
+  }
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override {
     return stiffness_matrix(m_model, x, project);
   }
-  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool, Eigen::VectorXd& coef) const override {
+  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool,
+                                       Eigen::VectorXd& coef) const override {
     return m_inner.low_rank(x, true, coef);  // the volume term's part only
   }
 
@@ -326,17 +354,19 @@ class DenseFrameCoupling final : public StaticEnergy {
   SpringEnergy m_inner;
 };
 
-TEST(Statics, TheFramesCouplingAsALowRankPartGivesTheSameNewtonSteps) {
+TEST(Statics, TheClustersCouplingAsALowRankPartGivesTheSameNewtonSteps) {
   Eigen::VectorXd x;
-  const SpringModel ball = test::framed_ball(7, x, 4e-3);
+  const SpringModel ball = test::clustered_ball(7, x, 4e-3);
   const SpringEnergy energy(ball);
   // The sparse part plus the low-rank part is the exact Hessian, and the sparse part is sparser.
   Eigen::VectorXd coef;
   const Eigen::SparseMatrix<double> q = energy.low_rank(x, false, coef);
-  ASSERT_EQ(q.cols(), 3 * ball.frames);
-  EXPECT_TRUE((coef.array() < 0).all());  // turning the frame relieves its springs
+  ASSERT_EQ(q.cols(), 3 * ball.clusters);
+  EXPECT_TRUE((coef.array() < 0).all());  // turning the cluster relieves its springs
   const Eigen::MatrixXd exact(stiffness_matrix(ball, x, false));
-  const Eigen::MatrixXd split = Eigen::MatrixXd(energy.hessian(x, false)) + Eigen::MatrixXd(q) * coef.asDiagonal() * Eigen::MatrixXd(q).transpose();
+  const Eigen::MatrixXd split =
+      Eigen::MatrixXd(energy.hessian(x, false)) +
+      Eigen::MatrixXd(q) * coef.asDiagonal() * Eigen::MatrixXd(q).transpose();
   EXPECT_LT((split - exact).norm(), 1e-12 * exact.norm());
   EXPECT_LT(2 * energy.hessian(x, false).nonZeros(), stiffness_matrix(ball, x, false).nonZeros());
   // A pole pushed in: both routes take the same Newton steps to the same state.
@@ -346,7 +376,7 @@ TEST(Statics, TheFramesCouplingAsALowRankPartGivesTheSameNewtonSteps) {
   StaticOptions options;
   options.tolerance = 1e-10;
   const StaticResult a = solve_static(energy, loads, x, options, "low rank");
-  const StaticResult b = solve_static(DenseFrameCoupling(ball), loads, x, options, "dense");
+  const StaticResult b = solve_static(DenseClusterCoupling(ball), loads, x, options, "dense");
   ASSERT_TRUE(a.converged);
   ASSERT_TRUE(b.converged);
   EXPECT_EQ(a.iterations, b.iterations);
@@ -361,18 +391,22 @@ TEST(Statics, RefusesABodyThatIsNotHeld) {
   const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "cube");
   StaticLoads loads;
   loads.force = Eigen::VectorXd::Constant(3 * mesh.num_nodes(), 0.01);
-  test::expect_input_error([&] { solve_static(fem, loads, fem.rest_positions(), {}, "free cube"); }, {"free cube", "not held"});
+  test::expect_input_error([&] { solve_static(fem, loads, fem.rest_positions(), {}, "free cube"); },
+                           {"free cube", "not held"});
   loads.fixed = {0};  // one point: it can still turn about it
   loads.targets = {mesh.nodes[0]};
-  test::expect_input_error([&] { solve_static(fem, loads, fem.rest_positions(), {}, "pinned cube"); }, {"not held"});
+  test::expect_input_error(
+      [&] { solve_static(fem, loads, fem.rest_positions(), {}, "pinned cube"); }, {"not held"});
   loads.fixed = {0, 1};  // two: about the line through them
   loads.targets = {mesh.nodes[0], mesh.nodes[1]};
-  test::expect_input_error([&] { solve_static(fem, loads, fem.rest_positions(), {}, "hinged cube"); }, {"not held"});
+  test::expect_input_error(
+      [&] { solve_static(fem, loads, fem.rest_positions(), {}, "hinged cube"); }, {"not held"});
   loads.fixed = {0, 1, 2};
   loads.targets = {mesh.nodes[0], mesh.nodes[1], mesh.nodes[2]};
   EXPECT_TRUE(solve_static(fem, loads, fem.rest_positions(), {}, "held cube").converged);
   loads.targets.pop_back();
-  test::expect_input_error([&] { solve_static(fem, loads, fem.rest_positions(), {}, "cube"); }, {"target"});
+  test::expect_input_error([&] { solve_static(fem, loads, fem.rest_positions(), {}, "cube"); },
+                           {"target"});
 }
 
 }  // namespace

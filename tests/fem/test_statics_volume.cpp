@@ -31,7 +31,9 @@ SpringModel ball(double modulus, bool return_springs = true, int level = 2) {
   return m;
 }
 
-Vec3 point(const Eigen::VectorXd& x, int i) { return x.segment<3>(3 * i); }
+Vec3 point(const Eigen::VectorXd& x, int i) {
+  return x.segment<3>(3 * i);
+}
 
 // The topmost point and the one opposite it.
 void poles(const SpringModel& m, int& top, int& bottom) {
@@ -85,8 +87,12 @@ class WithoutRankOne final : public StaticEnergy {
   explicit WithoutRankOne(const StaticEnergy& inner) : m_inner(inner) {}
   int num_points() const override { return m_inner.num_points(); }
   double energy(const Eigen::VectorXd& x) const override { return m_inner.energy(x); }
-  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override { m_inner.gradient(x, g); }
-  Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override { return m_inner.hessian(x, project); }
+  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override {
+    m_inner.gradient(x, g);
+  }
+  Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override {
+    return m_inner.hessian(x, project);
+  }
 
  private:
   const StaticEnergy& m_inner;
@@ -98,8 +104,10 @@ TEST(StaticsVolume, SqueezedBallKeepsItsVolumeWithAStiffVolumeTerm) {
   const StaticLoads loads = pole_squeeze(soft, F);
   const double v0 = stiff.rest_volume;
   ASSERT_GT(v0, 0);
-  const StaticResult without = solve_static(SpringEnergy(soft), loads, soft.rest_positions, {}, "squeeze");
-  const StaticResult with = solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, {}, "squeeze, volume");
+  const StaticResult without =
+      solve_static(SpringEnergy(soft), loads, soft.rest_positions, {}, "squeeze");
+  const StaticResult with =
+      solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, {}, "squeeze, volume");
   ASSERT_TRUE(without.converged);
   ASSERT_TRUE(with.converged);
   EXPECT_LE(without.residual, StaticOptions{}.tolerance);
@@ -107,7 +115,8 @@ TEST(StaticsVolume, SqueezedBallKeepsItsVolumeWithAStiffVolumeTerm) {
   // Equilibrium, checked from the model's own forces.
   EXPECT_LT(equilibrium_error(soft, loads, without.x), 1e-5);
   EXPECT_LT(equilibrium_error(stiff, loads, with.x), 1e-5);
-  const double v_without = enclosed_volume(soft, without.x) / v0, v_with = enclosed_volume(stiff, with.x) / v0;
+  const double v_without = enclosed_volume(soft, without.x) / v0,
+               v_with = enclosed_volume(stiff, with.x) / v0;
   int top, bottom;
   poles(soft, top, bottom);
   const double gap0 = (point(soft.rest_positions, top) - point(soft.rest_positions, bottom)).norm();
@@ -133,9 +142,12 @@ TEST(StaticsVolume, NewtonWithTheRankOnePartConvergesInFewIterations) {
   const StaticLoads loads = pole_squeeze(soft, F);
   StaticOptions options;
   options.tolerance = 1e-10;
-  const StaticResult r0 = solve_static(SpringEnergy(soft), loads, soft.rest_positions, options, "squeeze");
-  const StaticResult r1 = solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, options, "squeeze, volume");
-  const StaticResult r2 = solve_static(SpringEnergy(stiffer), loads, stiffer.rest_positions, options, "squeeze, stiffer");
+  const StaticResult r0 =
+      solve_static(SpringEnergy(soft), loads, soft.rest_positions, options, "squeeze");
+  const StaticResult r1 =
+      solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, options, "squeeze, volume");
+  const StaticResult r2 = solve_static(SpringEnergy(stiffer), loads, stiffer.rest_positions,
+                                       options, "squeeze, stiffer");
   ASSERT_TRUE(r0.converged);
   ASSERT_TRUE(r1.converged);
   ASSERT_TRUE(r2.converged);
@@ -147,15 +159,18 @@ TEST(StaticsVolume, NewtonWithTheRankOnePartConvergesInFewIterations) {
   // increment.
   StaticOptions loose;
   loose.tolerance = 1e-4;
-  const StaticResult l1 = solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, loose, "squeeze, loose");
+  const StaticResult l1 =
+      solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, loose, "squeeze, loose");
   ASSERT_TRUE(l1.converged);
   EXPECT_LE(r1.iterations - l1.iterations, 2 * options.load_steps);
   // Without the rank-one part the tangent misses the term's dense stiffness, and Newton
   // crawls (or stops): the part is what makes it fast.
   options.max_total_iterations = 100;
   const SpringEnergy e1(stiff);
-  const StaticResult hidden = solve_static(WithoutRankOne(e1), loads, stiff.rest_positions, options, "squeeze, no rank one");
-  EXPECT_TRUE(!hidden.converged || hidden.iterations > 3 * r1.iterations) << hidden.iterations << " vs " << r1.iterations;
+  const StaticResult hidden = solve_static(WithoutRankOne(e1), loads, stiff.rest_positions, options,
+                                           "squeeze, no rank one");
+  EXPECT_TRUE(!hidden.converged || hidden.iterations > 3 * r1.iterations)
+      << hidden.iterations << " vs " << r1.iterations;
   // Where both converge, they agree.
   if (hidden.converged) {
     EXPECT_LT((hidden.x - r1.x).cwiseAbs().maxCoeff(), 1e-6);
@@ -188,7 +203,8 @@ TEST(StaticsVolume, AnchoredEnergyForwardsTheRankOnePart) {
   EXPECT_GT(w.norm(), 0);
   const StaticLoads loads = pole_squeeze(full, F);
   const StaticResult a = solve_static(anchored, loads, full.rest_positions, {}, "anchored");
-  const StaticResult b = solve_static(SpringEnergy(full), loads, full.rest_positions, {}, "return springs");
+  const StaticResult b =
+      solve_static(SpringEnergy(full), loads, full.rest_positions, {}, "return springs");
   ASSERT_TRUE(a.converged);
   ASSERT_TRUE(b.converged);
   EXPECT_LT((a.x - b.x).cwiseAbs().maxCoeff(), 1e-7);
@@ -218,8 +234,10 @@ TEST(StaticsVolume, BallPressedByASphereKeepsItsVolume) {
   const SpringModel soft = ball(0, false), stiff = ball(kStiffBulk, false);
   const StaticLoads loads = press(soft);
   ASSERT_GE(loads.fixed.size(), 3u);
-  const StaticResult without = solve_static(SpringEnergy(soft), loads, soft.rest_positions, {}, "press");
-  const StaticResult with = solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, {}, "press, volume");
+  const StaticResult without =
+      solve_static(SpringEnergy(soft), loads, soft.rest_positions, {}, "press");
+  const StaticResult with =
+      solve_static(SpringEnergy(stiff), loads, stiff.rest_positions, {}, "press, volume");
   ASSERT_TRUE(without.converged);
   ASSERT_TRUE(with.converged);
   EXPECT_LE(with.residual, StaticOptions{}.tolerance);

@@ -51,8 +51,8 @@ TriMesh torus(int n, int m, double R, double r) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
       const double u = 2 * kPi * i / n, v = 2 * kPi * j / m;
-      t.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
-                              r * std::sin(v));
+      t.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u),
+                              (R + r * std::cos(v)) * std::sin(u), r * std::sin(v));
     }
   auto id = [&](int i, int j) { return (i % n) * m + (j % m); };
   for (int i = 0; i < n; ++i)
@@ -91,7 +91,8 @@ void expect_radius_edge_bound(const TetMesh& m, double bound) {
   int touching_over = 0;
   for (int t = 0; t < m.num_tets(); ++t) {
     const Tet& k = m.tets[t];
-    const TetMesh one{{m.nodes[k[0]], m.nodes[k[1]], m.nodes[k[2]], m.nodes[k[3]]}, {{0, 1, 2, 3}}, {}, 0};
+    const TetMesh one{
+        {m.nodes[k[0]], m.nodes[k[1]], m.nodes[k[2]], m.nodes[k[3]]}, {{0, 1, 2, 3}}, {}, 0};
     const double r = tet_quality(one).max_radius_edge;
     const bool touches = std::any_of(k.begin(), k.end(), [&](int v) { return on_surface[v]; });
     if (!touches) {
@@ -152,7 +153,8 @@ TEST(BoxTetMesh, NumbersNodesXFastestThenYThenZ) {
 TEST(BoxTetMesh, RefusesEmptyOrInvertedBoxes) {
   expect_input_error([] { box_tet_mesh(Vec3::Zero(), Vec3::Ones(), Vec3i(1, 0, 1)); },
                      {"box mesh", "at least one cell"});
-  expect_input_error([] { box_tet_mesh(Vec3::Ones(), Vec3::Zero(), Vec3i(1, 1, 1)); }, {"box mesh", "hi above lo"});
+  expect_input_error([] { box_tet_mesh(Vec3::Ones(), Vec3::Zero(), Vec3i(1, 1, 1)); },
+                     {"box mesh", "hi above lo"});
 }
 
 // ---- quality ----
@@ -292,7 +294,8 @@ TEST(Tetrahedralize, SmallerMaxVolumeGivesMoreAndSmallerTets) {
   const TetMesh fine = tetrahedralize(s.vertices, s.faces, opt, "sphere");
   EXPECT_GT(fine.num_tets(), coarse.num_tets());
   EXPECT_GT(fine.num_tets(), signed_volume(s) / opt.max_volume);
-  for (int t = 0; t < fine.num_tets(); ++t) ASSERT_LE(tet_volume(fine, t), opt.max_volume) << "tet " << t;
+  for (int t = 0; t < fine.num_tets(); ++t)
+    ASSERT_LE(tet_volume(fine, t), opt.max_volume) << "tet " << t;
   expect_radius_edge_bound(fine, opt.max_radius_edge);
   EXPECT_NEAR(tet_quality(fine).volume, signed_volume(s), 1e-9 * signed_volume(s));
   for (int i = 0; i < s.num_vertices(); ++i) ASSERT_EQ(fine.nodes[i], s.vertices[i]);
@@ -360,7 +363,8 @@ TEST(Tetrahedralize, RefusesSurfacesThatBoundNoSolid) {
 
   // Two overlapping tetrahedra.
   TriMesh crossing = a;
-  for (const Vec3& v : tetrahedron_surface(Vec3(0.25, 0.25, 0.25)).vertices) crossing.vertices.push_back(v);
+  for (const Vec3& v : tetrahedron_surface(Vec3(0.25, 0.25, 0.25)).vertices)
+    crossing.vertices.push_back(v);
   for (Face f : a.faces) crossing.faces.push_back({f[0] + 4, f[1] + 4, f[2] + 4});
   expect_input_error([&] { tetrahedralize(crossing.vertices, crossing.faces, {}, "crossing.obj"); },
                      {"crossing.obj", "intersects itself"});
@@ -386,20 +390,24 @@ TEST(Tetrahedralize, RefusesPointsTetGenWouldMerge) {
   s.vertices.push_back(c);
   s.vertices.push_back(c + 1e-10 * (s.vertices[f[0]] - c));
   s.faces[0] = {f[0], f[1], b};
-  for (const Face& g : std::vector<Face>{{f[1], a, b}, {f[1], f[2], a}, {f[2], f[0], a}, {f[0], b, a}})
+  for (const Face& g :
+       std::vector<Face>{{f[1], a, b}, {f[1], f[2], a}, {f[2], f[0], a}, {f[0], b, a}})
     s.faces.push_back(g);
-  expect_input_error([&] { tetrahedralize(s.vertices, s.faces, {}, "close.obj"); },
-                     {"close.obj", "input point " + std::to_string(a), "merged", "replaced by point"});
+  expect_input_error(
+      [&] { tetrahedralize(s.vertices, s.faces, {}, "close.obj"); },
+      {"close.obj", "input point " + std::to_string(a), "merged", "replaced by point"});
 }
 
 TEST(Tetrahedralize, RefusesOptionsTetGenCannotMeet) {
   const TriMesh s = make_icosphere(1);
   TetgenOptions opt;
   opt.max_radius_edge = 0.9;
-  expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s"); }, {"s", "max_radius_edge"});
+  expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s"); },
+                     {"s", "max_radius_edge"});
   opt = {};
   opt.min_dihedral_deg = 75;
-  expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s"); }, {"s", "min_dihedral_deg"});
+  expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s"); },
+                     {"s", "min_dihedral_deg"});
   opt = {};
   opt.timeout_s = 0;
   expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s"); }, {"s", "timeout_s"});
@@ -473,14 +481,16 @@ TEST(Tetrahedralize, ReportsWhatWentWrongWithTetGen) {
   }
   {
     // The first node moved: its points are not the input's.
-    FakeTetgen fake(out + "echo '1 3 0 0' > $out.node; echo '0 5 5 5' >> $out.node; echo '0 4 0' > $out.ele");
+    FakeTetgen fake(
+        out + "echo '1 3 0 0' > $out.node; echo '0 5 5 5' >> $out.node; echo '0 4 0' > $out.ele");
     expect_input_error(run, {"s.obj", "12 input points"});
   }
   {
     FakeTetgen fake("exec /bin/sleep 30");
     TetgenOptions opt;
     opt.timeout_s = 0.1;
-    expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s.obj"); }, {"s.obj", "did not finish"});
+    expect_input_error([&] { tetrahedralize(s.vertices, s.faces, opt, "s.obj"); },
+                       {"s.obj", "did not finish"});
   }
   EXPECT_EQ(leftover_tetgen_folders(), 0);
 }
@@ -505,7 +515,8 @@ TEST(WriteTetVtk, WritesAnUnstructuredGridWithVectors) {
   const std::string n = std::to_string(m.num_nodes()), t = std::to_string(m.num_tets());
   EXPECT_NE(text.find("DATASET UNSTRUCTURED_GRID\n"), std::string::npos);
   EXPECT_NE(text.find("POINTS " + n + " double\n"), std::string::npos);
-  EXPECT_NE(text.find("CELLS " + t + " " + std::to_string(5 * m.num_tets()) + "\n"), std::string::npos);
+  EXPECT_NE(text.find("CELLS " + t + " " + std::to_string(5 * m.num_tets()) + "\n"),
+            std::string::npos);
   EXPECT_NE(text.find("CELL_TYPES " + t + "\n"), std::string::npos);
   EXPECT_NE(text.find("POINT_DATA " + n + "\nVECTORS u double\n"), std::string::npos);
   // One cell type line per tet, all VTK_TETRA.

@@ -7,9 +7,9 @@
 #include <set>
 #include <vector>
 
+#include "medial/shapes.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/hybrid/hybrid_model.hpp"
-#include "medial/shapes.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/model_io.hpp"
 #include "medspring/scenario/run.hpp"
@@ -23,8 +23,9 @@ const Vec3 kAxes(14, 18, 40);  // long along z (superior), like a kidney
 
 const MedialRep& ellipsoid_medial() {
   static const MedialRep rep = [] {
-    const Mask mask = shape_mask(-kAxes - Vec3::Constant(4), kAxes + Vec3::Constant(4), Vec3(1, 1, 1),
-                                 [](const Vec3& p) { return p.cwiseQuotient(kAxes).squaredNorm() <= 1.0; });
+    const Mask mask =
+        shape_mask(-kAxes - Vec3::Constant(4), kAxes + Vec3::Constant(4), Vec3(1, 1, 1),
+                   [](const Vec3& p) { return p.cwiseQuotient(kAxes).squaredNorm() <= 1.0; });
     TriMesh surface = make_icosphere(3, 1.0);
     for (Vec3& v : surface.vertices) v = v.cwiseProduct(kAxes);
     return build_medial(mask, &surface, MedialOptions{});
@@ -53,28 +54,34 @@ TEST(HybridModel, ThePapersLinkingRuleGivesEachSurfacePointAtMostOneSpoke) {
   EXPECT_EQ(r.spokes, atoms * 18);
   EXPECT_EQ(r.spokes_kept + r.spokes_dropped_taken + r.spokes_dropped_missed, r.spokes);
   EXPECT_GT(r.spokes_dropped_taken, 0);  // 432 spokes on 642 points: some land on the same point
-  EXPECT_EQ(m.count(SpringFamily::Spoke), r.spokes_kept);
+  EXPECT_EQ(m.count(SpringFamily::Tie), r.spokes_kept);
   EXPECT_EQ(m.count(SpringFamily::Skeleton), static_cast<int>(rep.atom_edges.size()));
   EXPECT_NEAR(r.tied_fraction, static_cast<double>(r.spokes_kept) / ns, 1e-12);
   EXPECT_NEAR(m.mass.sum(), o.surface.total_mass_kg, 1e-12);
   std::set<int> tied;
   for (const Spring& s : m.springs) {
-    if (s.family != SpringFamily::Spoke) continue;
+    if (s.family != SpringFamily::Tie) continue;
     EXPECT_GE(s.points[0], ns);  // atom
     EXPECT_LT(s.points[1], ns);  // surface point
-    EXPECT_TRUE(tied.insert(s.points[1]).second) << "surface point " << s.points[1] << " has two spokes";
+    EXPECT_TRUE(tied.insert(s.points[1]).second)
+        << "surface point " << s.points[1] << " has two spokes";
     // The surface point is the one nearest the spoke's implied boundary, so the spring's rest
     // length is about the spoke's.
-    EXPECT_NEAR(s.rest, (m.rest_positions.segment<3>(3 * s.points[0]) - m.rest_positions.segment<3>(3 * s.points[1])).norm(), 1e-15);
+    EXPECT_NEAR(s.rest,
+                (m.rest_positions.segment<3>(3 * s.points[0]) -
+                 m.rest_positions.segment<3>(3 * s.points[1]))
+                    .norm(),
+                1e-15);
   }
-  EXPECT_LT(r.max_link_mm, 5.0);  // spoke ends lie on this surface, within about an edge of a vertex
+  EXPECT_LT(r.max_tie_gap_mm,
+            5.0);  // spoke ends lie on this surface, within about an edge of a vertex
 }
 
 // Each surface point's atoms, from its spokes.
 std::map<int, std::set<int>> atoms_of_points(const SpringModel& m) {
   std::map<int, std::set<int>> atoms_of;
   for (const Spring& s : m.springs)
-    if (s.family == SpringFamily::Spoke) atoms_of[s.points[1]].insert(s.points[0]);
+    if (s.family == SpringFamily::Tie) atoms_of[s.points[1]].insert(s.points[0]);
   return atoms_of;
 }
 
@@ -92,7 +99,8 @@ TEST(HybridModel, EverySurfacePointIsTiedToTwoAtomsByDefault) {
   for (const Spring& s : m.springs) bending += s.family == SpringFamily::Skeleton && s.count == 3;
   EXPECT_GE(bending, static_cast<int>(ellipsoid_medial().atoms.size()) - 2);
   EXPECT_EQ(validate_model(m), "");
-  EXPECT_GT(m.families[static_cast<int>(SpringFamily::Spoke)].stiffness, 10 * m.families[0].stiffness);
+  EXPECT_GT(m.families[static_cast<int>(SpringFamily::Tie)].stiffness,
+            10 * m.families[0].stiffness);
 }
 
 TEST(HybridModel, MoreTiesTieEachSurfacePointToItsNearestAtoms) {
@@ -112,9 +120,11 @@ TEST(HybridModel, MoreTiesTieEachSurfacePointToItsNearestAtoms) {
     // links by the spoke's end, not by distance).
     std::vector<double> tied_d, untied_d;
     for (int a = 0; a < static_cast<int>(atoms.size()); ++a)
-      (tied.count(ns + a) ? tied_d : untied_d).push_back((atoms[a].position - surface.vertices[v]).norm());
+      (tied.count(ns + a) ? tied_d : untied_d)
+          .push_back((atoms[a].position - surface.vertices[v]).norm());
     std::sort(tied_d.begin(), tied_d.end());
-    EXPECT_LE(tied_d[4], *std::min_element(untied_d.begin(), untied_d.end()) + 1e-12) << "surface point " << v;
+    EXPECT_LE(tied_d[4], *std::min_element(untied_d.begin(), untied_d.end()) + 1e-12)
+        << "surface point " << v;
   }
   EXPECT_EQ(validate_model(m), "");
   for (int bad : {-1, static_cast<int>(atoms.size()) + 1}) {
@@ -123,32 +133,35 @@ TEST(HybridModel, MoreTiesTieEachSurfacePointToItsNearestAtoms) {
   }
 }
 
-TEST(HybridModel, EachAtomsSpokesTurnAsOneFrame) {
+TEST(HybridModel, EachAtomsSpokesTurnAsOneCluster) {
   const TriMesh surface = ellipsoid_surface();
   const int ns = surface.num_vertices();
   const SpringModel m = build_hybrid_model(surface, ellipsoid_medial(), HybridOptions{});
-  EXPECT_EQ(m.frames, static_cast<int>(ellipsoid_medial().atoms.size()));
+  EXPECT_EQ(m.clusters, static_cast<int>(ellipsoid_medial().atoms.size()));
   for (const Spring& s : m.springs) {
-    if (s.family == SpringFamily::Spoke) EXPECT_EQ(s.frame, s.points[0] - ns);  // the atom's frame
-    else EXPECT_EQ(s.frame, -1) << family_name(s.family);
+    if (s.family == SpringFamily::Tie)
+      EXPECT_EQ(s.cluster, s.points[0] - ns);  // the atom's cluster
+    else
+      EXPECT_EQ(s.cluster, -1) << family_name(s.family);
   }
   HybridOptions paper;
-  paper.oriented_spokes = false;
+  paper.oriented_ties = false;
   const SpringModel plain = build_hybrid_model(surface, ellipsoid_medial(), paper);
-  EXPECT_EQ(plain.frames, 0);
-  for (const Spring& s : plain.springs) EXPECT_EQ(s.frame, -1);
+  EXPECT_EQ(plain.clusters, 0);
+  for (const Spring& s : plain.springs) EXPECT_EQ(s.cluster, -1);
 }
 
 TEST(HybridModel, ItsFileReadsBackSpringForSpringInOrder) {
   // Same order, same sums: a run from model.json is the run from memory, bit for bit.
-  const SpringModel m = build_hybrid_model(ellipsoid_surface(), ellipsoid_medial(), HybridOptions{});
+  const SpringModel m =
+      build_hybrid_model(ellipsoid_surface(), ellipsoid_medial(), HybridOptions{});
   const SpringModel back = model_from_json(model_to_json(m), "hybrid");
   ASSERT_EQ(back.springs.size(), m.springs.size());
   for (size_t k = 0; k < m.springs.size(); ++k) {
     EXPECT_EQ(back.springs[k].family, m.springs[k].family) << k;
     EXPECT_EQ(back.springs[k].points, m.springs[k].points) << k;
     EXPECT_EQ(back.springs[k].rest, m.springs[k].rest) << k;
-    EXPECT_EQ(back.springs[k].frame, m.springs[k].frame) << k;
+    EXPECT_EQ(back.springs[k].cluster, m.springs[k].cluster) << k;
   }
 }
 
@@ -165,7 +178,7 @@ TEST(HybridModel, BadMedialInputIsRefused) {
     EXPECT_NE(std::string(e.what()).find("999"), std::string::npos) << e.what();
   }
   HybridOptions negative;
-  negative.spokes.stiffness = -1;
+  negative.ties.stiffness = -1;
   EXPECT_THROW(build_hybrid_model(surface, ellipsoid_medial(), negative), InputError);
 }
 

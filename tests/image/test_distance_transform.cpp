@@ -16,7 +16,8 @@ float brute_distance(const Mask& m, int i, int j, int k, std::uint8_t value) {
   for (int c = 0; c < n[2]; ++c)
     for (int b = 0; b < n[1]; ++b)
       for (int a = 0; a < n[0]; ++a)
-        if (m.at(a, b, c) == value) best = std::min(best, Vec3((a - i) * s.x(), (b - j) * s.y(), (c - k) * s.z()).norm());
+        if (m.at(a, b, c) == value)
+          best = std::min(best, Vec3((a - i) * s.x(), (b - j) * s.y(), (c - k) * s.z()).norm());
   return static_cast<float>(best);
 }
 
@@ -40,7 +41,8 @@ TEST(DistanceTransform, MatchesBruteForceOnRandomAnisotropicMasks) {
     const auto& n = m.geometry.size;
     for (int k = 0; k < n[2]; ++k)
       for (int j = 0; j < n[1]; ++j)
-        for (int i = 0; i < n[0]; ++i) ASSERT_NEAR(d.at(i, j, k), brute_distance(m, i, j, k, 1), 1e-4) << seed;
+        for (int i = 0; i < n[0]; ++i)
+          ASSERT_NEAR(d.at(i, j, k), brute_distance(m, i, j, k, 1), 1e-4) << seed;
   }
 }
 

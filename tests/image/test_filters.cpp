@@ -12,7 +12,8 @@ ImageF ramp(const ImageGeometry& g, const Vec3& slope_per_mm) {
   ImageF f(g);
   for (int k = 0; k < g.size[2]; ++k)
     for (int j = 0; j < g.size[1]; ++j)
-      for (int i = 0; i < g.size[0]; ++i) f.at(i, j, k) = static_cast<float>(slope_per_mm.dot(g.index_to_lps(Vec3(i, j, k))));
+      for (int i = 0; i < g.size[0]; ++i)
+        f.at(i, j, k) = static_cast<float>(slope_per_mm.dot(g.index_to_lps(Vec3(i, j, k))));
   return f;
 }
 

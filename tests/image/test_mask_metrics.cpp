@@ -12,7 +12,8 @@ Mask ball(const ImageGeometry& g, const Vec3& c, double r) {
   Mask m(g, 0);
   for (int k = 0; k < g.size[2]; ++k)
     for (int j = 0; j < g.size[1]; ++j)
-      for (int i = 0; i < g.size[0]; ++i) m.at(i, j, k) = (g.index_to_lps(Vec3(i, j, k)) - c).norm() <= r;
+      for (int i = 0; i < g.size[0]; ++i)
+        m.at(i, j, k) = (g.index_to_lps(Vec3(i, j, k)) - c).norm() <= r;
   return m;
 }
 
@@ -55,7 +56,8 @@ TEST(MaskMetrics, ShiftedBallHasKnownOverlap) {
 TEST(MaskMetrics, DifferentGridsAreRefused) {
   ImageGeometry g2 = grid();
   g2.spacing_mm = Vec3(2, 2, 2);
-  EXPECT_THROW(compare_masks(ball(grid(), Vec3(24, 24, 24), 8), ball(g2, Vec3(24, 24, 24), 8)), InputError);
+  EXPECT_THROW(compare_masks(ball(grid(), Vec3(24, 24, 24), 8), ball(g2, Vec3(24, 24, 24), 8)),
+               InputError);
 }
 
 TEST(MaskOps, ComponentsBoundariesAndDeepestVoxel) {
@@ -70,7 +72,8 @@ TEST(MaskOps, ComponentsBoundariesAndDeepestVoxel) {
   double depth = 0;
   const Vec3i deep = deepest_voxel(a, &depth);
   EXPECT_LE((deep - Vec3i(12, 12, 12)).cast<double>().norm(), 1.0);
-  EXPECT_NEAR(depth, 7.0, 1.0);  // radius 6 ball: 6 voxels to the last inside one, 7 to the first outside
+  EXPECT_NEAR(depth, 7.0,
+              1.0);  // radius 6 ball: 6 voxels to the last inside one, 7 to the first outside
   const Mask s = boundary_voxels(a);
   EXPECT_LT(count_set(s), count_set(a));
   EXPECT_GT(count_set(s), 0u);

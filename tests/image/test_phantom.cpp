@@ -50,7 +50,9 @@ TEST(Phantom, IntensitiesAreCtLike) {
   EXPECT_NEAR(s / n, 30.0, 4.0);
   EXPECT_LT(mean_where(p.ct, p.truth, false), -100.0);  // fat and air outside
   const Vec3 air = p.ct.geometry.lps_to_index(p.air_lps);
-  EXPECT_LT(p.ct.at(static_cast<int>(air.x()), static_cast<int>(air.y()), static_cast<int>(air.z())), -900);
+  EXPECT_LT(
+      p.ct.at(static_cast<int>(air.x()), static_cast<int>(air.y()), static_cast<int>(air.z())),
+      -900);
 }
 
 TEST(Phantom, MaskMatchesTheAnalyticShapeAndSeedsAreWhereTheySay) {
@@ -62,7 +64,8 @@ TEST(Phantom, MaskMatchesTheAnalyticShapeAndSeedsAreWhereTheySay) {
   for (int k = 0; k < g.size[2]; k += 7)
     for (int j = 0; j < g.size[1]; j += 5)
       for (int i = 0; i < g.size[0]; i += 3)
-        ASSERT_EQ(p.truth.at(i, j, k) != 0, phantom_kidney_contains(o, g.index_to_lps(Vec3(i, j, k))));
+        ASSERT_EQ(p.truth.at(i, j, k) != 0,
+                  phantom_kidney_contains(o, g.index_to_lps(Vec3(i, j, k))));
 }
 
 TEST(Phantom, IsDeterministicForASeedAndVariesWithIt) {

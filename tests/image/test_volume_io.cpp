@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <zlib.h>
 
 #include "medspring/core/error.hpp"
 #include "medspring/image/volume_io.hpp"
@@ -21,7 +21,8 @@ ImageF sample_volume() {
   g.origin_mm = Vec3(177.9, -11.3, 94.3);
   g.direction = Vec3(-1, -1, 1).asDiagonal();  // RAS-stored, as clinical NIfTI files are
   ImageF v(g);
-  for (size_t i = 0; i < v.data.size(); ++i) v.data[i] = static_cast<float>(static_cast<int>(i % 200) - 100);
+  for (size_t i = 0; i < v.data.size(); ++i)
+    v.data[i] = static_cast<float>(static_cast<int>(i % 200) - 100);
   return v;
 }
 
@@ -92,7 +93,8 @@ TEST(VolumeIo, TruncatedNiftiGzIsRefused) {
   const std::string bytes = slurp(dir / "full.nii.gz");
   for (double keep : {0.3, 0.6, 0.9}) {
     const auto name = dir / ("cut" + std::to_string(static_cast<int>(keep * 10)) + ".nii.gz");
-    std::ofstream(name, std::ios::binary) << bytes.substr(0, static_cast<size_t>(bytes.size() * keep));
+    std::ofstream(name, std::ios::binary)
+        << bytes.substr(0, static_cast<size_t>(bytes.size() * keep));
     EXPECT_THROW(read_volume(name), InputError) << keep;
   }
 }
@@ -160,10 +162,11 @@ TEST(VolumeIo, FolderWithoutDicomIsRefused) {
 TEST(VolumeIo, SizeBeyondAnIntIsRefusedBeforeAllocating) {
   TempDir dir;
   std::ofstream(dir / "huge.nrrd", std::ios::binary)
-      << "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 3000000000 4 4\nspacings: 1 1 1\nencoding: raw\n\n" << std::string(64, '\0');
+      << "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 3000000000 4 4\nspacings: 1 1 1\nencoding: "
+         "raw\n\n"
+      << std::string(64, '\0');
   expect_input_error(dir / "huge.nrrd", "claims 3000000000 voxels along axis 0");
 }
-
 
 // Found by fuzz/fuzz_volume: ITK aborted the whole process (a vnl assertion) on a NIfTI whose
 // sform held a NaN or an infinity, instead of reporting the file.
@@ -173,7 +176,8 @@ TEST(VolumeIo, NiftiWithNonFiniteSformIsRefusedNotAborted) {
     write_volume(dir / "v.nii", sample_volume());
     std::string bytes = slurp(dir / "v.nii");
     const std::int16_t sform_code = 1;
-    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    const float nan = std::numeric_limits<float>::quiet_NaN(),
+                inf = std::numeric_limits<float>::infinity();
     std::memcpy(bytes.data() + 254, &sform_code, 2);
     std::memcpy(bytes.data() + 280 + 4 * 9, &nan, 4);  // srow_z[1]
     std::memcpy(bytes.data() + 280, &inf, 4);          // srow_x[0]
@@ -186,7 +190,8 @@ TEST(VolumeIo, NiftiWithNonFiniteSformIsRefusedNotAborted) {
       gzclose(f);
     }
     expect_input_error(bad, "number in its sform");
-    // niftilib reads a header whose sizeof_hdr is wrong (it goes by the magic), so the check must too.
+    // niftilib reads a header whose sizeof_hdr is wrong (it goes by the magic), so the check must
+    // too.
     const std::int32_t wrong_size = 16777216;
     std::memcpy(bytes.data(), &wrong_size, 4);
     std::ofstream(dir / "bad-size.nii", std::ios::binary) << bytes;
@@ -206,7 +211,8 @@ TEST(VolumeIo, NiftiWithNonFiniteSformIsRefusedNotAborted) {
 TEST(VolumeIo, MetaImageFilePatternIsRefusedNotCrashed) {
   TempDir dir;
   std::ofstream(dir / "pattern.mha", std::ios::binary)
-      << "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nElementDataFile = slice%03d.raw 1 4 0\n";
+      << "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nElementDataFile "
+         "= slice%03d.raw 1 4 0\n";
   expect_input_error(dir / "pattern.mha", "pattern");
 }
 
@@ -214,7 +220,9 @@ TEST(VolumeIo, MetaImageFilePatternIsRefusedNotCrashed) {
 // key overflowed it and glibc aborted the process.
 TEST(VolumeIo, MetaImageWithAnOverlongKeyIsRefusedNotAborted) {
   TempDir dir;
-  std::ofstream(dir / "key.mha", std::ios::binary) << "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\n" << std::string(300, 'K')
-                                                    << " = 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" << std::string(64, '\0');
+  std::ofstream(dir / "key.mha", std::ios::binary)
+      << "ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\n"
+      << std::string(300, 'K') << " = 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n"
+      << std::string(64, '\0');
   expect_input_error(dir / "key.mha", "300 characters long");
 }

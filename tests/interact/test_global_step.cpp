@@ -9,11 +9,11 @@
 #include "medspring/core/error.hpp"
 #include "medspring/interact/simulation.hpp"
 #include "medspring/mesh/icosphere.hpp"
-#include "model/framed_ball.hpp"
 #include "medspring/model/spring_forces.hpp"
-#include "model/stiff_interior.hpp"
 #include "medspring/model/surface_model.hpp"
 #include "medspring/scenario/scenario.hpp"
+#include "model/clustered_ball.hpp"
+#include "model/stiff_interior.hpp"
 
 using namespace medspring;
 
@@ -38,21 +38,23 @@ SimulationOptions options(SolverKind kind, GlobalStep global, int iterations, do
 }
 
 // Positions after `steps` steps under a push on the +z pole (ramped over 20 ms).
-Eigen::VectorXd pushed(const SpringModel& m, const SimulationOptions& o, const Vec3& force, int steps = 100) {
+Eigen::VectorXd pushed(const SpringModel& m, const SimulationOptions& o, const Vec3& force,
+                       int steps = 100) {
   Simulation sim(m, o);
-  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), force, 0, 1, 0.02));
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), force, 0, 1,
+                                        0.02));
   for (int k = 0; k < steps; ++k) sim.step();
   EXPECT_EQ(sim.recovered_steps(), 0);
   return sim.state().x;
 }
 
-// The hybrid's atom and spokes in miniature: one frame, its spokes 100x the surface's stiffness.
-SpringModel stiff_framed_ball() {
+// The hybrid's atom and spokes in miniature: one cluster, its spokes 100x the surface's stiffness.
+SpringModel stiff_clustered_ball() {
   Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(7, x, 0.0, 2);
+  SpringModel m = test::clustered_ball(7, x, 0.0, 2);
   m.damper_mode = DamperMode::Isotropic;
   for (Spring& s : m.springs)
-    if (s.frame >= 0) s.stiffness *= 10;
+    if (s.cluster >= 0) s.stiffness *= 10;
   return m;
 }
 
@@ -64,7 +66,8 @@ Eigen::VectorXd ramped_push(const SpringModel& m, GlobalStep g, int iterations, 
   SimulationOptions o = options(SolverKind::Projective, g, iterations);
   o.solver.tolerance = tolerance;
   Simulation sim(m, o);
-  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.15, 0, -0.1), 0, 1, 0.2));
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01),
+                                        Vec3(0.15, 0, -0.1), 0, 1, 0.2));
   long done = 0;
   for (int k = 0; k < 120; ++k) {
     forget(sim.state());
@@ -82,11 +85,13 @@ TEST(GlobalStep, ChebyshevApproachesImplicitEulerWithIterations) {
   // energy has several minima, and any two solvers may settle in different ones.
   const SpringModel m = sphere_model(3);
   const Vec3 force(0, 0, -0.08);
-  const Eigen::VectorXd reference = pushed(m, options(SolverKind::ImplicitEuler, GlobalStep::Auto, 30), force);
+  const Eigen::VectorXd reference =
+      pushed(m, options(SolverKind::ImplicitEuler, GlobalStep::Auto, 30), force);
   const double motion = (reference - m.rest_positions).norm();
   ASSERT_GT(motion, 1e-3);
   auto error = [&](GlobalStep g, int iterations) {
-    return (pushed(m, options(SolverKind::Projective, g, iterations), force) - reference).norm() / motion;
+    return (pushed(m, options(SolverKind::Projective, g, iterations), force) - reference).norm() /
+           motion;
   };
   const double e3 = error(GlobalStep::Chebyshev, 3), e10 = error(GlobalStep::Chebyshev, 10),
                e40 = error(GlobalStep::Chebyshev, 40);
@@ -110,7 +115,10 @@ TEST(GlobalStep, ChebyshevHoldsFixedPointsAndMatchesTheFactorUnderAGrasp) {
     sim.add(std::make_shared<Grasp>(pts, path, 0.0, 1.0));
     for (int k = 0; k < 80; ++k) sim.step();
     for (int i : pts)  // held exactly where the path says
-      EXPECT_LT((sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0.006, 0, 0))).norm(), 1e-9);
+      EXPECT_LT((sim.state().x.segment<3>(3 * i) -
+                 (m.rest_positions.segment<3>(3 * i) + Vec3(0.006, 0, 0)))
+                    .norm(),
+                1e-9);
     return Eigen::VectorXd(sim.state().x);
   };
   const Eigen::VectorXd direct = run(GlobalStep::Direct);
@@ -125,7 +133,9 @@ TEST(GlobalStep, AutoTakesChebyshevOnASurfaceAndTheFactorForAStiffInterior) {
   // keeps the factor there (the Stability tests run auto there too).
   const SpringModel surface = sphere_model(3);
   const Vec3 force(0, 0, -0.2);
-  auto on = [&](const SpringModel& m, GlobalStep g) { return pushed(m, options(SolverKind::Projective, g, 10), force, 30); };
+  auto on = [&](const SpringModel& m, GlobalStep g) {
+    return pushed(m, options(SolverKind::Projective, g, 10), force, 30);
+  };
   const Eigen::VectorXd surface_auto = on(surface, GlobalStep::Auto);
   EXPECT_EQ(surface_auto, on(surface, GlobalStep::Chebyshev));
   EXPECT_NE(surface_auto, on(surface, GlobalStep::Direct));
@@ -161,14 +171,17 @@ TEST(GlobalStep, ChebyshevOnAStiffInteriorIsPreconditionedByIt) {
   EXPECT_LT(last, 1e-3);
 }
 
-TEST(GlobalStep, ChebyshevTurnsFramesWithTheirPoints) {
-  // The hybrid's atom and spokes in miniature. The global step's matrix resists turning the frame with its points, which the
-  // model does not (the local step turns the frame): the factor's steps creep toward such a
-  // turn, and the sweep, whose preconditioner takes the turns out, gets there.
-  const SpringModel m = stiff_framed_ball();
-  // Sideways on the pole, so the frame turns.
+TEST(GlobalStep, ChebyshevTurnsClustersWithTheirPoints) {
+  // The hybrid's atom and spokes in miniature. The global step's matrix resists turning the cluster
+  // with its points, which the model does not (the local step turns the cluster): the factor's
+  // steps creep toward such a turn, and the sweep, whose preconditioner takes the turns out, gets
+  // there.
+  const SpringModel m = stiff_clustered_ball();
+  // Sideways on the pole, so the cluster turns.
   const Vec3 force(0.15, 0, 0);
-  auto run = [&](GlobalStep g, int iterations) { return pushed(m, options(SolverKind::Projective, g, iterations), force, 60); };
+  auto run = [&](GlobalStep g, int iterations) {
+    return pushed(m, options(SolverKind::Projective, g, iterations), force, 60);
+  };
   const Eigen::VectorXd exact = run(GlobalStep::Direct, 1000);
   const double motion = (exact - m.rest_positions).norm();
   ASSERT_GT(motion, 1e-4);
@@ -185,15 +198,16 @@ TEST(GlobalStep, ChebyshevTurnsFramesWithTheirPoints) {
 
 TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
   // The presets' tolerance: a step ends once its update is below that fraction of its motion.
-  // On the framed ball (the hybrid in miniature) the sweep then stops well short of its cap and
+  // On the clustered ball (the hybrid in miniature) the sweep then stops well short of its cap and
   // still ends closer to the converged answer than the factor's 10 fixed iterations.
-  const SpringModel m = stiff_framed_ball();
+  const SpringModel m = stiff_clustered_ball();
   const Vec3 force(0.15, 0, -0.1);
   auto run = [&](GlobalStep g, int iterations, double tolerance, long* done = nullptr) {
     SimulationOptions o = options(SolverKind::Projective, g, iterations);
     o.solver.tolerance = tolerance;
     Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), force, 0, 1, 0.02));
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), force, 0,
+                                          1, 0.02));
     long its = 0;
     for (int k = 0; k < 60; ++k) its += sim.step().solver.iterations;
     EXPECT_EQ(sim.recovered_steps(), 0);
@@ -205,7 +219,8 @@ TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
   ASSERT_GT(motion, 1e-4);
   const double direct = (run(GlobalStep::Direct, 10, 0.0) - exact).norm() / motion;
   long its = 0;
-  const double early = (run(GlobalStep::Chebyshev, 10, kPresetTolerance, &its) - exact).norm() / motion;
+  const double early =
+      (run(GlobalStep::Chebyshev, 10, kPresetTolerance, &its) - exact).norm() / motion;
   long full = 0;
   run(GlobalStep::Chebyshev, 10, 0.0, &full);
   // Measured: 208 of 600 iterations, 1.4e-4 of the motion from converged against the factor's
@@ -216,7 +231,8 @@ TEST(GlobalStep, TheEarlyStopEndsEachStepOnceConverged) {
   EXPECT_LT(early, direct);
   // A tighter tolerance is closer still, at more iterations.
   long tight_its = 0;
-  const double tight = (run(GlobalStep::Chebyshev, 10, 0.1 * kPresetTolerance, &tight_its) - exact).norm() / motion;
+  const double tight =
+      (run(GlobalStep::Chebyshev, 10, 0.1 * kPresetTolerance, &tight_its) - exact).norm() / motion;
   EXPECT_LT(tight, early);
   EXPECT_GT(tight_its, its);
 }
@@ -225,17 +241,20 @@ TEST(GlobalStep, EachStepStartsFromTheMotionCarriedOn) {
   // The first guess x + dt v + dt^2 a, a the last step's change of velocity over dt: under a
   // smooth load it is closer to the step's answer than x + dt v, so the early stop comes
   // sooner; the answer itself does not depend on where the iterations start.
-  const SpringModel m = stiff_framed_ball();
+  const SpringModel m = stiff_clustered_ball();
   const auto keep = [](SimState&) {};
   const auto forget = [](SimState& s) { s.acceleration.resize(0); };
   for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev}) {
     const Eigen::VectorXd exact = ramped_push(m, g, 300, 0.0, keep);
     const double motion = (exact - m.rest_positions).norm();
     ASSERT_GT(motion, 1e-4);
-    EXPECT_LT((ramped_push(m, g, 300, 0.0, forget) - exact).norm(), 1e-9 * motion) << global_step_name(g);
+    EXPECT_LT((ramped_push(m, g, 300, 0.0, forget) - exact).norm(), 1e-9 * motion)
+        << global_step_name(g);
     long carried = 0, plain = 0;
-    const double with = (ramped_push(m, g, 10, kPresetTolerance, keep, &carried) - exact).norm() / motion;
-    const double without = (ramped_push(m, g, 10, kPresetTolerance, forget, &plain) - exact).norm() / motion;
+    const double with =
+        (ramped_push(m, g, 10, kPresetTolerance, keep, &carried) - exact).norm() / motion;
+    const double without =
+        (ramped_push(m, g, 10, kPresetTolerance, forget, &plain) - exact).norm() / motion;
     // Measured over 120 steps: the factor 511 iterations against 1130, 4.5e-4 of the motion from
     // converged against 1.1e-3; the sweep (which also extrapolates a, below) 258 against 561,
     // 5.9e-7 against 6.6e-6.
@@ -249,7 +268,7 @@ TEST(GlobalStep, TheSweepCarriesTheAccelerationsChangeOn) {
   // Under a smoothly growing push the acceleration itself changes smoothly: the sweep's first
   // guess takes 2a - a_earlier for a (SimState::earlier_acceleration), which misses only the
   // change of that change, so its first update is smaller and the early stop comes sooner.
-  const SpringModel m = stiff_framed_ball();
+  const SpringModel m = stiff_clustered_ball();
   const GlobalStep g = GlobalStep::Chebyshev;
   const auto keep = [](SimState&) {};
   const auto forget = [](SimState& s) { s.earlier_acceleration.resize(0); };
@@ -257,8 +276,10 @@ TEST(GlobalStep, TheSweepCarriesTheAccelerationsChangeOn) {
   const double motion = (exact - m.rest_positions).norm();
   EXPECT_LT((ramped_push(m, g, 300, 0.0, forget) - exact).norm(), 1e-9 * motion);
   long extrapolated = 0, last = 0;
-  const double with = (ramped_push(m, g, 10, kPresetTolerance, keep, &extrapolated) - exact).norm() / motion;
-  const double without = (ramped_push(m, g, 10, kPresetTolerance, forget, &last) - exact).norm() / motion;
+  const double with =
+      (ramped_push(m, g, 10, kPresetTolerance, keep, &extrapolated) - exact).norm() / motion;
+  const double without =
+      (ramped_push(m, g, 10, kPresetTolerance, forget, &last) - exact).norm() / motion;
   // Measured over 120 steps: 258 iterations against 380, 5.9e-7 of the motion from converged
   // against 6.2e-5.
   EXPECT_LT(extrapolated, 0.9 * last);
@@ -276,7 +297,8 @@ TEST(GlobalStep, TheFirstGuessCarriesOnOnlyMotionTheStepResolves) {
   for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev})
     for (double dt : {1.0 / 60, 1.0 / 30}) {
       Simulation sim(m, options(SolverKind::Projective, g, 10, dt));
-      sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0, 0, -100), 0.0, 1e9, 0.02));
+      sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.012),
+                                            Vec3(0, 0, -100), 0.0, 1e9, 0.02));
       for (int k = 0; k < 30; ++k) sim.step();
       EXPECT_TRUE(sim.state().x.allFinite());
       EXPECT_EQ(sim.recovered_steps(), 0) << global_step_name(g) << ", dt " << dt;
@@ -291,7 +313,8 @@ TEST(GlobalStep, ASettledOrganCostsAnIterationAStep) {
   SimulationOptions o = options(SolverKind::Projective, GlobalStep::Chebyshev, 10);
   o.solver.tolerance = kPresetTolerance;
   Simulation sim(m, o);
-  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.3), 0, 1e9, 0.02));
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01),
+                                        Vec3(0, 0, -0.3), 0, 1e9, 0.02));
   long first = 0, last = 0;
   for (int k = 0; k < 4000; ++k) {
     const int its = sim.step().solver.iterations;
@@ -326,15 +349,20 @@ TEST(GlobalStep, TheVolumeTermKeepsTheVolumeInEverySolver) {
   const SpringModel plain = sphere_model(2);
   const SpringModel filled = filled_sphere(2);
   const Vec3 force(0, 0, -0.6);
-  const Eigen::VectorXd plain_x = pushed(plain, options(SolverKind::Projective, GlobalStep::Direct, 100), force, 150);
-  const Eigen::VectorXd implicit = pushed(filled, options(SolverKind::ImplicitEuler, GlobalStep::Auto, 30), force, 150);
-  const Eigen::VectorXd direct = pushed(filled, options(SolverKind::Projective, GlobalStep::Direct, 400), force, 150);
-  const Eigen::VectorXd chebyshev = pushed(filled, options(SolverKind::Projective, GlobalStep::Chebyshev, 400), force, 150);
+  const Eigen::VectorXd plain_x =
+      pushed(plain, options(SolverKind::Projective, GlobalStep::Direct, 100), force, 150);
+  const Eigen::VectorXd implicit =
+      pushed(filled, options(SolverKind::ImplicitEuler, GlobalStep::Auto, 30), force, 150);
+  const Eigen::VectorXd direct =
+      pushed(filled, options(SolverKind::Projective, GlobalStep::Direct, 400), force, 150);
+  const Eigen::VectorXd chebyshev =
+      pushed(filled, options(SolverKind::Projective, GlobalStep::Chebyshev, 400), force, 150);
   // Measured: 6.6% lost without the term, 0.58% with it in each solver; the global steps
   // 1.3e-8 of the motion apart, the projective solver 1.8e-3 from implicit Euler.
   const double lost = -volume_change(plain, plain_x);
   ASSERT_GT(lost, 0.03) << "the push must dent the plain sphere";
-  for (const Eigen::VectorXd* x : {&implicit, &direct, &chebyshev}) EXPECT_LT(std::abs(volume_change(filled, *x)), 0.15 * lost);
+  for (const Eigen::VectorXd* x : {&implicit, &direct, &chebyshev})
+    EXPECT_LT(std::abs(volume_change(filled, *x)), 0.15 * lost);
   const double motion = (implicit - filled.rest_positions).norm();
   EXPECT_LT((chebyshev - direct).norm() / motion, 1e-7);
   EXPECT_LT((direct - implicit).norm() / motion, 1e-2);
@@ -345,8 +373,12 @@ TEST(GlobalStep, TheVolumeTermDoesNotSlowTheSweep) {
   // converges as fast as without it (a dent without buckling, as in the first test).
   const Vec3 force(0, 0, -0.08);
   auto error = [&](const SpringModel& m, int iterations) {
-    const Eigen::VectorXd exact = pushed(m, options(SolverKind::Projective, GlobalStep::Direct, 400), force, 150);
-    return (pushed(m, options(SolverKind::Projective, GlobalStep::Chebyshev, iterations), force, 150) - exact).norm() /
+    const Eigen::VectorXd exact =
+        pushed(m, options(SolverKind::Projective, GlobalStep::Direct, 400), force, 150);
+    return (pushed(m, options(SolverKind::Projective, GlobalStep::Chebyshev, iterations), force,
+                   150) -
+            exact)
+               .norm() /
            (exact - m.rest_positions).norm();
   };
   const SpringModel plain = sphere_model(2), filled = filled_sphere(2);
@@ -371,7 +403,8 @@ TEST(GlobalStep, TheVolumeTermHoldsUnderAGraspInTheSweep) {
     for (int k = 0; k < 80; ++k) sim.step();
     return sim.state().x;
   };
-  const Eigen::VectorXd direct = run(filled, GlobalStep::Direct), chebyshev = run(filled, GlobalStep::Chebyshev);
+  const Eigen::VectorXd direct = run(filled, GlobalStep::Direct),
+                        chebyshev = run(filled, GlobalStep::Chebyshev);
   EXPECT_LT((chebyshev - direct).norm() / (direct - filled.rest_positions).norm(), 1e-8);
   const double lost = -volume_change(plain, run(plain, GlobalStep::Direct));
   ASSERT_GT(lost, 0.005);
@@ -385,7 +418,8 @@ TEST(GlobalStep, TheVolumeTermShortensTheExplicitStep) {
   const SpringModel stiff = filled_sphere(2, 2e6);
   const double bound = stable_step_bound(stiff);
   EXPECT_LT(bound, 0.8 * stable_step_bound(plain));
-  const SimulationOptions o = options(SolverKind::SymplecticEuler, GlobalStep::Auto, 1, 0.9 * bound);
+  const SimulationOptions o =
+      options(SolverKind::SymplecticEuler, GlobalStep::Auto, 1, 0.9 * bound);
   const Eigen::VectorXd x = pushed(stiff, o, Vec3(0, 0, -0.05), 400);
   ASSERT_TRUE(x.allFinite());
   EXPECT_LT((x - stiff.rest_positions).cwiseAbs().maxCoeff(), 0.03);

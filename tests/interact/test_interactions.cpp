@@ -9,15 +9,17 @@
 #include "medspring/interact/simulation.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/spring_forces.hpp"
-#include "model/framed_ball.hpp"
-#include "model/stiff_interior.hpp"
 #include "medspring/model/surface_model.hpp"
+#include "model/clustered_ball.hpp"
+#include "model/stiff_interior.hpp"
 
 using namespace medspring;
 
 namespace {
 
-SpringModel sphere_model(int level = 2) { return build_surface_model(make_icosphere(level, 30.0)); }
+SpringModel sphere_model(int level = 2) {
+  return build_surface_model(make_icosphere(level, 30.0));
+}
 
 SimulationOptions options(SolverKind kind, double dt = 1e-3) {
   SimulationOptions o;
@@ -36,8 +38,8 @@ double rms_from_rest(const Simulation& sim) {
 
 // Positions after 100 steps of 1 ms under `force` on `points` (ramped over 20 ms), with the
 // implicit solver's inner tolerances tight enough to serve as a converged reference.
-Eigen::VectorXd pushed_for_100_steps(const SpringModel& m, SolverKind kind, int iterations, const std::vector<int>& points,
-                                     const Vec3& force) {
+Eigen::VectorXd pushed_for_100_steps(const SpringModel& m, SolverKind kind, int iterations,
+                                     const std::vector<int>& points, const Vec3& force) {
   SimulationOptions o = options(kind);
   o.solver.iterations = iterations;
   o.solver.cg_tolerance = 1e-12;
@@ -66,7 +68,8 @@ TEST(Interactions, RegionForceReactsWithTheOppositeForce) {
 }
 
 TEST(Interactions, GraspCarriesThePointsAlongThePathAndReleaseLetsThemGoBack) {
-  for (SolverKind kind : {SolverKind::ImplicitEuler, SolverKind::Projective, SolverKind::SymplecticEuler}) {
+  for (SolverKind kind :
+       {SolverKind::ImplicitEuler, SolverKind::Projective, SolverKind::SymplecticEuler}) {
     const SpringModel m = sphere_model();
     Simulation sim(m, options(kind));
     const auto pts = surface_points_near(m, Vec3(0.03, 0, 0), 0.006);
@@ -78,10 +81,14 @@ TEST(Interactions, GraspCarriesThePointsAlongThePathAndReleaseLetsThemGoBack) {
     for (int k = 0; k < 300; ++k) sim.step();
     // Held exactly where the path says.
     for (int i : pts)
-      EXPECT_LT((sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0.008, 0, 0))).norm(), 1e-9);
+      EXPECT_LT((sim.state().x.segment<3>(3 * i) -
+                 (m.rest_positions.segment<3>(3 * i) + Vec3(0.008, 0, 0)))
+                    .norm(),
+                1e-9);
     // Pulling outward: the tissue pulls the forceps back inward.
     EXPECT_LT(sim.tool_force().x(), -0.01) << solver_name(kind);
-    EXPECT_LT(std::abs(sim.tool_force().y()) + std::abs(sim.tool_force().z()), 0.2 * std::abs(sim.tool_force().x()));
+    EXPECT_LT(std::abs(sim.tool_force().y()) + std::abs(sim.tool_force().z()),
+              0.2 * std::abs(sim.tool_force().x()));
     // Release at 0.5 s; the return springs bring the surface back to rest.
     for (int k = 0; k < 4000; ++k) sim.step();
     EXPECT_LT(rms_from_rest(sim), 1e-4) << solver_name(kind) << ": back within 0.1 mm RMS";
@@ -100,11 +107,16 @@ TEST(Interactions, ASteeredGraspHoldsThePointsWhereTheHandPutsThem) {
   grasp->steer(Vec3(0, 0.005, 0));
   for (int k = 0; k < 50; ++k) sim.step();
   for (int i : pts)
-    EXPECT_LT((sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0, 0.005, 0))).norm(), 1e-9);
+    EXPECT_LT(
+        (sim.state().x.segment<3>(3 * i) - (m.rest_positions.segment<3>(3 * i) + Vec3(0, 0.005, 0)))
+            .norm(),
+        1e-9);
   EXPECT_LT(sim.tool_force().y(), -0.001);  // the tissue pulls back
   Vec3 centroid = Vec3::Zero();
   for (int i : pts) centroid += m.rest_positions.segment<3>(3 * i);
-  EXPECT_LT((grasp->jaw_position(sim.state().time) - (centroid / pts.size() + Vec3(0, 0.005, 0))).norm(), 1e-12);
+  EXPECT_LT(
+      (grasp->jaw_position(sim.state().time) - (centroid / pts.size() + Vec3(0, 0.005, 0))).norm(),
+      1e-12);
 }
 
 TEST(Interactions, GraspReactionBalancesTheTissueAtRest) {
@@ -139,7 +151,8 @@ TEST(Interactions, ProbeNeverLetsPointsInsideAndIsPushedBack) {
       sim.step();
       const Vec3 c = probe->center(sim.state().time);
       for (int i = 0; i < m.surface_points; ++i)
-        ASSERT_GE((sim.state().x.segment<3>(3 * i) - c).norm(), r - 1e-9) << solver_name(kind) << " step " << k;
+        ASSERT_GE((sim.state().x.segment<3>(3 * i) - c).norm(), r - 1e-9)
+            << solver_name(kind) << " step " << k;
     }
     EXPECT_GT(probe->points().size(), 2u);
     EXPECT_GT(sim.tool_force().z(), 0.01) << solver_name(kind);  // the tissue pushes the probe up
@@ -201,11 +214,13 @@ TEST(Determinism, SameInputSameBits) {
   const SpringModel m = sphere_model();
   auto run = [&](SolverKind kind) {
     Simulation sim(m, options(kind));
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01), Vec3(0, -0.4, 0), 0, 1, 0.05));
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01),
+                                          Vec3(0, -0.4, 0), 0, 1, 0.05));
     for (int k = 0; k < 200; ++k) sim.step();
     return sim.state().x;
   };
-  for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective})
+  for (SolverKind kind :
+       {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective})
     EXPECT_EQ(run(kind), run(kind)) << solver_name(kind);
 }
 
@@ -216,7 +231,8 @@ TEST(Determinism, TheThreadCountDoesNotChangeTheBits) {
     SimulationOptions o = options(kind);
     o.solver.threads = threads;
     Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01), Vec3(0, -0.4, 0), 0, 1, 0.01));
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01),
+                                          Vec3(0, -0.4, 0), 0, 1, 0.01));
     for (int k = 0; k < 5; ++k) sim.step();
     return sim.state().x;
   };
@@ -235,7 +251,8 @@ TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
   SpringModel m = sphere_model();
   m.damper_mode = DamperMode::Isotropic;
   auto run = [&](SolverKind kind, int iterations) {
-    return pushed_for_100_steps(m, kind, iterations, surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.15));
+    return pushed_for_100_steps(m, kind, iterations, surface_points_near(m, Vec3(0, 0, 0.03), 0.01),
+                                Vec3(0, 0, -0.15));
   };
   const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 30);
   const Eigen::VectorXd start = m.rest_positions;
@@ -248,10 +265,10 @@ TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
   EXPECT_LT(e10, 1e-6);  // at the benchmark's 10 iterations: a millionth of the motion
 }
 
-TEST(FramedSprings, TheSolversKernelsApplyTheReferenceForces) {
+TEST(ClusteredSprings, TheSolversKernelsApplyTheReferenceForces) {
   // One undamped symplectic step from rest velocity: v = dt f / m, f the reference forces.
   Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(7, x, 3e-3);
+  SpringModel m = test::clustered_ball(7, x, 3e-3);
   for (Spring& s : m.springs) s.damping = 0;
   m.point_damping.setZero();
   SimState state;
@@ -264,16 +281,19 @@ TEST(FramedSprings, TheSolversKernelsApplyTheReferenceForces) {
   Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
   add_elastic_forces(m, x, f);
   for (int i = 0; i < m.num_points(); ++i)
-    EXPECT_LT((m.mass[i] * state.v.segment<3>(3 * i) / dt - f.segment<3>(3 * i)).norm(), 1e-9 * (1 + f.norm())) << i;
+    EXPECT_LT((m.mass[i] * state.v.segment<3>(3 * i) / dt - f.segment<3>(3 * i)).norm(),
+              1e-9 * (1 + f.norm()))
+        << i;
 }
 
-TEST(FramedSprings, ProjectiveApproachesImplicitEuler) {
-  // A push that swings the surface about the centre: the frame's rotation matters.
+TEST(ClusteredSprings, ProjectiveApproachesImplicitEuler) {
+  // A push that swings the surface about the centre: the cluster's rotation matters.
   Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(8, x, 0.0, 2);
+  SpringModel m = test::clustered_ball(8, x, 0.0, 2);
   m.damper_mode = DamperMode::Isotropic;
   auto run = [&](SolverKind kind, int iterations) {
-    return pushed_for_100_steps(m, kind, iterations, surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0.3, 0, -0.1));
+    return pushed_for_100_steps(
+        m, kind, iterations, surface_points_near(m, Vec3(0, 0, 0.03), 0.012), Vec3(0.3, 0, -0.1));
   };
   const Eigen::VectorXd reference = run(SolverKind::ImplicitEuler, 30);
   const double motion = (reference - m.rest_positions).norm();
@@ -281,7 +301,7 @@ TEST(FramedSprings, ProjectiveApproachesImplicitEuler) {
   const double e2 = (run(SolverKind::Projective, 2) - reference).norm() / motion;
   const double e10 = (run(SolverKind::Projective, 10) - reference).norm() / motion;
   const double e40 = (run(SolverKind::Projective, 40) - reference).norm() / motion;
-  // The same answer: the frame's rotation only slows convergence (measured 3e-2, 1.6e-4, 1.2e-7).
+  // The same answer: the cluster's rotation only slows convergence (measured 3e-2, 1.6e-4, 1.2e-7).
   EXPECT_LT(e10, e2);
   EXPECT_LT(e10, 1e-3);
   EXPECT_LT(e40, 1e-6);

@@ -5,12 +5,12 @@
 
 #include <cstring>
 
-#include "medspring/core/error.hpp"
 #include "expect_input_error.hpp"
+#include "medspring/core/error.hpp"
 #include "medspring/interact/simulation.hpp"
 #include "medspring/mesh/icosphere.hpp"
-#include "model/framed_ball.hpp"
 #include "medspring/model/surface_model.hpp"
+#include "model/clustered_ball.hpp"
 
 using namespace medspring;
 using medspring::test::expect_input_error;
@@ -35,9 +35,12 @@ Tools add_tools(Simulation& sim) {
   const SpringModel& m = sim.model();
   Tools t;
   Path pull{{0.0, 0.03}, {Vec3::Zero(), Vec3(0.006, 0, 0.002)}};
-  t.grasp = std::make_shared<Grasp>(surface_points_near(m, Vec3(0.03, 0, 0), 0.008), pull, 0.002, 1e300);
-  t.probe = std::make_shared<Probe>(Path{{0.0, 0.03}, {Vec3(0, -0.036, 0), Vec3(0, -0.026, 0)}}, 0.005, 0.0, 1e300);
-  t.force = std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0, 0, -0.3), 0.0, 1e300, 0.05);
+  t.grasp =
+      std::make_shared<Grasp>(surface_points_near(m, Vec3(0.03, 0, 0), 0.008), pull, 0.002, 1e300);
+  t.probe = std::make_shared<Probe>(Path{{0.0, 0.03}, {Vec3(0, -0.036, 0), Vec3(0, -0.026, 0)}},
+                                    0.005, 0.0, 1e300);
+  t.force = std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01),
+                                          Vec3(0, 0, -0.3), 0.0, 1e300, 0.05);
   sim.add(t.grasp);
   sim.add(t.probe);
   sim.add(t.force);
@@ -46,7 +49,8 @@ Tools add_tools(Simulation& sim) {
 
 void expect_bitwise_equal(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const char* what) {
   ASSERT_EQ(a.size(), b.size()) << what;
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())), 0) << what << " differ";
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())), 0)
+      << what << " differ";
 }
 
 void expect_same(const Simulation& a, const Simulation& b) {
@@ -56,7 +60,8 @@ void expect_same(const Simulation& a, const Simulation& b) {
   const Vec3 fa = a.tool_force(), fb = b.tool_force();
   EXPECT_EQ(std::memcmp(fa.data(), fb.data(), sizeof(double) * 3), 0);
   EXPECT_EQ(a.recovered_steps(), b.recovered_steps());
-  for (size_t k = 0; k < a.tools().size(); ++k) EXPECT_EQ(a.tools()[k]->points(), b.tools()[k]->points()) << k;
+  for (size_t k = 0; k < a.tools().size(); ++k)
+    EXPECT_EQ(a.tools()[k]->points(), b.tools()[k]->points()) << k;
 }
 
 SimulationOptions options(SolverKind kind, double dt = 1e-3) {
@@ -98,40 +103,49 @@ TEST_P(StateRoundTrip, RestoredCopyStepsOnBitForBit) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Solvers, StateRoundTrip,
-                         ::testing::Values(SolverKind::Projective, SolverKind::SymplecticEuler, SolverKind::ImplicitEuler),
+                         ::testing::Values(SolverKind::Projective, SolverKind::SymplecticEuler,
+                                           SolverKind::ImplicitEuler),
                          [](const auto& info) { return std::string(solver_name(info.param)); });
 
-TEST(SimulationState, AFramedModelStepsOnBitForBitWithItsFramesRotations) {
-  // The projective solver fits each step's frame rotations by Newton steps from the last
-  // step's (SimState::frame_rotations): the checkpoint must carry them. Without them the
+TEST(SimulationState, AClusteredModelStepsOnBitForBitWithItsClustersRotations) {
+  // The projective solver fits each step's cluster rotations by Newton steps from the last
+  // step's (SimState::cluster_rotations): the checkpoint must carry them. Without them the
   // restored run fits afresh, and its bits part from the original's.
   Eigen::VectorXd x;
-  const SpringModel m = test::framed_ball(3, x, 0.0, 2);
+  const SpringModel m = test::clustered_ball(3, x, 0.0, 2);
   for (GlobalStep g : {GlobalStep::Direct, GlobalStep::Chebyshev}) {
     SimulationOptions o = options(SolverKind::Projective);
     o.solver.global_step = g;
     o.solver.tolerance = 5e-6;
     Simulation a(m, o);
-    a.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.2, 0, -0.3), 0.0, 1e300, 0.05));
+    a.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01),
+                                        Vec3(0.2, 0, -0.3), 0.0, 1e300, 0.05));
     for (int k = 0; k < 30; ++k) a.step();
-    ASSERT_EQ(a.state().frame_rotations.size(), 4);
+    ASSERT_EQ(a.state().cluster_rotations.size(), 4);
     const nlohmann::json saved = nlohmann::json::parse(a.save_state().dump());
     nlohmann::json without = saved;
-    without.erase("frame_rotations");
+    without.erase("cluster_rotations");
     auto restored = [&](const nlohmann::json& j) {
       auto sim = std::make_unique<Simulation>(m, o);
-      sim->add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01), Vec3(0.2, 0, -0.3), 0.0, 1e300, 0.05));
+      sim->add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0, 0.03), 0.01),
+                                             Vec3(0.2, 0, -0.3), 0.0, 1e300, 0.05));
       sim->restore_state(j, "state");
       return sim;
     };
-    auto b = restored(saved), c = restored(without);
+    nlohmann::json older = without;  // a checkpoint from before the clusters' name
+    older["frame_rotations"] = saved["cluster_rotations"];
+    auto b = restored(saved), c = restored(without), d = restored(older);
     for (int k = 0; k < 20; ++k) {
       a.step();
       b->step();
       c->step();
+      d->step();
     }
     expect_same(a, *b);
-    EXPECT_NE(std::memcmp(a.state().x.data(), c->state().x.data(), sizeof(double) * static_cast<size_t>(m.rest_positions.size())), 0)
+    expect_same(a, *d);
+    EXPECT_NE(std::memcmp(a.state().x.data(), c->state().x.data(),
+                          sizeof(double) * static_cast<size_t>(m.rest_positions.size())),
+              0)
         << global_step_name(g) << ": a fit afresh should differ in the last bits";
   }
 }
@@ -166,7 +180,8 @@ TEST(SimulationState, StateThatDoesNotFitIsRefusedAndChangesNothing) {
   Simulation fewer(m, o);
   fewer.add(std::make_shared<Probe>(Path{{0.0}, {Vec3(0, -0.036, 0)}}, 0.005, 0.0, 1e300));
   const nlohmann::json untouched = fewer.save_state();
-  expect_input_error([&] { fewer.restore_state(saved, "ck.json"); }, {"ck.json.tools", "tools differ"});
+  expect_input_error([&] { fewer.restore_state(saved, "ck.json"); },
+                     {"ck.json.tools", "tools differ"});
   EXPECT_EQ(fewer.save_state(), untouched);
 
   // The same number of tools in another order: the second is not a probe.
@@ -177,7 +192,8 @@ TEST(SimulationState, StateThatDoesNotFitIsRefusedAndChangesNothing) {
   swapped.add(t.force);
   swapped.add(t.probe);
   const nlohmann::json before = swapped.save_state();
-  expect_input_error([&] { swapped.restore_state(saved, "ck.json"); }, {"ck.json.tools[1]", "state of a \"probe\", not of a force"});
+  expect_input_error([&] { swapped.restore_state(saved, "ck.json"); },
+                     {"ck.json.tools[1]", "state of a \"probe\", not of a force"});
   EXPECT_EQ(swapped.save_state(), before);
 
   Simulation other(ball(3), o);
@@ -188,7 +204,8 @@ TEST(SimulationState, StateThatDoesNotFitIsRefusedAndChangesNothing) {
   bad["tools"][0]["grasped_at"]["base64"] = "???";
   Simulation c(m, o);
   add_tools(c);
-  expect_input_error([&] { c.restore_state(bad, "ck.json"); }, {"ck.json.tools[0].grasped_at", "base64"});
+  expect_input_error([&] { c.restore_state(bad, "ck.json"); },
+                     {"ck.json.tools[0].grasped_at", "base64"});
   bad = saved;
   bad["time"] = 0.5;
   expect_input_error([&] { c.restore_state(bad, "ck.json"); }, {"ck.json.time", "exact number"});

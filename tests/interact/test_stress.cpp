@@ -1,8 +1,8 @@
 // The parameter sweep of the robustness issue: every solver over stiffness 1 to 10^6 N/m,
 // steps of 0.1 ms to 1/30 s and loads of one and ten times a preset-sized push, on a surface
-// and on a surface with a centre tied to it by springs 100x stiffer (the hybrid's spokes). The implicit
-// solvers (implicit Euler, projective with the auto and direct global steps) must finish every
-// cell with finite positions and without the guard stepping in; symplectic Euler (and the
+// and on a surface with a centre tied to it by springs 100x stiffer (the hybrid's spokes). The
+// implicit solvers (implicit Euler, projective with the auto and direct global steps) must finish
+// every cell with finite positions and without the guard stepping in; symplectic Euler (and the
 // Chebyshev step forced where it warns) either runs or is stopped by the guard with a message
 // that says so. Never NaN in the state. Prints the table of cells.
 #include <gtest/gtest.h>
@@ -12,8 +12,8 @@
 
 #include "medspring/interact/simulation.hpp"
 #include "medspring/mesh/icosphere.hpp"
-#include "model/stiff_interior.hpp"
 #include "medspring/model/surface_model.hpp"
+#include "model/stiff_interior.hpp"
 
 using namespace medspring;
 
@@ -35,7 +35,8 @@ struct Cell {
 
 Cell run_cell(const SpringModel& base, const Config& c, double stiffness, double dt, double load) {
   SpringModel m = base;
-  for (Spring& s : m.springs) s.stiffness = s.family == SpringFamily::Spoke ? 100 * stiffness : stiffness;
+  for (Spring& s : m.springs)
+    s.stiffness = s.family == SpringFamily::Tie ? 100 * stiffness : stiffness;
   SimulationOptions o;
   o.solver.kind = c.kind;
   o.solver.global_step = c.global;
@@ -46,7 +47,8 @@ Cell run_cell(const SpringModel& base, const Config& c, double stiffness, double
     // A push sized like the preset's: about a centimetre against the model's own stiffness
     // (the return springs hold it), times `load`.
     const auto pts = surface_points_near(m, Vec3(0, 0, 0.03), 0.012);
-    sim.add(std::make_shared<RegionForce>(pts, Vec3(0, 0, -load * stiffness * 0.01), 0.0, 1e9, 0.02));
+    sim.add(
+        std::make_shared<RegionForce>(pts, Vec3(0, 0, -load * stiffness * 0.01), 0.0, 1e9, 0.02));
     const int steps = std::max(30, static_cast<int>(std::lround(0.1 / dt)));
     for (int k = 0; k < steps; ++k) {
       sim.step();
@@ -82,26 +84,29 @@ TEST(Stress, EverySolverOverStiffnessStepAndLoad) {
   const std::vector<double> loads = {1, 10};
   int tried = 0, passed = 0;
   for (bool interior : {false, true}) {
-  const SpringModel base = interior ? test::stiff_interior_model() : build_surface_model(make_icosphere(2, 30.0));
-  for (const Config& c : configs) {
-    int ran = 0, recovered = 0, stopped = 0, failed = 0;
-    for (double k : stiffnesses)
-      for (double dt : steps)
-        for (double load : loads) {
-          const Cell cell = run_cell(base, c, k, dt, load);
-          ++tried;
-          const bool ok = cell.outcome == Outcome::Ran || (!c.must_run && cell.outcome != Outcome::Failed);
-          passed += ok;
-          ran += cell.outcome == Outcome::Ran;
-          recovered += cell.outcome == Outcome::Recovered;
-          stopped += cell.outcome == Outcome::Stopped;
-          failed += cell.outcome == Outcome::Failed;
-          EXPECT_TRUE(ok) << (interior ? "interior " : "surface ") << c.name << " k " << k << " N/m, dt " << dt
-                          << " s, load x" << load << ": " << cell.detail;
-        }
-    std::printf("stress: %-8s %-10s ran %3d, guard recovered %3d, guard stopped %3d, failed %3d\n", interior ? "interior" : "surface",
-                c.name, ran, recovered, stopped, failed);
-  }
+    const SpringModel base =
+        interior ? test::stiff_interior_model() : build_surface_model(make_icosphere(2, 30.0));
+    for (const Config& c : configs) {
+      int ran = 0, recovered = 0, stopped = 0, failed = 0;
+      for (double k : stiffnesses)
+        for (double dt : steps)
+          for (double load : loads) {
+            const Cell cell = run_cell(base, c, k, dt, load);
+            ++tried;
+            const bool ok =
+                cell.outcome == Outcome::Ran || (!c.must_run && cell.outcome != Outcome::Failed);
+            passed += ok;
+            ran += cell.outcome == Outcome::Ran;
+            recovered += cell.outcome == Outcome::Recovered;
+            stopped += cell.outcome == Outcome::Stopped;
+            failed += cell.outcome == Outcome::Failed;
+            EXPECT_TRUE(ok) << (interior ? "interior " : "surface ") << c.name << " k " << k
+                            << " N/m, dt " << dt << " s, load x" << load << ": " << cell.detail;
+          }
+      std::printf(
+          "stress: %-8s %-10s ran %3d, guard recovered %3d, guard stopped %3d, failed %3d\n",
+          interior ? "interior" : "surface", c.name, ran, recovered, stopped, failed);
+    }
   }
   std::printf("stress: %d cells tried, %d passed\n", tried, passed);
 }

@@ -8,9 +8,11 @@
 namespace medspring::test {
 
 /// A mask on a grid of `spacing` mm covering [lo, hi] (LPS mm), set where inside(p) holds.
-inline Mask shape_mask(const Vec3& lo, const Vec3& hi, const Vec3& spacing, const std::function<bool(const Vec3&)>& inside) {
+inline Mask shape_mask(const Vec3& lo, const Vec3& hi, const Vec3& spacing,
+                       const std::function<bool(const Vec3&)>& inside) {
   ImageGeometry g;
-  for (int a = 0; a < 3; ++a) g.size[a] = static_cast<int>(std::ceil((hi[a] - lo[a]) / spacing[a])) + 1;
+  for (int a = 0; a < 3; ++a)
+    g.size[a] = static_cast<int>(std::ceil((hi[a] - lo[a]) / spacing[a])) + 1;
   g.spacing_mm = spacing;
   g.origin_mm = lo;
   Mask m(g, 0);

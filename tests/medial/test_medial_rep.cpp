@@ -3,9 +3,9 @@
 
 #include <cmath>
 
+#include "medial/shapes.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/medial/medial_io.hpp"
-#include "medial/shapes.hpp"
 #include "medspring/mesh/icosphere.hpp"
 
 using namespace medspring;
@@ -35,13 +35,16 @@ TEST(Spokes, DirectionsFollowEquationTwo) {
     const auto d = spoke_directions(t, v, 18, theta);
     ASSERT_EQ(d.size(), 18u);
     // The first spoke: t rotated by theta toward v, in their plane.
-    EXPECT_LT((d[0] - (std::cos(theta * M_PI / 180) * t + std::sin(theta * M_PI / 180) * v)).norm(), 1e-12);
+    EXPECT_LT((d[0] - (std::cos(theta * M_PI / 180) * t + std::sin(theta * M_PI / 180) * v)).norm(),
+              1e-12);
     for (size_t k = 0; k < d.size(); ++k) {
       EXPECT_NEAR(d[k].norm(), 1.0, 1e-12);
       EXPECT_NEAR(std::acos(std::clamp(d[k].dot(t), -1.0, 1.0)) * 180 / M_PI, theta, 1e-9);
       // Evenly rotated: consecutive spokes' projections 20 degrees apart.
-      const Vec3 a = d[k] - d[k].dot(t) * t, b = d[(k + 1) % d.size()] - d[(k + 1) % d.size()].dot(t) * t;
-      EXPECT_NEAR(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / M_PI, 20.0, 1e-6);
+      const Vec3 a = d[k] - d[k].dot(t) * t,
+                 b = d[(k + 1) % d.size()] - d[(k + 1) % d.size()].dot(t) * t;
+      EXPECT_NEAR(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / M_PI,
+                  20.0, 1e-6);
     }
   }
 }
@@ -61,7 +64,7 @@ TEST(MedialRep, EllipsoidAtomsSpokesAndBoundary) {
     ASSERT_EQ(a.spokes.size(), 18u);
     for (const Spoke& s : a.spokes) {
       EXPECT_TRUE(s.hit);
-      EXPECT_NEAR(s.direction.dot(a.direction), 0.0, 1e-9);  // theta = 90
+      EXPECT_NEAR(s.direction.dot(a.direction), 0.0, 1e-9);                          // theta = 90
       EXPECT_LT((s.boundary - (a.position + s.length * s.direction)).norm(), 1e-9);  // equation 2
       EXPECT_NEAR(s.boundary.cwiseQuotient(kAxes).squaredNorm(), 1.0, 0.03);  // on the ellipsoid
     }
@@ -91,7 +94,8 @@ TEST(MedialRep, ReferenceIsTransportedWithoutTwist) {
   const MedialRep rep = build_medial(m, nullptr, o);
   std::vector<const MedialAtom*> chain;
   for (const MedialAtom& a : rep.atoms) chain.push_back(&a);
-  std::sort(chain.begin(), chain.end(), [](const MedialAtom* a, const MedialAtom* b) { return a->arc_mm < b->arc_mm; });
+  std::sort(chain.begin(), chain.end(),
+            [](const MedialAtom* a, const MedialAtom* b) { return a->arc_mm < b->arc_mm; });
   for (size_t k = 1; k < chain.size(); ++k) {
     // Transport the previous reference by the rotation taking one tangent to the next.
     const Vec3 t0 = chain[k - 1]->direction, t1 = chain[k]->direction;
@@ -100,7 +104,8 @@ TEST(MedialRep, ReferenceIsTransportedWithoutTwist) {
     if (axis.norm() > 1e-12) {
       const double ang = std::atan2(axis.norm(), t0.dot(t1));
       const Vec3 u = axis.normalized();
-      moved = std::cos(ang) * moved + std::sin(ang) * u.cross(moved) + (1 - std::cos(ang)) * u.dot(moved) * u;
+      moved = std::cos(ang) * moved + std::sin(ang) * u.cross(moved) +
+              (1 - std::cos(ang)) * u.dot(moved) * u;
     }
     EXPECT_GT(moved.dot(chain[k]->reference), std::cos(5 * M_PI / 180)) << k;
   }
@@ -139,7 +144,8 @@ TEST(MedialRep, BadSettingsAndShapesAreRefused) {
     o.theta_deg = theta;
     EXPECT_THROW(build_medial(mask, nullptr, o), InputError) << theta;
   }
-  const Mask ball = shape_mask(Vec3(-12, -12, -12), Vec3(12, 12, 12), Vec3(1, 1, 1), [](const Vec3& p) { return p.norm() <= 10; });
+  const Mask ball = shape_mask(Vec3(-12, -12, -12), Vec3(12, 12, 12), Vec3(1, 1, 1),
+                               [](const Vec3& p) { return p.norm() <= 10; });
   EXPECT_THROW(build_medial(ball, nullptr, MedialOptions{}), InputError);
 }
 

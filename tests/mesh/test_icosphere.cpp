@@ -55,7 +55,8 @@ TEST(Icosphere, AllVerticesOnTheSphere) {
     for (double radius : {1.0, 7.5}) {
       const TriMesh m = make_icosphere(s, radius, center);
       for (int v = 0; v < m.num_vertices(); ++v)
-        ASSERT_NEAR((m.vertices[v] - center).norm(), radius, 1e-12 * radius) << "s=" << s << " v=" << v;
+        ASSERT_NEAR((m.vertices[v] - center).norm(), radius, 1e-12 * radius)
+            << "s=" << s << " v=" << v;
       EXPECT_TRUE(validate_indices(m).empty()) << validate_indices(m);
     }
   }
@@ -128,8 +129,8 @@ TEST(Icosphere, LevelForEdgeGivesMeanEdgeAtMostRequested) {
       ASSERT_GE(level, 0);
       ASSERT_LE(level, 6) << "these edges need at most level 6";
       const MeshQuality q = measure_quality(make_icosphere(level, radius));
-      EXPECT_LE(q.edge_mean, edge) << "radius " << radius << ", requested edge " << edge << ": level " << level
-                                   << " has mean edge " << q.edge_mean;
+      EXPECT_LE(q.edge_mean, edge) << "radius " << radius << ", requested edge " << edge
+                                   << ": level " << level << " has mean edge " << q.edge_mean;
     }
   }
 }
@@ -141,7 +142,8 @@ TEST(Icosphere, LevelForEdgeIsTheSmallestSuchLevel) {
       const int level = icosphere_level_for_edge(radius, edge);
       if (level == 0 || level > 5) continue;
       const MeshQuality coarser = measure_quality(make_icosphere(level - 1, radius));
-      EXPECT_GT(coarser.edge_mean, edge) << "level " << level - 1 << " would already do for edge " << edge;
+      EXPECT_GT(coarser.edge_mean, edge)
+          << "level " << level - 1 << " would already do for edge " << edge;
     }
   }
 }

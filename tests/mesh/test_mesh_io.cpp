@@ -1,8 +1,6 @@
 // Tests of mesh/io: OBJ, PLY, STL and VTP round trips, frames and error reporting.
 
 #include <gtest/gtest.h>
-
-#include "test_support.hpp"
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +21,7 @@
 #include "medspring/mesh/io/vtk_polydata.hpp"
 #include "medspring/mesh/topology.hpp"
 #include "medspring/mesh/tri_mesh.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace medspring;
@@ -30,11 +29,17 @@ using namespace medspring;
 namespace {
 
 // An icosphere away from the origin with coordinates that are not short decimals.
-TriMesh sample_mesh() { return make_icosphere(2, 37.123456789, Vec3(-12.345678901, 101.5, 3.0e-3)); }
+TriMesh sample_mesh() {
+  return make_icosphere(2, 37.123456789, Vec3(-12.345678901, 101.5, 3.0e-3));
+}
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
-double rel_err(const Vec3& a, const Vec3& b) { return (a - b).norm() / std::max(1.0, b.norm()); }
+double rel_err(const Vec3& a, const Vec3& b) {
+  return (a - b).norm() / std::max(1.0, b.norm());
+}
 
 void expect_same_mesh_exact(const TriMesh& got, const TriMesh& want, const std::string& what) {
   ASSERT_EQ(got.num_vertices(), want.num_vertices()) << what;
@@ -47,7 +52,8 @@ void expect_same_mesh_exact(const TriMesh& got, const TriMesh& want, const std::
   }
 }
 
-void expect_same_mesh_near(const TriMesh& got, const TriMesh& want, double rel, const std::string& what) {
+void expect_same_mesh_near(const TriMesh& got, const TriMesh& want, double rel,
+                           const std::string& what) {
   ASSERT_EQ(got.num_vertices(), want.num_vertices()) << what;
   ASSERT_EQ(got.num_faces(), want.num_faces()) << what;
   EXPECT_EQ(got.faces, want.faces) << what;
@@ -57,14 +63,17 @@ void expect_same_mesh_near(const TriMesh& got, const TriMesh& want, double rel, 
 
 // STL stores each triangle's corners: the reader welds them back, so the vertex numbering may
 // differ. Faces keep their order and their corners keep their order and positions.
-void expect_same_mesh_welded(const TriMesh& got, const TriMesh& want, double rel, const std::string& what) {
-  ASSERT_EQ(got.num_vertices(), want.num_vertices()) << what << ": welding should recover every vertex";
+void expect_same_mesh_welded(const TriMesh& got, const TriMesh& want, double rel,
+                             const std::string& what) {
+  ASSERT_EQ(got.num_vertices(), want.num_vertices())
+      << what << ": welding should recover every vertex";
   ASSERT_EQ(got.num_faces(), want.num_faces()) << what;
   std::vector<int> map(want.num_vertices(), -1);  // want id -> got id
   for (int f = 0; f < want.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int w = want.faces[f][k], g = got.faces[f][k];
-      ASSERT_LE(rel_err(got.vertices[g], want.vertices[w]), rel) << what << " face " << f << " corner " << k;
+      ASSERT_LE(rel_err(got.vertices[g], want.vertices[w]), rel)
+          << what << " face " << f << " corner " << k;
       if (map[w] < 0) map[w] = g;
       ASSERT_EQ(map[w], g) << what << ": vertex " << w << " welded inconsistently";
     }
@@ -73,7 +82,8 @@ void expect_same_mesh_welded(const TriMesh& got, const TriMesh& want, double rel
 
 using medspring::test::TempDir;
 
-TriMesh round_trip(MeshFormat format, const TriMesh& mesh, bool binary, MeshReadInfo* info = nullptr) {
+TriMesh round_trip(MeshFormat format, const TriMesh& mesh, bool binary,
+                   MeshReadInfo* info = nullptr) {
   std::stringstream buffer(std::ios::in | std::ios::out | std::ios::binary);
   MeshWriteOptions opt;
   opt.binary = binary;
@@ -83,18 +93,21 @@ TriMesh round_trip(MeshFormat format, const TriMesh& mesh, bool binary, MeshRead
 }
 
 // Runs `read` and checks it throws InputError whose message names `name`.
-void expect_input_error(const std::function<void()>& read, const std::string& name, const std::string& what) {
+void expect_input_error(const std::function<void()>& read, const std::string& name,
+                        const std::string& what) {
   try {
     read();
     ADD_FAILURE() << what << ": expected InputError";
   } catch (const InputError& e) {
-    EXPECT_TRUE(contains(e.what(), name)) << what << ": message '" << e.what() << "' does not name " << name;
+    EXPECT_TRUE(contains(e.what(), name))
+        << what << ": message '" << e.what() << "' does not name " << name;
   } catch (const std::exception& e) {
     ADD_FAILURE() << what << ": threw a non-InputError: " << e.what();
   }
 }
 
-void expect_stream_error(const std::string& content, MeshFormat format, const std::string& name, const std::string& what) {
+void expect_stream_error(const std::string& content, MeshFormat format, const std::string& name,
+                         const std::string& what) {
   expect_input_error(
       [&] {
         std::istringstream in(content, std::ios::binary);
@@ -154,7 +167,8 @@ TEST(MeshIo, PlyAsciiRoundTrip) {
 TEST(MeshIo, PlyDoublesSurviveExactlyWhenRepresentable) {
   // Coordinates that nine significant digits hold exactly survive even the ascii form.
   TriMesh m;
-  m.vertices = {Vec3(0, 0, 0), Vec3(1.5, -2.25, 0.125), Vec3(-3.75, 4, 1024), Vec3(0.0625, 7, -8.5)};
+  m.vertices = {Vec3(0, 0, 0), Vec3(1.5, -2.25, 0.125), Vec3(-3.75, 4, 1024),
+                Vec3(0.0625, 7, -8.5)};
   m.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
   expect_same_mesh_exact(round_trip(MeshFormat::Ply, m, false), m, "ply ascii exact values");
   expect_same_mesh_exact(round_trip(MeshFormat::Ply, m, true), m, "ply binary exact values");
@@ -250,8 +264,9 @@ TEST(MeshIo, WriteAndReadFilesInEveryFormat) {
     std::string name;
     bool binary;
   };
-  const std::vector<Case> cases = {{"a.obj", true},  {"b.ply", true}, {"c.ply", false}, {"d.stl", true},
-                                   {"e.stl", false}, {"f.vtp", true}, {"g.vtp", false}, {"UPPER.PLY", true}};
+  const std::vector<Case> cases = {{"a.obj", true},  {"b.ply", true},    {"c.ply", false},
+                                   {"d.stl", true},  {"e.stl", false},   {"f.vtp", true},
+                                   {"g.vtp", false}, {"UPPER.PLY", true}};
   std::vector<std::string> expected_names;
   for (const Case& c : cases) {
     const fs::path path = tmp.path() / c.name;
@@ -276,7 +291,8 @@ TEST(MeshIo, WriteAndReadFilesInEveryFormat) {
   }
   // Only the final files: no temporaries left behind.
   std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(tmp.path())) names.push_back(entry.path().filename().string());
+  for (const auto& entry : fs::directory_iterator(tmp.path()))
+    names.push_back(entry.path().filename().string());
   std::sort(names.begin(), names.end());
   std::sort(expected_names.begin(), expected_names.end());
   EXPECT_EQ(names, expected_names);
@@ -346,7 +362,8 @@ TEST(MeshIo, ObjAndStlInRasAreConverted) {
   EXPECT_EQ(m.vertices[2], Vec3(-7, -8, 10));
 
   const std::string stl =
-      "solid exported SPACE=RAS\n facet normal 0 0 1\n  outer loop\n   vertex 1 2 3\n   vertex 4 5 6\n"
+      "solid exported SPACE=RAS\n facet normal 0 0 1\n  outer loop\n   vertex 1 2 3\n   vertex 4 5 "
+      "6\n"
       "   vertex 7 8 10\n  endloop\n endfacet\nendsolid\n";
   std::istringstream sin(stl);
   MeshReadInfo sinfo;
@@ -368,15 +385,16 @@ TEST(MeshIo, TruncatedBinaryPlyThrows) {
 
 TEST(MeshIo, TruncatedAsciiPlyThrows) {
   const std::string full = kTetraPly;
-  expect_stream_error(full.substr(0, full.size() - 8), MeshFormat::Ply, "short.ply", "ascii PLY cut short");
+  expect_stream_error(full.substr(0, full.size() - 8), MeshFormat::Ply, "short.ply",
+                      "ascii PLY cut short");
 }
 
 TEST(MeshIo, PlyWithoutEndHeaderThrows) {
   std::string ply = kTetraPly;
   ply.erase(ply.find("end_header\n"), std::strlen("end_header\n"));
   expect_stream_error(ply, MeshFormat::Ply, "noend.ply", "PLY without end_header");
-  expect_stream_error("ply\nformat ascii 1.0\nelement vertex 3\n", MeshFormat::Ply, "header_only.ply",
-                      "header only");
+  expect_stream_error("ply\nformat ascii 1.0\nelement vertex 3\n", MeshFormat::Ply,
+                      "header_only.ply", "header only");
   expect_stream_error("not a ply file\n", MeshFormat::Ply, "notply.ply", "no magic");
 }
 
@@ -387,18 +405,21 @@ TEST(MeshIo, PlyFaceIndexOutOfRangeThrows) {
 }
 
 TEST(MeshIo, ObjFaceIndexOutOfRangeThrows) {
-  expect_stream_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", MeshFormat::Obj, "range.obj", "OBJ index 4 of 3");
+  expect_stream_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", MeshFormat::Obj, "range.obj",
+                      "OBJ index 4 of 3");
   expect_stream_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 1 2\n", MeshFormat::Obj, "negative.obj",
                       "OBJ relative index before the first vertex");
 }
 
 TEST(MeshIo, ObjIndexZeroThrows) {
-  expect_stream_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", MeshFormat::Obj, "zero.obj", "OBJ index 0");
+  expect_stream_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", MeshFormat::Obj, "zero.obj",
+                      "OBJ index 0");
 }
 
 TEST(MeshIo, ObjNegativeAndSlashedIndicesWork) {
-  std::istringstream in("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n"
-                        "f 1//1 3//1 2//1\nf -4 -3 -1\nf 1/1/1 4/1/1 3/1/1\nf 2 3 4\n");
+  std::istringstream in(
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n"
+      "f 1//1 3//1 2//1\nf -4 -3 -1\nf 1/1/1 4/1/1 3/1/1\nf 2 3 4\n");
   const TriMesh m = read_mesh(in, MeshFormat::Obj, "tet.obj");
   ASSERT_EQ(m.num_faces(), 4);
   EXPECT_EQ(m.faces[0], (Face{0, 2, 1}));
@@ -416,12 +437,14 @@ TEST(MeshIo, ObjQuadIsSplitIntoTriangles) {
 }
 
 TEST(MeshIo, EmptyObjThrows) {
-  expect_stream_error("# nothing here\nv 0 0 0\nv 1 0 0\n", MeshFormat::Obj, "empty.obj", "OBJ without faces");
+  expect_stream_error("# nothing here\nv 0 0 0\nv 1 0 0\n", MeshFormat::Obj, "empty.obj",
+                      "OBJ without faces");
   expect_stream_error("", MeshFormat::Obj, "blank.obj", "empty OBJ");
 }
 
 TEST(MeshIo, StlNeitherBinaryNorAsciiThrows) {
-  expect_stream_error("this is not an STL file at all\n", MeshFormat::Stl, "short.stl", "short non-STL");
+  expect_stream_error("this is not an STL file at all\n", MeshFormat::Stl, "short.stl",
+                      "short non-STL");
   // Long enough to be binary but its size does not match the triangle count it declares.
   std::string bad(84 + 50 * 3 + 7, '\0');
   const std::uint32_t n = 3;
@@ -429,7 +452,8 @@ TEST(MeshIo, StlNeitherBinaryNorAsciiThrows) {
   expect_stream_error(bad, MeshFormat::Stl, "wrongsize.stl", "binary STL of the wrong size");
   // A valid binary STL with a byte missing.
   const std::string full = to_string(MeshFormat::Stl, sample_mesh(), true);
-  expect_stream_error(full.substr(0, full.size() - 1), MeshFormat::Stl, "cut.stl", "truncated binary STL");
+  expect_stream_error(full.substr(0, full.size() - 1), MeshFormat::Stl, "cut.stl",
+                      "truncated binary STL");
 }
 
 TEST(MeshIo, BinaryStlWhoseHeaderStartsWithSolidIsRead) {
@@ -450,7 +474,8 @@ TEST(MeshIo, VtpUnclosedDataArrayThrows) {
   bad.erase(close, std::strlen("</DataArray>"));
   expect_stream_error(bad, MeshFormat::Vtp, "unclosed.vtp", "VTP with an unclosed DataArray");
   // Truncated in the middle of the points.
-  expect_stream_error(good.substr(0, close - 20), MeshFormat::Vtp, "truncated.vtp", "VTP cut inside Points");
+  expect_stream_error(good.substr(0, close - 20), MeshFormat::Vtp, "truncated.vtp",
+                      "VTP cut inside Points");
 }
 
 TEST(MeshIo, VtpWithCompressorThrows) {
@@ -462,9 +487,11 @@ TEST(MeshIo, VtpWithCompressorThrows) {
 }
 
 TEST(MeshIo, VtpOtherMalformedInputThrows) {
-  expect_stream_error("<?xml version=\"1.0\"?>\n<NotVtk/>\n", MeshFormat::Vtp, "novtk.vtp", "no VTKFile");
+  expect_stream_error("<?xml version=\"1.0\"?>\n<NotVtk/>\n", MeshFormat::Vtp, "novtk.vtp",
+                      "no VTKFile");
   std::string image = to_string(MeshFormat::Vtp, sample_mesh(), true);
-  image.replace(image.find("type=\"PolyData\""), std::strlen("type=\"PolyData\""), "type=\"ImageData\"");
+  image.replace(image.find("type=\"PolyData\""), std::strlen("type=\"PolyData\""),
+                "type=\"ImageData\"");
   expect_stream_error(image, MeshFormat::Vtp, "image.vtp", "not PolyData");
   std::string bad_base64 = to_string(MeshFormat::Vtp, sample_mesh(), true);
   const size_t at = bad_base64.find("format=\"binary\">");
@@ -495,7 +522,8 @@ TEST(MeshIo, MalformedFileOnDiskNamesThePath) {
 TEST(MeshIo, WriteIntoMissingFolderThrows) {
   TempDir tmp;
   const fs::path path = tmp.path() / "missing_folder" / "out.ply";
-  expect_input_error([&] { write_mesh(path, sample_mesh()); }, "out.ply", "write into a missing folder");
+  expect_input_error([&] { write_mesh(path, sample_mesh()); }, "out.ply",
+                     "write into a missing folder");
 }
 
 TEST(MeshIo, NoteSpace) {
@@ -518,7 +546,8 @@ TEST(MeshIo, PlyAbsurdElementCountIsRefusedUpFront) {
     read_mesh(in, MeshFormat::Ply, "huge.ply");
     FAIL() << "a PLY claiming 10^12 vertices was read";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("1000000000000 vertex elements"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1000000000000 vertex elements"), std::string::npos)
+        << e.what();
   }
 }
 

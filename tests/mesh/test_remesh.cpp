@@ -398,7 +398,8 @@ TEST(RemeshIsotropic, StrongRefinementTerminates) {
         std::exit(ok ? 0 : 1);
       },
       ::testing::ExitedWithCode(0), "")
-      << "remesh_isotropic(icosphere(1), target_edge 0.15) did not finish within 30 s and 1 GiB, or gave a bad mesh";
+      << "remesh_isotropic(icosphere(1), target_edge 0.15) did not finish within 30 s and 1 GiB, "
+         "or gave a bad mesh";
 }
 
 TEST(RemeshIsotropic, ProjectionKeepsVerticesOnTheReference) {
@@ -455,7 +456,8 @@ TEST(RelaxTangential, EvensOutAJitteredSphere) {
   // Move each vertex a little along the sphere (tangentially), then back onto it.
   for (Vec3& p : m.vertices) {
     const Vec3 n = p.normalized();
-    Vec3 r(static_cast<double>(rng() % 2001) / 1000.0 - 1.0, static_cast<double>(rng() % 2001) / 1000.0 - 1.0,
+    Vec3 r(static_cast<double>(rng() % 2001) / 1000.0 - 1.0,
+           static_cast<double>(rng() % 2001) / 1000.0 - 1.0,
            static_cast<double>(rng() % 2001) / 1000.0 - 1.0);
     r -= n.dot(r) * n;
     p = (p + 0.03 * r).normalized();
@@ -472,5 +474,6 @@ TEST(RelaxTangential, ZeroWeightChangesNothing) {
   TriMesh m = s;
   relax_tangential(m, 0.0);
   ASSERT_EQ(m.num_vertices(), s.num_vertices());
-  for (int v = 0; v < s.num_vertices(); ++v) EXPECT_TRUE(m.vertices[v].isApprox(s.vertices[v], 1e-15));
+  for (int v = 0; v < s.num_vertices(); ++v)
+    EXPECT_TRUE(m.vertices[v].isApprox(s.vertices[v], 1e-15));
 }

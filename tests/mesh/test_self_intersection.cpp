@@ -2,14 +2,13 @@
 
 #include <gtest/gtest.h>
 
-#include "mesh/merge.hpp"
-
 #include <set>
 #include <vector>
 
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/mesh/self_intersection.hpp"
 #include "medspring/mesh/tri_mesh.hpp"
+#include "mesh/merge.hpp"
 
 using namespace medspring;
 using medspring::test::merge;
@@ -117,7 +116,8 @@ TEST(SelfIntersection, FacesSharingOneVertexCrossingAwayFromIt) {
 
 TEST(SelfIntersection, SeparateCrossingTriangles) {
   TriMesh m;
-  m.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0.2, 0.2, -1), Vec3(0.3, 0.2, 1), Vec3(0.2, 0.3, 1)};
+  m.vertices = {Vec3(0, 0, 0),      Vec3(1, 0, 0),     Vec3(0, 1, 0),
+                Vec3(0.2, 0.2, -1), Vec3(0.3, 0.2, 1), Vec3(0.2, 0.3, 1)};
   m.faces = {{0, 1, 2}, {3, 4, 5}};
   EXPECT_EQ(count_self_intersections(m), 1);
   // Lifted above the first triangle they no longer meet.
@@ -167,9 +167,13 @@ TEST(SegmentHitsTriangle, ScaleInvariant) {
   for (double s : {1e-4, 1.0, 1e4}) {
     const Vec3 a(0, 0, 0), b(s, 0, 0), c(0, s, 0);
     double t = -1;
-    EXPECT_TRUE(segment_hits_triangle(Vec3(0.3 * s, 0.3 * s, -s), Vec3(0.3 * s, 0.3 * s, s), a, b, c, &t)) << s;
+    EXPECT_TRUE(
+        segment_hits_triangle(Vec3(0.3 * s, 0.3 * s, -s), Vec3(0.3 * s, 0.3 * s, s), a, b, c, &t))
+        << s;
     EXPECT_NEAR(t, 0.5, 1e-9) << s;
-    EXPECT_FALSE(segment_hits_triangle(Vec3(0.8 * s, 0.8 * s, -s), Vec3(0.8 * s, 0.8 * s, s), a, b, c)) << s;
+    EXPECT_FALSE(
+        segment_hits_triangle(Vec3(0.8 * s, 0.8 * s, -s), Vec3(0.8 * s, 0.8 * s, s), a, b, c))
+        << s;
   }
 }
 

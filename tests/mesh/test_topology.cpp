@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "mesh/merge.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,6 +12,7 @@
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/mesh/topology.hpp"
 #include "medspring/mesh/tri_mesh.hpp"
+#include "mesh/merge.hpp"
 
 using namespace medspring;
 using medspring::test::merge;
@@ -23,7 +22,8 @@ namespace {
 // Unit right tetrahedron, faces counter-clockwise seen from outside.
 TriMesh tetrahedron(const Vec3& offset = Vec3::Zero()) {
   TriMesh m;
-  m.vertices = {Vec3(0, 0, 0) + offset, Vec3(1, 0, 0) + offset, Vec3(0, 1, 0) + offset, Vec3(0, 0, 1) + offset};
+  m.vertices = {Vec3(0, 0, 0) + offset, Vec3(1, 0, 0) + offset, Vec3(0, 1, 0) + offset,
+                Vec3(0, 0, 1) + offset};
   m.faces = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
   return m;
 }
@@ -32,7 +32,8 @@ TriMesh tetrahedron(const Vec3& offset = Vec3::Zero()) {
 TriMesh cube() {
   TriMesh m;
   for (int i = 0; i < 8; ++i) m.vertices.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& q : quads) {
     m.faces.push_back({q[0], q[1], q[2]});
     m.faces.push_back({q[0], q[2], q[3]});
@@ -46,7 +47,8 @@ TriMesh torus(int n, int m, double R, double r) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
       const double u = 2 * M_PI * i / n, v = 2 * M_PI * j / m;
-      t.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v));
+      t.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u),
+                              (R + r * std::cos(v)) * std::sin(u), r * std::sin(v));
     }
   auto id = [&](int i, int j) { return ((i % n + n) % n) * m + (j % m + m) % m; };
   for (int i = 0; i < n; ++i)
@@ -58,7 +60,9 @@ TriMesh torus(int n, int m, double R, double r) {
   return t;
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 void expect_closed_sphere_like(const TriMesh& m, int v, int e, int f) {
   const TopologyReport r = check_topology(m);
@@ -82,7 +86,9 @@ void expect_closed_sphere_like(const TriMesh& m, int v, int e, int f) {
 
 }  // namespace
 
-TEST(Topology, ClosedTetrahedron) { expect_closed_sphere_like(tetrahedron(), 4, 6, 4); }
+TEST(Topology, ClosedTetrahedron) {
+  expect_closed_sphere_like(tetrahedron(), 4, 6, 4);
+}
 
 TEST(Topology, ClosedCube) {
   const TriMesh c = cube();
@@ -109,7 +115,8 @@ TEST(Topology, FlippingOneFaceBreaksOrientation) {
     std::swap(m.faces[0][1], m.faces[0][2]);
     const TopologyReport r = check_topology(m);
     EXPECT_GT(r.misoriented_edges, 0);
-    EXPECT_EQ(r.misoriented_edges, 3) << "each edge of the flipped face disagrees with its neighbour";
+    EXPECT_EQ(r.misoriented_edges, 3)
+        << "each edge of the flipped face disagrees with its neighbour";
     EXPECT_FALSE(r.oriented);
     EXPECT_TRUE(r.closed);
     EXPECT_FALSE(r.outward);
@@ -194,7 +201,8 @@ TEST(Topology, TorusHasGenusOne) {
 TEST(Topology, TwoToriAndASphereComponentsAndGenus) {
   TriMesh t2 = torus(10, 6, 3.0, 1.0);
   transform(t2, Mat3::Identity(), Vec3(20, 0, 0));
-  const TriMesh m = merge(merge(torus(10, 6, 3.0, 1.0), t2), make_icosphere(1, 1.0, Vec3(0, 0, 30)));
+  const TriMesh m =
+      merge(merge(torus(10, 6, 3.0, 1.0), t2), make_icosphere(1, 1.0, Vec3(0, 0, 30)));
   const TopologyReport r = check_topology(m);
   EXPECT_EQ(r.components, 3);
   EXPECT_EQ(r.euler_characteristic, 2);  // 0 + 0 + 2
@@ -242,7 +250,8 @@ TEST(Topology, BuildTopologyEdgesAndFaces) {
 }
 
 TEST(Topology, OneRingIsCounterClockwiseAroundOutwardNormal) {
-  const TriMesh m = make_icosphere(2, 1.0);  // centred at the origin: the outward normal is the position
+  const TriMesh m =
+      make_icosphere(2, 1.0);  // centred at the origin: the outward normal is the position
   const MeshTopology topo = build_topology(m);
   std::vector<std::set<int>> neighbours(m.num_vertices());
   for (const auto& e : topo.edges) {
@@ -252,7 +261,8 @@ TEST(Topology, OneRingIsCounterClockwiseAroundOutwardNormal) {
   for (int v = 0; v < m.num_vertices(); ++v) {
     ASSERT_TRUE(topo.ring_ordered[v]) << v;
     const auto& ring = topo.one_ring[v];
-    EXPECT_EQ(std::set<int>(ring.begin(), ring.end()), neighbours[v]) << "ring of " << v << " is its neighbours";
+    EXPECT_EQ(std::set<int>(ring.begin(), ring.end()), neighbours[v])
+        << "ring of " << v << " is its neighbours";
     EXPECT_EQ(ring.size(), topo.vertex_faces[v].size());
     const Vec3& p = m.vertices[v];
     for (size_t i = 0; i < ring.size(); ++i) {
@@ -329,8 +339,9 @@ TEST(ValidateIndices, CatchesRepeatedIndices) {
 }
 
 TEST(ValidateIndices, CatchesNonFinitePositions) {
-  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
-                     -std::numeric_limits<double>::infinity()}) {
+  for (double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+        -std::numeric_limits<double>::infinity()}) {
     TriMesh m = tetrahedron();
     m.vertices[2].y() = bad;
     const std::string msg = validate_indices(m);

@@ -11,7 +11,8 @@
 namespace medspring::test {
 
 /// Every `stride`-th coordinate's force equals minus the central difference of the energy.
-inline void expect_forces_are_minus_the_energy_gradient(const SpringModel& m, const Eigen::VectorXd& x, int stride) {
+inline void expect_forces_are_minus_the_energy_gradient(const SpringModel& m,
+                                                        const Eigen::VectorXd& x, int stride) {
   Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
   add_elastic_forces(m, x, f);
   const double h = 1e-7;

@@ -8,7 +8,8 @@
 namespace medspring::test {
 
 /// @param spoke_stiffness N/m, 100x the surface's structural springs by default
-inline SpringModel stiff_interior_model(double spoke_stiffness = 100 * 40.0, double spoke_damping = 100 * 0.02) {
+inline SpringModel stiff_interior_model(double spoke_stiffness = 100 * 40.0,
+                                        double spoke_damping = 100 * 0.02) {
   SpringModel m = build_surface_model(make_icosphere(2, 30.0));
   const int centre = m.num_points();
   m.rest_positions.conservativeResize(3 * (centre + 1));
@@ -25,7 +26,7 @@ inline SpringModel stiff_interior_model(double spoke_stiffness = 100 * 40.0, dou
     s.rest = m.rest_positions.segment<3>(3 * i).norm();
     s.stiffness = spoke_stiffness;
     s.damping = spoke_damping;
-    s.family = SpringFamily::Spoke;
+    s.family = SpringFamily::Tie;
     m.springs.push_back(s);
   }
   return m;

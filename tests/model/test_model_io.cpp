@@ -3,14 +3,13 @@
 // InputError that names the field at fault.
 #include <gtest/gtest.h>
 
-#include "expect_input_error.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 
+#include "expect_input_error.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/model_io.hpp"
@@ -49,7 +48,8 @@ std::vector<Spring> family_springs(const SpringModel& m, SpringFamily f) {
 }
 
 void expect_rel(double got, double want, const std::string& what) {
-  EXPECT_LE(std::abs(got - want), 1e-15 * std::max(std::abs(want), 1e-300)) << what << ": " << got << " vs " << want;
+  EXPECT_LE(std::abs(got - want), 1e-15 * std::max(std::abs(want), 1e-300))
+      << what << ": " << got << " vs " << want;
 }
 
 void expect_same_model(const SpringModel& a, const SpringModel& b) {
@@ -60,7 +60,7 @@ void expect_same_model(const SpringModel& a, const SpringModel& b) {
   EXPECT_EQ(a.point_damping, b.point_damping);
   EXPECT_EQ(a.surface_faces, b.surface_faces);
   EXPECT_EQ(a.damper_mode, b.damper_mode);
-  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.clusters, b.clusters);
   ASSERT_EQ(a.springs.size(), b.springs.size());
   for (int f = 0; f < kSpringFamilies; ++f) {
     const SpringFamily fam = static_cast<SpringFamily>(f);
@@ -78,17 +78,18 @@ void expect_same_model(const SpringModel& a, const SpringModel& b) {
       }
       EXPECT_EQ(sa[k].rest, sb[k].rest) << at;
       EXPECT_EQ(sa[k].offset, sb[k].offset) << at;
-      EXPECT_EQ(sa[k].frame, sb[k].frame) << at;
-      if (sa[k].frame >= 0) EXPECT_EQ(sa[k].rest_vector, sb[k].rest_vector) << at;
+      EXPECT_EQ(sa[k].cluster, sb[k].cluster) << at;
+      if (sa[k].cluster >= 0) EXPECT_EQ(sa[k].rest_vector, sb[k].rest_vector) << at;
       expect_rel(sb[k].stiffness, sa[k].stiffness, at + " stiffness");
       expect_rel(sb[k].damping, sa[k].damping, at + " damping");
     }
   }
 }
 
-
 // A small model's document, for the error tests to break.
-nlohmann::json small_doc() { return model_to_json(build_surface_model(make_icosphere(1, 30.0))); }
+nlohmann::json small_doc() {
+  return model_to_json(build_surface_model(make_icosphere(1, 30.0)));
+}
 
 }  // namespace
 
@@ -103,7 +104,8 @@ TEST(ModelIo, PerSpringOdditiesSurvive) {
   // The comparison above groups by family; check the oddities themselves by value too.
   const SpringModel m = odd_model();
   const SpringModel back = model_from_json(model_to_json(m), "model.json");
-  const auto s0 = family_springs(m, SpringFamily::Structural), b0 = family_springs(back, SpringFamily::Structural);
+  const auto s0 = family_springs(m, SpringFamily::Structural),
+             b0 = family_springs(back, SpringFamily::Structural);
   ASSERT_GE(b0.size(), 2u);
   EXPECT_NEAR(b0[0].damping / b0[0].stiffness, 3.0 * 0.02 / 40.0, 1e-15);
   EXPECT_NEAR(b0[1].damping / b0[1].stiffness, 0.02 / 40.0, 1e-15);
@@ -124,29 +126,54 @@ TEST(ModelIo, PerSpringOdditiesSurvive) {
   EXPECT_EQ(back.point_damping[5], 0.123);
 }
 
-TEST(ModelIo, SpringFramesRoundTrip) {
+TEST(ModelIo, SpringClustersRoundTrip) {
   SpringModel m = odd_model(1);
-  m.frames = 2;
+  m.clusters = 2;
   int k = 0;
   for (Spring& s : m.springs)
     if (s.family == SpringFamily::Structural && k < 10) {
-      s.frame = k++ % 2;
+      s.cluster = k++ % 2;
       s.rest_vector = s.vector(m.rest_positions);  // odd_model moved one offset after building
     }
   ASSERT_EQ(validate_model(m), "");
   const nlohmann::json doc = model_to_json(m);
-  EXPECT_EQ(doc["frames"], 2);
-  EXPECT_TRUE(doc["families"]["structural"]["springs"].contains("frame"));
-  EXPECT_FALSE(doc["families"]["angular"]["springs"].contains("frame"));  // only where used
+  EXPECT_EQ(doc["clusters"], 2);
+  EXPECT_TRUE(doc["families"]["structural"]["springs"].contains("cluster"));
+  EXPECT_FALSE(doc["families"]["angular"]["springs"].contains("cluster"));  // only where used
   const SpringModel back = model_from_json(doc, "model.json");
-  expect_same_model(m, back);  // frame ids and rest vectors (recomputed from the rest positions)
-  // A frame id beyond "frames", or a count that is not a count, names the field.
+  expect_same_model(m, back);  // cluster ids and rest vectors (recomputed from the rest positions)
+  // A cluster id beyond "clusters", or a count that is not a count, names the field.
   nlohmann::json bad = doc;
-  bad["families"]["structural"]["springs"]["frame"][3] = 2;
-  expect_input_error([&] { model_from_json(bad, "m.json"); }, {"families.structural.springs.frame[3]", "below"});
+  bad["families"]["structural"]["springs"]["cluster"][3] = 2;
+  expect_input_error([&] { model_from_json(bad, "m.json"); },
+                     {"families.structural.springs.cluster[3]", "below"});
   bad = doc;
-  bad["frames"] = -1;
-  expect_input_error([&] { model_from_json(bad, "m.json"); }, {"m.json: frames"});
+  bad["clusters"] = -1;
+  expect_input_error([&] { model_from_json(bad, "m.json"); }, {"m.json: clusters"});
+}
+
+// Files written before the glossary's names ("frames" and a spring's "frame" for clusters, the
+// family "spoke" for ties) read as the same model.
+TEST(ModelIo, TheOlderWordsStillRead) {
+  SpringModel m = odd_model(1);
+  m.clusters = 1;
+  const int n = m.num_points();
+  Spring tie = make_spring({{0, 1.0}, {n - 1, -1.0}}, Vec3::Zero(), SpringFamily::Tie, {500.0, 0.5},
+                           m.rest_positions);
+  tie.cluster = 0;
+  m.springs.push_back(tie);
+  m.families[static_cast<int>(SpringFamily::Tie)] = {500.0, 0.5};
+  ASSERT_EQ(validate_model(m), "");
+  nlohmann::json doc = model_to_json(m);
+  ASSERT_TRUE(doc["families"].contains("tie"));
+  doc["frames"] = doc["clusters"];
+  doc.erase("clusters");
+  doc["families"]["spoke"] = doc["families"]["tie"];
+  doc["families"].erase("tie");
+  doc["families"]["spoke"]["springs"]["frame"] = doc["families"]["spoke"]["springs"]["cluster"];
+  doc["families"]["spoke"]["springs"].erase("cluster");
+  expect_same_model(m, model_from_json(doc, "old.json"));
+  EXPECT_EQ(parse_family("spoke", "--family"), SpringFamily::Tie);
 }
 
 TEST(ModelIo, DocumentFollowsTheSchema) {
@@ -162,7 +189,7 @@ TEST(ModelIo, DocumentFollowsTheSchema) {
   EXPECT_EQ(doc["families"]["structural"]["springs"]["points"].size(),
             static_cast<size_t>(m.count(SpringFamily::Structural)));
   // Families without springs are left out.
-  EXPECT_FALSE(doc["families"].contains("spoke"));
+  EXPECT_FALSE(doc["families"].contains("tie"));
   EXPECT_EQ(doc["provenance"]["mesh"], "sphere.vtp");
   EXPECT_EQ(doc["report"]["springs"], 7);
 }
@@ -199,7 +226,8 @@ TEST(ModelIo, FileRoundTripLeavesNoTemporaries) {
   write_model(path, m2);
   expect_same_model(m2, read_model(path));
   std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path())) names.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    names.push_back(e.path().filename().string());
   EXPECT_EQ(names, std::vector<std::string>{"model.json"});
 }
 
@@ -223,7 +251,9 @@ TEST(ModelIo, ReadBackModelStepsLikeTheOriginal) {
   EXPECT_EQ((fa - fb).cwiseAbs().maxCoeff(), 0.0);
   int moved = 0;
   for (size_t k = 0; k < m.springs.size(); ++k)
-    if (m.springs[k].family != back.springs[k].family || m.springs[k].points != back.springs[k].points) ++moved;
+    if (m.springs[k].family != back.springs[k].family ||
+        m.springs[k].points != back.springs[k].points)
+      ++moved;
   EXPECT_EQ(moved, 0) << "springs came back in another order";
 }
 
@@ -286,14 +316,16 @@ TEST(ModelIo, ParseFamilyNamesEveryFamily) {
     EXPECT_EQ(parse_family(family_name(fam), "x"), fam);
   }
   expect_input_error([] { parse_family("tendon", "--family"); }, {"--family", "tendon"});
-  expect_input_error([] { parse_family("Structural", "--family"); }, {"--family"});  // names are lower case
+  expect_input_error([] { parse_family("Structural", "--family"); },
+                     {"--family"});  // names are lower case
 }
 
 TEST(ModelIo, WrongFormatIsRefused) {
   nlohmann::json doc = small_doc();
   doc["format"] = "medspring-medial";
   expect_input_error([&] { model_from_json(doc, "kidney.json"); }, {"kidney.json", "format"});
-  expect_input_error([&] { model_from_json(nlohmann::json::array(), "kidney.json"); }, {"kidney.json", "format"});
+  expect_input_error([&] { model_from_json(nlohmann::json::array(), "kidney.json"); },
+                     {"kidney.json", "format"});
 }
 
 TEST(ModelIo, FormatOfTheWrongTypeIsAnInputError) {
@@ -324,10 +356,12 @@ TEST(ModelIo, SpringPointOutOfRangeNamesTheSpring) {
                      {"m.json", "families.structural.springs.points[3]", std::to_string(n + 5)});
   doc = small_doc();
   doc["families"]["angular"]["springs"]["points"][0][2] = -1;
-  expect_input_error([&] { model_from_json(doc, "m.json"); }, {"families.angular.springs.points[0]"});
+  expect_input_error([&] { model_from_json(doc, "m.json"); },
+                     {"families.angular.springs.points[0]"});
   doc = small_doc();
   doc["families"]["return"]["springs"]["points"][2] = nlohmann::json::array();
-  expect_input_error([&] { model_from_json(doc, "m.json"); }, {"families.return.springs.points[2]"});
+  expect_input_error([&] { model_from_json(doc, "m.json"); },
+                     {"families.return.springs.points[2]"});
 }
 
 TEST(ModelIo, NegativeFamilyParametersAreRefused) {
@@ -360,7 +394,8 @@ TEST(ModelIo, MismatchedArrayLengthsAreRefused) {
   expect_input_error([&] { model_from_json(doc, "m.json"); }, {"families.return.springs.offset"});
   doc = small_doc();
   doc["families"]["structural"]["springs"]["weights"][4] = {1.0};
-  expect_input_error([&] { model_from_json(doc, "m.json"); }, {"families.structural.springs.points[4]"});
+  expect_input_error([&] { model_from_json(doc, "m.json"); },
+                     {"families.structural.springs.points[4]"});
 }
 
 TEST(ModelIo, UnknownFamilyIsRefused) {
@@ -409,6 +444,7 @@ TEST(ModelIo, NonJsonAndMissingFilesNameTheFile) {
 TEST(ModelIo, NumberTooLargeForADoubleIsRefusedAsBadJson) {
   TempDir dir("model-io");
   const std::string huge = (dir / "huge.json").string();
-  std::ofstream(huge) << R"({"format": "medspring-model", "version": 1, "points": {"rest_positions": [[1e400, 0, 0]]}})";
+  std::ofstream(huge)
+      << R"({"format": "medspring-model", "version": 1, "points": {"rest_positions": [[1e400, 0, 0]]}})";
   expect_input_error([&] { read_model(huge); }, {huge, "not valid JSON", "1e400"});
 }

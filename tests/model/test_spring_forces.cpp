@@ -5,9 +5,9 @@
 
 #include "medspring/core/error.hpp"
 #include "medspring/mesh/icosphere.hpp"
-#include "model/finite_differences.hpp"
 #include "medspring/model/spring_forces.hpp"
 #include "medspring/model/surface_model.hpp"
+#include "model/finite_differences.hpp"
 
 using namespace medspring;
 

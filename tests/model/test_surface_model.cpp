@@ -37,7 +37,8 @@ TEST(SurfaceModel, AngularPairsAreOpposite) {
   for (const Spring& s : m.springs) {
     if (s.family != SpringFamily::Angular) continue;
     const Vec3 a = m.rest_positions.segment<3>(3 * s.points[0]);
-    const Vec3 p = m.rest_positions.segment<3>(3 * s.points[1]) - a, q = m.rest_positions.segment<3>(3 * s.points[2]) - a;
+    const Vec3 p = m.rest_positions.segment<3>(3 * s.points[1]) - a,
+               q = m.rest_positions.segment<3>(3 * s.points[2]) - a;
     // Opposite neighbours make an angle well beyond 120 degrees at A.
     EXPECT_LT(p.normalized().dot(q.normalized()), -0.5);
   }

@@ -9,13 +9,13 @@
 #include <limits>
 #include <random>
 
-#include "medspring/core/error.hpp"
 #include "expect_input_error.hpp"
+#include "medspring/core/error.hpp"
 #include "medspring/mesh/icosphere.hpp"
-#include "model/finite_differences.hpp"
 #include "medspring/model/model_io.hpp"
 #include "medspring/model/spring_forces.hpp"
 #include "medspring/model/surface_model.hpp"
+#include "model/finite_differences.hpp"
 #include "test_support.hpp"
 
 using namespace medspring;
@@ -35,10 +35,13 @@ SpringModel sphere_model(int level, double radius_mm, double modulus = kBulk, bo
   return m;
 }
 
-Vec3 centre_m() { return 1e-3 * kCentreMm; }
+Vec3 centre_m() {
+  return 1e-3 * kCentreMm;
+}
 
 // Positions scaled by (sx, sy, sz) about the model's centre, plus Gaussian jitter (m).
-Eigen::VectorXd deformed(const SpringModel& m, const Vec3& scale, double jitter, std::uint32_t seed) {
+Eigen::VectorXd deformed(const SpringModel& m, const Vec3& scale, double jitter,
+                         std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0, jitter);
   Eigen::VectorXd x = m.rest_positions;
@@ -67,7 +70,8 @@ SpringModel without_volume(SpringModel m) {
 double tetra_volume(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& o) {
   double v = 0;
   for (const Face& f : m.surface_faces) {
-    const Vec3 a = x.segment<3>(3 * f[0]) - o, b = x.segment<3>(3 * f[1]) - o, c = x.segment<3>(3 * f[2]) - o;
+    const Vec3 a = x.segment<3>(3 * f[0]) - o, b = x.segment<3>(3 * f[1]) - o,
+               c = x.segment<3>(3 * f[2]) - o;
     v += a.dot(b.cross(c)) / 6;
   }
   return v;
@@ -78,7 +82,8 @@ SpringModel box_model(const Vec3& lo, const Vec3& size) {
   SpringModel m;
   m.rest_positions.resize(24);
   for (int i = 0; i < 8; ++i)
-    m.rest_positions.segment<3>(3 * i) = lo + Vec3((i & 1) ? size.x() : 0, (i & 2) ? size.y() : 0, (i & 4) ? size.z() : 0);
+    m.rest_positions.segment<3>(3 * i) =
+        lo + Vec3((i & 1) ? size.x() : 0, (i & 2) ? size.y() : 0, (i & 4) ? size.z() : 0);
   m.mass = Eigen::VectorXd::Constant(8, 1e-3);
   m.point_damping = Eigen::VectorXd::Zero(8);
   m.surface_points = 8;
@@ -92,7 +97,9 @@ SpringModel box_model(const Vec3& lo, const Vec3& size) {
   return m;
 }
 
-Mat3 rotation(double angle, Vec3 axis) { return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix(); }
+Mat3 rotation(double angle, Vec3 axis) {
+  return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+}
 
 }  // namespace
 
@@ -101,7 +108,8 @@ TEST(VolumeTerm, BoxVolumeIsExact) {
   EXPECT_NEAR(enclosed_volume(box, box.rest_positions), 0.02 * 0.03 * 0.05, 1e-18);
   SpringModel flipped = box;
   for (Face& f : flipped.surface_faces) std::swap(f[1], f[2]);
-  EXPECT_NEAR(enclosed_volume(flipped, box.rest_positions), -0.02 * 0.03 * 0.05, 1e-18) << "inward faces: negative";
+  EXPECT_NEAR(enclosed_volume(flipped, box.rest_positions), -0.02 * 0.03 * 0.05, 1e-18)
+      << "inward faces: negative";
   // A shear (x += 0.7 z) keeps a box's volume; a stretch of y by 1.5 multiplies it.
   Eigen::VectorXd x = box.rest_positions;
   for (int i = 0; i < 8; ++i) x[3 * i] += 0.7 * x[3 * i + 2];
@@ -139,7 +147,8 @@ TEST(VolumeTerm, IcosphereVolumeApproachesTheSphereAndScalesWithTheCube) {
     // Scaling about the centre by s scales the volume by s^3; so does building at s R.
     for (double s : {0.5, 1.3, 2.0}) {
       Eigen::VectorXd xs = m.rest_positions;
-      for (int i = 0; i < m.num_points(); ++i) xs.segment<3>(3 * i) = centre_m() + s * (xs.segment<3>(3 * i) - centre_m());
+      for (int i = 0; i < m.num_points(); ++i)
+        xs.segment<3>(3 * i) = centre_m() + s * (xs.segment<3>(3 * i) - centre_m());
       EXPECT_NEAR(enclosed_volume(m, xs), s * s * s * v, 1e-12 * v) << level << " s " << s;
       const SpringModel big = sphere_model(level, 1e3 * s * R);
       EXPECT_NEAR(big.rest_volume, s * s * s * v, 1e-12 * v) << level << " s " << s;
@@ -174,7 +183,8 @@ TEST(VolumeTerm, ForcesAreMinusTheEnergyGradient) {
     // Inflated with jitter, and squashed along z and bulged across it.
     for (const Vec3& scale : {Vec3(1.12, 1.12, 1.12), Vec3(1.05, 1.05, 0.7)}) {
       const Eigen::VectorXd x = deformed(m, scale, 1.5e-3, 11);
-      ASSERT_GT(std::abs(enclosed_volume(m, x) / m.rest_volume - 1), 0.1) << "V must differ from V0";
+      ASSERT_GT(std::abs(enclosed_volume(m, x) / m.rest_volume - 1), 0.1)
+          << "V must differ from V0";
       // The volume's part of the forces is a large one (a wrong one could not hide behind the
       // springs').
       const Eigen::VectorXd f_volume = forces(m, x) - forces(without_volume(m), x);
@@ -207,7 +217,9 @@ TEST(VolumeTerm, RankOnePartIsTheVolumeGradient) {
     Eigen::VectorXd xp = x, xm = x;
     xp[i] += h;
     xm[i] -= h;
-    EXPECT_NEAR(u[i], (enclosed_volume(m, xp) - enclosed_volume(m, xm)) / (2 * h), 1e-8 * u.cwiseAbs().maxCoeff()) << i;
+    EXPECT_NEAR(u[i], (enclosed_volume(m, xp) - enclosed_volume(m, xm)) / (2 * h),
+                1e-8 * u.cwiseAbs().maxCoeff())
+        << i;
   }
   // The volume's forces are the pressure -K (V - V0) / V0 on it.
   const Eigen::VectorXd fv = forces(m, x) - forces(without_volume(m), x);
@@ -241,7 +253,8 @@ TEST(VolumeTerm, ExactHessianIsTheForceJacobian) {
         EXPECT_LT((H.col(j) - col).norm(), 1e-5 * std::max(1e-3, col.norm())) << "column " << j;
       }
       // The rank-one part is not negligible here: the sparse matrix alone is far off.
-      EXPECT_GT(worst_sparse_only, 1e3 * worst) << "worst " << worst << " sparse only " << worst_sparse_only;
+      EXPECT_GT(worst_sparse_only, 1e3 * worst)
+          << "worst " << worst << " sparse only " << worst_sparse_only;
       EXPECT_GT(worst_sparse_only, 1e-2 * scale_norm);
     }
   }
@@ -252,11 +265,13 @@ TEST(VolumeTerm, ProjectedStiffnessLeavesTheVolumeTermOut) {
   // blocks remain, as for the model without the term.
   const SpringModel m = sphere_model(2, 30.0);
   const Eigen::VectorXd x = deformed(m, Vec3(1.1, 1.1, 0.8), 1e-3, 14);
-  const Eigen::MatrixXd with(stiffness_matrix(m, x, true)), bare(stiffness_matrix(without_volume(m), x, true));
+  const Eigen::MatrixXd with(stiffness_matrix(m, x, true)),
+      bare(stiffness_matrix(without_volume(m), x, true));
   EXPECT_LT((with - bare).norm(), 1e-12 * bare.norm());
   // The unprojected one differs by the pressure part, which is symmetric and has zero trace
   // (each face's blocks are skew: d2V/dx2 is a sum of cross-product matrices).
-  const Eigen::MatrixXd exact(stiffness_matrix(m, x, false)), exact_bare(stiffness_matrix(without_volume(m), x, false));
+  const Eigen::MatrixXd exact(stiffness_matrix(m, x, false)),
+      exact_bare(stiffness_matrix(without_volume(m), x, false));
   const Eigen::MatrixXd pressure = exact - exact_bare;
   EXPECT_GT(pressure.norm(), 1e-3 * exact_bare.norm());
   EXPECT_LT((pressure - pressure.transpose()).norm(), 1e-12 * pressure.norm());
@@ -268,7 +283,8 @@ TEST(VolumeTerm, UniformScalingGivesPressureAlongTheVertexNormals) {
   const Vec3 c = centre_m();
   auto scaled = [&](double s) {
     Eigen::VectorXd x = m.rest_positions;
-    for (int i = 0; i < m.num_points(); ++i) x.segment<3>(3 * i) = c + s * (x.segment<3>(3 * i) - c);
+    for (int i = 0; i < m.num_points(); ++i)
+      x.segment<3>(3 * i) = c + s * (x.segment<3>(3 * i) - c);
     return x;
   };
   for (double s : {1.1, 0.85}) {
@@ -284,7 +300,8 @@ TEST(VolumeTerm, UniformScalingGivesPressureAlongTheVertexNormals) {
     // Each point's force is the pressure on a third of its faces' area vectors.
     std::vector<Vec3> area(m.num_points(), Vec3::Zero());
     for (const Face& face : m.surface_faces) {
-      const Vec3 a = x.segment<3>(3 * face[0]), b = x.segment<3>(3 * face[1]), cc = x.segment<3>(3 * face[2]);
+      const Vec3 a = x.segment<3>(3 * face[0]), b = x.segment<3>(3 * face[1]),
+                 cc = x.segment<3>(3 * face[2]);
       for (int k = 0; k < 3; ++k) area[face[k]] += 0.5 * (b - a).cross(cc - a);
     }
     Vec3 sum = Vec3::Zero();
@@ -296,7 +313,8 @@ TEST(VolumeTerm, UniformScalingGivesPressureAlongTheVertexNormals) {
       EXPECT_LT(fi.cross(normals[i]).norm(), 1e-9 * fi.norm()) << "point " << i << " s " << s;
       // Inflated (s > 1): pulled in; squashed: pushed out.
       EXPECT_LT((s > 1 ? 1 : -1) * fi.dot(normals[i]), 0) << "point " << i << " s " << s;
-      EXPECT_LT((fi - (-kBulk * strain / 3) * area[i]).norm(), 1e-10 * fi.norm()) << "point " << i << " s " << s;
+      EXPECT_LT((fi - (-kBulk * strain / 3) * area[i]).norm(), 1e-10 * fi.norm())
+          << "point " << i << " s " << s;
       // Points also move radially under the scaling (out from the centre, along the normal
       // roughly): the force opposes the motion.
       EXPECT_LT((s > 1 ? 1 : -1) * fi.dot(x.segment<3>(3 * i) - c), 0);
@@ -321,7 +339,8 @@ TEST(VolumeTerm, WorkAlongAPathIsMinusTheEnergyChangeWithSprings) {
   // A conservative total: along a straight path between two deformed states, the work of the
   // forces (springs and volume) is minus the change of energy.
   const SpringModel m = sphere_model(2, 30.0);
-  const Eigen::VectorXd a = deformed(m, Vec3(1.1, 1.0, 0.9), 1e-3, 21), b = deformed(m, Vec3(0.9, 1.15, 1.05), 1e-3, 22);
+  const Eigen::VectorXd a = deformed(m, Vec3(1.1, 1.0, 0.9), 1e-3, 21),
+                        b = deformed(m, Vec3(0.9, 1.15, 1.05), 1e-3, 22);
   const int n = 200;
   double work = 0;
   for (int k = 0; k <= n; ++k) {
@@ -339,9 +358,10 @@ TEST(VolumeTerm, RigidMotionsChangeNeitherVolumeNorEnergy) {
   const double v = enclosed_volume(m, x), e = elastic_energy(m, x);
   ASSERT_GT(e, 0);
   const Eigen::VectorXd f = forces(m, x);
-  for (const auto& [R, t] : {std::pair<Mat3, Vec3>{Mat3::Identity(), Vec3(0.5, -1.0, 2.0)},
-                             std::pair<Mat3, Vec3>{rotation(0.7, Vec3(1, 2, -0.5)), Vec3::Zero()},
-                             std::pair<Mat3, Vec3>{rotation(2.5, Vec3(-0.3, 0.1, 1)), Vec3(-0.05, 0.02, 0.1)}}) {
+  for (const auto& [R, t] :
+       {std::pair<Mat3, Vec3>{Mat3::Identity(), Vec3(0.5, -1.0, 2.0)},
+        std::pair<Mat3, Vec3>{rotation(0.7, Vec3(1, 2, -0.5)), Vec3::Zero()},
+        std::pair<Mat3, Vec3>{rotation(2.5, Vec3(-0.3, 0.1, 1)), Vec3(-0.05, 0.02, 0.1)}}) {
     Eigen::VectorXd y = x;
     for (int i = 0; i < m.num_points(); ++i) y.segment<3>(3 * i) = R * x.segment<3>(3 * i) + t;
     // Moved 2 m from its rest place, the sum's terms are 1e5 times the volume: rounding
@@ -351,7 +371,9 @@ TEST(VolumeTerm, RigidMotionsChangeNeitherVolumeNorEnergy) {
     // The forces turn with the body.
     const Eigen::VectorXd g = forces(m, y);
     for (int i = 0; i < m.num_points(); ++i)
-      EXPECT_LT((g.segment<3>(3 * i) - R * f.segment<3>(3 * i)).norm(), 1e-8 * f.cwiseAbs().maxCoeff()) << i;
+      EXPECT_LT((g.segment<3>(3 * i) - R * f.segment<3>(3 * i)).norm(),
+                1e-8 * f.cwiseAbs().maxCoeff())
+          << i;
   }
   // A reflection turns the surface inside out: the same volume, negated.
   Eigen::VectorXd mirrored = x;

@@ -20,7 +20,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-SpringModel ball() { return build_surface_model(make_icosphere(2, 30.0)); }
+SpringModel ball() {
+  return build_surface_model(make_icosphere(2, 30.0));
+}
 
 RealtimeOptions quick_options() {
   RealtimeOptions o;
@@ -28,7 +30,9 @@ RealtimeOptions quick_options() {
   return o;
 }
 
-double x_of(const Eigen::VectorXd& x, int point) { return x[3 * point]; }
+double x_of(const Eigen::VectorXd& x, int point) {
+  return x[3 * point];
+}
 
 }  // namespace
 
@@ -42,7 +46,8 @@ TEST(RealtimeLoop, AGraspSteeredByHandPullsBothModelsAndReleaseLetsThemBack) {
   ASSERT_TRUE(loop.steer(Vec3(0.008, 0, 0)));
   loop.run_ticks(200, clock);
   for (int i = 0; i < 2; ++i) {
-    EXPECT_NEAR(x_of(loop.positions(i), pole) - m.rest_positions[3 * pole], 0.008, 1e-9) << "model " << i;
+    EXPECT_NEAR(x_of(loop.positions(i), pole) - m.rest_positions[3 * pole], 0.008, 1e-9)
+        << "model " << i;
     EXPECT_LT(loop.stats().tool_force[i].x(), -1e-3);  // the tissue pulls the forceps back
   }
   EXPECT_NEAR(clock.now(), 0.2, 1e-12);  // 200 ticks at 1 kHz
@@ -100,13 +105,16 @@ TEST(RealtimeLoop, ADeviceGraspsPullsAndReleasesThroughTheCoupling) {
   const int pole = extreme_surface_point(m, Vec3::UnitX());
   const Vec3 tip = m.rest_positions.segment<3>(3 * pole);
   // Jaws close on the pole at 0.1 s, pull it 10 mm out by 0.6 s, hold, open at 1.5 s.
-  auto device = std::make_shared<ScriptedDevice>(std::vector<ScriptedDevice::Keyframe>{
-      {0.0, tip, 0.0}, {0.1, tip, 1.0}, {0.6, tip + Vec3(0.01, 0, 0), 1.0}, {1.5, tip + Vec3(0.01, 0, 0), 0.0}});
+  auto device = std::make_shared<ScriptedDevice>(
+      std::vector<ScriptedDevice::Keyframe>{{0.0, tip, 0.0},
+                                            {0.1, tip, 1.0},
+                                            {0.6, tip + Vec3(0.01, 0, 0), 1.0},
+                                            {1.5, tip + Vec3(0.01, 0, 0), 0.0}});
   loop.set_device(device);
   loop.run_ticks(1200, clock);
   EXPECT_TRUE(loop.stats().holding);
   const double pulled = x_of(loop.positions(0), pole) - tip.x();
-  EXPECT_GT(pulled, 0.003);  // the tissue follows the device...
+  EXPECT_GT(pulled, 0.003);   // the tissue follows the device...
   EXPECT_LT(pulled, 0.0101);  // ...behind it, held back by the tissue through the coupling
   // The device feels the tissue pull it back, in proportion to how far the coupling stretches.
   const Vec3 f = loop.stats().device_force;
@@ -123,8 +131,10 @@ TEST(RealtimeLoop, JawsClosingOutOfReachHoldNothing) {
   const SpringModel m = ball();
   RealtimeLoop loop({m}, RealtimeOptions{});
   VirtualClock clock;
-  const Vec3 far = m.rest_positions.segment<3>(3 * extreme_surface_point(m, Vec3::UnitX())) + Vec3(0.05, 0, 0);
-  loop.set_device(std::make_shared<ScriptedDevice>(std::vector<ScriptedDevice::Keyframe>{{0.0, far, 1.0}}));
+  const Vec3 far =
+      m.rest_positions.segment<3>(3 * extreme_surface_point(m, Vec3::UnitX())) + Vec3(0.05, 0, 0);
+  loop.set_device(
+      std::make_shared<ScriptedDevice>(std::vector<ScriptedDevice::Keyframe>{{0.0, far, 1.0}}));
   loop.run_ticks(100, clock);
   EXPECT_FALSE(loop.stats().holding);
   EXPECT_LT((loop.positions(0) - m.rest_positions).norm(), 1e-9);
@@ -157,7 +167,8 @@ PassivityRun press_and_oscillate(const SpringModel& m, double hz, const VirtualC
   loop.set_device(device);
   loop.run_ticks(10500, clock);
   EXPECT_TRUE(loop.stats().error.empty()) << loop.stats().error;
-  return {device->passivity().max_delivered(), device->passivity().energy_in(), device->max_force()};
+  return {device->passivity().max_delivered(), device->passivity().energy_in(),
+          device->max_force()};
 }
 
 }  // namespace
@@ -177,7 +188,8 @@ TEST(RealtimeLoop, TheDefaultCouplingIsPassiveAndTheMeasureCatchesAnUnstableOne)
   VirtualCoupling unstable;
   unstable.cap_to_patch = false;
   unstable.damping = 0;
-  const std::vector<int> patch = surface_points_near(m, m.rest_positions.segment<3>(3 * extreme_surface_point(m, Vec3::UnitX())), 4e-3);
+  const std::vector<int> patch = surface_points_near(
+      m, m.rest_positions.segment<3>(3 * extreme_surface_point(m, Vec3::UnitX())), 4e-3);
   double patch_mass = 0;
   for (int p : patch) patch_mass += m.mass[p];
   unstable.stiffness = 10 * patch_mass / 1e-6;
@@ -191,7 +203,8 @@ namespace {
 // A device whose poll takes `cost` of virtual time on every `every`-th tick.
 class SlowDevice final : public Device {
  public:
-  SlowDevice(VirtualClock& clock, double cost, int every) : m_clock(clock), m_cost(cost), m_every(every) {}
+  SlowDevice(VirtualClock& clock, double cost, int every)
+      : m_clock(clock), m_cost(cost), m_every(every) {}
   DevicePose poll(double) override {
     if (++m_ticks % m_every == 0) m_clock.advance(m_cost);
     DevicePose p;
@@ -214,7 +227,8 @@ TEST(RealtimeLoop, LatenessCountsTicksThatEndAfterTheirDeadline) {
   o.lateness_samples = 10000;
   RealtimeLoop loop({m}, o);
   VirtualClock clock;
-  loop.set_device(std::make_shared<SlowDevice>(clock, 1.3e-3, 10));  // every tenth tick overruns by 0.3 ms
+  loop.set_device(
+      std::make_shared<SlowDevice>(clock, 1.3e-3, 10));  // every tenth tick overruns by 0.3 ms
   loop.run_ticks(1000, clock);
   const LatenessReport r = loop.lateness();
   EXPECT_EQ(r.ticks, 1000);
@@ -264,10 +278,12 @@ TEST(RealtimeLoop, ADeviceThatFailsIsDroppedAndTheSimulationGoesOn) {
     const RealtimeStats s = loop.stats();
     EXPECT_FALSE(s.holding) << failure;
     EXPECT_TRUE(s.error.empty()) << failure;
-    EXPECT_NE(s.warning.find(failure == 0 ? "device unplugged" : "not a finite number"), std::string::npos) << s.warning;
-    EXPECT_EQ(s.steps, 2149);                                             // it kept stepping
-    EXPECT_LT((loop.positions(0) - m.rest_positions).norm(), 1e-3);       // and the tissue went back
-    EXPECT_EQ(calls, 150);                                                // the device was not asked again
+    EXPECT_NE(s.warning.find(failure == 0 ? "device unplugged" : "not a finite number"),
+              std::string::npos)
+        << s.warning;
+    EXPECT_EQ(s.steps, 2149);                                        // it kept stepping
+    EXPECT_LT((loop.positions(0) - m.rest_positions).norm(), 1e-3);  // and the tissue went back
+    EXPECT_EQ(calls, 150);  // the device was not asked again
   }
 }
 
@@ -277,7 +293,8 @@ TEST(RealtimeLoop, ACommandThatFailsIsReportedAndTheLoopGoesOn) {
   VirtualClock clock;
   loop.grasp(m.num_points() + 5, 0.004);
   loop.run_ticks(3, clock);
-  EXPECT_NE(loop.stats().warning.find("is not a surface point"), std::string::npos) << loop.stats().warning;
+  EXPECT_NE(loop.stats().warning.find("is not a surface point"), std::string::npos)
+      << loop.stats().warning;
   EXPECT_EQ(loop.stats().steps, 3);
   EXPECT_THROW(loop.positions(1), InputError);
 }
@@ -290,7 +307,8 @@ TEST(CommandQueue, EveryItemFromEveryProducerArrivesOnceInItsOrder) {
   for (int p = 0; p < kProducers; ++p)
     producers.emplace_back([&q, p] {
       for (long i = 0; i < kItems; ++i)
-        while (!q.push(p * kItems + i)) std::this_thread::yield();  // full: the producer waits, never the consumer
+        while (!q.push(p * kItems + i))
+          std::this_thread::yield();  // full: the producer waits, never the consumer
     });
   std::vector<long> next(kProducers, 0);
   long received = 0, item = 0;

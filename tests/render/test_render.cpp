@@ -8,10 +8,10 @@
 #include "medspring/core/error.hpp"
 #include "medspring/interact/interaction.hpp"
 #include "medspring/mesh/icosphere.hpp"
-#include "model/framed_ball.hpp"
 #include "medspring/model/surface_model.hpp"
 #include "medspring/render/figures.hpp"
 #include "medspring/render/slices.hpp"
+#include "model/clustered_ball.hpp"
 
 using namespace medspring;
 
@@ -39,7 +39,8 @@ TEST(Render, ASphereCoversTheShareOfItsProjectedDisc) {
   surface.vertices = sphere.vertices;
   surface.faces = sphere.faces;
   scene.surfaces.push_back(surface);
-  const Camera cam = fit_camera(Vec3::Constant(-30), Vec3::Constant(30), Vec3(0, 1, 0), Vec3(0, 0, 1), 320.0 / 240.0);
+  const Camera cam = fit_camera(Vec3::Constant(-30), Vec3::Constant(30), Vec3(0, 1, 0),
+                                Vec3(0, 0, 1), 320.0 / 240.0);
   const RgbImage im = r.render(scene, cam);
   ASSERT_EQ(im.width, 320);
   ASSERT_EQ(im.height, 240);
@@ -53,8 +54,10 @@ TEST(Render, ASphereCoversTheShareOfItsProjectedDisc) {
 }
 
 TEST(Render, ProjectPutsTheTopOfTheOrganAtTheTopOfTheImage) {
-  const Camera cam = fit_camera(Vec3::Constant(-30), Vec3::Constant(30), Vec3(0, 1, 0), Vec3(0, 0, 1), 1.0);
-  const Eigen::Vector2d top = project(cam, Vec3(0, 0, 30), 200, 200), left = project(cam, Vec3(30, 0, 0), 200, 200);
+  const Camera cam =
+      fit_camera(Vec3::Constant(-30), Vec3::Constant(30), Vec3(0, 1, 0), Vec3(0, 0, 1), 1.0);
+  const Eigen::Vector2d top = project(cam, Vec3(0, 0, 30), 200, 200),
+                        left = project(cam, Vec3(30, 0, 0), 200, 200);
   EXPECT_NEAR(top.x(), 100, 1e-3);
   EXPECT_LT(top.y(), 30);
   // From the front (LPS +y view), the patient's left (+x) is on the viewer's right.
@@ -63,7 +66,7 @@ TEST(Render, ProjectPutsTheTopOfTheOrganAtTheTopOfTheImage) {
 
 TEST(Render, ModelFigureShowsTheOrganInEachPanelAndTheInteriorInTheMiddle) {
   Eigen::VectorXd x;
-  const SpringModel m = test::framed_ball(1, x, 0.0, 2);
+  const SpringModel m = test::clustered_ball(1, x, 0.0, 2);
   OffscreenRenderer r(200, 240);
   const RgbImage im = model_figure(r, m);
   ASSERT_EQ(im.width, 3 * 200 + 2 * 4);
@@ -112,12 +115,14 @@ TEST(Render, APushedFrameDiffersWhereTheToolActedAndNowhereElse) {
       const int d = std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]);
       if (d > 60) (y < 120 ? changed_top : changed_bottom)++;
     }
-  EXPECT_GT(changed_top, 500);                 // the dented, recoloured top
-  EXPECT_LT(changed_bottom, changed_top / 20);  // the far side stays as it was
+  EXPECT_GT(changed_top, 500);                             // the dented, recoloured top
+  EXPECT_LT(changed_bottom, changed_top / 20);             // the far side stays as it was
   EXPECT_THROW(scenario_frames(m, s, {0.5}), InputError);  // beyond the scenario
 }
 
-TEST(Render, AbsurdSizesAreRefused) { EXPECT_THROW(OffscreenRenderer(4, 100000), InputError); }
+TEST(Render, AbsurdSizesAreRefused) {
+  EXPECT_THROW(OffscreenRenderer(4, 100000), InputError);
+}
 
 TEST(Render, APlaneCutsASphereInACircleOfTheRightRadius) {
   const TriMesh sphere = make_icosphere(4, 30.0);
@@ -127,10 +132,12 @@ TEST(Render, APlaneCutsASphereInACircleOfTheRightRadius) {
   double length = 0;
   for (size_t k = 0; k < cut.points.size(); k += 2) {
     EXPECT_NEAR(cut.points[k].z(), 10.0, 1e-9);
-    EXPECT_NEAR(std::hypot(cut.points[k].x(), cut.points[k].y()), std::sqrt(30.0 * 30.0 - 100.0), 0.3);
+    EXPECT_NEAR(std::hypot(cut.points[k].x(), cut.points[k].y()), std::sqrt(30.0 * 30.0 - 100.0),
+                0.3);
     length += (cut.points[k + 1] - cut.points[k]).norm();
   }
-  EXPECT_NEAR(length, 2 * M_PI * std::sqrt(800.0), 0.01 * 2 * M_PI * std::sqrt(800.0));  // a closed outline
+  EXPECT_NEAR(length, 2 * M_PI * std::sqrt(800.0),
+              0.01 * 2 * M_PI * std::sqrt(800.0));  // a closed outline
 }
 
 TEST(Render, AVolumeSliceSitsWhereItsVoxelsAreAndIsWindowed) {
@@ -144,7 +151,7 @@ TEST(Render, AVolumeSliceSitsWhereItsVoxelsAreAndIsWindowed) {
   ASSERT_EQ(axial.width, 4);
   ASSERT_EQ(axial.height, 5);
   EXPECT_EQ(axial.rgb[(2 * 4 + 1) * 3], 255);
-  EXPECT_EQ(axial.rgb[0], 0);  // air below the window
+  EXPECT_EQ(axial.rgb[0], 0);                                   // air below the window
   EXPECT_LT((axial.corner - Vec3(9, 18.5, 42)).norm(), 1e-12);  // voxel (0,0,3)'s outer corner
   EXPECT_LT((axial.u - Vec3(8, 0, 0)).norm(), 1e-12);
   EXPECT_LT((axial.v - Vec3(0, 15, 0)).norm(), 1e-12);

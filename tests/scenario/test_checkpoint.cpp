@@ -10,9 +10,9 @@
 #include <map>
 #include <sstream>
 
+#include "expect_input_error.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/core/exact_json.hpp"
-#include "expect_input_error.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/surface_model.hpp"
 #include "medspring/scenario/run.hpp"
@@ -33,7 +33,9 @@ const SpringModel& ball() {
 
 using medspring::test::slurp;
 
-void write_text(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+}
 
 // Every file under `dir` (relative path -> contents).
 std::map<std::string, std::string> folder(const fs::path& dir) {
@@ -44,19 +46,20 @@ std::map<std::string, std::string> folder(const fs::path& dir) {
   return out;
 }
 
-// A nip pulled out and released, a force and a probe pressing in: every kind of tool state.
-Scenario nip_and_release(SolverKind solver) {
+// A grasp pulled out and released, a force and a probe pressing in: every kind of tool state.
+Scenario grasp_and_release(SolverKind solver) {
   const nlohmann::json doc = {
       {"format", "medspring-scenario"},
       {"version", 1},
-      {"name", "nip-release"},
+      {"name", "grasp-release"},
       {"duration_s", 0.12},
       {"solver", {{"kind", solver_name(solver)}, {"iterations", 6}, {"dt_s", 0.001}}},
       {"actions",
-       {{{"type", "nip"},
+       {{{"type", "grasp"},
          {"region", {{"pole", "left"}, {"radius_mm", 8}}},
          {"start_s", 0.005},
-         {"path", {{{"t_s", 0.005}, {"offset_mm", {0, 0, 0}}}, {{"t_s", 0.05}, {"offset_mm", {6, 0, 2}}}}}},
+         {"path",
+          {{{"t_s", 0.005}, {"offset_mm", {0, 0, 0}}}, {{"t_s", 0.05}, {"offset_mm", {6, 0, 2}}}}}},
         {{"type", "release"}, {"at_s", 0.07}},
         {{"type", "force"},
          {"region", {{"pole", "superior"}, {"radius_mm", 10}}},
@@ -68,8 +71,10 @@ Scenario nip_and_release(SolverKind solver) {
          {"radius_mm", 5},
          {"start_s", 0.0},
          {"end_s", 0.1},
-         {"path", {{{"t_s", 0.0}, {"center_mm", {0, -36, 0}}}, {{"t_s", 0.06}, {"center_mm", {0, -27, 0}}}}}}}}};
-  return scenario_from_json(doc, "nip-release");
+         {"path",
+          {{{"t_s", 0.0}, {"center_mm", {0, -36, 0}}},
+           {{"t_s", 0.06}, {"center_mm", {0, -27, 0}}}}}}}}};
+  return scenario_from_json(doc, "grasp-release");
 }
 
 RunOptions options() {
@@ -99,7 +104,8 @@ SimState state_of(const fs::path& checkpoint) {
 
 void expect_bitwise_equal(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const char* what) {
   ASSERT_EQ(a.size(), b.size()) << what;
-  EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())), 0) << what << " differ";
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())), 0)
+      << what << " differ";
 }
 
 // Everything but the timings: the folders hold the same files with the same bytes.
@@ -117,7 +123,8 @@ void expect_same_run(const fs::path& a, const fs::path& b) {
   expect_bitwise_equal(sa.v, sb.v, "velocities");
   EXPECT_EQ(std::memcmp(&sa.time, &sb.time, sizeof sa.time), 0);
   // The final checkpoints agree in all but the timings too.
-  nlohmann::json ca = read_checkpoint((a / "checkpoint.json").string()), cb = read_checkpoint((b / "checkpoint.json").string());
+  nlohmann::json ca = read_checkpoint((a / "checkpoint.json").string()),
+                 cb = read_checkpoint((b / "checkpoint.json").string());
   for (nlohmann::json* c : {&ca, &cb}) {
     (*c)["runner"].erase("step_seconds");
     (*c)["runner"].erase("wall_seconds");
@@ -132,7 +139,7 @@ class ResumedRun : public ::testing::TestWithParam<SolverKind> {};
 
 TEST_P(ResumedRun, EqualsTheUninterruptedRunBitForBit) {
   const SpringModel& m = ball();
-  const Scenario s = nip_and_release(GetParam());
+  const Scenario s = grasp_and_release(GetParam());
   TempDir dir("checkpoint");
   RunOptions o = options();
 
@@ -153,7 +160,7 @@ TEST_P(ResumedRun, EqualsTheUninterruptedRunBitForBit) {
   EXPECT_FALSE(fs::exists(dir / "parts" / "summary.json"));
   const nlohmann::json mid = read_checkpoint((dir / "parts" / "checkpoint.json").string());
   EXPECT_EQ(mid["step"], 33);
-  EXPECT_TRUE(mid["simulation"]["tools"][0]["holding"].get<bool>());  // the nip holds
+  EXPECT_TRUE(mid["simulation"]["tools"][0]["holding"].get<bool>());  // the grasp holds
   fs::copy_file(dir / "parts" / "checkpoint.json", dir / "at33.json");
 
   RunOptions second = o;
@@ -187,12 +194,13 @@ TEST_P(ResumedRun, EqualsTheUninterruptedRunBitForBit) {
   expect_same_run(dir / "whole", dir / "parts");
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, ResumedRun, ::testing::Values(SolverKind::Projective, SolverKind::SymplecticEuler),
+INSTANTIATE_TEST_SUITE_P(Solvers, ResumedRun,
+                         ::testing::Values(SolverKind::Projective, SolverKind::SymplecticEuler),
                          [](const auto& info) { return std::string(solver_name(info.param)); });
 
 TEST(Checkpoint, ResumingAFinishedRunWritesItAgain) {
   const SpringModel& m = ball();
-  Scenario s = nip_and_release(SolverKind::Projective);
+  Scenario s = grasp_and_release(SolverKind::Projective);
   s.duration = 0.03;
   TempDir dir("checkpoint");
   RunOptions o = options();
@@ -211,7 +219,7 @@ TEST(Checkpoint, ResumingAFinishedRunWritesItAgain) {
 
 TEST(Checkpoint, BadCheckpointsAreRefusedByNameAndWriteNothing) {
   const SpringModel& m = ball();
-  const Scenario s = nip_and_release(SolverKind::Projective);
+  const Scenario s = grasp_and_release(SolverKind::Projective);
   TempDir dir("checkpoint");
   RunOptions o = options();
   o.stop_at = 0.02;
@@ -251,34 +259,39 @@ TEST(Checkpoint, BadCheckpointsAreRefusedByNameAndWriteNothing) {
   v2["version"] = 2;
   const fs::path other_version = dir / "v2.json";
   write_text(other_version, v2.dump(1));
-  expect_refused(other_version.string(), s, m, {other_version.string(), "version", "reads version 1"});
+  expect_refused(other_version.string(), s, m,
+                 {other_version.string(), "version", "reads version 1"});
 
   const fs::path scenario_file = dir / "scenario.json";
   write_text(scenario_file, nlohmann::json{{"format", "medspring-scenario"}}.dump());
-  expect_refused(scenario_file.string(), s, m, {scenario_file.string(), "not a medspring checkpoint"});
+  expect_refused(scenario_file.string(), s, m,
+                 {scenario_file.string(), "not a medspring checkpoint"});
 
   Scenario more = s;
   more.simulation.solver.iterations = 7;
-  expect_refused(good.string(), more, m, {good.string(), "another scenario", "iterations", "6 then, 7 now"});
+  expect_refused(good.string(), more, m,
+                 {good.string(), "another scenario", "iterations", "6 then, 7 now"});
   Scenario longer = s;
   longer.duration = 0.2;
   expect_refused(good.string(), longer, m, {good.string(), "another scenario", "duration_s"});
 
   SpringModel stiffer = m;
   stiffer.springs[0].stiffness *= 2;
-  expect_refused(good.string(), s, stiffer, {good.string(), "another model", "expected the model it was saved with"});
+  expect_refused(good.string(), s, stiffer,
+                 {good.string(), "another model", "expected the model it was saved with"});
 
   // The frames before the checkpoint must be there.
   fs::remove(dir / "run" / "frames" / "frame_00001.vtp");
   RunOptions r = options();
   r.resume = good.string();
-  expect_input_error([&] { run_scenario(m, s, (dir / "run").string(), r); }, {"frame_00001.vtp", "missing"});
+  expect_input_error([&] { run_scenario(m, s, (dir / "run").string(), r); },
+                     {"frame_00001.vtp", "missing"});
   EXPECT_FALSE(fs::exists(dir / "run" / "summary.json"));
 }
 
 TEST(Checkpoint, ModelFileIsIdentifiedByItsHash) {
   const SpringModel& m = ball();
-  Scenario s = nip_and_release(SolverKind::Projective);
+  Scenario s = grasp_and_release(SolverKind::Projective);
   s.duration = 0.02;
   TempDir dir("checkpoint");
   write_text(dir / "a.json", "model a");
@@ -293,7 +306,8 @@ TEST(Checkpoint, ModelFileIsIdentifiedByItsHash) {
   RunOptions r = options();
   r.resume = (dir / "run" / "checkpoint.json").string();
   r.model_file = (dir / "b.json").string();
-  expect_input_error([&] { run_scenario(m, s, (dir / "run").string(), r); }, {"another model file", "a.json", "b.json"});
+  expect_input_error([&] { run_scenario(m, s, (dir / "run").string(), r); },
+                     {"another model file", "a.json", "b.json"});
   r.model_file = o.model_file;
   run_scenario(m, s, (dir / "run").string(), r);
   EXPECT_TRUE(fs::exists(dir / "run" / "summary.json"));
@@ -308,7 +322,8 @@ TEST(Checkpoint, ExactNumbersReadBackBitForBit) {
   a << 0.1, -0.0, 1e-310, 1.0 / 3.0, 2, 3, 4;
   for (int n = 0; n <= 7; ++n) {
     const Eigen::VectorXd part = a.head(n);
-    const Eigen::VectorXd back = exact::read_vector(nlohmann::json::parse(exact::array(part).dump()), "a", n);
+    const Eigen::VectorXd back =
+        exact::read_vector(nlohmann::json::parse(exact::array(part).dump()), "a", n);
     ASSERT_EQ(back.size(), n);
     if (n > 0) {  // empty: no data pointer
       EXPECT_EQ(std::memcmp(part.data(), back.data(), sizeof(double) * n), 0) << n;

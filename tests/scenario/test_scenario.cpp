@@ -3,8 +3,6 @@
 // (whole, deterministic, or none at all on error).
 #include <gtest/gtest.h>
 
-#include "expect_input_error.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -13,6 +11,7 @@
 #include <map>
 #include <sstream>
 
+#include "expect_input_error.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/surface_model.hpp"
@@ -31,10 +30,10 @@ const SpringModel& sphere(int level) {
   // Built once per level: presets and runs reuse them.
   static std::map<int, SpringModel> models;
   auto it = models.find(level);
-  if (it == models.end()) it = models.emplace(level, build_surface_model(make_icosphere(level, 30.0))).first;
+  if (it == models.end())
+    it = models.emplace(level, build_surface_model(make_icosphere(level, 30.0))).first;
   return it->second;
 }
-
 
 // A scenario using every kind of action.
 nlohmann::json all_actions_doc() {
@@ -45,9 +44,9 @@ nlohmann::json all_actions_doc() {
     "actions": [
       {"type": "force", "region": {"pole": "superior", "radius_mm": 8}, "force_n": [0, 0, -0.5],
        "start_s": 0.1, "end_s": 1.0, "ramp_s": 0.2},
-      {"type": "nip", "region": {"center_mm": [30, 0, 0], "radius_mm": 5, "falloff": "none"}, "start_s": 0.2,
+      {"type": "grasp", "region": {"center_mm": [30, 0, 0], "radius_mm": 5, "falloff": "none"}, "start_s": 0.2,
        "path": [{"t_s": 0.2, "offset_mm": [0, 0, 0]}, {"t_s": 0.7, "offset_mm": [10, 0, 0]}]},
-      {"type": "nip", "region": {"points": [3, 1, 3]}, "start_s": 0.3, "release_s": 1.2,
+      {"type": "grasp", "region": {"points": [3, 1, 3]}, "start_s": 0.3, "release_s": 1.2,
        "path": [{"t_s": 0.3, "offset_mm": [0, 0, 5]}]},
       {"type": "release", "at_s": 1.5},
       {"type": "release", "at_s": 1.6, "of": 1},
@@ -59,14 +58,17 @@ nlohmann::json all_actions_doc() {
 
 // A one-action scenario document around `action`.
 nlohmann::json one_action(const nlohmann::json& action) {
-  return {{"format", "medspring-scenario"}, {"version", 1}, {"duration_s", 1.0}, {"actions", {action}}};
+  return {
+      {"format", "medspring-scenario"}, {"version", 1}, {"duration_s", 1.0}, {"actions", {action}}};
 }
 
-nlohmann::json nip_at_top(double start = 0.0) {
-  return {{"type", "nip"},
+nlohmann::json grasp_at_top(double start = 0.0) {
+  return {{"type", "grasp"},
           {"region", {{"pole", "superior"}, {"radius_mm", 6}}},
           {"start_s", start},
-          {"path", {{{"t_s", start}, {"offset_mm", {0, 0, 0}}}, {{"t_s", start + 0.1}, {"offset_mm", {0, 0, 4}}}}}};
+          {"path",
+           {{{"t_s", start}, {"offset_mm", {0, 0, 0}}},
+            {{"t_s", start + 0.1}, {"offset_mm", {0, 0, 4}}}}}};
 }
 
 void expect_same_scenario(const Scenario& a, const Scenario& b) {
@@ -93,7 +95,7 @@ void expect_same_scenario(const Scenario& a, const Scenario& b) {
     if (x.type == Action::Type::Probe) {
       EXPECT_EQ(x.radius_mm, y.radius_mm);
     }
-    if (x.type == Action::Type::Force || x.type == Action::Type::Nip) {
+    if (x.type == Action::Type::Force || x.type == Action::Type::Grasp) {
       EXPECT_EQ(x.region.kind, y.region.kind);
       EXPECT_EQ(x.region.points, y.region.points);
       if (x.region.kind != Region::Kind::Points) {
@@ -126,8 +128,8 @@ std::vector<std::string> files_under(const fs::path& dir) {
 }
 
 // A short grasp on the top, every output on.
-Scenario short_nip() {
-  Scenario s = scenario_from_json(one_action(nip_at_top()), "short");
+Scenario short_grasp() {
+  Scenario s = scenario_from_json(one_action(grasp_at_top()), "short");
   s.duration = 0.1;
   return s;
 }
@@ -157,22 +159,22 @@ TEST(Scenario, ReadsEveryActionType) {
   EXPECT_EQ(force.end, 1.0);
   EXPECT_EQ(force.ramp, 0.2);
 
-  const Action& nip = s.actions[1];
-  EXPECT_EQ(nip.type, Action::Type::Nip);
-  EXPECT_EQ(nip.region.kind, Region::Kind::Sphere);
-  EXPECT_EQ(nip.region.center_mm, Vec3(30, 0, 0));
-  EXPECT_EQ(nip.region.falloff, Region::Falloff::None);
-  EXPECT_EQ(nip.start, 0.2);
-  EXPECT_GT(nip.end, 1e299);  // no release_s: held until a release says otherwise
-  EXPECT_EQ(nip.path_t, (std::vector<double>{0.2, 0.7}));
-  EXPECT_EQ(nip.path_mm, (std::vector<Vec3>{Vec3::Zero(), Vec3(10, 0, 0)}));
+  const Action& grasp = s.actions[1];
+  EXPECT_EQ(grasp.type, Action::Type::Grasp);
+  EXPECT_EQ(grasp.region.kind, Region::Kind::Sphere);
+  EXPECT_EQ(grasp.region.center_mm, Vec3(30, 0, 0));
+  EXPECT_EQ(grasp.region.falloff, Region::Falloff::None);
+  EXPECT_EQ(grasp.start, 0.2);
+  EXPECT_GT(grasp.end, 1e299);  // no release_s: held until a release says otherwise
+  EXPECT_EQ(grasp.path_t, (std::vector<double>{0.2, 0.7}));
+  EXPECT_EQ(grasp.path_mm, (std::vector<Vec3>{Vec3::Zero(), Vec3(10, 0, 0)}));
 
-  const Action& nip2 = s.actions[2];
-  EXPECT_EQ(nip2.region.kind, Region::Kind::Points);
-  EXPECT_EQ(nip2.region.points, (std::vector<int>{3, 1, 3}));
-  EXPECT_EQ(nip2.end, 1.2);
+  const Action& grasp2 = s.actions[2];
+  EXPECT_EQ(grasp2.region.kind, Region::Kind::Points);
+  EXPECT_EQ(grasp2.region.points, (std::vector<int>{3, 1, 3}));
+  EXPECT_EQ(grasp2.end, 1.2);
 
-  // A release without "of" ends the last nip before it; with "of", the one named.
+  // A release without "of" ends the last grasp before it; with "of", the one named.
   EXPECT_EQ(s.actions[3].type, Action::Type::Release);
   EXPECT_EQ(s.actions[3].start, 1.5);
   EXPECT_EQ(s.actions[3].of, 2);
@@ -205,85 +207,105 @@ TEST(Scenario, NameDefaultsToTheFileStem) {
 }
 
 TEST(Scenario, UnknownActionIsRefused) {
-  expect_input_error([] { scenario_from_json(one_action({{"type", "squeeze"}}), "s.json"); },
-                     {"s.json", "actions[0].type", "squeeze"});
-  expect_input_error([] { scenario_from_json(one_action({{"at_s", 1}}), "s.json"); }, {"actions[0]", "type"});
+  expect_input_error(
+      [] {
+        scenario_from_json(one_action({{"type", "squeeze"}}), "s.json");
+      },
+      {"s.json", "actions[0].type", "squeeze"});
+  expect_input_error(
+      [] {
+        scenario_from_json(one_action({{"at_s", 1}}), "s.json");
+      },
+      {"actions[0]", "type"});
 }
 
 TEST(Scenario, NegativeTimesAreRefused) {
-  nlohmann::json a = nip_at_top();
+  nlohmann::json a = grasp_at_top();
   a["start_s"] = -0.5;
   expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].start_s"});
-  a = nip_at_top();
+  a = grasp_at_top();
   a["path"][1]["t_s"] = -1;
   expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].path[1]"});
-  nlohmann::json f = {{"type", "force"}, {"region", {{"pole", "superior"}}}, {"force_n", {0, 0, -1}}, {"ramp_s", -0.1}};
+  nlohmann::json f = {{"type", "force"},
+                      {"region", {{"pole", "superior"}}},
+                      {"force_n", {0, 0, -1}},
+                      {"ramp_s", -0.1}};
   expect_input_error([&] { scenario_from_json(one_action(f), "s.json"); }, {"actions[0].ramp_s"});
 }
 
 TEST(Scenario, TimesOutOfOrderAreRefused) {
-  nlohmann::json a = nip_at_top(0.5);
+  nlohmann::json a = grasp_at_top(0.5);
   a["path"][1]["t_s"] = 0.2;  // before the keyframe before it
-  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].path[1].t_s"});
-  nlohmann::json f = {{"type", "force"}, {"region", {{"pole", "superior"}}}, {"force_n", {0, 0, -1}},
-                      {"start_s", 1.0}, {"end_s", 0.5}};
-  expect_input_error([&] { scenario_from_json(one_action(f), "s.json"); }, {"actions[0]", "ends before it starts"});
+  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); },
+                     {"actions[0].path[1].t_s"});
+  nlohmann::json f = {{"type", "force"},
+                      {"region", {{"pole", "superior"}}},
+                      {"force_n", {0, 0, -1}},
+                      {"start_s", 1.0},
+                      {"end_s", 0.5}};
+  expect_input_error([&] { scenario_from_json(one_action(f), "s.json"); },
+                     {"actions[0]", "ends before it starts"});
 }
 
-TEST(Scenario, ReleaseOfNoNipIsRefused) {
-  expect_input_error([] { scenario_from_json(one_action({{"type", "release"}, {"at_s", 1}}), "s.json"); },
-                     {"actions[0]", "nip"});
-  // "of" must name an earlier nip, not a force or itself.
-  nlohmann::json doc = one_action({{"type", "force"}, {"region", {{"pole", "superior"}}}, {"force_n", {0, 0, -1}}});
+TEST(Scenario, ReleaseOfNoGraspIsRefused) {
+  expect_input_error(
+      [] {
+        scenario_from_json(one_action({{"type", "release"}, {"at_s", 1}}), "s.json");
+      },
+      {"actions[0]", "grasp"});
+  // "of" must name an earlier grasp, not a force or itself.
+  nlohmann::json doc =
+      one_action({{"type", "force"}, {"region", {{"pole", "superior"}}}, {"force_n", {0, 0, -1}}});
   doc["actions"].push_back({{"type", "release"}, {"at_s", 1}, {"of", 0}});
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"actions[1]"});
-  doc = one_action(nip_at_top());
+  doc = one_action(grasp_at_top());
   doc["actions"].push_back({{"type", "release"}, {"at_s", 1}, {"of", 1}});
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"actions[1]"});
-  doc = one_action(nip_at_top());
+  doc = one_action(grasp_at_top());
   doc["actions"].push_back({{"type", "release"}});
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"actions[1]", "at_s"});
 }
 
 TEST(Scenario, DurationMustBePositive) {
   for (double d : {0.0, -1.0}) {
-    nlohmann::json doc = one_action(nip_at_top());
+    nlohmann::json doc = one_action(grasp_at_top());
     doc["duration_s"] = d;
     expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"s.json", "duration_s"});
   }
-  nlohmann::json doc = one_action(nip_at_top());
+  nlohmann::json doc = one_action(grasp_at_top());
   doc.erase("duration_s");
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"duration_s"});
 }
 
 TEST(Scenario, WrongFormatOrVersionIsRefused) {
-  nlohmann::json doc = one_action(nip_at_top());
+  nlohmann::json doc = one_action(grasp_at_top());
   doc["version"] = 2;
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"s.json", "version"});
-  doc = one_action(nip_at_top());
+  doc = one_action(grasp_at_top());
   doc["format"] = "medspring-model";
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"s.json", "format"});
 }
 
 TEST(Scenario, TopLevelFieldsOfTheWrongTypeAreInputErrors) {
   // A number where a string belongs is malformed input, not a JSON library error.
-  nlohmann::json doc = one_action(nip_at_top());
+  nlohmann::json doc = one_action(grasp_at_top());
   doc["format"] = 7;
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"s.json"});
-  doc = one_action(nip_at_top());
+  doc = one_action(grasp_at_top());
   doc["name"] = 7;
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"s.json", "name"});
 }
 
 TEST(Scenario, BadSolverSettingsAreRefused) {
-  nlohmann::json doc = one_action(nip_at_top());
+  nlohmann::json doc = one_action(grasp_at_top());
   doc["solver"] = {{"kind", "runge-kutta"}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.kind", "runge-kutta"});
   doc["solver"] = {{"iterations", 0}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.iterations"});
   doc["solver"] = {{"dt_s", 0}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.dt_s"});
-  for (const nlohmann::json& bad : {nlohmann::json(-1e-4), nlohmann::json(1.0), nlohmann::json("tight")}) {
+  for (const nlohmann::json& bad :
+       {nlohmann::json(-1e-4), nlohmann::json(1.0), nlohmann::json("tight")}) {
     doc["solver"] = {{"tolerance", bad}};
     expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.tolerance"});
   }
@@ -292,17 +314,22 @@ TEST(Scenario, BadSolverSettingsAreRefused) {
 }
 
 TEST(Scenario, BadRegionsAreRefusedWhenRead) {
-  nlohmann::json a = nip_at_top();
+  nlohmann::json a = grasp_at_top();
   a["region"] = {{"pole", "upward"}};
-  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].region.pole", "upward"});
+  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); },
+                     {"actions[0].region.pole", "upward"});
   a["region"] = {{"radius_mm", 3}};
   expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].region"});
   a["region"] = {{"center_mm", {0, 0, 30}}, {"radius_mm", -2}};
-  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].region.radius_mm"});
+  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); },
+                     {"actions[0].region.radius_mm"});
   a["region"] = {{"center_mm", {0, 0, 30}}, {"falloff", "linear"}};
-  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].region.falloff"});
-  nlohmann::json p = {{"type", "probe"}, {"radius_mm", 0}, {"path", {{{"t_s", 0}, {"center_mm", {0, 0, 40}}}}}};
-  expect_input_error([&] { scenario_from_json(one_action(p), "s.json"); }, {"actions[0].radius_mm"});
+  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); },
+                     {"actions[0].region.falloff"});
+  nlohmann::json p = {
+      {"type", "probe"}, {"radius_mm", 0}, {"path", {{{"t_s", 0}, {"center_mm", {0, 0, 40}}}}}};
+  expect_input_error([&] { scenario_from_json(one_action(p), "s.json"); },
+                     {"actions[0].radius_mm"});
 }
 
 TEST(Scenario, RegionThatSelectsNothingIsRefused) {
@@ -312,7 +339,7 @@ TEST(Scenario, RegionThatSelectsNothingIsRefused) {
   far.radius_mm = 1;
   expect_input_error([&] { select_region(m, far, "my region"); }, {"my region", "selects no"});
   // The same region in a scenario fails when its actions are added to a simulation.
-  nlohmann::json a = nip_at_top();
+  nlohmann::json a = grasp_at_top();
   a["region"] = {{"center_mm", {500, 0, 0}}, {"radius_mm", 1}};
   const Scenario s = scenario_from_json(one_action(a), "far");
   Simulation sim(m, s.simulation);
@@ -325,11 +352,12 @@ TEST(Scenario, PointRegionsMustNameSurfacePoints) {
   r.kind = Region::Kind::Points;
   expect_input_error([&] { select_region(m, r, "pts"); }, {"pts"});
   r.points = {0, m.surface_points};
-  expect_input_error([&] { select_region(m, r, "pts"); }, {"pts", std::to_string(m.surface_points)});
+  expect_input_error([&] { select_region(m, r, "pts"); },
+                     {"pts", std::to_string(m.surface_points)});
   r.points = {-1};
   expect_input_error([&] { select_region(m, r, "pts"); }, {"pts", "-1"});
   // Read from a document: an empty list is read, and refused against the model.
-  nlohmann::json a = nip_at_top();
+  nlohmann::json a = grasp_at_top();
   a["region"] = {{"points", nlohmann::json::array()}};
   const Scenario s = scenario_from_json(one_action(a), "empty");
   Simulation sim(m, s.simulation);
@@ -385,7 +413,8 @@ TEST(Scenario, SelectRegionFindsThePointsAndTheirFalloff) {
 
 TEST(Scenario, PresetsFitTheModel) {
   const SpringModel& m = sphere(3);
-  ASSERT_EQ(preset_names(), (std::vector<std::string>{"global-force", "nip", "release", "poke"}));
+  ASSERT_EQ(preset_names(),
+            (std::vector<std::string>{"global-force", "grasp", "release", "probe"}));
   for (const std::string& name : preset_names()) {
     SCOPED_TRACE(name);
     const Scenario s = make_preset(name, m);
@@ -405,11 +434,11 @@ TEST(Scenario, PresetsFitTheModel) {
   }
   const Scenario release = make_preset("release", m);
   ASSERT_EQ(release.actions.size(), 2u);
-  EXPECT_EQ(release.actions[0].type, Action::Type::Nip);
+  EXPECT_EQ(release.actions[0].type, Action::Type::Grasp);
   EXPECT_EQ(release.actions[1].type, Action::Type::Release);
   EXPECT_EQ(release.actions[1].of, 0);
   EXPECT_LT(release.actions[1].start, release.duration);
-  EXPECT_EQ(make_preset("poke", m).actions[0].type, Action::Type::Probe);
+  EXPECT_EQ(make_preset("probe", m).actions[0].type, Action::Type::Probe);
   expect_input_error([&] { make_preset("squash", m); }, {"squash"});
 }
 
@@ -447,7 +476,7 @@ TEST(Scenario, GlobalForcePushesTheTopDownByAboutAThird) {
 
 TEST(Scenario, LoadScenarioTakesPresetsAndFiles) {
   const SpringModel& m = sphere(2);
-  EXPECT_EQ(load_scenario("nip", m).name, "nip");
+  EXPECT_EQ(load_scenario("grasp", m).name, "grasp");
   TempDir dir("scenario");
   const fs::path file = dir / "mine.json";
   std::ofstream(file) << all_actions_doc().dump(1);
@@ -455,6 +484,18 @@ TEST(Scenario, LoadScenarioTakesPresetsAndFiles) {
   expect_input_error([&] { load_scenario((dir / "nothing.json").string(), m); }, {"nothing.json"});
   std::ofstream(dir / "bad.json") << "{ not json";
   expect_input_error([&] { load_scenario((dir / "bad.json").string(), m); }, {"bad.json"});
+}
+
+// The older names: presets "nip" and "poke", the action "nip" (the paper's word).
+TEST(Scenario, TheOlderNamesStillRead) {
+  const SpringModel& m = sphere(2);
+  expect_same_scenario(load_scenario("nip", m), load_scenario("grasp", m));
+  expect_same_scenario(load_scenario("poke", m), load_scenario("probe", m));
+  EXPECT_EQ(load_scenario("poke", m).name, "probe");
+  nlohmann::json doc = all_actions_doc();
+  doc["actions"][1]["type"] = "nip";
+  expect_same_scenario(scenario_from_json(doc, "old.json"),
+                       scenario_from_json(all_actions_doc(), "x"));
 }
 
 TEST(MeasureShape, RestStateIsUndeformed) {
@@ -501,12 +542,13 @@ TEST(MeasureShape, PointPushedThroughCountsCrossings) {
   const ShapeMetrics s = measure_shape(m, x);
   EXPECT_GT(s.self_intersections, 0);
   EXPECT_GT(s.inverted_triangles, 0);
-  EXPECT_NEAR(s.max_disp_mm, (Vec3(1, 1, -36) - 1e3 * Vec3(m.rest_positions.segment<3>(3 * top))).norm(), 1e-9);
+  EXPECT_NEAR(s.max_disp_mm,
+              (Vec3(1, 1, -36) - 1e3 * Vec3(m.rest_positions.segment<3>(3 * top))).norm(), 1e-9);
 }
 
 TEST(RunScenario, WritesEveryOutput) {
   const SpringModel& m = sphere(2);
-  const Scenario s = short_nip();  // 0.1 s at 1 ms: 100 steps
+  const Scenario s = short_grasp();  // 0.1 s at 1 ms: 100 steps
   TempDir dir("run");
   const fs::path out = dir / "out";
   RunOptions o;
@@ -521,11 +563,13 @@ TEST(RunScenario, WritesEveryOutput) {
   EXPECT_TRUE(fs::is_regular_file(out / "summary.json"));
   EXPECT_TRUE(fs::is_regular_file(out / "scenario.json"));
   // Nothing half-written or temporary is left.
-  for (const std::string& f : files_under(out)) EXPECT_EQ(f.find("partial"), std::string::npos) << f;
+  for (const std::string& f : files_under(out))
+    EXPECT_EQ(f.find("partial"), std::string::npos) << f;
 
   const std::string pvd = slurp(out / "frames.pvd");
   size_t datasets = 0;
-  for (size_t p = pvd.find("<DataSet"); p != std::string::npos; p = pvd.find("<DataSet", p + 1)) ++datasets;
+  for (size_t p = pvd.find("<DataSet"); p != std::string::npos; p = pvd.find("<DataSet", p + 1))
+    ++datasets;
   EXPECT_EQ(datasets, 11u);
 
   // metrics.csv: a header, then the rest state and a row every 10 ms.
@@ -543,12 +587,13 @@ TEST(RunScenario, WritesEveryOutput) {
 
   // summary.json is the returned summary; scenario.json reads back as the scenario run.
   EXPECT_EQ(nlohmann::json::parse(slurp(out / "summary.json"))["steps"], 100);
-  expect_same_scenario(s, scenario_from_json(nlohmann::json::parse(slurp(out / "scenario.json")), "scenario.json"));
+  expect_same_scenario(
+      s, scenario_from_json(nlohmann::json::parse(slurp(out / "scenario.json")), "scenario.json"));
 }
 
 TEST(RunScenario, IsDeterministic) {
   const SpringModel& m = sphere(2);
-  const Scenario s = short_nip();
+  const Scenario s = short_grasp();
   TempDir dir("run");
   RunOptions o;
   o.frame_every = -1;  // no frames: only the numbers
@@ -563,7 +608,7 @@ TEST(RunScenario, IsDeterministic) {
 
 TEST(RunScenario, ScenarioThatDoesNotFitWritesNothing) {
   const SpringModel& m = sphere(2);
-  nlohmann::json a = nip_at_top();
+  nlohmann::json a = grasp_at_top();
   a["region"] = {{"center_mm", {500, 0, 0}}, {"radius_mm", 1}};
   const Scenario s = scenario_from_json(one_action(a), "far");
   TempDir dir("run");
@@ -584,7 +629,7 @@ TEST(RunScenario, UnstableRunWritesNothing) {
   // hold but a program can) ends the run with SimulationError and no outputs: not even the
   // folders staged for them.
   const SpringModel& m = sphere(2);
-  Scenario s = short_nip();
+  Scenario s = short_grasp();
   s.actions[0].type = Action::Type::Force;
   s.actions[0].force_n = Vec3(0, 0, std::nan(""));
   TempDir dir("run");
@@ -594,21 +639,23 @@ TEST(RunScenario, UnstableRunWritesNothing) {
   o.progress = false;
   EXPECT_THROW(run_scenario(m, s, out.string(), o), SimulationError);
   EXPECT_TRUE(files_under(out).empty());
-  EXPECT_FALSE(fs::exists(out)) << "left behind: " << (fs::exists(out / "frames") ? "frames/" : "the folder");
+  EXPECT_FALSE(fs::exists(out)) << "left behind: "
+                                << (fs::exists(out / "frames") ? "frames/" : "the folder");
 }
 
 // Whole numbers past an int were read with get<int>(), which wraps: 4294967297 iterations ran
 // as 1, and point 4294967296 selected point 0 without a word.
 TEST(Scenario, WholeNumbersPastAnIntAreRefusedNotWrapped) {
-  nlohmann::json doc = one_action(nip_at_top());
+  nlohmann::json doc = one_action(grasp_at_top());
   doc["solver"] = {{"iterations", 4294967297LL}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.iterations"});
   doc["solver"] = {{"threads", 18446744073709551615ULL}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.threads"});
-  nlohmann::json a = nip_at_top();
+  nlohmann::json a = grasp_at_top();
   a["region"] = {{"points", {1, 4294967296LL}}};
-  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); }, {"actions[0].region.points"});
-  nlohmann::json doc2 = one_action(nip_at_top());
+  expect_input_error([&] { scenario_from_json(one_action(a), "s.json"); },
+                     {"actions[0].region.points"});
+  nlohmann::json doc2 = one_action(grasp_at_top());
   doc2["actions"].push_back({{"type", "release"}, {"at_s", 1.0}, {"of", 4294967296LL}});
   expect_input_error([&] { scenario_from_json(doc2, "s.json"); }, {"actions[1].of"});
 }

@@ -1,4 +1,4 @@
-// The soak run: random forces, nips and probe presses, each released and settled. The tissue
+// The soak run: random forces, grasps and probe presses, each released and settled. The tissue
 // must come back to rest every time, the state stay finite and memory flat.
 #include <gtest/gtest.h>
 
@@ -22,10 +22,11 @@ TEST(Soak, RandomInteractionsLeaveNoDriftNoNaNAndFlatMemory) {
   EXPECT_EQ(r.recovered_steps, 0);
   bool kinds[3] = {false, false, false};
   for (const SoakEpisode& e : r.episodes) {
-    EXPECT_GT(e.peak_displacement_mm, 0.5) << e.kind << " at step " << e.end_step << " hardly moved the tissue";
+    EXPECT_GT(e.peak_displacement_mm, 0.5)
+        << e.kind << " at step " << e.end_step << " hardly moved the tissue";
     EXPECT_LT(e.settled_rms_mm, 0.1) << e.kind << " at step " << e.end_step << ": not back to rest";
     kinds[0] |= e.kind == std::string("force");
-    kinds[1] |= e.kind == std::string("nip");
+    kinds[1] |= e.kind == std::string("grasp");
     kinds[2] |= e.kind == std::string("probe");
   }
   EXPECT_TRUE(kinds[0] && kinds[1] && kinds[2]);

@@ -39,7 +39,8 @@ TEST(MeshToMask, BoxCountsExactly) {
   g.size = {20, 20, 20};
   TriMesh box;
   const double a = 4.5, b = 14.5;
-  box.vertices = {{a, a, a}, {b, a, a}, {b, b, a}, {a, b, a}, {a, a, b}, {b, a, b}, {b, b, b}, {a, b, b}};
+  box.vertices = {{a, a, a}, {b, a, a}, {b, b, a}, {a, b, a},
+                  {a, a, b}, {b, a, b}, {b, b, b}, {a, b, b}};
   box.faces = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
                {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
   ASSERT_GT(signed_volume(box), 0);

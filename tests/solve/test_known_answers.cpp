@@ -40,7 +40,8 @@ StepLoads hold_first() {
 }
 
 // Times of upward zero crossings of x1 - L, interpolated linearly.
-std::vector<double> crossings(const SpringModel& model, SolverOptions o, double dt, double amplitude, double duration) {
+std::vector<double> crossings(const SpringModel& model, SolverOptions o, double dt,
+                              double amplitude, double duration) {
   auto solver = make_solver(model, o);
   SimState s = rest_state(model);
   s.x[3] += amplitude;
@@ -78,8 +79,10 @@ const double kPeriod = 2 * M_PI / kOmega;
 TEST(SingleSpring, SymplecticEulerPeriodIsSecondOrderAccurate) {
   const SpringModel m = two_point_spring(kMass, kStiff, 0.01);
   const double dt = 1e-3;
-  const double e1 = std::abs(measured_period(m, with(SolverKind::SymplecticEuler), dt, 20 * kPeriod) - kPeriod);
-  const double e2 = std::abs(measured_period(m, with(SolverKind::SymplecticEuler), dt / 2, 20 * kPeriod) - kPeriod);
+  const double e1 =
+      std::abs(measured_period(m, with(SolverKind::SymplecticEuler), dt, 20 * kPeriod) - kPeriod);
+  const double e2 = std::abs(
+      measured_period(m, with(SolverKind::SymplecticEuler), dt / 2, 20 * kPeriod) - kPeriod);
   // Discrete frequency 2/dt asin(omega dt / 2): period error omega^2 dt^2 / 24.
   const double predicted = kPeriod * kOmega * kOmega * dt * dt / 24;
   EXPECT_NEAR(e1, predicted, 0.15 * predicted);
@@ -108,13 +111,15 @@ TEST(SingleSpring, ImplicitEulerDampsAtItsAnalyticRateWithFirstOrderError) {
   EXPECT_NEAR(amplitude_after(SolverKind::Projective, 50, dt, steps), predicted, 0.02 * 1e-4);
   // First order: the log-amplitude lost over the same time halves with the step.
   const double loss1 = -std::log(amplitude_after(SolverKind::ImplicitEuler, 10, dt, steps) / 1e-4);
-  const double loss2 = -std::log(amplitude_after(SolverKind::ImplicitEuler, 10, dt / 2, 2 * steps) / 1e-4);
+  const double loss2 =
+      -std::log(amplitude_after(SolverKind::ImplicitEuler, 10, dt / 2, 2 * steps) / 1e-4);
   EXPECT_NEAR(loss1 / loss2, 2.0, 0.05);
 }
 
 TEST(SingleSpring, EverySolverFindsThePeriodAtSmallSteps) {
   const SpringModel m = two_point_spring(kMass, kStiff, 0.01);
-  for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+  for (SolverKind kind :
+       {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
     const double T = measured_period(m, with(kind, 20), 1e-4, 10 * kPeriod);
     EXPECT_NEAR(T, kPeriod, 2e-3 * kPeriod) << solver_name(kind);
   }
@@ -123,7 +128,8 @@ TEST(SingleSpring, EverySolverFindsThePeriodAtSmallSteps) {
 TEST(SingleSpring, PointDamperDecaysAtRateCOverTwoM) {
   const double c = 0.05;  // N s/m: decay rate c/2m = 2.5 /s, lightly damped
   const SpringModel m = two_point_spring(kMass, kStiff, 0.01, c);
-  for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+  for (SolverKind kind :
+       {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
     auto solver = make_solver(m, with(kind, 20));
     SimState s = rest_state(m);
     s.x[3] += 1e-4;
@@ -162,7 +168,8 @@ TEST(HangingChain, EachSpringStretchesByTheWeightBelowOverItsStiffness) {
     s.damping = 0.01;
     model.springs.push_back(s);
   }
-  for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
+  for (SolverKind kind :
+       {SolverKind::SymplecticEuler, SolverKind::ImplicitEuler, SolverKind::Projective}) {
     auto solver = make_solver(model, with(kind, 20));
     SimState s = rest_state(model);
     StepLoads loads;

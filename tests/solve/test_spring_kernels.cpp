@@ -6,8 +6,8 @@
 
 #include <random>
 
-#include "model/framed_ball.hpp"
 #include "medspring/solve/spring_kernels.hpp"
+#include "model/clustered_ball.hpp"
 
 using namespace medspring;
 
@@ -21,7 +21,8 @@ std::vector<double> four_per_point(const Eigen::VectorXd& v) {
 }
 
 // The spring part of the residual at z for a step that started at x, laid out 3 per point.
-Eigen::VectorXd residual(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& z, double dt) {
+Eigen::VectorXd residual(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& z,
+                         double dt) {
   SpringKernels kernels(m, true);
   const std::vector<double> x4 = four_per_point(x), z4 = four_per_point(z);
   std::vector<double> constant4(x4.size(), 0.0), out4(x4.size(), 1.0);
@@ -39,12 +40,12 @@ Eigen::VectorXd residual(const SpringModel& m, const Eigen::VectorXd& x, const E
 }  // namespace
 
 TEST(SpringKernels, TheResidualIsTheSpringsForceWithTheStepsDampers) {
-  // A framed ball (surface springs, return springs, framed spokes) jittered so springs are
+  // A clustered ball (surface springs, return springs, clustered spokes) jittered so springs are
   // stretched and compressed, plus one spring with an offset, which takes the other stencil.
   Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(5, x, 2e-3, 2);
-  m.springs.push_back(make_spring({{0, 1.0}, {1, -1.0}}, Vec3(2e-3, -1e-3, 4e-3), SpringFamily::Structural, {50.0, 0.05},
-                                  m.rest_positions));
+  SpringModel m = test::clustered_ball(5, x, 2e-3, 2);
+  m.springs.push_back(make_spring({{0, 1.0}, {1, -1.0}}, Vec3(2e-3, -1e-3, 4e-3),
+                                  SpringFamily::Structural, {50.0, 0.05}, m.rest_positions));
   m.damper_mode = DamperMode::Isotropic;
   std::mt19937 rng(9);
   std::normal_distribution<double> n(0, 5e-4);
@@ -65,15 +66,16 @@ TEST(SpringKernels, TheResidualIsTheSpringsForceWithTheStepsDampers) {
 TEST(SpringKernels, TheResidualLeavesOutOnlyTheReturnSprings) {
   // A model of return springs alone has no spring term; one structural spring brings it back.
   Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(6, x, 1e-3, 1);
+  SpringModel m = test::clustered_ball(6, x, 1e-3, 1);
   std::vector<Spring> returns;
   for (const Spring& s : m.springs)
     if (s.family == SpringFamily::Return) returns.push_back(s);
   ASSERT_FALSE(returns.empty());
   m.springs = returns;
-  m.frames = 0;
+  m.clusters = 0;
   const Eigen::VectorXd z = x + Eigen::VectorXd::Constant(x.size(), 1e-3);
   EXPECT_EQ(residual(m, x, z, 1e-3).norm(), 0.0);
-  m.springs.push_back(make_spring({{0, 1.0}, {1, -1.0}}, Vec3::Zero(), SpringFamily::Structural, {50.0, 0.0}, m.rest_positions));
+  m.springs.push_back(make_spring({{0, 1.0}, {1, -1.0}}, Vec3::Zero(), SpringFamily::Structural,
+                                  {50.0, 0.0}, m.rest_positions));
   EXPECT_GT(residual(m, x, z, 1e-3).norm(), 0.0);
 }

@@ -36,10 +36,10 @@ TuneTarget target(double lo, double hi) {
 TEST(Tune, ScalingTouchesOnlyTheFamiliesAsked) {
   SpringModel m = sphere();
   m.springs.push_back(m.springs.front());
-  m.springs.back().family = SpringFamily::Spoke;  // stands in for an interior spring
+  m.springs.back().family = SpringFamily::Tie;  // stands in for an interior spring
   const SpringModel s = scaled_model(m, 2.0, 3.0);
   for (size_t k = 0; k < m.springs.size(); ++k) {
-    const double f = m.springs[k].family == SpringFamily::Spoke ? 3.0 : 2.0;
+    const double f = m.springs[k].family == SpringFamily::Tie ? 3.0 : 2.0;
     EXPECT_DOUBLE_EQ(s.springs[k].stiffness, f * m.springs[k].stiffness);
     EXPECT_DOUBLE_EQ(s.springs[k].damping, f * m.springs[k].damping);
   }
@@ -73,7 +73,8 @@ TEST(Tune, ThePapersSchemeOscillatesBetweenCloseThresholds) {
   EXPECT_LE(wide.best.displacement_mm, 1.6);
   const std::string csv = tune_csv(wide.steps);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "method,start,iteration,surface_scale,interior_scale,displacement_mm,interior_displacement_mm,within");
+            "method,start,iteration,surface_scale,interior_scale,displacement_mm,interior_"
+            "displacement_mm,within");
 }
 
 TEST(Tune, BadTargetsAreRefused) {

@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "expect_input_error.hpp"
-#include "medspring/hybrid/hybrid_model.hpp"
 #include "medial/shapes.hpp"
+#include "medspring/hybrid/hybrid_model.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/validate/validate.hpp"
 
@@ -21,11 +21,13 @@ const Vec3 kAxes(14, 18, 40);  // mm, long along z (superior), like a kidney
 
 const SpringModel& ellipsoid_hybrid() {
   static const SpringModel model = [] {
-    const Mask mask = test::shape_mask(-kAxes - Vec3::Constant(4), kAxes + Vec3::Constant(4), Vec3(1.5, 1.5, 1.5),
-                                       [](const Vec3& p) { return p.cwiseQuotient(kAxes).squaredNorm() <= 1.0; });
+    const Mask mask =
+        test::shape_mask(-kAxes - Vec3::Constant(4), kAxes + Vec3::Constant(4), Vec3(1.5, 1.5, 1.5),
+                         [](const Vec3& p) { return p.cwiseQuotient(kAxes).squaredNorm() <= 1.0; });
     TriMesh surface = make_icosphere(2, 1.0);  // 162 points
     for (Vec3& v : surface.vertices) v = v.cwiseProduct(kAxes);
-    return build_hybrid_model(surface, build_medial(mask, &surface, MedialOptions{}), HybridOptions{});
+    return build_hybrid_model(surface, build_medial(mask, &surface, MedialOptions{}),
+                              HybridOptions{});
   }();
   return model;
 }
@@ -36,12 +38,14 @@ ValidateOptions quick_options() {
   o.refine_local = 0;
   o.fractions = {0.5, 1.0};
   o.calibration_fraction = 0.5;
-  o.push_fraction = 0.1;  // a slender organ on soft surroundings: a third of its height would buckle it
+  o.push_fraction =
+      0.1;  // a slender organ on soft surroundings: a third of its height would buckle it
   return o;
 }
 
 const ValidationResult& quick_result() {
-  static const ValidationResult r = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), quick_options());
+  static const ValidationResult r = validate_against_fem(
+      ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), quick_options());
   return r;
 }
 
@@ -50,11 +54,12 @@ TEST(Validate, SurfaceOnlyModelIsTheHybridsSurfaceAndItsSprings) {
   const SpringModel s = surface_only_of(h);
   EXPECT_EQ(s.num_points(), h.surface_points);
   EXPECT_EQ(s.surface_faces, h.surface_faces);
-  EXPECT_EQ(s.count(SpringFamily::Spoke) + s.count(SpringFamily::Skeleton), 0);
+  EXPECT_EQ(s.count(SpringFamily::Tie) + s.count(SpringFamily::Skeleton), 0);
   EXPECT_GT(s.count(SpringFamily::Structural), 0);
   EXPECT_LE(s.count(SpringFamily::Structural), h.count(SpringFamily::Structural));
   int surface_returns = 0;
-  for (const Spring& sp : h.springs) surface_returns += sp.family == SpringFamily::Return && sp.points[0] < h.surface_points;
+  for (const Spring& sp : h.springs)
+    surface_returns += sp.family == SpringFamily::Return && sp.points[0] < h.surface_points;
   EXPECT_EQ(s.count(SpringFamily::Return), surface_returns);
   EXPECT_TRUE(validate_model(s).empty()) << validate_model(s);
   EXPECT_EQ(without_return_springs(h).count(SpringFamily::Return), 0);
@@ -80,7 +85,8 @@ TEST(Validate, ScoresEachModelAgainstTheFem) {
     }
     // Twice the load, more of everything (all three curves rise).
     for (int k = 0; k < 3; ++k) {
-      EXPECT_GT(s.scores[1][k].displacement_mm, s.scores[0][k].displacement_mm) << s.name << " " << kValidatedModels[k];
+      EXPECT_GT(s.scores[1][k].displacement_mm, s.scores[0][k].displacement_mm)
+          << s.name << " " << kValidatedModels[k];
       EXPECT_GT(s.scores[1][k].load, s.scores[0][k].load) << s.name << " " << kValidatedModels[k];
     }
   }
@@ -101,7 +107,8 @@ TEST(Validate, KeepsEachModelsSurfaceDisplacementWhoseDifferenceIsTheScore) {
         sum += (s.model_displacement[k][i] - s.fem_displacement[i]).squaredNorm();
         peak = std::max(peak, s.model_displacement[k][i].norm());
       }
-      EXPECT_NEAR(1e3 * std::sqrt(sum / m), s.scores.back()[k + 1].rms_error_mm, 1e-9) << s.name << " " << k;
+      EXPECT_NEAR(1e3 * std::sqrt(sum / m), s.scores.back()[k + 1].rms_error_mm, 1e-9)
+          << s.name << " " << k;
       EXPECT_GT(peak, 0) << s.name << " " << k;  // it moved
     }
 }
@@ -111,7 +118,8 @@ TEST(Validate, AVolumeTermTakesTheFemsBulkModulusAndBringsTheVolumeChangeToTheFe
   // term the FEM's own bulk modulus K = lambda + 2 mu / 3 (E 5 kPa, nu 0.45: 16.7 kPa).
   ASSERT_GT(ellipsoid_hybrid().volume_modulus, 0);
   const ValidationResult& r = quick_result();
-  EXPECT_NEAR(r.summary["models"]["hybrid_volume_modulus_pa"].get<double>(), 5e3 / (3 * (1 - 2 * 0.45)), 1e-6);
+  EXPECT_NEAR(r.summary["models"]["hybrid_volume_modulus_pa"].get<double>(),
+              5e3 / (3 * (1 - 2 * 0.45)), 1e-6);
   EXPECT_EQ(r.summary["models"]["surface_only_volume_modulus_pa"].get<double>(), 0.0);
   // The same hybrid without the term, in the global force: its volume change is further from
   // the FEM's. Measured on this slender organ: FEM -1.5%, hybrid -4.1% with the term, -11.4%
@@ -153,7 +161,7 @@ TEST(Validate, TheShapeFitBringsEachModelsFieldClosestToTheFemsAtTheCalibrationL
     const char* key = kValidatedModels[k];
     const nlohmann::json& shape = r.summary["calibration"][key]["shape"];
     ASSERT_TRUE(shape.is_object()) << key;
-    EXPECT_EQ(shape["family"].get<std::string>(), k == 1 ? "spoke" : "angular");
+    EXPECT_EQ(shape["family"].get<std::string>(), k == 1 ? "tie" : "angular");
     double best = 1e300, at_one = -1;
     for (const nlohmann::json& f : shape["fits"]) {
       if (!f["converged"].get<bool>()) {
@@ -174,10 +182,12 @@ TEST(Validate, TheShapeFitBringsEachModelsFieldClosestToTheFemsAtTheCalibrationL
   ValidateOptions o = quick_options();
   o.scenarios = {"global-force"};
   o.fit_shape = false;
-  const ValidationResult one = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  const ValidationResult one =
+      validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
   for (int k = 1; k < 3; ++k) {
     EXPECT_FALSE(one.summary["calibration"][kValidatedModels[k]].contains("shape"));
-    EXPECT_GE(one.scenarios[0].scores[0][k].rms_error_mm, gf.scores[0][k].rms_error_mm - 1e-9) << kValidatedModels[k];
+    EXPECT_GE(one.scenarios[0].scores[0][k].rms_error_mm, gf.scores[0][k].rms_error_mm - 1e-9)
+        << kValidatedModels[k];
   }
 }
 
@@ -192,53 +202,60 @@ TEST(Validate, WritesOneCsvRowPerScenarioFractionAndModelAndAPlot) {
   EXPECT_EQ(rows, 3 * 2 * 3);
   const RgbImage plot = force_displacement_plot(r.scenarios[1]);
   EXPECT_GT(plot.width, 0);
-  for (const char* key : {"global-force", "nip", "poke"})
+  for (const char* key : {"global-force", "grasp", "probe"})
     for (const char* model : kValidatedModels)
       for (const char* field : {"rms_error_rel", "max_error_mm", "volume_change"})
-        EXPECT_TRUE(r.summary["scenarios"][key][model].contains(field)) << key << " " << model << " " << field;
+        EXPECT_TRUE(r.summary["scenarios"][key][model].contains(field))
+            << key << " " << model << " " << field;
 }
 
 TEST(Validate, AModelWithoutSurroundingsStandsOnASupport) {
   // (The surface-only model stands in for both: what is tested is the support.)
   const SpringModel bare = without_return_springs(surface_only_of(ellipsoid_hybrid()));
   ValidateOptions o = quick_options();
-  o.scenarios = {"nip"};
-  o.fit_shape = false;  // the bare surface buckles at the calibration load when its bending is softened
+  o.scenarios = {"grasp"};
+  o.fit_shape =
+      false;  // the bare surface buckles at the calibration load when its bending is softened
   const ValidationResult r = validate_against_fem(bare, bare, o);
-  // The nip pulls the front out, so the organ is held at the back.
-  EXPECT_EQ(r.summary["scenarios"]["nip"]["support"]["pole"], "posterior");
-  EXPECT_GT(r.summary["scenarios"]["nip"]["support"]["points"].get<int>(), 3);
+  // The grasp pulls the front out, so the organ is held at the back.
+  EXPECT_EQ(r.summary["scenarios"]["grasp"]["support"]["pole"], "posterior");
+  EXPECT_GT(r.summary["scenarios"]["grasp"]["support"]["points"].get<int>(), 3);
   EXPECT_GT(r.scenarios[0].peak_fem_mm.back(), 1.0);
 }
 
-TEST(Validate, AFinerFemMeshGraspsTheNipsWholeRegion) {
-  // The nip's region is a ball around the anterior pole: on the refined surface the FEM holds
+TEST(Validate, AFinerFemMeshHoldsTheGraspsWholeRegion) {
+  // The grasp's region is a ball around the anterior pole: on the refined surface the FEM holds
   // every node within it, not only the model's points there (which would pull one node of a
   // fine mesh: a point load, whose answer depends on the mesh).
   ValidateOptions o = quick_options();
   o.refine = 1;
   o.fractions = {1.0};
   o.calibration_fraction = 1.0;
-  o.scenarios = {"nip"};
+  o.scenarios = {"grasp"};
   o.fit_shape = false;
-  const ValidationResult r = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
-  const nlohmann::json& held = r.summary["scenarios"]["nip"]["held"];
-  const int model_points = held["model_points"].get<int>(), fem_nodes = held["fem_nodes"].get<int>();
+  const ValidationResult r =
+      validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  const nlohmann::json& held = r.summary["scenarios"]["grasp"]["held"];
+  const int model_points = held["model_points"].get<int>(),
+            fem_nodes = held["fem_nodes"].get<int>();
   ASSERT_GE(model_points, 1);
   EXPECT_GT(fem_nodes, model_points);
-  // The grasp moves by the nip's offset, and nothing on the surface moves further.
-  EXPECT_NEAR(r.scenarios[0].peak_fem_mm.back(), r.scenarios[0].scores.back()[0].displacement_mm, 1e-6);
+  // The grasp moves by the grasp's offset, and nothing on the surface moves further.
+  EXPECT_NEAR(r.scenarios[0].peak_fem_mm.back(), r.scenarios[0].scores.back()[0].displacement_mm,
+              1e-6);
 }
 
 TEST(Validate, RefiningNearTheToolsSplitsTheirRegionsAndKeepsTheSurfaceClosed) {
   ValidateOptions o = quick_options();
   o.fractions = {1.0};
   o.calibration_fraction = 1.0;
-  o.scenarios = {"nip"};
+  o.scenarios = {"grasp"};
   o.fit_shape = false;
-  const ValidationResult coarse = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  const ValidationResult coarse =
+      validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
   o.refine_local = 2;
-  const ValidationResult fine = validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  const ValidationResult fine =
+      validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
   const TetMesh &a = coarse.fem_mesh, &b = fine.fem_mesh;
   // More triangles, but far fewer than splitting them all twice.
   EXPECT_GT(b.boundary.size(), a.boundary.size() + 20);
@@ -258,33 +275,38 @@ TEST(Validate, RefiningNearTheToolsSplitsTheirRegionsAndKeepsTheSurfaceClosed) {
     return v;
   };
   EXPECT_NEAR(enclosed(b), enclosed(a), 1e-9 * enclosed(a));
-  // Where the nip grasps: more of the finer mesh's nodes in its region.
-  EXPECT_GT(fine.summary["scenarios"]["nip"]["held"]["fem_nodes"].get<int>(),
-            coarse.summary["scenarios"]["nip"]["held"]["fem_nodes"].get<int>());
+  // Where the grasp holds: more of the finer mesh's nodes in its region.
+  EXPECT_GT(fine.summary["scenarios"]["grasp"]["held"]["fem_nodes"].get<int>(),
+            coarse.summary["scenarios"]["grasp"]["held"]["fem_nodes"].get<int>());
   EXPECT_EQ(fine.summary["fem"]["refine_local"].get<int>(), 2);
-  EXPECT_TRUE(fine.summary["scenarios"]["nip"]["converged"]["fem"].get<bool>());
+  EXPECT_TRUE(fine.summary["scenarios"]["grasp"]["converged"]["fem"].get<bool>());
   o.refine_local = 4;
-  test::expect_input_error([&] { validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o); },
-                           {"--refine-local", "0 to 3"});
+  test::expect_input_error(
+      [&] { validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o); },
+      {"--refine-local", "0 to 3"});
 }
 
 TEST(Validate, RefusesInputsThatCannotBeCompared) {
   const SpringModel& h = ellipsoid_hybrid();
   SpringModel other = surface_only_of(h);
   other.rest_positions[0] += 1e-3;
-  test::expect_input_error([&] { validate_against_fem(h, other, quick_options()); }, {"--surface-only", "surface"});
+  test::expect_input_error([&] { validate_against_fem(h, other, quick_options()); },
+                           {"--surface-only", "surface"});
   ValidateOptions o = quick_options();
   o.calibration_fraction = 0.3;
-  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"--calibrate-at"});
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); },
+                           {"--calibrate-at"});
   o = quick_options();
   o.fractions = {1.0, 0.5};
-  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"--fractions", "ascending"});
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); },
+                           {"--fractions", "ascending"});
   o = quick_options();
   o.poisson = 0.5;
   test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"Poisson"});
   o = quick_options();
   o.scenarios = {"no-such-scenario"};
-  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); }, {"no-such-scenario"});
+  test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); },
+                           {"no-such-scenario"});
 }
 
 }  // namespace

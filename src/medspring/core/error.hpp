@@ -26,11 +26,12 @@ class InputError : public std::runtime_error {
 };
 
 /// @brief Aborts with the failed condition, file and line. For internal invariants only.
-[[noreturn]] void assert_fail(const char* condition, const char* file, int line, const std::string& message);
+[[noreturn]] void assert_fail(const char* condition, const char* file, int line,
+                              const std::string& message);
 
 }  // namespace medspring
 
-#define MEDSPRING_ASSERT(cond, msg)                                      \
-  do {                                                                   \
+#define MEDSPRING_ASSERT(cond, msg)                                          \
+  do {                                                                       \
     if (!(cond)) ::medspring::assert_fail(#cond, __FILE__, __LINE__, (msg)); \
   } while (0)

@@ -18,7 +18,8 @@ std::string base64(const std::vector<unsigned char>& bytes) {
   std::string out;
   out.reserve((bytes.size() + 2) / 3 * 4);
   for (size_t i = 0; i < bytes.size(); i += 3) {
-    const unsigned b0 = bytes[i], b1 = i + 1 < bytes.size() ? bytes[i + 1] : 0, b2 = i + 2 < bytes.size() ? bytes[i + 2] : 0;
+    const unsigned b0 = bytes[i], b1 = i + 1 < bytes.size() ? bytes[i + 1] : 0,
+                   b2 = i + 2 < bytes.size() ? bytes[i + 2] : 0;
     const unsigned w = (b0 << 16) | (b1 << 8) | b2;
     out += kAlphabet[(w >> 18) & 63];
     out += kAlphabet[(w >> 12) & 63];
@@ -67,7 +68,8 @@ nlohmann::json number(double v) {
 }
 
 double read_number(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_string()) throw InputError(where, "expected an exact number (a hex float string such as \"0x1.8p+0\")");
+  if (!j.is_string())
+    throw InputError(where, "expected an exact number (a hex float string such as \"0x1.8p+0\")");
   const std::string s = j.get<std::string>();
   if (s == "nan") return std::nan("");
   if (s == "inf") return HUGE_VAL;
@@ -76,7 +78,8 @@ double read_number(const nlohmann::json& j, const std::string& where) {
   char* end = nullptr;
   const double v = hex ? std::strtod(s.c_str(), &end) : 0.0;
   if (!hex || s.empty() || end != s.c_str() + s.size())
-    throw InputError(where, "\"" + s + "\" is not an exact number (expected a hex float such as \"0x1.8p+0\")");
+    throw InputError(
+        where, "\"" + s + "\" is not an exact number (expected a hex float such as \"0x1.8p+0\")");
   return v;
 }
 
@@ -98,17 +101,19 @@ nlohmann::json array(const std::vector<Vec3>& points) {
 }
 
 std::vector<double> read_array(const nlohmann::json& j, const std::string& where, long count) {
-  if (!j.is_object() || !j.contains("f64le") || !j["f64le"].is_number_unsigned() || !j.contains("base64") ||
-      !j["base64"].is_string())
+  if (!j.is_object() || !j.contains("f64le") || !j["f64le"].is_number_unsigned() ||
+      !j.contains("base64") || !j["base64"].is_string())
     throw InputError(where, "expected {\"f64le\": count, \"base64\": \"...\"}");
   const size_t n = j["f64le"].get<size_t>();
   if (count >= 0 && n != static_cast<size_t>(count))
-    throw InputError(where, "holds " + std::to_string(n) + " numbers; expected " + std::to_string(count));
+    throw InputError(where,
+                     "holds " + std::to_string(n) + " numbers; expected " + std::to_string(count));
   std::vector<unsigned char> bytes;
-  if (!unbase64(j["base64"].get<std::string>(), bytes)) throw InputError(where, "is not valid base64");
+  if (!unbase64(j["base64"].get<std::string>(), bytes))
+    throw InputError(where, "is not valid base64");
   if (bytes.size() != 8 * n)
-    throw InputError(where, "holds " + std::to_string(bytes.size()) + " bytes; expected " + std::to_string(8 * n) +
-                                " (truncated?)");
+    throw InputError(where, "holds " + std::to_string(bytes.size()) + " bytes; expected " +
+                                std::to_string(8 * n) + " (truncated?)");
   std::vector<double> out(n);
   for (size_t i = 0; i < n; ++i) {
     std::uint64_t u = 0;
@@ -131,11 +136,15 @@ std::vector<Vec3> read_points(const nlohmann::json& j, const std::string& where)
   return out;
 }
 
-nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({number(v.x()), number(v.y()), number(v.z())}); }
+nlohmann::json vec(const Vec3& v) {
+  return nlohmann::json::array({number(v.x()), number(v.y()), number(v.z())});
+}
 
 Vec3 read_vec(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 3) throw InputError(where, "expected [x, y, z] as exact numbers");
-  return {read_number(j[0], where + "[0]"), read_number(j[1], where + "[1]"), read_number(j[2], where + "[2]")};
+  if (!j.is_array() || j.size() != 3)
+    throw InputError(where, "expected [x, y, z] as exact numbers");
+  return {read_number(j[0], where + "[0]"), read_number(j[1], where + "[1]"),
+          read_number(j[2], where + "[2]")};
 }
 
 std::uint64_t fnv1a(const void* data, size_t size, std::uint64_t h) {

@@ -23,7 +23,9 @@ double read_number(const nlohmann::json& j, const std::string& where);
 
 /// @brief {"f64le": count, "base64": "..."}: the doubles' raw little-endian bytes.
 nlohmann::json array(const double* values, size_t count);
-inline nlohmann::json array(const Eigen::VectorXd& v) { return array(v.data(), static_cast<size_t>(v.size())); }
+inline nlohmann::json array(const Eigen::VectorXd& v) {
+  return array(v.data(), static_cast<size_t>(v.size()));
+}
 nlohmann::json array(const std::vector<Vec3>& points);
 /// @brief An array() back; `count` >= 0 requires that many values.
 /// @throws InputError(where, ...) for another shape, bad base64 or another count
@@ -39,7 +41,8 @@ Vec3 read_vec(const nlohmann::json& j, const std::string& where);
 std::uint64_t fnv1a(const void* data, size_t size, std::uint64_t seed = 14695981039346656037ull);
 /// @brief "fnv1a64:" and 16 hex digits.
 std::string hash_text(std::uint64_t h);
-/// @brief hash_text() of a file's contents. @throws InputError naming the file when it cannot be read
+/// @brief hash_text() of a file's contents. @throws InputError naming the file when it cannot be
+/// read
 std::string file_hash(const std::filesystem::path& path);
 
 }  // namespace medspring::exact

@@ -9,10 +9,13 @@
 
 namespace medspring::json {
 
-nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json vec(const Vec3& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 
 const nlohmann::json& field(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+  if (!j.is_object() || !j.contains(key))
+    throw InputError(where, std::string("has no \"") + key + "\"");
   return j.at(key);
 }
 
@@ -34,13 +37,16 @@ double read_number(const nlohmann::json& j, const std::string& where) {
 int read_index(const nlohmann::json& j, const std::string& where, int count) {
   if (!j.is_number_integer()) throw InputError(where, "expected a whole number");
   const long v = j.get<long>();
-  if (v < 0 || v >= count) throw InputError(where, "refers to " + std::to_string(v) + " of " + std::to_string(count));
+  if (v < 0 || v >= count)
+    throw InputError(where, "refers to " + std::to_string(v) + " of " + std::to_string(count));
   return static_cast<int>(v);
 }
 
-std::string read_string(const nlohmann::json& j, const char* key, const std::string& where, const std::string& fallback) {
+std::string read_string(const nlohmann::json& j, const char* key, const std::string& where,
+                        const std::string& fallback) {
   if (!j.is_object() || !j.contains(key)) return fallback;
-  if (!j[key].is_string()) throw InputError(where + "." + key, "expected a string, not " + j[key].dump());
+  if (!j[key].is_string())
+    throw InputError(where + "." + key, "expected a string, not " + j[key].dump());
   return j[key].get<std::string>();
 }
 
@@ -63,12 +69,18 @@ nlohmann::json read_file(const std::string& path) {
   return parse(text.str(), path);
 }
 
-void require_format(const nlohmann::json& doc, const std::string& name, const char* format, const char* what, int version) {
+void require_format(const nlohmann::json& doc, const std::string& name, const char* format,
+                    const char* what, int version) {
   if (!doc.is_object() || read_string(doc, "format", name + ":", "") != format)
-    throw InputError(name, std::string("is not ") + what + "; expected \"format\": \"" + format + "\"");
-  if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"].get<int>() != version)
-    throw InputError(name + ": version", "unsupported (" + (doc.contains("version") ? doc["version"].dump() : std::string("missing")) +
-                                             "); this medspring reads version " + std::to_string(version));
+    throw InputError(name,
+                     std::string("is not ") + what + "; expected \"format\": \"" + format + "\"");
+  if (!doc.contains("version") || !doc["version"].is_number_integer() ||
+      doc["version"].get<int>() != version)
+    throw InputError(
+        name + ": version",
+        "unsupported (" +
+            (doc.contains("version") ? doc["version"].dump() : std::string("missing")) +
+            "); this medspring reads version " + std::to_string(version));
 }
 
 }  // namespace medspring::json

@@ -20,15 +20,19 @@ Vec3 read_vec(const nlohmann::json& j, const std::string& where);
 double read_number(const nlohmann::json& j, const std::string& where);
 /// @brief A whole number in [0, count). @throws InputError(where, ...) otherwise
 int read_index(const nlohmann::json& j, const std::string& where, int count);
-/// @brief j[key] as a string, or `fallback` when absent. @throws InputError(where.key, ...) when not a string
-std::string read_string(const nlohmann::json& j, const char* key, const std::string& where, const std::string& fallback);
+/// @brief j[key] as a string, or `fallback` when absent. @throws InputError(where.key, ...) when
+/// not a string
+std::string read_string(const nlohmann::json& j, const char* key, const std::string& where,
+                        const std::string& fallback);
 /// @brief Parses `text` as JSON. @throws InputError(name, "is not valid JSON: ...") otherwise
 /// @brief Checks that `doc` is an object with "format": `format` and "version": `version`.
 /// @throws InputError naming `name`: "is not <what>" or the unsupported version
-void require_format(const nlohmann::json& doc, const std::string& name, const char* format, const char* what, int version = 1);
+void require_format(const nlohmann::json& doc, const std::string& name, const char* format,
+                    const char* what, int version = 1);
 
 nlohmann::json parse(const std::string& text, const std::string& name);
-/// @brief Reads and parses a JSON file. @throws InputError naming the file when it is missing or malformed
+/// @brief Reads and parses a JSON file. @throws InputError naming the file when it is missing or
+/// malformed
 nlohmann::json read_file(const std::string& path);
 
 }  // namespace medspring::json

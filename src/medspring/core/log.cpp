@@ -20,7 +20,8 @@ spdlog::logger& logger() {
 void set_log_level(const std::string& level) {
   const auto parsed = spdlog::level::from_str(level);
   if (parsed == spdlog::level::off && level != "off")
-    throw InputError("--log-level " + level, "unknown level; expected trace, debug, info, warn, error or off");
+    throw InputError("--log-level " + level,
+                     "unknown level; expected trace, debug, info, warn, error or off");
   logger().set_level(parsed);
 }
 

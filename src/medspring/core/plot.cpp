@@ -9,7 +9,8 @@ namespace {
 
 void line(RgbImage& img, int x0, int y0, int x1, int y1, const std::array<std::uint8_t, 3>& c) {
   // Bresenham, two pixels thick.
-  const int dx = std::abs(x1 - x0), dy = -std::abs(y1 - y0), sx = x0 < x1 ? 1 : -1, sy = y0 < y1 ? 1 : -1;
+  const int dx = std::abs(x1 - x0), dy = -std::abs(y1 - y0), sx = x0 < x1 ? 1 : -1,
+            sy = y0 < y1 ? 1 : -1;
   int err = dx + dy;
   for (;;) {
     img.set(x0, y0, c[0], c[1], c[2]);
@@ -38,8 +39,8 @@ double nice_step(double span) {
 
 }  // namespace
 
-RgbImage plot_lines(const std::vector<PlotSeries>& series, const std::vector<PlotBand>& bands, int width, int height,
-                    bool log_y) {
+RgbImage plot_lines(const std::vector<PlotSeries>& series, const std::vector<PlotBand>& bands,
+                    int width, int height, bool log_y) {
   RgbImage img(width, height, 255);
   auto fy = [&](double y) { return log_y ? std::log10(std::max(y, 1e-300)) : y; };
   double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
@@ -61,9 +62,15 @@ RgbImage plot_lines(const std::vector<PlotSeries>& series, const std::vector<Plo
   y_lo -= ym;
   y_hi += ym;
   const int left = 30, right = width - 12, top = 12, bottom = height - 24;
-  auto px = [&](double x) { return left + static_cast<int>(std::lround((x - x_lo) / (x_hi - x_lo) * (right - left))); };
-  auto py = [&](double y) { return bottom - static_cast<int>(std::lround((fy(y) - y_lo) / (y_hi - y_lo) * (bottom - top))); };
-  auto py_raw = [&](double v) { return bottom - static_cast<int>(std::lround((v - y_lo) / (y_hi - y_lo) * (bottom - top))); };
+  auto px = [&](double x) {
+    return left + static_cast<int>(std::lround((x - x_lo) / (x_hi - x_lo) * (right - left)));
+  };
+  auto py = [&](double y) {
+    return bottom - static_cast<int>(std::lround((fy(y) - y_lo) / (y_hi - y_lo) * (bottom - top)));
+  };
+  auto py_raw = [&](double v) {
+    return bottom - static_cast<int>(std::lround((v - y_lo) / (y_hi - y_lo) * (bottom - top)));
+  };
   for (const auto& b : bands)
     for (int y = std::max(top, py(b.hi)); y <= std::min(bottom, py(b.lo)); ++y)
       for (int x = left; x <= right; ++x) img.set(x, y, b.color[0], b.color[1], b.color[2]);
@@ -77,11 +84,13 @@ RgbImage plot_lines(const std::vector<PlotSeries>& series, const std::vector<Plo
   line(img, left, top, left, bottom, axis);
   for (const auto& s : series) {
     for (size_t k = 1; k < s.points.size(); ++k)
-      line(img, px(s.points[k - 1][0]), py(s.points[k - 1][1]), px(s.points[k][0]), py(s.points[k][1]), s.color);
+      line(img, px(s.points[k - 1][0]), py(s.points[k - 1][1]), px(s.points[k][0]),
+           py(s.points[k][1]), s.color);
     for (const auto& p : s.points)
       for (int dy = -3; dy <= 3; ++dy)
         for (int dx = -3; dx <= 3; ++dx)
-          if (dx * dx + dy * dy <= 9) img.set(px(p[0]) + dx, py(p[1]) + dy, s.color[0], s.color[1], s.color[2]);
+          if (dx * dx + dy * dy <= 9)
+            img.set(px(p[0]) + dx, py(p[1]) + dy, s.color[0], s.color[1], s.color[2]);
   }
   return img;
 }

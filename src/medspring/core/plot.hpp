@@ -22,7 +22,7 @@ struct PlotBand {
 
 /// @brief Renders the series (lines with dot markers) over grid lines at "nice" steps, on a
 /// white background; axes span the data (and the bands) with a margin.
-RgbImage plot_lines(const std::vector<PlotSeries>& series, const std::vector<PlotBand>& bands = {}, int width = 640,
-                    int height = 400, bool log_y = false);
+RgbImage plot_lines(const std::vector<PlotSeries>& series, const std::vector<PlotBand>& bands = {},
+                    int width = 640, int height = 400, bool log_y = false);
 
 }  // namespace medspring

@@ -23,7 +23,8 @@ void chunk(std::string& out, const char* type, const std::string& data) {
   put32(out, static_cast<std::uint32_t>(data.size()));
   const std::string body = std::string(type, 4) + data;
   out += body;
-  put32(out, static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
+  put32(out, static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()),
+                                              static_cast<uInt>(body.size()))));
 }
 
 }  // namespace
@@ -37,7 +38,8 @@ std::string encode_png(const RgbImage& img) {
   }
   uLongf size = compressBound(static_cast<uLong>(raw.size()));
   std::string z(size, '\0');
-  compress2(reinterpret_cast<Bytef*>(z.data()), &size, reinterpret_cast<const Bytef*>(raw.data()), static_cast<uLong>(raw.size()), 6);
+  compress2(reinterpret_cast<Bytef*>(z.data()), &size, reinterpret_cast<const Bytef*>(raw.data()),
+            static_cast<uLong>(raw.size()), 6);
   z.resize(size);
   std::string out = "\x89PNG\r\n\x1a\n";
   std::string ihdr;
@@ -60,8 +62,11 @@ void write_png(const std::filesystem::path& path, const RgbImage& image) {
 }
 
 RgbImage decode_png(const std::string& bytes, const std::string& name) {
-  auto bad = [&](const std::string& why) { return InputError(name, "is not a PNG medspring can read: " + why); };
-  if (bytes.size() < 8 || bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0) throw bad("no PNG signature");
+  auto bad = [&](const std::string& why) {
+    return InputError(name, "is not a PNG medspring can read: " + why);
+  };
+  if (bytes.size() < 8 || bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0)
+    throw bad("no PNG signature");
   auto be32 = [&](size_t at) {
     return (static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at])) << 24) |
            (static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at + 1])) << 16) |
@@ -77,8 +82,10 @@ RgbImage decode_png(const std::string& bytes, const std::string& name) {
     if (type == "IHDR") {
       w = static_cast<int>(be32(at + 8));
       h = static_cast<int>(be32(at + 12));
-      const int depth = static_cast<unsigned char>(bytes[at + 16]), color = static_cast<unsigned char>(bytes[at + 17]);
-      if (depth != 8 || (color != 2 && color != 6) || bytes[at + 20] != 0) throw bad("expected 8-bit RGB or RGBA, not interlaced");
+      const int depth = static_cast<unsigned char>(bytes[at + 16]),
+                color = static_cast<unsigned char>(bytes[at + 17]);
+      if (depth != 8 || (color != 2 && color != 6) || bytes[at + 20] != 0)
+        throw bad("expected 8-bit RGB or RGBA, not interlaced");
       channels = color == 2 ? 3 : 4;
       if (w <= 0 || h <= 0 || static_cast<long long>(w) * h > (1LL << 28)) throw bad("absurd size");
     } else if (type == "IDAT") {
@@ -92,7 +99,8 @@ RgbImage decode_png(const std::string& bytes, const std::string& name) {
   const size_t stride = static_cast<size_t>(w) * channels;
   std::string raw((stride + 1) * h, '\0');
   uLongf size = static_cast<uLongf>(raw.size());
-  if (uncompress(reinterpret_cast<Bytef*>(raw.data()), &size, reinterpret_cast<const Bytef*>(z.data()), static_cast<uLong>(z.size())) != Z_OK ||
+  if (uncompress(reinterpret_cast<Bytef*>(raw.data()), &size,
+                 reinterpret_cast<const Bytef*>(z.data()), static_cast<uLong>(z.size())) != Z_OK ||
       size != raw.size())
     throw bad("damaged image data");
   // Undo each row's filter (none, sub, up, average, Paeth) in place.
@@ -106,20 +114,30 @@ RgbImage decode_png(const std::string& bytes, const std::string& name) {
                 c = i >= static_cast<size_t>(channels) ? prev[i - channels] : 0;
       int p = 0;
       switch (filter) {
-        case 0: p = 0; break;
-        case 1: p = a; break;
-        case 2: p = b; break;
-        case 3: p = (a + b) / 2; break;
+        case 0:
+          p = 0;
+          break;
+        case 1:
+          p = a;
+          break;
+        case 2:
+          p = b;
+          break;
+        case 3:
+          p = (a + b) / 2;
+          break;
         case 4: {
           const int e = a + b - c, pa = std::abs(e - a), pb = std::abs(e - b), pc = std::abs(e - c);
           p = (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
           break;
         }
-        default: throw bad("unknown row filter");
+        default:
+          throw bad("unknown row filter");
       }
       row[i] = static_cast<std::uint8_t>(in[i] + p);
     }
-    for (int x = 0; x < w; ++x) out.set(x, y, row[x * channels], row[x * channels + 1], row[x * channels + 2]);
+    for (int x = 0; x < w; ++x)
+      out.set(x, y, row[x * channels], row[x * channels + 1], row[x * channels + 2]);
     prev = row;
   }
   return out;

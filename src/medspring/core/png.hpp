@@ -16,7 +16,8 @@ struct RgbImage {
   std::vector<std::uint8_t> pixels;  ///< width * height * 3
 
   RgbImage() = default;
-  RgbImage(int w, int h, std::uint8_t grey = 0) : width(w), height(h), pixels(static_cast<size_t>(w) * h * 3, grey) {}
+  RgbImage(int w, int h, std::uint8_t grey = 0)
+      : width(w), height(h), pixels(static_cast<size_t>(w) * h * 3, grey) {}
   void set(int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
     if (x < 0 || y < 0 || x >= width || y >= height) return;
     std::uint8_t* p = &pixels[(static_cast<size_t>(y) * width + x) * 3];
@@ -24,7 +25,9 @@ struct RgbImage {
     p[1] = g;
     p[2] = b;
   }
-  const std::uint8_t* at(int x, int y) const { return &pixels[(static_cast<size_t>(y) * width + x) * 3]; }
+  const std::uint8_t* at(int x, int y) const {
+    return &pixels[(static_cast<size_t>(y) * width + x) * 3];
+  }
 };
 
 /// @brief Encodes an image as PNG bytes.

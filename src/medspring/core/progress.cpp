@@ -27,9 +27,11 @@ void Progress::update(long done, const std::string& detail) {
   m_last = now;
   const double seconds = std::chrono::duration<double>(now - m_start).count();
   if (m_tty)
-    std::fprintf(stderr, "\r\033[K%s: %ld/%ld %s (%.1f s)", m_label.c_str(), done, m_total, detail.c_str(), seconds);
+    std::fprintf(stderr, "\r\033[K%s: %ld/%ld %s (%.1f s)", m_label.c_str(), done, m_total,
+                 detail.c_str(), seconds);
   else
-    std::fprintf(stderr, "%s: %ld/%ld %s (%.1f s)\n", m_label.c_str(), done, m_total, detail.c_str(), seconds);
+    std::fprintf(stderr, "%s: %ld/%ld %s (%.1f s)\n", m_label.c_str(), done, m_total,
+                 detail.c_str(), seconds);
   std::fflush(stderr);
 }
 
@@ -37,7 +39,8 @@ void Progress::finish(const std::string& detail) {
   if (m_finished) return;
   m_finished = true;
   if (!m_enabled) return;
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
   if (m_tty) std::fprintf(stderr, "\r\033[K");
   std::fprintf(stderr, "%s: done %s (%.2f s)\n", m_label.c_str(), detail.c_str(), seconds);
   std::fflush(stderr);

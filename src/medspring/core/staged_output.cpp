@@ -19,7 +19,8 @@ fs::path temporary_sibling(const fs::path& path) {
   const auto dot = name.find('.', 1);
   const std::string stem = dot == std::string::npos ? name : name.substr(0, dot);
   const std::string ext = dot == std::string::npos ? "" : name.substr(dot);
-  const std::string tmp = "." + stem + ".partial-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + ext;
+  const std::string tmp =
+      "." + stem + ".partial-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + ext;
   return path.parent_path() / tmp;
 }
 
@@ -40,7 +41,8 @@ fs::path StagedOutput::stage(const std::string& name) {
   std::error_code ec;
   if (!fs::exists(m_directory, ec)) {
     if (!fs::create_directories(m_directory, ec) || ec)
-      throw InputError(m_directory.string(), "cannot create the output folder (" + ec.message() + ")");
+      throw InputError(m_directory.string(),
+                       "cannot create the output folder (" + ec.message() + ")");
     m_created_directory = true;
   } else if (!fs::is_directory(m_directory, ec)) {
     throw InputError(m_directory.string(), "exists and is not a folder; expected an output folder");
@@ -48,7 +50,8 @@ fs::path StagedOutput::stage(const std::string& name) {
   if (final.has_parent_path() && !fs::exists(final.parent_path(), ec)) {
     // Remember each folder made on the way down, so the destructor can take them back.
     std::vector<fs::path> missing;
-    for (fs::path p = final.parent_path(); !p.empty() && p != m_directory && !fs::exists(p, ec); p = p.parent_path())
+    for (fs::path p = final.parent_path(); !p.empty() && p != m_directory && !fs::exists(p, ec);
+         p = p.parent_path())
       missing.push_back(p);
     fs::create_directories(final.parent_path(), ec);
     m_created_subfolders.insert(m_created_subfolders.end(), missing.rbegin(), missing.rend());
@@ -61,9 +64,12 @@ fs::path StagedOutput::stage(const std::string& name) {
 void StagedOutput::commit() {
   for (const auto& [tmp, final] : m_files) {
     std::error_code ec;
-    if (!fs::exists(tmp, ec)) throw InputError(final.string(), "was staged but never written (internal error)");
+    if (!fs::exists(tmp, ec))
+      throw InputError(final.string(), "was staged but never written (internal error)");
     fs::rename(tmp, final, ec);
-    if (ec) throw InputError(final.string(), "cannot move the finished file into place (" + ec.message() + ")");
+    if (ec)
+      throw InputError(final.string(),
+                       "cannot move the finished file into place (" + ec.message() + ")");
   }
   m_committed = true;
 }
@@ -105,21 +111,26 @@ void restore_entries(const fs::path& from, const fs::path& to, std::error_code& 
 
 }  // namespace
 
-FolderEntriesTransaction::FolderEntriesTransaction(fs::path directory, std::vector<std::string> entries)
+FolderEntriesTransaction::FolderEntriesTransaction(fs::path directory,
+                                                   std::vector<std::string> entries)
     : m_directory(std::move(directory)), m_entries(std::move(entries)) {
   std::error_code ec;
   if (!fs::exists(m_directory, ec)) {
     if (!fs::create_directories(m_directory, ec) || ec)
-      throw InputError(m_directory.string(), "cannot create the output folder (" + ec.message() + ")");
+      throw InputError(m_directory.string(),
+                       "cannot create the output folder (" + ec.message() + ")");
     m_created_directory = true;
     return;
   }
   if (!fs::is_directory(m_directory, ec))
     throw InputError(m_directory.string(), "exists and is not a folder; expected an output folder");
   if (fs::exists(backup(), ec)) {
-    logger().warn("{}: an earlier run was interrupted; putting back the results from before it", m_directory.string());
+    logger().warn("{}: an earlier run was interrupted; putting back the results from before it",
+                  m_directory.string());
     restore_entries(backup(), m_directory, ec);
-    if (ec) throw InputError(backup().string(), "cannot put the earlier results back (" + ec.message() + ")");
+    if (ec)
+      throw InputError(backup().string(),
+                       "cannot put the earlier results back (" + ec.message() + ")");
   }
   for (const std::string& name : m_entries) {
     const fs::path entry = m_directory / name;
@@ -142,8 +153,8 @@ FolderEntriesTransaction::~FolderEntriesTransaction() {
     std::error_code restored;
     restore_entries(backup(), m_directory, restored);
     if (restored)
-      logger().error("{}: could not put the previous results back ({}); they are in {}", m_directory.string(), restored.message(),
-                     backup().string());
+      logger().error("{}: could not put the previous results back ({}); they are in {}",
+                     m_directory.string(), restored.message(), backup().string());
   }
   if (m_created_directory && fs::is_empty(m_directory, ec)) fs::remove(m_directory, ec);
 }

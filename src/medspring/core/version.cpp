@@ -3,6 +3,8 @@
 
 namespace medspring {
 
-const char* version() { return MEDSPRING_VERSION; }
+const char* version() {
+  return MEDSPRING_VERSION;
+}
 
 }  // namespace medspring

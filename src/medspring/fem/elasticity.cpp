@@ -15,14 +15,20 @@ Material parse_material(const std::string& name, const std::string& flag) {
   throw InputError(flag + " " + name, "is not a material: expected neo-hookean or corotational");
 }
 
-const char* material_name(Material m) { return m == Material::NeoHookean ? "neo-hookean" : "corotational"; }
+const char* material_name(Material m) {
+  return m == Material::NeoHookean ? "neo-hookean" : "corotational";
+}
 
 Lame lame_from_young(double E, double nu, const std::string& where) {
   if (!(E > 0) || !std::isfinite(E))
-    throw InputError(where, "Young's modulus must be a positive number of pascals (soft tissue: 1e3 to 1e5), got " +
-                                std::to_string(E));
+    throw InputError(
+        where,
+        "Young's modulus must be a positive number of pascals (soft tissue: 1e3 to 1e5), got " +
+            std::to_string(E));
   if (!(nu > -1 && nu < 0.5))
-    throw InputError(where, "Poisson's ratio must lie in (-1, 0.5) (soft tissue: 0.4 to 0.49), got " + std::to_string(nu));
+    throw InputError(where,
+                     "Poisson's ratio must lie in (-1, 0.5) (soft tissue: 0.4 to 0.49), got " +
+                         std::to_string(nu));
   return {E / (2 * (1 + nu)), E * nu / ((1 + nu) * (1 - 2 * nu))};
 }
 
@@ -91,7 +97,8 @@ Mat9 piola_tangent(Material m, const Mat3& F, const Lame& p) {
     const double c = p.lambda * std::log(F.determinant()) - p.mu;
     for (int k = 0; k < 9; ++k) {
       const Mat3 dF = basis(k);
-      const Mat3 dP = p.mu * dF + p.lambda * FinvT.cwiseProduct(dF).sum() * FinvT - c * FinvT * dF.transpose() * FinvT;
+      const Mat3 dP = p.mu * dF + p.lambda * FinvT.cwiseProduct(dF).sum() * FinvT -
+                      c * FinvT * dF.transpose() * FinvT;
       a.col(k) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(dP.data());
     }
     return a;
@@ -110,7 +117,8 @@ Mat9 piola_tangent(Material m, const Mat3& F, const Lame& p) {
     const Mat3 M = R.transpose() * dF - dF.transpose() * R;
     const Vec3 w = Ginv.solve(Vec3(M(2, 1), M(0, 2), M(1, 0)));
     const Mat3 dR = R * cross_matrix(w);
-    const Mat3 dP = 2 * p.mu * (dF - dR) + p.lambda * R.cwiseProduct(dF).sum() * R + p.lambda * tr * dR;
+    const Mat3 dP =
+        2 * p.mu * (dF - dR) + p.lambda * R.cwiseProduct(dF).sum() * R + p.lambda * tr * dR;
     a.col(k) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(dP.data());
   }
   return a;
@@ -119,7 +127,8 @@ Mat9 piola_tangent(Material m, const Mat3& F, const Lame& p) {
 Mat9 project_psd(const Mat9& a) {
   const Eigen::SelfAdjointEigenSolver<Mat9> eig(0.5 * (a + a.transpose()));
   if (eig.eigenvalues().minCoeff() >= 0) return a;
-  return eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+  return eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() *
+         eig.eigenvectors().transpose();
 }
 
 }  // namespace medspring

@@ -23,7 +23,8 @@ std::array<Vec3, 4> shape_gradients(const Mat3& dm_inv) {
 
 }  // namespace
 
-FemModel::FemModel(const TetMesh& mesh, Material material, const Lame& lame, const std::string& name)
+FemModel::FemModel(const TetMesh& mesh, Material material, const Lame& lame,
+                   const std::string& name)
     : m_mesh(mesh), m_material(material), m_lame(lame) {
   const std::string problem = validate_tet_mesh(mesh);
   if (!problem.empty()) throw InputError(name, "is not a usable tetrahedral mesh: " + problem);
@@ -48,7 +49,8 @@ FemModel::FemModel(const TetMesh& mesh, Material material, const Lame& lame, con
     std::vector<int>& v = neighbours[i];
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
-    for (int l = 0; l < 3; ++l) outer[3 * i + l + 1] = outer[3 * i + l] + 3 * static_cast<int>(v.size());
+    for (int l = 0; l < 3; ++l)
+      outer[3 * i + l + 1] = outer[3 * i + l] + 3 * static_cast<int>(v.size());
   }
   m_pattern.resize(3 * n, 3 * n);
   m_pattern.resizeNonZeros(outer.back());
@@ -90,7 +92,8 @@ FemModel::FemModel(const TetMesh& mesh, Material material, const Lame& lame, con
   for (int c = 0; c < colours; ++c) m_colour_start[c + 1] += m_colour_start[c];
   m_by_colour.resize(mesh.tets.size());
   std::vector<int> next(m_colour_start.begin(), m_colour_start.end() - 1);
-  for (size_t t = 0; t < mesh.tets.size(); ++t) m_by_colour[next[colour[t]]++] = static_cast<int>(t);
+  for (size_t t = 0; t < mesh.tets.size(); ++t)
+    m_by_colour[next[colour[t]]++] = static_cast<int>(t);
 }
 
 template <class Body>
@@ -121,7 +124,8 @@ Mat3 FemModel::deformation(const Eigen::VectorXd& x, int t) const {
 double FemModel::energy(const Eigen::VectorXd& x) const {
   std::vector<double> e(m_mesh.tets.size());
 #pragma omp parallel for schedule(static) num_threads(m_threads) if (m_threads > 1)
-  for (int t = 0; t < m_mesh.num_tets(); ++t) e[t] = m_volume[t] * strain_energy_density(m_material, deformation(x, t), m_lame);
+  for (int t = 0; t < m_mesh.num_tets(); ++t)
+    e[t] = m_volume[t] * strain_energy_density(m_material, deformation(x, t), m_lame);
   double sum = 0;
   for (double v : e) sum += v;  // in tet order: the same sum at every thread count
   return std::isfinite(sum) ? sum : std::numeric_limits<double>::infinity();
@@ -152,7 +156,8 @@ Eigen::SparseMatrix<double> FemModel::hessian(const Eigen::VectorXd& x, bool pro
         for (int j = 0; j < 3; ++j)
           for (int q = 0; q < 3; ++q) block += (b[n](j) * b[m](q)) * a.block<3, 3>(3 * j, 3 * q);
         block *= m_volume[t];
-        const int stride = outer[3 * e[m] + 1] - outer[3 * e[m]];  // entries per column of node e[m]
+        const int stride =
+            outer[3 * e[m] + 1] - outer[3 * e[m]];  // entries per column of node e[m]
         double* v = values + m_slot[t][4 * n + m];
         for (int l = 0; l < 3; ++l)
           for (int r = 0; r < 3; ++r) v[l * stride + r] += block(r, l);

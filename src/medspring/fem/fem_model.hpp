@@ -39,10 +39,12 @@ class FemModel final : public StaticEnergy {
   template <class Body>
   void for_each_tet_by_colour(const Body& body) const;
   TetMesh m_mesh;
-  Eigen::SparseMatrix<double> m_pattern;   // the tangent's nonzeros: 3x3 blocks of node pairs
-  std::vector<std::array<int, 16>> m_slot; // per tet and corner pair (n, m): where block (n, m)'s first column starts
-  std::vector<int> m_by_colour;            // the tets, grouped by colour
-  std::vector<int> m_colour_start;         // colour c: m_by_colour[m_colour_start[c] .. m_colour_start[c + 1])
+  Eigen::SparseMatrix<double> m_pattern;  // the tangent's nonzeros: 3x3 blocks of node pairs
+  std::vector<std::array<int, 16>>
+      m_slot;  // per tet and corner pair (n, m): where block (n, m)'s first column starts
+  std::vector<int> m_by_colour;  // the tets, grouped by colour
+  std::vector<int>
+      m_colour_start;  // colour c: m_by_colour[m_colour_start[c] .. m_colour_start[c + 1])
 
   Material m_material;
   Lame m_lame;

@@ -16,7 +16,9 @@
 
 namespace medspring {
 
-double SpringEnergy::energy(const Eigen::VectorXd& x) const { return elastic_energy(m_model, x); }
+double SpringEnergy::energy(const Eigen::VectorXd& x) const {
+  return elastic_energy(m_model, x);
+}
 
 void SpringEnergy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
   g.setZero(x.size());
@@ -28,22 +30,24 @@ Eigen::SparseMatrix<double> SpringEnergy::hessian(const Eigen::VectorXd& x, bool
   return stiffness_matrix(m_model, x, project, false);
 }
 
-Eigen::SparseMatrix<double> SpringEnergy::low_rank(const Eigen::VectorXd& x, bool project, Eigen::VectorXd& coef) const {
-  Eigen::VectorXd u, frame_coef;
+Eigen::SparseMatrix<double> SpringEnergy::low_rank(const Eigen::VectorXd& x, bool project,
+                                                   Eigen::VectorXd& coef) const {
+  Eigen::VectorXd u, cluster_coef;
   const double volume = volume_rank_one(m_model, x, u);
-  const Eigen::SparseMatrix<double> frames =
-      project ? Eigen::SparseMatrix<double>(x.size(), 0) : frame_coupling(m_model, x, frame_coef);
+  const Eigen::SparseMatrix<double> clusters = project ? Eigen::SparseMatrix<double>(x.size(), 0)
+                                                       : cluster_coupling(m_model, x, cluster_coef);
   const int first = volume > 0 ? 1 : 0;
-  coef.resize(first + frames.cols());
+  coef.resize(first + clusters.cols());
   std::vector<Eigen::Triplet<double>> t;
   if (volume > 0) {
     coef[0] = volume;
     for (int i = 0; i < u.size(); ++i)
       if (u[i] != 0) t.emplace_back(i, 0, u[i]);
   }
-  for (int k = 0; k < frames.outerSize(); ++k) {
-    coef[first + k] = frame_coef[k];
-    for (Eigen::SparseMatrix<double>::InnerIterator it(frames, k); it; ++it) t.emplace_back(it.row(), first + k, it.value());
+  for (int k = 0; k < clusters.outerSize(); ++k) {
+    coef[first + k] = cluster_coef[k];
+    for (Eigen::SparseMatrix<double>::InnerIterator it(clusters, k); it; ++it)
+      t.emplace_back(it.row(), first + k, it.value());
   }
   Eigen::SparseMatrix<double> q(x.size(), coef.size());
   q.setFromTriplets(t.begin(), t.end());
@@ -52,13 +56,15 @@ Eigen::SparseMatrix<double> SpringEnergy::low_rank(const Eigen::VectorXd& x, boo
 
 double AnchoredEnergy::energy(const Eigen::VectorXd& x) const {
   double e = m_inner.energy(x);
-  for (size_t k = 0; k < m_points.size(); ++k) e += 0.5 * m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]).squaredNorm();
+  for (size_t k = 0; k < m_points.size(); ++k)
+    e += 0.5 * m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]).squaredNorm();
   return e;
 }
 
 void AnchoredEnergy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
   m_inner.gradient(x, g);
-  for (size_t k = 0; k < m_points.size(); ++k) g.segment<3>(3 * m_points[k]) += m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]);
+  for (size_t k = 0; k < m_points.size(); ++k)
+    g.segment<3>(3 * m_points[k]) += m_k[k] * (x.segment<3>(3 * m_points[k]) - m_anchors[k]);
 }
 
 Eigen::SparseMatrix<double> AnchoredEnergy::hessian(const Eigen::VectorXd& x, bool project) const {
@@ -88,11 +94,14 @@ std::vector<ContactSample> contact_samples(const StaticLoads& loads) {
     for (int e = 0; e < 3; ++e) {
       const int a = f[e], b = f[(e + 1) % 3];
       if (!edges.insert(std::minmax(a, b)).second) continue;
-      for (int k = 1; k < kSplit; ++k) out.push_back({{a, b, 0}, {1.0 - double(k) / kSplit, double(k) / kSplit, 0}, 2});
+      for (int k = 1; k < kSplit; ++k)
+        out.push_back({{a, b, 0}, {1.0 - double(k) / kSplit, double(k) / kSplit, 0}, 2});
     }
     for (int i = 1; i < kSplit; ++i)
       for (int j = 1; i + j < kSplit; ++j)
-        out.push_back({{f[0], f[1], f[2]}, {double(i) / kSplit, double(j) / kSplit, double(kSplit - i - j) / kSplit}, 3});
+        out.push_back({{f[0], f[1], f[2]},
+                       {double(i) / kSplit, double(j) / kSplit, double(kSplit - i - j) / kSplit},
+                       3});
   }
   return out;
 }
@@ -104,7 +113,7 @@ struct Problem {
   int n = 0;
   std::vector<int> free_index;  // per coordinate: its index among the free ones, or -1
   int free_count = 0;
-  double kc = 0;                // contact stiffness
+  double kc = 0;  // contact stiffness
   std::vector<ContactSample> samples;
 };
 
@@ -116,7 +125,8 @@ struct Penalty {
 };
 Penalty contact_penalty(double kc, double width, double pen) {
   if (pen <= 0) return {0, 0, 0};
-  if (pen < width) return {kc * pen * pen * pen / (6 * width), kc * pen * pen / (2 * width), kc * pen / width};
+  if (pen < width)
+    return {kc * pen * pen * pen / (6 * width), kc * pen * pen / (2 * width), kc * pen / width};
   return {kc * (pen * pen / 2 - width * pen / 2 + width * width / 6), kc * (pen - width / 2), kc};
 }
 
@@ -126,11 +136,14 @@ Vec3 sample_position(const ContactSample& c, const Eigen::VectorXd& x) {
   return y;
 }
 
-double contact_energy(const Problem& p, const Eigen::VectorXd& x, const std::vector<StaticSphere>& spheres) {
+double contact_energy(const Problem& p, const Eigen::VectorXd& x,
+                      const std::vector<StaticSphere>& spheres) {
   double e = 0;
   for (const StaticSphere& s : spheres)
     for (const ContactSample& c : p.samples)
-      e += contact_penalty(p.kc, 0.02 * s.radius, s.radius - (sample_position(c, x) - s.center).norm()).energy;
+      e += contact_penalty(p.kc, 0.02 * s.radius,
+                           s.radius - (sample_position(c, x) - s.center).norm())
+               .energy;
   return e;
 }
 
@@ -138,8 +151,10 @@ double contact_energy(const Problem& p, const Eigen::VectorXd& x, const std::vec
 // part phi'' n n^T (positive semidefinite), in `transverse` the rest of the exact Hessian,
 // -phi'/d (I - n n^T) (negative: left out of a projected tangent). Returns the force of the
 // body on the spheres.
-Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<StaticSphere>& spheres, Eigen::VectorXd& g,
-                 std::vector<Eigen::Triplet<double>>* h, std::vector<Eigen::Triplet<double>>* transverse, double* deepest) {
+Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x,
+                 const std::vector<StaticSphere>& spheres, Eigen::VectorXd& g,
+                 std::vector<Eigen::Triplet<double>>* h,
+                 std::vector<Eigen::Triplet<double>>* transverse, double* deepest) {
   Vec3 on_spheres = Vec3::Zero();
   for (const StaticSphere& s : spheres)
     for (const ContactSample& c : p.samples) {
@@ -148,7 +163,8 @@ Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<S
       if (pen <= 0) continue;
       const Vec3 normal = d > 0 ? Vec3(y / d) : Vec3::UnitZ();
       const Penalty pe = contact_penalty(p.kc, 0.02 * s.radius, pen);
-      for (int k = 0; k < c.count; ++k) g.segment<3>(3 * c.point[k]) -= c.weight[k] * pe.force * normal;
+      for (int k = 0; k < c.count; ++k)
+        g.segment<3>(3 * c.point[k]) -= c.weight[k] * pe.force * normal;
       on_spheres -= pe.force * normal;
       if (deepest) *deepest = std::max(*deepest, pen);
       if (!h) continue;
@@ -160,7 +176,8 @@ Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x, const std::vector<S
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) {
               h->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, w * pe.stiffness * nn(a, b));
-              if (transverse) transverse->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, w * side(a, b));
+              if (transverse)
+                transverse->emplace_back(3 * c.point[k] + a, 3 * c.point[l] + b, w * side(a, b));
             }
         }
     }
@@ -215,19 +232,21 @@ class Factorizer {
     m_llt.cholmod().print = 0;  // an indefinite tangent is expected and handled, not news
     // OpenBLAS, when it is the BLAS that CHOLMOD loaded, spins its own threads: on a busy
     // machine (tests side by side, the element loops' threads) that made solves 5-20x slower.
-    static const bool once = [] {
+    static const bool kSingleThreaded = [] {
       using SetThreads = void (*)(int);
-      if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+      if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+        set(1);
       return true;
     }();
-    (void)once;
+    (void)kSingleThreaded;
   }
   bool factor(const Eigen::SparseMatrix<double>& a) {
     const SerialOpenMp serial;
     const int* outer = a.outerIndexPtr();
     const int* inner = a.innerIndexPtr();
     if (m_outer.size() != size_t(a.outerSize() + 1) || m_inner.size() != size_t(a.nonZeros()) ||
-        !std::equal(m_outer.begin(), m_outer.end(), outer) || !std::equal(m_inner.begin(), m_inner.end(), inner)) {
+        !std::equal(m_outer.begin(), m_outer.end(), outer) ||
+        !std::equal(m_inner.begin(), m_inner.end(), inner)) {
       m_llt.analyzePattern(a);
       m_outer.assign(outer, outer + a.outerSize() + 1);
       m_inner.assign(inner, inner + a.nonZeros());
@@ -255,7 +274,7 @@ struct LowRank {
 };
 
 // A tangent S + Q diag(coef) Q^T to solve with, S sparse (the lower triangle of the free
-// block). The terms of negative weight (a frame's turning relieves its springs) join S as extra
+// block). The terms of negative weight (a cluster's turning relieves its springs) join S as extra
 // unknowns y, with y = coef Q^T dx:
 //   [ S    Q_-            ] [dx]   [rhs]
 //   [ Q_-^T  -diag(1/coef) ] [ y] = [ 0 ],
@@ -276,9 +295,11 @@ class Tangent {
       std::vector<Eigen::Triplet<double>> t;
       t.reserve(s.nonZeros() + low.q.nonZeros() + m_extra);
       for (int c = 0; c < s.outerSize(); ++c)
-        for (Eigen::SparseMatrix<double>::InnerIterator it(s, c); it; ++it) t.emplace_back(it.row(), c, it.value());
+        for (Eigen::SparseMatrix<double>::InnerIterator it(s, c); it; ++it)
+          t.emplace_back(it.row(), c, it.value());
       for (int j = 0; j < m_extra; ++j) {
-        for (Eigen::SparseMatrix<double>::InnerIterator it(low.q, neg[j]); it; ++it) t.emplace_back(m_n + j, it.row(), it.value());
+        for (Eigen::SparseMatrix<double>::InnerIterator it(low.q, neg[j]); it; ++it)
+          t.emplace_back(m_n + j, it.row(), it.value());
         t.emplace_back(m_n + j, m_n + j, -1.0 / low.coef[neg[j]]);
       }
       Eigen::SparseMatrix<double> a(m_n + m_extra, m_n + m_extra);
@@ -320,7 +341,8 @@ class Tangent {
 };
 
 // Whether a rigid motion of the free points costs no energy: the body is not held.
-bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const Eigen::VectorXd& x) {
+bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h,
+                  const Eigen::VectorXd& x) {
   Vec3 c = Vec3::Zero();
   int held = 0;
   for (int i : p.loads.fixed) {
@@ -341,8 +363,10 @@ bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const 
       const Vec3 r = x.segment<3>(3 * i) - c;
       const Vec3 u = mode < 3 ? Vec3(Vec3::Unit(mode)) : Vec3(Vec3::Unit(mode - 3).cross(r));
       for (int a = 0; a < 3; ++a)
-        if (p.free_index[3 * i + a] >= 0) v(3 * i + a) = u(a);
-        else if (std::abs(u(a)) > 1e-12 * (1 + r.norm())) goto next_mode;  // a held coordinate would move
+        if (p.free_index[3 * i + a] >= 0)
+          v(3 * i + a) = u(a);
+        else if (std::abs(u(a)) > 1e-12 * (1 + r.norm()))
+          goto next_mode;  // a held coordinate would move
       size = std::max(size, v.cwiseAbs().maxCoeff());
     }
     if (size > 0 && (h * v).cwiseAbs().maxCoeff() <= 1e-12 * scale * size) return true;
@@ -353,33 +377,41 @@ bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h, const 
 
 }  // namespace
 
-StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, const Eigen::VectorXd& x0,
-                          const StaticOptions& options, const std::string& name) {
+StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
+                          const Eigen::VectorXd& x0, const StaticOptions& options,
+                          const std::string& name) {
   Problem p{energy, loads, 0, {}, 0, 0, {}};
   p.n = energy.num_points();
-  if (x0.size() != 3 * p.n) throw InputError(name, "the start has " + std::to_string(x0.size()) + " coordinates, expected " + std::to_string(3 * p.n));
+  if (x0.size() != 3 * p.n)
+    throw InputError(name, "the start has " + std::to_string(x0.size()) +
+                               " coordinates, expected " + std::to_string(3 * p.n));
   if (loads.force.size() != 0 && loads.force.size() != 3 * p.n)
-    throw InputError(name, "the force vector has " + std::to_string(loads.force.size()) + " entries, expected " +
-                               std::to_string(3 * p.n));
+    throw InputError(name, "the force vector has " + std::to_string(loads.force.size()) +
+                               " entries, expected " + std::to_string(3 * p.n));
   if (loads.force_start.size() != 0 && loads.force_start.size() != 3 * p.n)
-    throw InputError(name, "the starting force vector has " + std::to_string(loads.force_start.size()) + " entries, expected " +
+    throw InputError(name, "the starting force vector has " +
+                               std::to_string(loads.force_start.size()) + " entries, expected " +
                                std::to_string(3 * p.n));
   if (loads.targets.size() != loads.fixed.size())
-    throw InputError(name, "each held point needs one target (" + std::to_string(loads.fixed.size()) + " points, " +
+    throw InputError(name, "each held point needs one target (" +
+                               std::to_string(loads.fixed.size()) + " points, " +
                                std::to_string(loads.targets.size()) + " targets)");
   if (options.load_steps < 1 || options.max_iterations < 1 || !(options.tolerance > 0))
-    throw InputError(name, "load steps and iterations must be at least 1 and the tolerance positive");
+    throw InputError(name,
+                     "load steps and iterations must be at least 1 and the tolerance positive");
   std::vector<char> held(3 * p.n, 0);
   auto check_point = [&](int i, const char* what) {
     if (i < 0 || i >= p.n)
-      throw InputError(name, std::string(what) + " " + std::to_string(i) + " is not one of the " + std::to_string(p.n) + " points");
+      throw InputError(name, std::string(what) + " " + std::to_string(i) + " is not one of the " +
+                                 std::to_string(p.n) + " points");
   };
   for (int i : loads.fixed) {
     check_point(i, "held point");
     for (int a = 0; a < 3; ++a) held[3 * i + a] = 1;
   }
   for (int c : loads.fixed_coords) {
-    if (c < 0 || c >= 3 * p.n) throw InputError(name, "held coordinate " + std::to_string(c) + " is out of range");
+    if (c < 0 || c >= 3 * p.n)
+      throw InputError(name, "held coordinate " + std::to_string(c) + " is out of range");
     held[c] = 1;
   }
   for (int i : loads.contact_points) check_point(i, "contact point");
@@ -396,8 +428,10 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
   r.x = x0;
   const Eigen::SparseMatrix<double> h0 = energy.hessian(x0, true);
   if (moves_freely(p, h0, x0))
-    throw InputError(name, "the body is not held: with these fixed points it could move or turn freely (hold at least "
-                           "three points that are not on one line, or give the model return springs)");
+    throw InputError(
+        name,
+        "the body is not held: with these fixed points it could move or turn freely (hold at least "
+        "three points that are not on one line, or give the model return springs)");
   if (!loads.spheres.empty()) {
     p.kc = options.contact_stiffness;
     if (!(p.kc > 0)) {
@@ -407,14 +441,16 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       for (const ContactSample& c : p.samples)
         for (int j = 0; j < c.count; ++j, ++count) {
           const int i = c.point[j];
-          k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) + h0.coeff(3 * i + 2, 3 * i + 2)) / 3;
+          k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) +
+                h0.coeff(3 * i + 2, 3 * i + 2)) /
+               3;
         }
       p.kc = 1e2 * std::max(k / std::max(1, count), 1e-12);
     }
   }
 
   // The exact tangent's and the projected one's: their patterns differ (the exact one has the
-  // frames' extra unknowns), and each keeps its own symbolic analysis.
+  // clusters' extra unknowns), and each keeps its own symbolic analysis.
   Tangent exact_tangent, projected_tangent;
   // Loads at fraction s of the way: the force, the held points' positions, the spheres.
   Eigen::VectorXd force;
@@ -430,7 +466,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
       x.segment<3>(3 * i) = x0.segment<3>(3 * i) + s * (loads.targets[k] - x0.segment<3>(3 * i));
     }
     for (size_t k = 0; k < spheres.size(); ++k)
-      spheres[k].center = loads.spheres[k].start + s * (loads.spheres[k].center - loads.spheres[k].start);
+      spheres[k].center =
+          loads.spheres[k].start + s * (loads.spheres[k].center - loads.spheres[k].start);
   };
   // The gradient of the total energy at x; returns the free part, and the relative residual.
   Eigen::VectorXd g(3 * p.n);
@@ -441,13 +478,17 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     contact_h.clear();
     contact_transverse.clear();
     r.max_penetration = 0;
-    r.contact_force = add_contact(p, x, spheres, g, &contact_h, &contact_transverse, &r.max_penetration);
+    r.contact_force =
+        add_contact(p, x, spheres, g, &contact_h, &contact_transverse, &r.max_penetration);
     Eigen::VectorXd gf(p.free_count);
     double g_held = 0;
     for (int c = 0; c < 3 * p.n; ++c)
-      if (p.free_index[c] >= 0) gf(p.free_index[c]) = g(c);
-      else g_held += g(c) * g(c);
-    const double scale = (force.size() ? force.norm() : 0.0) + std::sqrt(g_held) + r.contact_force.norm();
+      if (p.free_index[c] >= 0)
+        gf(p.free_index[c]) = g(c);
+      else
+        g_held += g(c) * g(c);
+    const double scale =
+        (force.size() ? force.norm() : 0.0) + std::sqrt(g_held) + r.contact_force.norm();
     residual = scale > 0 ? gf.norm() / scale : gf.norm();
     return gf;
   };
@@ -458,7 +499,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     // already): the pattern stays the one analysed.
     for (const Eigen::Triplet<double>& t : contact_h) h.coeffRef(t.row(), t.col()) += t.value();
     if (!project)
-      for (const Eigen::Triplet<double>& t : contact_transverse) h.coeffRef(t.row(), t.col()) += t.value();
+      for (const Eigen::Triplet<double>& t : contact_transverse)
+        h.coeffRef(t.row(), t.col()) += t.value();
     return h;
   };
   // The energy's low-rank part at x: on the free coordinates, and (for the predictor) on all.
@@ -471,7 +513,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     for (int k = 0; k < low.all_q.outerSize(); ++k) {
       if (low.all_coef[k] == 0) continue;
       for (Eigen::SparseMatrix<double>::InnerIterator it(low.all_q, k); it; ++it)
-        if (p.free_index[it.row()] >= 0) t.emplace_back(p.free_index[it.row()], int(kept.size()), it.value());
+        if (p.free_index[it.row()] >= 0)
+          t.emplace_back(p.free_index[it.row()], int(kept.size()), it.value());
       kept.push_back(low.all_coef[k]);
     }
     low.coef = Eigen::Map<const Eigen::VectorXd>(kept.data(), Eigen::Index(kept.size()));
@@ -480,7 +523,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     return low;
   };
   // Solves a dx = rhs, shifting a semidefinite a until it factors.
-  auto solve_free = [&](Eigen::SparseMatrix<double> a, const LowRank& low, const Eigen::VectorXd& rhs) {
+  auto solve_free = [&](Eigen::SparseMatrix<double> a, const LowRank& low,
+                        const Eigen::VectorXd& rhs) {
     const double mean_diag = a.diagonal().mean();
     for (int attempt = 0; attempt < 8; ++attempt) {
       if (projected_tangent.factor(a, low)) {
@@ -488,9 +532,11 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
         if (dx.allFinite()) return dx;
       }
       // Semidefinite (a projected tangent): shift until it factors.
-      for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += 1e-8 * std::pow(10.0, attempt) * mean_diag;
+      for (int c = 0; c < p.free_count; ++c)
+        a.coeffRef(c, c) += 1e-8 * std::pow(10.0, attempt) * mean_diag;
     }
-    throw InputError(name, "the static system would not factor: the body is not held firmly enough");
+    throw InputError(name,
+                     "the static system would not factor: the body is not held firmly enough");
   };
   auto scatter = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& dx, double alpha) {
     Eigen::VectorXd y = x;
@@ -508,7 +554,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     auto set_scale = [&](const Eigen::SparseMatrix<double>& a) {
       if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
     };
-    for (int it = 0; it < options.max_iterations && r.iterations < options.max_total_iterations; ++it) {
+    for (int it = 0; it < options.max_iterations && r.iterations < options.max_total_iterations;
+         ++it) {
       const Eigen::VectorXd gf = free_gradient(x, r.residual);
       if (!std::isfinite(r.residual)) return false;
       if (r.residual <= options.tolerance || gf.size() == 0) return true;
@@ -544,8 +591,9 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
           break;
         }
       }
-      logger().trace("{}: Newton {} residual {:.3e} {} tangent, damping {:.1e}, step {}", name, r.iterations, r.residual,
-                     exact ? "exact" : "projected", damping / diag_scale, accepted ? alpha : 0.0);
+      logger().trace("{}: Newton {} residual {:.3e} {} tangent, damping {:.1e}, step {}", name,
+                     r.iterations, r.residual, exact ? "exact" : "projected", damping / diag_scale,
+                     accepted ? alpha : 0.0);
       if (accepted && alpha == 1) {
         damping = damping < 1e-6 * diag_scale ? 0.0 : damping / 10;
       } else if (accepted) {
@@ -576,7 +624,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] < 0) lift(c) = trial(c) - r.x(c);
     Eigen::VectorXd coupled = h * lift;
-    if (low.all_coef.size() > 0) coupled += low.all_q * low.all_coef.cwiseProduct(low.all_q.transpose() * lift);
+    if (low.all_coef.size() > 0)
+      coupled += low.all_q * low.all_coef.cwiseProduct(low.all_q.transpose() * lift);
     Eigen::VectorXd rhs(p.free_count);
     for (int c = 0; c < 3 * p.n; ++c)
       if (p.free_index[c] >= 0) rhs(p.free_index[c]) = -(gf(p.free_index[c]) + coupled(c));
@@ -585,16 +634,19 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
     const bool ok = std::isfinite(total_energy(p, predicted, force, spheres)) && newton(predicted);
     if (!ok && r.iterations >= options.max_total_iterations) {
       if (options.warn)
-        logger().warn("{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual {:.2e})", name, s_next,
-                    r.iterations, r.residual);
+        logger().warn(
+            "{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual "
+            "{:.2e})",
+            name, s_next, r.iterations, r.residual);
       r.x = predicted;
       r.converged = false;
       break;
     }
     if (ok || ds < 1.0 / (16 * options.load_steps)) {
       if (!ok && options.warn)
-        logger().warn("{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", name, s_next,
-                      r.iterations, r.residual);
+        logger().warn(
+            "{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", name,
+            s_next, r.iterations, r.residual);
       r.x = predicted;
       r.converged = ok;
       s = s_next;
@@ -608,7 +660,8 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, 
   energy.gradient(r.x, g);
   if (force.size()) g -= force;
   r.reactions.resize(loads.fixed.size());
-  for (size_t k = 0; k < loads.fixed.size(); ++k) r.reactions[k] = -g.segment<3>(3 * loads.fixed[k]);
+  for (size_t k = 0; k < loads.fixed.size(); ++k)
+    r.reactions[k] = -g.segment<3>(3 * loads.fixed[k]);
   return r;
 }
 

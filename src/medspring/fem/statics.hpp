@@ -38,15 +38,16 @@ class StaticEnergy {
   /// sparse factor: Q diag(coef) Q^T over the returned Q's columns (3n x r); `project` keeps
   /// only those that are positive semidefinite (coef > 0). The solver adds them by Woodbury's
   /// identity. None by default.
-  virtual Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool /*project*/, Eigen::VectorXd& coef) const {
+  virtual Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool /*project*/,
+                                               Eigen::VectorXd& coef) const {
     coef.resize(0);
     return Eigen::SparseMatrix<double>(x.size(), 0);
   }
 };
 
 /// @brief A spring model's elastic energy (spring_forces.hpp): springs, spokes and, if the
-/// model has them, return springs to anchors. The volume term's rank-one part and the frames'
-/// rotation coupling (three terms a frame) are its low-rank part.
+/// model has them, return springs to anchors. The volume term's rank-one part and the clusters'
+/// rotation coupling (three terms a cluster) are its low-rank part.
 class SpringEnergy final : public StaticEnergy {
  public:
   explicit SpringEnergy(const SpringModel& model) : m_model(model) {}
@@ -54,7 +55,8 @@ class SpringEnergy final : public StaticEnergy {
   double energy(const Eigen::VectorXd& x) const override;
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
-  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool project, Eigen::VectorXd& coef) const override;
+  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool project,
+                                       Eigen::VectorXd& coef) const override;
 
  private:
   const SpringModel& m_model;
@@ -64,13 +66,18 @@ class SpringEnergy final : public StaticEnergy {
 /// (an elastic foundation: the surroundings a spring model's return springs stand for).
 class AnchoredEnergy final : public StaticEnergy {
  public:
-  AnchoredEnergy(const StaticEnergy& inner, std::vector<int> points, std::vector<double> stiffness, std::vector<Vec3> anchors)
-      : m_inner(inner), m_points(std::move(points)), m_k(std::move(stiffness)), m_anchors(std::move(anchors)) {}
+  AnchoredEnergy(const StaticEnergy& inner, std::vector<int> points, std::vector<double> stiffness,
+                 std::vector<Vec3> anchors)
+      : m_inner(inner),
+        m_points(std::move(points)),
+        m_k(std::move(stiffness)),
+        m_anchors(std::move(anchors)) {}
   int num_points() const override { return m_inner.num_points(); }
   double energy(const Eigen::VectorXd& x) const override;
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const override;
   Eigen::SparseMatrix<double> hessian(const Eigen::VectorXd& x, bool project) const override;
-  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool project, Eigen::VectorXd& coef) const override {
+  Eigen::SparseMatrix<double> low_rank(const Eigen::VectorXd& x, bool project,
+                                       Eigen::VectorXd& coef) const override {
     return m_inner.low_rank(x, project, coef);
   }
 
@@ -90,40 +97,44 @@ struct StaticSphere {
 
 /// @brief Loads and constraints; each increment applies the fraction s of each, s = 1/N .. 1.
 struct StaticLoads {
-  Eigen::VectorXd force;           ///< 3n external forces (N) at s = 1; empty: none
-  Eigen::VectorXd force_start;     ///< the forces at s = 0 (continuing from an earlier load); empty: none
-  std::vector<int> fixed;          ///< points held: at s they sit at start + s (target - start)
-  std::vector<Vec3> targets;       ///< their final positions
-  std::vector<int> fixed_coords;   ///< single coordinates held where they start (3 i + axis): rollers
+  Eigen::VectorXd force;  ///< 3n external forces (N) at s = 1; empty: none
+  Eigen::VectorXd
+      force_start;         ///< the forces at s = 0 (continuing from an earlier load); empty: none
+  std::vector<int> fixed;  ///< points held: at s they sit at start + s (target - start)
+  std::vector<Vec3> targets;  ///< their final positions
+  std::vector<int>
+      fixed_coords;  ///< single coordinates held where they start (3 i + axis): rollers
   std::vector<StaticSphere> spheres;
-  std::vector<int> contact_points; ///< points the spheres act on
-  std::vector<Face> contact_faces; ///< and surface triangles, sampled a quarter of an edge apart
+  std::vector<int> contact_points;  ///< points the spheres act on
+  std::vector<Face> contact_faces;  ///< and surface triangles, sampled a quarter of an edge apart
 };
 
 struct StaticOptions {
   int load_steps = 4;
-  int max_iterations = 100;      ///< Newton iterations per increment
-  int max_total_iterations = 500;///< in all: past it the solve stops, unconverged, where it is
-  double tolerance = 1e-6;       ///< |free gradient| / force scale (applied, reactions, contact)
-  double contact_stiffness = 0;  ///< N/m per point; <= 0: 100 times the points' mean stiffness
-  bool warn = true;              ///< log a warning where the solve stops unconverged (false: the caller has a fallback)
+  int max_iterations = 100;        ///< Newton iterations per increment
+  int max_total_iterations = 500;  ///< in all: past it the solve stops, unconverged, where it is
+  double tolerance = 1e-6;         ///< |free gradient| / force scale (applied, reactions, contact)
+  double contact_stiffness = 0;    ///< N/m per point; <= 0: 100 times the points' mean stiffness
+  bool warn =
+      true;  ///< log a warning where the solve stops unconverged (false: the caller has a fallback)
 };
 
 struct StaticResult {
   Eigen::VectorXd x;
   bool converged = false;
-  int iterations = 0;               ///< Newton iterations, all increments
-  double residual = 0;              ///< relative, at the end
-  std::vector<Vec3> reactions;      ///< per held point: the force of the body on what holds it (N)
-  Vec3 contact_force = Vec3::Zero();///< force of the body on the spheres (N)
-  double max_penetration = 0;       ///< deepest point inside a sphere (m)
+  int iterations = 0;           ///< Newton iterations, all increments
+  double residual = 0;          ///< relative, at the end
+  std::vector<Vec3> reactions;  ///< per held point: the force of the body on what holds it (N)
+  Vec3 contact_force = Vec3::Zero();  ///< force of the body on the spheres (N)
+  double max_penetration = 0;         ///< deepest point inside a sphere (m)
 };
 
 /// @brief Equilibrium of `energy` under `loads`, from positions x0 (targets and spheres start
 /// from x0's state).
 /// @throws InputError(name, ...) for loads that do not fit the energy's points, or when the
 /// body is not held (the Hessian is singular: it could move freely)
-StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads, const Eigen::VectorXd& x0,
-                          const StaticOptions& options, const std::string& name);
+StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
+                          const Eigen::VectorXd& x0, const StaticOptions& options,
+                          const std::string& name);
 
 }  // namespace medspring

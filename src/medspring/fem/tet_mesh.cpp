@@ -68,7 +68,8 @@ Face canonical_rotation(const Face& f) {
 }
 
 std::uint64_t edge_key(int a, int b) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+         static_cast<std::uint32_t>(b);
 }
 
 Face tet_face(const Tet& t, int k) {
@@ -80,12 +81,14 @@ double det6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
 }
 
 std::string tet_text(int t, const Tet& tet) {
-  return "tet " + std::to_string(t) + " (" + std::to_string(tet[0]) + ", " + std::to_string(tet[1]) + ", " +
-         std::to_string(tet[2]) + ", " + std::to_string(tet[3]) + ")";
+  return "tet " + std::to_string(t) + " (" + std::to_string(tet[0]) + ", " +
+         std::to_string(tet[1]) + ", " + std::to_string(tet[2]) + ", " + std::to_string(tet[3]) +
+         ")";
 }
 
 std::string face_text(const Face& f) {
-  return "(" + std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) + ")";
+  return "(" + std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) +
+         ")";
 }
 
 // The tets' faces grouped by their node sets: sorting keeps equal triangles together and is
@@ -102,8 +105,9 @@ std::vector<FaceEntry> grouped_faces(const std::vector<Tet>& tets) {
       const int id = static_cast<int>(4 * t + k);
       entries[id] = {sorted_triple(tet_face(tets[t], k)), id};
     }
-  std::sort(entries.begin(), entries.end(),
-            [](const FaceEntry& a, const FaceEntry& b) { return a.key < b.key || (a.key == b.key && a.id < b.id); });
+  std::sort(entries.begin(), entries.end(), [](const FaceEntry& a, const FaceEntry& b) {
+    return a.key < b.key || (a.key == b.key && a.id < b.id);
+  });
   return entries;
 }
 
@@ -119,7 +123,8 @@ void for_each_group(const std::vector<FaceEntry>& entries, F&& group) {
 }
 
 // The faces used once, in the order of their tets.
-std::vector<Face> faces_used_once(const std::vector<Tet>& tets, const std::vector<FaceEntry>& entries) {
+std::vector<Face> faces_used_once(const std::vector<Tet>& tets,
+                                  const std::vector<FaceEntry>& entries) {
   std::vector<char> once(entries.size(), 0);
   for_each_group(entries, [&](size_t i, size_t j) {
     if (j - i == 1) once[entries[i].id] = 1;
@@ -142,7 +147,8 @@ fs::path find_on_path(const std::string& program) {
     if (dir.empty()) continue;  // the current folder: never where a package installs
     const fs::path candidate = fs::path(dir) / program;
     std::error_code ec;
-    if (fs::is_regular_file(candidate, ec) && access(candidate.c_str(), X_OK) == 0) return candidate;
+    if (fs::is_regular_file(candidate, ec) && access(candidate.c_str(), X_OK) == 0)
+      return candidate;
   }
   return {};
 }
@@ -158,14 +164,16 @@ class TemporaryFolder {
     if (ec) throw InputError(name, "no temporary folder to run TetGen in (" + ec.message() + ")");
     const auto now = std::chrono::steady_clock::now().time_since_epoch().count();
     for (int attempt = 0; attempt < 100; ++attempt) {
-      const fs::path p = base / ("medspring-tetgen-" + std::to_string(getpid()) + "-" + std::to_string(counter++) +
-                                 "-" + std::to_string(now % 1000000007));
+      const fs::path p =
+          base / ("medspring-tetgen-" + std::to_string(getpid()) + "-" + std::to_string(counter++) +
+                  "-" + std::to_string(now % 1000000007));
       if (fs::create_directory(p, ec)) {
         m_path = p;
         return;
       }
     }
-    throw InputError(name, "cannot create a temporary folder in " + base.string() + " to run TetGen in");
+    throw InputError(name,
+                     "cannot create a temporary folder in " + base.string() + " to run TetGen in");
   }
   ~TemporaryFolder() {
     std::error_code ec;
@@ -185,8 +193,8 @@ struct ProcessResult {
 };
 
 // Runs argv[0] with its output (both streams) in `log`, killing it after timeout_s.
-ProcessResult run_process(const std::vector<std::string>& argv, const fs::path& log, double timeout_s,
-                          const std::string& name) {
+ProcessResult run_process(const std::vector<std::string>& argv, const fs::path& log,
+                          double timeout_s, const std::string& name) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
@@ -216,9 +224,11 @@ ProcessResult run_process(const std::vector<std::string>& argv, const fs::path& 
     if (r == pid) return result;
     if (r < 0 && errno != EINTR) {
       kill(pid, SIGKILL);
-      throw InputError(name, std::string("lost track of TetGen's process (") + std::strerror(errno) + ")");
+      throw InputError(
+          name, std::string("lost track of TetGen's process (") + std::strerror(errno) + ")");
     }
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (elapsed > timeout_s) {
       kill(pid, SIGKILL);
       while (waitpid(pid, &result.status, 0) < 0 && errno == EINTR) {
@@ -244,7 +254,8 @@ std::string last_lines(const fs::path& file, int count) {
     lines.push_back(line);
   }
   std::string s;
-  for (size_t i = lines.size() > static_cast<size_t>(count) ? lines.size() - count : 0; i < lines.size(); ++i)
+  for (size_t i = lines.size() > static_cast<size_t>(count) ? lines.size() - count : 0;
+       i < lines.size(); ++i)
     s += (s.empty() ? "" : " | ") + lines[i];
   return s.empty() ? "(no output)" : s;
 }
@@ -293,9 +304,11 @@ class TetgenFileReader {
   }
 
   [[noreturn]] void fail(const std::string& what) const {
-    const long line = 1 + std::count(m_text.begin(), m_text.begin() + std::min(m_pos, m_text.size()), '\n');
-    throw InputError(m_name, "TetGen's output " + m_file.filename().string() + " is unreadable: expected " + what +
-                                 " at line " + std::to_string(line));
+    const long line =
+        1 + std::count(m_text.begin(), m_text.begin() + std::min(m_pos, m_text.size()), '\n');
+    throw InputError(m_name, "TetGen's output " + m_file.filename().string() +
+                                 " is unreadable: expected " + what + " at line " +
+                                 std::to_string(line));
   }
 
  private:
@@ -325,7 +338,8 @@ std::vector<Vec3> read_tetgen_nodes(const fs::path& file, const std::string& nam
   const long dim = r.next_int("the dimension");
   const long attributes = r.next_int("the number of attributes");
   const long markers = r.next_int("the number of boundary markers");
-  if (n < 0 || dim != 3 || attributes < 0 || markers < 0 || markers > 1) r.fail("a 3-d node header");
+  if (n < 0 || dim != 3 || attributes < 0 || markers < 0 || markers > 1)
+    r.fail("a 3-d node header");
   std::vector<Vec3> nodes(n);
   for (long i = 0; i < n; ++i) {
     // -z: TetGen numbers from zero, so the index is the position.
@@ -357,20 +371,22 @@ std::vector<Tet> read_tetgen_tets(const fs::path& file, int num_nodes, const std
 }
 
 // Writes the surface as a TetGen .smesh: nodes and triangular facets, no holes, no regions.
-void write_smesh(const fs::path& file, const std::vector<Vec3>& points, const std::vector<Face>& faces,
-                 const std::string& name) {
+void write_smesh(const fs::path& file, const std::vector<Vec3>& points,
+                 const std::vector<Face>& faces, const std::string& name) {
   std::string s;
   s.reserve(points.size() * 64 + faces.size() * 24 + 64);
   char buf[128];
   s += std::to_string(points.size()) + " 3 0 0\n";
   for (size_t i = 0; i < points.size(); ++i) {
     // %.17g: every double survives the round trip, so TetGen's nodes equal the input exactly.
-    std::snprintf(buf, sizeof buf, "%zu %.17g %.17g %.17g\n", i, points[i].x(), points[i].y(), points[i].z());
+    std::snprintf(buf, sizeof buf, "%zu %.17g %.17g %.17g\n", i, points[i].x(), points[i].y(),
+                  points[i].z());
     s += buf;
   }
   s += std::to_string(faces.size()) + " 0\n";
   for (const Face& f : faces)
-    s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + "\n";
+    s += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) +
+         "\n";
   s += "0\n0\n";
   std::ofstream out(file, std::ios::binary);
   out.write(s.data(), static_cast<std::streamsize>(s.size()));
@@ -394,19 +410,25 @@ std::string fixed_number(double v) {
 
 void check_options(const TetgenOptions& o, const std::string& name) {
   if (!(o.max_radius_edge > 1.0) || !std::isfinite(o.max_radius_edge))
-    throw InputError(name, "TetGen's max_radius_edge must be above 1 (1.1 or more terminates), got " +
-                               number_text(o.max_radius_edge));
+    throw InputError(name,
+                     "TetGen's max_radius_edge must be above 1 (1.1 or more terminates), got " +
+                         number_text(o.max_radius_edge));
   if (!(o.min_dihedral_deg >= 0 && o.min_dihedral_deg < 70))
-    throw InputError(name, "TetGen's min_dihedral_deg must be in [0, 70) degrees (a regular tet has 70.5), got " +
-                               number_text(o.min_dihedral_deg));
-  if (!std::isfinite(o.max_volume)) throw InputError(name, "TetGen's max_volume must be finite (<= 0 for no bound)");
+    throw InputError(
+        name,
+        "TetGen's min_dihedral_deg must be in [0, 70) degrees (a regular tet has 70.5), got " +
+            number_text(o.min_dihedral_deg));
+  if (!std::isfinite(o.max_volume))
+    throw InputError(name, "TetGen's max_volume must be finite (<= 0 for no bound)");
   if (!(o.timeout_s > 0) || !std::isfinite(o.timeout_s))
-    throw InputError(name, "TetGen's timeout_s must be a positive number of seconds, got " + number_text(o.timeout_s));
+    throw InputError(name, "TetGen's timeout_s must be a positive number of seconds, got " +
+                               number_text(o.timeout_s));
 }
 
 // The surface must bound a solid: TetGen fills what a closed, manifold, non-intersecting
 // surface encloses and fails, hangs or fills the wrong region otherwise.
-void check_surface(const std::vector<Vec3>& points, const std::vector<Face>& faces, const std::string& name) {
+void check_surface(const std::vector<Vec3>& points, const std::vector<Face>& faces,
+                   const std::string& name) {
   TriMesh mesh;
   mesh.vertices = points;
   mesh.faces = faces;
@@ -415,20 +437,24 @@ void check_surface(const std::vector<Vec3>& points, const std::vector<Face>& fac
   const TopologyReport r = check_topology(mesh);
   if (!r.closed || !r.manifold || !r.oriented) {
     std::string p = r.problems();
-    throw InputError(name, "is not a closed manifold surface (" + p + "); TetGen meshes only the inside of one");
+    throw InputError(
+        name, "is not a closed manifold surface (" + p + "); TetGen meshes only the inside of one");
   }
   if (r.isolated_vertices) {
     std::vector<char> on_face(points.size(), 0);
     for (const Face& f : faces)
       for (int v : f) on_face[v] = 1;
     const auto first = std::find(on_face.begin(), on_face.end(), 0) - on_face.begin();
-    throw InputError(name, std::to_string(r.isolated_vertices) + " of its points are on no face (the first: point " +
-                               std::to_string(first) + "); every point must be on the surface to stay a node");
+    throw InputError(name, std::to_string(r.isolated_vertices) +
+                               " of its points are on no face (the first: point " +
+                               std::to_string(first) +
+                               "); every point must be on the surface to stay a node");
   }
   const auto crossing = find_self_intersections(mesh, 1);
   if (!crossing.empty())
-    throw InputError(name, "intersects itself (faces " + std::to_string(crossing[0].first) + " and " +
-                               std::to_string(crossing[0].second) + " cross); TetGen needs a surface that does not");
+    throw InputError(name, "intersects itself (faces " + std::to_string(crossing[0].first) +
+                               " and " + std::to_string(crossing[0].second) +
+                               " cross); TetGen needs a surface that does not");
 }
 
 }  // namespace
@@ -460,11 +486,14 @@ TetQuality tet_quality(const TetMesh& mesh) {
       for (int j = i + 1; j < 4; ++j) {
         const double len = (x[j] - x[i]).norm();
         shortest = std::min(shortest, len);
-        if (edges.insert(edge_key(std::min(k[i], k[j]), std::max(k[i], k[j]))).second) edge_sum += len;
+        if (edges.insert(edge_key(std::min(k[i], k[j]), std::max(k[i], k[j]))).second)
+          edge_sum += len;
       }
     // Circumcentre relative to x0: (|a|^2 b x c + |b|^2 c x a + |c|^2 a x b) / (2 det).
-    const Vec3 r = a.squaredNorm() * b.cross(c) + b.squaredNorm() * c.cross(a) + c.squaredNorm() * a.cross(b);
-    const double radius = det != 0 ? r.norm() / (2 * std::abs(det)) : std::numeric_limits<double>::infinity();
+    const Vec3 r =
+        a.squaredNorm() * b.cross(c) + b.squaredNorm() * c.cross(a) + c.squaredNorm() * a.cross(b);
+    const double radius =
+        det != 0 ? r.norm() / (2 * std::abs(det)) : std::numeric_limits<double>::infinity();
     q.max_radius_edge = std::max(q.max_radius_edge, radius / shortest);
 
     // The dihedral angle at the edge two faces share is pi less the angle of their outward normals.
@@ -497,18 +526,21 @@ std::string validate_tet_mesh(const TetMesh& mesh) {
   for (int i = 0; i < n; ++i)
     if (!mesh.nodes[i].allFinite()) return "node " + std::to_string(i) + " is not finite";
   if (mesh.surface_points < 0 || mesh.surface_points > n)
-    return "surface_points " + std::to_string(mesh.surface_points) + " is outside [0, " + std::to_string(n) + "]";
+    return "surface_points " + std::to_string(mesh.surface_points) + " is outside [0, " +
+           std::to_string(n) + "]";
   for (int t = 0; t < mesh.num_tets(); ++t) {
     const Tet& k = mesh.tets[t];
     for (int i = 0; i < 4; ++i) {
       if (k[i] < 0 || k[i] >= n)
-        return tet_text(t, k) + " has node index " + std::to_string(k[i]) + " outside [0, " + std::to_string(n) + ")";
+        return tet_text(t, k) + " has node index " + std::to_string(k[i]) + " outside [0, " +
+               std::to_string(n) + ")";
       for (int j = 0; j < i; ++j)
         if (k[i] == k[j]) return tet_text(t, k) + " repeats node " + std::to_string(k[i]);
     }
     const double v = tet_volume(mesh, t);
     if (!(v > 0))
-      return tet_text(t, k) + (v < 0 ? " is inverted" : " has zero volume") + " (volume " + number_text(v) + ")";
+      return tet_text(t, k) + (v < 0 ? " is inverted" : " has zero volume") + " (volume " +
+             number_text(v) + ")";
   }
 
   // A face is inside (two tets, one on each side, so seen with opposite orientations) or on
@@ -537,7 +569,8 @@ std::string validate_tet_mesh(const TetMesh& mesh) {
     const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
     const std::string e = "boundary edge (" + std::to_string(a) + ", " + std::to_string(b) + ")";
     if (count > 1)
-      return e + " is traversed the same way by " + std::to_string(count) + " boundary faces (not manifold)";
+      return e + " is traversed the same way by " + std::to_string(count) +
+             " boundary faces (not manifold)";
     auto back = directed.find(edge_key(b, a));
     if (back == directed.end()) return e + " is on one boundary face only (boundary not closed)";
   }
@@ -559,12 +592,14 @@ std::string validate_tet_mesh(const TetMesh& mesh) {
 TetMesh box_tet_mesh(const Vec3& lo, const Vec3& hi, const Vec3i& cells) {
   const std::string input = "box mesh";
   if ((cells.array() < 1).any())
-    throw InputError(input, "needs at least one cell along each axis, got " + std::to_string(cells.x()) + " x " +
-                                std::to_string(cells.y()) + " x " + std::to_string(cells.z()));
+    throw InputError(input, "needs at least one cell along each axis, got " +
+                                std::to_string(cells.x()) + " x " + std::to_string(cells.y()) +
+                                " x " + std::to_string(cells.z()));
   if (!lo.allFinite() || !hi.allFinite() || !(hi.array() > lo.array()).all())
     throw InputError(input, "needs finite corners with hi above lo along every axis");
   const std::int64_t nx = cells.x() + 1, ny = cells.y() + 1, nz = cells.z() + 1;
-  if (nx * ny * nz > std::numeric_limits<int>::max() / 2) throw InputError(input, "has too many nodes for int indices");
+  if (nx * ny * nz > std::numeric_limits<int>::max() / 2)
+    throw InputError(input, "has too many nodes for int indices");
 
   TetMesh mesh;
   mesh.nodes.reserve(nx * ny * nz);
@@ -573,7 +608,8 @@ TetMesh box_tet_mesh(const Vec3& lo, const Vec3& hi, const Vec3i& cells) {
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i)
-        mesh.nodes.emplace_back(coord(lo.x(), hi.x(), i, cells.x()), coord(lo.y(), hi.y(), j, cells.y()),
+        mesh.nodes.emplace_back(coord(lo.x(), hi.x(), i, cells.x()),
+                                coord(lo.y(), hi.y(), j, cells.y()),
                                 coord(lo.z(), hi.z(), k, cells.z()));
 
   // Kuhn: one tet per path from corner (0,0,0) to (1,1,1) along the axes in the order of a
@@ -598,13 +634,14 @@ TetMesh box_tet_mesh(const Vec3& lo, const Vec3& hi, const Vec3i& cells) {
   return mesh;
 }
 
-TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>& faces, const TetgenOptions& options,
-                       const std::string& name) {
+TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>& faces,
+                       const TetgenOptions& options, const std::string& name) {
   check_options(options, name);
   check_surface(points, faces, name);
   const fs::path tetgen = find_on_path("tetgen");
   if (tetgen.empty())
-    throw InputError(name, "TetGen's program `tetgen` is not on PATH; install the Debian package tetgen");
+    throw InputError(name,
+                     "TetGen's program `tetgen` is not on PATH; install the Debian package tetgen");
 
   TemporaryFolder folder(name);
   const fs::path input = folder.path() / "surface.smesh";
@@ -622,7 +659,8 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   // rest down; with -J a merged point stays in place, unused, and is reported below. No -Q:
   // the log is short and holds the stage TetGen stopped in.
   argv.push_back("-pzFJ");
-  argv.push_back("-q" + fixed_number(options.max_radius_edge) + "/" + fixed_number(options.min_dihedral_deg));
+  argv.push_back("-q" + fixed_number(options.max_radius_edge) + "/" +
+                 fixed_number(options.min_dihedral_deg));
   if (options.max_volume > 0) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "-a%.17g", options.max_volume);
@@ -634,15 +672,18 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   const fs::path log = folder.path() / "tetgen.log";
   const auto start = std::chrono::steady_clock::now();
   const ProcessResult run = run_process(argv, log, options.timeout_s, name);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (run.timed_out)
     throw InputError(name,
                      "TetGen did not finish within timeout_s = " + number_text(options.timeout_s) +
-                         " s and was stopped (raise max_volume or timeout_s); its last output: " + last_lines(log, 4));
+                         " s and was stopped (raise max_volume or timeout_s); its last output: " +
+                         last_lines(log, 4));
   if (!WIFEXITED(run.status) || WEXITSTATUS(run.status) != 0) {
-    const std::string how = WIFSIGNALED(run.status) ? "stopped by signal " + std::to_string(WTERMSIG(run.status)) +
-                                                          " (" + strsignal(WTERMSIG(run.status)) + ")"
-                                                    : "exit status " + std::to_string(WEXITSTATUS(run.status));
+    const std::string how = WIFSIGNALED(run.status)
+                                ? "stopped by signal " + std::to_string(WTERMSIG(run.status)) +
+                                      " (" + strsignal(WTERMSIG(run.status)) + ")"
+                                : "exit status " + std::to_string(WEXITSTATUS(run.status));
     throw InputError(name, "TetGen failed (" + how + "); its last output: " + last_lines(log, 6));
   }
 
@@ -662,8 +703,9 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
     if ((mesh.nodes[i] - points[i]).cwiseAbs().maxCoeff() > tolerance) {
       std::ostringstream s;
       s.precision(17);
-      s << "TetGen's node " << i << " (" << mesh.nodes[i].transpose() << ") is not input point " << i << " ("
-        << points[i].transpose() << "): the input points are not the mesh's first nodes";
+      s << "TetGen's node " << i << " (" << mesh.nodes[i].transpose() << ") is not input point "
+        << i << " (" << points[i].transpose()
+        << "): the input points are not the mesh's first nodes";
       throw InputError(name, s.str());
     }
 
@@ -676,11 +718,12 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
     for (int v : t) used[v] = 1;
   for (int i = 0; i < mesh.num_nodes(); ++i)
     if (!used[i])
-      throw InputError(name, i < mesh.surface_points
-                                 ? "input point " + std::to_string(i) +
-                                       " is on no tet: TetGen merged it with a duplicate or very close point (" +
-                                       first_warning(log) + ")"
-                                 : "TetGen's node " + std::to_string(i) + " is on no tet");
+      throw InputError(
+          name, i < mesh.surface_points
+                    ? "input point " + std::to_string(i) +
+                          " is on no tet: TetGen merged it with a duplicate or very close point (" +
+                          first_warning(log) + ")"
+                    : "TetGen's node " + std::to_string(i) + " is on no tet");
 
   mesh.boundary = boundary_faces(mesh.tets, mesh.num_nodes());
   const std::string problem = validate_tet_mesh(mesh);
@@ -695,8 +738,8 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   double filled = 0;
   for (int t = 0; t < mesh.num_tets(); ++t) filled += tet_volume(mesh, t);
   if (std::abs(filled - enclosed) > 1e-8 * enclosed)
-    throw InputError(name, "TetGen's tets fill a volume of " + number_text(filled) + ", the surface encloses " +
-                               number_text(enclosed));
+    throw InputError(name, "TetGen's tets fill a volume of " + number_text(filled) +
+                               ", the surface encloses " + number_text(enclosed));
 
   if (!options.split_boundary) {
     std::unordered_set<Triple, TripleHash> input_faces;
@@ -705,24 +748,27 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
     for (size_t i = 0; same && i < mesh.boundary.size(); ++i)
       same = input_faces.count(sorted_triple(mesh.boundary[i])) > 0;
     if (!same)
-      throw InputError(name, "TetGen changed the surface's triangles although split_boundary is false (-Y): " +
-                                 std::to_string(mesh.boundary.size()) + " boundary faces for " +
-                                 std::to_string(faces.size()) + " input faces");
+      throw InputError(
+          name, "TetGen changed the surface's triangles although split_boundary is false (-Y): " +
+                    std::to_string(mesh.boundary.size()) + " boundary faces for " +
+                    std::to_string(faces.size()) + " input faces");
   }
-  logger().debug("TetGen: {} surface points, {} faces -> {} nodes, {} tets in {:.3f} s", points.size(), faces.size(),
-                 mesh.num_nodes(), mesh.num_tets(), seconds);
+  logger().debug("TetGen: {} surface points, {} faces -> {} nodes, {} tets in {:.3f} s",
+                 points.size(), faces.size(), mesh.num_nodes(), mesh.num_tets(), seconds);
   return mesh;
 }
 
-void write_tet_vtk(const std::string& path, const TetMesh& mesh, const std::vector<Vec3>* node_vectors,
-                   const std::string& vector_name) {
+void write_tet_vtk(const std::string& path, const TetMesh& mesh,
+                   const std::vector<Vec3>* node_vectors, const std::string& vector_name) {
   if (node_vectors && node_vectors->size() != mesh.nodes.size())
-    throw InputError(path, "cannot be written: " + std::to_string(node_vectors->size()) + " node vectors for " +
-                               std::to_string(mesh.nodes.size()) + " nodes");
-  if (node_vectors && (vector_name.empty() || std::any_of(vector_name.begin(), vector_name.end(), [](char c) {
-                         return std::isspace(static_cast<unsigned char>(c));
-                       })))
-    throw InputError(path, "cannot be written: the vector name \"" + vector_name + "\" must be one word (VTK)");
+    throw InputError(path, "cannot be written: " + std::to_string(node_vectors->size()) +
+                               " node vectors for " + std::to_string(mesh.nodes.size()) + " nodes");
+  if (node_vectors &&
+      (vector_name.empty() || std::any_of(vector_name.begin(), vector_name.end(), [](char c) {
+         return std::isspace(static_cast<unsigned char>(c));
+       })))
+    throw InputError(
+        path, "cannot be written: the vector name \"" + vector_name + "\" must be one word (VTK)");
 
   std::string s;
   s.reserve(mesh.nodes.size() * (node_vectors ? 140 : 70) + mesh.tets.size() * 40 + 256);
@@ -743,14 +789,16 @@ void write_tet_vtk(const std::string& path, const TetMesh& mesh, const std::vect
   s += "# vtk DataFile Version 3.0\nmedspring tetrahedral mesh\nASCII\nDATASET UNSTRUCTURED_GRID\n";
   s += "POINTS " + std::to_string(mesh.nodes.size()) + " double\n";
   for (const Vec3& p : mesh.nodes) vec(p);
-  s += "CELLS " + std::to_string(mesh.tets.size()) + " " + std::to_string(5 * mesh.tets.size()) + "\n";
+  s += "CELLS " + std::to_string(mesh.tets.size()) + " " + std::to_string(5 * mesh.tets.size()) +
+       "\n";
   for (const Tet& t : mesh.tets)
-    s += "4 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + " " +
-         std::to_string(t[3]) + "\n";
+    s += "4 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) +
+         " " + std::to_string(t[3]) + "\n";
   s += "CELL_TYPES " + std::to_string(mesh.tets.size()) + "\n";
   for (size_t t = 0; t < mesh.tets.size(); ++t) s += "10\n";  // VTK_TETRA
   if (node_vectors) {
-    s += "POINT_DATA " + std::to_string(mesh.nodes.size()) + "\nVECTORS " + vector_name + " double\n";
+    s += "POINT_DATA " + std::to_string(mesh.nodes.size()) + "\nVECTORS " + vector_name +
+         " double\n";
     for (const Vec3& v : *node_vectors) vec(v);
   }
   write_file_atomic(path, s);

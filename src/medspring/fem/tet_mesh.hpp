@@ -36,11 +36,11 @@ double tet_volume(const TetMesh& mesh, int t);
 /// @brief Shape measures over all tets.
 struct TetQuality {
   int tets = 0;
-  double volume = 0;                 ///< total
-  double min_volume = 0;             ///< smallest signed tet volume (> 0 when none is inverted)
-  double max_radius_edge = 0;        ///< circumradius over shortest edge (regular: 0.612)
+  double volume = 0;           ///< total
+  double min_volume = 0;       ///< smallest signed tet volume (> 0 when none is inverted)
+  double max_radius_edge = 0;  ///< circumradius over shortest edge (regular: 0.612)
   double min_dihedral_deg = 0, max_dihedral_deg = 0;
-  double mean_edge = 0;              ///< mean edge length
+  double mean_edge = 0;  ///< mean edge length
 };
 TetQuality tet_quality(const TetMesh& mesh);
 
@@ -60,25 +60,26 @@ TetMesh box_tet_mesh(const Vec3& lo, const Vec3& hi, const Vec3i& cells);
 
 /// @brief TetGen's settings (its -q and -a switches).
 struct TetgenOptions {
-  double max_radius_edge = 1.5;   ///< radius-edge ratio bound (TetGen: > 1.1 terminates)
-  double min_dihedral_deg = 12;   ///< dihedral angle bound
-  double max_volume = 0;          ///< largest tet volume (caller's units cubed); <= 0: none
-  bool split_boundary = true;     ///< may add points on the surface's triangles (refines them in
-                                  ///< their planes, so the shape stays the same); false: -Y
-  double timeout_s = 300;         ///< TetGen is killed after this long
+  double max_radius_edge = 1.5;  ///< radius-edge ratio bound (TetGen: > 1.1 terminates)
+  double min_dihedral_deg = 12;  ///< dihedral angle bound
+  double max_volume = 0;         ///< largest tet volume (caller's units cubed); <= 0: none
+  bool split_boundary = true;    ///< may add points on the surface's triangles (refines them in
+                                 ///< their planes, so the shape stays the same); false: -Y
+  double timeout_s = 300;        ///< TetGen is killed after this long
 };
 
 /// @brief The constrained Delaunay tetrahedral mesh of the closed surface (points, faces),
 /// with quality bounds. The first points.size() nodes are `points` in order.
 /// @throws InputError(name, ...) when the surface is not a closed manifold, TetGen is missing
 /// (naming the Debian package), fails, times out, or its output does not fit the input
-TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>& faces, const TetgenOptions& options,
-                       const std::string& name);
+TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>& faces,
+                       const TetgenOptions& options, const std::string& name);
 
 /// @brief Writes the mesh as legacy VTK unstructured grid (ParaView), with optional per-node
 /// vectors (displacements, named `vector_name`), to a temporary name renamed into place.
 /// @throws InputError(path, ...) when it cannot be written
-void write_tet_vtk(const std::string& path, const TetMesh& mesh, const std::vector<Vec3>* node_vectors = nullptr,
+void write_tet_vtk(const std::string& path, const TetMesh& mesh,
+                   const std::vector<Vec3>* node_vectors = nullptr,
                    const std::string& vector_name = "displacement");
 
 }  // namespace medspring

@@ -10,7 +10,8 @@ namespace medspring {
 
 nlohmann::json HybridReport::to_json() const {
   nlohmann::json by_family = nlohmann::json::object();
-  for (int f = 0; f < kSpringFamilies; ++f) by_family[family_name(static_cast<SpringFamily>(f))] = springs[f];
+  for (int f = 0; f < kSpringFamilies; ++f)
+    by_family[family_name(static_cast<SpringFamily>(f))] = springs[f];
   return {{"surface_points", surface_points},
           {"atoms", atoms},
           {"points", surface_points + atoms},
@@ -21,30 +22,35 @@ nlohmann::json HybridReport::to_json() const {
           {"spokes_dropped_missed", spokes_dropped_missed},
           {"fill_in_ties", fill_in_ties},
           {"tied_fraction", tied_fraction},
-          {"mean_link_mm", mean_link_mm},
-          {"max_link_mm", max_link_mm},
+          {"mean_tie_gap_mm", mean_tie_gap_mm},
+          {"max_tie_gap_mm", max_tie_gap_mm},
           {"volume_modulus_pa", volume_modulus_pa},
           {"rest_volume_ml", rest_volume_ml}};
 }
 
-SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, const HybridOptions& o,
-                               HybridReport* report) {
+SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial,
+                               const HybridOptions& o, HybridReport* report) {
   if (medial.atoms.empty()) throw InputError("medial representation", "has no atoms");
   if (!(o.interior_mass_fraction >= 0 && o.interior_mass_fraction < 1))
     throw InputError("interior mass fraction", "expected a value in [0, 1)");
-  for (const auto* f : {&o.skeleton, &o.spokes})
-    if (!(f->stiffness >= 0) || !(f->damping >= 0) || !std::isfinite(f->stiffness) || !std::isfinite(f->damping))
+  for (const auto* f : {&o.skeleton, &o.ties})
+    if (!(f->stiffness >= 0) || !(f->damping >= 0) || !std::isfinite(f->stiffness) ||
+        !std::isfinite(f->damping))
       throw InputError("interior spring parameters", "expected finite stiffness and damping >= 0");
   if (!(o.volume_modulus >= 0) || !std::isfinite(o.volume_modulus))
-    throw InputError("bulk modulus (--bulk-modulus)", "is " + std::to_string(o.volume_modulus) + "; expected a finite value >= 0 Pa (0: no volume term)");
+    throw InputError("bulk modulus (--bulk-modulus)",
+                     "is " + std::to_string(o.volume_modulus) +
+                         "; expected a finite value >= 0 Pa (0: no volume term)");
   const int atoms = static_cast<int>(medial.atoms.size());
   if (o.ties_per_point < 0 || o.ties_per_point > atoms)
-    throw InputError("ties per point (--ties-per-point)", "is " + std::to_string(o.ties_per_point) + "; expected 0 to the " +
-                                                             std::to_string(atoms) + " atoms (0: the paper's spokes only)");
+    throw InputError("ties per point (--ties-per-point)",
+                     "is " + std::to_string(o.ties_per_point) + "; expected 0 to the " +
+                         std::to_string(atoms) + " atoms (0: the paper's spokes only)");
   for (const auto& e : medial.atom_edges)
     if (e[0] < 0 || e[0] >= atoms || e[1] < 0 || e[1] >= atoms || e[0] == e[1])
-      throw InputError("medial representation", "an atom edge (" + std::to_string(e[0]) + ", " + std::to_string(e[1]) +
-                                                    ") refers to no atom pair of " + std::to_string(atoms));
+      throw InputError("medial representation",
+                       "an atom edge (" + std::to_string(e[0]) + ", " + std::to_string(e[1]) +
+                           ") refers to no atom pair of " + std::to_string(atoms));
 
   SurfaceModelOptions so = o.surface;
   so.total_mass_kg = o.surface.total_mass_kg * (1.0 - o.interior_mass_fraction);
@@ -59,7 +65,8 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   m.rest_positions.conservativeResize(3 * (ns + atoms));
   m.mass.conservativeResize(ns + atoms);
   m.point_damping.conservativeResize(ns + atoms);
-  const double light = 1e-3 * o.surface.total_mass_kg / ns;  // with no interior mass, atoms still need some
+  const double light =
+      1e-3 * o.surface.total_mass_kg / ns;  // with no interior mass, atoms still need some
   for (int a = 0; a < atoms; ++a) {
     const MedialAtom& atom = medial.atoms[a];
     m.rest_positions.segment<3>(3 * (ns + a)) = to_m * atom.position;
@@ -71,7 +78,8 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   auto add_pair = [&](int i, int j, SpringFamily fam, const FamilyParameters& p) {
     m.springs.push_back(make_spring({{i, 1.0}, {j, -1.0}}, Vec3::Zero(), fam, p, x0));
   };
-  for (const auto& e : medial.atom_edges) add_pair(ns + e[0], ns + e[1], SpringFamily::Skeleton, o.skeleton);
+  for (const auto& e : medial.atom_edges)
+    add_pair(ns + e[0], ns + e[1], SpringFamily::Skeleton, o.skeleton);
 
   // Spokes: atom -> the surface point nearest its implied boundary, first come first served.
   HybridReport r;
@@ -79,7 +87,7 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
   r.atoms = atoms;
   const PointIndex index(surface.vertices);
   std::vector<int> spoke_atom(ns, -1);  // the atom whose paper spoke reached each surface point
-  double link_sum = 0;
+  double gap_sum = 0;
   for (int a = 0; a < atoms; ++a)
     for (const Spoke& sp : medial.atoms[a].spokes) {
       ++r.spokes;
@@ -94,13 +102,15 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
       }
       spoke_atom[v] = a;
       ++r.spokes_kept;
-      const double link = (surface.vertices[v] - sp.boundary).norm();
-      link_sum += link;
-      r.max_link_mm = std::max(r.max_link_mm, link);
-      add_pair(ns + a, v, SpringFamily::Spoke, o.spokes);
+      const double gap = (surface.vertices[v] - sp.boundary).norm();
+      gap_sum += gap;
+      r.max_tie_gap_mm = std::max(r.max_tie_gap_mm, gap);
+      add_pair(ns + a, v, SpringFamily::Tie, o.ties);
     }
-  if (r.spokes_kept == 0) throw InputError("medial representation", "no spoke reaches the surface; expected spokes ending on it");
-  r.mean_link_mm = link_sum / r.spokes_kept;
+  if (r.spokes_kept == 0)
+    throw InputError("medial representation",
+                     "no spoke reaches the surface; expected spokes ending on it");
+  r.mean_tie_gap_mm = gap_sum / r.spokes_kept;
   int tied = r.spokes_kept;
   if (o.ties_per_point > 0) {
     std::vector<Vec3> atom_positions;
@@ -112,7 +122,7 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
       for (int a : atom_index.nearest(surface.vertices[v], o.ties_per_point + 1)) {
         if (have >= o.ties_per_point) break;
         if (a == spoke_atom[v]) continue;
-        add_pair(ns + a, v, SpringFamily::Spoke, o.spokes);
+        add_pair(ns + a, v, SpringFamily::Tie, o.ties);
         ++r.fill_in_ties;
         ++have;
       }
@@ -128,23 +138,27 @@ SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, 
     for (int a = 0; a < atoms; ++a)
       for (size_t p = 0; p < neighbours[a].size(); ++p)
         for (size_t q = p + 1; q < neighbours[a].size(); ++q)
-          m.springs.push_back(make_spring({{ns + a, 1.0}, {ns + neighbours[a][p], -0.5}, {ns + neighbours[a][q], -0.5}},
-                                          Vec3::Zero(), SpringFamily::Skeleton, o.skeleton, x0));
+          m.springs.push_back(make_spring(
+              {{ns + a, 1.0}, {ns + neighbours[a][p], -0.5}, {ns + neighbours[a][q], -0.5}},
+              Vec3::Zero(), SpringFamily::Skeleton, o.skeleton, x0));
   }
   if (o.atom_return_springs)
     for (int a = ns; a < ns + atoms; ++a)
-      m.springs.push_back(make_spring({{a, 1.0}}, -x0.segment<3>(3 * a), SpringFamily::Return, o.surface.return_springs, x0));
-  if (o.oriented_spokes) {
-    m.frames = atoms;
+      m.springs.push_back(make_spring({{a, 1.0}}, -x0.segment<3>(3 * a), SpringFamily::Return,
+                                      o.surface.return_springs, x0));
+  if (o.oriented_ties) {
+    m.clusters = atoms;
     for (Spring& sp : m.springs)
-      if (sp.family == SpringFamily::Spoke) sp.frame = sp.points[0] - ns;  // atom first, as add_pair made it
+      if (sp.family == SpringFamily::Tie)
+        sp.cluster = sp.points[0] - ns;  // atom first, as add_pair made it
   }
   // Springs grouped by family, as model.json stores them, so a model read back from its file
   // sums its forces in the same order and steps bit for bit the same.
-  std::stable_sort(m.springs.begin(), m.springs.end(),
-                   [](const Spring& a, const Spring& b) { return static_cast<int>(a.family) < static_cast<int>(b.family); });
+  std::stable_sort(m.springs.begin(), m.springs.end(), [](const Spring& a, const Spring& b) {
+    return static_cast<int>(a.family) < static_cast<int>(b.family);
+  });
   m.families[static_cast<int>(SpringFamily::Skeleton)] = o.skeleton;
-  m.families[static_cast<int>(SpringFamily::Spoke)] = o.spokes;
+  m.families[static_cast<int>(SpringFamily::Tie)] = o.ties;
   for (int f = 0; f < kSpringFamilies; ++f) r.springs[f] = m.count(static_cast<SpringFamily>(f));
   set_volume_modulus(m, o.volume_modulus);
   r.volume_modulus_pa = m.volume_modulus;

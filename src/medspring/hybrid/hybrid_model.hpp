@@ -25,7 +25,7 @@
 ///     volume its surface encloses, as nearly incompressible tissue does (a pressure term, as
 ///     in Bullet's soft bodies). Springs alone cannot: under a large push the hybrid lost 4-8%
 ///     of its volume where a finite-element solid of the same organ (nu 0.45) lost 0.5%.
-///   - oriented_spokes: each atom's spokes form a frame (spring_model.hpp): they keep their
+///   - oriented_ties: each atom's spokes form a cluster (spring_model.hpp): they keep their
 ///     directions as well as their lengths, turning together with the atom's best-fit
 ///     rotation. Spokes that keep only their lengths let the surface swing about the atoms: a
 ///     large push slides the cap of the organ around its end atom and turns it inside out,
@@ -40,14 +40,14 @@ namespace medspring {
 
 /// @brief Settings of build_hybrid_model().
 struct HybridOptions {
-  SurfaceModelOptions surface;                 ///< the surface part (its total mass is the organ's)
-  FamilyParameters skeleton{40000.0, 1.0};     ///< atom to atom along the skeleton (and its bending)
-  FamilyParameters spokes{20000.0, 1.0};       ///< atom to its surface point
-  double interior_mass_fraction = 0.3;         ///< share of the organ's mass on the atoms (by r^2)
-  bool atom_return_springs = true;             ///< atoms get return springs of the surface's stiffness
-  int ties_per_point = 2;                      ///< atoms each surface point is tied to (0: the paper's spokes only)
-  bool skeleton_bending = true;                ///< angular springs along the skeleton
-  bool oriented_spokes = true;                 ///< each atom's spokes turn as one frame
+  SurfaceModelOptions surface;              ///< the surface part (its total mass is the organ's)
+  FamilyParameters skeleton{40000.0, 1.0};  ///< atom to atom along the skeleton (and its bending)
+  FamilyParameters ties{20000.0, 1.0};      ///< atom to a surface point
+  double interior_mass_fraction = 0.3;      ///< share of the organ's mass on the atoms (by r^2)
+  bool atom_return_springs = true;          ///< atoms get return springs of the surface's stiffness
+  int ties_per_point = 2;  ///< atoms each surface point is tied to (0: the paper's spokes only)
+  bool skeleton_bending = true;  ///< angular springs along the skeleton
+  bool oriented_ties = true;     ///< each atom's spokes turn as one cluster
   /// Bulk modulus (Pa) of the volume the surface encloses (spring_model.hpp; 0: none). The
   /// default is soft tissue's K = E / (3 (1 - 2 nu)) at E 5 kPa, nu 0.45.
   double volume_modulus = 5e3 / (3 * (1 - 2 * 0.45));
@@ -61,9 +61,10 @@ struct HybridReport {
   int spokes_dropped_missed = 0;  ///< the spoke's cast found no boundary
   int fill_in_ties = 0;           ///< ties added beyond the paper's spokes (ties_per_point)
   double tied_fraction = 0;       ///< surface points tied to an atom
-  double mean_link_mm = 0, max_link_mm = 0;  ///< implied boundary to its surface point
+  double mean_tie_gap_mm = 0,
+         max_tie_gap_mm = 0;  ///< a spoke's implied boundary to the surface point it is tied to
   double volume_modulus_pa = 0, rest_volume_ml = 0;  ///< the volume term (0: none)
-  std::array<int, kSpringFamilies> springs{};  ///< by family
+  std::array<int, kSpringFamilies> springs{};        ///< by family
   nlohmann::json to_json() const;
 };
 
@@ -71,7 +72,7 @@ struct HybridReport {
 /// `medial` (LPS mm). Points: the surface's vertices first, then one per atom.
 /// @throws InputError for a surface that is not a closed manifold, an empty medial
 /// representation, an atom edge that indexes no atom, or invalid parameters
-SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial, const HybridOptions& options,
-                               HybridReport* report = nullptr);
+SpringModel build_hybrid_model(const TriMesh& surface, const MedialRep& medial,
+                               const HybridOptions& options, HybridReport* report = nullptr);
 
 }  // namespace medspring

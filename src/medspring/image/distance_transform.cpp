@@ -10,7 +10,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // 1-D squared distance transform of f (sampled at spacing h) into d; v, z are scratch.
-void edt_1d(const double* f, double* d, int n, double h, std::vector<int>& v, std::vector<double>& z) {
+void edt_1d(const double* f, double* d, int n, double h, std::vector<int>& v,
+            std::vector<double>& z) {
   v.resize(n);
   z.resize(n + 1);
   int k = -1;
@@ -28,8 +29,10 @@ void edt_1d(const double* f, double* d, int n, double h, std::vector<int>& v, st
     while (true) {
       const int p = v[k];
       s = ((f[q] + h2 * q * q) - (f[p] + h2 * p * p)) / (2.0 * h2 * (q - p));
-      if (s <= z[k] && k > 0) --k;  // z[0] is -inf, so k never goes below 0
-      else break;
+      if (s <= z[k] && k > 0)
+        --k;  // z[0] is -inf, so k never goes below 0
+      else
+        break;
     }
     ++k;
     v[k] = q;
@@ -56,7 +59,8 @@ std::vector<double> squared_edt(const Mask& mask, std::uint8_t value) {
   std::vector<double> f, d;
   std::vector<int> v;
   std::vector<double> z;
-  const std::size_t stride[3] = {1, static_cast<std::size_t>(n[0]), static_cast<std::size_t>(n[0]) * n[1]};
+  const std::size_t stride[3] = {1, static_cast<std::size_t>(n[0]),
+                                 static_cast<std::size_t>(n[0]) * n[1]};
   for (int axis = 0; axis < 3; ++axis) {
     const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
     f.resize(n[axis]);
@@ -87,7 +91,8 @@ ImageF signed_distance(const Mask& mask) {
   const std::vector<double> to_in = squared_edt(inside, 1), to_out = squared_edt(inside, 0);
   ImageF out(mask.geometry);
   for (size_t i = 0; i < out.data.size(); ++i)
-    out.data[i] = inside.data[i] ? -static_cast<float>(std::sqrt(to_out[i])) : static_cast<float>(std::sqrt(to_in[i]));
+    out.data[i] = inside.data[i] ? -static_cast<float>(std::sqrt(to_out[i]))
+                                 : static_cast<float>(std::sqrt(to_in[i]));
   return out;
 }
 

@@ -11,23 +11,28 @@ std::vector<float> gaussian_kernel(double sigma_vox) {
   const int r = std::max(1, static_cast<int>(std::ceil(3.0 * sigma_vox)));
   std::vector<float> k(2 * r + 1);
   double sum = 0;
-  for (int i = -r; i <= r; ++i) sum += k[i + r] = static_cast<float>(std::exp(-0.5 * i * i / (sigma_vox * sigma_vox)));
+  for (int i = -r; i <= r; ++i)
+    sum += k[i + r] = static_cast<float>(std::exp(-0.5 * i * i / (sigma_vox * sigma_vox)));
   for (float& v : k) v = static_cast<float>(v / sum);
   return k;
 }
 
 // Convolves along `axis` over the box; voxels outside the box are left as they are.
-void convolve_axis(const ImageF& in, ImageF& out, int axis, const std::vector<float>& kernel, const Vec3i& lo, const Vec3i& hi) {
+void convolve_axis(const ImageF& in, ImageF& out, int axis, const std::vector<float>& kernel,
+                   const Vec3i& lo, const Vec3i& hi) {
   const auto& n = in.geometry.size;
   const int r = static_cast<int>(kernel.size() / 2);
-  const std::size_t stride = axis == 0 ? 1 : axis == 1 ? static_cast<std::size_t>(n[0]) : static_cast<std::size_t>(n[0]) * n[1];
+  const std::size_t stride = axis == 0   ? 1
+                             : axis == 1 ? static_cast<std::size_t>(n[0])
+                                         : static_cast<std::size_t>(n[0]) * n[1];
   std::vector<float> line;
   for (int k = lo.z(); k <= hi.z(); ++k)
     for (int j = lo.y(); j <= hi.y(); ++j)
       for (int i = lo.x(); i <= hi.x(); ++i) {
         const int c[3] = {i, j, k};
         const int pos = c[axis];
-        const std::size_t base = in.geometry.linear(i, j, k) - static_cast<std::size_t>(pos) * stride;
+        const std::size_t base =
+            in.geometry.linear(i, j, k) - static_cast<std::size_t>(pos) * stride;
         double acc = 0;
         for (int t = -r; t <= r; ++t) {
           const int q = std::clamp(pos + t, 0, n[axis] - 1);
@@ -39,7 +44,8 @@ void convolve_axis(const ImageF& in, ImageF& out, int axis, const std::vector<fl
 
 }  // namespace
 
-ImageF gaussian_smooth_box(const ImageF& image, double sigma_mm, const Vec3i& lo_in, const Vec3i& hi_in) {
+ImageF gaussian_smooth_box(const ImageF& image, double sigma_mm, const Vec3i& lo_in,
+                           const Vec3i& hi_in) {
   const auto& n = image.geometry.size;
   Vec3i lo, hi;
   for (int a = 0; a < 3; ++a) {
@@ -84,7 +90,8 @@ ImageF gradient_magnitude(const ImageF& image) {
           c0[a] = std::max(0, c0[a] - 1);
           c1[a] = std::min(n[a] - 1, c1[a] + 1);
           const double span = c1[a] - c0[a];
-          return span > 0 ? (image.at(c1[0], c1[1], c1[2]) - image.at(c0[0], c0[1], c0[2])) / span : 0.0;
+          return span > 0 ? (image.at(c1[0], c1[1], c1[2]) - image.at(c0[0], c0[1], c0[2])) / span
+                          : 0.0;
         };
         const Vec3 g = JinvT * Vec3(d(0), d(1), d(2));
         out.at(i, j, k) = static_cast<float>(g.norm());

@@ -4,12 +4,12 @@
 #include <itkGDCMImageIO.h>
 #include <itkGDCMImageIOFactory.h>
 #include <itkGDCMSeriesFileNames.h>
-#include <itkMetaDataObject.h>
 #include <itkImage.h>
 #include <itkImageFileReader.h>
 #include <itkImageFileWriter.h>
 #include <itkImageIOFactory.h>
 #include <itkImageSeriesReader.h>
+#include <itkMetaDataObject.h>
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
 #include <itkNrrdImageIOFactory.h>
@@ -26,7 +26,7 @@ namespace medspring::itk_bridge {
 namespace {
 
 void register_io_factories() {
-  static const bool done = [] {
+  static const bool kRegistered = [] {
     // medspring reports problems itself, as one line naming the input; ITK's own warnings
     // (printed to the terminal from deep inside a reader) would only add noise.
     itk::Object::GlobalWarningDisplayOff();
@@ -36,7 +36,7 @@ void register_io_factories() {
     itk::GDCMImageIOFactory::RegisterOneFactory();
     return true;
   }();
-  (void)done;
+  (void)kRegistered;
 }
 
 // Sorted files of the largest DICOM series in a folder.
@@ -45,7 +45,9 @@ std::vector<std::string> dicom_series_files(const std::string& folder) {
   names->SetUseSeriesDetails(true);
   names->SetDirectory(folder);
   const auto& uids = names->GetSeriesUIDs();
-  if (uids.empty()) throw InputError(folder, "is a folder with no DICOM series; expected the DICOM slices of one volume");
+  if (uids.empty())
+    throw InputError(folder,
+                     "is a folder with no DICOM series; expected the DICOM slices of one volume");
   std::vector<std::string> best;
   for (const auto& uid : uids) {
     auto files = names->GetFileNames(uid);
@@ -83,8 +85,10 @@ RawInfo read_info(const std::string& path, bool folder) {
   } else {
     io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
     if (!io)
-      throw InputError(path, "is not an image medspring can read; expected NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr), "
-                             "MetaImage (.mha, .mhd) or a DICOM folder");
+      throw InputError(path,
+                       "is not an image medspring can read; expected NIfTI (.nii, .nii.gz), NRRD "
+                       "(.nrrd, .nhdr), "
+                       "MetaImage (.mha, .mhd) or a DICOM folder");
     const std::string cls = io->GetNameOfClass();
     info.format = cls.find("Nifti") != std::string::npos  ? "NIfTI"
                   : cls.find("Nrrd") != std::string::npos ? "NRRD"
@@ -95,27 +99,33 @@ RawInfo read_info(const std::string& path, bool folder) {
     io->SetFileName(file);
     io->ReadImageInformation();
   } catch (const itk::ExceptionObject& e) {
-    throw InputError(path, std::string("cannot read the image header (") + e.GetDescription() + ")");
+    throw InputError(path,
+                     std::string("cannot read the image header (") + e.GetDescription() + ")");
   }
   // Sizes are checked before they become ints: a header claiming 2^32 voxels along an axis
   // would otherwise wrap to a small or negative size and slip past the memory limit.
   for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d)
     if (io->GetDimensions(d) > static_cast<itk::SizeValueType>(std::numeric_limits<int>::max()))
-      throw InputError(path, "claims " + std::to_string(io->GetDimensions(d)) + " voxels along axis " + std::to_string(d) +
-                                 "; expected at most " + std::to_string(std::numeric_limits<int>::max()));
+      throw InputError(path, "claims " + std::to_string(io->GetDimensions(d)) +
+                                 " voxels along axis " + std::to_string(d) + "; expected at most " +
+                                 std::to_string(std::numeric_limits<int>::max()));
   info.dimensions = static_cast<int>(io->GetNumberOfDimensions());
   info.components = static_cast<int>(io->GetNumberOfComponents());
   info.pixel_type = itk::ImageIOBase::GetComponentTypeAsString(io->GetComponentType());
-  for (unsigned d = 3; d < io->GetNumberOfDimensions(); ++d)  // each size fits an int, their product need not
-    info.extra_volumes = std::min<std::uint64_t>(info.extra_volumes * io->GetDimensions(d), std::numeric_limits<int>::max());
-  for (int a = 0; a < 2 && a < info.dimensions; ++a) info.size_2d[a] = static_cast<int>(io->GetDimensions(a));
+  for (unsigned d = 3; d < io->GetNumberOfDimensions();
+       ++d)  // each size fits an int, their product need not
+    info.extra_volumes = std::min<std::uint64_t>(info.extra_volumes * io->GetDimensions(d),
+                                                 std::numeric_limits<int>::max());
+  for (int a = 0; a < 2 && a < info.dimensions; ++a)
+    info.size_2d[a] = static_cast<int>(io->GetDimensions(a));
   for (int a = 0; a < 3; ++a) {
     const bool has = a < info.dimensions;
     info.geometry.size[a] = has ? static_cast<int>(io->GetDimensions(a)) : 1;
     info.geometry.spacing[a] = has ? io->GetSpacing(a) : 1.0;
     info.geometry.origin[a] = has ? io->GetOrigin(a) : 0.0;
     for (int b = 0; b < 3; ++b)
-      info.geometry.direction[3 * b + a] = (has && b < info.dimensions) ? io->GetDirection(a)[b] : (a == b ? 1.0 : 0.0);
+      info.geometry.direction[3 * b + a] =
+          (has && b < info.dimensions) ? io->GetDirection(a)[b] : (a == b ? 1.0 : 0.0);
   }
   if (folder) {
     info.geometry.size[2] = static_cast<int>(series.size());
@@ -124,7 +134,8 @@ RawInfo read_info(const std::string& path, bool folder) {
   return info;
 }
 
-void read_voxels(const std::string& path, bool folder, RawGeometry& geometry, std::vector<float>& voxels) {
+void read_voxels(const std::string& path, bool folder, RawGeometry& geometry,
+                 std::vector<float>& voxels) {
   register_io_factories();
   using Image = itk::Image<float, 3>;
   Image::Pointer image;
@@ -145,7 +156,8 @@ void read_voxels(const std::string& path, bool folder, RawGeometry& geometry, st
     throw InputError(path, std::string("cannot read the voxels (") + e.GetDescription() + ")");
   }
   geometry = geometry_of(image.GetPointer());
-  const std::size_t n = static_cast<std::size_t>(geometry.size[0]) * geometry.size[1] * geometry.size[2];
+  const std::size_t n =
+      static_cast<std::size_t>(geometry.size[0]) * geometry.size[1] * geometry.size[2];
   const float* px = image->GetBufferPointer();
   voxels.assign(px, px + n);
 }
@@ -187,22 +199,30 @@ void write_typed(const std::string& path, const RawGeometry& g, const std::vecto
 
 }  // namespace
 
-void write_voxels(const std::string& path, const RawGeometry& geometry, const std::vector<float>& voxels, PixelType type) {
+void write_voxels(const std::string& path, const RawGeometry& geometry,
+                  const std::vector<float>& voxels, PixelType type) {
   switch (type) {
-    case PixelType::UInt8: write_typed<std::uint8_t>(path, geometry, voxels); break;
-    case PixelType::Int16: write_typed<std::int16_t>(path, geometry, voxels); break;
-    case PixelType::Float32: write_typed<float>(path, geometry, voxels); break;
+    case PixelType::UInt8:
+      write_typed<std::uint8_t>(path, geometry, voxels);
+      break;
+    case PixelType::Int16:
+      write_typed<std::int16_t>(path, geometry, voxels);
+      break;
+    case PixelType::Float32:
+      write_typed<float>(path, geometry, voxels);
+      break;
   }
 }
 
-void write_dicom_series(const std::string& folder, const RawGeometry& g, const std::vector<float>& voxels,
-                        const std::string& description) {
+void write_dicom_series(const std::string& folder, const RawGeometry& g,
+                        const std::vector<float>& voxels, const std::string& description) {
   register_io_factories();
   using Slice = itk::Image<std::int16_t, 3>;  // one slice thick, so GDCM writes its 3-D position
   // UIDs under the 2.25 root (a UUID as one decimal number, ISO/IEC 9834-8): unique, no registry.
   std::random_device rd;
   auto uid = [&] {
-    std::uint64_t hi = (static_cast<std::uint64_t>(rd()) << 32) ^ rd(), lo = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+    std::uint64_t hi = (static_cast<std::uint64_t>(rd()) << 32) ^ rd(),
+                  lo = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
     return "2.25." + std::to_string(hi >> 1) + std::to_string(lo % 100000000000ull);
   };
   const std::string study = uid(), series = uid(), frame = uid();
@@ -228,7 +248,8 @@ void write_dicom_series(const std::string& folder, const RawGeometry& g, const s
     img->SetDirection(dir);
     img->Allocate();
     std::int16_t* px = img->GetBufferPointer();
-    for (std::size_t n = 0; n < plane; ++n) px[n] = static_cast<std::int16_t>(voxels[k * plane + n]);
+    for (std::size_t n = 0; n < plane; ++n)
+      px[n] = static_cast<std::int16_t>(voxels[k * plane + n]);
     auto& dict = img->GetMetaDataDictionary();
     itk::EncapsulateMetaData<std::string>(dict, "0008|0060", "CT");
     itk::EncapsulateMetaData<std::string>(dict, "0028|0004", "MONOCHROME2");
@@ -238,7 +259,8 @@ void write_dicom_series(const std::string& folder, const RawGeometry& g, const s
     itk::EncapsulateMetaData<std::string>(dict, "0020|0013", std::to_string(k + 1));
     itk::EncapsulateMetaData<std::string>(dict, "0008|103e", description);
     itk::EncapsulateMetaData<std::string>(dict, "0018|0050", std::to_string(g.spacing[2]));
-    itk::EncapsulateMetaData<std::string>(dict, "0028|1052", "0");  // rescale intercept: values are HU
+    itk::EncapsulateMetaData<std::string>(dict, "0028|1052",
+                                          "0");  // rescale intercept: values are HU
     itk::EncapsulateMetaData<std::string>(dict, "0028|1053", "1");
     auto io = itk::GDCMImageIO::New();
     io->KeepOriginalUIDOn();
@@ -252,7 +274,8 @@ void write_dicom_series(const std::string& folder, const RawGeometry& g, const s
     try {
       writer->Update();
     } catch (const itk::ExceptionObject& e) {
-      throw InputError(folder, std::string("cannot write the DICOM series (") + e.GetDescription() + ")");
+      throw InputError(folder,
+                       std::string("cannot write the DICOM series (") + e.GetDescription() + ")");
     }
   }
 }

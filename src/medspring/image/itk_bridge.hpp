@@ -28,7 +28,7 @@ struct RawInfo {
   std::uint64_t extra_volumes = 1;  ///< product of sizes beyond the third dimension
   int size_2d[2] = {0, 0};          ///< first two sizes, for messages about 2-D images
   std::string pixel_type;
-  std::string format;               ///< "NIfTI", "NRRD", "MetaImage", "DICOM"
+  std::string format;  ///< "NIfTI", "NRRD", "MetaImage", "DICOM"
 };
 
 /// @brief Reads the header of a file, or of the largest DICOM series in a folder.
@@ -37,19 +37,21 @@ RawInfo read_info(const std::string& path, bool folder);
 
 /// @brief Reads the voxels as float (NIfTI scale and offset applied).
 /// @throws InputError naming `path` when ITK fails
-void read_voxels(const std::string& path, bool folder, RawGeometry& geometry, std::vector<float>& voxels);
+void read_voxels(const std::string& path, bool folder, RawGeometry& geometry,
+                 std::vector<float>& voxels);
 
 /// @brief Pixel types medspring writes.
 enum class PixelType { UInt8, Int16, Float32 };
 
 /// @brief Writes voxels (already in range for the type) with compression; format by extension.
 /// @throws InputError naming `path` when ITK cannot write it
-void write_voxels(const std::string& path, const RawGeometry& geometry, const std::vector<float>& voxels, PixelType type);
+void write_voxels(const std::string& path, const RawGeometry& geometry,
+                  const std::vector<float>& voxels, PixelType type);
 
 /// @brief Writes int16 voxels as a DICOM series (one CT slice per file, slice_0000.dcm ...) into
 /// an existing folder, with one study and series UID and per-slice position and orientation.
 /// @throws InputError naming `folder` when ITK cannot write it
-void write_dicom_series(const std::string& folder, const RawGeometry& geometry, const std::vector<float>& voxels,
-                        const std::string& description);
+void write_dicom_series(const std::string& folder, const RawGeometry& geometry,
+                        const std::vector<float>& voxels, const std::string& description);
 
 }  // namespace medspring::itk_bridge

@@ -11,8 +11,9 @@ namespace medspring {
 
 MaskComparison compare_masks(const Mask& a, const Mask& b) {
   if (!a.geometry.same_grid(b.geometry))
-    throw InputError("reference", "is on a different grid (" + b.geometry.describe() + ") from the segmentation (" +
-                                      a.geometry.describe() + "); expected the same image grid");
+    throw InputError("reference", "is on a different grid (" + b.geometry.describe() +
+                                      ") from the segmentation (" + a.geometry.describe() +
+                                      "); expected the same image grid");
   MaskComparison c;
   std::size_t na = 0, nb = 0, both = 0;
   for (size_t i = 0; i < a.data.size(); ++i) {
@@ -24,9 +25,11 @@ MaskComparison compare_masks(const Mask& a, const Mask& b) {
   c.volume_a_ml = na * a.geometry.voxel_volume_ml();
   c.volume_b_ml = nb * a.geometry.voxel_volume_ml();
   c.dice = na + nb ? 2.0 * both / static_cast<double>(na + nb) : 1.0;
-  c.jaccard = na + nb - both ? static_cast<double>(both) / static_cast<double>(na + nb - both) : 1.0;
+  c.jaccard =
+      na + nb - both ? static_cast<double>(both) / static_cast<double>(na + nb - both) : 1.0;
   if (na == 0 || nb == 0) {
-    c.mean_surface_distance_mm = c.hausdorff95_mm = c.hausdorff_mm = std::numeric_limits<double>::infinity();
+    c.mean_surface_distance_mm = c.hausdorff95_mm = c.hausdorff_mm =
+        std::numeric_limits<double>::infinity();
     return c;
   }
   const Mask sa = boundary_voxels(a), sb = boundary_voxels(b);

@@ -10,7 +10,8 @@
 namespace medspring {
 
 std::size_t count_set(const Mask& mask) {
-  return static_cast<std::size_t>(std::count_if(mask.data.begin(), mask.data.end(), [](std::uint8_t v) { return v != 0; }));
+  return static_cast<std::size_t>(
+      std::count_if(mask.data.begin(), mask.data.end(), [](std::uint8_t v) { return v != 0; }));
 }
 
 Vec3 centroid_index(const Mask& mask) {
@@ -46,9 +47,11 @@ int label_components(const Mask& mask, std::vector<int>& labels, std::vector<std
       const int i = static_cast<int>(p % n[0]);
       const int j = static_cast<int>((p / n[0]) % n[1]);
       const int k = static_cast<int>(p / (static_cast<std::size_t>(n[0]) * n[1]));
-      const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k}, {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
+      const int nb[6][3] = {{i - 1, j, k}, {i + 1, j, k}, {i, j - 1, k},
+                            {i, j + 1, k}, {i, j, k - 1}, {i, j, k + 1}};
       for (const auto& c : nb) {
-        if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= n[0] || c[1] >= n[1] || c[2] >= n[2]) continue;
+        if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= n[0] || c[1] >= n[1] || c[2] >= n[2])
+          continue;
         const std::size_t q = mask.geometry.linear(c[0], c[1], c[2]);
         if (mask.data[q] && !labels[q]) {
           labels[q] = current;
@@ -88,7 +91,9 @@ bool touches_border(const Mask& mask) {
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i)
-        if ((i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1) && mask.at(i, j, k)) return true;
+        if ((i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1) &&
+            mask.at(i, j, k))
+          return true;
   return false;
 }
 
@@ -99,9 +104,10 @@ Mask boundary_voxels(const Mask& mask) {
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
         if (!mask.at(i, j, k)) continue;
-        const bool edge = i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1;
-        if (edge || !mask.at(i - 1, j, k) || !mask.at(i + 1, j, k) || !mask.at(i, j - 1, k) || !mask.at(i, j + 1, k) ||
-            !mask.at(i, j, k - 1) || !mask.at(i, j, k + 1))
+        const bool edge =
+            i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1;
+        if (edge || !mask.at(i - 1, j, k) || !mask.at(i + 1, j, k) || !mask.at(i, j - 1, k) ||
+            !mask.at(i, j + 1, k) || !mask.at(i, j, k - 1) || !mask.at(i, j, k + 1))
           out.at(i, j, k) = 1;
       }
   return out;
@@ -109,7 +115,8 @@ Mask boundary_voxels(const Mask& mask) {
 
 Mask select_label(const ImageF& labels, int label) {
   Mask out(labels.geometry, 0);
-  for (size_t i = 0; i < labels.data.size(); ++i) out.data[i] = std::lround(labels.data[i]) == label;
+  for (size_t i = 0; i < labels.data.size(); ++i)
+    out.data[i] = std::lround(labels.data[i]) == label;
   return out;
 }
 

@@ -17,7 +17,8 @@ enum class Tissue { Air, Fat, Parenchyma, Muscle, Bone };
 Vec3 to_kidney_frame(const KidneyPhantomOptions& o, const Vec3& lps) {
   const double t = o.tilt_deg * M_PI / 180.0;
   // Tilt about the AP axis so the upper pole leans toward the midline.
-  return Vec3(std::cos(t) * lps.x() + std::sin(t) * lps.z(), lps.y(), -std::sin(t) * lps.x() + std::cos(t) * lps.z());
+  return Vec3(std::cos(t) * lps.x() + std::sin(t) * lps.z(), lps.y(),
+              -std::sin(t) * lps.x() + std::cos(t) * lps.z());
 }
 
 bool in_notch(const KidneyPhantomOptions& o, const Vec3& k) {
@@ -37,7 +38,8 @@ bool in_bean(const KidneyPhantomOptions& o, const Vec3& k) {
 Vec3 muscle_axis_point(const KidneyPhantomOptions& o) {
   // A vertical muscle medial and posterior to the kidney.
   const double r = 16.0;
-  return Vec3(-(o.semi_axes_mm.x() + o.muscle_gap_mm + r) * 0.85, 0.55 * o.semi_axes_mm.y() + 0.4 * r, 0);
+  return Vec3(-(o.semi_axes_mm.x() + o.muscle_gap_mm + r) * 0.85,
+              0.55 * o.semi_axes_mm.y() + 0.4 * r, 0);
 }
 
 Tissue tissue_at(const KidneyPhantomOptions& o, const Vec3& lps) {
@@ -55,11 +57,16 @@ Tissue tissue_at(const KidneyPhantomOptions& o, const Vec3& lps) {
 
 double tissue_hu(const KidneyPhantomOptions& o, Tissue t) {
   switch (t) {
-    case Tissue::Air: return o.air_hu;
-    case Tissue::Fat: return o.fat_hu;
-    case Tissue::Parenchyma: return o.parenchyma_hu;
-    case Tissue::Muscle: return o.muscle_hu;
-    case Tissue::Bone: return o.bone_hu;
+    case Tissue::Air:
+      return o.air_hu;
+    case Tissue::Fat:
+      return o.fat_hu;
+    case Tissue::Parenchyma:
+      return o.parenchyma_hu;
+    case Tissue::Muscle:
+      return o.muscle_hu;
+    case Tissue::Bone:
+      return o.bone_hu;
   }
   return 0;
 }
@@ -108,7 +115,8 @@ KidneyPhantom make_kidney_phantom(const KidneyPhantomOptions& o) {
   const double t = o.tilt_deg * M_PI / 180.0;
   // The hilum centre in the kidney frame, mapped back to LPS (inverse of the tilt).
   const Vec3 hk(-o.semi_axes_mm.x() * 0.55, 0, 0);  // deep in the notch, parenchyma on three sides
-  p.hilum_lps = Vec3(std::cos(t) * hk.x() - std::sin(t) * hk.z(), hk.y(), std::sin(t) * hk.x() + std::cos(t) * hk.z());
+  p.hilum_lps = Vec3(std::cos(t) * hk.x() - std::sin(t) * hk.z(), hk.y(),
+                     std::sin(t) * hk.x() + std::cos(t) * hk.z());
   p.air_lps = g.index_to_lps(Vec3(1, 1, g.size[2] / 2.0));
   return p;
 }

@@ -15,30 +15,30 @@ namespace medspring {
 
 /// @brief Settings of make_kidney_phantom(). Defaults give a 1.5 x 1.5 x 2.5 mm scan.
 struct KidneyPhantomOptions {
-  std::array<int, 3> size = {96, 96, 72};           ///< voxels along i, j, k
-  Vec3 spacing_mm = Vec3(1.5, 1.5, 2.5);            ///< voxel size (anisotropic, as scans are)
-  Vec3 semi_axes_mm = Vec3(27, 21, 52);             ///< kidney half-widths: lateral, AP, cranio-caudal
-  double tilt_deg = 15;                             ///< upper pole tilted toward the midline
-  double parenchyma_hu = 30;                        ///< renal parenchyma (native CT)
-  double fat_hu = -85;                              ///< perirenal and sinus fat
-  double muscle_hu = 52;                            ///< psoas-like muscle beside the kidney
-  double bone_hu = 650;                             ///< vertebra
-  double air_hu = -1000;                            ///< outside the body
-  double muscle_gap_mm = 5;                         ///< fat between kidney and muscle at the closest point
-  double blur_mm = 0.9;                             ///< scanner point-spread (Gaussian sigma)
-  double noise_hu = 12;                             ///< Gaussian noise (standard deviation)
-  int supersample = 3;                              ///< subsamples per axis per voxel (partial volume)
-  std::uint32_t seed = 1;                           ///< noise seed
+  std::array<int, 3> size = {96, 96, 72};  ///< voxels along i, j, k
+  Vec3 spacing_mm = Vec3(1.5, 1.5, 2.5);   ///< voxel size (anisotropic, as scans are)
+  Vec3 semi_axes_mm = Vec3(27, 21, 52);    ///< kidney half-widths: lateral, AP, cranio-caudal
+  double tilt_deg = 15;                    ///< upper pole tilted toward the midline
+  double parenchyma_hu = 30;               ///< renal parenchyma (native CT)
+  double fat_hu = -85;                     ///< perirenal and sinus fat
+  double muscle_hu = 52;                   ///< psoas-like muscle beside the kidney
+  double bone_hu = 650;                    ///< vertebra
+  double air_hu = -1000;                   ///< outside the body
+  double muscle_gap_mm = 5;                ///< fat between kidney and muscle at the closest point
+  double blur_mm = 0.9;                    ///< scanner point-spread (Gaussian sigma)
+  double noise_hu = 12;                    ///< Gaussian noise (standard deviation)
+  int supersample = 3;                     ///< subsamples per axis per voxel (partial volume)
+  std::uint32_t seed = 1;                  ///< noise seed
 };
 
 /// @brief The phantom image, its exact mask, and where it is.
 struct KidneyPhantom {
-  ImageF ct;            ///< intensities in HU
-  Mask truth;           ///< voxels whose centre lies inside the kidney
-  Vec3 center_lps;      ///< kidney centre (mm, LPS): a seed inside the parenchyma
-  Vec3 hilum_lps;       ///< a point in the sinus fat deep in the hilum, as the centroid of a
-                        ///< C-shaped kidney is (a seed outside the parenchyma)
-  Vec3 air_lps;         ///< a point in the air outside the body
+  ImageF ct;        ///< intensities in HU
+  Mask truth;       ///< voxels whose centre lies inside the kidney
+  Vec3 center_lps;  ///< kidney centre (mm, LPS): a seed inside the parenchyma
+  Vec3 hilum_lps;   ///< a point in the sinus fat deep in the hilum, as the centroid of a
+                    ///< C-shaped kidney is (a seed outside the parenchyma)
+  Vec3 air_lps;     ///< a point in the air outside the body
 };
 
 /// @brief Builds the phantom. The grid is stored RAS-first like clinical NIfTI files

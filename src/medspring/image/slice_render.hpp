@@ -18,15 +18,16 @@ struct SliceOutline {
 
 /// @brief Settings of render_orthogonal_slices().
 struct SliceRenderOptions {
-  double window_center = 40;   ///< display window centre (HU): soft tissue
-  double window_width = 400;   ///< display window width (HU)
-  double pixel_mm = 0;         ///< pixel size; 0: a third of the smallest voxel size
-  double field_mm = 0;         ///< square field of view; 0: the whole volume
+  double window_center = 40;  ///< display window centre (HU): soft tissue
+  double window_width = 400;  ///< display window width (HU)
+  double pixel_mm = 0;        ///< pixel size; 0: a third of the smallest voxel size
+  double field_mm = 0;        ///< square field of view; 0: the whole volume
 };
 
 /// @brief Axial, coronal and sagittal slices through `center_lps`, side by side, in the
 /// radiological convention (patient's right on the image's left, anterior and superior up).
-RgbImage render_orthogonal_slices(const ImageF& image, const Vec3& center_lps, const std::vector<SliceOutline>& outlines,
+RgbImage render_orthogonal_slices(const ImageF& image, const Vec3& center_lps,
+                                  const std::vector<SliceOutline>& outlines,
                                   const SliceRenderOptions& options = {});
 
 }  // namespace medspring

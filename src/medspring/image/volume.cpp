@@ -18,13 +18,14 @@ bool ImageGeometry::contains_index(const Vec3& ijk) const {
 
 bool ImageGeometry::same_grid(const ImageGeometry& o, double tol) const {
   return size == o.size && (spacing_mm - o.spacing_mm).cwiseAbs().maxCoeff() <= tol &&
-         (origin_mm - o.origin_mm).cwiseAbs().maxCoeff() <= tol && (direction - o.direction).cwiseAbs().maxCoeff() <= 1e-4;
+         (origin_mm - o.origin_mm).cwiseAbs().maxCoeff() <= tol &&
+         (direction - o.direction).cwiseAbs().maxCoeff() <= 1e-4;
 }
 
 std::string ImageGeometry::describe() const {
   std::ostringstream s;
-  s << size[0] << "x" << size[1] << "x" << size[2] << " voxels of " << spacing_mm.x() << "x" << spacing_mm.y() << "x"
-    << spacing_mm.z() << " mm";
+  s << size[0] << "x" << size[1] << "x" << size[2] << " voxels of " << spacing_mm.x() << "x"
+    << spacing_mm.y() << "x" << spacing_mm.z() << " mm";
   return s.str();
 }
 
@@ -41,7 +42,8 @@ float trilinear(const Volume<T>& v, const Vec3& ijk) {
     i0[a] = std::min(static_cast<int>(c[a]), std::max(n[a] - 2, 0));
     f[a] = c[a] - i0[a];
   }
-  const int i1 = std::min(i0[0] + 1, n[0] - 1), j1 = std::min(i0[1] + 1, n[1] - 1), k1 = std::min(i0[2] + 1, n[2] - 1);
+  const int i1 = std::min(i0[0] + 1, n[0] - 1), j1 = std::min(i0[1] + 1, n[1] - 1),
+            k1 = std::min(i0[2] + 1, n[2] - 1);
   auto at = [&](int i, int j, int k) { return static_cast<double>(v.at(i, j, k)); };
   const double c00 = at(i0[0], i0[1], i0[2]) * (1 - f[0]) + at(i1, i0[1], i0[2]) * f[0];
   const double c10 = at(i0[0], j1, i0[2]) * (1 - f[0]) + at(i1, j1, i0[2]) * f[0];
@@ -54,7 +56,11 @@ float trilinear(const Volume<T>& v, const Vec3& ijk) {
 
 }  // namespace
 
-float sample_trilinear(const ImageF& image, const Vec3& ijk) { return trilinear(image, ijk); }
-float sample_trilinear(const Mask& mask, const Vec3& ijk) { return trilinear(mask, ijk); }
+float sample_trilinear(const ImageF& image, const Vec3& ijk) {
+  return trilinear(image, ijk);
+}
+float sample_trilinear(const Mask& mask, const Vec3& ijk) {
+  return trilinear(mask, ijk);
+}
 
 }  // namespace medspring

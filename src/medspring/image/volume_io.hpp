@@ -17,10 +17,10 @@ namespace medspring {
 /// @brief What a file's header says, read without loading the voxels.
 struct VolumeInfo {
   ImageGeometry geometry;
-  int dimensions = 0;        ///< 3 for a volume
-  int components = 1;        ///< 1 for a scalar image
-  std::string pixel_type;    ///< ITK's component type name, e.g. "int", "unsigned_char"
-  std::string format;        ///< "NIfTI", "NRRD", "MetaImage" or "DICOM"
+  int dimensions = 0;      ///< 3 for a volume
+  int components = 1;      ///< 1 for a scalar image
+  std::string pixel_type;  ///< ITK's component type name, e.g. "int", "unsigned_char"
+  std::string format;      ///< "NIfTI", "NRRD", "MetaImage" or "DICOM"
 };
 
 /// @brief Settings of read_volume().
@@ -32,7 +32,8 @@ struct VolumeReadOptions {
 /// @brief Reads the header of a volume file or DICOM folder.
 /// @throws InputError naming the path if it is missing, unreadable, not an image, not a scalar
 /// 3-D volume, or larger than the memory limit
-VolumeInfo read_volume_info(const std::filesystem::path& path, const VolumeReadOptions& options = {});
+VolumeInfo read_volume_info(const std::filesystem::path& path,
+                            const VolumeReadOptions& options = {});
 
 /// @brief Reads a scalar 3-D volume as float (CT in HU).
 /// @throws InputError as read_volume_info, and for files that end before all their voxels
@@ -45,7 +46,8 @@ void write_mask(const std::filesystem::path& path, const Mask& mask);
 
 /// @brief Writes a volume as a DICOM series (int16, one file per slice) into `folder`, which
 /// is created (it must not hold other files). For trying the DICOM path of other tools.
-void write_dicom_series(const std::filesystem::path& folder, const ImageF& image, const std::string& description);
+void write_dicom_series(const std::filesystem::path& folder, const ImageF& image,
+                        const std::string& description);
 
 /// @brief Writes an intensity volume, rounded to int16 (CT in HU) unless `as_float`.
 void write_volume(const std::filesystem::path& path, const ImageF& image, bool as_float = false);

@@ -7,21 +7,25 @@
 
 namespace medspring {
 
-Vec3 coupling_force(const VirtualCoupling& c, const Vec3& device, const Vec3& device_velocity, const Vec3& tool,
-                    const Vec3& tool_velocity) {
+Vec3 coupling_force(const VirtualCoupling& c, const Vec3& device, const Vec3& device_velocity,
+                    const Vec3& tool, const Vec3& tool_velocity) {
   Vec3 f = c.stiffness * (device - tool) + c.damping * (device_velocity - tool_velocity);
   const double n = f.norm();
   if (n > c.max_force) f *= c.max_force / n;
   return f;
 }
 
-CoupledGrasp::CoupledGrasp(const SpringModel& model, std::vector<int> points, const VirtualCoupling& coupling, double dt)
+CoupledGrasp::CoupledGrasp(const SpringModel& model, std::vector<int> points,
+                           const VirtualCoupling& coupling, double dt)
     : m_coupling(coupling) {
   if (points.empty()) throw InputError("grasp", "expected at least one point to grasp");
   for (int p : points)
-    if (p < 0 || p >= model.num_points()) throw InputError("grasp point " + std::to_string(p), "is not a point of the model");
+    if (p < 0 || p >= model.num_points())
+      throw InputError("grasp point " + std::to_string(p), "is not a point of the model");
   if (!(coupling.stiffness >= 0) || !(coupling.damping >= 0) || !(coupling.max_force > 0))
-    throw InputError("coupling", "expected stiffness >= 0 N/m, damping >= 0 N s/m and a positive force limit in N");
+    throw InputError(
+        "coupling",
+        "expected stiffness >= 0 N/m, damping >= 0 N s/m and a positive force limit in N");
   if (!(dt > 0)) throw InputError("dt", "expected a positive step in seconds");
   m_points = std::move(points);
   for (int p : m_points) m_patch_mass += model.mass[p];
@@ -66,7 +70,8 @@ void CoupledGrasp::apply(const SpringModel&, const SimState& state, double, Step
   c.stiffness = m_k;
   c.damping = m_b;
   const Vec3 f = coupling_force(c, m_device + m_offset, m_device_velocity, x, v);
-  for (size_t k = 0; k < m_points.size(); ++k) loads.force.segment<3>(3 * m_points[k]) += m_share[k] * f;
+  for (size_t k = 0; k < m_points.size(); ++k)
+    loads.force.segment<3>(3 * m_points[k]) += m_share[k] * f;
   m_reaction = -f;
 }
 

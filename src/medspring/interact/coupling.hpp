@@ -29,8 +29,8 @@ struct VirtualCoupling {
 
 /// @brief The coupling's force on the tool's side (N): K (device - tool) + B (device velocity -
 /// tool velocity), clamped to `max_force` in length. Positions m, velocities m/s.
-Vec3 coupling_force(const VirtualCoupling& c, const Vec3& device, const Vec3& device_velocity, const Vec3& tool,
-                    const Vec3& tool_velocity);
+Vec3 coupling_force(const VirtualCoupling& c, const Vec3& device, const Vec3& device_velocity,
+                    const Vec3& tool, const Vec3& tool_velocity);
 
 /// @brief Forceps held by a device through a virtual coupling: the grasped points keep their
 /// places relative to each other only through the tissue; the coupling's force is spread over
@@ -41,11 +41,13 @@ class CoupledGrasp final : public Interaction {
  public:
   /// @param points the grasped surface points (their centroid is the tool's position)
   /// @param coupling spring, damper and clamp; capped to the patch's mass and `dt` (s)
-  CoupledGrasp(const SpringModel& model, std::vector<int> points, const VirtualCoupling& coupling, double dt);
+  CoupledGrasp(const SpringModel& model, std::vector<int> points, const VirtualCoupling& coupling,
+               double dt);
   /// @brief Where the device is for the next step (m) and how fast it moves (m/s). The first
   /// call also fixes the offset between the device and the grasped points.
   void set_device(const SimState& state, const Vec3& position, const Vec3& velocity);
-  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
+  void apply(const SpringModel& model, const SimState& state, double t_end,
+             StepLoads& loads) override;
   bool active(double) const override { return true; }
   const char* kind() const override { return "coupled-grasp"; }
   /// @brief The force to render on the device (N), the same as reaction().

@@ -26,14 +26,19 @@ namespace {
 void require_kind(const nlohmann::json& j, const char* kind, const std::string& where) {
   if (!j.is_object()) throw InputError(where, "expected a tool's state (an object)");
   if (!j.contains("kind") || j["kind"] != kind)
-    throw InputError(where, "is the state of " + (j.contains("kind") ? "a " + j["kind"].dump() : std::string("no tool")) +
-                                ", not of a " + kind + " (the scenario's tools differ)");
+    throw InputError(where,
+                     "is the state of " +
+                         (j.contains("kind") ? "a " + j["kind"].dump() : std::string("no tool")) +
+                         ", not of a " + kind + " (the scenario's tools differ)");
 }
 
 }  // namespace
 
 nlohmann::json Interaction::save_state() const {
-  return {{"kind", kind()}, {"reaction", exact::vec(m_reaction)}, {"work", exact::number(m_work)}, {"points", m_points}};
+  return {{"kind", kind()},
+          {"reaction", exact::vec(m_reaction)},
+          {"work", exact::number(m_work)},
+          {"points", m_points}};
 }
 
 void Interaction::restore_state(const nlohmann::json& j, const std::string& where) {
@@ -59,7 +64,8 @@ void Interaction::restore_state(const nlohmann::json& j, const std::string& wher
 namespace {
 
 // A force's or grasp's points are its settings: the state must name the same ones.
-void require_same_points(const std::vector<int>& mine, const char* kind, const nlohmann::json& j, const std::string& where) {
+void require_same_points(const std::vector<int>& mine, const char* kind, const nlohmann::json& j,
+                         const std::string& where) {
   require_kind(j, kind, where);
   if (j.contains("points") && j["points"] != nlohmann::json(mine))
     throw InputError(where + ".points", "are not this tool's points (another model or scenario)");
@@ -69,7 +75,8 @@ void require_same_points(const std::vector<int>& mine, const char* kind, const n
 
 std::vector<int> surface_points_near(const SpringModel& m, const Vec3& c, double radius) {
   std::vector<std::pair<double, int>> d;
-  for (int i = 0; i < m.surface_points; ++i) d.emplace_back((m.rest_positions.segment<3>(3 * i) - c).norm(), i);
+  for (int i = 0; i < m.surface_points; ++i)
+    d.emplace_back((m.rest_positions.segment<3>(3 * i) - c).norm(), i);
   std::sort(d.begin(), d.end());
   std::vector<int> out;
   for (const auto& [dist, i] : d)
@@ -80,15 +87,23 @@ std::vector<int> surface_points_near(const SpringModel& m, const Vec3& c, double
 int extreme_surface_point(const SpringModel& m, const Vec3& dir) {
   int best = 0;
   for (int i = 1; i < m.surface_points; ++i)
-    if (m.rest_positions.segment<3>(3 * i).dot(dir) > m.rest_positions.segment<3>(3 * best).dot(dir)) best = i;
+    if (m.rest_positions.segment<3>(3 * i).dot(dir) >
+        m.rest_positions.segment<3>(3 * best).dot(dir))
+      best = i;
   return best;
 }
 
-int nearest_surface_point(const SpringModel& m, const Vec3& p) { return surface_points_near(m, p, 0).front(); }
+int nearest_surface_point(const SpringModel& m, const Vec3& p) {
+  return surface_points_near(m, p, 0).front();
+}
 
-RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp,
-                         std::vector<double> weights)
-    : m_force(total_force), m_start(start), m_end(end), m_ramp(ramp), m_weights(std::move(weights)) {
+RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end,
+                         double ramp, std::vector<double> weights)
+    : m_force(total_force),
+      m_start(start),
+      m_end(end),
+      m_ramp(ramp),
+      m_weights(std::move(weights)) {
   m_points = std::move(points);
   if (m_weights.empty()) m_weights.assign(m_points.size(), 1.0);
   MEDSPRING_ASSERT(m_weights.size() == m_points.size(), "one weight per point of the region");
@@ -119,7 +134,9 @@ Grasp::Grasp(std::vector<int> points, Path path, double start, double release)
   std::sort(m_points.begin(), m_points.end());
 }
 
-Vec3 Grasp::jaw_position(double t) const { return m_centroid + offset_at(t); }
+Vec3 Grasp::jaw_position(double t) const {
+  return m_centroid + offset_at(t);
+}
 
 void Grasp::apply(const SpringModel&, const SimState& s, double t_end, StepLoads& loads) {
   m_work = 0;
@@ -142,10 +159,14 @@ void Grasp::apply(const SpringModel&, const SimState& s, double t_end, StepLoads
   // Merge into the (ascending) fixed list.
   const Vec3 offset = offset_at(t_end);
   std::vector<std::pair<int, Vec3>> merged;
-  for (size_t c = 0; c < loads.fixed.size(); ++c) merged.emplace_back(loads.fixed[c], loads.targets[c]);
-  for (size_t c = 0; c < m_points.size(); ++c) merged.emplace_back(m_points[c], m_grasped_at[c] + offset);
-  std::sort(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  merged.erase(std::unique(merged.begin(), merged.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+  for (size_t c = 0; c < loads.fixed.size(); ++c)
+    merged.emplace_back(loads.fixed[c], loads.targets[c]);
+  for (size_t c = 0; c < m_points.size(); ++c)
+    merged.emplace_back(m_points[c], m_grasped_at[c] + offset);
+  std::sort(merged.begin(), merged.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  merged.erase(std::unique(merged.begin(), merged.end(),
+                           [](const auto& a, const auto& b) { return a.first == b.first; }),
                merged.end());
   loads.fixed.clear();
   loads.targets.clear();
@@ -186,13 +207,15 @@ nlohmann::json Grasp::save_state() const {
 void Grasp::restore_state(const nlohmann::json& j, const std::string& where) {
   require_same_points(m_points, kind(), j, where);
   for (const char* key : {"holding", "steered", "steer_offset", "grasped_at", "centroid"})
-    if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+    if (!j.is_object() || !j.contains(key))
+      throw InputError(where, std::string("has no \"") + key + "\"");
   if (!j["holding"].is_boolean() || !j["steered"].is_boolean())
     throw InputError(where, "expected \"holding\" and \"steered\" as true or false");
   const std::vector<Vec3> grasped = exact::read_points(j["grasped_at"], where + ".grasped_at");
   const bool holding = j["holding"].get<bool>();
   if (holding && grasped.size() != m_points.size())
-    throw InputError(where + ".grasped_at", "holds " + std::to_string(grasped.size()) + " points; expected " +
+    throw InputError(where + ".grasped_at", "holds " + std::to_string(grasped.size()) +
+                                                " points; expected " +
                                                 std::to_string(m_points.size()));
   const Vec3 steer = exact::read_vec(j["steer_offset"], where + ".steer_offset");
   const Vec3 centroid = exact::read_vec(j["centroid"], where + ".centroid");
@@ -233,7 +256,8 @@ void Probe::after_step(const SpringModel& m, const SimState&, SimState& after, d
     if (vn < 0) v -= vn * n;
     after.v.segment<3>(3 * i) = v;
     impulse += m.mass[i] * (v - old_v);
-    // An upper bound of the push's work: force times displacement, and the kinetic energy it changed.
+    // An upper bound of the push's work: force times displacement, and the kinetic energy it
+    // changed.
     m_work += std::abs((m.mass[i] * (v - old_v) / dt).dot(after.x.segment<3>(3 * i) - old_x)) +
               std::abs(0.5 * m.mass[i] * (v.squaredNorm() - old_v.squaredNorm()));
     m_points.push_back(i);
@@ -251,7 +275,8 @@ nlohmann::json Probe::save_state() const {
 
 void Probe::restore_state(const nlohmann::json& j, const std::string& where) {
   for (const char* key : {"path_t", "path", "t_end"})
-    if (!j.is_object() || !j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
+    if (!j.is_object() || !j.contains(key))
+      throw InputError(where, std::string("has no \"") + key + "\"");
   Path center;
   center.times = exact::read_array(j["path_t"], where + ".path_t");
   center.offsets = exact::read_points(j["path"], where + ".path");

@@ -26,9 +26,11 @@ class Interaction {
  public:
   virtual ~Interaction() = default;
   /// @brief Adds this tool's loads for the step ending at `t_end` (forces, prescribed points).
-  virtual void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) = 0;
+  virtual void apply(const SpringModel& model, const SimState& state, double t_end,
+                     StepLoads& loads) = 0;
   /// @brief After the solver's step: enforce contact, measure the reaction.
-  virtual void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) {}
+  virtual void after_step(const SpringModel& model, const SimState& before, SimState& after,
+                          double dt) {}
   /// @brief Whether the tool acts at time t.
   virtual bool active(double t) const = 0;
   /// @brief Force of the tissue on the tool during the last step (N).
@@ -68,9 +70,10 @@ int nearest_surface_point(const SpringModel& model, const Vec3& p);
 /// `ramp` seconds from `start`, held until `end`.
 class RegionForce final : public Interaction {
  public:
-  RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end, double ramp,
-              std::vector<double> weights = {});
-  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
+  RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end,
+              double ramp, std::vector<double> weights = {});
+  void apply(const SpringModel& model, const SimState& state, double t_end,
+             StepLoads& loads) override;
   bool active(double t) const override { return t > m_start && t <= m_end; }
   const char* kind() const override { return "force"; }
   void restore_state(const nlohmann::json& j, const std::string& where) override;
@@ -86,8 +89,10 @@ class RegionForce final : public Interaction {
 class Grasp final : public Interaction {
  public:
   Grasp(std::vector<int> points, Path path, double start, double release);
-  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
-  void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) override;
+  void apply(const SpringModel& model, const SimState& state, double t_end,
+             StepLoads& loads) override;
+  void after_step(const SpringModel& model, const SimState& before, SimState& after,
+                  double dt) override;
   bool active(double t) const override { return t > m_start && t <= m_release; }
   const char* kind() const override { return "grasp"; }
   nlohmann::json save_state() const override;
@@ -104,7 +109,9 @@ class Grasp final : public Interaction {
   }
 
  private:
-  Vec3 offset_at(double t) const { return m_steered ? m_steer_offset : Vec3(m_path.at(t) - m_path.at(m_start)); }
+  Vec3 offset_at(double t) const {
+    return m_steered ? m_steer_offset : Vec3(m_path.at(t) - m_path.at(m_start));
+  }
   Path m_path;
   double m_start, m_release;
   bool m_holding = false, m_steered = false;
@@ -118,8 +125,10 @@ class Grasp final : public Interaction {
 class Probe final : public Interaction {
  public:
   Probe(const Path& center, double radius, double start, double end);
-  void apply(const SpringModel& model, const SimState& state, double t_end, StepLoads& loads) override;
-  void after_step(const SpringModel& model, const SimState& before, SimState& after, double dt) override;
+  void apply(const SpringModel& model, const SimState& state, double t_end,
+             StepLoads& loads) override;
+  void after_step(const SpringModel& model, const SimState& before, SimState& after,
+                  double dt) override;
   bool active(double t) const override { return t > m_start && t <= m_end; }
   const char* kind() const override { return "probe"; }
   nlohmann::json save_state() const override;

@@ -11,8 +11,12 @@
 namespace medspring {
 
 Simulation::Simulation(const SpringModel& model, const SimulationOptions& options)
-    : m_model(model), m_options(options), m_solver(make_solver(model, options.solver)), m_state(rest_state(model)) {
-  if (!(options.dt > 0) || !std::isfinite(options.dt)) throw InputError("dt", "expected a positive time step in seconds");
+    : m_model(model),
+      m_options(options),
+      m_solver(make_solver(model, options.solver)),
+      m_state(rest_state(model)) {
+  if (!(options.dt > 0) || !std::isfinite(options.dt))
+    throw InputError("dt", "expected a positive time step in seconds");
   Vec3 lo, hi;
   rest_bounds(model, lo, hi);
   m_size = std::max((hi - lo).norm(), 1e-6);
@@ -22,16 +26,21 @@ Simulation::Simulation(const SpringModel& model, const SimulationOptions& option
       // Split each step up front rather than let it blow up first, into as few equal
       // substeps as the bound allows (not the next power of two: up to twice the work).
       const double parts = std::ceil(options.dt / m_stable_step * (1 + 1e-12));
-      m_base_parts = static_cast<int>(std::min(parts, static_cast<double>(1 << options.max_halvings)));
-      logger().warn("symplectic Euler: dt = {:.3g} s exceeds this model's stable step {:.3g} s; each step runs as {} substeps "
-                    "(the implicit and projective solvers need none)",
-                    options.dt, m_stable_step, m_base_parts);
+      m_base_parts =
+          static_cast<int>(std::min(parts, static_cast<double>(1 << options.max_halvings)));
+      logger().warn(
+          "symplectic Euler: dt = {:.3g} s exceeds this model's stable step {:.3g} s; each step "
+          "runs as {} substeps "
+          "(the implicit and projective solvers need none)",
+          options.dt, m_stable_step, m_base_parts);
     }
   }
 }
 
 void Simulation::remove(const Interaction* tool) {
-  m_tools.erase(std::remove_if(m_tools.begin(), m_tools.end(), [tool](const auto& t) { return t.get() == tool; }), m_tools.end());
+  m_tools.erase(std::remove_if(m_tools.begin(), m_tools.end(),
+                               [tool](const auto& t) { return t.get() == tool; }),
+                m_tools.end());
 }
 
 Vec3 Simulation::tool_force() const {
@@ -56,7 +65,8 @@ bool Simulation::substep(double dt, StepInfo& info) {
   loads.fixed.clear();
   loads.targets.clear();
   if (m_options.gravity != Vec3::Zero())
-    for (int i = 0; i < n; ++i) loads.force.segment<3>(3 * i) += m_model.mass[i] * m_options.gravity;
+    for (int i = 0; i < n; ++i)
+      loads.force.segment<3>(3 * i) += m_model.mass[i] * m_options.gravity;
   const double t_end = m_state.time + dt;
   for (const auto& tool : m_tools) tool->apply(m_model, m_state, t_end, loads);
   const StepInfo s = m_solver->step(m_state, loads, dt);
@@ -73,7 +83,8 @@ bool Simulation::substep(double dt, StepInfo& info) {
     m_budget += std::abs(loads.force.dot(m_state.x - before.x));
     for (const auto& tool : m_tools) m_budget += std::abs(tool->work());
     const double max_disp = (m_state.x - m_model.rest_positions).cwiseAbs().maxCoeff();
-    ok = max_disp < 10 * m_size && kinetic_energy(m_model, m_state.v) <= m_options.blowup_factor * m_budget + 1e-12;
+    ok = max_disp < 10 * m_size &&
+         kinetic_energy(m_model, m_state.v) <= m_options.blowup_factor * m_budget + 1e-12;
   }
   if (!ok) {
     m_state = before;
@@ -115,9 +126,11 @@ StepReport Simulation::step() {
         m_calm_steps = 0;
         // Warn on the first few and then every hundredth, so a long run's log stays readable.
         if (m_recovered <= 3 || m_recovered % 100 == 0)
-          logger().warn("t = {:.4f} s: step unstable at dt = {:.3g} s (NaN or energy blow-up); rolled back and went on with "
-                        "{} substeps of {:.3g} s ({} steps recovered so far)",
-                        t0, m_options.dt / (m_base_parts << m_level), parts, h, m_recovered);
+          logger().warn(
+              "t = {:.4f} s: step unstable at dt = {:.3g} s (NaN or energy blow-up); rolled back "
+              "and went on with "
+              "{} substeps of {:.3g} s ({} steps recovered so far)",
+              t0, m_options.dt / (m_base_parts << m_level), parts, h, m_recovered);
       }
       m_level = level;
       report.kinetic_energy = kinetic_energy(m_model, m_state.v);
@@ -126,33 +139,32 @@ StepReport Simulation::step() {
     m_state = start;
     m_budget = budget;
   }
-  throw SimulationError("simulation unstable at t = " + std::to_string(t0) + " s even with steps of " +
-                        std::to_string(m_options.dt / (m_base_parts << m_options.max_halvings)) +
-                        " s; lower the stiffness or the step, or use the implicit or projective solver");
+  throw SimulationError(
+      "simulation unstable at t = " + std::to_string(t0) + " s even with steps of " +
+      std::to_string(m_options.dt / (m_base_parts << m_options.max_halvings)) +
+      " s; lower the stiffness or the step, or use the implicit or projective solver");
 }
 
 nlohmann::json Simulation::save_state() const {
   nlohmann::json tools = nlohmann::json::array();
   for (const auto& t : m_tools) tools.push_back(t->save_state());
-  nlohmann::json j = {{"x", exact::array(m_state.x)},
-                      {"v", exact::array(m_state.v)},
-                      {"time", exact::number(m_state.time)},
-                      {"recovered_steps", m_recovered},
-                      {"base_parts", m_base_parts},
-                      {"level", m_level},
-                      {"calm_steps", m_calm_steps},
-                      {"budget", exact::number(m_budget)},
-                      {"budget_valid", m_budget_valid},
-                      {"tools", tools}};
+  nlohmann::json j = {{"x", exact::array(m_state.x)},        {"v", exact::array(m_state.v)},
+                      {"time", exact::number(m_state.time)}, {"recovered_steps", m_recovered},
+                      {"base_parts", m_base_parts},          {"level", m_level},
+                      {"calm_steps", m_calm_steps},          {"budget", exact::number(m_budget)},
+                      {"budget_valid", m_budget_valid},      {"tools", tools}};
   if (m_state.acceleration.size() > 0) j["acceleration"] = exact::array(m_state.acceleration);
-  if (m_state.earlier_acceleration.size() > 0) j["earlier_acceleration"] = exact::array(m_state.earlier_acceleration);
-  if (m_state.frame_rotations.size() > 0) j["frame_rotations"] = exact::array(m_state.frame_rotations);
+  if (m_state.earlier_acceleration.size() > 0)
+    j["earlier_acceleration"] = exact::array(m_state.earlier_acceleration);
+  if (m_state.cluster_rotations.size() > 0)
+    j["cluster_rotations"] = exact::array(m_state.cluster_rotations);
   return j;
 }
 
 void Simulation::restore_state(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object()) throw InputError(where, "expected the simulation's state (an object)");
-  for (const char* key : {"x", "v", "time", "recovered_steps", "base_parts", "level", "calm_steps", "budget", "budget_valid", "tools"})
+  for (const char* key : {"x", "v", "time", "recovered_steps", "base_parts", "level", "calm_steps",
+                          "budget", "budget_valid", "tools"})
     if (!j.contains(key)) throw InputError(where, std::string("has no \"") + key + "\"");
   const long n3 = 3L * m_model.num_points();
   SimState s;
@@ -160,16 +172,24 @@ void Simulation::restore_state(const nlohmann::json& j, const std::string& where
   s.v = exact::read_vector(j["v"], where + ".v", n3);
   s.time = exact::read_number(j["time"], where + ".time");
   // The projective solver's first guess (SimState::acceleration and earlier_acceleration) and
-  // its frames' rotations: absent before its first steps.
-  if (j.contains("acceleration")) s.acceleration = exact::read_vector(j["acceleration"], where + ".acceleration", n3);
+  // its clusters' rotations: absent before its first steps.
+  if (j.contains("acceleration"))
+    s.acceleration = exact::read_vector(j["acceleration"], where + ".acceleration", n3);
   if (j.contains("earlier_acceleration"))
-    s.earlier_acceleration = exact::read_vector(j["earlier_acceleration"], where + ".earlier_acceleration", n3);
-  if (j.contains("frame_rotations"))
-    s.frame_rotations = exact::read_vector(j["frame_rotations"], where + ".frame_rotations", 4L * m_model.frames);
+    s.earlier_acceleration =
+        exact::read_vector(j["earlier_acceleration"], where + ".earlier_acceleration", n3);
+  // "frame_rotations": the same, in checkpoints written before the clusters' name.
+  const char* rotations = j.contains("cluster_rotations") || !j.contains("frame_rotations")
+                              ? "cluster_rotations"
+                              : "frame_rotations";
+  if (j.contains(rotations))
+    s.cluster_rotations =
+        exact::read_vector(j[rotations], where + "." + rotations, 4L * m_model.clusters);
   auto whole = [&](const char* key, int lo, int hi) {
     const nlohmann::json& v = j[key];
     if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
-      throw InputError(where + "." + key, "expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
+      throw InputError(where + "." + key, "expected a whole number from " + std::to_string(lo) +
+                                              " to " + std::to_string(hi));
     return v.get<int>();
   };
   const int recovered = whole("recovered_steps", 0, 2147483647);
@@ -177,10 +197,12 @@ void Simulation::restore_state(const nlohmann::json& j, const std::string& where
   const int level = whole("level", 0, m_options.max_halvings);
   const int calm = whole("calm_steps", 0, 2147483647);
   if (base_parts != m_base_parts)
-    throw InputError(where + ".base_parts", "is " + std::to_string(base_parts) + " substeps; this model and step need " +
-                                                std::to_string(m_base_parts) + " (another model or dt)");
+    throw InputError(where + ".base_parts",
+                     "is " + std::to_string(base_parts) + " substeps; this model and step need " +
+                         std::to_string(m_base_parts) + " (another model or dt)");
   const double budget = exact::read_number(j["budget"], where + ".budget");
-  if (!j["budget_valid"].is_boolean()) throw InputError(where + ".budget_valid", "expected true or false");
+  if (!j["budget_valid"].is_boolean())
+    throw InputError(where + ".budget_valid", "expected true or false");
   const nlohmann::json& tools = j["tools"];
   if (!tools.is_array() || tools.size() != m_tools.size())
     throw InputError(where + ".tools", "expected the states of " + std::to_string(m_tools.size()) +
@@ -189,7 +211,8 @@ void Simulation::restore_state(const nlohmann::json& j, const std::string& where
   std::vector<nlohmann::json> before;
   for (const auto& t : m_tools) before.push_back(t->save_state());
   try {
-    for (size_t k = 0; k < m_tools.size(); ++k) m_tools[k]->restore_state(tools[k], where + ".tools[" + std::to_string(k) + "]");
+    for (size_t k = 0; k < m_tools.size(); ++k)
+      m_tools[k]->restore_state(tools[k], where + ".tools[" + std::to_string(k) + "]");
   } catch (...) {
     for (size_t k = 0; k < m_tools.size(); ++k) m_tools[k]->restore_state(before[k], "tool");
     throw;
@@ -202,8 +225,9 @@ void Simulation::restore_state(const nlohmann::json& j, const std::string& where
   m_budget_valid = j["budget_valid"].get<bool>();
 }
 
-Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points, const std::vector<double>& weights,
-                                   const Vec3& force, double seconds) {
+Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points,
+                                   const std::vector<double>& weights, const Vec3& force,
+                                   double seconds) {
   SimulationOptions o;
   o.solver.kind = SolverKind::Projective;
   // The factor, not the Chebyshev sweep: a trial may push hard enough to buckle the surface,

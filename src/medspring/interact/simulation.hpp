@@ -14,12 +14,13 @@ namespace medspring {
 
 /// @brief Settings of a Simulation.
 struct SimulationOptions {
-  SolverOptions solver;              ///< integrator and its iterations
-  double dt = 1e-3;                  ///< fixed step (s)
-  Vec3 gravity = Vec3::Zero();       ///< m/s^2 (LPS: +z is superior)
-  int max_halvings = 6;              ///< the guard halves a step at most this many times beyond the
-                                     ///< substeps the stable step asks for (which are at most 2^this)
-  double blowup_factor = 2.0;        ///< kinetic energy may not exceed this times the energy put in so far
+  SolverOptions solver;         ///< integrator and its iterations
+  double dt = 1e-3;             ///< fixed step (s)
+  Vec3 gravity = Vec3::Zero();  ///< m/s^2 (LPS: +z is superior)
+  int max_halvings = 6;         ///< the guard halves a step at most this many times beyond the
+                                ///< substeps the stable step asks for (which are at most 2^this)
+  double blowup_factor =
+      2.0;  ///< kinetic energy may not exceed this times the energy put in so far
 };
 
 /// @brief Raised when a step fails even at the smallest substep.
@@ -30,8 +31,8 @@ class SimulationError : public std::runtime_error {
 
 /// @brief What one call of Simulation::step() did.
 struct StepReport {
-  int substeps = 1;         ///< 1 unless the guard had to split the step
-  StepInfo solver;          ///< summed over substeps
+  int substeps = 1;  ///< 1 unless the guard had to split the step
+  StepInfo solver;   ///< summed over substeps
   double kinetic_energy = 0;
 };
 
@@ -68,13 +69,15 @@ class Simulation {
   /// done on it. Dampers only take energy away, so a stable run stays below this.
   double energy_budget() const { return m_budget; }
   /// @brief Everything a later step depends on, doubles exact (for checkpoints): the state
-  /// (x, v, time, the last two steps' accelerations and the frames' rotations), the guard's counters and substep level,
-  /// the energy budget, and each tool's save_state() in order. A Simulation made with the same model, options and tools that
-  /// restore_state()s it steps on bit for bit as this one would. (The solvers carry nothing
-  /// from one step to the next but caches that are functions of dt and the fixed points.)
+  /// (x, v, time, the last two steps' accelerations and the clusters' rotations), the guard's
+  /// counters and substep level, the energy budget, and each tool's save_state() in order. A
+  /// Simulation made with the same model, options and tools that restore_state()s it steps on bit
+  /// for bit as this one would. (The solvers carry nothing from one step to the next but caches
+  /// that are functions of dt and the fixed points.)
   nlohmann::json save_state() const;
   /// @brief Restores what save_state() gave.
-  /// @throws InputError(where, ...) when it does not fit this model or these tools (nothing changes then)
+  /// @throws InputError(where, ...) when it does not fit this model or these tools (nothing changes
+  /// then)
   void restore_state(const nlohmann::json& j, const std::string& where);
 
  private:
@@ -87,12 +90,12 @@ class Simulation {
   SimState m_state;
   SimState m_before, m_step_start;  // a substep's and a step's starting states, for rolling back
   StepLoads m_loads;                // a substep's loads
-  double m_size = 1;          // model's bounding-box diagonal (m)
+  double m_size = 1;                // model's bounding-box diagonal (m)
   double m_stable_step = 0;
   int m_recovered = 0;
-  int m_base_parts = 1;       // substeps the stable step bound asks for up front
-  int m_level = 0;            // halvings that worked last (m_base_parts * 2^level substeps)
-  int m_calm_steps = 0;       // steps since the level last went up
+  int m_base_parts = 1;  // substeps the stable step bound asks for up front
+  int m_level = 0;       // halvings that worked last (m_base_parts * 2^level substeps)
+  int m_calm_steps = 0;  // steps since the level last went up
   double m_budget = 0;
   bool m_budget_valid = false;
 };
@@ -101,7 +104,8 @@ class Simulation {
 /// `weights`, empty: even): projective steps of 5 ms with 20 iterations for `seconds`, the
 /// force ramped over the first 0.3 s. For sizing loads and tuning stiffness, where only the
 /// settled shape matters.
-Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points, const std::vector<double>& weights,
-                                   const Vec3& force, double seconds = 1.5);
+Eigen::VectorXd settle_under_force(const SpringModel& model, const std::vector<int>& points,
+                                   const std::vector<double>& weights, const Vec3& force,
+                                   double seconds = 1.5);
 
 }  // namespace medspring

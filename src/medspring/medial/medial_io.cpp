@@ -15,9 +15,12 @@ namespace {
 
 const char* kind_name(AtomKind k) {
   switch (k) {
-    case AtomKind::End: return "end";
-    case AtomKind::Junction: return "junction";
-    case AtomKind::Interior: return "interior";
+    case AtomKind::End:
+      return "end";
+    case AtomKind::Junction:
+      return "junction";
+    case AtomKind::Interior:
+      return "interior";
   }
   return "interior";
 }
@@ -28,19 +31,30 @@ nlohmann::json medial_to_json(const MedialRep& rep, const MedialOptions& o) {
   nlohmann::json j;
   j["format"] = "medspring-medial";
   j["version"] = 1;
-  j["frame"] = "LPS";
+  j["space"] = "LPS";
   j["units"] = "mm";
-  j["settings"] = {{"atoms", o.atoms}, {"spokes", o.spokes}, {"theta_deg", o.theta_deg}, {"cap_spokes", o.cap_spokes},
+  j["settings"] = {{"atoms", o.atoms},
+                   {"spokes", o.spokes},
+                   {"theta_deg", o.theta_deg},
+                   {"cap_spokes", o.cap_spokes},
                    {"grid_mm", rep.report.grid_mm}};
   const std::vector<int> deg = rep.skeleton.degrees();
   nlohmann::json nodes = nlohmann::json::array(), branches = nlohmann::json::array();
   for (size_t n = 0; n < rep.skeleton.nodes.size(); ++n)
-    nodes.push_back({{"id", n}, {"position", vec(rep.skeleton.nodes[n])}, {"radius", rep.skeleton.node_radius[n]}, {"degree", deg[n]}});
+    nodes.push_back({{"id", n},
+                     {"position", vec(rep.skeleton.nodes[n])},
+                     {"radius", rep.skeleton.node_radius[n]},
+                     {"degree", deg[n]}});
   for (size_t b = 0; b < rep.skeleton.branches.size(); ++b) {
     const auto& br = rep.skeleton.branches[b];
     nlohmann::json pts = nlohmann::json::array();
     for (const Vec3& p : br.points) pts.push_back(vec(p));
-    branches.push_back({{"id", b}, {"from", br.from}, {"to", br.to}, {"length", br.length()}, {"points", pts}, {"radius", br.radius}});
+    branches.push_back({{"id", b},
+                        {"from", br.from},
+                        {"to", br.to},
+                        {"length", br.length()},
+                        {"points", pts},
+                        {"radius", br.radius}});
   }
   j["skeleton"] = {{"nodes", nodes}, {"branches", branches}};
   nlohmann::json atoms = nlohmann::json::array();
@@ -48,17 +62,22 @@ nlohmann::json medial_to_json(const MedialRep& rep, const MedialOptions& o) {
     const MedialAtom& at = rep.atoms[a];
     nlohmann::json spokes = nlohmann::json::array();
     for (const Spoke& s : at.spokes)
-      spokes.push_back({{"direction", vec(s.direction)}, {"length", s.length}, {"boundary", vec(s.boundary)}, {"cap", s.cap}, {"hit", s.hit}});
-    atoms.push_back({{"id", a},
-                     {"kind", kind_name(at.kind)},
-                     {"position", vec(at.position)},
-                     {"radius", at.radius},
-                     {"direction", vec(at.direction)},
-                     {"reference", vec(at.reference)},
-                     {"frame", {vec(at.direction), vec(at.reference), vec(at.direction.cross(at.reference))}},
-                     {"branch", at.branch},
-                     {"arc_mm", at.arc_mm},
-                     {"spokes", spokes}});
+      spokes.push_back({{"direction", vec(s.direction)},
+                        {"length", s.length},
+                        {"boundary", vec(s.boundary)},
+                        {"cap", s.cap},
+                        {"hit", s.hit}});
+    atoms.push_back(
+        {{"id", a},
+         {"kind", kind_name(at.kind)},
+         {"position", vec(at.position)},
+         {"radius", at.radius},
+         {"direction", vec(at.direction)},
+         {"reference", vec(at.reference)},
+         {"axes", {vec(at.direction), vec(at.reference), vec(at.direction.cross(at.reference))}},
+         {"branch", at.branch},
+         {"arc_mm", at.arc_mm},
+         {"spokes", spokes}});
   }
   j["atoms"] = atoms;
   j["atom_edges"] = rep.atom_edges;
@@ -74,7 +93,8 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
   for (size_t n = 0; n < nodes.size(); ++n) {
     const std::string where = name + ": skeleton.nodes[" + std::to_string(n) + "]";
     rep.skeleton.nodes.push_back(read_vec(field(nodes[n], "position", where), where + ".position"));
-    rep.skeleton.node_radius.push_back(read_number(field(nodes[n], "radius", where), where + ".radius"));
+    rep.skeleton.node_radius.push_back(
+        read_number(field(nodes[n], "radius", where), where + ".radius"));
   }
   const auto& branches = field(sk, "branches", name + ": skeleton");
   if (!branches.is_array()) throw InputError(name + ": skeleton.branches", "expected an array");
@@ -95,7 +115,8 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
     rep.skeleton.branches.push_back(std::move(br));
   }
   const auto& atoms = field(doc, "atoms", name);
-  if (!atoms.is_array() || atoms.empty()) throw InputError(name + ": atoms", "expected a non-empty array");
+  if (!atoms.is_array() || atoms.empty())
+    throw InputError(name + ": atoms", "expected a non-empty array");
   for (size_t a = 0; a < atoms.size(); ++a) {
     const std::string where = name + ": atoms[" + std::to_string(a) + "]";
     MedialAtom at;
@@ -105,8 +126,11 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
     at.reference = read_vec(field(atoms[a], "reference", where), where + ".reference");
     if (std::abs(at.direction.norm() - 1) > 1e-3 || std::abs(at.reference.norm() - 1) > 1e-3)
       throw InputError(where, "direction and reference must be unit vectors");
-    const std::string kind = json::read_string(atoms[a], "kind", name + ": atoms[" + std::to_string(a) + "]", "interior");
-    at.kind = kind == "end" ? AtomKind::End : kind == "junction" ? AtomKind::Junction : AtomKind::Interior;
+    const std::string kind = json::read_string(
+        atoms[a], "kind", name + ": atoms[" + std::to_string(a) + "]", "interior");
+    at.kind = kind == "end"        ? AtomKind::End
+              : kind == "junction" ? AtomKind::Junction
+                                   : AtomKind::Interior;
     const auto& spokes = field(atoms[a], "spokes", where);
     if (!spokes.is_array()) throw InputError(where + ".spokes", "expected an array");
     for (size_t s = 0; s < spokes.size(); ++s) {
@@ -118,7 +142,8 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
       sp.boundary = read_vec(field(spokes[s], "boundary", sw), sw + ".boundary");
       auto flag = [&](const char* key, bool fallback) {
         if (!spokes[s].contains(key)) return fallback;
-        if (!spokes[s][key].is_boolean()) throw InputError(sw + "." + key, "expected true or false");
+        if (!spokes[s][key].is_boolean())
+          throw InputError(sw + "." + key, "expected true or false");
         return spokes[s][key].get<bool>();
       };
       sp.cap = flag("cap", false);
@@ -133,8 +158,10 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
     if (!edges.is_array()) throw InputError(name + ": atom_edges", "expected an array of pairs");
     for (size_t e = 0; e < edges.size(); ++e) {
       const std::string where = name + ": atom_edges[" + std::to_string(e) + "]";
-      if (!edges[e].is_array() || edges[e].size() != 2) throw InputError(where, "expected a pair of atom ids");
-      rep.atom_edges.push_back({read_index(edges[e][0], where, na), read_index(edges[e][1], where, na)});
+      if (!edges[e].is_array() || edges[e].size() != 2)
+        throw InputError(where, "expected a pair of atom ids");
+      rep.atom_edges.push_back(
+          {read_index(edges[e][0], where, na), read_index(edges[e][1], where, na)});
     }
   }
   return rep;

@@ -5,12 +5,13 @@
 ///
 /// medial.json:
 /// {
-///   "format": "medspring-medial", "version": 1, "frame": "LPS", "units": "mm",
+///   "format": "medspring-medial", "version": 1, "space": "LPS", "units": "mm",
 ///   "settings": {"atoms", "spokes", "theta_deg", "cap_spokes", "grid_mm"},
 ///   "skeleton": {"nodes": [{"id", "position", "radius", "degree"}],
-///                "branches": [{"id", "from", "to", "length", "points": [[x, y, z]...], "radius": [...]}]},
+///                "branches": [{"id", "from", "to", "length", "points": [[x, y, z]...], "radius":
+///                [...]}]},
 ///   "atoms": [{"id", "kind": "end" | "junction" | "interior", "position", "radius",
-///              "direction", "reference", "frame": [direction, reference, direction x reference],
+///              "direction", "reference", "axes": [direction, reference, direction x reference],
 ///              "branch", "arc_mm",
 ///              "spokes": [{"direction", "length", "boundary", "cap", "hit"}]}],
 ///   "atom_edges": [[a, b], ...],

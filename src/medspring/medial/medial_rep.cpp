@@ -12,10 +12,13 @@
 namespace medspring {
 
 void validate_medial_options(const MedialOptions& o) {
-  if (o.atoms < 2) throw InputError("--atoms " + std::to_string(o.atoms), "expected at least 2 atoms");
-  if (o.spokes < 3) throw InputError("--spokes " + std::to_string(o.spokes), "expected at least 3 spokes per atom");
+  if (o.atoms < 2)
+    throw InputError("--atoms " + std::to_string(o.atoms), "expected at least 2 atoms");
+  if (o.spokes < 3)
+    throw InputError("--spokes " + std::to_string(o.spokes), "expected at least 3 spokes per atom");
   if (!(o.theta_deg > 0 && o.theta_deg < 180))
-    throw InputError("--theta " + std::to_string(o.theta_deg), "expected an angle strictly between 0 and 180 degrees");
+    throw InputError("--theta " + std::to_string(o.theta_deg),
+                     "expected an angle strictly between 0 and 180 degrees");
 }
 
 std::vector<Vec3> spoke_directions(const Vec3& t, const Vec3& v, int spokes, double theta_deg) {
@@ -26,7 +29,8 @@ std::vector<Vec3> spoke_directions(const Vec3& t, const Vec3& v, int spokes, dou
   for (int k = 0; k < spokes; ++k) {
     const double a = 2.0 * M_PI * k / spokes;
     // Rodrigues: rotate `first` about t by a.
-    out.push_back(std::cos(a) * first + std::sin(a) * t.cross(first) + (1 - std::cos(a)) * t.dot(first) * t);
+    out.push_back(std::cos(a) * first + std::sin(a) * t.cross(first) +
+                  (1 - std::cos(a)) * t.dot(first) * t);
   }
   return out;
 }
@@ -122,7 +126,8 @@ struct Sample {
   double r;
 };
 
-Sample sample_at(const SkeletonBranch& b, const std::vector<Vec3>& tan, const std::vector<Vec3>& ref, double s) {
+Sample sample_at(const SkeletonBranch& b, const std::vector<Vec3>& tan,
+                 const std::vector<Vec3>& ref, double s) {
   double acc = 0;
   for (size_t k = 0; k + 1 < b.points.size(); ++k) {
     const double seg = (b.points[k + 1] - b.points[k]).norm();
@@ -152,13 +157,16 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
   // A ball's skeleton is its centre (a stub of a few voxels after trimming): no direction to
   // shoot spokes across.
   if (g.branches.empty() || g.total_length() < rep.report.max_radius_mm)
-    throw InputError("mask", "its skeleton is a single point (the organ is ball-shaped, " + std::to_string(g.total_length()) +
-                                 " mm of skeleton for a " + std::to_string(rep.report.max_radius_mm) +
+    throw InputError("mask", "its skeleton is a single point (the organ is ball-shaped, " +
+                                 std::to_string(g.total_length()) + " mm of skeleton for a " +
+                                 std::to_string(rep.report.max_radius_mm) +
                                  " mm radius); medial atoms need an elongated organ");
   const int nodes = static_cast<int>(g.nodes.size());
   if (o.atoms < nodes)
-    throw InputError("--atoms " + std::to_string(o.atoms), "the skeleton has " + std::to_string(nodes) +
-                                                               " ends and junctions, which each need an atom; expected at least that many");
+    throw InputError(
+        "--atoms " + std::to_string(o.atoms),
+        "the skeleton has " + std::to_string(nodes) +
+            " ends and junctions, which each need an atom; expected at least that many");
   const std::vector<int> deg = g.degrees();
   // Interior atoms per branch: segments in proportion to length (largest remainder), so the
   // spacing is about even over the whole graph.
@@ -174,8 +182,11 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
     used += seg[b];
     remainder.emplace_back(share - std::floor(share), b);
   }
-  std::sort(remainder.begin(), remainder.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
-  for (size_t k = 0; used < segments && k < remainder.size(); ++k, ++used) ++seg[remainder[k].second];
+  std::sort(remainder.begin(), remainder.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
+  for (size_t k = 0; used < segments && k < remainder.size(); ++k, ++used)
+    ++seg[remainder[k].second];
   for (int b = B - 1; used > segments && b >= 0; --b)
     if (seg[b] > 1) {
       --seg[b];
@@ -241,13 +252,15 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
       s.boundary = a.position + s.length * s.direction;
       a.spokes.push_back(s);
     };
-    for (const Vec3& d : spoke_directions(a.direction, a.reference, o.spokes, o.theta_deg)) add(d, false);
+    for (const Vec3& d : spoke_directions(a.direction, a.reference, o.spokes, o.theta_deg))
+      add(d, false);
     if (o.cap_spokes && a.kind == AtomKind::End) {
       // Outward: away from the branch, which leaves an end at arc 0 going forward.
       const Vec3 out = a.arc_mm > 0 ? a.direction : Vec3(-a.direction);
       const Vec3 ref = a.reference;
       for (double polar : {30.0, 60.0})
-        for (const Vec3& d : spoke_directions(out, ref, std::max(3, o.spokes / 2), polar)) add(d, true);
+        for (const Vec3& d : spoke_directions(out, ref, std::max(3, o.spokes / 2), polar))
+          add(d, true);
       add(out, true);
     }
   }
@@ -264,8 +277,10 @@ MedialMetrics measure_medial(const MedialRep& rep, const Mask& mask, const TriMe
   for (const MedialAtom& a : rep.atoms) {
     // Clearance from the surface the spokes were cast to: negative when the atom lies outside
     // the organ's mask.
-    const double side = sample_trilinear(mask, mask.geometry.lps_to_index(a.position)) >= 0.5 ? 1.0 : -1.0;
-    m.min_clearance_mm = std::min(m.min_clearance_mm, side * tree.closest_point(a.position).distance);
+    const double side =
+        sample_trilinear(mask, mask.geometry.lps_to_index(a.position)) >= 0.5 ? 1.0 : -1.0;
+    m.min_clearance_mm =
+        std::min(m.min_clearance_mm, side * tree.closest_point(a.position).distance);
     for (const Spoke& s : a.spokes) {
       ++m.spokes;
       m.cap_spokes += s.cap;

@@ -24,7 +24,7 @@ struct Spoke {
   double length = 0;              ///< r (mm)
   Vec3 boundary = Vec3::Zero();   ///< implied boundary point C (LPS mm)
   bool cap = false;               ///< one of the extra spokes fanning toward a pole
-  bool hit = true;                ///< the cast found the boundary (false: length is the atom's radius)
+  bool hit = true;  ///< the cast found the boundary (false: length is the atom's radius)
 };
 
 /// @brief Where an atom sits on the skeleton graph.
@@ -32,23 +32,23 @@ enum class AtomKind { End, Junction, Interior };
 
 /// @brief A medial atom.
 struct MedialAtom {
-  Vec3 position = Vec3::Zero();   ///< LPS mm
-  double radius = 0;              ///< distance to the boundary (mm)
-  Vec3 direction = Vec3::UnitX(); ///< unit skeleton direction (along its branch)
-  Vec3 reference = Vec3::UnitY(); ///< unit V, perpendicular to direction, parallel-transported
-  int branch = -1;                ///< skeleton branch it lies on (a junction: its longest branch)
-  double arc_mm = 0;              ///< arc length from that branch's start
+  Vec3 position = Vec3::Zero();    ///< LPS mm
+  double radius = 0;               ///< distance to the boundary (mm)
+  Vec3 direction = Vec3::UnitX();  ///< unit skeleton direction (along its branch)
+  Vec3 reference = Vec3::UnitY();  ///< unit V, perpendicular to direction, parallel-transported
+  int branch = -1;                 ///< skeleton branch it lies on (a junction: its longest branch)
+  double arc_mm = 0;               ///< arc length from that branch's start
   AtomKind kind = AtomKind::Interior;
   std::vector<Spoke> spokes;
 };
 
 /// @brief Settings of build_medial().
 struct MedialOptions {
-  int atoms = 24;                 ///< atoms in total, ends and junctions included (paper: 24)
-  int spokes = 18;                ///< spokes per atom (paper: 18)
-  double theta_deg = 90;          ///< angle between spoke and skeleton direction (paper: 90)
-  bool cap_spokes = false;        ///< add spokes at end atoms fanning toward the poles (30 and 60
-                                  ///< degrees from the axis, and along it)
+  int atoms = 24;           ///< atoms in total, ends and junctions included (paper: 24)
+  int spokes = 18;          ///< spokes per atom (paper: 18)
+  double theta_deg = 90;    ///< angle between spoke and skeleton direction (paper: 90)
+  bool cap_spokes = false;  ///< add spokes at end atoms fanning toward the poles (30 and 60
+                            ///< degrees from the axis, and along it)
   SkeletonOptions skeleton;
 };
 
@@ -63,10 +63,11 @@ struct MedialRep {
 /// @brief How well atoms and spokes fit the organ.
 struct MedialMetrics {
   int atoms = 0, spokes = 0, cap_spokes = 0, missed_spokes = 0;
-  double min_clearance_mm = 0;     ///< smallest distance from an atom to the boundary (> 0: all inside)
-  double max_spoke_gap_mm = 0;     ///< farthest spoke end from the surface
+  double min_clearance_mm =
+      0;  ///< smallest distance from an atom to the boundary (> 0: all inside)
+  double max_spoke_gap_mm = 0;  ///< farthest spoke end from the surface
   double mean_spoke_gap_mm = 0;
-  double coverage = 0;             ///< share of surface vertices within one mean edge of a spoke end
+  double coverage = 0;  ///< share of surface vertices within one mean edge of a spoke end
   double coverage_without_caps = 0;
 };
 
@@ -76,7 +77,8 @@ void validate_medial_options(const MedialOptions& options);
 
 /// @brief Skeleton, atoms and spokes of `mask` (one component). Spokes are cast to `surface`
 /// when given (LPS mm), else to the mask's boundary (the zero level of its signed distance).
-/// @throws InputError for bad settings, an empty mask, or a ball-shaped organ (its skeleton is a point)
+/// @throws InputError for bad settings, an empty mask, or a ball-shaped organ (its skeleton is a
+/// point)
 MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOptions& options);
 
 /// @brief Clearance (signed by `mask`: negative for an atom outside it), spoke gaps to
@@ -85,6 +87,7 @@ MedialMetrics measure_medial(const MedialRep& rep, const Mask& mask, const TriMe
 
 /// @brief Spoke directions of an atom: S at theta from `direction`, the first in the plane of
 /// `direction` and `reference`, evenly rotated about `direction`.
-std::vector<Vec3> spoke_directions(const Vec3& direction, const Vec3& reference, int spokes, double theta_deg);
+std::vector<Vec3> spoke_directions(const Vec3& direction, const Vec3& reference, int spokes,
+                                   double theta_deg);
 
 }  // namespace medspring

@@ -38,13 +38,14 @@ namespace {
 struct Grid {
   ImageGeometry g;
   Mask mask;
-  std::vector<int> id;              // voxel -> compact id or -1
-  std::vector<std::size_t> voxel;   // compact id -> voxel
-  std::vector<double> radius;       // compact id -> distance to the boundary (mm)
-  ImageF radius_image;              // the same on the grid, 0 outside
+  std::vector<int> id;             // voxel -> compact id or -1
+  std::vector<std::size_t> voxel;  // compact id -> voxel
+  std::vector<double> radius;      // compact id -> distance to the boundary (mm)
+  ImageF radius_image;             // the same on the grid, 0 outside
   Vec3i coords(std::size_t p) const {
     const auto& n = g.size;
-    return Vec3i(static_cast<int>(p % n[0]), static_cast<int>(p / n[0] % n[1]), static_cast<int>(p / (static_cast<std::size_t>(n[0]) * n[1])));
+    return Vec3i(static_cast<int>(p % n[0]), static_cast<int>(p / n[0] % n[1]),
+                 static_cast<int>(p / (static_cast<std::size_t>(n[0]) * n[1])));
   }
   Vec3 world(int c) const { return g.index_to_lps(coords(voxel[c]).cast<double>()); }
 };
@@ -76,8 +77,8 @@ Grid resample(const Mask& mask, double h) {
       for (int i = 1; i < n[0] - 1; ++i) {
         const Vec3 ijk = src.lps_to_index(out.g.index_to_lps(Vec3(i, j, k)));
         // Beyond the source grid nothing is organ (an organ cut off by the image edge ends there).
-        const bool inside_grid = (ijk.array() >= -0.5).all() && ijk[0] <= src.size[0] - 0.5 && ijk[1] <= src.size[1] - 0.5 &&
-                                 ijk[2] <= src.size[2] - 0.5;
+        const bool inside_grid = (ijk.array() >= -0.5).all() && ijk[0] <= src.size[0] - 0.5 &&
+                                 ijk[1] <= src.size[1] - 0.5 && ijk[2] <= src.size[2] - 0.5;
         out.mask.at(i, j, k) = inside_grid && sample_trilinear(sd, ijk) < 0;
       }
   // Keep one component: resampling may split off slivers.
@@ -116,8 +117,9 @@ Neighbours neighbour_table(const Grid& grid) {
 }
 
 // Dijkstra over the set voxels from `source` with edge cost length * weight(target).
-void shortest_paths(const Grid& grid, const Neighbours& nb, int source, const std::vector<double>& weight,
-                    std::vector<double>& dist, std::vector<int>* parent) {
+void shortest_paths(const Grid& grid, const Neighbours& nb, int source,
+                    const std::vector<double>& weight, std::vector<double>& dist,
+                    std::vector<int>* parent) {
   const int count = static_cast<int>(grid.voxel.size());
   dist.assign(count, std::numeric_limits<double>::infinity());
   if (parent) parent->assign(count, -1);
@@ -185,7 +187,9 @@ PathTree teasar(const Grid& grid, double scale) {
     for (int z = std::max(0, at.z() - reach); z <= std::min(n[2] - 1, at.z() + reach); ++z)
       for (int y = std::max(0, at.y() - reach); y <= std::min(n[1] - 1, at.y() + reach); ++y)
         for (int x = std::max(0, at.x() - reach); x <= std::min(n[0] - 1, at.x() + reach); ++x) {
-          const double d2 = h * h * ((x - at.x()) * (x - at.x()) + (y - at.y()) * (y - at.y()) + (z - at.z()) * (z - at.z()));
+          const double d2 = h * h *
+                            ((x - at.x()) * (x - at.x()) + (y - at.y()) * (y - at.y()) +
+                             (z - at.z()) * (z - at.z()));
           if (d2 > r * r) continue;
           const int o = grid.id[grid.g.linear(x, y, z)];
           if (o >= 0) covered[o] = 1;
@@ -259,7 +263,8 @@ SkeletonGraph to_graph(const Grid& grid, const PathTree& tree) {
         walked[cur] = 1;
         b.points.push_back(grid.world(cur));
         b.radius.push_back(grid.radius[cur]);
-        const int next = tree.adjacent[cur][0] == prev ? tree.adjacent[cur][1] : tree.adjacent[cur][0];
+        const int next =
+            tree.adjacent[cur][0] == prev ? tree.adjacent[cur][1] : tree.adjacent[cur][0];
         prev = cur;
         cur = next;
       }
@@ -353,7 +358,9 @@ int prune(SkeletonGraph& g, double ratio) {
       if (deg[node] != 2) continue;
       std::vector<int> at;
       for (size_t b = 0; b < g.branches.size(); ++b)
-        if (g.branches[b].from == static_cast<int>(node) || g.branches[b].to == static_cast<int>(node)) at.push_back(static_cast<int>(b));
+        if (g.branches[b].from == static_cast<int>(node) ||
+            g.branches[b].to == static_cast<int>(node))
+          at.push_back(static_cast<int>(b));
       if (at.size() != 2) continue;
       SkeletonBranch a = g.branches[at[0]], c = g.branches[at[1]];
       if (a.to != static_cast<int>(node)) reverse(a);
@@ -376,7 +383,9 @@ int prune(SkeletonGraph& g, double ratio) {
 // inside (its ball shrinks by less than a fifth), so smoothing a curved branch never cuts a
 // corner out of the organ (the sinus of a C-shaped kidney lies right there).
 void smooth(SkeletonGraph& g, int passes, const ImageF& radius) {
-  auto r_at = [&](const Vec3& p) { return static_cast<double>(sample_trilinear(radius, radius.geometry.lps_to_index(p))); };
+  auto r_at = [&](const Vec3& p) {
+    return static_cast<double>(sample_trilinear(radius, radius.geometry.lps_to_index(p)));
+  };
   for (auto& b : g.branches) {
     if (b.points.size() < 3) continue;
     for (int p = 0; p < passes; ++p) {
@@ -398,13 +407,16 @@ void smooth(SkeletonGraph& g, int passes, const ImageF& radius) {
 
 SkeletonGraph extract_skeleton(const Mask& mask, const SkeletonOptions& o, SkeletonReport* report) {
   if (count_set(mask) == 0) throw InputError("mask", "is empty; expected the organ's voxels set");
-  const double h = o.grid_mm > 0 ? o.grid_mm : std::clamp(0.5 * mask.geometry.spacing_mm.minCoeff(), 1.0, 2.0);
+  const double h =
+      o.grid_mm > 0 ? o.grid_mm : std::clamp(0.5 * mask.geometry.spacing_mm.minCoeff(), 1.0, 2.0);
   const Grid grid = resample(mask, h);
-  if (grid.voxel.empty()) throw InputError("mask", "has no part thick enough to keep at " + std::to_string(h) + " mm");
+  if (grid.voxel.empty())
+    throw InputError("mask", "has no part thick enough to keep at " + std::to_string(h) + " mm");
   const PathTree tree = teasar(grid, o.invalidate_scale);
   SkeletonGraph graph = to_graph(grid, tree);
   if (graph.nodes.empty()) {  // a ball: its skeleton is its centre
-    const int c = static_cast<int>(std::max_element(grid.radius.begin(), grid.radius.end()) - grid.radius.begin());
+    const int c = static_cast<int>(std::max_element(grid.radius.begin(), grid.radius.end()) -
+                                   grid.radius.begin());
     graph.nodes.push_back(grid.world(c));
     graph.node_radius.push_back(grid.radius[c]);
   }

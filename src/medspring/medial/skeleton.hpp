@@ -33,7 +33,7 @@ struct SkeletonBranch {
 
 /// @brief End points and junctions joined by branches.
 struct SkeletonGraph {
-  std::vector<Vec3> nodes;        ///< LPS mm
+  std::vector<Vec3> nodes;  ///< LPS mm
   std::vector<double> node_radius;
   std::vector<SkeletonBranch> branches;
   /// @brief Number of branches meeting at each node.
@@ -43,10 +43,13 @@ struct SkeletonGraph {
 
 /// @brief Settings of extract_skeleton().
 struct SkeletonOptions {
-  double grid_mm = 0;           ///< isotropic working voxel; 0: half the smallest voxel, 1 to 2 mm
-  double invalidate_scale = 3.0;///< a path covers voxels within this times D, plus half the largest D, of it
-  double prune_ratio = 1.5;     ///< prune terminal branches shorter than this times their junction's radius
-  int smoothing_passes = 10;    ///< Laplacian smoothing of each branch (ends fixed, never leaving the organ)
+  double grid_mm = 0;  ///< isotropic working voxel; 0: half the smallest voxel, 1 to 2 mm
+  double invalidate_scale =
+      3.0;  ///< a path covers voxels within this times D, plus half the largest D, of it
+  double prune_ratio =
+      1.5;  ///< prune terminal branches shorter than this times their junction's radius
+  int smoothing_passes =
+      10;  ///< Laplacian smoothing of each branch (ends fixed, never leaving the organ)
 };
 
 /// @brief What extract_skeleton() saw on the way.
@@ -59,6 +62,7 @@ struct SkeletonReport {
 
 /// @brief The curve skeleton of `mask` (one 6-connected component, not empty).
 /// @throws InputError("mask", ...) when the mask is empty
-SkeletonGraph extract_skeleton(const Mask& mask, const SkeletonOptions& options = {}, SkeletonReport* report = nullptr);
+SkeletonGraph extract_skeleton(const Mask& mask, const SkeletonOptions& options = {},
+                               SkeletonReport* report = nullptr);
 
 }  // namespace medspring

@@ -22,7 +22,8 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
   const double denom = 1.0 / (va + vb + vc);
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
@@ -109,7 +110,8 @@ ClosestPoint AabbTree::closest_point(const Vec3& p) const {
     if (n.left < 0) {
       for (int i = n.begin; i < n.end; ++i) {
         const Face& t = m_mesh.faces[m_order[i]];
-        const Vec3 q = closest_point_on_triangle(p, m_mesh.vertices[t[0]], m_mesh.vertices[t[1]], m_mesh.vertices[t[2]]);
+        const Vec3 q = closest_point_on_triangle(p, m_mesh.vertices[t[0]], m_mesh.vertices[t[1]],
+                                                 m_mesh.vertices[t[2]]);
         const double d2 = (q - p).squaredNorm();
         if (d2 < best2) {
           best2 = d2;
@@ -145,7 +147,8 @@ RayHit AabbTree::first_hit(const Vec3& origin, const Vec3& dir_in, double t_min)
   while (!stack.empty()) {
     const Node& n = m_nodes[stack.back()];
     stack.pop_back();
-    if (box_entry(origin, inv, n.lo, n.hi, t_best) == std::numeric_limits<double>::infinity()) continue;
+    if (box_entry(origin, inv, n.lo, n.hi, t_best) == std::numeric_limits<double>::infinity())
+      continue;
     if (n.left >= 0) {
       stack.push_back(n.left);
       stack.push_back(n.right);
@@ -161,12 +164,12 @@ RayHit AabbTree::first_hit(const Vec3& origin, const Vec3& dir_in, double t_min)
       const double f = 1.0 / det;
       const Vec3 s = origin - a;
       // A hair of tolerance: a ray through a shared edge or vertex must not slip between faces.
-      constexpr double eps = 1e-10;
+      constexpr double kEps = 1e-10;
       const double u = f * s.dot(h);
-      if (u < -eps || u > 1 + eps) continue;
+      if (u < -kEps || u > 1 + kEps) continue;
       const Vec3 q = s.cross(e1);
       const double v = f * dir.dot(q);
-      if (v < -eps || u + v > 1 + eps) continue;
+      if (v < -kEps || u + v > 1 + kEps) continue;
       const double tt = f * e2.dot(q);
       if (tt > t_min && tt < t_best) {
         t_best = tt;

@@ -19,7 +19,7 @@ struct ClosestPoint {
 /// @brief A ray's first hit on the surface.
 struct RayHit {
   bool hit = false;
-  double t = 0;               ///< distance along the (unit) direction
+  double t = 0;  ///< distance along the (unit) direction
   int face = -1;
   Vec3 point = Vec3::Zero();
 };
@@ -46,7 +46,8 @@ class AabbTree {
   std::vector<int> m_order;  // face ids, grouped by leaf
 };
 
-/// @brief Closest point to `p` on triangle (a, b, c) (Ericson, Real-Time Collision Detection, 5.1.5).
+/// @brief Closest point to `p` on triangle (a, b, c) (Ericson, Real-Time Collision
+/// Detection, 5.1.5).
 Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 }  // namespace medspring

@@ -13,7 +13,9 @@ HalfEdgeMesh::HalfEdgeMesh(const TriMesh& mesh) : m_pos(mesh.vertices) {
   m_fh.assign(nf, -1);
   std::unordered_map<std::uint64_t, int> directed;  // (a, b) -> half-edge a->b
   directed.reserve(static_cast<size_t>(nf) * 3);
-  auto key = [](int a, int b) { return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b); };
+  auto key = [](int a, int b) {
+    return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
+  };
   m_to.reserve(static_cast<size_t>(nf) * 3);
   for (int f = 0; f < nf; ++f) {
     int hs[3];
@@ -21,13 +23,15 @@ HalfEdgeMesh::HalfEdgeMesh(const TriMesh& mesh) : m_pos(mesh.vertices) {
       const int a = mesh.faces[f][k], b = mesh.faces[f][(k + 1) % 3];
       if (directed.count(key(a, b)))
         throw InputError("mesh", "edge " + std::to_string(a) + "-" + std::to_string(b) +
-                                     " is used twice in the same direction; expected a consistently oriented 2-manifold");
+                                     " is used twice in the same direction; expected a "
+                                     "consistently oriented 2-manifold");
       auto it = directed.find(key(b, a));
       int h;
       if (it != directed.end()) {
         h = it->second ^ 1;
         if (m_face[h] >= 0)
-          throw InputError("mesh", "edge " + std::to_string(a) + "-" + std::to_string(b) + " has more than two faces");
+          throw InputError("mesh", "edge " + std::to_string(a) + "-" + std::to_string(b) +
+                                       " has more than two faces");
       } else {
         h = new_edge();
         m_to[h ^ 1] = a;
@@ -42,8 +46,8 @@ HalfEdgeMesh::HalfEdgeMesh(const TriMesh& mesh) : m_pos(mesh.vertices) {
   }
   for (size_t h = 0; h < m_face.size(); ++h)
     if (m_face[h] < 0)
-      throw InputError("mesh", "has a boundary edge " + std::to_string(m_to[h ^ 1]) + "-" + std::to_string(m_to[h]) +
-                                   "; expected a closed surface");
+      throw InputError("mesh", "has a boundary edge " + std::to_string(m_to[h ^ 1]) + "-" +
+                                   std::to_string(m_to[h]) + "; expected a closed surface");
   // Each vertex's faces must form one fan: circulating from out(v) must visit all of them.
   std::vector<int> face_count(m_pos.size(), 0);
   for (const Face& t : mesh.faces)
@@ -56,7 +60,8 @@ HalfEdgeMesh::HalfEdgeMesh(const TriMesh& mesh) : m_pos(mesh.vertices) {
       h = next(twin(h));
     } while (h != m_out[v] && n <= face_count[v]);
     if (n != face_count[v])
-      throw InputError("mesh", "vertex " + std::to_string(v) + " is non-manifold (its faces form more than one fan)");
+      throw InputError("mesh", "vertex " + std::to_string(v) +
+                                   " is non-manifold (its faces form more than one fan)");
   }
 }
 
@@ -137,7 +142,9 @@ int HalfEdgeMesh::find_halfedge(int a, int b) const {
   return -1;
 }
 
-int HalfEdgeMesh::split(int e) { return split(e, 0.5 * (m_pos[m_to[2 * e]] + m_pos[m_to[2 * e + 1]])); }
+int HalfEdgeMesh::split(int e) {
+  return split(e, 0.5 * (m_pos[m_to[2 * e]] + m_pos[m_to[2 * e + 1]]));
+}
 
 int HalfEdgeMesh::split(int e, const Vec3& p) {
   // Before: h0 a->b in face f0 (a, b, c); t0 b->a in face f1 (b, a, d).
@@ -151,17 +158,17 @@ int HalfEdgeMesh::split(int e, const Vec3& p) {
   const int f2 = static_cast<int>(m_fh.size()), f3 = f2 + 1;
   m_fh.resize(f2 + 2, -1);
   const int mb = new_edge(), mc = new_edge(), md = new_edge();  // half-edges m->b, m->c, m->d
-  m_to[h0] = m;            // a->m
-  m_to[mb] = b;            // m->b
-  m_to[mb ^ 1] = m;        // b->m
-  m_to[mc] = c;            // m->c
-  m_to[mc ^ 1] = m;        // c->m
-  m_to[md] = d;            // m->d
-  m_to[md ^ 1] = m;        // d->m
-  set_face(f0, h0, mc, h2);            // (a, m, c)
-  set_face(f2, mb, h1, mc ^ 1);        // (m, b, c)
-  set_face(f1, t0, t1, md ^ 1);        // (m, a, d), t0 is now m->a
-  set_face(f3, mb ^ 1, md, t2);        // (b, m, d)
+  m_to[h0] = m;                                                 // a->m
+  m_to[mb] = b;                                                 // m->b
+  m_to[mb ^ 1] = m;                                             // b->m
+  m_to[mc] = c;                                                 // m->c
+  m_to[mc ^ 1] = m;                                             // c->m
+  m_to[md] = d;                                                 // m->d
+  m_to[md ^ 1] = m;                                             // d->m
+  set_face(f0, h0, mc, h2);                                     // (a, m, c)
+  set_face(f2, mb, h1, mc ^ 1);                                 // (m, b, c)
+  set_face(f1, t0, t1, md ^ 1);                                 // (m, a, d), t0 is now m->a
+  set_face(f3, mb ^ 1, md, t2);                                 // (b, m, d)
   m_out[m] = mb;
   m_out[b] = mb ^ 1;
   (void)a;
@@ -185,7 +192,7 @@ bool HalfEdgeMesh::can_collapse(int h) const {
 
 void HalfEdgeMesh::collapse(int h, const Vec3& p) {
   const int a = from(h), b = to(h);
-  const int h1 = next(h), h2 = next(h1);    // b->c, c->a in face f0
+  const int h1 = next(h), h2 = next(h1);               // b->c, c->a in face f0
   const int t = twin(h), t1 = next(t), t2 = next(t1);  // b->a, a->d, d->b in face f1
   const int c = to(h1), d = to(t1);
   const int f0 = face(h), f1 = face(t);
@@ -237,8 +244,8 @@ void HalfEdgeMesh::flip(int e) {
   const int f0 = face(h), f1 = face(t);
   if (m_out[a] == h) m_out[a] = t1;
   if (m_out[b] == t) m_out[b] = h1;
-  m_to[h] = c;  // d->c
-  m_to[t] = d;  // c->d
+  m_to[h] = c;              // d->c
+  m_to[t] = d;              // c->d
   set_face(f0, h2, t1, h);  // (c, a, d)
   set_face(f1, t2, h1, t);  // (d, b, c)
 }

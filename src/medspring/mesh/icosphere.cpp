@@ -11,12 +11,12 @@ TriMesh make_icosphere(int subdivisions, double radius, const Vec3& center) {
   MEDSPRING_ASSERT(subdivisions >= 0 && subdivisions <= 9, "icosphere subdivisions out of range");
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
   TriMesh m;
-  m.vertices = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  m.vertices = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& v : m.vertices) v.normalize();
-  m.faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-             {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-             {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  m.faces = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+             {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+             {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (int s = 0; s < subdivisions; ++s) {
     std::unordered_map<std::uint64_t, int> midpoint;
     auto mid = [&](int a, int b) {
@@ -46,7 +46,8 @@ TriMesh make_icosphere(int subdivisions, double radius, const Vec3& center) {
 int icosphere_level_for_edge(double radius, double edge_length, int max_level) {
   // Mean edge length of the unit icosphere per level, measured: projecting the midpoints onto
   // the sphere makes edges longer than a plain halving would.
-  static const double kMeanEdge[] = {1.0515, 0.58231, 0.29930, 0.15070, 0.075499, 0.037768, 0.018886, 0.0094432};
+  static const double kMeanEdge[] = {1.0515,   0.58231,  0.29930,  0.15070,
+                                     0.075499, 0.037768, 0.018886, 0.0094432};
   int level = 0;
   while (level < max_level && level < 7 && kMeanEdge[level] * radius > edge_length) ++level;
   return level;

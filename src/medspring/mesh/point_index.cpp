@@ -12,10 +12,13 @@ struct Cloud {
   size_t kdtree_get_point_count() const { return points.size(); }
   double kdtree_get_pt(size_t i, size_t dim) const { return points[i][static_cast<int>(dim)]; }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
 
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3, size_t>;
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud,
+                                                 3, size_t>;
 
 }  // namespace
 
@@ -26,14 +29,17 @@ struct PointIndex::Impl {
 
 PointIndex::PointIndex(std::vector<Vec3> points) : m_impl(std::make_unique<Impl>()) {
   m_impl->cloud.points = std::move(points);
-  m_impl->tree = std::make_unique<Tree>(3, m_impl->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  m_impl->tree =
+      std::make_unique<Tree>(3, m_impl->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
 }
 
 PointIndex::~PointIndex() = default;
 PointIndex::PointIndex(PointIndex&&) noexcept = default;
 PointIndex& PointIndex::operator=(PointIndex&&) noexcept = default;
 
-const std::vector<Vec3>& PointIndex::points() const { return m_impl->cloud.points; }
+const std::vector<Vec3>& PointIndex::points() const {
+  return m_impl->cloud.points;
+}
 
 std::vector<int> PointIndex::nearest(const Vec3& q, int k) const {
   const size_t n = std::min<size_t>(std::max(k, 0), m_impl->cloud.points.size());

@@ -6,7 +6,9 @@
 
 namespace medspring {
 
-MeshQuality measure_quality(const TriMesh& mesh) { return measure_quality(mesh, build_topology(mesh)); }
+MeshQuality measure_quality(const TriMesh& mesh) {
+  return measure_quality(mesh, build_topology(mesh));
+}
 
 MeshQuality measure_quality(const TriMesh& mesh, const MeshTopology& topo) {
   MeshQuality q;

@@ -12,7 +12,8 @@ namespace {
 
 // Would collapsing h (from(h) into to(h), moved to p) keep every surviving face turned less than
 // the limit and every new edge shorter than `max_edge`?
-bool collapse_keeps_shape(const HalfEdgeMesh& m, int h, const Vec3& p, double max_edge, double cos_limit) {
+bool collapse_keeps_shape(const HalfEdgeMesh& m, int h, const Vec3& p, double max_edge,
+                          double cos_limit) {
   const int a = m.from(h), b = m.to(h);
   for (int v : {a, b}) {
     int o = m.out(v);
@@ -34,14 +35,17 @@ bool collapse_keeps_shape(const HalfEdgeMesh& m, int h, const Vec3& p, double ma
   return true;
 }
 
-int valence_cost(int valence) { return (valence - 6) * (valence - 6); }
+int valence_cost(int valence) {
+  return (valence - 6) * (valence - 6);
+}
 
 bool flip_improves(const HalfEdgeMesh& m, int e, double cos_limit) {
   const int h = 2 * e, t = h + 1;
   const int a = m.to(t), b = m.to(h), c = m.to(m.next(h)), d = m.to(m.next(t));
   const int va = m.valence(a), vb = m.valence(b), vc = m.valence(c), vd = m.valence(d);
   const int before = valence_cost(va) + valence_cost(vb) + valence_cost(vc) + valence_cost(vd);
-  const int after = valence_cost(va - 1) + valence_cost(vb - 1) + valence_cost(vc + 1) + valence_cost(vd + 1);
+  const int after =
+      valence_cost(va - 1) + valence_cost(vb - 1) + valence_cost(vc + 1) + valence_cost(vd + 1);
   if (after >= before) return false;
   // The two faces must be nearly coplanar and the new ones must face the same way.
   const Vec3 &pa = m.position(a), &pb = m.position(b), &pc = m.position(c), &pd = m.position(d);

@@ -18,7 +18,7 @@ struct RemeshOptions {
   double collapse_below = 4.0 / 5.0;  ///< collapse edges shorter than this times L
   int rounds = 3;                     ///< split/collapse/flip/relax rounds
   double relax_weight = 0.5;          ///< step of tangential relaxation toward the ring centroid
-  double max_normal_turn_deg = 45;    ///< refuse collapses and flips that turn a face more than this
+  double max_normal_turn_deg = 45;  ///< refuse collapses and flips that turn a face more than this
   /// Optional projection back onto a reference surface after each relaxation (identity if empty).
   std::function<Vec3(const Vec3&)> project;
 };
@@ -40,7 +40,8 @@ RemeshStats remesh_isotropic(TriMesh& mesh, const RemeshOptions& options);
 /// @throws InputError("mesh", ...) if the input is not a closed oriented 2-manifold
 RemeshStats resample_to_vertex_count(TriMesh& mesh, int vertices, int rounds = 12);
 
-/// @brief Edge length that gives about `vertices` vertices on a closed genus-0 surface of this area.
+/// @brief Edge length that gives about `vertices` vertices on a closed genus-0 surface of this
+/// area.
 double edge_for_vertex_count(double area, int vertices);
 
 /// @brief One pass of tangential (in-plane) Laplacian relaxation of every vertex.

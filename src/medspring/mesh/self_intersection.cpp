@@ -7,7 +7,8 @@
 
 namespace medspring {
 
-bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c, double* t_out) {
+bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                           const Vec3& c, double* t_out) {
   // Möller–Trumbore on the segment direction, with tolerances relative to the triangle size.
   const Vec3 d = q - p;
   const Vec3 e1 = b - a, e2 = c - a;
@@ -41,9 +42,12 @@ bool separated_by_plane(const std::vector<Vec3>& V, const Face& X, const Face& Y
   for (int v : Y) {
     if (v == X[0] || v == X[1] || v == X[2]) continue;
     const double d = n.dot(V[v] - a);
-    if (d > 1e-12 * scale) ++above;
-    else if (d < -1e-12 * scale) ++below;
-    else return false;  // on the plane: decide by the full test
+    if (d > 1e-12 * scale)
+      ++above;
+    else if (d < -1e-12 * scale)
+      ++below;
+    else
+      return false;  // on the plane: decide by the full test
   }
   return above == 0 || below == 0;
 }
@@ -73,10 +77,12 @@ bool faces_intersect(const TriMesh& mesh, const Face& A, const Face& B) {
       const Vec3& s = V[X[sx]];
       for (int k = 1; k <= 2; ++k) {
         double t = 0;
-        if (segment_hits_triangle(s, V[X[(sx + k) % 3]], V[Y[0]], V[Y[1]], V[Y[2]], &t) && t > eps) return true;
+        if (segment_hits_triangle(s, V[X[(sx + k) % 3]], V[Y[0]], V[Y[1]], V[Y[2]], &t) && t > eps)
+          return true;
       }
       // The opposite edge must not cross the other face at all.
-      return segment_hits_triangle(V[X[(sx + 1) % 3]], V[X[(sx + 2) % 3]], V[Y[0]], V[Y[1]], V[Y[2]]);
+      return segment_hits_triangle(V[X[(sx + 1) % 3]], V[X[(sx + 2) % 3]], V[Y[0]], V[Y[1]],
+                                   V[Y[2]]);
     };
     return crosses_from(A, sa, B) || crosses_from(B, sb, A);
   }
@@ -99,7 +105,8 @@ std::vector<std::pair<int, int>> find_self_intersections(const TriMesh& mesh, in
   std::vector<Vec3> lo(nf), hi(nf);
   double extent = 0;
   Vec3 glo = Vec3::Constant(1e300), ghi = Vec3::Constant(-1e300);
-  for (const Vec3& p : mesh.vertices) MEDSPRING_ASSERT(p.allFinite(), "self-intersection test on a mesh with non-finite vertices");
+  for (const Vec3& p : mesh.vertices)
+    MEDSPRING_ASSERT(p.allFinite(), "self-intersection test on a mesh with non-finite vertices");
   for (int f = 0; f < nf; ++f) {
     const Face& t = mesh.faces[f];
     lo[f] = mesh.vertices[t[0]].cwiseMin(mesh.vertices[t[1]]).cwiseMin(mesh.vertices[t[2]]);
@@ -113,16 +120,20 @@ std::vector<std::pair<int, int>> find_self_intersections(const TriMesh& mesh, in
   double cell = std::max(extent / nf, 1e-9 * std::max(1.0, (ghi - glo).norm()));
   Vec3i dims;
   for (int grow = 0;; ++grow) {
-    for (int a = 0; a < 3; ++a) dims[a] = static_cast<int>(std::floor((ghi[a] - glo[a]) / cell)) + 1;
+    for (int a = 0; a < 3; ++a)
+      dims[a] = static_cast<int>(std::floor((ghi[a] - glo[a]) / cell)) + 1;
     if (static_cast<double>(dims.x()) * dims.y() * dims.z() <= 4.0 * nf + 1000) break;
     cell *= 1.5;
   }
   auto cell_of = [&](const Vec3& p) {
     Vec3i c;
-    for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor((p[a] - glo[a]) / cell)), 0, dims[a] - 1);
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<int>(std::floor((p[a] - glo[a]) / cell)), 0, dims[a] - 1);
     return c;
   };
-  auto index = [&](int i, int j, int k) { return (static_cast<size_t>(k) * dims.y() + j) * dims.x() + i; };
+  auto index = [&](int i, int j, int k) {
+    return (static_cast<size_t>(k) * dims.y() + j) * dims.x() + i;
+  };
   std::vector<Vec3i> cell_lo(nf), cell_hi(nf);
   std::vector<int> start(static_cast<size_t>(dims.x()) * dims.y() * dims.z() + 1, 0);
   for (int f = 0; f < nf; ++f) {
@@ -150,7 +161,8 @@ std::vector<std::pair<int, int>> find_self_intersections(const TriMesh& mesh, in
             const int g = members[m];
             if (g <= f || seen[g] == f) continue;
             seen[g] = f;
-            if ((lo[f].array() > hi[g].array()).any() || (lo[g].array() > hi[f].array()).any()) continue;
+            if ((lo[f].array() > hi[g].array()).any() || (lo[g].array() > hi[f].array()).any())
+              continue;
             if (faces_intersect(mesh, mesh.faces[f], mesh.faces[g])) {
               hits.emplace_back(f, g);
               if (max_pairs >= 0 && static_cast<int>(hits.size()) >= max_pairs) return hits;

@@ -26,6 +26,7 @@ inline int count_self_intersections(const TriMesh& mesh) {
 
 /// @brief True when segment [p, q] crosses triangle (a, b, c); the hit's parameter on the
 /// segment is written to `t` (0 at p).
-bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c, double* t = nullptr);
+bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                           const Vec3& c, double* t = nullptr);
 
 }  // namespace medspring

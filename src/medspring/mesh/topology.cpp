@@ -82,8 +82,9 @@ MeshTopology build_topology(const TriMesh& mesh) {
 }
 
 int count_valence(const MeshTopology& topo, int valence) {
-  return static_cast<int>(std::count_if(topo.one_ring.begin(), topo.one_ring.end(),
-                                        [&](const std::vector<int>& r) { return static_cast<int>(r.size()) == valence; }));
+  return static_cast<int>(std::count_if(
+      topo.one_ring.begin(), topo.one_ring.end(),
+      [&](const std::vector<int>& r) { return static_cast<int>(r.size()) == valence; }));
 }
 
 TopologyReport check_topology(const TriMesh& mesh) {
@@ -125,9 +126,10 @@ TopologyReport check_topology(const TriMesh& mesh) {
     ++used;
     // Interior vertices need one closed fan; boundary vertices one open fan (two boundary
     // edges, one more neighbour than faces).
-    const bool fan = boundary_degree[v] == 0
-                         ? topo.ring_ordered[v]
-                         : boundary_degree[v] == 2 && topo.one_ring[v].size() == topo.vertex_faces[v].size() + 1;
+    const bool fan =
+        boundary_degree[v] == 0
+            ? topo.ring_ordered[v]
+            : boundary_degree[v] == 2 && topo.one_ring[v].size() == topo.vertex_faces[v].size() + 1;
     if (!fan) ++r.nonmanifold_vertices;
   }
 
@@ -163,7 +165,8 @@ std::string TopologyReport::problems() const {
   if (boundary_edges) add(std::to_string(boundary_edges) + " boundary edges (not closed)");
   if (nonmanifold_edges) add(std::to_string(nonmanifold_edges) + " edges on 3 or more faces");
   if (nonmanifold_vertices) add(std::to_string(nonmanifold_vertices) + " non-manifold vertices");
-  if (misoriented_edges) add(std::to_string(misoriented_edges) + " edges with inconsistent face orientation");
+  if (misoriented_edges)
+    add(std::to_string(misoriented_edges) + " edges with inconsistent face orientation");
   if (closed && manifold && oriented && !outward) add("normals point inward");
   return s;
 }

@@ -35,18 +35,18 @@ struct TopologyReport {
   int vertices = 0;
   int faces = 0;
   int edges = 0;
-  int boundary_edges = 0;      ///< edges with one face: the mesh has holes
-  int nonmanifold_edges = 0;   ///< edges with three or more faces
-  int nonmanifold_vertices = 0;///< vertices whose faces do not form one fan
-  int isolated_vertices = 0;   ///< vertices on no face
-  int misoriented_edges = 0;   ///< interior edges whose two faces traverse them the same way
-  int components = 0;          ///< connected components (by faces)
-  int euler_characteristic = 0;///< V - E + F over used vertices
-  int genus = -1;              ///< (2 C - chi) / 2 for a closed orientable manifold, else -1
-  bool closed = false;         ///< no boundary edges
-  bool manifold = false;       ///< every edge on <= 2 faces and every vertex a single fan
-  bool oriented = false;       ///< consistently oriented
-  bool outward = false;        ///< closed, oriented and positive enclosed volume
+  int boundary_edges = 0;        ///< edges with one face: the mesh has holes
+  int nonmanifold_edges = 0;     ///< edges with three or more faces
+  int nonmanifold_vertices = 0;  ///< vertices whose faces do not form one fan
+  int isolated_vertices = 0;     ///< vertices on no face
+  int misoriented_edges = 0;     ///< interior edges whose two faces traverse them the same way
+  int components = 0;            ///< connected components (by faces)
+  int euler_characteristic = 0;  ///< V - E + F over used vertices
+  int genus = -1;                ///< (2 C - chi) / 2 for a closed orientable manifold, else -1
+  bool closed = false;           ///< no boundary edges
+  bool manifold = false;         ///< every edge on <= 2 faces and every vertex a single fan
+  bool oriented = false;         ///< consistently oriented
+  bool outward = false;          ///< closed, oriented and positive enclosed volume
 
   /// @brief One-line summary of what fails, empty when closed, manifold, oriented and outward.
   std::string problems() const;

@@ -10,7 +10,9 @@ Vec3 face_area_normal(const TriMesh& mesh, int f) {
   return (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a);
 }
 
-double face_area(const TriMesh& mesh, int f) { return 0.5 * face_area_normal(mesh, f).norm(); }
+double face_area(const TriMesh& mesh, int f) {
+  return 0.5 * face_area_normal(mesh, f).norm();
+}
 
 std::vector<Vec3> vertex_normals(const TriMesh& mesh) {
   std::vector<Vec3> n(mesh.vertices.size(), Vec3::Zero());
@@ -45,7 +47,8 @@ Vec3 volume_centroid(const TriMesh& mesh) {
   double vol = 0;
   Vec3 c = Vec3::Zero();
   for (const Face& t : mesh.faces) {
-    const Vec3 a = mesh.vertices[t[0]] - o, b = mesh.vertices[t[1]] - o, d = mesh.vertices[t[2]] - o;
+    const Vec3 a = mesh.vertices[t[0]] - o, b = mesh.vertices[t[1]] - o,
+               d = mesh.vertices[t[2]] - o;
     const double v = a.dot(b.cross(d)) / 6.0;
     vol += v;
     c += v * (a + b + d) / 4.0;
@@ -72,12 +75,14 @@ void flip_orientation(TriMesh& mesh) {
 std::string validate_indices(const TriMesh& mesh) {
   const int n = mesh.num_vertices();
   for (int v = 0; v < n; ++v)
-    if (!mesh.vertices[v].allFinite()) return "vertex " + std::to_string(v) + " has a non-finite coordinate";
+    if (!mesh.vertices[v].allFinite())
+      return "vertex " + std::to_string(v) + " has a non-finite coordinate";
   for (int f = 0; f < mesh.num_faces(); ++f) {
     const Face& t = mesh.faces[f];
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || t[k] >= n)
-        return "face " + std::to_string(f) + " refers to vertex " + std::to_string(t[k]) + " of " + std::to_string(n);
+        return "face " + std::to_string(f) + " refers to vertex " + std::to_string(t[k]) + " of " +
+               std::to_string(n);
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
       return "face " + std::to_string(f) + " repeats a vertex";
   }

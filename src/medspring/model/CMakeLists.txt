@@ -1,7 +1,7 @@
 add_library(medspring_model STATIC
   spring_model.cpp
   spring_forces.cpp
-  frame_rotation.cpp
+  cluster_rotation.cpp
   surface_model.cpp
   model_io.cpp
 )

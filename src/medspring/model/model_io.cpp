@@ -17,30 +17,38 @@ using json::vec;
 SpringFamily parse_family(const std::string& text, const std::string& where) {
   for (int f = 0; f < kSpringFamilies; ++f)
     if (text == family_name(static_cast<SpringFamily>(f))) return static_cast<SpringFamily>(f);
-  throw InputError(where, "unknown spring family \"" + text + "\"; expected structural, angular, return, skeleton or spoke");
+  if (text == "spoke") return SpringFamily::Tie;  // the ties' name before version 0.1's glossary
+  throw InputError(where, "unknown spring family \"" + text +
+                              "\"; expected structural, angular, return, skeleton or tie");
 }
 
 nlohmann::json springs_by_family(const SpringModel& m) {
   nlohmann::json by = nlohmann::json::object();
-  for (int f = 0; f < kSpringFamilies; ++f) by[family_name(static_cast<SpringFamily>(f))] = m.count(static_cast<SpringFamily>(f));
+  for (int f = 0; f < kSpringFamilies; ++f)
+    by[family_name(static_cast<SpringFamily>(f))] = m.count(static_cast<SpringFamily>(f));
   return by;
 }
 
-nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provenance, const nlohmann::json& report) {
+nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provenance,
+                             const nlohmann::json& report) {
   nlohmann::json doc;
   doc["format"] = "medspring-model";
   doc["version"] = 1;
   doc["units"] = "SI";
-  doc["frame"] = "LPS";
+  doc["space"] = "LPS";
   doc["damper_mode"] = m.damper_mode == DamperMode::Isotropic ? "isotropic" : "along-spring";
   const int n = m.num_points();
-  nlohmann::json pos = nlohmann::json::array(), mass = nlohmann::json::array(), damp = nlohmann::json::array();
+  nlohmann::json pos = nlohmann::json::array(), mass = nlohmann::json::array(),
+                 damp = nlohmann::json::array();
   for (int i = 0; i < n; ++i) {
     pos.push_back(vec(m.rest_positions.segment<3>(3 * i)));
     mass.push_back(m.mass[i]);
     damp.push_back(m.point_damping[i]);
   }
-  doc["points"] = {{"count", n}, {"surface_points", m.surface_points}, {"rest_positions", pos}, {"mass", mass},
+  doc["points"] = {{"count", n},
+                   {"surface_points", m.surface_points},
+                   {"rest_positions", pos},
+                   {"mass", mass},
                    {"point_damping", damp}};
   nlohmann::json faces = nlohmann::json::array();
   for (const Face& f : m.surface_faces) faces.push_back({f[0], f[1], f[2]});
@@ -55,14 +63,16 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
     if (springs.empty()) continue;
     // Without nominal values, the largest in the family serve.
     for (const Spring* s : springs) {
-      if (m.families[fam].stiffness <= 0) nominal.stiffness = std::max(nominal.stiffness, s->stiffness);
+      if (m.families[fam].stiffness <= 0)
+        nominal.stiffness = std::max(nominal.stiffness, s->stiffness);
       if (m.families[fam].damping <= 0) nominal.damping = std::max(nominal.damping, s->damping);
     }
-    nlohmann::json pts = nlohmann::json::array(), w = nlohmann::json::array(), rest = nlohmann::json::array(),
-                   off = nlohmann::json::array(), scale = nlohmann::json::array(), ks = nlohmann::json::array(),
+    nlohmann::json pts = nlohmann::json::array(), w = nlohmann::json::array(),
+                   rest = nlohmann::json::array(), off = nlohmann::json::array(),
+                   scale = nlohmann::json::array(), ks = nlohmann::json::array(),
                    cs = nlohmann::json::array();
-    nlohmann::json frame = nlohmann::json::array();
-    bool any_offset = false, any_scale = false, scale_suffices = true, any_frame = false;
+    nlohmann::json cluster = nlohmann::json::array();
+    bool any_offset = false, any_scale = false, scale_suffices = true, any_cluster = false;
     for (const Spring* s : springs) {
       nlohmann::json p = nlohmann::json::array(), ww = nlohmann::json::array();
       for (int k = 0; k < s->count; ++k) {
@@ -74,8 +84,8 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
       rest.push_back(s->rest);
       off.push_back(vec(s->offset));
       any_offset = any_offset || s->offset != Vec3::Zero();
-      frame.push_back(s->frame);
-      any_frame = any_frame || s->frame >= 0;
+      cluster.push_back(s->cluster);
+      any_cluster = any_cluster || s->cluster >= 0;
       const double sk = nominal.stiffness > 0 ? s->stiffness / nominal.stiffness : 1.0;
       const double sc = nominal.damping > 0 ? s->damping / nominal.damping : 1.0;
       if (std::abs(sk - sc) > 1e-12 * std::max(1.0, std::abs(sk))) scale_suffices = false;
@@ -86,17 +96,18 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
     }
     nlohmann::json sp = {{"points", pts}, {"weights", w}, {"rest", rest}};
     if (any_offset) sp["offset"] = off;
-    if (any_frame) sp["frame"] = frame;
+    if (any_cluster) sp["cluster"] = cluster;
     if (!scale_suffices) {
       sp["stiffness"] = ks;  // per-spring values that no single share describes
       sp["damping"] = cs;
     } else if (any_scale) {
       sp["scale"] = scale;
     }
-    families[family_name(family)] = {{"stiffness", nominal.stiffness}, {"damping", nominal.damping}, {"springs", sp}};
+    families[family_name(family)] = {
+        {"stiffness", nominal.stiffness}, {"damping", nominal.damping}, {"springs", sp}};
   }
   doc["families"] = families;
-  if (m.frames > 0) doc["frames"] = m.frames;
+  if (m.clusters > 0) doc["clusters"] = m.clusters;
   if (m.volume_modulus > 0) doc["volume"] = {{"modulus", m.volume_modulus}};
   doc["provenance"] = provenance;
   doc["report"] = report;
@@ -107,88 +118,115 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
   json::require_format(doc, name, "medspring-model", "a medspring model");
   SpringModel m;
   const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
-  if (mode == "isotropic") m.damper_mode = DamperMode::Isotropic;
-  else if (mode != "along-spring") throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
+  if (mode == "isotropic")
+    m.damper_mode = DamperMode::Isotropic;
+  else if (mode != "along-spring")
+    throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
   const nlohmann::json& points = field(doc, "points", name);
   const std::string pw = name + ": points";
   const nlohmann::json& pos = field(points, "rest_positions", pw);
   const nlohmann::json& mass = field(points, "mass", pw);
-  if (!pos.is_array() || pos.empty()) throw InputError(pw + ".rest_positions", "expected a non-empty array of [x, y, z]");
+  if (!pos.is_array() || pos.empty())
+    throw InputError(pw + ".rest_positions", "expected a non-empty array of [x, y, z]");
   const int n = static_cast<int>(pos.size());
   if (points.contains("count") && points["count"] != n)
-    throw InputError(pw + ".count", "says " + points["count"].dump() + " but rest_positions has " + std::to_string(n));
+    throw InputError(pw + ".count", "says " + points["count"].dump() + " but rest_positions has " +
+                                        std::to_string(n));
   if (!mass.is_array() || static_cast<int>(mass.size()) != n)
     throw InputError(pw + ".mass", "expected one mass per point (" + std::to_string(n) + ")");
   m.rest_positions.resize(3 * n);
   m.mass.resize(n);
   m.point_damping = Eigen::VectorXd::Zero(n);
-  const nlohmann::json* damp = points.contains("point_damping") ? &points["point_damping"] : nullptr;
+  const nlohmann::json* damp =
+      points.contains("point_damping") ? &points["point_damping"] : nullptr;
   if (damp && (!damp->is_array() || static_cast<int>(damp->size()) != n))
-    throw InputError(pw + ".point_damping", "expected one value per point (" + std::to_string(n) + ")");
+    throw InputError(pw + ".point_damping",
+                     "expected one value per point (" + std::to_string(n) + ")");
   for (int i = 0; i < n; ++i) {
-    m.rest_positions.segment<3>(3 * i) = read_vec(pos[i], pw + ".rest_positions[" + std::to_string(i) + "]");
+    m.rest_positions.segment<3>(3 * i) =
+        read_vec(pos[i], pw + ".rest_positions[" + std::to_string(i) + "]");
     m.mass[i] = read_number(mass[i], pw + ".mass[" + std::to_string(i) + "]");
-    if (damp) m.point_damping[i] = read_number((*damp)[i], pw + ".point_damping[" + std::to_string(i) + "]");
+    if (damp)
+      m.point_damping[i] =
+          read_number((*damp)[i], pw + ".point_damping[" + std::to_string(i) + "]");
   }
   const nlohmann::json& ns = field(points, "surface_points", pw);
   if (!ns.is_number_integer() || ns.get<long>() < 0 || ns.get<long>() > n)
-    throw InputError(pw + ".surface_points", "expected a whole number from 0 to " + std::to_string(n));
+    throw InputError(pw + ".surface_points",
+                     "expected a whole number from 0 to " + std::to_string(n));
   m.surface_points = ns.get<int>();
   if (doc.contains("surface_faces")) {
     const nlohmann::json& faces = doc["surface_faces"];
-    if (!faces.is_array()) throw InputError(name + ": surface_faces", "expected an array of [a, b, c]");
+    if (!faces.is_array())
+      throw InputError(name + ": surface_faces", "expected an array of [a, b, c]");
     for (size_t f = 0; f < faces.size(); ++f) {
       const std::string fw = name + ": surface_faces[" + std::to_string(f) + "]";
-      if (!faces[f].is_array() || faces[f].size() != 3) throw InputError(fw, "expected three point ids");
+      if (!faces[f].is_array() || faces[f].size() != 3)
+        throw InputError(fw, "expected three point ids");
       Face face;
       for (int k = 0; k < 3; ++k) face[k] = read_index(faces[f][k], fw, m.surface_points);
       m.surface_faces.push_back(face);
     }
   }
-  if (doc.contains("frames")) {
-    const nlohmann::json& fr = doc["frames"];
+  // "frames" and a spring's "frame": what files before version 0.1's glossary called clusters.
+  const char* clusters_key =
+      doc.contains("clusters") || !doc.contains("frames") ? "clusters" : "frames";
+  if (doc.contains(clusters_key)) {
+    const nlohmann::json& fr = doc[clusters_key];
     if (!fr.is_number_integer() || fr.get<long long>() < 0 || fr.get<long long>() > n)
-      throw InputError(name + ": frames", "is " + fr.dump() + "; expected a count of spring frames from 0 to the points");
-    m.frames = fr.get<int>();
+      throw InputError(
+          name + ": clusters",
+          "is " + fr.dump() + "; expected a count of spring clusters from 0 to the points");
+    m.clusters = fr.get<int>();
   }
   const nlohmann::json& families = field(doc, "families", name);
-  if (!families.is_object()) throw InputError(name + ": families", "expected an object of spring families");
-  for (const auto& [fname, fam] : families.items()) parse_family(fname, name + ": families." + fname);
+  if (!families.is_object())
+    throw InputError(name + ": families", "expected an object of spring families");
+  for (const auto& [fname, fam] : families.items())
+    parse_family(fname, name + ": families." + fname);
   // Families in their fixed order (not the document's), so a model read back has its springs
   // in the order it was built with and steps bit for bit the same.
   for (int f = 0; f < kSpringFamilies; ++f) {
     const SpringFamily family = static_cast<SpringFamily>(f);
-    const std::string fname = family_name(family);
+    std::string fname = family_name(family);
+    if (!families.contains(fname) && family == SpringFamily::Tie)
+      fname = "spoke";  // the older name
     if (!families.contains(fname)) continue;
     const nlohmann::json& fam = families[fname];
     const std::string fw = name + ": families." + fname;
     FamilyParameters& nominal = m.families[static_cast<int>(family)];
     nominal.stiffness = read_number(field(fam, "stiffness", fw), fw + ".stiffness");
     nominal.damping = read_number(field(fam, "damping", fw), fw + ".damping");
-    if (nominal.stiffness < 0) throw InputError(fw + ".stiffness", "is negative; expected a stiffness >= 0 N/m");
-    if (nominal.damping < 0) throw InputError(fw + ".damping", "is negative; expected a damping >= 0 N s/m");
+    if (nominal.stiffness < 0)
+      throw InputError(fw + ".stiffness", "is negative; expected a stiffness >= 0 N/m");
+    if (nominal.damping < 0)
+      throw InputError(fw + ".damping", "is negative; expected a damping >= 0 N s/m");
     const nlohmann::json& sp = field(fam, "springs", fw);
     const std::string sw = fw + ".springs";
     const nlohmann::json& pts = field(sp, "points", sw);
     const nlohmann::json& w = field(sp, "weights", sw);
     const nlohmann::json& rest = field(sp, "rest", sw);
-    if (!pts.is_array() || !w.is_array() || !rest.is_array() || w.size() != pts.size() || rest.size() != pts.size())
-      throw InputError(sw, "expected \"points\", \"weights\" and \"rest\" arrays of the same length");
+    if (!pts.is_array() || !w.is_array() || !rest.is_array() || w.size() != pts.size() ||
+        rest.size() != pts.size())
+      throw InputError(sw,
+                       "expected \"points\", \"weights\" and \"rest\" arrays of the same length");
     const size_t count = pts.size();
     auto optional = [&](const char* key) -> const nlohmann::json* {
       if (!sp.contains(key)) return nullptr;
       if (!sp[key].is_array() || sp[key].size() != count)
-        throw InputError(sw + "." + key, "expected one value per spring (" + std::to_string(count) + ")");
+        throw InputError(sw + "." + key,
+                         "expected one value per spring (" + std::to_string(count) + ")");
       return &sp[key];
     };
     const nlohmann::json* off = optional("offset");
     const nlohmann::json* scale = optional("scale");
     const nlohmann::json* ks = optional("stiffness");
     const nlohmann::json* cs = optional("damping");
-    const nlohmann::json* frame = optional("frame");
+    const nlohmann::json* cluster = optional(sp.contains("cluster") ? "cluster" : "frame");
     for (size_t s = 0; s < count; ++s) {
       const std::string at = "[" + std::to_string(s) + "]";
-      if (!pts[s].is_array() || pts[s].empty() || pts[s].size() > 3 || !w[s].is_array() || w[s].size() != pts[s].size())
+      if (!pts[s].is_array() || pts[s].empty() || pts[s].size() > 3 || !w[s].is_array() ||
+          w[s].size() != pts[s].size())
         throw InputError(sw + ".points" + at, "expected 1 to 3 point ids with as many weights");
       Spring spring;
       spring.family = family;
@@ -200,14 +238,18 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
       spring.rest = read_number(rest[s], sw + ".rest" + at);
       if (off) spring.offset = read_vec((*off)[s], sw + ".offset" + at);
       const double share = scale ? read_number((*scale)[s], sw + ".scale" + at) : 1.0;
-      spring.stiffness = ks ? read_number((*ks)[s], sw + ".stiffness" + at) : share * nominal.stiffness;
+      spring.stiffness =
+          ks ? read_number((*ks)[s], sw + ".stiffness" + at) : share * nominal.stiffness;
       spring.damping = cs ? read_number((*cs)[s], sw + ".damping" + at) : share * nominal.damping;
-      if (frame) {
-        const nlohmann::json& fr = (*frame)[s];
-        if (!fr.is_number_integer() || fr.get<long long>() < -1 || fr.get<long long>() >= m.frames)
-          throw InputError(sw + ".frame" + at, "is " + fr.dump() + "; expected -1 (none) or a frame id below \"frames\" (" +
-                                                   std::to_string(m.frames) + ")");
-        spring.frame = fr.get<int>();
+      if (cluster) {
+        const nlohmann::json& fr = (*cluster)[s];
+        if (!fr.is_number_integer() || fr.get<long long>() < -1 ||
+            fr.get<long long>() >= m.clusters)
+          throw InputError(sw + ".cluster" + at,
+                           "is " + fr.dump() +
+                               "; expected -1 (none) or a cluster id below \"clusters\" (" +
+                               std::to_string(m.clusters) + ")");
+        spring.cluster = fr.get<int>();
       }
       spring.rest_vector = spring.vector(m.rest_positions);
       m.springs.push_back(spring);
@@ -215,11 +257,13 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
   }
   if (doc.contains("volume")) {
     const nlohmann::json& vol = doc["volume"];
-    if (!vol.is_object() || !vol.contains("modulus") || !vol["modulus"].is_number() || !(vol["modulus"].get<double>() >= 0) ||
-        !std::isfinite(vol["modulus"].get<double>()))
-      throw InputError(name + ": volume", "is " + vol.dump() + "; expected {\"modulus\": K}, a bulk modulus >= 0 Pa");
+    if (!vol.is_object() || !vol.contains("modulus") || !vol["modulus"].is_number() ||
+        !(vol["modulus"].get<double>() >= 0) || !std::isfinite(vol["modulus"].get<double>()))
+      throw InputError(name + ": volume",
+                       "is " + vol.dump() + "; expected {\"modulus\": K}, a bulk modulus >= 0 Pa");
     if (m.surface_faces.empty() && vol["modulus"].get<double>() > 0)
-      throw InputError(name + ": volume", "needs surface_faces: the volume is the one they enclose");
+      throw InputError(name + ": volume",
+                       "needs surface_faces: the volume is the one they enclose");
     set_volume_modulus(m, vol["modulus"].get<double>());
   }
   if (const std::string bad = validate_model(m); !bad.empty()) throw InputError(name, bad);
@@ -233,8 +277,8 @@ SpringModel read_model(const std::string& path, nlohmann::json* provenance) {
   return m;
 }
 
-void write_model(const std::string& path, const SpringModel& model, const nlohmann::json& provenance,
-                 const nlohmann::json& report) {
+void write_model(const std::string& path, const SpringModel& model,
+                 const nlohmann::json& provenance, const nlohmann::json& report) {
   write_file_atomic(path, model_to_json(model, provenance, report).dump(1) + "\n");
 }
 

@@ -3,7 +3,7 @@
 #include <array>
 #include <cmath>
 
-#include "medspring/model/frame_rotation.hpp"
+#include "medspring/model/cluster_rotation.hpp"
 
 namespace medspring {
 
@@ -13,7 +13,9 @@ constexpr double kTiny = 1e-12;
 
 // Unit direction of d, or a fixed axis when d vanishes (a zero-length spring at rest has no
 // direction; any choice gives zero force there).
-Vec3 direction(const Vec3& d, double len) { return len > kTiny ? Vec3(d / len) : Vec3::UnitX(); }
+Vec3 direction(const Vec3& d, double len) {
+  return len > kTiny ? Vec3(d / len) : Vec3::UnitX();
+}
 
 // Rate of change of |d| direction projector for the damper of spring s at x.
 Mat3 damper_block(const Spring& s, const Vec3& d, DamperMode mode) {
@@ -37,14 +39,18 @@ void add_blocks(std::vector<Eigen::Triplet<double>>& t, const Spring& s, const M
 // The faces' enclosed volume is V = sum over faces of (x0 - o) . ((x1 - o) x (x2 - o)) / 6 for
 // any fixed o; o at a rest point keeps the terms the organ's size, not its distance from the
 // image's origin, whose cancellation cost digits.
-Vec3 volume_origin(const SpringModel& m) { return m.rest_positions.head<3>(); }
+Vec3 volume_origin(const SpringModel& m) {
+  return m.rest_positions.head<3>();
+}
 
 // g += scale dV/dx; returns V.
-double add_volume_gradient(const SpringModel& m, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
+double add_volume_gradient(const SpringModel& m, const Eigen::VectorXd& x, double scale,
+                           Eigen::VectorXd& g) {
   const Vec3 o = volume_origin(m);
   double v = 0;
   for (const Face& f : m.surface_faces) {
-    const Vec3 a = x.segment<3>(3 * f[0]) - o, b = x.segment<3>(3 * f[1]) - o, c = x.segment<3>(3 * f[2]) - o;
+    const Vec3 a = x.segment<3>(3 * f[0]) - o, b = x.segment<3>(3 * f[1]) - o,
+               c = x.segment<3>(3 * f[2]) - o;
     const Vec3 bc = b.cross(c);
     v += a.dot(bc);
     g.segment<3>(3 * f[0]) += scale / 6 * bc;
@@ -67,7 +73,8 @@ double enclosed_volume(const SpringModel& m, const Eigen::VectorXd& x) {
   const Vec3 o = volume_origin(m);
   double v = 0;
   for (const Face& f : m.surface_faces)
-    v += (x.segment<3>(3 * f[0]) - o).dot((x.segment<3>(3 * f[1]) - o).cross(x.segment<3>(3 * f[2]) - o));
+    v += (x.segment<3>(3 * f[0]) - o)
+             .dot((x.segment<3>(3 * f[1]) - o).cross(x.segment<3>(3 * f[2]) - o));
   return v / 6;
 }
 
@@ -79,10 +86,12 @@ double volume_energy(const SpringModel& m, const Eigen::VectorXd& x) {
 
 void add_volume_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   if (m.volume_modulus > 0)
-    add_volume_gradient(m, x, -m.volume_modulus * (enclosed_volume(m, x) - m.rest_volume) / m.rest_volume, f);
+    add_volume_gradient(
+        m, x, -m.volume_modulus * (enclosed_volume(m, x) - m.rest_volume) / m.rest_volume, f);
 }
 
-double volume_rank_one(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& u, double* volume) {
+double volume_rank_one(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& u,
+                       double* volume) {
   u.setZero(x.size());
   if (!(m.volume_modulus > 0)) return 0;
   const double v = add_volume_gradient(m, x, 1.0, u);
@@ -112,25 +121,27 @@ Mat3 spring_hessian(const Vec3& d, double rest, double k, bool project) {
 }
 
 double elastic_energy(const SpringModel& m, const Eigen::VectorXd& x) {
-  const std::vector<Mat3> R = frame_rotations(m, x);
+  const std::vector<Mat3> R = cluster_rotations(m, x);
   double e = 0;
   for (const Spring& s : m.springs)
-    e += s.frame >= 0 ? 0.5 * s.stiffness * (s.vector(x) - R[s.frame] * s.rest_vector).squaredNorm()
-                      : spring_energy(s.vector(x), s.rest, s.stiffness);
+    e += s.cluster >= 0
+             ? 0.5 * s.stiffness * (s.vector(x) - R[s.cluster] * s.rest_vector).squaredNorm()
+             : spring_energy(s.vector(x), s.rest, s.stiffness);
   return e + volume_energy(m, x);
 }
 
 void add_elastic_forces(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& f) {
-  const std::vector<Mat3> R = frame_rotations(m, x);
+  const std::vector<Mat3> R = cluster_rotations(m, x);
   for (const Spring& s : m.springs) {
-    const Vec3 g = s.frame >= 0 ? Vec3(s.stiffness * (s.vector(x) - R[s.frame] * s.rest_vector))
-                                : spring_gradient(s.vector(x), s.rest, s.stiffness);
+    const Vec3 g = s.cluster >= 0 ? Vec3(s.stiffness * (s.vector(x) - R[s.cluster] * s.rest_vector))
+                                  : spring_gradient(s.vector(x), s.rest, s.stiffness);
     for (int k = 0; k < s.count; ++k) f.segment<3>(3 * s.points[k]) -= s.weights[k] * g;
   }
   add_volume_forces(m, x, f);
 }
 
-void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f) {
+void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Eigen::VectorXd& v,
+                        Eigen::VectorXd& f) {
   for (const Spring& s : m.springs) {
     if (s.damping == 0) continue;
     Vec3 dv = Vec3::Zero();
@@ -138,40 +149,47 @@ void add_damping_forces(const SpringModel& m, const Eigen::VectorXd& x, const Ei
     const Vec3 fd = damper_block(s, s.vector(x), m.damper_mode) * dv;
     for (int k = 0; k < s.count; ++k) f.segment<3>(3 * s.points[k]) -= s.weights[k] * fd;
   }
-  for (int i = 0; i < m.num_points(); ++i) f.segment<3>(3 * i) -= m.point_damping[i] * v.segment<3>(3 * i);
+  for (int i = 0; i < m.num_points(); ++i)
+    f.segment<3>(3 * i) -= m.point_damping[i] * v.segment<3>(3 * i);
 }
 
-Eigen::SparseMatrix<double> frame_coupling(const SpringModel& m, const Eigen::VectorXd& x, Eigen::VectorXd& coef) {
+Eigen::SparseMatrix<double> cluster_coupling(const SpringModel& m, const Eigen::VectorXd& x,
+                                             Eigen::VectorXd& coef) {
   // E = sum 1/2 k (|d|^2 + |d0|^2) - max_R tr(R^T F) at the best R, with F linear in x: the
   // coupling is minus the curvature of that maximum (rotation_curvature) along dF = sum k dd d0^T.
-  const std::vector<Mat3> F = frame_matrices(m, x);
-  std::vector<RotationCurvature> c(m.frames);
-  coef.resize(3 * m.frames);
-  for (int f = 0; f < m.frames; ++f) {
+  const std::vector<Mat3> F = cluster_matrices(m, x);
+  std::vector<RotationCurvature> c(m.clusters);
+  coef.resize(3 * m.clusters);
+  for (int f = 0; f < m.clusters; ++f) {
     c[f] = rotation_curvature(F[f]);
     coef.segment<3>(3 * f) = -c[f].weight;
   }
   std::vector<Eigen::Triplet<double>> t;
   for (const Spring& s : m.springs) {
-    if (s.frame < 0) continue;
-    const RotationCurvature& rc = c[s.frame];
+    if (s.cluster < 0) continue;
+    const RotationCurvature& rc = c[s.cluster];
     for (int p = 0; p < 3; ++p) {
       const int i = RotationCurvature::kPairs[p][0], j = RotationCurvature::kPairs[p][1];
-      const Vec3 z = s.stiffness * (rc.U.col(i) * s.rest_vector.dot(rc.V.col(j)) - rc.U.col(j) * s.rest_vector.dot(rc.V.col(i)));
+      const Vec3 z = s.stiffness * (rc.U.col(i) * s.rest_vector.dot(rc.V.col(j)) -
+                                    rc.U.col(j) * s.rest_vector.dot(rc.V.col(i)));
       for (int a = 0; a < s.count; ++a)
-        for (int r = 0; r < 3; ++r) t.emplace_back(3 * s.points[a] + r, 3 * s.frame + p, s.weights[a] * z[r]);
+        for (int r = 0; r < 3; ++r)
+          t.emplace_back(3 * s.points[a] + r, 3 * s.cluster + p, s.weights[a] * z[r]);
     }
   }
-  Eigen::SparseMatrix<double> q(3 * m.num_points(), 3 * m.frames);
+  Eigen::SparseMatrix<double> q(3 * m.num_points(), 3 * m.clusters);
   q.setFromTriplets(t.begin(), t.end());
   return q;
 }
 
-Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::VectorXd& x, bool project, bool with_frame_coupling) {
+Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::VectorXd& x,
+                                             bool project, bool with_cluster_coupling) {
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(m.springs.size() * 27);
   for (const Spring& s : m.springs)
-    add_blocks(t, s, s.frame >= 0 ? Mat3(s.stiffness * Mat3::Identity()) : spring_hessian(s.vector(x), s.rest, s.stiffness, project));
+    add_blocks(t, s,
+               s.cluster >= 0 ? Mat3(s.stiffness * Mat3::Identity())
+                              : spring_hessian(s.vector(x), s.rest, s.stiffness, project));
   if (!project && m.volume_modulus > 0) {
     // The pressure's part, K (V - V0) / V0 d2V/dx2: per face, with (a, b, c) in its cyclic
     // order, dV/dx_b = (x_c - o) x (x_a - o) / 6, so block (b, a) is [x_c - o]x / 6 and block
@@ -191,9 +209,9 @@ Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& m, const Eigen::
   }
   Eigen::SparseMatrix<double> K(3 * m.num_points(), 3 * m.num_points());
   K.setFromTriplets(t.begin(), t.end());
-  if (!project && with_frame_coupling && m.frames > 0) {
+  if (!project && with_cluster_coupling && m.clusters > 0) {
     Eigen::VectorXd coef;
-    const Eigen::SparseMatrix<double> q = frame_coupling(m, x, coef);
+    const Eigen::SparseMatrix<double> q = cluster_coupling(m, x, coef);
     K += Eigen::SparseMatrix<double>(q * coef.asDiagonal() * q.transpose());
   }
   return K;

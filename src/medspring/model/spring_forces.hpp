@@ -9,9 +9,9 @@
 /// negative. Implicit solvers use the projection that clamps (1 - L/|d|) at zero, which keeps
 /// Newton's systems positive definite (Choi & Ko 2002; Teran et al. 2005 for the idea).
 /// Force on point p_k: f_k = -w_k dE/dd; stiffness block (a, b): w_a w_b d2E/dd2.
-/// A framed spring (spring_model.hpp) has E = 1/2 k |d - R d0|^2 with its frame's best rotation
-/// R: gradient k (d - R d0), Hessian k I plus the coupling from R's change (frame_rotation.hpp),
-/// which `project` drops.
+/// A clustered spring (spring_model.hpp) has E = 1/2 k |d - R d0|^2 with its cluster's best
+/// rotation R: gradient k (d - R d0), Hessian k I plus the coupling from R's change
+/// (cluster_rotation.hpp), which `project` drops.
 
 #include <Eigen/Sparse>
 
@@ -31,20 +31,22 @@ double elastic_energy(const SpringModel& model, const Eigen::VectorXd& x);
 /// @brief Adds the elastic forces -dE/dx at x to f (3n): springs and the volume term.
 void add_elastic_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& f);
 /// @brief Adds spring and point damper forces at (x, v) to f.
-void add_damping_forces(const SpringModel& model, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& f);
+void add_damping_forces(const SpringModel& model, const Eigen::VectorXd& x,
+                        const Eigen::VectorXd& v, Eigen::VectorXd& f);
 /// @brief Hessian of the elastic energy, 3n x 3n (`project`: clamp each spring's indefinite part
-/// and drop the frames' rotation coupling, and the volume term's pressure part), less the volume
-/// term's rank-one part (volume_rank_one). `with_frame_coupling` false leaves the frames'
-/// coupling out of the exact Hessian too, for a solver that takes it as frame_coupling's
-/// low-rank sum (as a matrix it fills each frame's block of points densely).
-Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x, bool project,
-                                             bool with_frame_coupling = true);
-/// @brief The frames' rotation coupling of the exact Hessian as Q diag(coef) Q^T, three columns
-/// per frame: with F = sum k d d0^T and RotationCurvature's U, V and pairs (i, j), column (f, p)
+/// and drop the clusters' rotation coupling, and the volume term's pressure part), less the volume
+/// term's rank-one part (volume_rank_one). `with_cluster_coupling` false leaves the clusters'
+/// coupling out of the exact Hessian too, for a solver that takes it as cluster_coupling's
+/// low-rank sum (as a matrix it fills each cluster's block of points densely).
+Eigen::SparseMatrix<double> stiffness_matrix(const SpringModel& model, const Eigen::VectorXd& x,
+                                             bool project, bool with_cluster_coupling = true);
+/// @brief The clusters' rotation coupling of the exact Hessian as Q diag(coef) Q^T, three columns
+/// per cluster: with F = sum k d d0^T and RotationCurvature's U, V and pairs (i, j), column (f, p)
 /// is sum over f's springs t of k_t A_t^T (u_i (d0_t . v_j) - u_j (d0_t . v_i)), A_t the map from
-/// x to d_t, and coef = -weight (a frame that turns relieves its springs). Returns Q (3n x 3
-/// frames; no columns for a model without frames).
-Eigen::SparseMatrix<double> frame_coupling(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& coef);
+/// x to d_t, and coef = -weight (a cluster that turns relieves its springs). Returns Q (3n x 3
+/// clusters; no columns for a model without clusters).
+Eigen::SparseMatrix<double> cluster_coupling(const SpringModel& model, const Eigen::VectorXd& x,
+                                             Eigen::VectorXd& coef);
 /// @brief Volume the surface faces enclose at x (m^3; faces wound outward).
 double enclosed_volume(const SpringModel& model, const Eigen::VectorXd& x);
 /// @brief The volume term's energy at x (0 for a model without one).
@@ -56,7 +58,8 @@ void add_volume_forces(const SpringModel& model, const Eigen::VectorXd& x, Eigen
 /// stiffness_matrix leaves out (it would couple every pair of surface points); returns coef
 /// (K / V0), 0 for a model without a volume term; `volume`, if given, gets V at x (for a model
 /// with the term).
-double volume_rank_one(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& u, double* volume = nullptr);
+double volume_rank_one(const SpringModel& model, const Eigen::VectorXd& x, Eigen::VectorXd& u,
+                       double* volume = nullptr);
 /// @brief Damping matrix D at x, with damper forces f = -D v (spring dampers and point dampers).
 Eigen::SparseMatrix<double> damping_matrix(const SpringModel& model, const Eigen::VectorXd& x);
 /// @brief Kinetic energy 1/2 v^T M v.

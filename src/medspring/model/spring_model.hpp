@@ -9,11 +9,11 @@
 ///   - angular spring A to mid PQ: d = x_A - (x_P + x_Q) / 2      (w = +1, -1/2, -1/2)
 ///   - return spring to anchor a:  d = x_i - a, L = 0             (w = +1, b = -a)
 ///   - skeleton edges and spokes of the hybrid model are structural springs of their own family.
-/// A spring may belong to a frame (the hybrid's spokes of one medial atom). A framed spring keeps
-/// its rest vector d0 turned with its frame instead of only its length: energy 1/2 k |d - R d0|^2,
-/// R the rotation that best fits all of the frame's springs (shape matching, Mueller et al.
-/// 2005; see frame_rotation.hpp). So a spoke resists swinging about its atom, not just stretching.
-/// Units are SI: metres, kilograms, seconds, newtons.
+/// A spring may belong to a cluster (the hybrid's spokes of one medial atom). A clustered spring
+/// keeps its rest vector d0 turned with its cluster instead of only its length: energy 1/2 k |d - R
+/// d0|^2, R the rotation that best fits all of the cluster's springs (shape matching, Mueller et
+/// al. 2005; see cluster_rotation.hpp). So a spoke resists swinging about its atom, not just
+/// stretching. Units are SI: metres, kilograms, seconds, newtons.
 
 #include <Eigen/Core>
 #include <array>
@@ -26,8 +26,14 @@
 namespace medspring {
 
 /// @brief Spring families, for parameters per family and for reports.
-enum class SpringFamily : int { Structural = 0, Angular = 1, Return = 2, Skeleton = 3, Spoke = 4 };
+enum class SpringFamily : int { Structural = 0, Angular = 1, Return = 2, Skeleton = 3, Tie = 4 };
 constexpr int kSpringFamilies = 5;
+
+/// @brief Whether springs of family `f` belong to the hybrid's interior (skeleton and ties),
+/// not to the surface.
+constexpr bool is_interior(SpringFamily f) {
+  return f == SpringFamily::Skeleton || f == SpringFamily::Tie;
+}
 
 /// @brief Lower-case name of a family ("structural", ...).
 const char* family_name(SpringFamily f);
@@ -41,16 +47,16 @@ struct FamilyParameters {
 
 /// @brief One spring: a weighted stencil of up to three points, rest length, stiffness, damper.
 struct Spring {
-  std::array<int, 3> points = {-1, -1, -1};  ///< point indices; unused slots are -1
-  std::array<double, 3> weights = {0, 0, 0}; ///< stencil weights w_k
-  int count = 0;                             ///< points used (1 to 3)
-  Vec3 offset = Vec3::Zero();                ///< constant b (m)
-  double rest = 0;                           ///< rest length L (m)
-  double stiffness = 0;                      ///< k (N/m)
-  double damping = 0;                        ///< c (N s/m), on the rate of change of |d|
+  std::array<int, 3> points = {-1, -1, -1};   ///< point indices; unused slots are -1
+  std::array<double, 3> weights = {0, 0, 0};  ///< stencil weights w_k
+  int count = 0;                              ///< points used (1 to 3)
+  Vec3 offset = Vec3::Zero();                 ///< constant b (m)
+  double rest = 0;                            ///< rest length L (m)
+  double stiffness = 0;                       ///< k (N/m)
+  double damping = 0;                         ///< c (N s/m), on the rate of change of |d|
   SpringFamily family = SpringFamily::Structural;
-  int frame = -1;                            ///< frame index, or -1 (a plain spring)
-  Vec3 rest_vector = Vec3::Zero();           ///< d at rest (m); used when framed
+  int cluster = -1;                 ///< cluster index, or -1 (a plain spring)
+  Vec3 rest_vector = Vec3::Zero();  ///< d at rest (m); used when clustered
 
   /// @brief d = sum w_k x_k + b for positions x (3n, stacked).
   Vec3 vector(const Eigen::VectorXd& x) const {
@@ -63,8 +69,9 @@ struct Spring {
 /// @brief A spring of `family` on the stencil (point, weight) pairs plus `offset`, with its
 /// rest length as at positions `x0` (zero for return springs) and `scale` times the family's
 /// parameters `p`.
-Spring make_spring(std::initializer_list<std::pair<int, double>> stencil, const Vec3& offset, SpringFamily family,
-                   const FamilyParameters& p, const Eigen::VectorXd& x0, double scale = 1.0);
+Spring make_spring(std::initializer_list<std::pair<int, double>> stencil, const Vec3& offset,
+                   SpringFamily family, const FamilyParameters& p, const Eigen::VectorXd& x0,
+                   double scale = 1.0);
 
 /// @brief How spring dampers act.
 enum class DamperMode {
@@ -80,13 +87,13 @@ struct SpringModel {
   std::vector<Spring> springs;
   DamperMode damper_mode = DamperMode::AlongSpring;
   std::array<FamilyParameters, kSpringFamilies> families{};  ///< nominal parameters per family
-  int surface_points = 0;          ///< the first surface_points points are the surface mesh's vertices
-  std::vector<Face> surface_faces; ///< triangles over the surface points (for output and contact)
-  int frames = 0;                  ///< number of spring frames (springs' frame ids are below it)
+  int surface_points = 0;  ///< the first surface_points points are the surface mesh's vertices
+  std::vector<Face> surface_faces;  ///< triangles over the surface points (for output and contact)
+  int clusters = 0;  ///< number of spring clusters (springs' cluster ids are below it)
   /// Bulk modulus K (Pa) of the volume V the surface faces enclose: energy K/2 (V - V0)^2 / V0,
   /// the filled organ's resistance to a change of volume (0: none). Set by set_volume_modulus.
   double volume_modulus = 0;
-  double rest_volume = 0;          ///< V0 (m^3), the faces' enclosed volume at the rest positions
+  double rest_volume = 0;  ///< V0 (m^3), the faces' enclosed volume at the rest positions
 
   int num_points() const { return static_cast<int>(mass.size()); }
   /// @brief Number of springs of one family.
@@ -98,8 +105,8 @@ struct SpringModel {
 void rest_bounds(const SpringModel& model, Vec3& lo, Vec3& hi, bool surface_only = false);
 
 /// @brief Checks a model before it is simulated: finite, positive masses; non-negative finite
-/// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points; frame ids
-/// in range, with each framed spring's rest vector as at the rest positions; a volume term's
+/// stiffness, damping and rest lengths; indices in range; stencils of 1 to 3 points; cluster ids
+/// in range, with each clustered spring's rest vector as at the rest positions; a volume term's
 /// modulus non-negative, over faces that enclose its V0 at rest.
 /// @return an empty string when valid, else the first problem, naming the spring or point
 std::string validate_model(const SpringModel& model);
@@ -109,7 +116,8 @@ void require_valid_model(const SpringModel& model, const std::string& name);
 
 /// @brief Sets a family's nominal stiffness and damping; each of its springs keeps its own
 /// share of them (a spring at half the nominal stiffness stays at half).
-void set_family_parameters(SpringModel& model, SpringFamily family, const FamilyParameters& parameters);
+void set_family_parameters(SpringModel& model, SpringFamily family,
+                           const FamilyParameters& parameters);
 /// @brief Gives the model a volume term of bulk modulus `modulus` (Pa; 0 removes it), with V0
 /// from its rest positions and surface faces.
 void set_volume_modulus(SpringModel& model, double modulus);

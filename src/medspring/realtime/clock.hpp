@@ -24,7 +24,9 @@ class Clock {
 class WallClock final : public Clock {
  public:
   explicit WallClock(double spin_s = 0) : m_spin_s(spin_s) {}
-  double now() override { return std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count(); }
+  double now() override {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
+  }
   void sleep_until(double time_s) override;
 
  private:

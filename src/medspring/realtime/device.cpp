@@ -7,18 +7,21 @@
 
 namespace medspring {
 
-ScriptedDevice::ScriptedDevice(std::vector<Keyframe> keyframes, const HandModel* hand) : m_keys(std::move(keyframes)) {
+ScriptedDevice::ScriptedDevice(std::vector<Keyframe> keyframes, const HandModel* hand)
+    : m_keys(std::move(keyframes)) {
   if (m_keys.empty()) throw InputError("device script", "expected at least one keyframe");
   for (size_t k = 1; k < m_keys.size(); ++k)
     if (!(m_keys[k].time_s >= m_keys[k - 1].time_s))
-      throw InputError("device script keyframe " + std::to_string(k), "expected times in ascending order");
+      throw InputError("device script keyframe " + std::to_string(k),
+                       "expected times in ascending order");
   if (hand) {
     m_has_hand = true;
     m_hand = *hand;
   }
 }
 
-ScriptedDevice::ScriptedDevice(std::function<Vec3(double)> path, std::function<double(double)> jaw, const HandModel* hand)
+ScriptedDevice::ScriptedDevice(std::function<Vec3(double)> path, std::function<double(double)> jaw,
+                               const HandModel* hand)
     : m_path(std::move(path)), m_jaw(std::move(jaw)) {
   if (!m_path) throw InputError("device script", "expected a path");
   if (hand) {
@@ -58,7 +61,8 @@ DevicePose ScriptedDevice::poll(double t) {
     for (int k = 1; k <= parts; ++k) {
       const Vec3 hand = from + (target - from) * (static_cast<double>(k) / parts);
       const Vec3 hand_velocity = span > 0 ? Vec3((target - from) / span) : Vec3::Zero();
-      const Vec3 f = m_hand.stiffness * (hand - m_handle) + m_hand.damping * (hand_velocity - m_handle_velocity) + m_force;
+      const Vec3 f = m_hand.stiffness * (hand - m_handle) +
+                     m_hand.damping * (hand_velocity - m_handle_velocity) + m_force;
       m_handle_velocity += h * f / m_hand.handle_mass_kg;
       m_handle += h * m_handle_velocity;
     }

@@ -14,9 +14,9 @@ namespace medspring {
 
 /// @brief A device's state at one tick.
 struct DevicePose {
-  Vec3 position = Vec3::Zero();                                   ///< the tool's tip (m)
+  Vec3 position = Vec3::Zero();                                     ///< the tool's tip (m)
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< the tool's orientation
-  bool has_orientation = false;                                   ///< whether `orientation` was measured
+  bool has_orientation = false;  ///< whether `orientation` was measured
   double jaw = 0;  ///< grasp: 0 open to 1 closed (a button: 0 or 1); the jaws close at 0.5 and up
 };
 
@@ -92,7 +92,8 @@ class ScriptedDevice final : public Device {
   /// @param hand a hand holding the handle, or none (the handle is exactly on the path)
   explicit ScriptedDevice(std::vector<Keyframe> keyframes, const HandModel* hand = nullptr);
   /// @brief A path given as a function of time (a press, an oscillation), jaw from `jaw`.
-  ScriptedDevice(std::function<Vec3(double)> path, std::function<double(double)> jaw, const HandModel* hand = nullptr);
+  ScriptedDevice(std::function<Vec3(double)> path, std::function<double(double)> jaw,
+                 const HandModel* hand = nullptr);
 
   DevicePose poll(double time_s) override;
   void render(const Vec3& force_n) override { m_force = force_n; }

@@ -17,7 +17,8 @@ constexpr double kBehindPeriods = 50;
 constexpr double kStatsWindow = 0.5;
 
 // The surface point nearest to `p` at positions `x` (m), and its distance.
-int nearest_surface(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& p, double& distance) {
+int nearest_surface(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& p,
+                    double& distance) {
   int best = 0;
   double best_d2 = 1e300;
   for (int i = 0; i < m.surface_points; ++i) {
@@ -31,7 +32,8 @@ int nearest_surface(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& 
   return best;
 }
 
-std::vector<int> surface_near(const SpringModel& m, const Eigen::VectorXd& x, int point, double radius) {
+std::vector<int> surface_near(const SpringModel& m, const Eigen::VectorXd& x, int point,
+                              double radius) {
   std::vector<int> out;
   const Vec3 c = x.segment<3>(3 * point);
   for (int i = 0; i < m.surface_points; ++i)
@@ -42,8 +44,12 @@ std::vector<int> surface_near(const SpringModel& m, const Eigen::VectorXd& x, in
 }  // namespace
 
 RealtimeLoop::RealtimeLoop(std::vector<SpringModel> models, const RealtimeOptions& options)
-    : m_options(options), m_simulation(options.simulation), m_period(1.0 / options.rate_hz), m_commands(options.queue_capacity) {
-  if (!(options.rate_hz > 0) || !std::isfinite(options.rate_hz)) throw InputError("rate_hz", "expected a positive rate in Hz");
+    : m_options(options),
+      m_simulation(options.simulation),
+      m_period(1.0 / options.rate_hz),
+      m_commands(options.queue_capacity) {
+  if (!(options.rate_hz > 0) || !std::isfinite(options.rate_hz))
+    throw InputError("rate_hz", "expected a positive rate in Hz");
   if (models.empty()) throw InputError("models", "expected at least one model");
   if (!(options.grasp_radius_m >= 0) || !(options.grasp_reach_m >= 0))
     throw InputError("grasp_radius_m", "expected non-negative grasp radius and reach in m");
@@ -60,15 +66,18 @@ RealtimeLoop::RealtimeLoop(std::vector<SpringModel> models, const RealtimeOption
   }
   for (size_t i = 1; i < m_bodies.size(); ++i)
     if (m_bodies[i]->base->surface_points != m_bodies[0]->base->surface_points)
-      throw InputError("models", "expected models that share their surface points (model " + std::to_string(i) + " has " +
-                                     std::to_string(m_bodies[i]->base->surface_points) + ", the first " +
-                                     std::to_string(m_bodies[0]->base->surface_points) + ")");
+      throw InputError(
+          "models", "expected models that share their surface points (model " + std::to_string(i) +
+                        " has " + std::to_string(m_bodies[i]->base->surface_points) +
+                        ", the first " + std::to_string(m_bodies[0]->base->surface_points) + ")");
   m_stats.tool_force.assign(m_bodies.size(), Vec3::Zero());
   m_published_stats = std::make_unique<TripleBuffer<RealtimeStats>>(m_stats);
   m_lateness.reserve(static_cast<size_t>(options.lateness_samples));
 }
 
-RealtimeLoop::~RealtimeLoop() { stop(); }
+RealtimeLoop::~RealtimeLoop() {
+  stop();
+}
 
 void RealtimeLoop::start() {
   if (m_thread.joinable()) return;
@@ -118,7 +127,8 @@ void RealtimeLoop::thread_main() {
 }
 
 void RealtimeLoop::run_ticks(long ticks, Clock& clock) {
-  if (m_thread.joinable()) throw InputError("run_ticks", "the loop runs on its own thread; stop() it first");
+  if (m_thread.joinable())
+    throw InputError("run_ticks", "the loop runs on its own thread; stop() it first");
   const double t0 = clock.now();
   for (long k = 0; k < ticks; ++k) {
     const double release = t0 + static_cast<double>(k) * m_period;
@@ -156,7 +166,8 @@ void RealtimeLoop::tick() {
     m_stats.error = e.what();
     logger().error("real-time loop: stopped stepping: {}", e.what());
   }
-  m_device_force = m_bodies[0]->device_grasp ? m_bodies[0]->device_grasp->force_on_device() : Vec3::Zero();
+  m_device_force =
+      m_bodies[0]->device_grasp ? m_bodies[0]->device_grasp->force_on_device() : Vec3::Zero();
   if (m_device) {
     try {
       m_device->render(m_device_force);
@@ -211,11 +222,12 @@ void RealtimeLoop::drive_device() {
     return;
   }
   if (!pose.position.allFinite() || !std::isfinite(pose.jaw)) {
-    drop_device("the device gave a position or jaw that is not a finite number at t = " + std::to_string(first.sim->state().time) +
-                " s");
+    drop_device("the device gave a position or jaw that is not a finite number at t = " +
+                std::to_string(first.sim->state().time) + " s");
     return;
   }
-  const Vec3 velocity = m_device_has_pose ? Vec3((pose.position - m_device_position) / dt) : Vec3::Zero();
+  const Vec3 velocity =
+      m_device_has_pose ? Vec3((pose.position - m_device_position) / dt) : Vec3::Zero();
   const bool was_closed = m_device_has_pose && m_jaw_closed;
   m_device_position = pose.position;
   m_device_has_pose = true;
@@ -225,9 +237,11 @@ void RealtimeLoop::drive_device() {
     double distance = 0;
     const int p = nearest_surface(*first.scaled, first.sim->state().x, pose.position, distance);
     if (distance <= m_options.grasp_reach_m) {
-      const std::vector<int> points = surface_near(*first.scaled, first.sim->state().x, p, m_options.grasp_radius_m);
+      const std::vector<int> points =
+          surface_near(*first.scaled, first.sim->state().x, p, m_options.grasp_radius_m);
       for (auto& b : m_bodies) {
-        b->device_grasp = std::make_shared<CoupledGrasp>(*b->scaled, points, m_options.coupling, dt);
+        b->device_grasp =
+            std::make_shared<CoupledGrasp>(*b->scaled, points, m_options.coupling, dt);
         b->sim->add(b->device_grasp);
       }
     }
@@ -243,7 +257,8 @@ void RealtimeLoop::drive_device() {
 }
 
 void RealtimeLoop::positions(int i, Eigen::VectorXd& out) const {
-  if (i < 0 || i >= models()) throw InputError("model " + std::to_string(i), "expected 0 to " + std::to_string(models() - 1));
+  if (i < 0 || i >= models())
+    throw InputError("model " + std::to_string(i), "expected 0 to " + std::to_string(models() - 1));
   m_bodies[i]->published->read(out);
 }
 
@@ -259,16 +274,21 @@ RealtimeStats RealtimeLoop::stats() const {
   return s;
 }
 
-LatenessReport RealtimeLoop::lateness() const { return lateness_report(m_lateness, m_period); }
+LatenessReport RealtimeLoop::lateness() const {
+  return lateness_report(m_lateness, m_period);
+}
 
 LatenessReport lateness_report(std::vector<float> samples, double period, long skipped) {
   LatenessReport r;
   r.period = period;
   r.ticks = static_cast<long>(samples.size());
-  r.missed = skipped + static_cast<long>(std::count_if(samples.begin(), samples.end(), [](float s) { return s > 0; }));
+  r.missed = skipped + static_cast<long>(std::count_if(samples.begin(), samples.end(),
+                                                       [](float s) { return s > 0; }));
   if (samples.empty()) return r;
   std::sort(samples.begin(), samples.end());
-  const auto at = [&](double q) { return static_cast<double>(samples[static_cast<size_t>(std::floor(q * (samples.size() - 1)))]); };
+  const auto at = [&](double q) {
+    return static_cast<double>(samples[static_cast<size_t>(std::floor(q * (samples.size() - 1)))]);
+  };
   r.p50 = at(0.5);
   r.p99 = at(0.99);
   r.p999 = at(0.999);
@@ -276,7 +296,9 @@ LatenessReport lateness_report(std::vector<float> samples, double period, long s
   return r;
 }
 
-bool RealtimeLoop::post(std::function<void()> command) { return m_commands.push(std::move(command)); }
+bool RealtimeLoop::post(std::function<void()> command) {
+  return m_commands.push(std::move(command));
+}
 
 bool RealtimeLoop::grasp(int point, double radius_m) {
   return post([this, point, radius_m] {
@@ -285,8 +307,10 @@ bool RealtimeLoop::grasp(int point, double radius_m) {
     for (auto& b : m_bodies) {
       b->sim->clear_tools();
       b->device_grasp.reset();
-      b->sim->add(std::make_shared<Grasp>(surface_points_near(*b->scaled, b->scaled->rest_positions.segment<3>(3 * point), radius_m),
-                                          Path{{0.0}, {Vec3::Zero()}}, b->sim->state().time, 1e300));
+      b->sim->add(std::make_shared<Grasp>(
+          surface_points_near(*b->scaled, b->scaled->rest_positions.segment<3>(3 * point),
+                              radius_m),
+          Path{{0.0}, {Vec3::Zero()}}, b->sim->state().time, 1e300));
     }
   });
 }
@@ -308,8 +332,10 @@ bool RealtimeLoop::push(int point, double radius_m, const Vec3& force_n) {
     for (auto& b : m_bodies) {
       b->sim->clear_tools();
       b->device_grasp.reset();
-      b->sim->add(std::make_shared<RegionForce>(surface_points_near(*b->scaled, b->scaled->rest_positions.segment<3>(3 * point), radius_m),
-                                                force_n, b->sim->state().time, 1e300, 0.05));
+      b->sim->add(std::make_shared<RegionForce>(
+          surface_points_near(*b->scaled, b->scaled->rest_positions.segment<3>(3 * point),
+                              radius_m),
+          force_n, b->sim->state().time, 1e300, 0.05));
     }
   });
 }
@@ -319,7 +345,8 @@ bool RealtimeLoop::probe(const Vec3& center_m, double radius_m) {
     for (auto& b : m_bodies) {
       b->sim->clear_tools();
       b->device_grasp.reset();
-      b->sim->add(std::make_shared<Probe>(Path{{0.0}, {center_m}}, radius_m, b->sim->state().time, 1e300));
+      b->sim->add(
+          std::make_shared<Probe>(Path{{0.0}, {center_m}}, radius_m, b->sim->state().time, 1e300));
     }
   });
 }
@@ -368,7 +395,8 @@ bool RealtimeLoop::set_family_factors(const std::array<double, kSpringFamilies>&
 
 bool RealtimeLoop::set_solver(SolverKind kind, int iterations, double dt) {
   return post([this, kind, iterations, dt] {
-    if (!(dt > 0) || !std::isfinite(dt)) throw InputError("dt", "expected a positive step in seconds");
+    if (!(dt > 0) || !std::isfinite(dt))
+      throw InputError("dt", "expected a positive step in seconds");
     if (iterations < 1) throw InputError("iterations", "expected 1 or more");
     m_simulation.solver.kind = kind;
     m_simulation.solver.iterations = iterations;
@@ -386,7 +414,9 @@ void RealtimeLoop::rebuild(bool keep_state) {
     for (int f = 0; f < kSpringFamilies; ++f) {
       const FamilyParameters& p = b->base->families[f];
       if (p.stiffness > 0 || p.damping > 0)
-        set_family_parameters(*scaled, static_cast<SpringFamily>(f), {p.stiffness * m_stiffness_factor[f], p.damping * m_damping_factor[f]});
+        set_family_parameters(
+            *scaled, static_cast<SpringFamily>(f),
+            {p.stiffness * m_stiffness_factor[f], p.damping * m_damping_factor[f]});
     }
     auto sim = std::make_unique<Simulation>(*scaled, m_simulation);
     if (keep_state) {

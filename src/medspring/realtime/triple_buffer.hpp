@@ -21,7 +21,9 @@ class TripleBuffer {
   /// @brief The writer's buffer, to fill before publish() (the writing thread only).
   T& back() { return m_buffers[m_back]; }
   /// @brief Makes back() the latest value and hands the writer a free buffer. Never waits.
-  void publish() { m_back = m_middle.exchange(m_back | kFresh, std::memory_order_acq_rel) & kIndex; }
+  void publish() {
+    m_back = m_middle.exchange(m_back | kFresh, std::memory_order_acq_rel) & kIndex;
+  }
 
   /// @brief Copies the latest published value into `out` (any thread; readers take turns).
   /// @return whether it is newer than what the previous read returned

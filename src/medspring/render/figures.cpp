@@ -38,7 +38,9 @@ void add_interior(Scene& scene, const SpringModel& m, const Eigen::VectorXd& x) 
   spokes.color = kSpoke;
   for (const Spring& s : m.springs) {
     if (s.count != 2) continue;
-    SceneLines* into = s.family == SpringFamily::Skeleton ? &skeleton : s.family == SpringFamily::Spoke ? &spokes : nullptr;
+    SceneLines* into = s.family == SpringFamily::Skeleton ? &skeleton
+                       : s.family == SpringFamily::Tie    ? &spokes
+                                                          : nullptr;
     if (!into) continue;
     into->points.push_back(1e3 * x.segment<3>(3 * s.points[0]));
     into->points.push_back(1e3 * x.segment<3>(3 * s.points[1]));
@@ -63,7 +65,8 @@ SceneSurface displaced_surface(const SpringModel& m, const Eigen::VectorXd& x, d
   return s;
 }
 
-Camera figure_camera(const std::vector<std::vector<Vec3>>& sets, const FigureOptions& o, int width, int height) {
+Camera figure_camera(const std::vector<std::vector<Vec3>>& sets, const FigureOptions& o, int width,
+                     int height) {
   Vec3 lo = Vec3::Constant(1e300), hi = -lo;
   for (const auto& set : sets)
     for (const Vec3& p : set) {
@@ -74,7 +77,8 @@ Camera figure_camera(const std::vector<std::vector<Vec3>>& sets, const FigureOpt
   return fit_camera(lo, hi, o.view_dir, o.up, static_cast<double>(width) / height);
 }
 
-ScenarioFrames scenario_frames(const SpringModel& model, const Scenario& scenario, const std::vector<double>& times) {
+ScenarioFrames scenario_frames(const SpringModel& model, const Scenario& scenario,
+                               const std::vector<double>& times) {
   ScenarioFrames f;
   Simulation sim(model, scenario.simulation);
   add_actions(sim, model, scenario);
@@ -82,7 +86,9 @@ ScenarioFrames scenario_frames(const SpringModel& model, const Scenario& scenari
   long step = 0;
   for (double t : times) {
     if (!(t >= 0 && t <= scenario.duration + 1e-9))
-      throw InputError("--time " + std::to_string(t), "is outside the scenario (0 to " + std::to_string(scenario.duration) + " s)");
+      throw InputError(
+          "--time " + std::to_string(t),
+          "is outside the scenario (0 to " + std::to_string(scenario.duration) + " s)");
     const long target = std::lround(t / dt);
     if (target < step) throw InputError("--time", "expected times in ascending order");
     for (; step < target; ++step) sim.step();
@@ -110,14 +116,16 @@ RgbImage model_figure(OffscreenRenderer& r, const SpringModel& m, const FigureOp
   return hstack({r.render(surface, cam), r.render(interior, cam), r.render(hybrid, cam)}, 4, 255);
 }
 
-RgbImage frames_figure(OffscreenRenderer& r, const std::vector<FramePanel>& frames, const FigureOptions& o) {
+RgbImage frames_figure(OffscreenRenderer& r, const std::vector<FramePanel>& frames,
+                       const FigureOptions& o) {
   std::vector<std::vector<Vec3>> sets;
   double largest = 0;
   for (const FramePanel& f : frames) {
     const SpringModel& m = *f.model;
     sets.push_back(points_mm(f.x, 0, m.surface_points));
     for (int i = 0; i < m.surface_points; ++i)
-      largest = std::max(largest, (f.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm());
+      largest =
+          std::max(largest, (f.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).norm());
   }
   const Camera cam = figure_camera(sets, o, r.width(), r.height());
   std::vector<RgbImage> panels;
@@ -131,7 +139,8 @@ RgbImage frames_figure(OffscreenRenderer& r, const std::vector<FramePanel>& fram
   return hstack(panels, 4, 255);
 }
 
-RgbImage surfaces_figure(OffscreenRenderer& r, const std::vector<TriMesh>& surfaces, const FigureOptions& o) {
+RgbImage surfaces_figure(OffscreenRenderer& r, const std::vector<TriMesh>& surfaces,
+                         const FigureOptions& o) {
   std::vector<std::vector<Vec3>> sets;
   for (const TriMesh& s : surfaces) sets.push_back(s.vertices);
   const Camera cam = figure_camera(sets, o, r.width(), r.height());

@@ -16,15 +16,15 @@ struct SceneSurface {
   std::vector<Face> faces;
   std::vector<Vec3> colors;  ///< one per vertex; empty: `color` everywhere
   Vec3 color = Vec3(0.85, 0.55, 0.45);
-  float alpha = 1.0f;        ///< below 1: blended over what is drawn before, without depth writes
-  bool wireframe = false;    ///< edges only
+  float alpha = 1.0f;      ///< below 1: blended over what is drawn before, without depth writes
+  bool wireframe = false;  ///< edges only
 };
 
 /// @brief Line segments (pairs of points) of one colour.
 struct SceneLines {
   std::vector<Vec3> points;  ///< 2 per segment
   Vec3 color = Vec3(0.2, 0.3, 0.8);
-  bool on_top = false;       ///< drawn last, over everything (a skeleton inside a surface)
+  bool on_top = false;  ///< drawn last, over everything (a skeleton inside a surface)
 };
 
 /// @brief Round points of one colour and size (pixels).
@@ -32,7 +32,7 @@ struct ScenePoints {
   std::vector<Vec3> points;
   Vec3 color = Vec3(0.1, 0.1, 0.1);
   float size_px = 6.0f;
-  bool on_top = false;       ///< drawn last, over everything
+  bool on_top = false;  ///< drawn last, over everything
 };
 
 /// @brief What one panel shows, drawn in this order: images, opaque surfaces, lines, points, the
@@ -59,14 +59,16 @@ struct Camera {
   Vec3 view_dir = Vec3(0, 1, 0);  ///< LPS +y: from the front (anterior view)
   Vec3 up = Vec3(0, 0, 1);        ///< superior up
   double half_height_mm = 100;
-  double depth_mm = 1000;          ///< half the depth range kept
+  double depth_mm = 1000;  ///< half the depth range kept
 };
 
 /// @brief A camera that frames the box [lo, hi] from `view_dir` with `margin` (a fraction) to spare
 /// in an image of `aspect` = width / height.
-Camera fit_camera(const Vec3& lo, const Vec3& hi, const Vec3& view_dir, const Vec3& up, double aspect, double margin = 0.08);
+Camera fit_camera(const Vec3& lo, const Vec3& hi, const Vec3& view_dir, const Vec3& up,
+                  double aspect, double margin = 0.08);
 
-/// @brief Where a point lands in the image (pixels, x right, y down) for `camera` at width x height.
+/// @brief Where a point lands in the image (pixels, x right, y down) for `camera` at width x
+/// height.
 Eigen::Vector2d project(const Camera& camera, const Vec3& p, int width, int height);
 
 /// @brief The background colour of renders (a light grey, so white highlights show).

@@ -136,7 +136,8 @@ Eigen::Matrix4f mvp_of(const Camera& c, int w, int h) {
 
 }  // namespace
 
-Camera fit_camera(const Vec3& lo, const Vec3& hi, const Vec3& view_dir, const Vec3& up, double aspect, double margin) {
+Camera fit_camera(const Vec3& lo, const Vec3& hi, const Vec3& view_dir, const Vec3& up,
+                  double aspect, double margin) {
   Camera c;
   c.center = 0.5 * (lo + hi);
   c.view_dir = view_dir.normalized();
@@ -145,7 +146,8 @@ Camera fit_camera(const Vec3& lo, const Vec3& hi, const Vec3& view_dir, const Ve
   // The box's extent across the image, from its corners.
   double ex = 0, ey = 0;
   for (int k = 0; k < 8; ++k) {
-    const Vec3 corner((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
+    const Vec3 corner((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(),
+                      (k & 4) ? hi.z() : lo.z());
     const Vec3 e = b * (corner - c.center);
     ex = std::max(ex, std::abs(e.x()));
     ey = std::max(ey, std::abs(e.y()));
@@ -194,7 +196,8 @@ SceneDrawer::~SceneDrawer() {
   glDeleteTextures(1, &m_texture);
 }
 
-void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, int w, int h, const Vec3& background) {
+void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, int w, int h,
+                       const Vec3& background) {
   glViewport(x, y, w, h);
   glScissor(x, y, w, h);
   glEnable(GL_SCISSOR_TEST);
@@ -210,7 +213,8 @@ void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, i
 
   auto upload = [&](int slot, const std::vector<float>& data) {
     glBindBuffer(GL_ARRAY_BUFFER, m_vbo[slot]);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STREAM_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
+                 GL_STREAM_DRAW);
     glEnableVertexAttribArray(slot);
     glVertexAttribPointer(slot, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
   };
@@ -226,7 +230,8 @@ void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, i
     // Smooth normals: the area-weighted mean of each vertex's faces.
     std::vector<Vec3> normals(s.vertices.size(), Vec3::Zero());
     for (const Face& f : s.faces) {
-      const Vec3 n = (s.vertices[f[1]] - s.vertices[f[0]]).cross(s.vertices[f[2]] - s.vertices[f[0]]);
+      const Vec3 n =
+          (s.vertices[f[1]] - s.vertices[f[0]]).cross(s.vertices[f[2]] - s.vertices[f[0]]);
       for (int v : f) normals[v] += n;
     }
     for (Vec3& n : normals) n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3::UnitZ();
@@ -242,19 +247,23 @@ void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, i
     std::vector<unsigned> idx;
     if (s.wireframe) {
       for (const Face& f : s.faces)
-        for (int k = 0; k < 3; ++k) idx.insert(idx.end(), {unsigned(f[k]), unsigned(f[(k + 1) % 3])});
+        for (int k = 0; k < 3; ++k)
+          idx.insert(idx.end(), {unsigned(f[k]), unsigned(f[(k + 1) % 3])});
     } else {
-      for (const Face& f : s.faces) idx.insert(idx.end(), {unsigned(f[0]), unsigned(f[1]), unsigned(f[2])});
+      for (const Face& f : s.faces)
+        idx.insert(idx.end(), {unsigned(f[0]), unsigned(f[1]), unsigned(f[2])});
     }
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m_ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)), idx.data(), GL_STREAM_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)),
+                 idx.data(), GL_STREAM_DRAW);
     const bool blend = s.alpha < 1.0f;
     if (blend) {
       glEnable(GL_BLEND);
       glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
       glDepthMask(GL_FALSE);
     }
-    glDrawElements(s.wireframe ? GL_LINES : GL_TRIANGLES, static_cast<GLsizei>(idx.size()), GL_UNSIGNED_INT, nullptr);
+    glDrawElements(s.wireframe ? GL_LINES : GL_TRIANGLES, static_cast<GLsizei>(idx.size()),
+                   GL_UNSIGNED_INT, nullptr);
     if (blend) {
       glDisable(GL_BLEND);
       glDepthMask(GL_TRUE);
@@ -267,26 +276,32 @@ void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, i
     upload(0, flat3(pts));
     glUseProgram(m_flat_program);
     glUniformMatrix4fv(glGetUniformLocation(m_flat_program, "mvp"), 1, GL_FALSE, mvp.data());
-    glUniform3f(glGetUniformLocation(m_flat_program, "color"), float(color.x()), float(color.y()), float(color.z()));
+    glUniform3f(glGetUniformLocation(m_flat_program, "color"), float(color.x()), float(color.y()),
+                float(color.z()));
     glUniform1f(glGetUniformLocation(m_flat_program, "point_size"), size);
     glUniform1i(glGetUniformLocation(m_flat_program, "round_points"), mode == GL_POINTS ? 1 : 0);
     glDrawArrays(mode, 0, static_cast<GLsizei>(pts.size()));
   };
 
   for (const SceneImage& im : scene.images) {
-    if (im.width <= 0 || im.height <= 0 || im.rgb.size() != static_cast<size_t>(im.width) * im.height * 3) continue;
+    if (im.width <= 0 || im.height <= 0 ||
+        im.rgb.size() != static_cast<size_t>(im.width) * im.height * 3)
+      continue;
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, m_texture);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, im.width, im.height, 0, GL_RGB, GL_UNSIGNED_BYTE, im.rgb.data());
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, im.width, im.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
+                 im.rgb.data());
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     // Two triangles; texture rows run top to bottom like the image's.
-    const Vec3 a = im.corner, b = im.corner + im.u, c = im.corner + im.u + im.v, d = im.corner + im.v;
+    const Vec3 a = im.corner, b = im.corner + im.u, c = im.corner + im.u + im.v,
+               d = im.corner + im.v;
     upload(0, flat3({a, b, c, a, c, d}));
-    upload(1, flat3({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)}));
+    upload(1, flat3({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 0, 0), Vec3(1, 1, 0),
+                     Vec3(0, 1, 0)}));
     glUseProgram(m_image_program);
     glUniformMatrix4fv(glGetUniformLocation(m_image_program, "mvp"), 1, GL_FALSE, mvp.data());
     glUniform1i(glGetUniformLocation(m_image_program, "image"), 0);

@@ -24,11 +24,12 @@ class SceneDrawer {
 
   /// @brief Clears the viewport (x, y, w, h; pixels from the bottom left) to `background`
   /// and draws the scene there.
-  void draw(const Scene& scene, const Camera& camera, int x, int y, int w, int h, const Vec3& background);
+  void draw(const Scene& scene, const Camera& camera, int x, int y, int w, int h,
+            const Vec3& background);
 
  private:
-  unsigned m_surface_program = 0, m_flat_program = 0, m_image_program = 0, m_texture = 0, m_vao = 0, m_vbo[3] = {0, 0, 0},
-           m_ebo = 0;
+  unsigned m_surface_program = 0, m_flat_program = 0, m_image_program = 0, m_texture = 0, m_vao = 0,
+           m_vbo[3] = {0, 0, 0}, m_ebo = 0;
 };
 
 }  // namespace medspring

@@ -58,7 +58,8 @@ void slice_plane(const ImageF& ct, int axis, int at, Vec3& point, Vec3& normal) 
   normal = g.direction.col(axis);
 }
 
-SceneLines plane_cut(const std::vector<Vec3>& x, const std::vector<Face>& faces, const Vec3& point, const Vec3& normal) {
+SceneLines plane_cut(const std::vector<Vec3>& x, const std::vector<Face>& faces, const Vec3& point,
+                     const Vec3& normal) {
   SceneLines out;
   for (const Face& f : faces) {
     double d[3];
@@ -67,7 +68,8 @@ SceneLines plane_cut(const std::vector<Vec3>& x, const std::vector<Face>& faces,
     int found = 0;
     for (int k = 0; k < 3 && found < 2; ++k) {
       const int l = (k + 1) % 3;
-      if ((d[k] < 0) != (d[l] < 0)) ends[found++] = x[f[k]] + (d[k] / (d[k] - d[l])) * (x[f[l]] - x[f[k]]);
+      if ((d[k] < 0) != (d[l] < 0))
+        ends[found++] = x[f[k]] + (d[k] / (d[k] - d[l])) * (x[f[l]] - x[f[k]]);
     }
     if (found == 2) {
       out.points.push_back(ends[0]);

@@ -17,6 +17,7 @@ SceneImage volume_slice(const ImageF& ct, int axis, int at, double level = 40, d
 void slice_plane(const ImageF& ct, int axis, int at, Vec3& point, Vec3& normal);
 
 /// @brief Segments (mm) where the triangles cross the plane: a closed surface's outline in it.
-SceneLines plane_cut(const std::vector<Vec3>& vertices, const std::vector<Face>& faces, const Vec3& point, const Vec3& normal);
+SceneLines plane_cut(const std::vector<Vec3>& vertices, const std::vector<Face>& faces,
+                     const Vec3& point, const Vec3& normal);
 
 }  // namespace medspring

@@ -37,7 +37,7 @@ class FrameWriter {
     m_frame.triangles = m.surface_faces;
     DataArray family{"family", 1, {}};
     for (const Spring& s : m.springs)
-      if (s.family == SpringFamily::Skeleton || s.family == SpringFamily::Spoke) {
+      if (is_interior(s.family)) {
         m_frame.lines.push_back({s.points[0], s.points[1]});
         family.values.push_back(static_cast<double>(s.family));
       }
@@ -56,7 +56,8 @@ class FrameWriter {
     disp.resize(3 * static_cast<size_t>(n));
     for (int i = 0; i < n; ++i) {
       m_frame.points[i] = 1e3 * x.segment<3>(3 * i);
-      for (int c = 0; c < 3; ++c) disp[3 * i + c] = 1e3 * (x[3 * i + c] - m_model.rest_positions[3 * i + c]);
+      for (int c = 0; c < 3; ++c)
+        disp[3 * i + c] = 1e3 * (x[3 * i + c] - m_model.rest_positions[3 * i + c]);
     }
     std::ostringstream text;
     write_polydata(text, m_frame);
@@ -72,7 +73,8 @@ class FrameWriter {
 
 ShapeMeter::ShapeMeter(const SpringModel& model) : m_model(model) {
   m_rest_volume_ml = signed_volume(surface_mesh_mm(model, model.rest_positions)) * 1e-3;
-  for (const Face& f : model.surface_faces) m_rest_normals.push_back(face_normal(model.rest_positions, f));
+  for (const Face& f : model.surface_faces)
+    m_rest_normals.push_back(face_normal(model.rest_positions, f));
 }
 
 ShapeMetrics ShapeMeter::operator()(const Eigen::VectorXd& x) const {
@@ -94,7 +96,9 @@ ShapeMetrics ShapeMeter::operator()(const Eigen::VectorXd& x) const {
   return r;
 }
 
-ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x) { return ShapeMeter(model)(x); }
+ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x) {
+  return ShapeMeter(model)(x);
+}
 
 namespace {
 
@@ -109,7 +113,8 @@ std::string checksum_of(nlohmann::json doc) {
 
 // What must be the same for a resumed run to be the same run: the scenario as run (the
 // thread count aside: results do not depend on it) and the settings outside it.
-nlohmann::json run_identity(const Scenario& sc, long steps, int frame_every, int metrics_every, const RunOptions& o) {
+nlohmann::json run_identity(const Scenario& sc, long steps, int frame_every, int metrics_every,
+                            const RunOptions& o) {
   nlohmann::json scenario = scenario_to_json(sc);
   scenario["solver"].erase("threads");
   const SolverOptions& so = sc.simulation.solver;
@@ -128,7 +133,8 @@ nlohmann::json run_identity(const Scenario& sc, long steps, int frame_every, int
 }
 
 // The first place where `saved` and `now` differ, as "path: saved vs now".
-std::string first_difference(const nlohmann::json& saved, const nlohmann::json& now, const std::string& name) {
+std::string first_difference(const nlohmann::json& saved, const nlohmann::json& now,
+                             const std::string& name) {
   const nlohmann::json patch = nlohmann::json::diff(saved, now);
   if (patch.empty()) return "";
   const std::string path = patch[0].value("path", std::string("/"));
@@ -176,7 +182,8 @@ struct RunnerState {
     auto whole = [&](const char* key, long hi) {
       const nlohmann::json& v = get(key);
       if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > hi)
-        throw InputError(where + "." + key, "expected a whole number from 0 to " + std::to_string(hi));
+        throw InputError(where + "." + key,
+                         "expected a whole number from 0 to " + std::to_string(hi));
       return static_cast<long>(v.get<long long>());
     };
     auto text = [&](const char* key) {
@@ -238,7 +245,7 @@ std::string model_fingerprint(const SpringModel& m) {
   doubles(m.point_damping);
   whole(static_cast<int>(m.damper_mode));
   whole(m.surface_points);
-  whole(m.frames);
+  whole(m.clusters);
   whole(static_cast<long long>(m.surface_faces.size()));
   for (const Face& f : m.surface_faces) bytes(f.data(), sizeof f);
   whole(static_cast<long long>(m.springs.size()));
@@ -251,7 +258,7 @@ std::string model_fingerprint(const SpringModel& m) {
     bytes(&s.stiffness, sizeof s.stiffness);
     bytes(&s.damping, sizeof s.damping);
     whole(static_cast<int>(s.family));
-    whole(s.frame);
+    whole(s.cluster);
     bytes(s.rest_vector.data(), 3 * sizeof(double));
   }
   return exact::hash_text(h);
@@ -260,32 +267,40 @@ std::string model_fingerprint(const SpringModel& m) {
 nlohmann::json read_checkpoint(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
-    throw InputError(path, "no such file; expected a checkpoint.json written by `medspring simulate --checkpoint-every`");
+    throw InputError(path,
+                     "no such file; expected a checkpoint.json written by `medspring simulate "
+                     "--checkpoint-every`");
   const nlohmann::json doc = json::read_file(path);
   json::require_format(doc, path, kCheckpointFormat, "a medspring checkpoint", kCheckpointVersion);
   if (!doc.contains("checksum") || !doc["checksum"].is_string())
     throw InputError(path, "has no checksum; expected a whole checkpoint written by medspring");
   const std::string sum = checksum_of(doc);
   if (doc["checksum"].get<std::string>() != sum)
-    throw InputError(path, "is corrupt: its contents do not match its checksum (" + doc["checksum"].get<std::string>() +
-                               ", contents " + sum + ")");
+    throw InputError(path, "is corrupt: its contents do not match its checksum (" +
+                               doc["checksum"].get<std::string>() + ", contents " + sum + ")");
   for (const char* key : {"model", "identity", "step", "simulation", "runner"})
-    if (!doc.contains(key)) throw InputError(path, std::string("has no \"") + key + "\"; expected a whole checkpoint");
+    if (!doc.contains(key))
+      throw InputError(path, std::string("has no \"") + key + "\"; expected a whole checkpoint");
   const nlohmann::json& m = doc["model"];
   const nlohmann::json& id = doc["identity"];
-  if (!m.is_object() || !m.contains("fingerprint") || !m["fingerprint"].is_string() || !m.contains("file") ||
-      !m["file"].is_string() || !m.contains("file_hash") || !m["file_hash"].is_string())
-    throw InputError(path + ": model", "expected {\"file\", \"file_hash\", \"fingerprint\"} as strings");
+  if (!m.is_object() || !m.contains("fingerprint") || !m["fingerprint"].is_string() ||
+      !m.contains("file") || !m["file"].is_string() || !m.contains("file_hash") ||
+      !m["file_hash"].is_string())
+    throw InputError(path + ": model",
+                     "expected {\"file\", \"file_hash\", \"fingerprint\"} as strings");
   if (!id.is_object() || !id.contains("scenario") || !id.contains("run") || !id["run"].is_object())
     throw InputError(path + ": identity", "expected {\"scenario\", \"run\"}");
   return doc;
 }
 
-nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const std::string& out_dir, const RunOptions& o) {
-  if (model.surface_faces.empty()) throw InputError("model", "has no surface triangles to simulate and show");
+nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc,
+                            const std::string& out_dir, const RunOptions& o) {
+  if (model.surface_faces.empty())
+    throw InputError("model", "has no surface triangles to simulate and show");
   if (!(o.checkpoint_every >= 0) || !std::isfinite(o.checkpoint_every))
     throw InputError("--checkpoint-every", "expected a positive simulated time in seconds");
-  if (!(o.stop_at >= 0) || !std::isfinite(o.stop_at)) throw InputError("--stop-at", "expected a positive simulated time in seconds");
+  if (!(o.stop_at >= 0) || !std::isfinite(o.stop_at))
+    throw InputError("--stop-at", "expected a positive simulated time in seconds");
   const bool checkpointing = o.checkpoint_every > 0 || !o.resume.empty() || o.stop_at > 0;
   Simulation sim(model, sc.simulation);
   add_actions(sim, model, sc);
@@ -296,23 +311,30 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
   if (!o.resume.empty()) checkpoint = read_checkpoint(o.resume);
   auto saved_setting = [&](const char* key, int given) {
     if (checkpoint.is_null() || given != 0) return given;
-    const nlohmann::json& run = checkpoint["identity"]["run"];  // an object: read_checkpoint checked
+    const nlohmann::json& run =
+        checkpoint["identity"]["run"];  // an object: read_checkpoint checked
     return run.contains(key) && run[key].is_number_integer() ? run[key].get<int>() : given;
   };
   const int frame_every_given = saved_setting("frame_every", o.frame_every);
   const int metrics_every_given = saved_setting("metrics_every", o.metrics_every);
-  const int frame_every =
-      frame_every_given != 0 ? frame_every_given : std::max(1, static_cast<int>(std::lround(1.0 / 30.0 / dt)));
-  const int metrics_every = metrics_every_given > 0 ? metrics_every_given : std::max(1, static_cast<int>(std::lround(0.01 / dt)));
+  const int frame_every = frame_every_given != 0
+                              ? frame_every_given
+                              : std::max(1, static_cast<int>(std::lround(1.0 / 30.0 / dt)));
+  const int metrics_every = metrics_every_given > 0
+                                ? metrics_every_given
+                                : std::max(1, static_cast<int>(std::lround(0.01 / dt)));
   // The last moment a tool lets go: the recovery is timed from there.
   double last_release = 0;
   for (const Action& a : sc.actions) {
-    if (a.type == Action::Type::Release) last_release = std::max(last_release, a.start);
-    else if (a.end < 1e299) last_release = std::max(last_release, a.end);
+    if (a.type == Action::Type::Release)
+      last_release = std::max(last_release, a.start);
+    else if (a.end < 1e299)
+      last_release = std::max(last_release, a.end);
   }
   const long checkpoint_steps =
       o.checkpoint_every > 0 ? std::max(1L, std::lround(o.checkpoint_every / dt)) : 0;
-  const long stop_step = o.stop_at > 0 ? std::max(1L, std::lround(std::ceil(o.stop_at / dt - 1e-9))) : 0;
+  const long stop_step =
+      o.stop_at > 0 ? std::max(1L, std::lround(std::ceil(o.stop_at / dt - 1e-9))) : 0;
 
   nlohmann::json model_id, identity;
   if (checkpointing) {
@@ -330,17 +352,24 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
   if (!checkpoint.is_null()) {
     // Resuming: the same model, scenario and settings, or it would not be the same run.
     const nlohmann::json& m = checkpoint["model"];
-    const std::string saved_file = m["file"].get<std::string>(), saved_hash = m["file_hash"].get<std::string>();
+    const std::string saved_file = m["file"].get<std::string>(),
+                      saved_hash = m["file_hash"].get<std::string>();
     const std::string shown = o.model_file.empty() ? std::string("this model") : o.model_file;
     if (!saved_hash.empty() && !o.model_file.empty() && saved_hash != model_id["file_hash"])
-      throw InputError(o.resume, "was saved for another model file (" + saved_file + ", " + saved_hash + ") than " + shown +
-                                     " (" + model_id["file_hash"].get<std::string>() + "); expected the model it was saved with");
+      throw InputError(o.resume, "was saved for another model file (" + saved_file + ", " +
+                                     saved_hash + ") than " + shown + " (" +
+                                     model_id["file_hash"].get<std::string>() +
+                                     "); expected the model it was saved with");
     if (m["fingerprint"] != model_id["fingerprint"])
-      throw InputError(o.resume, "was saved for another model (" + (saved_file.empty() ? std::string("in memory") : saved_file) +
-                                     ", " + m["fingerprint"].get<std::string>() + ") than " + shown + " (" +
-                                     model_id["fingerprint"].get<std::string>() + "); expected the model it was saved with");
-    std::string diff = first_difference(checkpoint["identity"]["scenario"], identity["scenario"], "scenario");
-    if (diff.empty()) diff = first_difference(checkpoint["identity"]["run"], identity["run"], "run");
+      throw InputError(o.resume, "was saved for another model (" +
+                                     (saved_file.empty() ? std::string("in memory") : saved_file) +
+                                     ", " + m["fingerprint"].get<std::string>() + ") than " +
+                                     shown + " (" + model_id["fingerprint"].get<std::string>() +
+                                     "); expected the model it was saved with");
+    std::string diff =
+        first_difference(checkpoint["identity"]["scenario"], identity["scenario"], "scenario");
+    if (diff.empty())
+      diff = first_difference(checkpoint["identity"]["run"], identity["run"], "run");
     if (!diff.empty())
       throw InputError(o.resume, "was saved for another scenario or run settings (" + diff +
                                      "); expected the scenario and options it was saved with");
@@ -351,7 +380,8 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
     csv.str(saved_csv);
     csv.seekp(0, std::ios::end);
     // The frames before the checkpoint: in the output folder, or else beside the checkpoint.
-    const fs::path saved_dir = fs::path(o.resume).parent_path().empty() ? fs::path(".") : fs::path(o.resume).parent_path();
+    const fs::path saved_dir =
+        fs::path(o.resume).parent_path().empty() ? fs::path(".") : fs::path(o.resume).parent_path();
     const bool elsewhere = !same_folder(saved_dir, dir);
     for (int f = 0; frame_every > 0 && f < acc.frames; ++f) {
       const std::string name = frame_name(f);
@@ -361,16 +391,20 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
         out->write(name, read_bytes(saved_dir / name));
         continue;
       }
-      throw InputError((dir / name).string(), "is missing; expected the frames written before the checkpoint " + o.resume +
-                                                  " in the output folder" + (elsewhere ? " or beside the checkpoint" : ""));
+      throw InputError((dir / name).string(),
+                       "is missing; expected the frames written before the checkpoint " + o.resume +
+                           " in the output folder" +
+                           (elsewhere ? " or beside the checkpoint" : ""));
     }
   } else {
-    csv << "time_s,volume_ml,volume_ratio,max_disp_mm,rms_disp_mm,inverted_triangles,self_intersections,kinetic_energy_j,"
+    csv << "time_s,volume_ml,volume_ratio,max_disp_mm,rms_disp_mm,inverted_triangles,self_"
+           "intersections,kinetic_energy_j,"
            "tool_force_n,tool_fx_n,tool_fy_n,tool_fz_n\n";
   }
   auto pvd_text = [&] {
-    return "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n" + acc.pvd_entries +
-           "</Collection>\n</VTKFile>\n";
+    return "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" "
+           "version=\"0.1\">\n<Collection>\n" +
+           acc.pvd_entries + "</Collection>\n</VTKFile>\n";
   };
   FrameWriter frame(model);
   auto write_frame = [&](double t) {
@@ -384,9 +418,9 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
   auto row = [&](double t, double ke) {
     const ShapeMetrics s = measure(sim.state().x);
     const Vec3 f = sim.tool_force();
-    csv << t << ',' << s.volume_ml << ',' << s.volume_ratio << ',' << s.max_disp_mm << ',' << s.rms_disp_mm << ','
-        << s.inverted_triangles << ',' << s.self_intersections << ',' << ke << ',' << f.norm() << ',' << f.x() << ','
-        << f.y() << ',' << f.z() << '\n';
+    csv << t << ',' << s.volume_ml << ',' << s.volume_ratio << ',' << s.max_disp_mm << ','
+        << s.rms_disp_mm << ',' << s.inverted_triangles << ',' << s.self_intersections << ',' << ke
+        << ',' << f.norm() << ',' << f.x() << ',' << f.y() << ',' << f.z() << '\n';
     acc.min_ratio = std::min(acc.min_ratio, s.volume_ratio);
     acc.max_ratio = std::max(acc.max_ratio, s.volume_ratio);
     acc.max_disp = std::max(acc.max_disp, s.max_disp_mm);
@@ -432,11 +466,15 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
   Progress progress("simulate " + sc.name, steps, o.progress);
   const auto t0 = std::chrono::steady_clock::now();
   const double wall_before = acc.wall_seconds;
-  auto wall_now = [&] { return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto wall_now = [&] {
+    return wall_before +
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   for (long k = acc.step + 1; k <= steps; ++k) {
     const auto s0 = std::chrono::steady_clock::now();
     const StepReport r = sim.step();
-    acc.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    acc.step_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     acc.step = k;
     const double t = sim.state().time;
     if (k % metrics_every == 0 || k == steps) row(t, r.kinetic_energy);
@@ -474,7 +512,8 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc, const 
       {"max_kinetic_energy_j", acc.ke_max},
       {"final_rms_displacement_mm", acc.final_rms},
       {"last_release_s", last_release},
-      {"return_to_rest_s", acc.return_time >= 0 ? nlohmann::json(acc.return_time) : nlohmann::json()},
+      {"return_to_rest_s",
+       acc.return_time >= 0 ? nlohmann::json(acc.return_time) : nlohmann::json()},
       {"recovered_steps", sim.recovered_steps()},
       {"steps_per_second", step_seconds > 0 ? steps / step_seconds : 0.0},
       {"wall_seconds", wall}};

@@ -5,9 +5,11 @@
 ///
 /// Outputs in the folder (all appear whole or not at all):
 ///   frames.pvd + frames/frame_NNNNN.vtp  the surface triangles (and the interior springs as
-///                                       lines) every `frame_every` steps, displacement as point data
+///                                       lines) every `frame_every` steps, displacement as point
+///                                       data
 ///   metrics.csv    time_s, volume_ml, volume_ratio, max_disp_mm, rms_disp_mm, inverted_triangles,
-///                  self_intersections, kinetic_energy_j, tool_force_n, tool_fx_n, tool_fy_n, tool_fz_n
+///                  self_intersections, kinetic_energy_j, tool_force_n, tool_fx_n, tool_fy_n,
+///                  tool_fz_n
 ///   summary.json   the model and solver, the extremes of each metric, the time to return to
 ///                  rest after the last release, steps per second
 ///   scenario.json  the scenario as run (a preset resolved against this model), to rerun or to
@@ -35,21 +37,23 @@
 namespace medspring {
 
 struct RunOptions {
-  int frame_every = 0;     ///< steps between frames; 0: about 30 per simulated second; < 0: no frames
-  int metrics_every = 0;   ///< steps between metrics rows; 0: every 10 ms of simulated time
+  int frame_every = 0;  ///< steps between frames; 0: about 30 per simulated second; < 0: no frames
+  int metrics_every = 0;  ///< steps between metrics rows; 0: every 10 ms of simulated time
   bool progress = true;
   double rest_tolerance_mm = 0.5;  ///< "back at rest": RMS displacement below this
-  double checkpoint_every = 0;  ///< > 0: a checkpoint every this many simulated seconds (and one at the end)
-  std::string resume;           ///< a checkpoint.json to continue from (into out_dir)
-  double stop_at = 0;           ///< > 0: end at the first step at or past this time (s), after a checkpoint there
-  std::string model_file;       ///< the model's file, whose path and hash checkpoints keep (empty: none)
+  double checkpoint_every =
+      0;               ///< > 0: a checkpoint every this many simulated seconds (and one at the end)
+  std::string resume;  ///< a checkpoint.json to continue from (into out_dir)
+  double stop_at =
+      0;  ///< > 0: end at the first step at or past this time (s), after a checkpoint there
+  std::string model_file;  ///< the model's file, whose path and hash checkpoints keep (empty: none)
 };
 
 /// @brief Shape measures of the surface at one state.
 struct ShapeMetrics {
   double volume_ml = 0, volume_ratio = 1, max_disp_mm = 0, rms_disp_mm = 0;
-  int inverted_triangles = 0;   ///< normal turned more than 90 degrees from its rest direction
-  int self_intersections = 0;   ///< pairs of surface triangles crossing
+  int inverted_triangles = 0;  ///< normal turned more than 90 degrees from its rest direction
+  int self_intersections = 0;  ///< pairs of surface triangles crossing
 };
 
 /// @brief Measures the surface of a model against its rest shape (whose volume and normals it
@@ -79,8 +83,8 @@ ShapeMetrics measure_shape(const SpringModel& model, const Eigen::VectorXd& x);
 ///         run settings (naming the file and what it expected; nothing is written then);
 ///         SimulationError when the step cannot be made stable (nothing is written then but
 ///         what earlier checkpoints committed)
-nlohmann::json run_scenario(const SpringModel& model, const Scenario& scenario, const std::string& out_dir,
-                            const RunOptions& options = {});
+nlohmann::json run_scenario(const SpringModel& model, const Scenario& scenario,
+                            const std::string& out_dir, const RunOptions& options = {});
 
 /// @brief Reads a checkpoint and checks its format, version and checksum.
 /// @throws InputError naming `path` when it is missing, not a checkpoint, of another version,

@@ -25,7 +25,9 @@ Vec3 pole_direction(const std::string& pole, const std::string& where) {
   if (pole == "right") return -Vec3::UnitX();
   if (pole == "posterior") return Vec3::UnitY();
   if (pole == "anterior") return -Vec3::UnitY();
-  throw InputError(where, "unknown pole \"" + pole + "\"; expected superior, inferior, left, right, anterior or posterior");
+  throw InputError(where,
+                   "unknown pole \"" + pole +
+                       "\"; expected superior, inferior, left, right, anterior or posterior");
 }
 
 namespace {
@@ -45,10 +47,13 @@ bool whole_in(const nlohmann::json& j, long long lo, long long hi, int& out) {
   return true;
 }
 
-double read_time(const nlohmann::json& j, const char* key, const std::string& where, double fallback) {
+double read_time(const nlohmann::json& j, const char* key, const std::string& where,
+                 double fallback) {
   if (!j.contains(key)) return fallback;
   const double t = read_number(j[key], where + "." + key);
-  if (t < 0) throw InputError(where + "." + key, "is negative (" + j[key].dump() + "); expected a time >= 0 s");
+  if (t < 0)
+    throw InputError(where + "." + key,
+                     "is negative (" + j[key].dump() + "); expected a time >= 0 s");
   return t;
 }
 
@@ -57,28 +62,34 @@ Region read_region(const nlohmann::json& j, const std::string& where) {
   Region r;
   if (j.contains("radius_mm")) {
     r.radius_mm = read_number(j["radius_mm"], where + ".radius_mm");
-    if (r.radius_mm < 0) throw InputError(where + ".radius_mm", "is negative; expected a radius >= 0 mm");
+    if (r.radius_mm < 0)
+      throw InputError(where + ".radius_mm", "is negative; expected a radius >= 0 mm");
   }
   if (j.contains("falloff")) {
     const nlohmann::json& f = j["falloff"];
     if (!f.is_string() || (f != "smooth" && f != "plateau" && f != "none"))
       throw InputError(where + ".falloff", "expected \"smooth\", \"plateau\" or \"none\"");
-    r.falloff = f == "smooth" ? Region::Falloff::Smooth : f == "plateau" ? Region::Falloff::Plateau : Region::Falloff::None;
+    r.falloff = f == "smooth"    ? Region::Falloff::Smooth
+                : f == "plateau" ? Region::Falloff::Plateau
+                                 : Region::Falloff::None;
   }
   if (j.contains("center_mm")) {
     r.kind = Region::Kind::Sphere;
     r.center_mm = read_vec(j["center_mm"], where + ".center_mm");
   } else if (j.contains("pole")) {
     r.kind = Region::Kind::Pole;
-    if (!j["pole"].is_string()) throw InputError(where + ".pole", "expected a name such as \"superior\"");
+    if (!j["pole"].is_string())
+      throw InputError(where + ".pole", "expected a name such as \"superior\"");
     r.pole = j["pole"].get<std::string>();
     pole_direction(r.pole, where + ".pole");
   } else if (j.contains("points")) {
     r.kind = Region::Kind::Points;
-    if (!j["points"].is_array()) throw InputError(where + ".points", "expected an array of surface point ids");
+    if (!j["points"].is_array())
+      throw InputError(where + ".points", "expected an array of surface point ids");
     for (const auto& p : j["points"]) {
       int id = 0;
-      if (!whole_in(p, INT_MIN, INT_MAX, id)) throw InputError(where + ".points", "expected whole numbers (surface point ids)");
+      if (!whole_in(p, INT_MIN, INT_MAX, id))
+        throw InputError(where + ".points", "expected whole numbers (surface point ids)");
       r.points.push_back(id);
     }
   } else {
@@ -89,9 +100,12 @@ Region read_region(const nlohmann::json& j, const std::string& where) {
 
 const char* falloff_name(Region::Falloff f) {
   switch (f) {
-    case Region::Falloff::Smooth: return "smooth";
-    case Region::Falloff::Plateau: return "plateau";
-    case Region::Falloff::None: return "none";
+    case Region::Falloff::Smooth:
+      return "smooth";
+    case Region::Falloff::Plateau:
+      return "plateau";
+    case Region::Falloff::None:
+      return "none";
   }
   return "";
 }
@@ -99,9 +113,12 @@ const char* falloff_name(Region::Falloff f) {
 double falloff_weight(Region::Falloff f, double u) {
   const auto bump = [](double s) { return (1 - s * s) * (1 - s * s); };
   switch (f) {
-    case Region::Falloff::Smooth: return bump(u);
-    case Region::Falloff::Plateau: return u <= 0.5 ? 1.0 : bump(2 * u - 1);
-    case Region::Falloff::None: return 1.0;
+    case Region::Falloff::Smooth:
+      return bump(u);
+    case Region::Falloff::Plateau:
+      return u <= 0.5 ? 1.0 : bump(2 * u - 1);
+    case Region::Falloff::None:
+      return 1.0;
   }
   return 1.0;
 }
@@ -109,21 +126,27 @@ double falloff_weight(Region::Falloff f, double u) {
 nlohmann::json region_to_json(const Region& r) {
   switch (r.kind) {
     case Region::Kind::Sphere:
-      return {{"center_mm", vec(r.center_mm)}, {"radius_mm", r.radius_mm}, {"falloff", falloff_name(r.falloff)}};
-    case Region::Kind::Pole: return {{"pole", r.pole}, {"radius_mm", r.radius_mm}, {"falloff", falloff_name(r.falloff)}};
-    case Region::Kind::Points: return {{"points", r.points}};
+      return {{"center_mm", vec(r.center_mm)},
+              {"radius_mm", r.radius_mm},
+              {"falloff", falloff_name(r.falloff)}};
+    case Region::Kind::Pole:
+      return {{"pole", r.pole}, {"radius_mm", r.radius_mm}, {"falloff", falloff_name(r.falloff)}};
+    case Region::Kind::Points:
+      return {{"points", r.points}};
   }
   return {};
 }
 
 void read_path(const nlohmann::json& j, const char* key, const std::string& where, Action& a) {
   const nlohmann::json& path = field(j, "path", where);
-  if (!path.is_array() || path.empty()) throw InputError(where + ".path", "expected a non-empty array of keyframes");
+  if (!path.is_array() || path.empty())
+    throw InputError(where + ".path", "expected a non-empty array of keyframes");
   for (size_t k = 0; k < path.size(); ++k) {
     const std::string kw = where + ".path[" + std::to_string(k) + "]";
     const double t = read_time(path[k], "t_s", kw, -1);
     if (t < 0) throw InputError(kw, "has no \"t_s\"");
-    if (!a.path_t.empty() && t < a.path_t.back()) throw InputError(kw + ".t_s", "goes back in time; expected ascending keyframes");
+    if (!a.path_t.empty() && t < a.path_t.back())
+      throw InputError(kw + ".t_s", "goes back in time; expected ascending keyframes");
     a.path_t.push_back(t);
     a.path_mm.push_back(read_vec(field(path[k], key, kw), kw + "." + key));
   }
@@ -136,25 +159,30 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
   Scenario s;
   s.name = json::read_string(doc, "name", name + ":", std::filesystem::path(name).stem().string());
   s.duration = read_number(field(doc, "duration_s", name), name + ": duration_s");
-  if (!(s.duration > 0)) throw InputError(name + ": duration_s", "expected a positive duration in seconds");
+  if (!(s.duration > 0))
+    throw InputError(name + ": duration_s", "expected a positive duration in seconds");
   if (doc.contains("solver")) {
     const nlohmann::json& sv = doc["solver"];
     const std::string sw = name + ": solver";
     if (!sv.is_object()) throw InputError(sw, "expected an object");
     if (sv.contains("kind")) {
-      if (!sv["kind"].is_string()) throw InputError(sw + ".kind", "expected symplectic, implicit or projective");
+      if (!sv["kind"].is_string())
+        throw InputError(sw + ".kind", "expected symplectic, implicit or projective");
       s.simulation.solver.kind = parse_solver(sv["kind"].get<std::string>(), sw + ".kind");
     }
     if (sv.contains("global_step")) {
-      if (!sv["global_step"].is_string()) throw InputError(sw + ".global_step", "expected auto, direct or chebyshev");
-      s.simulation.solver.global_step = parse_global_step(sv["global_step"].get<std::string>(), sw + ".global_step");
+      if (!sv["global_step"].is_string())
+        throw InputError(sw + ".global_step", "expected auto, direct or chebyshev");
+      s.simulation.solver.global_step =
+          parse_global_step(sv["global_step"].get<std::string>(), sw + ".global_step");
     }
     if (sv.contains("iterations")) {
       if (!whole_in(sv["iterations"], 1, INT_MAX, s.simulation.solver.iterations))
         throw InputError(sw + ".iterations", "expected a whole number >= 1");
     }
     if (sv.contains("tolerance")) {
-      s.simulation.solver.tolerance = require_tolerance(read_number(sv["tolerance"], sw + ".tolerance"), sw + ".tolerance");
+      s.simulation.solver.tolerance =
+          require_tolerance(read_number(sv["tolerance"], sw + ".tolerance"), sw + ".tolerance");
     }
     if (sv.contains("threads")) {
       if (!whole_in(sv["threads"], 1, INT_MAX, s.simulation.solver.threads))
@@ -162,7 +190,8 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
     }
     if (sv.contains("dt_s")) {
       s.simulation.dt = read_number(sv["dt_s"], sw + ".dt_s");
-      if (!(s.simulation.dt > 0)) throw InputError(sw + ".dt_s", "expected a positive time step in seconds");
+      if (!(s.simulation.dt > 0))
+        throw InputError(sw + ".dt_s", "expected a positive time step in seconds");
     }
   }
   if (doc.contains("gravity")) s.simulation.gravity = read_vec(doc["gravity"], name + ": gravity");
@@ -181,8 +210,8 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
       a.start = read_time(j, "start_s", aw, 0);
       a.end = read_time(j, "end_s", aw, 1e300);
       a.ramp = read_time(j, "ramp_s", aw, 0);
-    } else if (t == "nip") {
-      a.type = Action::Type::Nip;
+    } else if (t == "grasp" || t == "nip") {  // "nip": the paper's word, the older name
+      a.type = Action::Type::Grasp;
       a.region = read_region(field(j, "region", aw), aw + ".region");
       a.start = read_time(j, "start_s", aw, 0);
       a.end = read_time(j, "release_s", aw, 1e300);
@@ -192,22 +221,26 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
       a.start = read_time(j, "at_s", aw, -1);
       if (a.start < 0) throw InputError(aw, "has no \"at_s\"");
       if (j.contains("of")) {
-        if (!whole_in(j["of"], 0, INT_MAX, a.of)) throw InputError(aw + ".of", "expected the index of a nip action");
+        if (!whole_in(j["of"], 0, INT_MAX, a.of))
+          throw InputError(aw + ".of", "expected the index of a grasp action");
       } else {
         for (int p = static_cast<int>(s.actions.size()) - 1; p >= 0 && a.of < 0; --p)
-          if (s.actions[p].type == Action::Type::Nip) a.of = p;
+          if (s.actions[p].type == Action::Type::Grasp) a.of = p;
       }
-      if (a.of < 0 || a.of >= static_cast<int>(s.actions.size()) || s.actions[a.of].type != Action::Type::Nip)
-        throw InputError(aw, "releases no nip; expected \"of\" to name an earlier nip action");
+      if (a.of < 0 || a.of >= static_cast<int>(s.actions.size()) ||
+          s.actions[a.of].type != Action::Type::Grasp)
+        throw InputError(aw, "releases no grasp; expected \"of\" to name an earlier grasp action");
     } else if (t == "probe") {
       a.type = Action::Type::Probe;
       a.radius_mm = read_number(field(j, "radius_mm", aw), aw + ".radius_mm");
-      if (!(a.radius_mm > 0)) throw InputError(aw + ".radius_mm", "expected a positive radius in mm");
+      if (!(a.radius_mm > 0))
+        throw InputError(aw + ".radius_mm", "expected a positive radius in mm");
       a.start = read_time(j, "start_s", aw, 0);
       a.end = read_time(j, "end_s", aw, 1e300);
       read_path(j, "center_mm", aw, a);
     } else {
-      throw InputError(aw + ".type", "unknown action \"" + t + "\"; expected force, nip, release or probe");
+      throw InputError(aw + ".type",
+                       "unknown action \"" + t + "\"; expected force, grasp, release or probe");
     }
     if (a.type != Action::Type::Release && a.end < a.start)
       throw InputError(aw, "ends before it starts");
@@ -222,18 +255,28 @@ nlohmann::json scenario_to_json(const Scenario& s) {
     nlohmann::json j;
     nlohmann::json path = nlohmann::json::array();
     for (size_t k = 0; k < a.path_t.size(); ++k)
-      path.push_back({{"t_s", a.path_t[k]}, {a.type == Action::Type::Probe ? "center_mm" : "offset_mm", vec(a.path_mm[k])}});
+      path.push_back(
+          {{"t_s", a.path_t[k]},
+           {a.type == Action::Type::Probe ? "center_mm" : "offset_mm", vec(a.path_mm[k])}});
     switch (a.type) {
       case Action::Type::Force:
-        j = {{"type", "force"}, {"region", region_to_json(a.region)}, {"force_n", vec(a.force_n)}, {"start_s", a.start},
+        j = {{"type", "force"},
+             {"region", region_to_json(a.region)},
+             {"force_n", vec(a.force_n)},
+             {"start_s", a.start},
              {"ramp_s", a.ramp}};
         if (a.end < 1e299) j["end_s"] = a.end;
         break;
-      case Action::Type::Nip:
-        j = {{"type", "nip"}, {"region", region_to_json(a.region)}, {"start_s", a.start}, {"path", path}};
+      case Action::Type::Grasp:
+        j = {{"type", "grasp"},
+             {"region", region_to_json(a.region)},
+             {"start_s", a.start},
+             {"path", path}};
         if (a.end < 1e299) j["release_s"] = a.end;
         break;
-      case Action::Type::Release: j = {{"type", "release"}, {"at_s", a.start}, {"of", a.of}}; break;
+      case Action::Type::Release:
+        j = {{"type", "release"}, {"at_s", a.start}, {"of", a.of}};
+        break;
       case Action::Type::Probe:
         j = {{"type", "probe"}, {"radius_mm", a.radius_mm}, {"start_s", a.start}, {"path", path}};
         if (a.end < 1e299) j["end_s"] = a.end;
@@ -258,17 +301,20 @@ nlohmann::json scenario_to_json(const Scenario& s) {
 }
 
 Vec3 region_center_mm(const SpringModel& m, const Region& r, const std::string& where) {
-  return r.kind == Region::Kind::Pole ? extreme_point_mm(m, pole_direction(r.pole, where)) : r.center_mm;
+  return r.kind == Region::Kind::Pole ? extreme_point_mm(m, pole_direction(r.pole, where))
+                                      : r.center_mm;
 }
 
-std::vector<int> select_region(const SpringModel& m, const Region& r, const std::string& where, std::vector<double>* falloff) {
+std::vector<int> select_region(const SpringModel& m, const Region& r, const std::string& where,
+                               std::vector<double>* falloff) {
   if (falloff) falloff->clear();
   if (r.kind == Region::Kind::Points) {
-    if (r.points.empty()) throw InputError(where, "selects no point; expected at least one surface point id");
+    if (r.points.empty())
+      throw InputError(where, "selects no point; expected at least one surface point id");
     for (int p : r.points)
       if (p < 0 || p >= m.surface_points)
-        throw InputError(where, "point " + std::to_string(p) + " is not one of the " + std::to_string(m.surface_points) +
-                                    " surface points");
+        throw InputError(where, "point " + std::to_string(p) + " is not one of the " +
+                                    std::to_string(m.surface_points) + " surface points");
     std::vector<int> out = r.points;
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -292,7 +338,8 @@ std::vector<int> select_region(const SpringModel& m, const Region& r, const std:
   }
   if (out.empty())
     throw InputError(where, "selects no surface point: none within " + std::to_string(r.radius_mm) +
-                                " mm of the centre (the nearest is " + std::to_string(nearest) + " mm away)");
+                                " mm of the centre (the nearest is " + std::to_string(nearest) +
+                                " mm away)");
   return out;
 }
 
@@ -311,28 +358,39 @@ void add_actions(Simulation& sim, const SpringModel& m, const Scenario& s) {
       case Action::Type::Force: {
         std::vector<double> weights;
         std::vector<int> pts = select_region(m, a.region, where, &weights);
-        sim.add(std::make_shared<RegionForce>(std::move(pts), a.force_n, a.start, a.end, a.ramp, std::move(weights)));
+        sim.add(std::make_shared<RegionForce>(std::move(pts), a.force_n, a.start, a.end, a.ramp,
+                                              std::move(weights)));
         break;
       }
-      case Action::Type::Nip:
-        sim.add(std::make_shared<Grasp>(select_region(m, a.region, where), path, a.start, release[k]));
+      case Action::Type::Grasp:
+        sim.add(
+            std::make_shared<Grasp>(select_region(m, a.region, where), path, a.start, release[k]));
         break;
-      case Action::Type::Probe: sim.add(std::make_shared<Probe>(path, 1e-3 * a.radius_mm, a.start, a.end)); break;
-      case Action::Type::Release: break;
+      case Action::Type::Probe:
+        sim.add(std::make_shared<Probe>(path, 1e-3 * a.radius_mm, a.start, a.end));
+        break;
+      case Action::Type::Release:
+        break;
     }
   }
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"global-force", "nip", "release", "poke"};
-  return names;
+  static const std::vector<std::string> kNames = {"global-force", "grasp", "release", "probe"};
+  return kNames;
+}
+
+std::string preset_name(const std::string& name) {
+  if (name == "nip") return "grasp";
+  if (name == "poke") return "probe";
+  return name;
 }
 
 namespace {
 
 // Mean displacement (m) along `dir` of `points` after a quasi-static push with `force`.
-double settled_push(const SpringModel& m, const std::vector<int>& points, const std::vector<double>& weights,
-                    const Vec3& force, const Vec3& dir) {
+double settled_push(const SpringModel& m, const std::vector<int>& points,
+                    const std::vector<double>& weights, const Vec3& force, const Vec3& dir) {
   const Eigen::VectorXd x = settle_under_force(m, points, weights, force);
   // The push is where it is strongest: the region's centre, weighted as the force is.
   double d = 0, w = 0;
@@ -346,9 +404,12 @@ double settled_push(const SpringModel& m, const std::vector<int>& points, const 
 
 }  // namespace
 
-Scenario make_preset(const std::string& name, const SpringModel& m, double global_fraction) {
+Scenario make_preset(const std::string& given, const SpringModel& m, double global_fraction) {
+  const std::string name = preset_name(given);
   if (std::find(preset_names().begin(), preset_names().end(), name) == preset_names().end())
-    throw InputError("scenario " + name, "is neither a preset (global-force, nip, release, poke) nor a scenario file");
+    throw InputError(
+        "scenario " + name,
+        "is neither a preset (global-force, grasp, release, probe) nor a scenario file");
   Vec3 lo, hi;
   rest_bounds(m, lo, hi, true);
   const Vec3 extent = 1e3 * (hi - lo);  // mm
@@ -356,7 +417,8 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
   s.name = name;
   s.simulation.solver.kind = SolverKind::Projective;
   s.simulation.solver.iterations = 10;
-  // A step ends once its update is below kPresetTolerance of its motion, with 10 iterations at most.
+  // A step ends once its update is below kPresetTolerance of its motion, with 10 iterations at
+  // most.
   s.simulation.solver.tolerance = kPresetTolerance;
   s.simulation.dt = 1e-3;
   if (name == "global-force") {
@@ -380,7 +442,8 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
     const double target = global_fraction * 1e-3 * extent.z();
     auto trial = [&](double force) {
       const double push = settled_push(m, pts, weights, Vec3(0, 0, -force), -Vec3::UnitZ());
-      logger().debug("global-force preset: trial {:.4g} N pushes {:.2f} mm (want {:.2f})", force, 1e3 * push, 1e3 * target);
+      logger().debug("global-force preset: trial {:.4g} N pushes {:.2f} mm (want {:.2f})", force,
+                     1e3 * push, 1e3 * target);
       return push;
     };
     if (global_fraction <= 0) {  // the caller sizes it
@@ -409,16 +472,17 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
     }
     f = best_f;
     d = best_d;
-    logger().info("global-force preset: {:.3g} N on {} points pushes the top {:.1f} mm (height {:.1f} mm)", f, pts.size(),
-                  1e3 * d, extent.z());
+    logger().info(
+        "global-force preset: {:.3g} N on {} points pushes the top {:.1f} mm (height {:.1f} mm)", f,
+        pts.size(), 1e3 * d, extent.z());
     a.force_n = Vec3(0, 0, -f);
     s.actions.push_back(a);
     s.duration = 4.0;
-  } else if (name == "nip" || name == "release") {
+  } else if (name == "grasp" || name == "release") {
     // Figure 7 C and D: forceps grasp the front of the organ and pull it 15 mm out; "release"
     // lets go at 1.0 s and watches it recover.
     Action a;
-    a.type = Action::Type::Nip;
+    a.type = Action::Type::Grasp;
     a.region.kind = Region::Kind::Pole;
     a.region.pole = "anterior";
     a.region.radius_mm = 4.0;
@@ -453,10 +517,14 @@ Scenario make_preset(const std::string& name, const SpringModel& m, double globa
 }
 
 Scenario load_scenario(const std::string& text, const SpringModel& model) {
-  if (std::find(preset_names().begin(), preset_names().end(), text) != preset_names().end()) return make_preset(text, model);
+  const std::string preset = preset_name(text);
+  if (std::find(preset_names().begin(), preset_names().end(), preset) != preset_names().end())
+    return make_preset(preset, model);
   std::error_code ec;
   if (!std::filesystem::exists(text, ec))
-    throw InputError("--scenario " + text, "is neither a preset (global-force, nip, release, poke) nor an existing file");
+    throw InputError(
+        "--scenario " + text,
+        "is neither a preset (global-force, grasp, release, probe) nor an existing file");
   return scenario_from_json(json::read_file(text), text);
 }
 

@@ -29,13 +29,15 @@ namespace {
 double max_displacement(const SimState& s, const SpringModel& m) {
   double worst = 0;
   for (int i = 0; i < m.num_points(); ++i)
-    worst = std::max(worst, (s.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).squaredNorm());
+    worst =
+        std::max(worst, (s.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).squaredNorm());
   return std::sqrt(worst);
 }
 
 double surface_rms(const SimState& s, const SpringModel& m) {
   double sq = 0;
-  for (int i = 0; i < m.surface_points; ++i) sq += (s.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).squaredNorm();
+  for (int i = 0; i < m.surface_points; ++i)
+    sq += (s.x.segment<3>(3 * i) - m.rest_positions.segment<3>(3 * i)).squaredNorm();
   return std::sqrt(sq / std::max(1, m.surface_points));
 }
 
@@ -61,7 +63,7 @@ SoakReport run_soak(const SpringModel& model, const SoakOptions& options,
   const long settle_steps = std::max(1L, std::lround(options.settle_s / dt));
   SoakReport report;
   long step = 0;
-  const char* kinds[] = {"force", "nip", "probe"};
+  const char* kinds[] = {"force", "grasp", "probe"};
   while (step < options.steps) {
     SoakEpisode ep;
     ep.kind = kinds[rng() % 3];
@@ -75,15 +77,18 @@ SoakReport run_soak(const SpringModel& model, const SoakOptions& options,
     const double strength = 0.2 + 0.8 * unit(rng);  // of the largest load
     if (ep.kind[0] == 'f') {
       const auto pts = surface_points_near(model, p, 0.1 * extent + 0.005 * unit(rng));
-      sim.add(std::make_shared<RegionForce>(pts, inward * (strength * options.max_force_n), t, end, 0.05));
-    } else if (ep.kind[0] == 'n') {
+      sim.add(std::make_shared<RegionForce>(pts, inward * (strength * options.max_force_n), t, end,
+                                            0.05));
+    } else if (ep.kind[0] == 'g') {
       // Grip and pull outward and sideways, up to a tenth of the organ's size.
       Path path;
       path.times = {t, t + 0.5 * options.active_s};
-      path.offsets = {Vec3::Zero(), (-inward + (unit(rng) - 0.5) * side) * (0.1 * extent * strength)};
+      path.offsets = {Vec3::Zero(),
+                      (-inward + (unit(rng) - 0.5) * side) * (0.1 * extent * strength)};
       sim.add(std::make_shared<Grasp>(surface_points_near(model, p, 0.04 * extent), path, t, end));
     } else {
-      // A probe of a twentieth of the organ's size, from just outside to a depth of up to its radius.
+      // A probe of a twentieth of the organ's size, from just outside to a depth of up to its
+      // radius.
       const double radius = 0.05 * extent;
       Path path;
       path.times = {t, t + 0.5 * options.active_s};
@@ -93,7 +98,9 @@ SoakReport run_soak(const SpringModel& model, const SoakOptions& options,
     long k = 0;
     for (; k < active_steps + settle_steps && step < options.steps; ++k, ++step) {
       sim.step();
-      if (k < active_steps) ep.peak_displacement_mm = std::max(ep.peak_displacement_mm, 1e3 * max_displacement(sim.state(), model));
+      if (k < active_steps)
+        ep.peak_displacement_mm =
+            std::max(ep.peak_displacement_mm, 1e3 * max_displacement(sim.state(), model));
       if (k == active_steps) sim.clear_tools();  // released: no tool lingers in memory
       if ((step + 1) % 5000 == 0) {
         report.finite = report.finite && sim.state().x.allFinite() && sim.state().v.allFinite();
@@ -101,7 +108,8 @@ SoakReport run_soak(const SpringModel& model, const SoakOptions& options,
       }
     }
     sim.clear_tools();
-    if (k < active_steps + settle_steps) break;  // cut short: its settle says nothing of the rest shape
+    if (k < active_steps + settle_steps)
+      break;  // cut short: its settle says nothing of the rest shape
     ep.end_step = step;
     ep.settled_rms_mm = 1e3 * surface_rms(sim.state(), model);
     ep.rss_mb = process_memory_mb().first;
@@ -119,7 +127,8 @@ SoakReport run_soak(const SpringModel& model, const SoakOptions& options,
     report.rss_last_mb = report.episodes.back().rss_mb;
   }
   report.peak_rss_mb = process_memory_mb().second;
-  report.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
 }
 

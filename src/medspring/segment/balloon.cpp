@@ -43,8 +43,8 @@ bool near_border(const ImageGeometry& grid, const Vec3& ijk) {
 
 }  // namespace
 
-BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid, const TriMesh& initial,
-                              const BalloonOptions& o) {
+BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid,
+                              const TriMesh& initial, const BalloonOptions& o) {
   BalloonResult result;
   TriMesh mesh = initial;
   const double min_spacing = grid.spacing_mm.minCoeff();
@@ -121,12 +121,15 @@ BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid, 
     const double area = surface_area(mesh);
     history.emplace_back(volume, area);
     if (static_cast<int>(history.size()) > o.window + 1) history.pop_front();
-    progress.update(it + 1, fmt::format("{} vertices, {:.1f} ml, motion {:.3f} mm", nv, volume, mean_motion));
+    progress.update(
+        it + 1, fmt::format("{} vertices, {:.1f} ml, motion {:.3f} mm", nv, volume, mean_motion));
     // Settled when neither volume nor area has changed by more than the tolerance over the
     // window: vertices may still jitter in place, but the surface no longer moves.
     if (it + 1 >= o.min_iterations && static_cast<int>(history.size()) == o.window + 1) {
-      const double dv = std::abs(history.back().first - history.front().first) / std::max(volume, 1e-12);
-      const double da = std::abs(history.back().second - history.front().second) / std::max(area, 1e-12);
+      const double dv =
+          std::abs(history.back().first - history.front().first) / std::max(volume, 1e-12);
+      const double da =
+          std::abs(history.back().second - history.front().second) / std::max(area, 1e-12);
       if (dv < o.converged_change && da < o.converged_change) {
         result.status = BalloonStatus::Converged;
         ++it;
@@ -151,7 +154,8 @@ BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid, 
   }
   result.iterations = it;
   for (; next_snapshot < snapshots.size(); ++next_snapshot)
-    if (snapshots[next_snapshot] == o.first_iteration + it) result.snapshots.push_back({o.first_iteration + it, mesh});
+    if (snapshots[next_snapshot] == o.first_iteration + it)
+      result.snapshots.push_back({o.first_iteration + it, mesh});
   // Finish on an even mesh: remesh at the final size, then let it settle without remeshing.
   if (result.status == BalloonStatus::Converged || result.status == BalloonStatus::MaxIterations) {
     for (int pass = 0; pass < 3; ++pass) {

@@ -26,22 +26,22 @@ class BalloonDriver {
 
 /// @brief Settings of inflate_balloon(). Each force is a fraction of the step per iteration.
 struct BalloonOptions {
-  double edge_mm = 3.0;           ///< target edge length (mm)
-  double step_mm = 1.0;           ///< largest distance a vertex moves in one iteration
-  double pressure_weight = 1.0;   ///< inflation / deflation along the normal
-  double edge_weight = 0.6;       ///< attraction to the edge map's ridges
-  double tension_weight = 0.35;   ///< membrane smoothing: umbrella Laplacian along the normal
-  double rigidity_weight = 0.08;  ///< thin-plate smoothing: bi-Laplacian along the normal
-  int max_iterations = 800;       ///< hard stop
-  int min_iterations = 30;        ///< do not test convergence before this
-  int remesh_every = 4;           ///< iterations between remeshing passes
-  int window = 15;                ///< iterations over which convergence is judged
-  double converged_change = 2e-3; ///< converged when volume and area change less than this
-                                  ///< fraction over the window
-  int first_iteration = 0;        ///< number of the first iteration (a second phase goes on counting)
-  bool stop_at_border = true;     ///< touching the image's edge means a leak: stop and report it
-  std::vector<int> snapshots;     ///< iterations whose surface is kept (the paper's 0, 50, 100, 150)
-  bool progress = true;           ///< show progress on the terminal
+  double edge_mm = 3.0;            ///< target edge length (mm)
+  double step_mm = 1.0;            ///< largest distance a vertex moves in one iteration
+  double pressure_weight = 1.0;    ///< inflation / deflation along the normal
+  double edge_weight = 0.6;        ///< attraction to the edge map's ridges
+  double tension_weight = 0.35;    ///< membrane smoothing: umbrella Laplacian along the normal
+  double rigidity_weight = 0.08;   ///< thin-plate smoothing: bi-Laplacian along the normal
+  int max_iterations = 800;        ///< hard stop
+  int min_iterations = 30;         ///< do not test convergence before this
+  int remesh_every = 4;            ///< iterations between remeshing passes
+  int window = 15;                 ///< iterations over which convergence is judged
+  double converged_change = 2e-3;  ///< converged when volume and area change less than this
+                                   ///< fraction over the window
+  int first_iteration = 0;     ///< number of the first iteration (a second phase goes on counting)
+  bool stop_at_border = true;  ///< touching the image's edge means a leak: stop and report it
+  std::vector<int> snapshots;  ///< iterations whose surface is kept (the paper's 0, 50, 100, 150)
+  bool progress = true;        ///< show progress on the terminal
 };
 
 /// @brief The surface at one iteration.
@@ -60,18 +60,18 @@ enum class BalloonStatus {
 
 /// @brief Result of inflate_balloon().
 struct BalloonResult {
-  TriMesh mesh;                          ///< final surface (LPS mm), closed and outward
+  TriMesh mesh;  ///< final surface (LPS mm), closed and outward
   BalloonStatus status = BalloonStatus::MaxIterations;
-  int iterations = 0;                    ///< iterations run
-  int reverted_moves = 0;                ///< vertex moves undone to avoid self-intersection
-  int rejected_remeshes = 0;             ///< remeshing passes undone for the same reason
+  int iterations = 0;         ///< iterations run
+  int reverted_moves = 0;     ///< vertex moves undone to avoid self-intersection
+  int rejected_remeshes = 0;  ///< remeshing passes undone for the same reason
   std::vector<BalloonSnapshot> snapshots;
-  std::vector<double> volume_ml;         ///< enclosed volume per iteration
+  std::vector<double> volume_ml;  ///< enclosed volume per iteration
 };
 
 /// @brief Evolves `initial` (a small closed surface inside the organ) under the driver's
 /// pressure and edge forces and internal smoothing, remeshing as it grows, until it settles.
-BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid, const TriMesh& initial,
-                              const BalloonOptions& options);
+BalloonResult inflate_balloon(BalloonDriver& driver, const ImageGeometry& grid,
+                              const TriMesh& initial, const BalloonOptions& options);
 
 }  // namespace medspring

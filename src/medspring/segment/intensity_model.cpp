@@ -26,7 +26,8 @@ double silverman(std::vector<float> v) {
   mean /= n;
   for (float x : v) sq += (x - mean) * (x - mean);
   const double sd = std::sqrt(sq / n);
-  const double iqr = v[static_cast<size_t>(0.75 * (n - 1))] - v[static_cast<size_t>(0.25 * (n - 1))];
+  const double iqr =
+      v[static_cast<size_t>(0.75 * (n - 1))] - v[static_cast<size_t>(0.25 * (n - 1))];
   const double spread = iqr > 0 ? std::min(sd, iqr / 1.34) : sd;
   return std::max(0.9 * spread * std::pow(n, -0.2), (v.back() - v.front()) * 1e-3);
 }
@@ -40,10 +41,12 @@ Density estimate(const std::vector<float>& v, double h) {
   const int bins = std::clamp(static_cast<int>((hi - d.lo) / (h / 4.0)) + 1, 2, 20000);
   d.width = (hi - d.lo) / (bins - 1);
   std::vector<double> hist(bins, 0.0);
-  for (float x : v) hist[std::clamp(static_cast<int>(std::lround((x - d.lo) / d.width)), 0, bins - 1)] += 1;
+  for (float x : v)
+    hist[std::clamp(static_cast<int>(std::lround((x - d.lo) / d.width)), 0, bins - 1)] += 1;
   const int r = static_cast<int>(std::ceil(3 * h / d.width));
   std::vector<double> kernel(2 * r + 1);
-  for (int t = -r; t <= r; ++t) kernel[t + r] = std::exp(-0.5 * (t * d.width / h) * (t * d.width / h));
+  for (int t = -r; t <= r; ++t)
+    kernel[t + r] = std::exp(-0.5 * (t * d.width / h) * (t * d.width / h));
   d.values.assign(bins, 0.0);
   for (int b = 0; b < bins; ++b) {
     if (hist[b] == 0) continue;
@@ -66,7 +69,8 @@ IntensityModel density_mode(const std::vector<float>& values, double bandwidth, 
   } else {
     const double h = bandwidth > 0 ? bandwidth : silverman(values);
     const Density d = estimate(values, h);
-    const int peak = static_cast<int>(std::max_element(d.values.begin(), d.values.end()) - d.values.begin());
+    const int peak =
+        static_cast<int>(std::max_element(d.values.begin(), d.values.end()) - d.values.begin());
     const double half = 0.5 * d.values[peak];
     int left = peak, right = peak;
     while (left > 0 && d.values[left] > half) --left;
@@ -95,7 +99,8 @@ std::vector<float> sample_ball(const ImageF& image, const Vec3& center_lps, doub
   for (int k = lo.z(); k <= hi.z(); ++k)
     for (int j = lo.y(); j <= hi.y(); ++j)
       for (int i = lo.x(); i <= hi.x(); ++i)
-        if ((g.index_to_lps(Vec3(i, j, k)) - center_lps).norm() <= radius_mm) out.push_back(image.at(i, j, k));
+        if ((g.index_to_lps(Vec3(i, j, k)) - center_lps).norm() <= radius_mm)
+          out.push_back(image.at(i, j, k));
   return out;
 }
 

@@ -18,9 +18,11 @@ Mask mesh_to_mask(const TriMesh& mesh, const ImageGeometry& grid) {
     const double det = (b.y() - a.y()) * (c.z() - a.z()) - (c.y() - a.y()) * (b.z() - a.z());
     if (det == 0) continue;  // parallel to the rays
     const int j0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()}) - dj)));
-    const int j1 = std::min(n[1] - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}) - dj)));
+    const int j1 =
+        std::min(n[1] - 1, static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}) - dj)));
     const int k0 = std::max(0, static_cast<int>(std::ceil(std::min({a.z(), b.z(), c.z()}) - dk)));
-    const int k1 = std::min(n[2] - 1, static_cast<int>(std::floor(std::max({a.z(), b.z(), c.z()}) - dk)));
+    const int k1 =
+        std::min(n[2] - 1, static_cast<int>(std::floor(std::max({a.z(), b.z(), c.z()}) - dk)));
     const int sign = det > 0 ? 1 : -1;
     for (int k = k0; k <= k1; ++k)
       for (int j = j0; j <= j1; ++j) {

@@ -1,16 +1,16 @@
 #include "medspring/segment/segment_volume.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <memory>
-#include <cmath>
 #include <sstream>
 
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
-#include "medspring/image/filters.hpp"
 #include "medspring/image/distance_transform.hpp"
+#include "medspring/image/filters.hpp"
 #include "medspring/image/mask_ops.hpp"
 #include "medspring/mesh/icosphere.hpp"
 #include "medspring/mesh/remesh.hpp"
@@ -19,8 +19,12 @@
 
 namespace medspring {
 
-double default_smoothing_mm(const ImageGeometry& grid) { return std::max(1.0, 0.5 * grid.spacing_mm.maxCoeff()); }
-double default_edge_mm(const ImageGeometry& grid) { return grid.spacing_mm.mean(); }
+double default_smoothing_mm(const ImageGeometry& grid) {
+  return std::max(1.0, 0.5 * grid.spacing_mm.maxCoeff());
+}
+double default_edge_mm(const ImageGeometry& grid) {
+  return grid.spacing_mm.mean();
+}
 
 SegmentOptions default_segment_options(const ImageGeometry& grid) {
   SegmentOptions o;
@@ -89,8 +93,12 @@ class IntensityDriver : public BalloonDriver {
 // Pressure from a binary mask: +1 inside, -1 outside, smooth across the boundary.
 class MaskDriver : public BalloonDriver {
  public:
-  MaskDriver(const ImageF& smoothed_mask, double edge_scale) : m_mask(smoothed_mask) { m_edges.build(smoothed_mask, edge_scale); }
-  double pressure(const Vec3& ijk) const override { return 2.0 * sample_trilinear(m_mask, ijk) - 1.0; }
+  MaskDriver(const ImageF& smoothed_mask, double edge_scale) : m_mask(smoothed_mask) {
+    m_edges.build(smoothed_mask, edge_scale);
+  }
+  double pressure(const Vec3& ijk) const override {
+    return 2.0 * sample_trilinear(m_mask, ijk) - 1.0;
+  }
   Vec3 edge_gradient(const Vec3& ijk) const override { return m_edges.gradient(ijk); }
 
  private:
@@ -140,8 +148,10 @@ class LocalContrastDriver : public BalloonDriver {
       lo[a] -= margin;
       hi[a] += margin;
     }
-    m_inside = normalised(gaussian_smooth_box(in_sum, reach, lo, hi), gaussian_smooth_box(in_w, reach, lo, hi));
-    m_outside = normalised(gaussian_smooth_box(out_sum, reach, lo, hi), gaussian_smooth_box(out_w, reach, lo, hi));
+    m_inside = normalised(gaussian_smooth_box(in_sum, reach, lo, hi),
+                          gaussian_smooth_box(in_w, reach, lo, hi));
+    m_outside = normalised(gaussian_smooth_box(out_sum, reach, lo, hi),
+                           gaussian_smooth_box(out_w, reach, lo, hi));
   }
   double pressure(const Vec3& ijk) const override {
     const double d = sample_trilinear(m_distance, ijk);
@@ -158,7 +168,8 @@ class LocalContrastDriver : public BalloonDriver {
  private:
   static ImageF normalised(ImageF sum, const ImageF& weight) {
     for (size_t i = 0; i < sum.data.size(); ++i)
-      sum.data[i] = weight.data[i] > 1e-3f ? sum.data[i] / weight.data[i] : std::numeric_limits<float>::quiet_NaN();
+      sum.data[i] = weight.data[i] > 1e-3f ? sum.data[i] / weight.data[i]
+                                           : std::numeric_limits<float>::quiet_NaN();
     return sum;
   }
   const ImageF& m_image;
@@ -167,7 +178,8 @@ class LocalContrastDriver : public BalloonDriver {
 };
 
 // Radius of the largest sphere around `c` whose surface is mostly inflating, in [lo, hi].
-double organ_like_radius(const BalloonDriver& driver, const ImageGeometry& g, const Vec3& c, double lo, double hi) {
+double organ_like_radius(const BalloonDriver& driver, const ImageGeometry& g, const Vec3& c,
+                         double lo, double hi) {
   const TriMesh probe = make_icosphere(2);
   double best = lo;
   for (double r = lo; r <= hi + 1e-9; r += 0.25 * lo) {
@@ -182,7 +194,8 @@ double organ_like_radius(const BalloonDriver& driver, const ImageGeometry& g, co
 // Nearest voxel to the seed (within `radius_mm`) where the pressure is clearly positive in a
 // small neighbourhood: the balloon starts there when the seed itself is not organ-like (for
 // example the renal sinus, the fat at the centre of a C-shaped kidney).
-bool find_organ_start(const BalloonDriver& driver, const ImageGeometry& g, const Vec3& seed, double radius_mm, Vec3& start) {
+bool find_organ_start(const BalloonDriver& driver, const ImageGeometry& g, const Vec3& seed,
+                      double radius_mm, Vec3& start) {
   const Vec3 c = g.lps_to_index(seed);
   double best = 1e300;
   Vec3i lo, hi;
@@ -214,10 +227,14 @@ bool find_organ_start(const BalloonDriver& driver, const ImageGeometry& g, const
 
 void check_status(const BalloonResult& b, const SegmentOptions& o) {
   if (b.status == BalloonStatus::ReachedBorder)
-    throw InputError(o.seed_name, "the balloon leaked to the edge of the image after " + std::to_string(b.iterations) +
-                                      " iterations; expected a seed inside an organ that the image contains whole");
+    throw InputError(
+        o.seed_name,
+        "the balloon leaked to the edge of the image after " + std::to_string(b.iterations) +
+            " iterations; expected a seed inside an organ that the image contains whole");
   if (b.status == BalloonStatus::Collapsed)
-    throw InputError(o.seed_name, "the balloon collapsed: the region around the seed does not look like an organ");
+    throw InputError(
+        o.seed_name,
+        "the balloon collapsed: the region around the seed does not look like an organ");
   if (b.status == BalloonStatus::MaxIterations)
     logger().warn("balloon stopped at the iteration limit ({}) before it converged", b.iterations);
 }
@@ -226,8 +243,8 @@ void check_status(const BalloonResult& b, const SegmentOptions& o) {
 // makes from the grown surface's mask (if given).
 using RefineFactory = std::function<std::unique_ptr<BalloonDriver>(const Mask& grown, double band)>;
 
-SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const ImageGeometry& g, const Vec3& seed_lps,
-                  const SegmentOptions& o, double search_radius_mm) {
+SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const ImageGeometry& g,
+                  const Vec3& seed_lps, const SegmentOptions& o, double search_radius_mm) {
   SegmentResult r;
   r.seed_lps = seed_lps;
   r.start_lps = seed_lps;
@@ -235,16 +252,20 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   const bool seed_ok = driver.pressure(g.lps_to_index(seed_lps)) > 0.25;
   if (!seed_ok) {
     if (!find_organ_start(driver, g, seed_lps, search_radius_mm, r.start_lps))
-      throw InputError(o.seed_name, "nothing around the seed looks like the organ it was learned from; "
-                                    "expected a seed inside the organ");
-    logger().info("seed {} is not organ-like itself; starting the balloon {:.1f} mm away at {} (LPS)",
-                  fmt_point(seed_lps), (r.start_lps - seed_lps).norm(), fmt_point(r.start_lps));
+      throw InputError(o.seed_name,
+                       "nothing around the seed looks like the organ it was learned from; "
+                       "expected a seed inside the organ");
+    logger().info(
+        "seed {} is not organ-like itself; starting the balloon {:.1f} mm away at {} (LPS)",
+        fmt_point(seed_lps), (r.start_lps - seed_lps).norm(), fmt_point(r.start_lps));
   }
-  r.start_radius_mm = o.initial_radius_mm > 0 ? o.initial_radius_mm
-                                              : organ_like_radius(driver, g, r.start_lps, 0.75 * vox, 4.0 * vox);
+  r.start_radius_mm = o.initial_radius_mm > 0
+                          ? o.initial_radius_mm
+                          : organ_like_radius(driver, g, r.start_lps, 0.75 * vox, 4.0 * vox);
   BalloonOptions bo = o.balloon;
   const TriMesh initial =
-      make_icosphere(std::max(1, icosphere_level_for_edge(r.start_radius_mm, bo.edge_mm, 3)), r.start_radius_mm, r.start_lps);
+      make_icosphere(std::max(1, icosphere_level_for_edge(r.start_radius_mm, bo.edge_mm, 3)),
+                     r.start_radius_mm, r.start_lps);
   r.balloon = inflate_balloon(driver, g, initial, bo);
   check_status(r.balloon, o);
   r.grow_iterations = r.balloon.iterations;
@@ -260,8 +281,10 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
     refined.iterations += r.balloon.iterations;
     refined.reverted_moves += r.balloon.reverted_moves;
     refined.rejected_remeshes += r.balloon.rejected_remeshes;
-    refined.snapshots.insert(refined.snapshots.begin(), r.balloon.snapshots.begin(), r.balloon.snapshots.end());
-    refined.volume_ml.insert(refined.volume_ml.begin(), r.balloon.volume_ml.begin(), r.balloon.volume_ml.end());
+    refined.snapshots.insert(refined.snapshots.begin(), r.balloon.snapshots.begin(),
+                             r.balloon.snapshots.end());
+    refined.volume_ml.insert(refined.volume_ml.begin(), r.balloon.volume_ml.begin(),
+                             r.balloon.volume_ml.end());
     r.balloon = std::move(refined);
   }
   r.surface = r.balloon.mesh;
@@ -270,7 +293,8 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   if (o.output_vertices > 0) {
     resample_to_vertex_count(r.surface, o.output_vertices);
     if (count_self_intersections(r.surface) > 0)
-      logger().warn("resampling to {} vertices made the surface touch itself; keeping it anyway", o.output_vertices);
+      logger().warn("resampling to {} vertices made the surface touch itself; keeping it anyway",
+                    o.output_vertices);
   }
   r.mask = mesh_to_mask(r.surface, g);
   return r;
@@ -281,20 +305,23 @@ void check_seed_inside(const ImageGeometry& g, const Vec3& seed_lps, const std::
   if (!g.contains_index(ijk)) {
     const Vec3 lo = g.index_to_lps(Vec3::Zero());
     const Vec3 hi = g.index_to_lps(Vec3(g.size[0] - 1, g.size[1] - 1, g.size[2] - 1));
-    throw InputError(name, "lies outside the volume: voxel index " + fmt_point(ijk) + " of " + g.describe() +
-                               " (LPS corners " + fmt_point(lo) + " to " + fmt_point(hi) + ")");
+    throw InputError(name, "lies outside the volume: voxel index " + fmt_point(ijk) + " of " +
+                               g.describe() + " (LPS corners " + fmt_point(lo) + " to " +
+                               fmt_point(hi) + ")");
   }
 }
 
 }  // namespace
 
-SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps, const SegmentOptions& options) {
+SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
+                                const SegmentOptions& options) {
   const ImageGeometry& g = image.geometry;
   check_seed_inside(g, seed_lps, options.seed_name);
   const double sigma = options.smoothing_mm > 0 ? options.smoothing_mm : default_smoothing_mm(g);
   const ImageF smoothed = gaussian_smooth(image, sigma);
 
-  IntensityModel model = density_mode(sample_ball(smoothed, seed_lps, options.model_radius_mm), 0, options.tolerance_sigma);
+  IntensityModel model = density_mode(sample_ball(smoothed, seed_lps, options.model_radius_mm), 0,
+                                      options.tolerance_sigma);
   // A floor on sigma for noise-free images: a thousandth of the intensity range.
   const auto [mn, mx] = std::minmax_element(image.data.begin(), image.data.end());
   model.sigma = std::max(model.sigma, 1e-3 * (*mx - *mn));
@@ -304,10 +331,13 @@ SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps, const
   // CT: air and lung are not organs (HU images span air at -1000 to bone).
   const bool looks_like_ct = *mn <= -900 && *mx >= 100;
   if (looks_like_ct && model.mean < -400)
-    throw InputError(options.seed_name, "lies in air or lung (about " + std::to_string(static_cast<int>(model.mean)) +
-                                            " HU around it); expected a seed inside a soft-tissue organ");
-  logger().info("organ model from the seed's {:.0f} mm neighbourhood: mode {:.1f}, sigma {:.1f}; grows within {:.1f} to {:.1f}",
-                options.model_radius_mm, model.mean, model.sigma, model.lower, model.upper);
+    throw InputError(options.seed_name,
+                     "lies in air or lung (about " + std::to_string(static_cast<int>(model.mean)) +
+                         " HU around it); expected a seed inside a soft-tissue organ");
+  logger().info(
+      "organ model from the seed's {:.0f} mm neighbourhood: mode {:.1f}, sigma {:.1f}; grows "
+      "within {:.1f} to {:.1f}",
+      options.model_radius_mm, model.mean, model.sigma, model.lower, model.upper);
   // Edge scale K: a quarter of the organ's intensity range per voxel. Noise inside the organ
   // barely slows the balloon; a step to fat or a partial-volume rim nearly stops it.
   const double K = 0.25 * (model.upper - model.lower) / g.spacing_mm.mean();
@@ -327,18 +357,20 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
   if (count_set(selected) == 0) {
     const auto ids = label_ids(labels);
     std::string present;
-    for (size_t i = 0; i < ids.size() && i < 40; ++i) present += fmt::format("{}{}", i ? " " : "", ids[i]);
+    for (size_t i = 0; i < ids.size() && i < 40; ++i)
+      present += fmt::format("{}{}", i ? " " : "", ids[i]);
     if (ids.size() > 40) present += " ...";
     throw InputError(fmt::format("--label {}", label),
-                     "is absent from the label map; it holds " + (ids.empty() ? std::string("no labels") : "labels " + present));
+                     "is absent from the label map; it holds " +
+                         (ids.empty() ? std::string("no labels") : "labels " + present));
   }
   std::vector<int> comp;
   std::vector<std::size_t> sizes;
   const int n = label_components(selected, comp, sizes);
   Mask organ = selected;
   if (n > 1) {
-    logger().warn("label {} has {} separate parts; fitting the largest ({} of {} voxels)", label, n, sizes[0],
-                  count_set(selected));
+    logger().warn("label {} has {} separate parts; fitting the largest ({} of {} voxels)", label, n,
+                  sizes[0], count_set(selected));
     organ = largest_component(selected);
   }
   if (touches_border(organ))
@@ -355,7 +387,8 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
   o.seed_name = fmt::format("--label {}", label);
   // An organ cut off by the image edge (a liver dome) is fitted up to that edge.
   o.balloon.stop_at_border = false;
-  if (o.initial_radius_mm <= 0) o.initial_radius_mm = std::max(0.5 * depth, 0.5 * labels.geometry.spacing_mm.minCoeff());
+  if (o.initial_radius_mm <= 0)
+    o.initial_radius_mm = std::max(0.5 * depth, 0.5 * labels.geometry.spacing_mm.minCoeff());
   SegmentResult r = run(driver, {}, labels.geometry, seed, o, 0);
   return r;
 }

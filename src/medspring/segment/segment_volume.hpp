@@ -13,28 +13,31 @@ namespace medspring {
 
 /// @brief Settings of segment_from_seed() and segment_from_label().
 struct SegmentOptions {
-  BalloonOptions balloon;          ///< working resolution, forces, iterations, snapshots
-  int output_vertices = 0;         ///< resample the final surface to about this many vertices (0: keep)
-  double smoothing_mm = 0;         ///< Gaussian smoothing of the image; 0: half the largest voxel size, at least 1 mm
-  double model_radius_mm = 30;     ///< neighbourhood of the seed the intensity model is learned from
-  double tolerance_sigma = 3.0;    ///< growth phase: sigmas from the organ's mode that still inflate
-  double refine_band_mm = 0;       ///< refinement phase: how far the surface may move beyond the
-                                   ///< grown one, toward the valleys' bounds; 0: 1.5 voxels; < 0: no refinement
-  bool adapt_model = false;        ///< re-centre the model on the balloon's interior as it grows
-  double initial_radius_mm = 0;    ///< starting sphere; 0: as large as the organ-like region allows, 1 to 4 voxels
+  BalloonOptions balloon;   ///< working resolution, forces, iterations, snapshots
+  int output_vertices = 0;  ///< resample the final surface to about this many vertices (0: keep)
+  double smoothing_mm =
+      0;  ///< Gaussian smoothing of the image; 0: half the largest voxel size, at least 1 mm
+  double model_radius_mm = 30;   ///< neighbourhood of the seed the intensity model is learned from
+  double tolerance_sigma = 3.0;  ///< growth phase: sigmas from the organ's mode that still inflate
+  double refine_band_mm =
+      0;  ///< refinement phase: how far the surface may move beyond the
+          ///< grown one, toward the valleys' bounds; 0: 1.5 voxels; < 0: no refinement
+  bool adapt_model = false;  ///< re-centre the model on the balloon's interior as it grows
+  double initial_radius_mm =
+      0;  ///< starting sphere; 0: as large as the organ-like region allows, 1 to 4 voxels
   std::string seed_name = "seed";  ///< how the seed was given, for error messages
 };
 
 /// @brief A finished segmentation.
 struct SegmentResult {
-  TriMesh surface;           ///< closed, outward surface (LPS mm)
-  Mask mask;                 ///< voxels inside the surface, on the input grid
-  IntensityModel model;      ///< growth-phase organ model (intensity segmentation only)
-  int grow_iterations = 0;   ///< iterations of the growth phase (the rest refined)
-  Vec3 seed_lps;             ///< where the user put the seed
-  Vec3 start_lps;            ///< where the balloon started (moved to organ-like tissue if needed)
+  TriMesh surface;          ///< closed, outward surface (LPS mm)
+  Mask mask;                ///< voxels inside the surface, on the input grid
+  IntensityModel model;     ///< growth-phase organ model (intensity segmentation only)
+  int grow_iterations = 0;  ///< iterations of the growth phase (the rest refined)
+  Vec3 seed_lps;            ///< where the user put the seed
+  Vec3 start_lps;           ///< where the balloon started (moved to organ-like tissue if needed)
   double start_radius_mm = 0;
-  BalloonResult balloon;     ///< iterations, snapshots, status
+  BalloonResult balloon;  ///< iterations, snapshots, status
 };
 
 /// @brief Segments the organ containing `seed_lps` by inflating a balloon.
@@ -47,7 +50,8 @@ struct SegmentResult {
 /// grown surface.
 /// @throws InputError (named by options.seed_name) when the seed lies outside the volume, in
 /// air, or where nothing organ-like surrounds it, or when the balloon leaks to the image border
-SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps, const SegmentOptions& options);
+SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
+                                const SegmentOptions& options);
 
 /// @brief Fits a balloon to the voxels of `labels` equal to `label` (a TotalSegmentator or
 /// Slicer label map): the same surface quality as from a CT, with the label as the image.

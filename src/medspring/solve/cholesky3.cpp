@@ -1,9 +1,10 @@
 #include "medspring/solve/cholesky3.hpp"
 
+#include <iostream>  // before Eigen's METIS support, which reports errors on std::cerr
+
+#include <Eigen/MetisSupport>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
-#include <iostream>  // Eigen's METIS support reports errors on std::cerr
-#include <Eigen/MetisSupport>
 
 namespace medspring {
 
@@ -20,9 +21,11 @@ constexpr double kKeptOrderFill = 1.25;
 
 // A plain triangular pass: forward, L by rows in ascending order; backward, L^T by rows (L by
 // columns), descending.
-MEDSPRING_SIMD_CLONES double triangular_pass(const int* order, int count, int step, TriangleView t, double* y) {
-  fused_triangular_pass(order, count, step, t, y, [&](int i) { return load4(y + 4 * static_cast<size_t>(i)); },
-                        [](int, Lane4) {});
+MEDSPRING_SIMD_CLONES double triangular_pass(const int* order, int count, int step, TriangleView t,
+                                             double* y) {
+  fused_triangular_pass(
+      order, count, step, t, y, [&](int i) { return load4(y + 4 * static_cast<size_t>(i)); },
+      [](int, Lane4) {});
   return 0;
 }
 
@@ -35,7 +38,8 @@ bool Cholesky3::factor(const Eigen::SparseMatrix<double>& S, int threads, bool k
   Eigen::VectorXi perm = llt.permutationP().indices();
   // S's own order, where it fills little more: the caller's passes then walk its rows in the
   // order they are stored.
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> natural;
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>>
+      natural;
   if (keep_order) {
     natural.compute(S);
     if (natural.info() == Eigen::Success &&
@@ -106,7 +110,9 @@ void Cholesky3::plan_threads(int threads) {
   // the roots split off (the separators) are solved by one thread.
   std::vector<int> pieces = roots;
   std::vector<char> is_top(m_n, 0);
-  const auto lighter = [&](int a, int b) { return work[a] < work[b] || (work[a] == work[b] && a < b); };
+  const auto lighter = [&](int a, int b) {
+    return work[a] < work[b] || (work[a] == work[b] && a < b);
+  };
   if (threads > 1) {
     std::make_heap(pieces.begin(), pieces.end(), lighter);
     while (!pieces.empty() && work[pieces.front()] * 4 * threads > total) {
@@ -136,8 +142,10 @@ void Cholesky3::plan_threads(int threads) {
     }
   }
   for (int j = 0; j < m_n; ++j) {
-    if (owner[j] >= 0) m_thread_columns[owner[j]].push_back(j);
-    else m_top_columns.push_back(j);
+    if (owner[j] >= 0)
+      m_thread_columns[owner[j]].push_back(j);
+    else
+      m_top_columns.push_back(j);
   }
 }
 

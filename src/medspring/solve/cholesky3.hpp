@@ -38,12 +38,15 @@ struct TriangleView {
 /// it, the result used as soon as it is final) instead of passes of their own over the rows.
 /// Always inlined, so the caller's vector clone compiles it.
 template <class Rhs, class Done>
-__attribute__((always_inline)) inline void fused_triangular_pass(const int* order, int count, int step, TriangleView t,
-                                                                 double* y, const Rhs& rhs, const Done& done) {
+__attribute__((always_inline)) inline void fused_triangular_pass(const int* order, int count,
+                                                                 int step, TriangleView t,
+                                                                 double* y, const Rhs& rhs,
+                                                                 const Done& done) {
   for (int c = 0; c < count; ++c) {
     const int i = order[step > 0 ? c : count - 1 - c];
     Lane4 acc = rhs(i);
-    for (int k = t.start[i]; k < t.start[i + 1]; ++k) acc -= static_cast<double>(t.value[k]) * load4(y + 4 * t.index[k]);
+    for (int k = t.start[i]; k < t.start[i + 1]; ++k)
+      acc -= static_cast<double>(t.value[k]) * load4(y + 4 * t.index[k]);
     acc *= t.inv_diag[i];
     store4(y + 4 * static_cast<size_t>(i), acc);
     done(i, acc);
@@ -74,12 +77,14 @@ class Cholesky3 {
   template <class Pass>
   double forward(const Pass& pass) const {
     const double subtrees = pieces(pass, 1, lower_by_rows());
-    return std::max(subtrees, pass(m_top_columns.data(), static_cast<int>(m_top_columns.size()), 1, lower_by_rows()));
+    return std::max(subtrees, pass(m_top_columns.data(), static_cast<int>(m_top_columns.size()), 1,
+                                   lower_by_rows()));
   }
   /// L^T y = b likewise: the separators first, then the subtrees.
   template <class Pass>
   double backward(const Pass& pass) const {
-    const double top = pass(m_top_columns.data(), static_cast<int>(m_top_columns.size()), -1, lower_by_columns());
+    const double top =
+        pass(m_top_columns.data(), static_cast<int>(m_top_columns.size()), -1, lower_by_columns());
     return std::max(top, pieces(pass, -1, lower_by_columns()));
   }
   /// forward() and backward() without added work, on y (4 doubles a row, the factor's order).
@@ -88,7 +93,9 @@ class Cholesky3 {
 
  private:
   void plan_threads(int threads);
-  TriangleView lower_by_rows() const { return {m_row_start.data(), m_row_col.data(), m_row_value.data(), m_inv_diag.data()}; }
+  TriangleView lower_by_rows() const {
+    return {m_row_start.data(), m_row_col.data(), m_row_value.data(), m_inv_diag.data()};
+  }
   TriangleView lower_by_columns() const {
     return {m_col_start.data(), m_col_row.data(), m_col_value.data(), m_inv_diag.data()};
   }
@@ -105,7 +112,8 @@ class Cholesky3 {
     const int threads = m_threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : result)
     for (int k = 0; k < threads; ++k)
-      result = std::max(result, pass(m_thread_columns[k].data(), static_cast<int>(m_thread_columns[k].size()), step, t));
+      result = std::max(result, pass(m_thread_columns[k].data(),
+                                     static_cast<int>(m_thread_columns[k].size()), step, t));
     return result;
   }
 

@@ -1,6 +1,6 @@
 #include <cmath>
 
-#include "medspring/model/frame_rotation.hpp"
+#include "medspring/model/cluster_rotation.hpp"
 #include "medspring/model/spring_forces.hpp"
 #include "medspring/solve/solvers_impl.hpp"
 
@@ -23,11 +23,12 @@ double ImplicitEulerSolver::objective(const Eigen::VectorXd& z) const {
     const Vec3 dz = z.segment<3>(3 * i) - m_x0.segment<3>(3 * i);
     phi += 0.5 * m_model.point_damping[i] * dz.squaredNorm() / m_dt;
   }
-  const std::vector<Mat3> R = frame_rotations(m_model, z);
+  const std::vector<Mat3> R = cluster_rotations(m_model, z);
   for (size_t s = 0; s < m_model.springs.size(); ++s) {
     const Spring& sp = m_model.springs[s];
-    phi += sp.frame >= 0 ? 0.5 * sp.stiffness * (sp.vector(z) - R[sp.frame] * sp.rest_vector).squaredNorm()
-                         : spring_energy(sp.vector(z), sp.rest, sp.stiffness);
+    phi += sp.cluster >= 0
+               ? 0.5 * sp.stiffness * (sp.vector(z) - R[sp.cluster] * sp.rest_vector).squaredNorm()
+               : spring_energy(sp.vector(z), sp.rest, sp.stiffness);
     if (sp.damping > 0) {
       const Vec3 dd = sp.vector(z) - sp.vector(m_x0);
       phi += 0.5 * dd.dot(m_damper[s] * dd) / m_dt;
@@ -41,14 +42,16 @@ void ImplicitEulerSolver::gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g)
   const double h2 = m_dt * m_dt;
   g.resize(z.size());
   for (int i = 0; i < m_model.num_points(); ++i)
-    g.segment<3>(3 * i) = m_model.mass[i] * (z.segment<3>(3 * i) - m_inertia.segment<3>(3 * i)) / h2 +
-                          m_model.point_damping[i] * (z.segment<3>(3 * i) - m_x0.segment<3>(3 * i)) / m_dt;
-  const std::vector<Mat3> R = frame_rotations(m_model, z);
+    g.segment<3>(3 * i) =
+        m_model.mass[i] * (z.segment<3>(3 * i) - m_inertia.segment<3>(3 * i)) / h2 +
+        m_model.point_damping[i] * (z.segment<3>(3 * i) - m_x0.segment<3>(3 * i)) / m_dt;
+  const std::vector<Mat3> R = cluster_rotations(m_model, z);
   for (size_t s = 0; s < m_model.springs.size(); ++s) {
     const Spring& sp = m_model.springs[s];
     const Vec3 d = sp.vector(z);
-    // A framed spring's gradient at its frame's best rotation (frame_rotation.hpp).
-    Vec3 gd = sp.frame >= 0 ? Vec3(sp.stiffness * (d - R[sp.frame] * sp.rest_vector)) : spring_gradient(d, sp.rest, sp.stiffness);
+    // A clustered spring's gradient at its cluster's best rotation (cluster_rotation.hpp).
+    Vec3 gd = sp.cluster >= 0 ? Vec3(sp.stiffness * (d - R[sp.cluster] * sp.rest_vector))
+                              : spring_gradient(d, sp.rest, sp.stiffness);
     if (sp.damping > 0) gd += m_damper[s] * (d - sp.vector(m_x0)) / m_dt;
     for (int k = 0; k < sp.count; ++k) g.segment<3>(3 * sp.points[k]) += sp.weights[k] * gd;
   }
@@ -63,7 +66,8 @@ void ImplicitEulerSolver::hessian_times(const Eigen::VectorXd& p, Eigen::VectorX
   const double h2 = m_dt * m_dt;
   out.resize(p.size());
   for (int i = 0; i < m_model.num_points(); ++i)
-    out.segment<3>(3 * i) = (m_model.mass[i] / h2 + m_model.point_damping[i] / m_dt) * p.segment<3>(3 * i);
+    out.segment<3>(3 * i) =
+        (m_model.mass[i] / h2 + m_model.point_damping[i] / m_dt) * p.segment<3>(3 * i);
   for (size_t s = 0; s < m_model.springs.size(); ++s) {
     const Spring& sp = m_model.springs[s];
     Vec3 dp = Vec3::Zero();
@@ -91,11 +95,14 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
     const Spring& sp = m_model.springs[k];
     const Vec3 d = sp.vector(s.x);
     const double len = d.norm();
-    if (m_model.damper_mode == DamperMode::Isotropic || len < 1e-12) m_damper[k] = sp.damping * Mat3::Identity();
-    else m_damper[k] = sp.damping * (d / len) * (d / len).transpose();
+    if (m_model.damper_mode == DamperMode::Isotropic || len < 1e-12)
+      m_damper[k] = sp.damping * Mat3::Identity();
+    else
+      m_damper[k] = sp.damping * (d / len) * (d / len).transpose();
   }
   Eigen::VectorXd z = m_inertia;
-  for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
+  for (size_t c = 0; c < loads.fixed.size(); ++c)
+    z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
 
   // Jacobi preconditioner needs the Hessian's diagonal; CG vectors are reused.
   Eigen::VectorXd g, dz, r, p, q, zprec, diag(3 * n);
@@ -108,16 +115,21 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
     if (gnorm == 0 || gnorm < m_options.newton_tolerance * g0) break;
     for (size_t k = 0; k < m_model.springs.size(); ++k) {
       const Spring& sp = m_model.springs[k];
-      // Framed springs: k I, their Hessian without the rotation's coupling (positive definite).
-      const Mat3 H = sp.frame >= 0 ? Mat3(sp.stiffness * Mat3::Identity()) : spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true);
+      // Clustered springs: k I, their Hessian without the rotation's coupling (positive definite).
+      const Mat3 H = sp.cluster >= 0 ? Mat3(sp.stiffness * Mat3::Identity())
+                                     : spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true);
       m_hessian[k] = H + m_damper[k] / dt;
     }
     m_volume_coef = volume_rank_one(m_model, z, m_volume_u);
     diag.setZero();
-    for (int i = 0; i < n; ++i) diag.segment<3>(3 * i).setConstant(m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
+    for (int i = 0; i < n; ++i)
+      diag.segment<3>(3 * i).setConstant(m_model.mass[i] / (dt * dt) +
+                                         m_model.point_damping[i] / dt);
     for (size_t k = 0; k < m_model.springs.size(); ++k) {
       const Spring& sp = m_model.springs[k];
-      for (int a = 0; a < sp.count; ++a) diag.segment<3>(3 * sp.points[a]) += sp.weights[a] * sp.weights[a] * m_hessian[k].diagonal();
+      for (int a = 0; a < sp.count; ++a)
+        diag.segment<3>(3 * sp.points[a]) +=
+            sp.weights[a] * sp.weights[a] * m_hessian[k].diagonal();
     }
     if (m_volume_coef > 0) diag += m_volume_coef * m_volume_u.cwiseAbs2();
     // Preconditioned conjugate gradients on H dz = -g (fixed DOFs masked out).

@@ -1,17 +1,17 @@
 #pragma once
 // The low-rank part of the projective solver's sweep preconditioner (internal to the solve
-// module): the frames' rotations and the volume term, both taken into P's solve by Woodbury's
+// module): the clusters' rotations and the volume term, both taken into P's solve by Woodbury's
 // identity.
 //
-// A framed spring pulls its vector d toward R d0, R its frame's rotation, which the local step
-// fits to the springs. The global step's matrix takes each framed spring as k A^T A, so it also
-// resists turning a frame with its points rigidly, which costs the model nothing: R turns with
-// them. With spokes far stiffer than the surface, those modes (3 per frame) contract at about
+// A clustered spring pulls its vector d toward R d0, R its cluster's rotation, which the local step
+// fits to the springs. The global step's matrix takes each clustered spring as k A^T A, so it also
+// resists turning a cluster with its points rigidly, which costs the model nothing: R turns with
+// them. With spokes far stiffer than the surface, those modes (3 per cluster) contract at about
 // mass / spoke stiffness per iteration, and they held the kidney hybrid's sweep at rho 0.88.
 //
-// Linearised at rest, eliminating each frame's rotation angles theta from
+// Linearised at rest, eliminating each cluster's rotation angles theta from
 //   E = sum 1/2 k |d - (I + [theta]x) d0|^2
-// gives the springs' Hessian k A^T A - U J^-1 U^T, with per frame
+// gives the springs' Hessian k A^T A - U J^-1 U^T, with per cluster
 //   J = sum k (|d0|^2 I - d0 d0^T),   U = sum k A^T [d0]x   (3n x 3).
 // The volume term adds coef u u^T (u = dV/dx at rest). So the preconditioner is
 //   A = P + V G V^T,   V = [U u],   G = diag(-J^-1, coef),
@@ -19,10 +19,10 @@
 //   A^-1 r = y + P^-1 V s,   y = P^-1 r,   s = M^-1 V^T y,
 //   M = -(G^-1 + V^T P^-1 V) = [[C, b], [b^T, d]],   C = J - U^T P^-1 U,   b = -U^T w,
 //   d = -1/coef - u^T w,   w = P^-1 u,
-// C small (3 x frames) and kept inverted, dense, and M^-1 by C's Schur complement.
-// Where the frames have turned by R_f, their d0 are R_f d0: U's blocks become [R_f c]x, J's
-// R_f J R_f^T, and C's blocks R_f C_fg R_g^T up to R_f^T R_g ~ I between frames (exact within
-// one). So U takes the turned c, C, built at rest, is applied in each frame's rest axes, and b
+// C small (3 x clusters) and kept inverted, dense, and M^-1 by C's Schur complement.
+// Where the clusters have turned by R_f, their d0 are R_f d0: U's blocks become [R_f c]x, J's
+// R_f J R_f^T, and C's blocks R_f C_fg R_g^T up to R_f^T R_g ~ I between clusters (exact within
+// one). So U takes the turned c, C, built at rest, is applied in each cluster's rest axes, and b
 // (u does not turn) is taken afresh with the turned U. Without this a large deformation (the
 // kidney's global force) made the sweep blow up.
 //
@@ -41,37 +41,41 @@ namespace medspring {
 class LowRankCorrection {
  public:
   /// For P over the rows `row` maps points to (-1: a fixed point, left out), with P's row r at
-  /// row order[r] of the layout: the framed springs `include` accepts (those whose k A^T A is in
+  /// row order[r] of the layout: the clustered springs `include` accepts (those whose k A^T A is in
   /// P) and the volume term coef u u^T (u 3 per P row; coef 0 leaves it out). False, and empty,
   /// where there is neither, or where J - U^T P^-1 U is not positive definite (A would not be).
   template <class Include>
-  bool build(const SpringModel& model, const std::vector<int>& row, int rows, const Eigen::SparseMatrix<double>& P,
-             const std::vector<int>& order, const Include& include, const std::vector<double>& volume_u,
-             double volume_coef) {
-    std::vector<const Spring*> framed;
+  bool build(const SpringModel& model, const std::vector<int>& row, int rows,
+             const Eigen::SparseMatrix<double>& P, const std::vector<int>& order,
+             const Include& include, const std::vector<double>& volume_u, double volume_coef) {
+    std::vector<const Spring*> clustered;
     for (const Spring& s : model.springs)
-      if (s.frame >= 0 && include(s)) framed.push_back(&s);
-    return build(model.frames, framed, row, rows, P, order, volume_u, volume_coef);
+      if (s.cluster >= 0 && include(s)) clustered.push_back(&s);
+    return build(model.clusters, clustered, row, rows, P, order, volume_u, volume_coef);
   }
   bool empty() const { return size() == 0; }
 
-  /// The frames' rotations R_f for the products that follow (built at rest: identities).
+  /// The clusters' rotations R_f for the products that follow (built at rest: identities).
   void set_rotations(const std::vector<Eigen::Matrix3d>& R);
-  /// From y = P^-1 r (laid out): s = M^-1 V^T y, the frames' parts turned, for row_term().
+  /// From y = P^-1 r (laid out): s = M^-1 V^T y, the clusters' parts turned, for row_term().
   void set_coefficients(const double* y4) const;
   /// The rows of V s, s as set_coefficients() left it, for row_term(): raw pointers, so a
   /// kernel's stores are not taken to alias them.
   struct Rows {
     const int* start;     // pairs row by row
-    const int* frame;     // each pair's frame
+    const int* cluster;   // each pair's cluster
     const double* skew4;  // each pair's [R c]x, by columns
-    const double* s4;     // s per frame (turned)
+    const double* s4;     // s per cluster (turned)
     const double* u4;     // u laid out, or null
     double s_volume;
   };
   Rows rows() const {
-    return {m_row_start.data(), m_pair_frame.data(), m_pair_skew4.data(), m_s4.data(),
-            m_volume_u4.empty() ? nullptr : m_volume_u4.data(), m_s_volume};
+    return {m_row_start.data(),
+            m_pair_cluster.data(),
+            m_pair_skew4.data(),
+            m_s4.data(),
+            m_volume_u4.empty() ? nullptr : m_volume_u4.data(),
+            m_s_volume};
   }
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -80,7 +84,7 @@ class LowRankCorrection {
   __attribute__((always_inline)) static Lane4 row_term(const Rows& r, int p) {
     Lane4 sum = r.u4 ? r.s_volume * load4(r.u4 + 4 * static_cast<size_t>(p)) : Lane4{0, 0, 0, 0};
     for (int k = r.start[p]; k < r.start[p + 1]; ++k) {
-      const double* sf = r.s4 + 4 * static_cast<size_t>(r.frame[k]);
+      const double* sf = r.s4 + 4 * static_cast<size_t>(r.cluster[k]);
       const double* col = r.skew4 + 12 * static_cast<size_t>(k);
       sum += sf[0] * load4(col) + sf[1] * load4(col + 4) + sf[2] * load4(col + 8);
     }
@@ -106,10 +110,10 @@ class LowRankCorrection {
   void add_product(const double* v3, double* out3) const;
 
  private:
-  bool build(int frames, const std::vector<const Spring*>& framed, const std::vector<int>& row, int rows,
-             const Eigen::SparseMatrix<double>& P, const std::vector<int>& order, const std::vector<double>& volume_u,
-             double volume_coef);
-  // t = V^T y, the frames' parts in their rest axes (where M and J were built).
+  bool build(int clusters, const std::vector<const Spring*>& clustered, const std::vector<int>& row,
+             int rows, const Eigen::SparseMatrix<double>& P, const std::vector<int>& order,
+             const std::vector<double>& volume_u, double volume_coef);
+  // t = V^T y, the clusters' parts in their rest axes (where M and J were built).
   void transpose_times(const double* y4, Eigen::VectorXd& t) const;
   // V s laid out, every row's row_term(), s as last set.
   std::vector<double> row_terms() const;
@@ -118,29 +122,31 @@ class LowRankCorrection {
   std::vector<double> to_layout(const double* v3) const;
   void from_layout(const std::vector<double>& v4, double* v3) const;
 
-  int m_frames = 0, m_rows = 0;
-  // M's size: 3 per frame, and 1 for the volume term (0: empty).
-  int size() const { return 3 * m_frames + (m_volume_u4.empty() ? 0 : 1); }
+  int m_clusters = 0, m_rows = 0;
+  // M's size: 3 per cluster, and 1 for the volume term (0: empty).
+  int size() const {
+    return 3 * m_clusters + (m_volume_u4.empty() ? 0 : 1);
+  }
   std::vector<int> m_order;  // P's row -> the layout's row
-  // U by (row, frame) pairs: the block [c]x, c = sum over the pair's springs of k w d0. The
+  // U by (row, cluster) pairs: the block [c]x, c = sum over the pair's springs of k w d0. The
   // pairs run row by row of the layout (row r's are m_row_start[r] .. m_row_start[r + 1] - 1).
-  std::vector<int> m_row_start, m_pair_frame;
+  std::vector<int> m_row_start, m_pair_cluster;
   std::vector<Eigen::Vector3d> m_pair_c;  // c (packed: 3 doubles each)
   // Per pair the block [R_f c]x by columns, 3 Lane4s (12 doubles): U s and U^T y are then three
   // vector products a pair ([c]x^T = -[c]x).
   Buffer4 m_pair_skew4;
   std::vector<Eigen::Matrix3d> m_rotation;
-  Buffer4 m_rotation4;                   // R_f by columns, 12 doubles a frame (the fourth lanes zero)
-  std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per frame
+  Buffer4 m_rotation4;  // R_f by columns, 12 doubles a cluster (the fourth lanes zero)
+  std::vector<Eigen::Matrix3d> m_inv_j;  // J^-1 per cluster
   Buffer4 m_volume_u4, m_volume_w4;      // u and w = P^-1 u laid out (empty: no volume term)
   double m_volume_coef = 0, m_volume_d = 0;
-  Eigen::VectorXd m_q;                   // C^-1 b, for the rotations set
-  double m_schur = 0;                    // d - b . q
+  Eigen::VectorXd m_q;  // C^-1 b, for the rotations set
+  double m_schur = 0;   // d - b . q
   // C^-1, dense: C is small and a product with it runs in vector lanes, where a factor's two
   // triangular solves run one row after another.
   Eigen::MatrixXd m_inv_c;
-  mutable Buffer4 m_t4, m_s4;        // U^T y and s, 4 per frame
-  mutable Buffer4 m_sums;            // U^T y's four running sums, 16 per frame
+  mutable Buffer4 m_t4, m_s4;        // U^T y and s, 4 per cluster
+  mutable Buffer4 m_sums;            // U^T y's four running sums, 16 per cluster
   mutable double m_s_volume = 0;     // s's volume part
   mutable Eigen::VectorXd m_t, m_s;  // V^T y and M^-1 of it, kept so the sweep allocates nothing
 };

@@ -1,7 +1,6 @@
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 #include <tuple>
 
 #include "medspring/core/error.hpp"
@@ -31,21 +30,25 @@ constexpr double kCarryLimit = 0.5;
 // What the first guess x + dt v + dt^2 a adds (SimState::acceleration): no a, the last step's,
 // or, where `extrapolate`, its extrapolation 2 a - a_earlier (the step's acceleration then
 // misses only the change of its change). `speed` is |v|. Only the sweep extrapolates: the
-// direct step's matrix resists turning a frame with its points (the sweep's takes that out), so
+// direct step's matrix resists turning a cluster with its points (the sweep's takes that out), so
 // it resolves the guess's error slowly in those modes, and extrapolating the acceleration of
 // steps it left unconverged took the kidney hybrid from 2.6 to 6.9 iterations a step.
 enum class Carry { None, Last, Extrapolated };
 Carry carry_on(const SimState& s, double dt, double speed, bool extrapolate) {
   const Eigen::Index n = s.v.size();
-  if (s.acceleration.size() != n || !(dt * s.acceleration.norm() <= kCarryLimit * speed)) return Carry::None;
+  if (s.acceleration.size() != n || !(dt * s.acceleration.norm() <= kCarryLimit * speed))
+    return Carry::None;
   if (!extrapolate || s.earlier_acceleration.size() != n) return Carry::Last;
   const double change = (s.acceleration - s.earlier_acceleration).squaredNorm();
-  return change <= kCarryLimit * kCarryLimit * s.acceleration.squaredNorm() ? Carry::Extrapolated : Carry::Last;
+  return change <= kCarryLimit * kCarryLimit * s.acceleration.squaredNorm() ? Carry::Extrapolated
+                                                                            : Carry::Last;
 }
 
 // Component k of the acceleration that `carry` adds.
 inline double carried(const SimState& s, Carry carry, Eigen::Index k) {
-  return carry == Carry::None ? 0.0 : carry == Carry::Last ? s.acceleration[k] : 2 * s.acceleration[k] - s.earlier_acceleration[k];
+  return carry == Carry::None   ? 0.0
+         : carry == Carry::Last ? s.acceleration[k]
+                                : 2 * s.acceleration[k] - s.earlier_acceleration[k];
 }
 
 // GlobalStep::Auto takes Chebyshev up to this spectral radius: at 10 iterations its error then
@@ -60,7 +63,8 @@ constexpr double kAutoRho = 0.95;
 // bound its spectrum. Removing fixed points' rows only narrows the range (eigenvalues interlace).
 // `apply` and `solve` act on 3n vectors, (x, y, z) per point.
 template <class Apply, class Solve>
-std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, const Apply& apply_p, const Solve& solve_p) {
+std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, const Apply& apply_p,
+                                         const Solve& solve_p) {
   SpringModel iso = model;
   iso.damper_mode = DamperMode::Isotropic;
   const Eigen::SparseMatrix<double> K = stiffness_matrix(model, model.rest_positions, false);
@@ -69,7 +73,8 @@ std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, co
   Eigen::VectorXd mass(m);
   for (int i = 0; i < m; ++i) mass[i] = model.mass[i / 3] / (dt * dt);
   const Eigen::SparseMatrix<double> H = K + C / dt;
-  Eigen::VectorXd u;  // the volume term's rank-one part, coef u u^T (stiffness_matrix leaves it out)
+  Eigen::VectorXd
+      u;  // the volume term's rank-one part, coef u u^T (stiffness_matrix leaves it out)
   const double coef = volume_rank_one(model, model.rest_positions, u);
   const int steps = std::min(m, 80);
   Eigen::VectorXd q(m), q_prev = Eigen::VectorXd::Zero(m);
@@ -99,20 +104,23 @@ std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, co
   return {eig.eigenvalues().minCoeff(), eig.eigenvalues().maxCoeff()};
 }
 
-// The interior's springs (skeleton and spokes): far stiffer than the surface's, they make a
+// The interior's springs (skeleton and ties): far stiffer than the surface's, they make a
 // plain Jacobi sweep crawl, so the preconditioner takes them whole.
-bool is_interior(const Spring& s) { return s.family == SpringFamily::Skeleton || s.family == SpringFamily::Spoke; }
+bool interior_spring(const Spring& s) {
+  return is_interior(s.family);
+}
 
 // P = S's diagonal plus the interior springs' off-diagonal entries, over the points `row`
 // maps to rows (-1: left out). P = S_interior + diag(everything else): positive definite, and
 // sparse to factor (the spokes hang surface points on a tree of atoms: little fill).
-Eigen::SparseMatrix<double> interior_preconditioner(const SpringModel& model, double dt, const std::vector<double>& diag,
+Eigen::SparseMatrix<double> interior_preconditioner(const SpringModel& model, double dt,
+                                                    const std::vector<double>& diag,
                                                     const std::vector<int>& row, int rows) {
   std::vector<Eigen::Triplet<double>> t;
   for (size_t i = 0; i < row.size(); ++i)
     if (row[i] >= 0) t.emplace_back(row[i], row[i], diag[i]);
   for (const Spring& sp : model.springs) {
-    if (!is_interior(sp)) continue;
+    if (!interior_spring(sp)) continue;
     const double k = sp.stiffness + sp.damping / dt;
     for (int a = 0; a < sp.count; ++a)
       for (int b = 0; b < sp.count; ++b) {
@@ -135,8 +143,8 @@ __attribute__((always_inline)) inline Lane4 cross4(Lane4 a, Lane4 b) {
 // The enclosed volume V at x4 (4 per point) and dV/dx into u4 (4 per point, zeroed here), the
 // model's add_volume_gradient in vector lanes: each step's volume term takes it, at a third of
 // the time. Face corners relative to `origin4`, as there.
-MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, const double* x4, const double* origin4,
-                                              int points, double* u4) {
+MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, const double* x4,
+                                              const double* origin4, int points, double* u4) {
   std::fill(u4, u4 + 4 * static_cast<size_t>(points), 0.0);
   const Lane4 o = load4(origin4);
   Lane4 six_v = {0, 0, 0, 0};
@@ -150,7 +158,8 @@ MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, cons
     store4(u4 + j, load4(u4 + j) + cross4(c, a));
     store4(u4 + k, load4(u4 + k) + cross4(a, b));
   }
-  for (int i = 0; i < points; ++i) store4(u4 + 4 * static_cast<size_t>(i), (1.0 / 6) * load4(u4 + 4 * static_cast<size_t>(i)));
+  for (int i = 0; i < points; ++i)
+    store4(u4 + 4 * static_cast<size_t>(i), (1.0 / 6) * load4(u4 + 4 * static_cast<size_t>(i)));
   return (six_v[0] + six_v[1] + six_v[2]) / 6;
 }
 
@@ -160,9 +169,11 @@ MEDSPRING_SIMD_CLONES double volume_gradient4(const Face* faces, int count, cons
 //   next = omega (z + (g / D) (base + sum w g_s - linear z) - prev) + prev,
 // coef holding g / D and linear per point. Returns the largest squared move. The fourth lanes
 // stay zero.
-MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end, IncidenceView incidence,
-                                            const double* g4, const double* base4, const double* z4, const double* prev4,
-                                            const double* coef, double omega, double* next4) {
+MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
+                                            IncidenceView incidence, const double* g4,
+                                            const double* base4, const double* z4,
+                                            const double* prev4, const double* coef, double omega,
+                                            double* next4) {
   double change = 0;
   for (int r = begin; r < end; ++r) {
     const int i = rows ? rows[r] : r;
@@ -191,16 +202,18 @@ MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
 // One pass each instead of a pass for each of these and a copy into and out of the factor's
 // order around each solve: the kidney hybrid's rows are few (473), so passes, not arithmetic,
 // were the time.
-MEDSPRING_SIMD_CLONES double residual_forward(const int* order, int count, int step, TriangleView L, const int* point,
-                                              IncidenceView incidence, const double* g4, const double* base4,
-                                              const double* z4, const double* coef, const double* u4, double f,
-                                              double* y4) {
+MEDSPRING_SIMD_CLONES double residual_forward(const int* order, int count, int step, TriangleView L,
+                                              const int* point, IncidenceView incidence,
+                                              const double* g4, const double* base4,
+                                              const double* z4, const double* coef,
+                                              const double* u4, double f, double* y4) {
   fused_triangular_pass(
       order, count, step, L, y4,
       [&](int p) {
         const int i = point[p];
         const size_t k = 4 * static_cast<size_t>(i);
-        Lane4 res = load4(base4 + k) + gather_row4(incidence, g4, i) - coef[2 * i + 1] * load4(z4 + k);
+        Lane4 res =
+            load4(base4 + k) + gather_row4(incidence, g4, i) - coef[2 * i + 1] * load4(z4 + k);
         if (u4) res += f * load4(u4 + 4 * static_cast<size_t>(p));
         return res;
       },
@@ -211,13 +224,16 @@ MEDSPRING_SIMD_CLONES double residual_forward(const int* order, int count, int s
 MEDSPRING_SIMD_CLONES double low_rank_forward(const int* order, int count, int step, TriangleView L,
                                               const LowRankCorrection::Rows& low_rank, double* v4) {
   fused_triangular_pass(
-      order, count, step, L, v4, [&](int p) { return LowRankCorrection::row_term(low_rank, p); }, [](int, Lane4) {});
+      order, count, step, L, v4, [&](int p) { return LowRankCorrection::row_term(low_rank, p); },
+      [](int, Lane4) {});
   return 0;
 }
 
-MEDSPRING_SIMD_CLONES double update_backward(const int* order, int count, int step, TriangleView Lt, const int* point,
-                                             const double* solved4, const double* z4, const double* prev4,
-                                             double relaxation, double omega, double* v4, double* next4) {
+MEDSPRING_SIMD_CLONES double update_backward(const int* order, int count, int step, TriangleView Lt,
+                                             const int* point, const double* solved4,
+                                             const double* z4, const double* prev4,
+                                             double relaxation, double omega, double* v4,
+                                             double* next4) {
   double change = 0;
   fused_triangular_pass(
       order, count, step, Lt, v4, [&](int p) { return load4(v4 + 4 * static_cast<size_t>(p)); },
@@ -234,8 +250,8 @@ MEDSPRING_SIMD_CLONES double update_backward(const int* order, int count, int st
 }
 
 // u . (z - x) over the rows (u in the factor's order, z and x by point), in two sums.
-MEDSPRING_SIMD_CLONES double volume_moved(int rows, const int* point, const double* u4, const double* z4,
-                                          const double* x4) {
+MEDSPRING_SIMD_CLONES double volume_moved(int rows, const int* point, const double* u4,
+                                          const double* z4, const double* x4) {
   Lane4 sum[2] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
   for (int p = 0; p < rows; ++p) {
     const size_t k = 4 * static_cast<size_t>(point[p]);
@@ -257,9 +273,11 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_anchor.assign(3 * static_cast<size_t>(n), 0.0);
   for (const Spring& sp : model.springs) {
     for (int a = 0; a < sp.count; ++a)
-      for (int b = 0; b < sp.count; ++b) k.emplace_back(sp.points[a], sp.points[b], sp.stiffness * sp.weights[a] * sp.weights[b]);
+      for (int b = 0; b < sp.count; ++b)
+        k.emplace_back(sp.points[a], sp.points[b], sp.stiffness * sp.weights[a] * sp.weights[b]);
     for (int a = 0; a < sp.count; ++a)
-      for (int c = 0; c < 3; ++c) m_anchor[3 * sp.points[a] + c] += sp.weights[a] * sp.stiffness * sp.offset[c];
+      for (int c = 0; c < 3; ++c)
+        m_anchor[3 * sp.points[a] + c] += sp.weights[a] * sp.stiffness * sp.offset[c];
   }
   Eigen::SparseMatrix<double, Eigen::RowMajor> K(n, n);
   K.setFromTriplets(k.begin(), k.end());
@@ -269,13 +287,13 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   Vec3 lo, hi;
   rest_bounds(model, lo, hi);
   m_motion_floor = std::max(1e-12, kMotionFloor * (hi - lo).norm());
-  m_interior = std::any_of(model.springs.begin(), model.springs.end(), is_interior);
+  m_interior = std::any_of(model.springs.begin(), model.springs.end(), interior_spring);
   m_preconditioned = m_interior || model.volume_modulus > 0;
   m_return_stiffness.assign(n, 0.0);
   m_return_damping.assign(n, 0.0);
   m_return_anchor.assign(3 * static_cast<size_t>(n), 0.0);
   for (const Spring& sp : model.springs) {
-    if (sp.count != 1 || sp.rest > 0 || sp.frame >= 0) continue;  // as SpringKernels leaves out
+    if (sp.count != 1 || sp.rest > 0 || sp.cluster >= 0) continue;  // as SpringKernels leaves out
     const int i = sp.points[0];
     const double w = sp.weights[0];
     m_return_stiffness[i] += sp.stiffness * w * w;
@@ -284,10 +302,14 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   }
   m_stiffness_row_sum.assign(n, 0.0);
   for (int i = 0; i < n; ++i)
-    for (int e = m_stiffness_start[i]; e < m_stiffness_start[i + 1]; ++e) m_stiffness_row_sum[i] += m_stiffness_value[e];
+    for (int e = m_stiffness_start[i]; e < m_stiffness_start[i + 1]; ++e)
+      m_stiffness_row_sum[i] += m_stiffness_value[e];
   if (model.damper_mode == DamperMode::AlongSpring) {
-    bool any = std::any_of(model.springs.begin(), model.springs.end(), [](const Spring& s) { return s.damping > 0; });
-    if (any) logger().debug("projective solver: spring dampers act on the whole relative velocity (isotropic)");
+    bool any = std::any_of(model.springs.begin(), model.springs.end(),
+                           [](const Spring& s) { return s.damping > 0; });
+    if (any)
+      logger().debug(
+          "projective solver: spring dampers act on the whole relative velocity (isotropic)");
   }
 }
 
@@ -317,7 +339,8 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   std::vector<double> diag(n);
   for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
   for (const Spring& sp : m_model.springs)
-    for (int a = 0; a < sp.count; ++a) diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
+    for (int a = 0; a < sp.count; ++a)
+      diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
   const bool sweep_wanted = m_options.global_step != GlobalStep::Direct;
   if (sweep_wanted && dt != m_spectrum_dt) {
     // The spectrum of the whole model's iteration, so a grasp does not recompute it.
@@ -328,22 +351,28 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, all, n);
       Cholesky3 factor;
       if (!factor.factor(P))
-        throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
+        throw InputError(
+            "projective solver",
+            "the interior's preconditioner is not positive definite (are all masses positive?)");
       using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-      // P as the sweep uses it: less the frames' turns, with the volume term's rank-one part.
+      // P as the sweep uses it: less the clusters' turns, with the volume term's rank-one part.
       Eigen::VectorXd u;
       const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
       LowRankCorrection low_rank;
-      low_rank.build(m_model, all, n, P, factor.order(), is_interior, std::vector<double>(u.data(), u.data() + u.size()), coef);
+      low_rank.build(m_model, all, n, P, factor.order(), interior_spring,
+                     std::vector<double>(u.data(), u.data() + u.size()), coef);
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
           [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
             const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
-            Eigen::VectorXd out = Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
+            Eigen::VectorXd out =
+                Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
             low_rank.add_product(v.data(), out.data());
             return out;
           },
-          [&](Eigen::VectorXd& v) { low_rank.solve(v.data(), [&](double* y4) { factor.solve_in_order(y4); }); });
+          [&](Eigen::VectorXd& v) {
+            low_rank.solve(v.data(), [&](double* y4) { factor.solve_in_order(y4); });
+          });
     } else {
       std::tie(lo, hi) = sweep_spectrum(
           m_model, dt,
@@ -363,18 +392,23 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
     m_relaxation = 2.0 / (lo + hi);
     m_rho = (hi - lo) / (hi + lo);
     m_spectrum_dt = dt;
-    logger().debug("projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}{}), relaxation {:.4g}, rho {:.6f}", lo,
-                   hi, m_interior ? "S's diagonal and the interior" : "S's diagonal",
-                   m_model.volume_modulus > 0 ? " and the volume term" : "", m_relaxation, m_rho);
+    logger().debug(
+        "projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}{}), relaxation {:.4g}, "
+        "rho {:.6f}",
+        lo, hi, m_interior ? "S's diagonal and the interior" : "S's diagonal",
+        m_model.volume_modulus > 0 ? " and the volume term" : "", m_relaxation, m_rho);
   }
   m_global = m_options.global_step == GlobalStep::Auto
                  ? (sweep_wanted && m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
                  : m_options.global_step;
-  if (m_options.global_step == GlobalStep::Chebyshev && m_rho > kAutoRho && dt == m_spectrum_dt && m_warned_dt != dt) {
+  if (m_options.global_step == GlobalStep::Chebyshev && m_rho > kAutoRho && dt == m_spectrum_dt &&
+      m_warned_dt != dt) {
     m_warned_dt = dt;
-    logger().warn("projective solver: the Chebyshev global step contracts slowly on this model at dt = {} s "
-                  "(rho = {:.4f} > {}): expect unconverged, possibly unstable steps; 'auto' or 'direct' use the factor",
-                  dt, m_rho, kAutoRho);
+    logger().warn(
+        "projective solver: the Chebyshev global step contracts slowly on this model at dt = {} s "
+        "(rho = {:.4f} > {}): expect unconverged, possibly unstable steps; 'auto' or 'direct' use "
+        "the factor",
+        dt, m_rho, kAutoRho);
   }
   if (m_global == GlobalStep::Chebyshev) {
     // Matrix-free: per point the relaxation over S's diagonal and the residual's linear part
@@ -382,13 +416,17 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
     m_sweep_coef.resize(2 * static_cast<size_t>(n));
     for (int i = 0; i < n; ++i) {
       m_sweep_coef[2 * i] = m_relaxation / diag[i];
-      m_sweep_coef[2 * i + 1] =
-          m_model.mass[i] / (dt * dt) + (m_model.point_damping[i] + m_return_damping[i]) / dt + m_return_stiffness[i];
+      m_sweep_coef[2 * i + 1] = m_model.mass[i] / (dt * dt) +
+                                (m_model.point_damping[i] + m_return_damping[i]) / dt +
+                                m_return_stiffness[i];
     }
     if (m_preconditioned) {
-      const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, m_free_index, nf);
+      const Eigen::SparseMatrix<double> P =
+          interior_preconditioner(m_model, dt, diag, m_free_index, nf);
       if (!m_preconditioner.factor(P, m_options.threads, true))
-        throw InputError("projective solver", "the interior's preconditioner is not positive definite (are all masses positive?)");
+        throw InputError(
+            "projective solver",
+            "the interior's preconditioner is not positive definite (are all masses positive?)");
       // The volume term's rank-one part joins P with its u at rest: built once, it stays a close
       // preconditioner as the organ deforms (the residual takes each step's own u), and depends
       // on no step's state (a restored run steps on bit for bit).
@@ -397,39 +435,48 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
       std::vector<double> u_free(3 * static_cast<size_t>(nf));
       for (int r = 0; r < nf; ++r)
         for (int c = 0; c < 3; ++c) u_free[3 * r + c] = u[3 * m_free[r] + c];
-      m_low_rank.build(m_model, m_free_index, nf, P, m_preconditioner.order(), is_interior, u_free, coef);
+      m_low_rank.build(m_model, m_free_index, nf, P, m_preconditioner.order(), interior_spring,
+                       u_free, coef);
       m_factor_point.assign(nf, 0);
       for (int r = 0; r < nf; ++r) m_factor_point[m_preconditioner.order()[r]] = m_free[r];
       m_solved4.assign(4 * static_cast<size_t>(nf), 0.0);
       m_low_rank4.assign(4 * static_cast<size_t>(nf), 0.0);
     }
     logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
-                   m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)", m_preconditioner.nonzeros()) : "");
-    for (auto* v : {&m_x4, &m_base4, &m_z4, &m_z4_prev, &m_z4_next}) v->assign(4 * static_cast<size_t>(n), 0.0);
+                   m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)",
+                                                  m_preconditioner.nonzeros())
+                                    : "");
+    for (auto* v : {&m_x4, &m_base4, &m_z4, &m_z4_prev, &m_z4_next})
+      v->assign(4 * static_cast<size_t>(n), 0.0);
     return true;
   }
   // The direct global step: S's free block, factored, and its coupling to the fixed points.
   std::vector<Eigen::Triplet<double>> ff, fc;
   auto add = [&](int i, int j, double v) {
     if (m_free_index[i] < 0) return;
-    if (m_free_index[j] >= 0) ff.emplace_back(m_free_index[i], m_free_index[j], v);
-    else fc.emplace_back(m_free_index[i], m_fixed_index[j], v);
+    if (m_free_index[j] >= 0)
+      ff.emplace_back(m_free_index[i], m_free_index[j], v);
+    else
+      fc.emplace_back(m_free_index[i], m_fixed_index[j], v);
   };
-  for (int i = 0; i < n; ++i) add(i, i, m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
+  for (int i = 0; i < n; ++i)
+    add(i, i, m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
   for (const Spring& s : m_model.springs) {
     const double k = s.stiffness + s.damping / dt;
     if (k == 0) continue;
     for (int a = 0; a < s.count; ++a)
-      for (int b = 0; b < s.count; ++b) add(s.points[a], s.points[b], k * s.weights[a] * s.weights[b]);
+      for (int b = 0; b < s.count; ++b)
+        add(s.points[a], s.points[b], k * s.weights[a] * s.weights[b]);
   }
   m_matrix.resize(nf, nf);
   m_matrix.setFromTriplets(ff.begin(), ff.end());
   m_coupling.resize(nf, nc);
   m_coupling.setFromTriplets(fc.begin(), fc.end());
   if (!m_factor.factor(m_matrix, m_options.threads))
-    throw InputError("projective solver", "the global matrix is not positive definite (are all masses positive?)");
-  logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor", nf, m_matrix.nonZeros(),
-                 m_factor.nonzeros());
+    throw InputError("projective solver",
+                     "the global matrix is not positive definite (are all masses positive?)");
+  logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor",
+                 nf, m_matrix.nonZeros(), m_factor.nonzeros());
   m_rhs.assign(3 * static_cast<size_t>(nf), 0.0);
   m_base.assign(3 * static_cast<size_t>(nf), 0.0);
   m_full.assign(3 * static_cast<size_t>(n), 0.0);
@@ -444,24 +491,29 @@ VolumeStep ProjectiveSolver::begin_volume_step(const StepLoads& loads) {
   if (!(m_model.volume_modulus > 0) || m_model.surface_faces.empty()) return v;
   v.coef = m_model.volume_modulus / m_model.rest_volume;
   const int n = m_model.num_points();
-  const double origin4[4] = {m_model.rest_positions[0], m_model.rest_positions[1], m_model.rest_positions[2], 0.0};
+  const double origin4[4] = {m_model.rest_positions[0], m_model.rest_positions[1],
+                             m_model.rest_positions[2], 0.0};
   m_volume_u4.resize(4 * static_cast<size_t>(n));
-  const double volume = volume_gradient4(m_model.surface_faces.data(), static_cast<int>(m_model.surface_faces.size()),
-                                         m_x4.data(), origin4, n, m_volume_u4.data());
+  const double volume =
+      volume_gradient4(m_model.surface_faces.data(), static_cast<int>(m_model.surface_faces.size()),
+                       m_x4.data(), origin4, n, m_volume_u4.data());
   v.excess = volume - m_model.rest_volume;
   for (size_t c = 0; c < loads.fixed.size(); ++c) {
     const size_t i = static_cast<size_t>(loads.fixed[c]);
-    for (int a = 0; a < 3; ++a) v.excess += m_volume_u4[4 * i + a] * (loads.targets[c][a] - m_x4[4 * i + a]);
+    for (int a = 0; a < 3; ++a)
+      v.excess += m_volume_u4[4 * i + a] * (loads.targets[c][a] - m_x4[4 * i + a]);
   }
   const int nf = static_cast<int>(m_free.size());
   if (m_global == GlobalStep::Chebyshev) {
     m_volume_u4f.resize(4 * static_cast<size_t>(nf));
     for (int p = 0; p < nf; ++p)
-      for (int c = 0; c < 3; ++c) m_volume_u4f[4 * p + c] = m_volume_u4[4 * static_cast<size_t>(m_factor_point[p]) + c];
+      for (int c = 0; c < 3; ++c)
+        m_volume_u4f[4 * p + c] = m_volume_u4[4 * static_cast<size_t>(m_factor_point[p]) + c];
   } else {
     m_volume_uf.resize(3 * static_cast<size_t>(nf));
     for (int r = 0; r < nf; ++r)
-      for (int c = 0; c < 3; ++c) m_volume_uf[3 * r + c] = m_volume_u4[4 * static_cast<size_t>(m_free[r]) + c];
+      for (int c = 0; c < 3; ++c)
+        m_volume_uf[3 * r + c] = m_volume_u4[4 * static_cast<size_t>(m_free[r]) + c];
   }
   return v;
 }
@@ -477,7 +529,8 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   const int n = m_model.num_points();
   const int nf = static_cast<int>(m_free.size());
   const bool has_force = loads.force.size() == 3 * n;
-  for (size_t c = 0; c < loads.fixed.size(); ++c) m_fixed_pos.row(m_fixed_index[loads.fixed[c]]) = loads.targets[c].transpose();
+  for (size_t c = 0; c < loads.fixed.size(); ++c)
+    m_fixed_pos.row(m_fixed_index[loads.fixed[c]]) = loads.targets[c].transpose();
 
   // The part of the right-hand side that does not change between iterations. With G the
   // global matrix (M/dt^2 + C/dt + sum (k + c/dt) A^T A) and K = sum k A^T A, backward Euler's
@@ -494,15 +547,16 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     }
     const double row_sum = m_stiffness_row_sum[i];  // the zero-length springs' k
     for (int c = 0; c < 3; ++c)
-      m_full[3 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt - kx[c] - row_sum * xi[c] - m_anchor[3 * i + c] +
-                          (has_force ? loads.force[3 * i + c] : 0.0);
+      m_full[3 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt - kx[c] - row_sum * xi[c] -
+                          m_anchor[3 * i + c] + (has_force ? loads.force[3 * i + c] : 0.0);
   }
   for (int r = 0; r < nf; ++r)
     for (int c = 0; c < 3; ++c) m_base[3 * r + c] = m_full[3 * m_free[r] + c];
   for (int r = 0; r < nf; ++r) m_start_pos.row(r) = s.x.segment<3>(3 * m_free[r]).transpose();
   if (m_fixed_pos.rows() > 0) {
     Eigen::MatrixX3d moved = m_fixed_pos;
-    for (size_t c = 0; c < loads.fixed.size(); ++c) moved.row(m_fixed_index[loads.fixed[c]]) -= s.x.segment<3>(3 * loads.fixed[c]).transpose();
+    for (size_t c = 0; c < loads.fixed.size(); ++c)
+      moved.row(m_fixed_index[loads.fixed[c]]) -= s.x.segment<3>(3 * loads.fixed[c]).transpose();
     const Eigen::MatrixX3d coupled = m_coupling * moved;
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) m_base[3 * r + c] -= coupled(r, c);
@@ -514,18 +568,21 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
       for (int c = 0; c < 3; ++c) m_x4[4 * i + c] = s.x[3 * i + c];
   const VolumeStep vol = begin_volume_step(loads);
   if (vol.coef > 0)
-    for (size_t k = 0; k < m_volume_uf.size(); ++k) m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
+    for (size_t k = 0; k < m_volume_uf.size(); ++k)
+      m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
   m_direct_volume.set(m_volume_uf, vol.coef, [&](double* y) { m_factor.solve(y); });
 
-  // First guess: the motion carried on (SimState::acceleration), prescribed points at their targets.
+  // First guess: the motion carried on (SimState::acceleration), prescribed points at their
+  // targets.
   Eigen::VectorXd z = s.x + dt * s.v;
   const double speed = s.v.norm();
   const Carry carry = carry_on(s, dt, speed, false);
   if (carry != Carry::None)
     for (Eigen::Index k = 0; k < z.size(); ++k) z[k] += (dt * dt) * carried(s, carry, k);
-  for (size_t c = 0; c < loads.fixed.size(); ++c) z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
+  for (size_t c = 0; c < loads.fixed.size(); ++c)
+    z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(m_motion_floor, dt * speed);
-  const bool warm = m_projected.start_rotations_from(s.frame_rotations);
+  const bool warm = m_projected.start_rotations_from(s.cluster_rotations);
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
@@ -549,7 +606,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     ++info.iterations;
     if (m_options.tolerance > 0 && std::sqrt(change) < m_options.tolerance * scale) break;
   }
-  if (m_model.frames > 0) m_projected.save_rotations(s.frame_rotations);
+  if (m_model.clusters > 0) m_projected.save_rotations(s.cluster_rotations);
   std::swap(s.earlier_acceleration, s.acceleration);
   s.acceleration = ((z - s.x) / dt - s.v) / dt;
   s.v = (z - s.x) / dt;
@@ -567,11 +624,12 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   //   r(z) = M v/dt + f - (M/dt^2 + C/dt)(z - x) + sum A^T (k p - (k + c/dt) d(z) + (c/dt) d(x)),
   // p each spring's local step; the springs' terms come from SpringKernels::spring_terms, the
   // return springs' (linear, one point) are folded into the per-point part here, and the
-  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step: r = base + springs - linear z,
+  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step: r = base + springs - linear
+  // z,
   //   base = M v/dt + f - sum k w (w x + b) + sum A^T (c/dt) d(x) + linear x,
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
-  // springs, less its frames' turns): the Jacobi sweep on S u = rhs, without forming S.
+  // springs, less its clusters' turns): the Jacobi sweep on S u = rhs, without forming S.
   const double speed = s.v.norm();
   const Carry carry = carry_on(s, dt, speed, true);
   for (int i = 0; i < n; ++i) {
@@ -579,8 +637,10 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     for (int c = 0; c < 3; ++c) {
       m_x4[4 * i + c] = xi[c];
       m_z4[4 * i + c] = xi[c] + dt * (s.v[3 * i + c] + dt * carried(s, carry, 3 * i + c));
-      m_base4[4 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt + (has_force ? loads.force[3 * i + c] : 0.0) -
-                           m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c] + m_sweep_coef[2 * i + 1] * xi[c];
+      m_base4[4 * i + c] = m_model.mass[i] * s.v[3 * i + c] / dt +
+                           (has_force ? loads.force[3 * i + c] : 0.0) -
+                           m_return_stiffness[i] * xi[c] - m_return_anchor[3 * i + c] +
+                           m_sweep_coef[2 * i + 1] * xi[c];
     }
   }
   for (size_t c = 0; c < loads.fixed.size(); ++c)
@@ -595,7 +655,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   const double rho2 = m_rho * m_rho;
   double omega = 1, last_change = 0;
   int chebyshev = 0;  // iterations since the recurrence (re)started
-  const bool warm = m_projected.start_rotations_from(s.frame_rotations);
+  const bool warm = m_projected.start_rotations_from(s.cluster_rotations);
   for (int it = 0; it < m_options.iterations; ++it) {
     m_projected.spring_terms(m_z4.data(), it > 0 || warm);
     // Chebyshev's extrapolation of the sweep (plain the first time).
@@ -603,25 +663,29 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     ++chebyshev;
     const int* rows = nf == n ? nullptr : m_free.data();
     const auto sweep = [&](int begin, int end) {
-      return chebyshev_rows(rows, begin, end, m_projected.incidence(), m_projected.terms4(), m_base4.data(), m_z4.data(),
-                            m_z4_prev.data(), m_sweep_coef.data(), omega, m_z4_next.data());
+      return chebyshev_rows(rows, begin, end, m_projected.incidence(), m_projected.terms4(),
+                            m_base4.data(), m_z4.data(), m_z4_prev.data(), m_sweep_coef.data(),
+                            omega, m_z4_next.data());
     };
     double change = 0;
     if (m_preconditioned) {
       // z += relaxation A^-1 r(z), A = P and its low-rank part, with Chebyshev's extrapolation.
       const bool volume = vol.coef > 0;
-      const double f =
-          volume ? -vol.coef * (vol.excess + volume_moved(nf, m_factor_point.data(), m_volume_u4f.data(), m_z4.data(), m_x4.data()))
-                 : 0.0;
+      const double f = volume ? -vol.coef * (vol.excess + volume_moved(nf, m_factor_point.data(),
+                                                                       m_volume_u4f.data(),
+                                                                       m_z4.data(), m_x4.data()))
+                              : 0.0;
       m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
-        return residual_forward(order, count, step, t, m_factor_point.data(), m_projected.incidence(), m_projected.terms4(),
-                                m_base4.data(), m_z4.data(), m_sweep_coef.data(), volume ? m_volume_u4f.data() : nullptr, f,
-                                m_solved4.data());
+        return residual_forward(order, count, step, t, m_factor_point.data(),
+                                m_projected.incidence(), m_projected.terms4(), m_base4.data(),
+                                m_z4.data(), m_sweep_coef.data(),
+                                volume ? m_volume_u4f.data() : nullptr, f, m_solved4.data());
       });
       const auto update = [&](const double* solved4, double* v4) {
-        return m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
-          return update_backward(order, count, step, t, m_factor_point.data(), solved4, m_z4.data(), m_z4_prev.data(),
-                                 m_relaxation, omega, v4, m_z4_next.data());
+        return m_preconditioner.backward([&](const int* order, int count, int step,
+                                             TriangleView t) {
+          return update_backward(order, count, step, t, m_factor_point.data(), solved4, m_z4.data(),
+                                 m_z4_prev.data(), m_relaxation, omega, v4, m_z4_next.data());
         });
       };
       if (m_low_rank.empty()) {
@@ -630,7 +694,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
         m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
           return triangular_pass(order, count, step, t, m_solved4.data());
         });
-        // The frames' rotations as of the step's first iteration: one preconditioner per step.
+        // The clusters' rotations as of the step's first iteration: one preconditioner per step.
         if (it == 0) m_low_rank.set_rotations(m_projected.rotations());
         m_low_rank.set_coefficients(m_solved4.data());
         const LowRankCorrection::Rows low_rank = m_low_rank.rows();
@@ -643,8 +707,9 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
       const int threads = m_options.threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)
       for (int t = 0; t < threads; ++t)
-        change = std::max(change, sweep(static_cast<int>(static_cast<long>(nf) * t / threads),
-                                        static_cast<int>(static_cast<long>(nf) * (t + 1) / threads)));
+        change =
+            std::max(change, sweep(static_cast<int>(static_cast<long>(nf) * t / threads),
+                                   static_cast<int>(static_cast<long>(nf) * (t + 1) / threads)));
     } else {
       change = sweep(0, nf);
     }
@@ -657,7 +722,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     if (it >= 2 && change > 4 * last_change) chebyshev = 0;
     last_change = change;
   }
-  if (m_model.frames > 0) m_projected.save_rotations(s.frame_rotations);
+  if (m_model.clusters > 0) m_projected.save_rotations(s.cluster_rotations);
   std::swap(s.earlier_acceleration, s.acceleration);
   s.acceleration.resize(3 * n);
   for (int i = 0; i < n; ++i)

@@ -27,7 +27,9 @@ struct CacheLineAllocator {
   CacheLineAllocator() = default;
   template <class U>
   CacheLineAllocator(const CacheLineAllocator<U>&) {}
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64)));
+  }
   void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
   friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator&) { return true; }
   friend bool operator!=(const CacheLineAllocator&, const CacheLineAllocator&) { return false; }
@@ -42,8 +44,12 @@ typedef double Lane4 __attribute__((vector_size(32), aligned(8), may_alias));
 // vector returns change the ABI does not apply.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-__attribute__((always_inline)) inline Lane4 load4(const double* p) { return *reinterpret_cast<const Lane4*>(p); }
-__attribute__((always_inline)) inline void store4(double* p, Lane4 v) { *reinterpret_cast<Lane4*>(p) = v; }
+__attribute__((always_inline)) inline Lane4 load4(const double* p) {
+  return *reinterpret_cast<const Lane4*>(p);
+}
+__attribute__((always_inline)) inline void store4(double* p, Lane4 v) {
+  *reinterpret_cast<Lane4*>(p) = v;
+}
 // Lanes I0..I3 of (a, b) as one Lane4 (0-3: a's, 4-7: b's), in GCC's and Clang's spellings.
 template <int I0, int I1, int I2, int I3>
 __attribute__((always_inline)) inline Lane4 shuffle4(Lane4 a, Lane4 b) {

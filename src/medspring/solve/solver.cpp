@@ -14,17 +14,23 @@ SimState rest_state(const SpringModel& model) {
 }
 
 SolverKind parse_solver(const std::string& name, const std::string& flag) {
-  if (name == "symplectic" || name == "symplectic-euler" || name == "explicit") return SolverKind::SymplecticEuler;
-  if (name == "implicit" || name == "implicit-euler" || name == "newton") return SolverKind::ImplicitEuler;
+  if (name == "symplectic" || name == "symplectic-euler" || name == "explicit")
+    return SolverKind::SymplecticEuler;
+  if (name == "implicit" || name == "implicit-euler" || name == "newton")
+    return SolverKind::ImplicitEuler;
   if (name == "projective" || name == "fast" || name == "pd") return SolverKind::Projective;
-  throw InputError(flag + " " + name, "unknown solver; expected symplectic, implicit or projective");
+  throw InputError(flag + " " + name,
+                   "unknown solver; expected symplectic, implicit or projective");
 }
 
 const char* solver_name(SolverKind kind) {
   switch (kind) {
-    case SolverKind::SymplecticEuler: return "symplectic";
-    case SolverKind::ImplicitEuler: return "implicit";
-    case SolverKind::Projective: return "projective";
+    case SolverKind::SymplecticEuler:
+      return "symplectic";
+    case SolverKind::ImplicitEuler:
+      return "implicit";
+    case SolverKind::Projective:
+      return "projective";
   }
   return "unknown";
 }
@@ -38,15 +44,19 @@ GlobalStep parse_global_step(const std::string& name, const std::string& flag) {
 
 const char* global_step_name(GlobalStep step) {
   switch (step) {
-    case GlobalStep::Auto: return "auto";
-    case GlobalStep::Direct: return "direct";
-    case GlobalStep::Chebyshev: return "chebyshev";
+    case GlobalStep::Auto:
+      return "auto";
+    case GlobalStep::Direct:
+      return "direct";
+    case GlobalStep::Chebyshev:
+      return "chebyshev";
   }
   return "unknown";
 }
 
 double require_tolerance(double tolerance, const std::string& where) {
-  if (!(tolerance >= 0 && tolerance < 1)) throw InputError(where, "expected a fraction of the step's motion in [0, 1)");
+  if (!(tolerance >= 0 && tolerance < 1))
+    throw InputError(where, "expected a fraction of the step's motion in [0, 1)");
   return tolerance;
 }
 
@@ -55,9 +65,12 @@ std::unique_ptr<Solver> make_solver(const SpringModel& model, const SolverOption
   if (options.iterations < 1) throw InputError("solver iterations", "expected at least 1");
   require_tolerance(options.tolerance, "solver tolerance");
   switch (options.kind) {
-    case SolverKind::SymplecticEuler: return std::make_unique<SymplecticEulerSolver>(model, options);
-    case SolverKind::ImplicitEuler: return std::make_unique<ImplicitEulerSolver>(model, options);
-    case SolverKind::Projective: return std::make_unique<ProjectiveSolver>(model, options);
+    case SolverKind::SymplecticEuler:
+      return std::make_unique<SymplecticEulerSolver>(model, options);
+    case SolverKind::ImplicitEuler:
+      return std::make_unique<ImplicitEulerSolver>(model, options);
+    case SolverKind::Projective:
+      return std::make_unique<ProjectiveSolver>(model, options);
   }
   return nullptr;
 }
@@ -84,8 +97,10 @@ double stable_step_bound(const SpringModel& model) {
   Eigen::VectorXd u;
   const double coef = volume_rank_one(model, model.rest_positions, u);
   double volume_w2 = 0;
-  for (int i = 0; coef > 0 && i < model.num_points(); ++i) volume_w2 += coef * u.segment<3>(3 * i).squaredNorm() / model.mass[i];
-  const double w2 = gershgorin(stiffness_matrix(model, model.rest_positions, true), model.mass) + volume_w2;
+  for (int i = 0; coef > 0 && i < model.num_points(); ++i)
+    volume_w2 += coef * u.segment<3>(3 * i).squaredNorm() / model.mass[i];
+  const double w2 =
+      gershgorin(stiffness_matrix(model, model.rest_positions, true), model.mass) + volume_w2;
   const double g = 0.5 * gershgorin(damping_matrix(model, model.rest_positions), model.mass);
   const double denom = g + std::sqrt(g * g + w2);
   return denom > 0 ? 2.0 / denom : std::numeric_limits<double>::infinity();

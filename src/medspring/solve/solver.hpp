@@ -49,10 +49,10 @@ struct SimState {
   /// smoothly (a hand's press), the first guess carries that change on too, with 2a - this in
   /// place of a.
   Eigen::VectorXd earlier_acceleration;
-  /// The frames' rotations at the end of the last projective step (4 per frame: a quaternion's
-  /// w, x, y, z; empty: none yet). The next step fits its frames' rotations by Newton steps
+  /// The clusters' rotations at the end of the last projective step (4 per cluster: a quaternion's
+  /// w, x, y, z; empty: none yet). The next step fits its clusters' rotations by Newton steps
   /// from these, instead of afresh.
-  Eigen::VectorXd frame_rotations;
+  Eigen::VectorXd cluster_rotations;
 };
 
 /// @brief A state at rest: x at the rest positions, v zero.
@@ -60,9 +60,9 @@ SimState rest_state(const SpringModel& model);
 
 /// @brief What interactions impose on one step.
 struct StepLoads {
-  Eigen::VectorXd force;         ///< 3n external forces (N), gravity included; empty means none
-  std::vector<int> fixed;        ///< points whose end-of-step positions are prescribed, ascending
-  std::vector<Vec3> targets;     ///< their positions at the end of the step (m)
+  Eigen::VectorXd force;      ///< 3n external forces (N), gravity included; empty means none
+  std::vector<int> fixed;     ///< points whose end-of-step positions are prescribed, ascending
+  std::vector<Vec3> targets;  ///< their positions at the end of the step (m)
 };
 
 /// @brief The integrators.
@@ -91,14 +91,15 @@ const char* global_step_name(GlobalStep step);
 struct SolverOptions {
   SolverKind kind = SolverKind::Projective;
   GlobalStep global_step = GlobalStep::Auto;  ///< Projective only
-  int iterations = 10;          ///< local/global iterations (Projective) or most Newton iterations (ImplicitEuler)
-  double tolerance = 0;         ///< Projective: stop early once the update is below this fraction of the
-                                ///< step's motion (0: always run `iterations`)
-  double newton_tolerance = 1e-5; ///< ImplicitEuler: stop once the gradient of the incremental
-                                  ///< potential falls below this fraction of its first value
-  int cg_iterations = 200;      ///< most conjugate-gradient iterations per Newton step
-  double cg_tolerance = 1e-4;   ///< relative residual that ends conjugate gradients (inexact Newton)
-  int threads = 1;              ///< threads for the per-spring loops (results do not depend on it)
+  int iterations =
+      10;  ///< local/global iterations (Projective) or most Newton iterations (ImplicitEuler)
+  double tolerance = 0;  ///< Projective: stop early once the update is below this fraction of the
+                         ///< step's motion (0: always run `iterations`)
+  double newton_tolerance = 1e-5;  ///< ImplicitEuler: stop once the gradient of the incremental
+                                   ///< potential falls below this fraction of its first value
+  int cg_iterations = 200;         ///< most conjugate-gradient iterations per Newton step
+  double cg_tolerance = 1e-4;  ///< relative residual that ends conjugate gradients (inexact Newton)
+  int threads = 1;             ///< threads for the per-spring loops (results do not depend on it)
 };
 
 /// @brief `tolerance` when it is a valid SolverOptions::tolerance (a fraction in [0, 1)).
@@ -107,9 +108,9 @@ double require_tolerance(double tolerance, const std::string& where);
 
 /// @brief What one step cost.
 struct StepInfo {
-  int iterations = 0;          ///< nonlinear iterations done
-  int linear_iterations = 0;   ///< conjugate-gradient iterations (ImplicitEuler)
-  int factorizations = 0;      ///< Cholesky factorizations done in this step (Projective)
+  int iterations = 0;         ///< nonlinear iterations done
+  int linear_iterations = 0;  ///< conjugate-gradient iterations (ImplicitEuler)
+  int factorizations = 0;     ///< Cholesky factorizations done in this step (Projective)
 };
 
 /// @brief A time integrator bound to one model.

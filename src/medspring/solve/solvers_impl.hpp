@@ -95,17 +95,17 @@ class ProjectiveSolver final : public Solver {
 
   const SpringModel& m_model;
   SolverOptions m_options;
-  SpringKernels m_projected;           // every spring but the return springs
+  SpringKernels m_projected;  // every spring but the return springs
   // K = sum k A^T A by rows (all points), its row sums, and sum k A^T b of zero-length springs.
   std::vector<int> m_stiffness_start, m_stiffness_col;
   std::vector<double> m_stiffness_value, m_stiffness_row_sum, m_anchor;
   // Return springs per point: sum k w^2, sum c w^2 and sum k w b (3 per point).
   std::vector<double> m_return_stiffness, m_return_damping, m_return_anchor;
   double m_dt = -1;
-  std::vector<int> m_fixed;            // fixed set the factor was built for
-  std::vector<int> m_free;             // free points in order
-  std::vector<int> m_free_index;       // point -> row among the free points, or -1
-  std::vector<int> m_fixed_index;      // point -> column among the fixed points, or -1
+  std::vector<int> m_fixed;                // fixed set the factor was built for
+  std::vector<int> m_free;                 // free points in order
+  std::vector<int> m_free_index;           // point -> row among the free points, or -1
+  std::vector<int> m_fixed_index;          // point -> column among the fixed points, or -1
   Eigen::SparseMatrix<double> m_matrix;    // free x free block of the global matrix
   Eigen::SparseMatrix<double> m_coupling;  // free x fixed block of the global matrix
   Cholesky3 m_factor;
@@ -116,10 +116,11 @@ class ProjectiveSolver final : public Solver {
   std::vector<double> m_sweep_coef;
   GlobalStep m_global = GlobalStep::Direct;
   double m_spectrum_dt = -1, m_warned_dt = -1, m_relaxation = 1, m_rho = 0;
-  double m_motion_floor = 1e-12;  // the tolerance's least motion scale (m): kMotionFloor of the organ's size
+  double m_motion_floor =
+      1e-12;  // the tolerance's least motion scale (m): kMotionFloor of the organ's size
   Buffer4 m_x4, m_base4, m_z4, m_z4_prev, m_z4_next;
   // Models with an interior or a volume term: the sweep's preconditioner (S's diagonal plus the
-  // interior's springs, factored over the free points, and its low-rank part: the frames' turns
+  // interior's springs, factored over the free points, and its low-rank part: the clusters' turns
   // taken out, the volume term's rank one put in). Its vectors are kept in the factor's order, 4
   // doubles a row: P^-1 r and P^-1 V s (the low-rank part's term), and the point of each row.
   bool m_interior = false, m_preconditioned = false;
@@ -132,12 +133,13 @@ class ProjectiveSolver final : public Solver {
   // or the sweep's P (u at rest, in the low-rank part).
   // From m_x4, the step's start (4 per point).
   VolumeStep begin_volume_step(const StepLoads& loads);
-  Buffer4 m_volume_u4;                 // dV/dx, 4 per point
-  std::vector<double> m_volume_uf;     // u over the free rows (the direct step)
-  Buffer4 m_volume_u4f;                // u in the sweep's factor order (4 per row)
+  Buffer4 m_volume_u4;              // dV/dx, 4 per point
+  std::vector<double> m_volume_uf;  // u over the free rows (the direct step)
+  Buffer4 m_volume_u4f;             // u in the sweep's factor order (4 per row)
   RankOneUpdate m_direct_volume;
   std::vector<double> m_base, m_full, m_rhs;  // interleaved (x, y, z) per point or free row
-  Eigen::MatrixX3d m_fixed_pos, m_start_pos;  // fixed points' targets; free points at the step's start
+  Eigen::MatrixX3d m_fixed_pos,
+      m_start_pos;  // fixed points' targets; free points at the step's start
 };
 
 }  // namespace medspring

@@ -7,7 +7,7 @@
 #endif
 
 #include "medspring/core/error.hpp"
-#include "medspring/model/frame_rotation.hpp"
+#include "medspring/model/cluster_rotation.hpp"
 #include "medspring/solve/simd.hpp"
 
 namespace medspring {
@@ -30,19 +30,20 @@ inline void for_each_index(int count, bool parallel, int threads, const F& f) {
 }  // namespace
 
 SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
-  // Blocks 0-2: plain springs of 1-3 points; 3-5: framed springs of 1-3 points.
+  // Blocks 0-2: plain springs of 1-3 points; 3-5: clustered springs of 1-3 points.
   m_blocks.resize(6);
   for (int b = 0; b < 6; ++b) {
     m_blocks[b].size = b % 3 + 1;
-    m_blocks[b].framed = b >= 3;
+    m_blocks[b].clustered = b >= 3;
   }
   for (size_t s = 0; s < model.springs.size(); ++s) {
     const Spring& sp = model.springs[s];
-    if (skip_anchors && sp.count == 1 && sp.rest <= 0 && sp.frame < 0) continue;
-    SpringBlock& blk = m_blocks[sp.count - 1 + (sp.frame >= 0 ? 3 : 0)];
-    if (blk.framed) {
-      blk.frame.push_back(sp.frame);
-      blk.rest_vector.insert(blk.rest_vector.end(), {sp.rest_vector.x(), sp.rest_vector.y(), sp.rest_vector.z()});
+    if (skip_anchors && sp.count == 1 && sp.rest <= 0 && sp.cluster < 0) continue;
+    SpringBlock& blk = m_blocks[sp.count - 1 + (sp.cluster >= 0 ? 3 : 0)];
+    if (blk.clustered) {
+      blk.cluster.push_back(sp.cluster);
+      blk.rest_vector.insert(blk.rest_vector.end(),
+                             {sp.rest_vector.x(), sp.rest_vector.y(), sp.rest_vector.z()});
       const Vec3 kd0 = sp.stiffness * sp.rest_vector;
       blk.stiff_rest_vector4.insert(blk.stiff_rest_vector4.end(), {kd0.x(), kd0.y(), kd0.z(), 0.0});
     }
@@ -101,7 +102,8 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
       }
   }
   if (m_block_start[nb] >= (1 << 26) || n >= (1 << 26))
-    throw InputError("spring model", "more than 2^26 points or springs (the solvers' byte offsets are 32-bit)");
+    throw InputError("spring model",
+                     "more than 2^26 points or springs (the solvers' byte offsets are 32-bit)");
   for (SpringBlock& blk : m_blocks)
     for (int p : blk.points) blk.point_bytes.push_back(32 * p);
   m_buffer.assign(3 * static_cast<size_t>(m_block_start[nb]), 0.0);
@@ -109,37 +111,42 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   for (const SpringBlock& blk : m_blocks) largest = std::max(largest, blk.count());
   m_scratch.assign(static_cast<size_t>(largest), 0.0);
   m_scale.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
-  m_frame_matrix.assign(model.frames, Mat3::Zero());
-  m_rotation.assign(model.frames, Mat3::Identity());
-  m_quaternion.assign(model.frames, Eigen::Quaterniond::Identity());
-  m_frame4.assign(12 * static_cast<size_t>(model.frames), 0.0);
-  m_rotation4.assign(12 * static_cast<size_t>(model.frames), 0.0);
+  m_cluster_matrix.assign(model.clusters, Mat3::Zero());
+  m_rotation.assign(model.clusters, Mat3::Identity());
+  m_quaternion.assign(model.clusters, Eigen::Quaterniond::Identity());
+  m_cluster4.assign(12 * static_cast<size_t>(model.clusters), 0.0);
+  m_rotation4.assign(12 * static_cast<size_t>(model.clusters), 0.0);
   m_buffer4.assign(4 * static_cast<size_t>(m_block_start[nb]), 0.0);
   m_stiffness_damped.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
   for (const SpringBlock& blk : m_blocks)
-    m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(), [](double c) { return c != 0; });
+    m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(),
+                                                 [](double c) { return c != 0; });
 }
 
 void SpringKernels::update_rotations(const double* x, bool refine) {
   if (m_rotation.empty()) return;
-  for (Mat3& F : m_frame_matrix) F.setZero();
+  for (Mat3& F : m_cluster_matrix) F.setZero();
   for (int b = 3; b < 6; ++b) {
     const SpringBlock& blk = m_blocks[b];
     for (int s = 0; s < blk.count(); ++s) {
       Vec3 d(blk.offset.data() + 3 * s);
-      for (int k = 0; k < blk.size; ++k) d += blk.weights[blk.size * s + k] * Vec3(x + 3 * blk.points[blk.size * s + k]);
-      m_frame_matrix[blk.frame[s]] += blk.stiffness[s] * d * Vec3(blk.rest_vector.data() + 3 * s).transpose();
+      for (int k = 0; k < blk.size; ++k)
+        d += blk.weights[blk.size * s + k] * Vec3(x + 3 * blk.points[blk.size * s + k]);
+      m_cluster_matrix[blk.cluster[s]] +=
+          blk.stiffness[s] * d * Vec3(blk.rest_vector.data() + 3 * s).transpose();
     }
   }
   solve_rotations(refine);
 }
 
 bool SpringKernels::start_rotations_from(const Eigen::VectorXd& q) {
-  if (m_rotation.empty() || q.size() != 4 * static_cast<Eigen::Index>(m_quaternion.size())) return false;
+  if (m_rotation.empty() || q.size() != 4 * static_cast<Eigen::Index>(m_quaternion.size()))
+    return false;
   // Unit quaternions only (a state's own are; anything else is no rotation to start from).
   for (size_t f = 0; f < m_quaternion.size(); ++f)
     if (!(std::abs(q.segment<4>(4 * f).squaredNorm() - 1) < 1e-6)) return false;
-  for (size_t f = 0; f < m_quaternion.size(); ++f) m_quaternion[f] = Eigen::Quaterniond(q[4 * f], q[4 * f + 1], q[4 * f + 2], q[4 * f + 3]);
+  for (size_t f = 0; f < m_quaternion.size(); ++f)
+    m_quaternion[f] = Eigen::Quaterniond(q[4 * f], q[4 * f + 1], q[4 * f + 2], q[4 * f + 3]);
   return true;
 }
 
@@ -154,19 +161,22 @@ void SpringKernels::save_rotations(Eigen::VectorXd& q) const {
 void SpringKernels::solve_rotations(bool refine) {
   for (size_t f = 0; f < m_rotation.size(); ++f) {
     // A few Newton steps from the last iterate's (or step's) rotation, which is close; afresh
-    // where they do not converge (a frame turned far within a step).
-    if (refine && refine_rotation(m_frame_matrix[f], m_quaternion[f], 3)) {
+    // where they do not converge (a cluster turned far within a step).
+    if (refine && refine_rotation(m_cluster_matrix[f], m_quaternion[f], 3)) {
       m_rotation[f] = m_quaternion[f].toRotationMatrix();
     } else {
-      m_rotation[f] = best_rotation(m_frame_matrix[f]);
+      m_rotation[f] = best_rotation(m_cluster_matrix[f]);
       m_quaternion[f] = Eigen::Quaterniond(m_rotation[f]);
     }
   }
 }
 
-void SpringKernels::gather(const double* per_spring, double* out) const { gather_scaled(per_spring, nullptr, out); }
+void SpringKernels::gather(const double* per_spring, double* out) const {
+  gather_scaled(per_spring, nullptr, out);
+}
 
-void SpringKernels::gather_scaled(const double* per_spring, const double* scale, double* out) const {
+void SpringKernels::gather_scaled(const double* per_spring, const double* scale,
+                                  double* out) const {
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
   for_each_index(n, n >= kParallelSprings, m_threads, [&](int i) {
     // Two sums per component, even and odd incidences, so the additions do not wait on each
@@ -215,8 +225,8 @@ inline void stencil(const SpringBlock& blk, int s, const double* x, double d[3])
 }
 
 template <int N>
-void forces_of_block(const SpringBlock& blk, const double* x, const double* v, DamperMode mode, double* out,
-                     int threads) {
+void forces_of_block(const SpringBlock& blk, const double* x, const double* v, DamperMode mode,
+                     double* out, int threads) {
   const int count = blk.count();
   const double* rest = blk.rest.data();
   const double* stiff = blk.stiffness.data();
@@ -236,7 +246,8 @@ void forces_of_block(const SpringBlock& blk, const double* x, const double* v, D
     if (v) {
       double dv[3];
       stencil<N, false>(blk, s, v, dv);
-      if (mode == DamperMode::Isotropic || inv == 0.0) {  // no direction: isotropic, as the reference does
+      if (mode == DamperMode::Isotropic ||
+          inv == 0.0) {  // no direction: isotropic, as the reference does
         g[0] -= c * dv[0];
         g[1] -= c * dv[1];
         g[2] -= c * dv[2];
@@ -255,8 +266,9 @@ void forces_of_block(const SpringBlock& blk, const double* x, const double* v, D
 
 // r_s = k L / |d| from |d|^2 (0 for a spring of no length): the local step's square roots and
 // divisions, alone in a loop over contiguous arrays so they run four (AVX2) at a time.
-MEDSPRING_SIMD_CLONES void projection_scales(const double* __restrict len2, const double* __restrict stiffness_rest, int count,
-                       double* __restrict r) {
+MEDSPRING_SIMD_CLONES void projection_scales(const double* __restrict len2,
+                                             const double* __restrict stiffness_rest, int count,
+                                             double* __restrict r) {
   for (int s = 0; s < count; ++s) {
     const double l2 = len2[s];
     const double scale = stiffness_rest[s] / std::sqrt(l2 > 1e-24 ? l2 : 1.0);
@@ -269,7 +281,8 @@ MEDSPRING_SIMD_CLONES void projection_scales(const double* __restrict len2, cons
 // w k p. Two passes: the stencils (gathers), then the scales (vectorised). A spring of no
 // length projects along x.
 template <int N>
-void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* scale, double* len2, int threads) {
+void projections_of_block(const SpringBlock& blk, const double* z, double* out, double* scale,
+                          double* len2, int threads) {
   const int count = blk.count();
   if (count == 0) return;
   for_each_index(count, count >= kParallelSprings, threads, [&](int s) {
@@ -286,10 +299,10 @@ void projections_of_block(const SpringBlock& blk, const double* z, double* out, 
     }
 }
 
-// Framed springs: the elastic force pulls d toward R d0 (R its frame's rotation); dampers as
+// Clustered springs: the elastic force pulls d toward R d0 (R its cluster's rotation); dampers as
 // for plain springs.
-void framed_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const double* x, const double* v, DamperMode mode,
-                   double* out) {
+void clustered_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const double* x,
+                      const double* v, DamperMode mode, double* out) {
   for (int s = 0; s < blk.count(); ++s) {
     Vec3 d(blk.offset.data() + 3 * s), dv = Vec3::Zero();
     for (int k = 0; k < blk.size; ++k) {
@@ -298,17 +311,20 @@ void framed_forces(const SpringBlock& blk, const std::vector<Mat3>& R, const dou
       d += w * Vec3(x + 3 * p);
       if (v) dv += w * Vec3(v + 3 * p);
     }
-    Vec3 g = -blk.stiffness[s] * (d - R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s));
+    Vec3 g = -blk.stiffness[s] * (d - R[blk.cluster[s]] * Vec3(blk.rest_vector.data() + 3 * s));
     const double len2 = d.squaredNorm();
-    if (v) g -= blk.damping[s] * (mode == DamperMode::Isotropic || len2 <= 1e-24 ? dv : Vec3(d * (d.dot(dv) / len2)));
+    if (v)
+      g -= blk.damping[s] *
+           (mode == DamperMode::Isotropic || len2 <= 1e-24 ? dv : Vec3(d * (d.dot(dv) / len2)));
     Eigen::Map<Vec3>(out + 3 * s) = g;
   }
 }
 
-// Framed springs: p = R d0 (into `out`) and k (into `scale`).
-void framed_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out, double* scale) {
+// Clustered springs: p = R d0 (into `out`) and k (into `scale`).
+void clustered_projections(const SpringBlock& blk, const std::vector<Mat3>& R, double* out,
+                           double* scale) {
   for (int s = 0; s < blk.count(); ++s) {
-    Eigen::Map<Vec3>(out + 3 * s) = R[blk.frame[s]] * Vec3(blk.rest_vector.data() + 3 * s);
+    Eigen::Map<Vec3>(out + 3 * s) = R[blk.cluster[s]] * Vec3(blk.rest_vector.data() + 3 * s);
     scale[s] = blk.stiffness[s];
   }
 }
@@ -322,7 +338,8 @@ void SpringKernels::add_forces(const double* x, const double* v, DamperMode mode
   forces_of_block<3>(m_blocks[2], x, v, mode, out + 3 * m_block_start[2], m_threads);
   if (!m_rotation.empty()) {
     update_rotations(x, false);
-    for (int b = 3; b < 6; ++b) framed_forces(m_blocks[b], m_rotation, x, v, mode, out + 3 * m_block_start[b]);
+    for (int b = 3; b < 6; ++b)
+      clustered_forces(m_blocks[b], m_rotation, x, v, mode, out + 3 * m_block_start[b]);
   }
   gather(m_buffer.data(), f);
 }
@@ -332,10 +349,15 @@ void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   double* out = m_buffer.data();
   double* scale = m_scale.data();
   double* len2 = m_scratch.data();
-  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scale + m_block_start[0], len2, m_threads);
-  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scale + m_block_start[1], len2, m_threads);
-  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scale + m_block_start[2], len2, m_threads);
-  for (int b = 3; b < 6; ++b) framed_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b], scale + m_block_start[b]);
+  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scale + m_block_start[0],
+                          len2, m_threads);
+  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scale + m_block_start[1],
+                          len2, m_threads);
+  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scale + m_block_start[2],
+                          len2, m_threads);
+  for (int b = 3; b < 6; ++b)
+    clustered_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b],
+                          scale + m_block_start[b]);
   gather_scaled(out, scale, rhs);
 }
 
@@ -353,20 +375,22 @@ inline void for_each_range(int count, bool parallel, int threads, const F& f) {
   }
 #pragma omp parallel for schedule(static, 1) num_threads(threads)
   for (int t = 0; t < threads; ++t)
-    f(static_cast<int>(static_cast<long>(count) * t / threads), static_cast<int>(static_cast<long>(count) * (t + 1) / threads));
+    f(static_cast<int>(static_cast<long>(count) * t / threads),
+      static_cast<int>(static_cast<long>(count) * (t + 1) / threads));
 }
 
 // Spring s's d = b + sum w_k z_{p_k} (pts: byte offsets into z4, 4 per point, N per spring).
 // `Offset`: b is loaded (surface springs have none); `Unit`: the weights are (1, -1) or
 // (1, -1/2, -1/2) and are not loaded.
 template <int N, bool Offset, bool Unit = false>
-__attribute__((always_inline)) inline Lane4 stencil4(const int* pts, const double* w, const double* b, const double* z4,
-                                                      int s) {
+__attribute__((always_inline)) inline Lane4 stencil4(const int* pts, const double* w,
+                                                     const double* b, const double* z4, int s) {
   Lane4 d;
   if constexpr (Unit && N == 2) {
     d = load4_at(z4, pts[2 * s]) - load4_at(z4, pts[2 * s + 1]);
   } else if constexpr (Unit && N == 3) {
-    d = load4_at(z4, pts[3 * s]) - 0.5 * (load4_at(z4, pts[3 * s + 1]) + load4_at(z4, pts[3 * s + 2]));
+    d = load4_at(z4, pts[3 * s]) -
+        0.5 * (load4_at(z4, pts[3 * s + 1]) + load4_at(z4, pts[3 * s + 2]));
   } else {
     d = w[N * s] * load4_at(z4, pts[N * s]);
     for (int k = 1; k < N; ++k) d += w[N * s + k] * load4_at(z4, pts[N * s + k]);
@@ -378,8 +402,9 @@ __attribute__((always_inline)) inline Lane4 stencil4(const int* pts, const doubl
 // c_s d_s for springs [begin, end) of stencil size N (the dampers' pull at the step's start, up
 // to 1/dt), as stencils4.
 template <int N, bool Offset>
-MEDSPRING_SIMD_CLONES void damped_vectors4(const int* pts, const double* w, const double* b, const double* damping,
-                                           const double* x4, int begin, int end, double* d4) {
+MEDSPRING_SIMD_CLONES void damped_vectors4(const int* pts, const double* w, const double* b,
+                                           const double* damping, const double* x4, int begin,
+                                           int end, double* d4) {
   for (int s = begin; s < end; ++s) {
     const Lane4 d = stencil4<N, Offset>(pts, w, b, x4, s);
     store4(d4 + 4 * static_cast<size_t>(s), damping[s] * d);
@@ -387,46 +412,54 @@ MEDSPRING_SIMD_CLONES void damped_vectors4(const int* pts, const double* w, cons
 }
 
 void damped_vectors(const SpringBlock& blk, const double* x4, int begin, int end, double* d4) {
-  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*, int, int, double*);
-  static constexpr Kernel kernels[2][3] = {{damped_vectors4<1, false>, damped_vectors4<2, false>, damped_vectors4<3, false>},
-                                           {damped_vectors4<1, true>, damped_vectors4<2, true>, damped_vectors4<3, true>}};
-  kernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(), blk.offset.data(),
-                                          blk.damping.data(), x4, begin, end, d4);
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*,
+                          int, int, double*);
+  static constexpr Kernel kKernels[2][3] = {
+      {damped_vectors4<1, false>, damped_vectors4<2, false>, damped_vectors4<3, false>},
+      {damped_vectors4<1, true>, damped_vectors4<2, true>, damped_vectors4<3, true>}};
+  kKernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(),
+                                          blk.offset.data(), blk.damping.data(), x4, begin, end,
+                                          d4);
 }
 
-// Framed springs [begin, end) of stencil size N: d (4 per spring, as stencils4), and each
-// frame's F = sum k d d0^T by columns into F4 (3 Lane4 per frame: column j is sum (k d0_j) d).
+// Clustered springs [begin, end) of stencil size N: d (4 per spring, as stencils4), and each
+// cluster's F = sum k d d0^T by columns into F4 (3 Lane4 per cluster: column j is sum (k d0_j) d).
 template <int N, bool Offset>
-MEDSPRING_SIMD_CLONES void framed_vectors4(const int* pts, const double* w, const double* b, const int* frame,
-                                           const double* kd0_4, const double* z4, int begin, int end, double* d4,
-                                           double* F4) {
+MEDSPRING_SIMD_CLONES void clustered_vectors4(const int* pts, const double* w, const double* b,
+                                              const int* cluster, const double* kd0_4,
+                                              const double* z4, int begin, int end, double* d4,
+                                              double* F4) {
   for (int s = begin; s < end; ++s) {
     const Lane4 d = stencil4<N, Offset>(pts, w, b, z4, s);
     store4(d4 + 4 * static_cast<size_t>(s), d);
     const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
-    double* F = F4 + 12 * static_cast<size_t>(frame[s]);
+    double* F = F4 + 12 * static_cast<size_t>(cluster[s]);
     for (int j = 0; j < 3; ++j) store4(F + 4 * j, load4(F + 4 * j) + kd0[j] * d);
   }
 }
 
-void framed_vectors(const SpringBlock& blk, const double* z4, double* d4, double* F4) {
-  using Kernel = void (*)(const int*, const double*, const double*, const int*, const double*, const double*, int, int,
-                          double*, double*);
-  static constexpr Kernel kernels[2][3] = {{framed_vectors4<1, false>, framed_vectors4<2, false>, framed_vectors4<3, false>},
-                                           {framed_vectors4<1, true>, framed_vectors4<2, true>, framed_vectors4<3, true>}};
-  kernels[blk.has_offsets][blk.size - 1](blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.frame.data(),
-                                          blk.stiff_rest_vector4.data(), z4, 0, blk.count(), d4, F4);
+void clustered_vectors(const SpringBlock& blk, const double* z4, double* d4, double* F4) {
+  using Kernel = void (*)(const int*, const double*, const double*, const int*, const double*,
+                          const double*, int, int, double*, double*);
+  static constexpr Kernel kKernels[2][3] = {
+      {clustered_vectors4<1, false>, clustered_vectors4<2, false>, clustered_vectors4<3, false>},
+      {clustered_vectors4<1, true>, clustered_vectors4<2, true>, clustered_vectors4<3, true>}};
+  kKernels[blk.has_offsets][blk.size - 1](
+      blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.cluster.data(),
+      blk.stiff_rest_vector4.data(), z4, 0, blk.count(), d4, F4);
 }
 
-// Framed springs' terms g = R (k d0) - (k + c/dt) d in place of d, R4 each frame's rotation by
-// columns (3 Lane4 per frame).
-MEDSPRING_SIMD_CLONES void framed_terms4(const int* frame, const double* kd0_4, const double* stiffness_damped,
-                                         const double* R4, int count, double* g4) {
+// Clustered springs' terms g = R (k d0) - (k + c/dt) d in place of d, R4 each cluster's rotation by
+// columns (3 Lane4 per cluster).
+MEDSPRING_SIMD_CLONES void clustered_terms4(const int* cluster, const double* kd0_4,
+                                            const double* stiffness_damped, const double* R4,
+                                            int count, double* g4) {
   for (int s = 0; s < count; ++s) {
-    const double* R = R4 + 12 * static_cast<size_t>(frame[s]);
+    const double* R = R4 + 12 * static_cast<size_t>(cluster[s]);
     const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
     double* g = g4 + 4 * static_cast<size_t>(s);
-    store4(g, kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) - stiffness_damped[s] * load4(g));
+    store4(g, kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) -
+                  stiffness_damped[s] * load4(g));
   }
 }
 
@@ -436,7 +469,8 @@ MEDSPRING_SIMD_CLONES void framed_terms4(const int* frame, const double* kd0_4, 
 inline __attribute__((always_inline)) Lane4 inverse_sqrt4(Lane4 l2) {
 #if defined(__x86_64__)
   typedef float Float4 __attribute__((vector_size(16)));
-  const __m128 estimate = _mm_rsqrt_ps(reinterpret_cast<__m128>(__builtin_convertvector(l2, Float4)));
+  const __m128 estimate =
+      _mm_rsqrt_ps(reinterpret_cast<__m128>(__builtin_convertvector(l2, Float4)));
   Lane4 y = __builtin_convertvector(reinterpret_cast<Float4>(estimate), Lane4);
 #else
   Lane4 y;
@@ -464,9 +498,11 @@ inline __attribute__((always_inline)) Lane4 lane_sums4(Lane4 a, Lane4 b, Lane4 c
 // the block has offsets b (surface springs have none).
 template <int N, bool Offset, bool Unit>
 MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const double* __restrict w,
-                                            const double* __restrict b, const double* __restrict stiffness_rest,
-                                            const double* __restrict stiffness_damped, const double* __restrict z4,
-                                            int begin, int end, double* __restrict g4) {
+                                            const double* __restrict b,
+                                            const double* __restrict stiffness_rest,
+                                            const double* __restrict stiffness_damped,
+                                            const double* __restrict z4, int begin, int end,
+                                            double* __restrict g4) {
   const auto vector_of = [&](int s) __attribute__((always_inline)) {
     return stencil4<N, Offset, Unit>(pts, w, b, z4, s);
   };
@@ -478,7 +514,8 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
     l2 = lane_sums4(d[0] * d[0], d[1] * d[1], d[2] * d[2], d[3] * d[3]);
   };
   // Their terms from d and l2.
-  const auto terms = [&](int s0, int count, const Lane4* d, Lane4 l2) __attribute__((always_inline)) {
+  const auto terms = [&](int s0, int count, const Lane4* d, Lane4 l2)
+      __attribute__((always_inline)) {
     Lane4 kl, kc;
     if (count == 4) {
       kl = load4(stiffness_rest + s0);
@@ -490,8 +527,10 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
       }
     }
     const Mask4 ok = l2 > tiny;
-    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & ok) | (reinterpret_cast<Mask4>(one) & ~ok));
-    const Lane4 scale = reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(kl * inverse_sqrt4(safe)) & ok) - kc;
+    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & ok) |
+                                               (reinterpret_cast<Mask4>(one) & ~ok));
+    const Lane4 scale =
+        reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(kl * inverse_sqrt4(safe)) & ok) - kc;
     for (int j = 0; j < count; ++j) {
       Lane4 g = scale[j] * d[j];
       if (__builtin_expect(!ok[j], 0)) g[0] += kl[j];
@@ -522,28 +561,34 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
 }
 
 // The residual's terms of plain springs [begin, end) of `blk`.
-void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* z4, int begin, int end,
-                     double* g4) {
-  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*, const double*, int,
-                          int, double*);
-  static constexpr Kernel kernels[2][2][3] = {
-      {{plain_residuals4<1, false, false>, plain_residuals4<2, false, false>, plain_residuals4<3, false, false>},
-       {plain_residuals4<1, false, false>, plain_residuals4<2, false, true>, plain_residuals4<3, false, true>}},
-      {{plain_residuals4<1, true, false>, plain_residuals4<2, true, false>, plain_residuals4<3, true, false>},
-       {plain_residuals4<1, true, false>, plain_residuals4<2, true, true>, plain_residuals4<3, true, true>}}};
-  kernels[blk.has_offsets][blk.unit_weights][blk.size - 1](blk.point_bytes.data(), blk.weights.data(),
-                                                            blk.offset.data(), blk.stiffness_rest.data(),
-                                                            stiffness_damped, z4, begin, end, g4);
+void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* z4,
+                     int begin, int end, double* g4) {
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*,
+                          const double*, int, int, double*);
+  static constexpr Kernel kKernels[2][2][3] = {
+      {{plain_residuals4<1, false, false>, plain_residuals4<2, false, false>,
+        plain_residuals4<3, false, false>},
+       {plain_residuals4<1, false, false>, plain_residuals4<2, false, true>,
+        plain_residuals4<3, false, true>}},
+      {{plain_residuals4<1, true, false>, plain_residuals4<2, true, false>,
+        plain_residuals4<3, true, false>},
+       {plain_residuals4<1, true, false>, plain_residuals4<2, true, true>,
+        plain_residuals4<3, true, true>}}};
+  kKernels[blk.has_offsets][blk.unit_weights][blk.size - 1](
+      blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.stiffness_rest.data(),
+      stiffness_damped, z4, begin, end, g4);
 }
 
 // out_i = sum over point i's incidences of w g_s, for points [begin, end).
-MEDSPRING_SIMD_CLONES void gather_rows4(IncidenceView incidence, const double* g4, int begin, int end, double* out4) {
-  for (int i = begin; i < end; ++i) store4(out4 + 4 * static_cast<size_t>(i), gather_row4(incidence, g4, i));
+MEDSPRING_SIMD_CLONES void gather_rows4(IncidenceView incidence, const double* g4, int begin,
+                                        int end, double* out4) {
+  for (int i = begin; i < end; ++i)
+    store4(out4 + 4 * static_cast<size_t>(i), gather_row4(incidence, g4, i));
 }
 
 // out_i += scale sum over point i's incidences of w g_s, for points [begin, end).
-MEDSPRING_SIMD_CLONES void add_gathered_rows4(IncidenceView incidence, const double* g4, double scale, int begin, int end,
-                                              double* out4) {
+MEDSPRING_SIMD_CLONES void add_gathered_rows4(IncidenceView incidence, const double* g4,
+                                              double scale, int begin, int end, double* out4) {
   for (int i = begin; i < end; ++i) {
     double* out = out4 + 4 * static_cast<size_t>(i);
     store4(out, load4(out) + scale * gather_row4(incidence, g4, i));
@@ -569,17 +614,20 @@ void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double*
   for (size_t b = 0; b < m_blocks.size(); ++b) {
     const SpringBlock& blk = m_blocks[b];
     double* out = m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]);
-    for_each_range(blk.count(), parallel, m_threads, [&](int begin, int end) { damped_vectors(blk, x4, begin, end, out); });
+    for_each_range(blk.count(), parallel, m_threads,
+                   [&](int begin, int end) { damped_vectors(blk, x4, begin, end, out); });
   }
-  for_each_range(n, parallel, m_threads,
-                 [&](int begin, int end) { add_gathered_rows4(incidence(), m_buffer4.data(), inv_dt, begin, end, base4); });
+  for_each_range(n, parallel, m_threads, [&](int begin, int end) {
+    add_gathered_rows4(incidence(), m_buffer4.data(), inv_dt, begin, end, base4);
+  });
 }
 
 void SpringKernels::residual(const double* z4, double* out4, bool refine) {
   spring_terms(z4, refine);
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
-  for_each_range(n, n >= kParallelResidualPoints, m_threads,
-                 [&](int begin, int end) { gather_rows4(incidence(), m_buffer4.data(), begin, end, out4); });
+  for_each_range(n, n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
+    gather_rows4(incidence(), m_buffer4.data(), begin, end, out4);
+  });
 }
 
 void SpringKernels::spring_terms(const double* z4, bool refine) {
@@ -594,14 +642,16 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
     });
   }
   if (!m_rotation.empty()) {
-    // Framed springs: their vectors d first, which give the frames' F = sum k d d0^T and so
-    // their rotations, then g = k R d0 - (k + c/dt) d. (One thread: the frames' sums are shared.)
-    std::fill(m_frame4.begin(), m_frame4.end(), 0.0);
+    // Clustered springs: their vectors d first, which give the clusters' F = sum k d d0^T and so
+    // their rotations, then g = k R d0 - (k + c/dt) d. (One thread: the clusters' sums are shared.)
+    std::fill(m_cluster4.begin(), m_cluster4.end(), 0.0);
     for (int b = 3; b < 6; ++b)
-      framed_vectors(m_blocks[b], z4, m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]), m_frame4.data());
-    for (size_t f = 0; f < m_frame_matrix.size(); ++f)
+      clustered_vectors(m_blocks[b], z4,
+                        m_buffer4.data() + 4 * static_cast<size_t>(m_block_start[b]),
+                        m_cluster4.data());
+    for (size_t f = 0; f < m_cluster_matrix.size(); ++f)
       for (int j = 0; j < 3; ++j)
-        for (int a = 0; a < 3; ++a) m_frame_matrix[f](a, j) = m_frame4[12 * f + 4 * j + a];
+        for (int a = 0; a < 3; ++a) m_cluster_matrix[f](a, j) = m_cluster4[12 * f + 4 * j + a];
     solve_rotations(refine);
     for (size_t f = 0; f < m_rotation.size(); ++f)
       for (int j = 0; j < 3; ++j)
@@ -609,8 +659,9 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
     for (int b = 3; b < 6; ++b) {
       const SpringBlock& blk = m_blocks[b];
       const size_t first = m_block_start[b];
-      framed_terms4(blk.frame.data(), blk.stiff_rest_vector4.data(), m_stiffness_damped.data() + first, m_rotation4.data(),
-                    blk.count(), m_buffer4.data() + 4 * first);
+      clustered_terms4(blk.cluster.data(), blk.stiff_rest_vector4.data(),
+                       m_stiffness_damped.data() + first, m_rotation4.data(), blk.count(),
+                       m_buffer4.data() + 4 * first);
     }
   }
 }

@@ -21,29 +21,29 @@ constexpr int kParallelResidualPoints = 20000;
 
 /// Springs of one stencil size in structure-of-arrays form.
 struct SpringBlock {
-  int size = 0;                    // points per spring (1, 2 or 3)
-  bool framed = false;             // springs in frames (their target turns with the frame)
-  std::vector<int> points;         // size per spring
-  std::vector<int> point_bytes;    // the same as byte offsets into a 4-per-point buffer (32 p)
-  std::vector<double> weights;     // size per spring
-  std::vector<double> offset;      // 3 per spring
-  bool has_offsets = false;        // any offset nonzero
+  int size = 0;                  // points per spring (1, 2 or 3)
+  bool clustered = false;        // springs in clusters (their target turns with the cluster)
+  std::vector<int> points;       // size per spring
+  std::vector<int> point_bytes;  // the same as byte offsets into a 4-per-point buffer (32 p)
+  std::vector<double> weights;   // size per spring
+  std::vector<double> offset;    // 3 per spring
+  bool has_offsets = false;      // any offset nonzero
   // Every spring's weights are the difference (1, -1) or the midpoint's (1, -1/2, -1/2), as
   // on a surface: the residual's stencils then skip the weights' loads and products.
   bool unit_weights = false;
   std::vector<double> rest, stiffness, damping;
   std::vector<double> stiffness_rest;  // k L, the local step's numerator
-  std::vector<int> frame;          // framed blocks: frame per spring
-  std::vector<double> rest_vector; // framed blocks: 3 per spring
-  Buffer4 stiff_rest_vector4;      // framed blocks: k d0, 4 per spring
+  std::vector<int> cluster;            // clustered blocks: cluster per spring
+  std::vector<double> rest_vector;     // clustered blocks: 3 per spring
+  Buffer4 stiff_rest_vector4;          // clustered blocks: k d0, 4 per spring
   int count() const { return static_cast<int>(rest.size()); }
 };
 
 /// For each point, its incident springs (their index in the flat per-spring buffer, blocks one
 /// after another) and with what weight.
 struct Incidence {
-  std::vector<int> start;   // n + 1
-  std::vector<int> spring;  // 3 values per spring in the buffer
+  std::vector<int> start;         // n + 1
+  std::vector<int> spring;        // 3 values per spring in the buffer
   std::vector<int> spring_bytes;  // the same as byte offsets into a 4-per-spring buffer
   std::vector<double> weight;
 };
@@ -62,7 +62,8 @@ struct IncidenceView {
 /// Point i's sum over its incidences of w g_s (g4: 4 per spring), two sums (even and odd
 /// incidences) so the additions overlap, in a fixed order whatever the threads. For hot loops
 /// that carry MEDSPRING_SIMD_CLONES.
-__attribute__((always_inline)) inline Lane4 gather_row4(IncidenceView incidence, const double* g4, int i) {
+__attribute__((always_inline)) inline Lane4 gather_row4(IncidenceView incidence, const double* g4,
+                                                        int i) {
   Lane4 a = {0, 0, 0, 0}, b = {0, 0, 0, 0};
   const int end = incidence.start[i + 1];
   int e = incidence.start[i];
@@ -77,7 +78,7 @@ __attribute__((always_inline)) inline Lane4 gather_row4(IncidenceView incidence,
 
 class SpringKernels {
  public:
-  /// @param skip_anchors leave out the return springs (one point, no rest length, no frame):
+  /// @param skip_anchors leave out the return springs (one point, no rest length, no cluster):
   /// linear pulls toward a fixed point, which the projective solver takes per point
   SpringKernels(const SpringModel& model, bool skip_anchors);
   const std::vector<SpringBlock>& blocks() const { return m_blocks; }
@@ -91,10 +92,10 @@ class SpringKernels {
   /// then gathered into f (3n, added).
   void add_forces(const double* x, const double* v, DamperMode mode, double* f);
 
-  /// Projective local step: per spring k p with p = L d / |d| (framed: p = R d0), gathered
+  /// Projective local step: per spring k p with p = L d / |d| (clustered: p = R d0), gathered
   /// into rhs (the offsets' - k b are constant: the solver adds them once per step).
-  /// `refine`: start the frames' rotations from the last call's (between iterations of one
-  /// step) or start_rotations_from()'s, instead of computing them afresh; a frame whose
+  /// `refine`: start the clusters' rotations from the last call's (between iterations of one
+  /// step) or start_rotations_from()'s, instead of computing them afresh; a cluster whose
   /// refinement does not converge in three Newton steps is computed afresh.
   void add_projections(const double* z, double* rhs, bool refine = false);
 
@@ -105,19 +106,19 @@ class SpringKernels {
   /// The springs' part of the projective step's residual at z (4 per point) but for the
   /// dampers' constant part: out_i (4 per point, overwritten) = sum over incident springs of
   /// w g_s, g_s = k p - (k + c/dt) d(z), with p the spring's local step (L d/|d|, or R d0 in
-  /// a frame). `refine` as for add_projections.
+  /// a cluster). `refine` as for add_projections.
   void residual(const double* z4, double* out4, bool refine);
   /// residual()'s first half, for callers that gather per point themselves (gather_row4):
   /// each spring's g_s into terms4() (4 per spring).
   void spring_terms(const double* z4, bool refine);
   const double* terms4() const { return m_buffer4.data(); }
-  /// The frames' rotations from the last spring_terms(), residual() or add_projections().
+  /// The clusters' rotations from the last spring_terms(), residual() or add_projections().
   const std::vector<Mat3>& rotations() const { return m_rotation; }
-  /// The next refining call starts its rotations from q (4 per frame: a quaternion's w, x, y,
-  /// z), as a step's first iteration does from the last step's (SimState::frame_rotations).
-  /// False, changing nothing, where q is not 4 per frame or not unit quaternions.
+  /// The next refining call starts its rotations from q (4 per cluster: a quaternion's w, x, y,
+  /// z), as a step's first iteration does from the last step's (SimState::cluster_rotations).
+  /// False, changing nothing, where q is not 4 per cluster or not unit quaternions.
   bool start_rotations_from(const Eigen::VectorXd& q);
-  /// The frames' rotations as quaternions, 4 per frame, into q.
+  /// The clusters' rotations as quaternions, 4 per cluster, into q.
   void save_rotations(Eigen::VectorXd& q) const;
   IncidenceView incidence() const {
     return {m_incidence.start.data(), m_incidence.spring_bytes.data(), m_incidence.weight.data()};
@@ -126,22 +127,22 @@ class SpringKernels {
  private:
   std::vector<SpringBlock> m_blocks;
   Incidence m_incidence;
-  std::vector<double> m_buffer;  // 3 per spring, block after block
-  std::vector<double> m_scratch; // |d|^2 per spring of the largest block
-  std::vector<double> m_scale;   // per spring: the local step's factor on its buffer entry
+  std::vector<double> m_buffer;   // 3 per spring, block after block
+  std::vector<double> m_scratch;  // |d|^2 per spring of the largest block
+  std::vector<double> m_scale;    // per spring: the local step's factor on its buffer entry
   void gather_scaled(const double* per_spring, const double* scale, double* out) const;
   std::vector<int> m_block_start;  // first spring of each block in the buffer
-  // Frames: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
+  // Clusters: each one's F = sum k d d0^T, its rotation, and the rotation as a quaternion.
   void update_rotations(const double* x, bool refine);
-  void solve_rotations(bool refine);  // from m_frame_matrix
+  void solve_rotations(bool refine);  // from m_cluster_matrix
   // The residual's per-spring data: 4 doubles per spring (d, then the spring's term) and its
   // k + c/dt.
   Buffer4 m_buffer4;
   std::vector<double> m_stiffness_damped;
   double m_stiffness_damped_inv_dt = -1;  // the 1/dt m_stiffness_damped was computed for
   bool m_has_dampers = false;
-  std::vector<Mat3> m_frame_matrix, m_rotation;
-  Buffer4 m_frame4, m_rotation4;  // the residual's F and R by columns, 3 Lane4 per frame
+  std::vector<Mat3> m_cluster_matrix, m_rotation;
+  Buffer4 m_cluster4, m_rotation4;  // the residual's F and R by columns, 3 Lane4 per cluster
   std::vector<Eigen::Quaterniond> m_quaternion;
   int m_threads = 1;
 };

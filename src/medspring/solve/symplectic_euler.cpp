@@ -16,7 +16,8 @@ StepInfo SymplecticEulerSolver::step(SimState& s, const StepLoads& loads, double
   add_volume_forces(m_model, s.x, m_force);
   for (int i = 0; i < n; ++i) {
     const double c = m_model.point_damping[i];
-    s.v.segment<3>(3 * i) += (dt / m_model.mass[i]) * (m_force.segment<3>(3 * i) - c * s.v.segment<3>(3 * i));
+    s.v.segment<3>(3 * i) +=
+        (dt / m_model.mass[i]) * (m_force.segment<3>(3 * i) - c * s.v.segment<3>(3 * i));
     s.x.segment<3>(3 * i) += dt * s.v.segment<3>(3 * i);
   }
   // Prescribed points end where they are told; their velocity is what got them there.

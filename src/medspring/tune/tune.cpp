@@ -12,19 +12,19 @@ namespace medspring {
 
 namespace {
 
-bool is_interior(SpringFamily f) { return f == SpringFamily::Skeleton || f == SpringFamily::Spoke; }
-
 void check(const SpringModel& m, const TuneTarget& t) {
   if (t.point < 0 || t.point >= m.surface_points)
-    throw InputError("tune point", std::to_string(t.point) + " is not one of the " + std::to_string(m.surface_points) +
-                                       " surface points");
+    throw InputError("tune point", std::to_string(t.point) + " is not one of the " +
+                                       std::to_string(m.surface_points) + " surface points");
   if (!(t.min_mm > 0) || !(t.max_mm >= t.min_mm))
     throw InputError("tune thresholds", "expected 0 < min <= max (mm)");
-  if (!(t.force_n.norm() > 0)) throw InputError("tune force", "expected a non-zero force in newtons");
+  if (!(t.force_n.norm() > 0))
+    throw InputError("tune force", "expected a non-zero force in newtons");
 }
 
 // Displacement (mm) of the loaded point along the force, and of the atom nearest it.
-std::pair<double, double> respond(const SpringModel& base, const TuneTarget& t, double s, double si) {
+std::pair<double, double> respond(const SpringModel& base, const TuneTarget& t, double s,
+                                  double si) {
   const SpringModel m = scaled_model(base, s, si);
   const Vec3 c = m.rest_positions.segment<3>(3 * t.point);
   const std::vector<int> pts = surface_points_near(m, c, 1e-3 * t.radius_mm);
@@ -53,8 +53,12 @@ void pick_best(TuneResult& r, const TuneTarget& t) {
     }
   // None landed: the closest to the band's middle, by ratio.
   const double mid = 0.5 * (t.min_mm + t.max_mm);
-  auto miss = [&](const TuneStep& s) { return std::abs(std::log(std::max(s.displacement_mm, 1e-9) / mid)); };
-  r.best = *std::min_element(r.steps.begin(), r.steps.end(), [&](const TuneStep& x, const TuneStep& y) { return miss(x) < miss(y); });
+  auto miss = [&](const TuneStep& s) {
+    return std::abs(std::log(std::max(s.displacement_mm, 1e-9) / mid));
+  };
+  r.best =
+      *std::min_element(r.steps.begin(), r.steps.end(),
+                        [&](const TuneStep& x, const TuneStep& y) { return miss(x) < miss(y); });
 }
 
 }  // namespace
@@ -68,8 +72,8 @@ SpringModel scaled_model(const SpringModel& model, double surface, double interi
   return m;
 }
 
-TuneResult tune_paper(const SpringModel& model, const TuneTarget& t, const std::vector<std::array<double, 2>>& starts,
-                      int iterations) {
+TuneResult tune_paper(const SpringModel& model, const TuneTarget& t,
+                      const std::vector<std::array<double, 2>>& starts, int iterations) {
   check(model, t);
   TuneResult r;
   const bool own_interior = t.interior_min_mm > 0 && t.interior_max_mm >= t.interior_min_mm;
@@ -78,15 +82,18 @@ TuneResult tune_paper(const SpringModel& model, const TuneTarget& t, const std::
     int last_move = 0, reversals = 0;
     for (int it = 0; it < iterations; ++it) {
       const auto [d, di] = respond(model, t, s, si);
-      TuneStep step{"paper", static_cast<int>(st), it, s, si, d, di, d >= t.min_mm && d <= t.max_mm};
+      TuneStep step{"paper", static_cast<int>(st),          it, s, si, d,
+                    di,      d >= t.min_mm && d <= t.max_mm};
       r.steps.push_back(step);
-      if (step.within && (!own_interior || (di >= t.interior_min_mm && di <= t.interior_max_mm))) break;
+      if (step.within && (!own_interior || (di >= t.interior_min_mm && di <= t.interior_max_mm)))
+        break;
       // Too soft (moved too far): stiffen x1.5; too stiff: soften x0.5. The same for the interior.
       const int move = d > t.max_mm ? 1 : d < t.min_mm ? -1 : 0;
       if (move != 0 && last_move != 0 && move != last_move) ++reversals;
       if (move != 0) last_move = move;
       s *= move > 0 ? 1.5 : move < 0 ? 0.5 : 1.0;
-      const double ilo = own_interior ? t.interior_min_mm : t.min_mm, ihi = own_interior ? t.interior_max_mm : t.max_mm;
+      const double ilo = own_interior ? t.interior_min_mm : t.min_mm,
+                   ihi = own_interior ? t.interior_max_mm : t.max_mm;
       const double dj = own_interior ? di : d;
       si *= dj > ihi ? 1.5 : dj < ilo ? 0.5 : 1.0;
     }
@@ -96,9 +103,10 @@ TuneResult tune_paper(const SpringModel& model, const TuneTarget& t, const std::
   return r;
 }
 
-std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max, int iterations,
-                                        double start) {
-  if (!(start > 0) || !std::isfinite(start)) throw InputError("calibrator", "expected a positive starting scale");
+std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min,
+                                        double max, int iterations, double start) {
+  if (!(start > 0) || !std::isfinite(start))
+    throw InputError("calibrator", "expected a positive starting scale");
   std::vector<ScaleTrial> trials;
   const double target = 0.5 * (min + max);
   // The response falls as the scale rises: work on u = log(scale), g(u) = log(d) - log(target).
@@ -112,8 +120,10 @@ std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& res
     trials.push_back({s, d});
     if (d >= min && d <= max) break;
     const double g = std::log(std::max(d, 1e-300)) - std::log(target);
-    if (g > 0) lo = std::max(lo, u);
-    else hi = std::min(hi, u);
+    if (g > 0)
+      lo = std::max(lo, u);
+    else
+      hi = std::min(hi, u);
     double next;
     if (have_prev && std::abs(g - g_prev) > 1e-12) {
       next = u - g * (u - u_prev) / (g - g_prev);  // secant
@@ -138,7 +148,8 @@ TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iteratio
   calibrate_scale(
       [&](double s) {
         const auto [d, di] = respond(model, t, s, s);
-        r.steps.push_back({"calibrator", 0, static_cast<int>(r.steps.size()), s, s, d, di, d >= t.min_mm && d <= t.max_mm});
+        r.steps.push_back({"calibrator", 0, static_cast<int>(r.steps.size()), s, s, d, di,
+                           d >= t.min_mm && d <= t.max_mm});
         return d;
       },
       t.min_mm, t.max_mm, iterations);
@@ -149,10 +160,12 @@ TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iteratio
 std::string tune_csv(const std::vector<TuneStep>& steps) {
   std::ostringstream out;
   out.precision(9);
-  out << "method,start,iteration,surface_scale,interior_scale,displacement_mm,interior_displacement_mm,within\n";
+  out << "method,start,iteration,surface_scale,interior_scale,displacement_mm,interior_"
+         "displacement_mm,within\n";
   for (const TuneStep& s : steps)
-    out << s.method << ',' << s.start << ',' << s.iteration << ',' << s.surface_scale << ',' << s.interior_scale << ','
-        << s.displacement_mm << ',' << s.interior_displacement_mm << ',' << (s.within ? 1 : 0) << '\n';
+    out << s.method << ',' << s.start << ',' << s.iteration << ',' << s.surface_scale << ','
+        << s.interior_scale << ',' << s.displacement_mm << ',' << s.interior_displacement_mm << ','
+        << (s.within ? 1 : 0) << '\n';
   return out.str();
 }
 

@@ -26,7 +26,8 @@ struct TuneTarget {
   Vec3 force_n = Vec3(0, 0, -1);
   double radius_mm = 5;
   double min_mm = 4, max_mm = 6;
-  double interior_min_mm = -1, interior_max_mm = -1;  ///< the paper's interior test (< 0: follow the surface's)
+  double interior_min_mm = -1,
+         interior_max_mm = -1;  ///< the paper's interior test (< 0: follow the surface's)
 };
 
 /// @brief One evaluated setting.
@@ -40,17 +41,17 @@ struct TuneStep {
 
 struct TuneResult {
   std::vector<TuneStep> steps;
-  TuneStep best;             ///< the within-range step reached first, else the closest
-  bool converged = false;    ///< a step landed within [min, max]
+  TuneStep best;                  ///< the within-range step reached first, else the closest
+  bool converged = false;         ///< a step landed within [min, max]
   int iterations_to_target = -1;  ///< evaluations until then (-1: never)
-  bool oscillates = false;   ///< the paper's scheme went back and forth across the range
+  bool oscillates = false;        ///< the paper's scheme went back and forth across the range
 };
 
 /// @brief The paper's scheme from each start (a pair of surface and interior factors), at
 /// most `iterations` evaluations per start.
 /// @throws InputError for a target point that is not a surface point or bad thresholds
-TuneResult tune_paper(const SpringModel& model, const TuneTarget& target, const std::vector<std::array<double, 2>>& starts,
-                      int iterations = 12);
+TuneResult tune_paper(const SpringModel& model, const TuneTarget& target,
+                      const std::vector<std::array<double, 2>>& starts, int iterations = 12);
 
 /// @brief One setting the calibrator tried: a scale and the response it gave.
 struct ScaleTrial {
@@ -62,13 +63,14 @@ struct ScaleTrial {
 /// lands in [min, max], by secant steps on log s against log response, kept inside the bracket
 /// found so far. At most `iterations` evaluations; returns every trial, the last one landed
 /// when any did.
-std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min, double max,
-                                        int iterations = 12, double start = 1);
+std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& respond, double min,
+                                        double max, int iterations = 12, double start = 1);
 
 /// @brief The converging calibrator, at most `iterations` evaluations.
 TuneResult calibrate(const SpringModel& model, const TuneTarget& target, int iterations = 12);
 
-/// @brief `model` with surface families' k and c times `surface` and interior families' times `interior`.
+/// @brief `model` with surface families' k and c times `surface` and interior families' times
+/// `interior`.
 SpringModel scaled_model(const SpringModel& model, double surface, double interior);
 
 /// @brief The steps as CSV: method, start, iteration, surface_scale, interior_scale,

@@ -30,7 +30,7 @@ SpringModel surface_only_of(const SpringModel& hybrid) {
   s.surface_points = m;
   s.surface_faces = hybrid.surface_faces;
   for (const Spring& sp : hybrid.springs) {
-    if (sp.frame >= 0 || sp.family == SpringFamily::Skeleton || sp.family == SpringFamily::Spoke) continue;
+    if (sp.cluster >= 0 || is_interior(sp.family)) continue;
     bool on_surface = true;
     for (int k = 0; k < sp.count; ++k) on_surface = on_surface && sp.points[k] < m;
     if (on_surface) s.springs.push_back(sp);
@@ -40,15 +40,19 @@ SpringModel surface_only_of(const SpringModel& hybrid) {
 
 SpringModel without_return_springs(const SpringModel& model) {
   SpringModel s = model;
-  s.springs.erase(std::remove_if(s.springs.begin(), s.springs.end(), [](const Spring& sp) { return sp.family == SpringFamily::Return; }),
-                  s.springs.end());
+  s.springs.erase(
+      std::remove_if(s.springs.begin(), s.springs.end(),
+                     [](const Spring& sp) { return sp.family == SpringFamily::Return; }),
+      s.springs.end());
   return s;
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // The model's surface split into finer triangles in their own planes (the shape stays the
 // same), the original points first; each point's parents: the original points it
@@ -74,7 +78,8 @@ void split_faces(RefinedSurface& r, std::vector<char> marked) {
     for (size_t i = 0; i < r.faces.size(); ++i) {
       if (marked[i]) continue;
       int count = 0;
-      for (int k = 0; k < 3; ++k) count += split.count(std::minmax(r.faces[i][k], r.faces[i][(k + 1) % 3])) > 0;
+      for (int k = 0; k < 3; ++k)
+        count += split.count(std::minmax(r.faces[i][k], r.faces[i][(k + 1) % 3])) > 0;
       if (count >= 2) {
         marked[i] = 1;
         mark(r.faces[i]);
@@ -156,7 +161,8 @@ void refine_near(RefinedSurface& r, std::vector<std::pair<Vec3, double>> balls, 
 }
 
 // Each point's share of the surface: a third of its triangles' areas.
-std::vector<double> vertex_areas(const std::vector<Vec3>& points, const std::vector<Face>& faces, size_t count) {
+std::vector<double> vertex_areas(const std::vector<Vec3>& points, const std::vector<Face>& faces,
+                                 size_t count) {
   std::vector<double> area(count, 0.0);
   for (const Face& f : faces) {
     const double A = 0.5 * (points[f[1]] - points[f[0]]).cross(points[f[2]] - points[f[0]]).norm();
@@ -190,16 +196,16 @@ void set_ball(HeldGroup& g, const SpringModel& model, const Region& r, const std
   g.radius = 1e-3 * r.radius_mm;
 }
 struct SurfaceLoads {
-  std::string kind;               // the first tool's: "force", "nip" or "probe"
-  Eigen::VectorXd force;          // 3 m surface forces (N) at the full load
-  std::vector<int> region;        // the first force's points, with its weights (for the push)
+  std::string kind;         // the first tool's: "force", "grasp" or "probe"
+  Eigen::VectorXd force;    // 3 m surface forces (N) at the full load
+  std::vector<int> region;  // the first force's points, with its weights (for the push)
   std::vector<double> region_weights;
-  Vec3 direction = Vec3::UnitZ(); // the first tool's direction of motion or force
-  double full_load = 0;           // force (N) of the first force action
-  std::vector<HeldGroup> grasps;  // nips that move
+  Vec3 direction = Vec3::UnitZ();  // the first tool's direction of motion or force
+  double full_load = 0;            // force (N) of the first force action
+  std::vector<HeldGroup> grasps;   // grasps that move
   std::vector<HeldGroup> supports;
   std::vector<StaticSphere> probes;  // start and centre at the full load (m)
-  std::string support_pole;       // when added here
+  std::string support_pole;          // when added here
 };
 
 Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
@@ -208,7 +214,8 @@ Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
   return c / std::max<size_t>(1, points.size());
 }
 
-SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double support_radius, bool needs_support) {
+SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double support_radius,
+                           bool needs_support) {
   SurfaceLoads l;
   const int m = model.surface_points;
   l.force = Eigen::VectorXd::Zero(3 * m);
@@ -223,16 +230,18 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
       const std::vector<int> pts = select_region(model, a.region, where, &w);
       double total = 0;
       for (size_t j = 0; j < pts.size(); ++j) total += model.mass[pts[j]] * w[j];
-      for (size_t j = 0; j < pts.size(); ++j) l.force.segment<3>(3 * pts[j]) += a.force_n * (model.mass[pts[j]] * w[j] / total);
+      for (size_t j = 0; j < pts.size(); ++j)
+        l.force.segment<3>(3 * pts[j]) += a.force_n * (model.mass[pts[j]] * w[j] / total);
       if (first) {
         l.kind = "force";
         l.region = pts;
-        for (size_t j = 0; j < pts.size(); ++j) l.region_weights.push_back(model.mass[pts[j]] * w[j]);
+        for (size_t j = 0; j < pts.size(); ++j)
+          l.region_weights.push_back(model.mass[pts[j]] * w[j]);
         l.direction = a.force_n.norm() > 0 ? Vec3(a.force_n.normalized()) : Vec3::UnitZ();
         l.full_load = a.force_n.norm();
         load_at = surface_centroid(model, pts);
       }
-    } else if (a.type == Action::Type::Nip) {
+    } else if (a.type == Action::Type::Grasp) {
       HeldGroup g;
       g.points = select_region(model, a.region, where);
       set_ball(g, model, a.region, where);
@@ -243,7 +252,7 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
         continue;
       }
       if (first) {
-        l.kind = "nip";
+        l.kind = "grasp";
         l.direction = g.offset.normalized();
         load_at = surface_centroid(model, g.points);
       }
@@ -256,21 +265,28 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
         if ((1e-3 * p - s.start).norm() > (s.center - s.start).norm()) s.center = 1e-3 * p;
       if (first) {
         l.kind = "probe";
-        l.direction = (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized()) : Vec3::UnitY();
+        l.direction = (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized())
+                                                      : Vec3::UnitY();
         load_at = s.start;
       }
       l.probes.push_back(s);
     }
     first = false;
   }
-  if (l.kind.empty()) throw InputError("scenario " + sc.name, "has nothing that loads the organ (a force, a moving nip or a probe)");
+  if (l.kind.empty())
+    throw InputError("scenario " + sc.name,
+                     "has nothing that loads the organ (a force, a moving grasp or a probe)");
   if (l.supports.empty() && needs_support) {
     // Statics needs the body held: by the surface around the pole opposite where the load acts.
     std::vector<int> all(m);
     for (int i = 0; i < m; ++i) all[i] = i;
     const Vec3 c = surface_centroid(model, all), d = load_at - c;
-    const std::array<std::pair<const char*, const char*>, 6> poles{
-        {{"superior", "inferior"}, {"inferior", "superior"}, {"left", "right"}, {"right", "left"}, {"anterior", "posterior"}, {"posterior", "anterior"}}};
+    const std::array<std::pair<const char*, const char*>, 6> poles{{{"superior", "inferior"},
+                                                                    {"inferior", "superior"},
+                                                                    {"left", "right"},
+                                                                    {"right", "left"},
+                                                                    {"anterior", "posterior"},
+                                                                    {"posterior", "anterior"}}};
     double best = -1e300;
     for (const auto& [near, far] : poles) {
       const double s = pole_direction(near, "pole").dot(d);
@@ -291,7 +307,9 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
     for (int i : l.region) loaded[i] = 1;
     for (const HeldGroup& gr : l.grasps)
       for (int i : gr.points) loaded[i] = 1;
-    g.points.erase(std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }), g.points.end());
+    g.points.erase(
+        std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }),
+        g.points.end());
     l.supports.push_back(g);
   }
   return l;
@@ -303,20 +321,23 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
 struct ModelLoads {
   Eigen::VectorXd force;
   std::vector<int> held;
-  std::vector<Vec3> offset;  // at the full load
-  std::vector<char> grasped; // per held point: a grasp (else a support)
+  std::vector<Vec3> offset;   // at the full load
+  std::vector<char> grasped;  // per held point: a grasp (else a support)
   std::vector<int> contact;
   std::vector<Face> contact_faces;
 };
 
-StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::VectorXd& rest, double f0, double f) {
+StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::VectorXd& rest,
+                     double f0, double f) {
   StaticLoads s;
   s.force = f * ml.force;
   if (f0 > 0) s.force_start = f0 * ml.force;
   s.fixed = ml.held;
-  for (size_t k = 0; k < ml.held.size(); ++k) s.targets.push_back(Vec3(rest.segment<3>(3 * ml.held[k])) + f * ml.offset[k]);
+  for (size_t k = 0; k < ml.held.size(); ++k)
+    s.targets.push_back(Vec3(rest.segment<3>(3 * ml.held[k])) + f * ml.offset[k]);
   for (const StaticSphere& p : l.probes)
-    s.spheres.push_back({p.start + f0 * (p.center - p.start), p.start + f * (p.center - p.start), p.radius});
+    s.spheres.push_back(
+        {p.start + f0 * (p.center - p.start), p.start + f * (p.center - p.start), p.radius});
   s.contact_points = ml.contact;
   s.contact_faces = ml.contact_faces;
   return s;
@@ -325,8 +346,8 @@ StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::V
 // The model's points join their held groups; a point of a finer surface (past the first m)
 // joins a group where all its `parents` lie in it or where it lies in the group's ball
 // (`points`, its rest positions), so a finer mesh grasps the same area, not the same points.
-void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents, const std::vector<Vec3>& points,
-              const SurfaceLoads& l, int m) {
+void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents,
+              const std::vector<Vec3>& points, const SurfaceLoads& l, int m) {
   std::vector<int> group(m, -1);
   std::vector<Vec3> offsets;
   std::vector<char> is_grasp;
@@ -350,7 +371,8 @@ void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, doubl
     if (!all && static_cast<int>(p) >= m) {
       g = -1;
       for (size_t k = 0; k < groups.size() && g < 0; ++k)
-        if (groups[k]->ball && (points[p] - groups[k]->center).norm() <= groups[k]->radius) g = static_cast<int>(k);
+        if (groups[k]->ball && (points[p] - groups[k]->center).norm() <= groups[k]->radius)
+          g = static_cast<int>(k);
       all = g >= 0;
     }
     if (!all) continue;
@@ -373,20 +395,25 @@ ModelLoads spring_loads(const SpringModel& model, const SurfaceLoads& l) {
   return ml;
 }
 
-ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const SpringModel& model, const SurfaceLoads& l) {
+ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const SpringModel& model,
+                     const SurfaceLoads& l) {
   const int m = model.surface_points;
   ModelLoads ml;
   // The spring loads as a traction: each point's force over its share of the surface's area,
   // linear over the triangles; integrated consistently over the FEM's boundary triangles.
-  const std::vector<double> area = vertex_areas(rs.points, model.surface_faces, m);  // the first m are the model's
+  const std::vector<double> area =
+      vertex_areas(rs.points, model.surface_faces, m);  // the first m are the model's
   std::vector<Vec3> traction(rs.points.size(), Vec3::Zero());
   for (size_t p = 0; p < rs.points.size(); ++p)
-    for (const auto& [q, w] : rs.parents[p]) traction[p] += w * Vec3(l.force.segment<3>(3 * q)) / area[q];
+    for (const auto& [q, w] : rs.parents[p])
+      traction[p] += w * Vec3(l.force.segment<3>(3 * q)) / area[q];
   ml.force = Eigen::VectorXd::Zero(3 * mesh.num_nodes());
   for (const Face& f : rs.faces) {
-    const double A = 0.5 * (rs.points[f[1]] - rs.points[f[0]]).cross(rs.points[f[2]] - rs.points[f[0]]).norm();
+    const double A =
+        0.5 * (rs.points[f[1]] - rs.points[f[0]]).cross(rs.points[f[2]] - rs.points[f[0]]).norm();
     for (int k = 0; k < 3; ++k)
-      ml.force.segment<3>(3 * f[k]) += A / 12 * (2 * traction[f[k]] + traction[f[(k + 1) % 3]] + traction[f[(k + 2) % 3]]);
+      ml.force.segment<3>(3 * f[k]) +=
+          A / 12 * (2 * traction[f[k]] + traction[f[(k + 1) % 3]] + traction[f[(k + 2) % 3]]);
   }
   add_held(ml, rs.parents, rs.points, l, m);
   for (size_t p = 0; p < rs.points.size(); ++p) ml.contact.push_back(static_cast<int>(p));
@@ -414,8 +441,9 @@ double push_of(const SurfaceLoads& l, const Eigen::VectorXd& x, const Eigen::Vec
 
 // `warm`: a start near the equilibrium at the first fraction (that of a slightly stiffer or
 // softer model), solved from in one increment at that load rather than loaded up from rest.
-Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const ModelLoads& ml, const SurfaceLoads& l,
-                  const std::vector<double>& fractions, const std::string& name, const Eigen::VectorXd* warm = nullptr) {
+Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const ModelLoads& ml,
+                  const SurfaceLoads& l, const std::vector<double>& fractions,
+                  const std::string& name, const Eigen::VectorXd* warm = nullptr) {
   Chain c;
   Eigen::VectorXd x = warm ? *warm : rest;
   double f0 = warm ? fractions.front() : 0.0;
@@ -428,7 +456,9 @@ Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const Mode
       o.warn = false;
     }
     const StaticResult r = solve_static(e, loads_at(ml, l, rest, f0, f), x, o, name);
-    if (!r.converged && !warm) logger().warn("{}: not converged at {:.0f}% of the load (residual {:.1e})", name, 100 * f, r.residual);
+    if (!r.converged && !warm)
+      logger().warn("{}: not converged at {:.0f}% of the load (residual {:.1e})", name, 100 * f,
+                    r.residual);
     c.converged = c.converged && r.converged;
     c.iterations += r.iterations;
     x = r.x;
@@ -436,7 +466,7 @@ Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const Mode
     if (l.kind == "force") {
       c.load.push_back(f * l.full_load);
       c.displacement_mm.push_back(1e3 * push_of(l, x, rest));
-    } else if (l.kind == "nip") {
+    } else if (l.kind == "grasp") {
       Vec3 held = Vec3::Zero();
       for (size_t k = 0; k < ml.held.size(); ++k)
         if (ml.grasped[k]) held += r.reactions[k];
@@ -444,7 +474,8 @@ Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const Mode
       c.displacement_mm.push_back(1e3 * f * l.grasps.front().offset.norm());
     } else {
       c.load.push_back(-r.contact_force.dot(l.direction));
-      c.displacement_mm.push_back(1e3 * f * (l.probes.front().center - l.probes.front().start).norm());
+      c.displacement_mm.push_back(1e3 * f *
+                                  (l.probes.front().center - l.probes.front().start).norm());
     }
     f0 = f;
   }
@@ -455,32 +486,46 @@ Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const Mode
 SpringModel organ_scaled(const SpringModel& model, double factor) {
   SpringModel s = model;
   for (int f = 0; f < kSpringFamilies; ++f)
-    if (static_cast<SpringFamily>(f) != SpringFamily::Return) scale_family(s, static_cast<SpringFamily>(f), factor);
+    if (static_cast<SpringFamily>(f) != SpringFamily::Return)
+      scale_family(s, static_cast<SpringFamily>(f), factor);
   return s;
 }
 
 nlohmann::json score_json(const ModelScore& s) {
-  return {{"rms_error_mm", s.rms_error_mm}, {"rms_error_rel", s.rms_error_rel}, {"max_error_mm", s.max_error_mm},
-          {"volume_change", s.volume_change}, {"load", s.load}, {"displacement_mm", s.displacement_mm}};
+  return {{"rms_error_mm", s.rms_error_mm},
+          {"rms_error_rel", s.rms_error_rel},
+          {"max_error_mm", s.max_error_mm},
+          {"volume_change", s.volume_change},
+          {"load", s.load},
+          {"displacement_mm", s.displacement_mm}};
 }
 
 }  // namespace
 
-ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in, const ValidateOptions& o) {
+ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in,
+                                      const ValidateOptions& o) {
   const auto t0 = Clock::now();
   require_valid_model(hybrid_in, "--model");
   require_valid_model(surface_in, "--surface-only");
-  if (hybrid_in.surface_points != surface_in.surface_points || hybrid_in.surface_faces != surface_in.surface_faces ||
-      (hybrid_in.rest_positions.head(3 * hybrid_in.surface_points) - surface_in.rest_positions.head(3 * surface_in.surface_points))
+  if (hybrid_in.surface_points != surface_in.surface_points ||
+      hybrid_in.surface_faces != surface_in.surface_faces ||
+      (hybrid_in.rest_positions.head(3 * hybrid_in.surface_points) -
+       surface_in.rest_positions.head(3 * surface_in.surface_points))
               .cwiseAbs()
               .maxCoeff() > 1e-9)
-    throw InputError("--surface-only", "must have the hybrid model's surface (the same points and triangles)");
-  if (o.fractions.empty() || !std::is_sorted(o.fractions.begin(), o.fractions.end()) || o.fractions.front() <= 0 || o.fractions.back() > 1)
+    throw InputError("--surface-only",
+                     "must have the hybrid model's surface (the same points and triangles)");
+  if (o.fractions.empty() || !std::is_sorted(o.fractions.begin(), o.fractions.end()) ||
+      o.fractions.front() <= 0 || o.fractions.back() > 1)
     throw InputError("--fractions", "expected ascending load fractions in (0, 1]");
-  const auto cal = std::find_if(o.fractions.begin(), o.fractions.end(), [&](double f) { return std::abs(f - o.calibration_fraction) < 1e-12; });
-  if (cal == o.fractions.end()) throw InputError("--calibrate-at", "must be one of the load fractions");
+  const auto cal = std::find_if(o.fractions.begin(), o.fractions.end(), [&](double f) {
+    return std::abs(f - o.calibration_fraction) < 1e-12;
+  });
+  if (cal == o.fractions.end())
+    throw InputError("--calibrate-at", "must be one of the load fractions");
   const int cal_index = static_cast<int>(cal - o.fractions.begin());
-  if (o.refine < 0 || o.refine > 3) throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
+  if (o.refine < 0 || o.refine > 3)
+    throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
   if (o.refine_local < 0 || o.refine_local > 3)
     throw InputError("--refine-local", "expected 0 to 3 more subdivisions near the tools");
   const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
@@ -495,13 +540,15 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   // The surroundings: the hybrid's return springs per surface point (zero: none).
   std::vector<double> k_return(m, 0.0);
   for (const Spring& sp : hybrid.springs)
-    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m) k_return[sp.points[0]] += sp.stiffness;
+    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m)
+      k_return[sp.points[0]] += sp.stiffness;
   const bool has_surroundings = *std::max_element(k_return.begin(), k_return.end()) > 0;
 
   auto resolve = [&](const std::string& name) {
     const auto& presets = preset_names();
-    const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end() ? make_preset(name, hybrid_in, 0.0)
-                                                                                      : load_scenario(name, hybrid_in);
+    const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end()
+                            ? make_preset(name, hybrid_in, 0.0)
+                            : load_scenario(name, hybrid_in);
     return resolve_loads(hybrid, sc, o.support_radius, !has_surroundings);
   };
   // Every scenario resolved before the long work, so a bad one fails at once.
@@ -515,10 +562,11 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   for (const Face& f : rs.faces) edge += (rs.points[f[0]] - rs.points[f[1]]).norm();
   edge /= std::max<size_t>(1, rs.faces.size());
   // Finer still where a tool acts on a small region: around each probe's path (what it touches
-  // and the dent's rim) and each nip's region (its grasp and the stretch around it).
+  // and the dent's rim) and each grasp's region (its grasp and the stretch around it).
   std::vector<std::pair<Vec3, double>> tool_balls;
   for (const SurfaceLoads& l : scenario_loads) {
-    for (const StaticSphere& p : l.probes) tool_balls.push_back({p.start, (p.center - p.start).norm() + 2 * p.radius});
+    for (const StaticSphere& p : l.probes)
+      tool_balls.push_back({p.start, (p.center - p.start).norm() + 2 * p.radius});
     for (const HeldGroup& g : l.grasps)
       if (g.ball) tool_balls.push_back({g.center, g.radius + g.offset.norm()});
   }
@@ -533,9 +581,12 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   result.surface_faces = hybrid.surface_faces;
   const TetMesh& mesh = result.fem_mesh;
   const TetQuality q = tet_quality(mesh);
-  logger().info("validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the tools: {} "
-                "triangles) in {:.1f} s",
-                mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(), seconds_since(t_mesh));
+  logger().info(
+      "validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the "
+      "tools: {} "
+      "triangles) in {:.1f} s",
+      mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(),
+      seconds_since(t_mesh));
   FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
   fem_solid.set_threads(o.threads);
   const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
@@ -575,14 +626,17 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
                {"min_dihedral_deg", q.min_dihedral_deg},
                {"max_dihedral_deg", q.max_dihedral_deg},
                {"mesh_seconds", seconds_since(t_mesh)}};
-  js["models"] = {{"surface_points", m},
-                  {"hybrid_points", hybrid.num_points()},
-                  {"hybrid_springs", hybrid.springs.size()},
-                  {"surface_only_springs", surface.springs.size()},
-                  {"hybrid_volume_modulus_pa", hybrid.volume_modulus},
-                  {"surface_only_volume_modulus_pa", surface.volume_modulus},
-                  {"surroundings", has_surroundings ? "the return springs, under the FEM as a foundation of the same stiffness per area"
-                                                    : "none: each scenario gets a fixed support"}};
+  js["models"] = {
+      {"surface_points", m},
+      {"hybrid_points", hybrid.num_points()},
+      {"hybrid_springs", hybrid.springs.size()},
+      {"surface_only_springs", surface.springs.size()},
+      {"hybrid_volume_modulus_pa", hybrid.volume_modulus},
+      {"surface_only_volume_modulus_pa", surface.volume_modulus},
+      {"surroundings",
+       has_surroundings
+           ? "the return springs, under the FEM as a foundation of the same stiffness per area"
+           : "none: each scenario gets a fixed support"}};
 
   // Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
   SurfaceLoads gf = resolve("global-force");
@@ -593,20 +647,26 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     probe.full_load *= small;
     const ModelLoads ml = fem_loads(mesh, rs, hybrid, probe);
     const Chain c = solve_chain(fem, fem_rest, ml, probe, {1.0}, "FEM, sizing global-force");
-    const double scale = o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
+    const double scale =
+        o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
     gf.force *= small * scale;
     gf.full_load *= small * scale;
-    logger().info("validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's small-load stiffness)",
-                  gf.full_load, 100 * o.push_fraction);
+    logger().info(
+        "validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's "
+        "small-load stiffness)",
+        gf.full_load, 100 * o.push_fraction);
   }
 
   // Calibration: each spring model's overall stiffness factor to the FEM's push at one fraction.
   const ModelLoads gf_fem_loads = fem_loads(mesh, rs, hybrid, gf);
-  const Chain gf_fem = solve_chain(fem, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
+  const Chain gf_fem =
+      solve_chain(fem, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
   const double target = gf_fem.displacement_mm[cal_index];
   std::array<SpringModel, 2> tuned;
-  js["calibration"] = {{"scenario", "global-force"}, {"fraction", o.calibration_fraction},
-                       {"load_n", o.calibration_fraction * gf.full_load}, {"fem_push_mm", target}};
+  js["calibration"] = {{"scenario", "global-force"},
+                       {"fraction", o.calibration_fraction},
+                       {"load_n", o.calibration_fraction * gf.full_load},
+                       {"fem_push_mm", target}};
   const Eigen::VectorXd& fem_at_calibration = gf_fem.x[cal_index];
   for (int k = 0; k < 2; ++k) {
     const SpringModel& base = k == 0 ? hybrid : surface;
@@ -624,7 +684,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     // that buckles would spend every trial on Newton's iteration limit), scoring infinity.
     struct Unconverged {};
     // `warm`, if given: a state at the calibration load to start from (a nearby candidate's).
-    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start, const Eigen::VectorXd* warm) {
+    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start,
+                                    const Eigen::VectorXd* warm) {
       Calibrated c;
       Eigen::VectorXd last;
       bool converged = true;
@@ -641,11 +702,14 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
               const std::string name = std::string(key) + ", calibrating";
               Chain ch;
               if (from.size()) {
-                const Eigen::VectorXd x0 = scaled.rest_positions + (from_scale / s) * (from - scaled.rest_positions);
-                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name, &x0);
+                const Eigen::VectorXd x0 =
+                    scaled.rest_positions + (from_scale / s) * (from - scaled.rest_positions);
+                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction},
+                                 name, &x0);
               }
               if (!from.size() || !ch.converged)
-                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name);
+                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction},
+                                 name);
               last = ch.x.back();
               converged = ch.converged;
               if (converged) {
@@ -667,7 +731,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
         sum += ((last.segment<3>(3 * i) - c.model.rest_positions.segment<3>(3 * i)) -
                 (fem_at_calibration.segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
                    .squaredNorm();
-      c.field_error_mm = converged ? 1e3 * std::sqrt(sum / m) : std::numeric_limits<double>::infinity();
+      c.field_error_mm =
+          converged ? 1e3 * std::sqrt(sum / m) : std::numeric_limits<double>::infinity();
       return c;
     };
     // The second factor: the family that sets how far a local load spreads (the hybrid's
@@ -675,7 +740,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     // bend its surface): decades down from 1 while the field gets closer (else up, to 100),
     // then golden-section steps within a decade of the best. A factor whose solve does not
     // converge (a surface too soft to bend buckles) ends the walk that way.
-    const SpringFamily shape_family = base.count(SpringFamily::Spoke) > 0 ? SpringFamily::Spoke : SpringFamily::Angular;
+    const SpringFamily shape_family =
+        base.count(SpringFamily::Tie) > 0 ? SpringFamily::Tie : SpringFamily::Angular;
     const bool has_family = base.count(shape_family) > 0;
     std::map<double, Calibrated> tried;  // by log10 of the second factor
     const auto at = [&](double lg) -> const Calibrated& {
@@ -698,7 +764,9 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     double best_lg = 0;
     if (o.fit_shape && has_family) {
       for (int step : {-1, 1}) {
-        for (int d = step; d >= -6 && d <= 2 && at(d).field_error_mm < at(best_lg).field_error_mm; d += step) best_lg = d;
+        for (int d = step; d >= -6 && d <= 2 && at(d).field_error_mm < at(best_lg).field_error_mm;
+             d += step)
+          best_lg = d;
         if (best_lg != 0) break;
       }
       double a = std::max(-6.0, best_lg - 1), b = std::min(2.0, best_lg + 1);
@@ -717,7 +785,8 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     const Calibrated& chosen = at(best_lg);
     tuned[k] = chosen.model;
     nlohmann::json tj = nlohmann::json::array();
-    for (const ScaleTrial& t : chosen.trials) tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
+    for (const ScaleTrial& t : chosen.trials)
+      tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
     js["calibration"][key] = {{"scale", chosen.trials.back().scale}, {"trials", tj}};
     if (o.fit_shape && has_family) {
       nlohmann::json fits = nlohmann::json::array();
@@ -725,18 +794,23 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
         fits.push_back({{"factor", std::pow(10.0, lg)},
                         {"scale", cal.trials.back().scale},
                         {"converged", std::isfinite(cal.field_error_mm)},
-                        {"field_rms_error_mm", std::isfinite(cal.field_error_mm) ? nlohmann::json(cal.field_error_mm) : nlohmann::json()}});
+                        {"field_rms_error_mm", std::isfinite(cal.field_error_mm)
+                                                   ? nlohmann::json(cal.field_error_mm)
+                                                   : nlohmann::json()}});
       js["calibration"][key]["shape"] = {{"family", family_name(shape_family)},
                                          {"factor", std::pow(10.0, best_lg)},
                                          {"field_rms_error_mm", chosen.field_error_mm},
                                          {"fits", fits}};
-      logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g}, its {} springs x{:.3g} more "
-                    "(field {:.2f} mm RMS from the FEM's; {} fits)",
-                    key, target, chosen.trials.back().scale, family_name(shape_family), std::pow(10.0, best_lg),
-                    chosen.field_error_mm, tried.size());
+      logger().info(
+          "validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g}, its {} springs "
+          "x{:.3g} more "
+          "(field {:.2f} mm RMS from the FEM's; {} fits)",
+          key, target, chosen.trials.back().scale, family_name(shape_family),
+          std::pow(10.0, best_lg), chosen.field_error_mm, tried.size());
     } else {
-      logger().info("validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key, target,
-                    chosen.trials.back().scale, chosen.trials.size());
+      logger().info(
+          "validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key,
+          target, chosen.trials.back().scale, chosen.trials.size());
     }
   }
 
@@ -748,16 +822,21 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     sv.name = name;
     sv.load_kind = l.kind;
     sv.fractions = o.fractions;
-    const ModelLoads fem_held = name == "global-force" ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
-    const Chain cf = name == "global-force" ? gf_fem : solve_chain(fem, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
+    const ModelLoads fem_held =
+        name == "global-force" ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
+    const Chain cf = name == "global-force"
+                         ? gf_fem
+                         : solve_chain(fem, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
     std::array<Chain, 2> cs;
     for (int k = 0; k < 2; ++k)
-      cs[k] = solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l), l, o.fractions,
-                          std::string(kValidatedModels[k + 1]) + ", " + name);
+      cs[k] =
+          solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l), l,
+                      o.fractions, std::string(kValidatedModels[k + 1]) + ", " + name);
     for (size_t j = 0; j < o.fractions.size(); ++j) {
       std::array<ModelScore, 3> s;
       double peak = 0;
-      for (int i = 0; i < m; ++i) peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)).norm());
+      for (int i = 0; i < m; ++i)
+        peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)).norm());
       s[0].volume_change = fem_solid.volume(cf.x[j]) / fem_volume - 1;
       s[0].load = cf.load[j];
       s[0].displacement_mm = cf.displacement_mm[j];
@@ -766,7 +845,9 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
         const Eigen::VectorXd& x = cs[k].x[j];
         double sum = 0, worst = 0;
         for (int i = 0; i < m; ++i) {
-          const double e = ((x.segment<3>(3 * i) - mk.rest_positions.segment<3>(3 * i)) - (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i))).norm();
+          const double e = ((x.segment<3>(3 * i) - mk.rest_positions.segment<3>(3 * i)) -
+                            (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
+                               .norm();
           sum += e * e;
           worst = std::max(worst, e);
         }
@@ -783,15 +864,26 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     }
     for (int k = 0; k < 2; ++k)
       for (int i = 0; i < m; ++i)
-        sv.model_displacement[k].push_back(cs[k].x.back().segment<3>(3 * i) - tuned[k].rest_positions.segment<3>(3 * i));
+        sv.model_displacement[k].push_back(cs[k].x.back().segment<3>(3 * i) -
+                                           tuned[k].rest_positions.segment<3>(3 * i));
     sv.fem_displacement.resize(mesh.num_nodes());
-    for (int i = 0; i < mesh.num_nodes(); ++i) sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem_rest.segment<3>(3 * i);
-    nlohmann::json sj = {{"load_kind", l.kind}, {"peak_fem_mm", sv.peak_fem_mm.back()}, {"seconds", seconds_since(t_sc)},
-                         {"newton_iterations", {{"fem", cf.iterations}, {"hybrid", cs[0].iterations}, {"surface_only", cs[1].iterations}}},
-                         {"converged", {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
-    if (!l.support_pole.empty()) sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
+    for (int i = 0; i < mesh.num_nodes(); ++i)
+      sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem_rest.segment<3>(3 * i);
+    nlohmann::json sj = {
+        {"load_kind", l.kind},
+        {"peak_fem_mm", sv.peak_fem_mm.back()},
+        {"seconds", seconds_since(t_sc)},
+        {"newton_iterations",
+         {{"fem", cf.iterations},
+          {"hybrid", cs[0].iterations},
+          {"surface_only", cs[1].iterations}}},
+        {"converged",
+         {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
+    if (!l.support_pole.empty())
+      sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
     if (!fem_held.held.empty())
-      sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()}, {"fem_nodes", fem_held.held.size()}};
+      sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()},
+                    {"fem_nodes", fem_held.held.size()}};
     for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
     nlohmann::json byf = nlohmann::json::array();
     for (size_t j = 0; j < o.fractions.size(); ++j) {
@@ -801,11 +893,14 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
     }
     sj["by_fraction"] = byf;
     js["scenarios"][name] = sj;
-    logger().info("validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only {:.1f}%; volume change "
-                  "FEM {:+.2f}%, hybrid {:+.2f}%, surface-only {:+.2f}% ({:.1f} s)",
-                  name, sv.peak_fem_mm.back(), 100 * sv.scores.back()[1].rms_error_rel, 100 * sv.scores.back()[2].rms_error_rel,
-                  100 * sv.scores.back()[0].volume_change, 100 * sv.scores.back()[1].volume_change,
-                  100 * sv.scores.back()[2].volume_change, seconds_since(t_sc));
+    logger().info(
+        "validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only "
+        "{:.1f}%; volume change "
+        "FEM {:+.2f}%, hybrid {:+.2f}%, surface-only {:+.2f}% ({:.1f} s)",
+        name, sv.peak_fem_mm.back(), 100 * sv.scores.back()[1].rms_error_rel,
+        100 * sv.scores.back()[2].rms_error_rel, 100 * sv.scores.back()[0].volume_change,
+        100 * sv.scores.back()[1].volume_change, 100 * sv.scores.back()[2].volume_change,
+        seconds_since(t_sc));
     result.scenarios.push_back(std::move(sv));
   }
   js["seconds"] = seconds_since(t0);
@@ -815,26 +910,29 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
 std::string validation_csv(const ValidationResult& r) {
   std::ostringstream out;
   out.precision(9);
-  out << "scenario,fraction,model,load,displacement_mm,rms_error_mm,rms_error_rel,max_error_mm,volume_change,peak_fem_mm\n";
+  out << "scenario,fraction,model,load,displacement_mm,rms_error_mm,rms_error_rel,max_error_mm,"
+         "volume_change,peak_fem_mm\n";
   for (const ScenarioValidation& s : r.scenarios)
     for (size_t j = 0; j < s.fractions.size(); ++j)
       for (int k = 0; k < 3; ++k) {
         const ModelScore& m = s.scores[j][k];
-        out << s.name << ',' << s.fractions[j] << ',' << kValidatedModels[k] << ',' << m.load << ',' << m.displacement_mm << ','
-            << m.rms_error_mm << ',' << m.rms_error_rel << ',' << m.max_error_mm << ',' << m.volume_change << ','
-            << s.peak_fem_mm[j] << '\n';
+        out << s.name << ',' << s.fractions[j] << ',' << kValidatedModels[k] << ',' << m.load << ','
+            << m.displacement_mm << ',' << m.rms_error_mm << ',' << m.rms_error_rel << ','
+            << m.max_error_mm << ',' << m.volume_change << ',' << s.peak_fem_mm[j] << '\n';
       }
   return out.str();
 }
 
 RgbImage force_displacement_plot(const ScenarioValidation& s) {
-  const std::array<std::array<std::uint8_t, 3>, 3> colors{{{30, 30, 30}, {40, 90, 200}, {230, 140, 20}}};
+  const std::array<std::array<std::uint8_t, 3>, 3> colors{
+      {{30, 30, 30}, {40, 90, 200}, {230, 140, 20}}};
   std::vector<PlotSeries> series;
   for (int k = 0; k < 3; ++k) {
     PlotSeries p;
     p.color = colors[k];
     p.points.push_back({0.0, 0.0});
-    for (size_t j = 0; j < s.fractions.size(); ++j) p.points.push_back({s.scores[j][k].displacement_mm, s.scores[j][k].load});
+    for (size_t j = 0; j < s.fractions.size(); ++j)
+      p.points.push_back({s.scores[j][k].displacement_mm, s.scores[j][k].load});
     series.push_back(p);
   }
   return plot_lines(series);

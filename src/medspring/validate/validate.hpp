@@ -8,9 +8,9 @@
 ///   - force on a region: the spring models take it as the simulation does (by mass times the
 ///     region's falloff); the FEM takes the same load as a traction, piecewise linear over the
 ///     surface, integrated consistently over its finer boundary (the same total);
-///   - a nip: its points held at the path's largest offset (a nip that never moves holds its
+///   - a grasp: its points held at the path's largest offset (a grasp that never moves holds its
 ///     points in place: a fixed region); on the FEM's finer boundary, every node within the
-///     nip's region, so a finer mesh grasps the same area;
+///     grasp's region, so a finer mesh grasps the same area;
 ///   - a probe: a rigid sphere at the point of its path deepest from where it starts;
 ///   - the surroundings: the spring models' return springs (zero-length springs to each surface
 ///     point's rest position) stay, and the FEM stands on the same springs, as a foundation of
@@ -39,20 +39,23 @@
 namespace medspring {
 
 struct ValidateOptions {
-  double young_pa = 5e3;   ///< Young's modulus of the FEM (Pa)
-  double poisson = 0.45;   ///< Poisson's ratio of the FEM
+  double young_pa = 5e3;  ///< Young's modulus of the FEM (Pa)
+  double poisson = 0.45;  ///< Poisson's ratio of the FEM
   Material material = Material::NeoHookean;
-  std::vector<std::string> scenarios = {"global-force", "nip", "poke"};  ///< presets or scenario files
-  int refine = 1;                  ///< FEM surface: each level splits every triangle in four, in its plane
-  int refine_local = 2;            ///< and this many more near each probe's path and nip's region (red-green)
-  double max_radius_edge = 1.5;    ///< TetGen's quality bounds
+  std::vector<std::string> scenarios = {"global-force", "grasp",
+                                        "probe"};  ///< presets or scenario files
+  int refine = 1;  ///< FEM surface: each level splits every triangle in four, in its plane
+  int refine_local =
+      2;  ///< and this many more near each probe's path and grasp's region (red-green)
+  double max_radius_edge = 1.5;  ///< TetGen's quality bounds
   double min_dihedral_deg = 12;
   std::vector<double> fractions = {0.25, 0.5, 0.75, 1.0};  ///< of each scenario's load, ascending
   double calibration_fraction = 0.25;  ///< of the global-force load; one of `fractions`
-  double push_fraction = 1.0 / 3.0;    ///< global-force's load pushes the FEM's top by about this of the height
-  double support_radius = 0.3;         ///< of the organ's largest extent
-  bool fit_shape = true;               ///< also fit the second factor (spokes or angular springs) to the field
-  int threads = 1;                     ///< for the FEM's element loops (results do not depend on it)
+  double push_fraction =
+      1.0 / 3.0;  ///< global-force's load pushes the FEM's top by about this of the height
+  double support_radius = 0.3;  ///< of the organ's largest extent
+  bool fit_shape = true;  ///< also fit the second factor (spokes or angular springs) to the field
+  int threads = 1;        ///< for the FEM's element loops (results do not depend on it)
 };
 
 /// @brief How far one model is from the FEM at one load.
@@ -62,7 +65,8 @@ struct ModelScore {
   double max_error_mm = 0;
   double volume_change = 0;  ///< enclosed volume, relative to rest
   double load = 0;           ///< the scenario's load measure: force (N) on the tool or region
-  double displacement_mm = 0;///< and the matching displacement (the region's mean push, the tool's travel)
+  double displacement_mm =
+      0;  ///< and the matching displacement (the region's mean push, the tool's travel)
 };
 
 /// @brief Models compared, in this order everywhere.
@@ -70,12 +74,13 @@ inline const std::array<const char*, 3> kValidatedModels = {"fem", "hybrid", "su
 
 struct ScenarioValidation {
   std::string name;
-  std::string load_kind;  ///< "force", "nip" or "probe"
+  std::string load_kind;  ///< "force", "grasp" or "probe"
   std::vector<double> fractions;
   std::vector<std::array<ModelScore, 3>> scores;  ///< per fraction, per model
   std::vector<double> peak_fem_mm;                ///< per fraction
   std::vector<Vec3> fem_displacement;             ///< per FEM node at the full load (m)
-  std::array<std::vector<Vec3>, 2> model_displacement;  ///< hybrid, surface-only: per surface point at the full load (m)
+  std::array<std::vector<Vec3>, 2>
+      model_displacement;  ///< hybrid, surface-only: per surface point at the full load (m)
 };
 
 struct ValidationResult {
@@ -94,7 +99,8 @@ SpringModel without_return_springs(const SpringModel& model);
 
 /// @brief Runs the comparison; progress goes to the log.
 /// @throws InputError for an unusable model, scenario or material, or a mesh TetGen refuses
-ValidationResult validate_against_fem(const SpringModel& hybrid, const SpringModel& surface_only, const ValidateOptions& options);
+ValidationResult validate_against_fem(const SpringModel& hybrid, const SpringModel& surface_only,
+                                      const ValidateOptions& options);
 
 /// @brief scenario, fraction, model, load, displacement_mm, rms_error_mm, rms_error_rel,
 /// max_error_mm, volume_change, peak_fem_mm: one row per scenario, fraction and model.

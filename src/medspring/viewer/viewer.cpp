@@ -22,11 +22,11 @@
 #include "medspring/core/staged_output.hpp"
 #include "medspring/interact/interaction.hpp"
 #include "medspring/mesh/icosphere.hpp"
+#include "medspring/realtime/realtime_loop.hpp"
 #include "medspring/render/figures.hpp"
 #include "medspring/render/scene_drawer.hpp"
 #include "medspring/render/slices.hpp"
 #include "medspring/scenario/scenario.hpp"
-#include "medspring/realtime/realtime_loop.hpp"
 
 namespace medspring {
 
@@ -35,7 +35,7 @@ namespace {
 using SteadyClock = std::chrono::steady_clock;
 
 // One command of a --script file.
-//   wait S | nip POLE|x,y,z | push POLE|x,y,z FX,FY,FZ | drag DX,DY,DZ | probe x,y,z R_MM |
+//   wait S | grasp POLE|x,y,z | push POLE|x,y,z FX,FY,FZ | drag DX,DY,DZ | probe x,y,z R_MM |
 //   release | pause | resume | screenshot FILE | quit      (positions in mm, forces in N)
 struct ScriptLine {
   std::string verb, where, arg;
@@ -63,18 +63,22 @@ std::vector<ScriptLine> read_script(const std::string& path) {
     ScriptLine s;
     s.line = n;
     if (!(words >> s.verb)) continue;
+    if (s.verb == "nip") s.verb = "grasp";  // the paper's word, the command's older name
     const std::string where = path + ":" + std::to_string(n);
     if (s.verb == "wait") {
-      if (!(words >> s.seconds) || s.seconds < 0) throw InputError(where, "expected `wait SECONDS`");
-    } else if (s.verb == "nip" || s.verb == "push" || s.verb == "probe") {
+      if (!(words >> s.seconds) || s.seconds < 0)
+        throw InputError(where, "expected `wait SECONDS`");
+    } else if (s.verb == "grasp" || s.verb == "push" || s.verb == "probe") {
       if (!(words >> s.where)) throw InputError(where, "expected `" + s.verb + " POLE|x,y,z`");
-      if (s.verb != "nip" && !(words >> s.arg)) throw InputError(where, "expected `" + s.verb + " POLE|x,y,z` and its force or radius");
+      if (s.verb != "grasp" && !(words >> s.arg))
+        throw InputError(where, "expected `" + s.verb + " POLE|x,y,z` and its force or radius");
       if (s.verb == "push") parse_triplet(s.arg, where);
       if (s.verb == "probe") {
         parse_triplet(s.where, where);
         char* end = nullptr;
         s.seconds = std::strtod(s.arg.c_str(), &end);  // the radius (mm)
-        if (end == s.arg.c_str() || *end != '\0' || !(s.seconds > 0)) throw InputError(where, "expected a probe radius in mm, got \"" + s.arg + "\"");
+        if (end == s.arg.c_str() || *end != '\0' || !(s.seconds > 0))
+          throw InputError(where, "expected a probe radius in mm, got \"" + s.arg + "\"");
       }
     } else if (s.verb == "drag") {
       if (!(words >> s.arg)) throw InputError(where, "expected `drag DX,DY,DZ` (mm)");
@@ -82,8 +86,10 @@ std::vector<ScriptLine> read_script(const std::string& path) {
     } else if (s.verb == "screenshot") {
       if (!(words >> s.arg)) throw InputError(where, "expected `screenshot FILE.png`");
     } else if (s.verb != "release" && s.verb != "pause" && s.verb != "resume" && s.verb != "quit") {
-      throw InputError(where, "unknown command \"" + s.verb + "\"; expected wait, nip, push, drag, probe, release, pause, resume, "
-                              "screenshot or quit");
+      throw InputError(where,
+                       "unknown command \"" + s.verb +
+                           "\"; expected wait, grasp, push, drag, probe, release, pause, resume, "
+                           "screenshot or quit");
     }
     out.push_back(s);
   }
@@ -109,16 +115,19 @@ struct Orbit {
 };
 
 // The surface point under a pixel of a view (nearest hit along the view ray), or -1.
-int pick(const SpringModel& m, const Eigen::VectorXd& x, const Camera& cam, double px, double py, int w, int h) {
+int pick(const SpringModel& m, const Eigen::VectorXd& x, const Camera& cam, double px, double py,
+         int w, int h) {
   const Eigen::Matrix3d b = eye_basis(cam);
   const double hh = cam.half_height_mm, hw = hh * w / h;
-  const Vec3 origin = cam.center + b.row(0).transpose() * ((2 * px / w - 1) * hw) + b.row(1).transpose() * ((1 - 2 * py / h) * hh) -
+  const Vec3 origin = cam.center + b.row(0).transpose() * ((2 * px / w - 1) * hw) +
+                      b.row(1).transpose() * ((1 - 2 * py / h) * hh) -
                       cam.view_dir.normalized() * cam.depth_mm;
   const Vec3 dir = cam.view_dir.normalized();
   double best = 1e300;
   int hit = -1;
   for (const Face& f : m.surface_faces) {
-    const Vec3 a = 1e3 * x.segment<3>(3 * f[0]), e1 = 1e3 * x.segment<3>(3 * f[1]) - a, e2 = 1e3 * x.segment<3>(3 * f[2]) - a;
+    const Vec3 a = 1e3 * x.segment<3>(3 * f[0]), e1 = 1e3 * x.segment<3>(3 * f[1]) - a,
+               e2 = 1e3 * x.segment<3>(3 * f[2]) - a;
     const Vec3 p = dir.cross(e2);
     const double det = e1.dot(p);
     if (std::abs(det) < 1e-12) continue;
@@ -140,7 +149,8 @@ int pick(const SpringModel& m, const Eigen::VectorXd& x, const Camera& cam, doub
 }
 
 int point_for(const SpringModel& m, const std::string& where, const std::string& context) {
-  if (where.find(',') != std::string::npos) return nearest_surface_point(m, 1e-3 * parse_triplet(where, context));
+  if (where.find(',') != std::string::npos)
+    return nearest_surface_point(m, 1e-3 * parse_triplet(where, context));
   return extreme_surface_point(m, pole_direction(where, context));
 }
 
@@ -148,11 +158,14 @@ int point_for(const SpringModel& m, const std::string& where, const std::string&
 
 ViewerReport run_viewer(const ViewerOptions& o) {
   if (o.models.empty()) throw InputError("view", "no model to show");
-  const std::vector<ScriptLine> script = o.script.empty() ? std::vector<ScriptLine>{} : read_script(o.script);
-  glfwSetErrorCallback([](int code, const char* text) { logger().debug("glfw error {}: {}", code, text); });
+  const std::vector<ScriptLine> script =
+      o.script.empty() ? std::vector<ScriptLine>{} : read_script(o.script);
+  glfwSetErrorCallback(
+      [](int code, const char* text) { logger().debug("glfw error {}: {}", code, text); });
   if (!glfwInit())
-    throw InputError("view", "no display to open a window on (is DISPLAY set and the X server reachable?); "
-                             "`medspring render` draws the same figures without one");
+    throw InputError("view",
+                     "no display to open a window on (is DISPLAY set and the X server reachable?); "
+                     "`medspring render` draws the same figures without one");
   glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
@@ -160,7 +173,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
   GLFWwindow* window = glfwCreateWindow(o.width, o.height, "medspring", nullptr, nullptr);
   if (!window) {
     glfwTerminate();
-    throw InputError("view", "the display gave no OpenGL 3.3 window; `medspring render` draws without one");
+    throw InputError("view",
+                     "the display gave no OpenGL 3.3 window; `medspring render` draws without one");
   }
   glfwMakeContextCurrent(window);
   glfwSwapInterval(0);  // the frame rate is measured, not capped by the display
@@ -188,7 +202,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(window, &fw, &fh);
     const int views = live.models();
-    const Camera fitted = fit_camera(lo, hi, Vec3(0, 1, 0), Vec3(0, 0, 1), static_cast<double>(fw) / views / std::max(fh, 1), 0.3);
+    const Camera fitted = fit_camera(lo, hi, Vec3(0, 1, 0), Vec3(0, 0, 1),
+                                     static_cast<double>(fw) / views / std::max(fh, 1), 0.3);
     Orbit orbit;
     orbit.center = fitted.center;
     orbit.half_height_mm = fitted.half_height_mm;
@@ -196,8 +211,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     const Orbit home = orbit;
 
     // UI state.
-    int tool = 0;  // 0 nip, 1 push, 2 probe
-    float nip_radius_mm = 4, push_radius_mm = 10, push_force_n = 1.0f, probe_radius_mm = 5;
+    int tool = 0;  // 0 grasp, 1 push, 2 probe
+    float grasp_radius_mm = 4, push_radius_mm = 10, push_force_n = 1.0f, probe_radius_mm = 5;
     std::array<float, kSpringFamilies> stiffness_factor, damping_factor;
     stiffness_factor.fill(1.0f);
     damping_factor.fill(1.0f);
@@ -222,7 +237,9 @@ ViewerReport run_viewer(const ViewerOptions& o) {
     std::array<SceneImage, 3> slice_images;
     if (o.image) {
       const Vec3 ijk = o.image->geometry.lps_to_index(0.5 * (lo + hi));
-      for (int a = 0; a < 3; ++a) slice_at[a] = std::clamp(static_cast<int>(std::lround(ijk[a])), 0, o.image->geometry.size[a] - 1);
+      for (int a = 0; a < 3; ++a)
+        slice_at[a] =
+            std::clamp(static_cast<int>(std::lround(ijk[a])), 0, o.image->geometry.size[a] - 1);
     }
 
     size_t script_at = 0;
@@ -255,10 +272,12 @@ ViewerReport run_viewer(const ViewerOptions& o) {
         const ScriptLine& s = script[script_at++];
         const std::string where = o.script + ":" + std::to_string(s.line);
         if (s.verb == "wait") {
-          script_wait_until = SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(s.seconds));
-        } else if (s.verb == "nip") {
+          script_wait_until =
+              SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(
+                                       std::chrono::duration<double>(s.seconds));
+        } else if (s.verb == "grasp") {
           acted_point = point_for(first, s.where, where);
-          live.grasp(acted_point, 1e-3 * nip_radius_mm);
+          live.grasp(acted_point, 1e-3 * grasp_radius_mm);
           drag_mm.setZero();
         } else if (s.verb == "drag") {
           drag_mm = parse_triplet(s.arg, where);
@@ -290,28 +309,32 @@ ViewerReport run_viewer(const ViewerOptions& o) {
       glfwGetCursorPos(window, &mx, &my);
       int ww = 0, wh = 0;
       glfwGetWindowSize(window, &ww, &wh);
-      const double sx = ww > 0 ? static_cast<double>(fw) / ww : 1, sy = wh > 0 ? static_cast<double>(fh) / wh : 1;
+      const double sx = ww > 0 ? static_cast<double>(fw) / ww : 1,
+                   sy = wh > 0 ? static_cast<double>(fh) / wh : 1;
       const double fx = mx * sx, fy = my * sy;
       const bool left = glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
       const bool right = glfwGetMouseButton(window, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS;
-      const bool ctrl = glfwGetKey(window, GLFW_KEY_LEFT_CONTROL) == GLFW_PRESS || glfwGetKey(window, GLFW_KEY_RIGHT_CONTROL) == GLFW_PRESS;
+      const bool ctrl = glfwGetKey(window, GLFW_KEY_LEFT_CONTROL) == GLFW_PRESS ||
+                        glfwGetKey(window, GLFW_KEY_RIGHT_CONTROL) == GLFW_PRESS;
       const double mm_per_px = 2 * orbit.half_height_mm / vh;
       if (!io.WantCaptureMouse) {
         if (left && ctrl && !acting) {
           const int view = std::min(views - 1, static_cast<int>(fx / vw));
-          const int p = pick(live.model(view), live.positions(view), cam, fx - view * vw, fy, vw, vh);
+          const int p =
+              pick(live.model(view), live.positions(view), cam, fx - view * vw, fy, vw, vh);
           if (p >= 0) {
             acting = true;
             acted_point = p;
             drag_mm.setZero();
             probe_depth_mm = 0;
-            if (tool == 0) live.grasp(p, 1e-3 * nip_radius_mm);
+            if (tool == 0) live.grasp(p, 1e-3 * grasp_radius_mm);
             if (tool == 1) {
               // Into the surface: along the view.
               live.push(p, 1e-3 * push_radius_mm, push_force_n * cam.view_dir.normalized());
             }
             if (tool == 2) {
-              probe_center_mm = 1e3 * live.positions(view).segment<3>(3 * p) - probe_radius_mm * cam.view_dir.normalized();
+              probe_center_mm = 1e3 * live.positions(view).segment<3>(3 * p) -
+                                probe_radius_mm * cam.view_dir.normalized();
               probe_radius_shown_mm = probe_radius_mm;
               probe_shown = true;
               live.probe(1e-3 * probe_center_mm, 1e-3 * probe_radius_mm);
@@ -319,13 +342,15 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           }
         } else if (acting && left) {
           const Eigen::Matrix3d b = eye_basis(cam);
-          const Vec3 move = b.row(0).transpose() * ((fx - last_x) * mm_per_px) - b.row(1).transpose() * ((fy - last_y) * mm_per_px);
+          const Vec3 move = b.row(0).transpose() * ((fx - last_x) * mm_per_px) -
+                            b.row(1).transpose() * ((fy - last_y) * mm_per_px);
           if (tool == 0) {
             drag_mm += move;
             live.steer(1e-3 * drag_mm);
           } else if (tool == 2) {
             probe_depth_mm = std::max(0.0, probe_depth_mm - (fy - last_y) * mm_per_px);
-            const Vec3 start = live.model(0).rest_positions.segment<3>(3 * acted_point) * 1e3 - probe_radius_mm * cam.view_dir.normalized();
+            const Vec3 start = live.model(0).rest_positions.segment<3>(3 * acted_point) * 1e3 -
+                               probe_radius_mm * cam.view_dir.normalized();
             probe_center_mm = start + probe_depth_mm * cam.view_dir.normalized();
             live.steer(1e-3 * probe_center_mm);
           }
@@ -342,7 +367,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
         if (!left) orbiting = false;
         if (right && panning) {
           const Eigen::Matrix3d b = eye_basis(cam);
-          orbit.pan -= b.row(0).transpose() * ((fx - last_x) * mm_per_px) - b.row(1).transpose() * ((fy - last_y) * mm_per_px);
+          orbit.pan -= b.row(0).transpose() * ((fx - last_x) * mm_per_px) -
+                       b.row(1).transpose() * ((fy - last_y) * mm_per_px);
         }
         panning = right;
         if (io.MouseWheel != 0) orbit.half_height_mm *= std::pow(0.9, io.MouseWheel);
@@ -398,12 +424,14 @@ ViewerReport run_viewer(const ViewerOptions& o) {
         if (probe_shown) {
           // The probe: a sphere where the hand holds it.
           SceneSurface ball;
-          for (const Vec3& p : probe_mesh.vertices) ball.vertices.push_back(probe_center_mm + probe_radius_shown_mm * p);
+          for (const Vec3& p : probe_mesh.vertices)
+            ball.vertices.push_back(probe_center_mm + probe_radius_shown_mm * p);
           ball.faces = probe_mesh.faces;
           ball.color = Vec3(0.6, 0.6, 0.65);
           scene.surfaces.push_back(ball);
         }
-        const Vec3 force = v < static_cast<int>(st.tool_force.size()) ? st.tool_force[v] : Vec3::Zero();
+        const Vec3 force =
+            v < static_cast<int>(st.tool_force.size()) ? st.tool_force[v] : Vec3::Zero();
         if (slices && o.image) {
           // The surface's outline in each slice, where the segmentation meets the CT.
           for (int a = 0; a < 3; ++a) {
@@ -426,7 +454,9 @@ ViewerReport run_viewer(const ViewerOptions& o) {
           SceneLines arrow;
           arrow.color = Vec3(0.85, 0.1, 0.1);
           arrow.on_top = true;
-          arrow.points = {tip.points[0], tip.points[0] + std::min(5.0, 25.0 / std::max(force.norm(), 1e-9)) * force};
+          arrow.points = {
+              tip.points[0],
+              tip.points[0] + std::min(5.0, 25.0 / std::max(force.norm(), 1e-9)) * force};
           scene.lines.push_back(arrow);
         }
         drawer.draw(scene, cam, v * vw, 0, vw, vh, Vec3(0.93, 0.93, 0.93));
@@ -437,30 +467,36 @@ ViewerReport run_viewer(const ViewerOptions& o) {
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
       for (int v = 0; v < views; ++v) {
-        const std::string label = v < static_cast<int>(o.names.size()) ? o.names[v] : "model " + std::to_string(v);
-        ImGui::GetForegroundDrawList()->AddText(ImVec2(static_cast<float>((v * vw + 10) / sx), static_cast<float>(fh / sy - 24)),
-                                                IM_COL32(20, 20, 20, 255), label.c_str());
+        const std::string label =
+            v < static_cast<int>(o.names.size()) ? o.names[v] : "model " + std::to_string(v);
+        ImGui::GetForegroundDrawList()->AddText(
+            ImVec2(static_cast<float>((v * vw + 10) / sx), static_cast<float>(fh / sy - 24)),
+            IM_COL32(20, 20, 20, 255), label.c_str());
       }
       ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
       ImGui::Begin("medspring", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
-      ImGui::Text("simulation %.0f Hz, step %.0f us, t = %.2f s", st.rate_hz, st.step_us, st.sim_time);
+      ImGui::Text("simulation %.0f Hz, step %.0f us, t = %.2f s", st.rate_hz, st.step_us,
+                  st.sim_time);
       ImGui::Text("display %.0f frames/s", fps);
       for (int v = 0; v < views && v < static_cast<int>(st.tool_force.size()); ++v)
-        ImGui::Text("tool force on %s: %.3f N", v < static_cast<int>(o.names.size()) ? o.names[v].c_str() : "model",
+        ImGui::Text("tool force on %s: %.3f N",
+                    v < static_cast<int>(o.names.size()) ? o.names[v].c_str() : "model",
                     st.tool_force[v].norm());
-      if (!st.error.empty()) ImGui::TextColored(ImVec4(0.8f, 0.1f, 0.1f, 1), "stopped: %s", st.error.c_str());
+      if (!st.error.empty())
+        ImGui::TextColored(ImVec4(0.8f, 0.1f, 0.1f, 1), "stopped: %s", st.error.c_str());
       if (!message.empty()) ImGui::TextWrapped("%s", message.c_str());
       ImGui::Separator();
       ImGui::Text("Ctrl + left button:");
-      ImGui::RadioButton("nip", &tool, 0);
+      ImGui::RadioButton("grasp", &tool, 0);
       ImGui::SameLine();
       ImGui::RadioButton("push", &tool, 1);
       ImGui::SameLine();
       ImGui::RadioButton("probe", &tool, 2);
-      if (tool == 0) ImGui::SliderFloat("jaw radius (mm)", &nip_radius_mm, 1, 15);
+      if (tool == 0) ImGui::SliderFloat("jaw radius (mm)", &grasp_radius_mm, 1, 15);
       if (tool == 1) {
         ImGui::SliderFloat("push radius (mm)", &push_radius_mm, 2, 40);
-        ImGui::SliderFloat("push force (N)", &push_force_n, 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
+        ImGui::SliderFloat("push force (N)", &push_force_n, 0.05f, 20, "%.2f",
+                           ImGuiSliderFlags_Logarithmic);
       }
       if (tool == 2) ImGui::SliderFloat("probe radius (mm)", &probe_radius_mm, 1, 15);
       ImGui::Separator();
@@ -468,9 +504,12 @@ ViewerReport run_viewer(const ViewerOptions& o) {
       if (ImGui::CollapsingHeader("stiffness and damping (x the model's)")) {
         for (int f = 0; f < kSpringFamilies; ++f) {
           if (first.families[f].stiffness <= 0 && first.families[f].damping <= 0) continue;
-          const std::string k = std::string("k ") + family_name(static_cast<SpringFamily>(f)), c = std::string("c ") + family_name(static_cast<SpringFamily>(f));
-          rebuild |= ImGui::SliderFloat(k.c_str(), &stiffness_factor[f], 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
-          rebuild |= ImGui::SliderFloat(c.c_str(), &damping_factor[f], 0.05f, 20, "%.2f", ImGuiSliderFlags_Logarithmic);
+          const std::string k = std::string("k ") + family_name(static_cast<SpringFamily>(f)),
+                            c = std::string("c ") + family_name(static_cast<SpringFamily>(f));
+          rebuild |= ImGui::SliderFloat(k.c_str(), &stiffness_factor[f], 0.05f, 20, "%.2f",
+                                        ImGuiSliderFlags_Logarithmic);
+          rebuild |= ImGui::SliderFloat(c.c_str(), &damping_factor[f], 0.05f, 20, "%.2f",
+                                        ImGuiSliderFlags_Logarithmic);
         }
       }
       if (rebuild) {
@@ -484,7 +523,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
       const char* solvers[] = {"symplectic", "implicit", "projective"};
       bool resolve = ImGui::Combo("solver", &solver, solvers, 3);
       resolve |= ImGui::SliderInt("iterations", &iterations, 1, 30);
-      resolve |= ImGui::SliderFloat("step (ms)", &dt_ms, 0.1f, 33.3f, "%.2f", ImGuiSliderFlags_Logarithmic);
+      resolve |= ImGui::SliderFloat("step (ms)", &dt_ms, 0.1f, 33.3f, "%.2f",
+                                    ImGuiSliderFlags_Logarithmic);
       if (resolve) live.set_solver(static_cast<SolverKind>(solver), iterations, 1e-3 * dt_ms);
       ImGui::Separator();
       if (ImGui::Button(paused ? "run" : "pause")) live.set_paused(paused = !paused);
@@ -502,7 +542,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
         ImGui::Checkbox("CT slices", &slices);
         if (slices) {
           const char* names[] = {"sagittal (i)", "coronal (j)", "axial (k)"};
-          for (int a = 0; a < 3; ++a) ImGui::SliderInt(names[a], &slice_at[a], 0, o.image->geometry.size[a] - 1);
+          for (int a = 0; a < 3; ++a)
+            ImGui::SliderInt(names[a], &slice_at[a], 0, o.image->geometry.size[a] - 1);
         }
       }
       ImGui::InputText("scenario", scenario_text, sizeof scenario_text);
@@ -528,7 +569,8 @@ ViewerReport run_viewer(const ViewerOptions& o) {
 
       ++report.frames;
       ++frames_in_window;
-      const double window_s = std::chrono::duration<double>(SteadyClock::now() - window_start).count();
+      const double window_s =
+          std::chrono::duration<double>(SteadyClock::now() - window_start).count();
       if (window_s >= 0.5) {
         fps = frames_in_window / window_s;
         frames_in_window = 0;

@@ -40,13 +40,16 @@ TriMesh read_mesh(const std::filesystem::path& path, MeshReadInfo* info = nullpt
 
 /// @brief Writes a mesh through a temporary file and a rename (never a half-written file).
 /// @throws InputError naming the file when it cannot be written
-void write_mesh(const std::filesystem::path& path, const TriMesh& mesh, const MeshWriteOptions& options = {});
+void write_mesh(const std::filesystem::path& path, const TriMesh& mesh,
+                const MeshWriteOptions& options = {});
 
 /// @brief Writes into a stream in the given format (used by write_mesh and tests).
-void write_mesh(std::ostream& out, MeshFormat format, const TriMesh& mesh, const MeshWriteOptions& options = {});
+void write_mesh(std::ostream& out, MeshFormat format, const TriMesh& mesh,
+                const MeshWriteOptions& options = {});
 
 /// @brief Reads from a stream in the given format; `name` is used in error messages.
-TriMesh read_mesh(std::istream& in, MeshFormat format, const std::string& name, MeshReadInfo* info = nullptr);
+TriMesh read_mesh(std::istream& in, MeshFormat format, const std::string& name,
+                  MeshReadInfo* info = nullptr);
 
 // Per-format entry points (implemented one format per file).
 TriMesh read_obj(std::istream& in, const std::string& name, MeshReadInfo& info);

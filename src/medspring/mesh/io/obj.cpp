@@ -38,18 +38,25 @@ TriMesh read_obj(std::istream& in, const std::string& name, MeshReadInfo& info) 
           size_t used = 0;
           idx = std::stol(token, &used);
         } catch (...) {
-          throw InputError(name, "line " + std::to_string(line_no) + ": bad face index '" + token + "'");
+          throw InputError(name,
+                           "line " + std::to_string(line_no) + ": bad face index '" + token + "'");
         }
-        if (idx == 0) throw InputError(name, "line " + std::to_string(line_no) + ": face index 0 (OBJ counts from 1)");
+        if (idx == 0)
+          throw InputError(
+              name, "line " + std::to_string(line_no) + ": face index 0 (OBJ counts from 1)");
         const long n = static_cast<long>(mesh.vertices.size());
         const long v = idx > 0 ? idx - 1 : n + idx;
         if (v < 0 || v >= n)
-          throw InputError(name, "line " + std::to_string(line_no) + ": face refers to vertex " + token +
-                                     " but only " + std::to_string(n) + " are defined before it");
+          throw InputError(name, "line " + std::to_string(line_no) + ": face refers to vertex " +
+                                     token + " but only " + std::to_string(n) +
+                                     " are defined before it");
         poly.push_back(static_cast<int>(v));
       }
-      if (poly.size() < 3) throw InputError(name, "line " + std::to_string(line_no) + ": a face needs at least 3 vertices");
-      for (size_t k = 1; k + 1 < poly.size(); ++k) mesh.faces.push_back({poly[0], poly[k], poly[k + 1]});
+      if (poly.size() < 3)
+        throw InputError(name,
+                         "line " + std::to_string(line_no) + ": a face needs at least 3 vertices");
+      for (size_t k = 1; k + 1 < poly.size(); ++k)
+        mesh.faces.push_back({poly[0], poly[k], poly[k + 1]});
     }
     // vt, vn, g, o, s, usemtl, mtllib: not geometry we use.
   }
@@ -62,7 +69,8 @@ void write_obj(std::ostream& out, const TriMesh& mesh, const MeshWriteOptions& o
   if (!options.comment.empty()) out << "# " << options.comment << "\n";
   out.precision(9);
   for (const Vec3& p : mesh.vertices) out << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
-  for (const Face& f : mesh.faces) out << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
+  for (const Face& f : mesh.faces)
+    out << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
 }
 
 }  // namespace medspring

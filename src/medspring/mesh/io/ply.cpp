@@ -28,11 +28,20 @@ Type parse_type(const std::string& s) {
 
 int type_size(Type t) {
   switch (t) {
-    case Type::I8: case Type::U8: return 1;
-    case Type::I16: case Type::U16: return 2;
-    case Type::I32: case Type::U32: case Type::F32: return 4;
-    case Type::F64: return 8;
-    default: return 0;
+    case Type::I8:
+    case Type::U8:
+      return 1;
+    case Type::I16:
+    case Type::U16:
+      return 2;
+    case Type::I32:
+    case Type::U32:
+    case Type::F32:
+      return 4;
+    case Type::F64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -52,25 +61,59 @@ struct Element {
 // Reads one value of type t from a binary stream, honouring the file's byte order.
 class BinaryReader {
  public:
-  BinaryReader(std::istream& in, bool big_endian, const std::string& name) : m_in(in), m_big(big_endian), m_name(name) {}
+  BinaryReader(std::istream& in, bool big_endian, const std::string& name)
+      : m_in(in), m_big(big_endian), m_name(name) {}
   double read(Type t) {
     unsigned char buf[8];
     const int n = type_size(t);
     if (!m_in.read(reinterpret_cast<char*>(buf), n))
       throw InputError(m_name, "ends before all the elements its header declares (truncated?)");
-    const bool host_little = [] { const std::uint16_t one = 1; return *reinterpret_cast<const unsigned char*>(&one) == 1; }();
+    const bool host_little = [] {
+      const std::uint16_t one = 1;
+      return *reinterpret_cast<const unsigned char*>(&one) == 1;
+    }();
     if (m_big == host_little)
       for (int i = 0; i < n / 2; ++i) std::swap(buf[i], buf[n - 1 - i]);
     switch (t) {
-      case Type::I8: { std::int8_t v; std::memcpy(&v, buf, 1); return v; }
-      case Type::U8: return buf[0];
-      case Type::I16: { std::int16_t v; std::memcpy(&v, buf, 2); return v; }
-      case Type::U16: { std::uint16_t v; std::memcpy(&v, buf, 2); return v; }
-      case Type::I32: { std::int32_t v; std::memcpy(&v, buf, 4); return v; }
-      case Type::U32: { std::uint32_t v; std::memcpy(&v, buf, 4); return v; }
-      case Type::F32: { float v; std::memcpy(&v, buf, 4); return v; }
-      case Type::F64: { double v; std::memcpy(&v, buf, 8); return v; }
-      default: return 0;
+      case Type::I8: {
+        std::int8_t v;
+        std::memcpy(&v, buf, 1);
+        return v;
+      }
+      case Type::U8:
+        return buf[0];
+      case Type::I16: {
+        std::int16_t v;
+        std::memcpy(&v, buf, 2);
+        return v;
+      }
+      case Type::U16: {
+        std::uint16_t v;
+        std::memcpy(&v, buf, 2);
+        return v;
+      }
+      case Type::I32: {
+        std::int32_t v;
+        std::memcpy(&v, buf, 4);
+        return v;
+      }
+      case Type::U32: {
+        std::uint32_t v;
+        std::memcpy(&v, buf, 4);
+        return v;
+      }
+      case Type::F32: {
+        float v;
+        std::memcpy(&v, buf, 4);
+        return v;
+      }
+      case Type::F64: {
+        double v;
+        std::memcpy(&v, buf, 8);
+        return v;
+      }
+      default:
+        return 0;
     }
   }
 
@@ -105,8 +148,9 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
       if (!(ls >> e.name >> e.count) || e.count < 0)
         throw InputError(name, "bad header line '" + line + "'; expected 'element <name> <count>'");
       if (e.count > kMaxElements)
-        throw InputError(name, "declares " + std::to_string(e.count) + " " + e.name + " elements; at most " +
-                                   std::to_string(kMaxElements) + " are supported");
+        throw InputError(name, "declares " + std::to_string(e.count) + " " + e.name +
+                                   " elements; at most " + std::to_string(kMaxElements) +
+                                   " are supported");
       elements.push_back(e);
     } else if (tag == "property") {
       if (elements.empty()) throw InputError(name, "header has a property before any element");
@@ -125,7 +169,8 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
         p.type = parse_type(t);
         ls >> p.name;
       }
-      if (p.type == Type::Invalid) throw InputError(name, "unknown property type in '" + line + "'");
+      if (p.type == Type::Invalid)
+        throw InputError(name, "unknown property type in '" + line + "'");
       elements.back().props.push_back(p);
     } else if (tag == "end_header") {
       ended = true;
@@ -136,14 +181,16 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
   const bool ascii = format == "ascii";
   const bool big = format == "binary_big_endian";
   if (!ascii && !big && format != "binary_little_endian")
-    throw InputError(name, "unknown PLY format '" + format + "'; expected ascii, binary_little_endian or binary_big_endian");
+    throw InputError(name, "unknown PLY format '" + format +
+                               "'; expected ascii, binary_little_endian or binary_big_endian");
 
   TriMesh mesh;
   BinaryReader bin(in, big, name);
   auto read_value = [&](Type t) -> double {
     if (!ascii) return bin.read(t);
     double v;
-    if (!(in >> v)) throw InputError(name, "ends before all the elements its header declares (truncated?)");
+    if (!(in >> v))
+      throw InputError(name, "ends before all the elements its header declares (truncated?)");
     return v;
   };
   std::vector<int> poly;
@@ -155,9 +202,11 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
       if (p.name == "x" && !p.is_list) ix = static_cast<int>(k);
       if (p.name == "y" && !p.is_list) iy = static_cast<int>(k);
       if (p.name == "z" && !p.is_list) iz = static_cast<int>(k);
-      if ((p.name == "vertex_indices" || p.name == "vertex_index") && p.is_list) ifaces = static_cast<int>(k);
+      if ((p.name == "vertex_indices" || p.name == "vertex_index") && p.is_list)
+        ifaces = static_cast<int>(k);
     }
-    if (is_vertex && (ix < 0 || iy < 0 || iz < 0)) throw InputError(name, "vertex element lacks x, y or z");
+    if (is_vertex && (ix < 0 || iy < 0 || iz < 0))
+      throw InputError(name, "vertex element lacks x, y or z");
     if (is_face && ifaces < 0) throw InputError(name, "face element lacks a vertex_indices list");
     // An element without properties takes no bytes: nothing to read, however many it claims.
     if (e.props.empty()) continue;
@@ -169,7 +218,8 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
         const Property& prop = e.props[k];
         if (prop.is_list) {
           const double cnt = read_value(prop.count_type);
-          if (cnt < 0 || cnt > 1000) throw InputError(name, "a " + e.name + " list has " + std::to_string(cnt) + " entries");
+          if (cnt < 0 || cnt > 1000)
+            throw InputError(name, "a " + e.name + " list has " + std::to_string(cnt) + " entries");
           poly.clear();
           for (int j = 0; j < static_cast<int>(cnt); ++j) {
             const double idx = read_value(prop.type);
@@ -178,8 +228,10 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
             poly.push_back(static_cast<int>(idx));
           }
           if (is_face && static_cast<int>(k) == ifaces) {
-            if (poly.size() < 3) throw InputError(name, "face " + std::to_string(i) + " has fewer than 3 vertices");
-            for (size_t j = 1; j + 1 < poly.size(); ++j) mesh.faces.push_back({poly[0], poly[j], poly[j + 1]});
+            if (poly.size() < 3)
+              throw InputError(name, "face " + std::to_string(i) + " has fewer than 3 vertices");
+            for (size_t j = 1; j + 1 < poly.size(); ++j)
+              mesh.faces.push_back({poly[0], poly[j], poly[j + 1]});
           }
         } else {
           const double v = read_value(prop.type);

@@ -61,7 +61,9 @@ TriMesh read_stl(std::istream& in, const std::string& name, MeshReadInfo& info) 
     }
   }
   if (data.rfind("solid", 0) != 0)
-    throw InputError(name, "is neither binary STL (size does not match its triangle count) nor ascii STL (no 'solid')");
+    throw InputError(name,
+                     "is neither binary STL (size does not match its triangle count) nor ascii STL "
+                     "(no 'solid')");
   std::istringstream ls(data);
   std::string line;
   std::getline(ls, line);
@@ -76,7 +78,8 @@ TriMesh read_stl(std::istream& in, const std::string& name, MeshReadInfo& info) 
       if (k >= 3) throw InputError(name, "a facet has more than three vertices");
       p[k++] = Vec3(x, y, z);
     } else if (word == "endloop") {
-      if (k != 3) throw InputError(name, "a facet has " + std::to_string(k) + " vertices; expected 3");
+      if (k != 3)
+        throw InputError(name, "a facet has " + std::to_string(k) + " vertices; expected 3");
       add_triangle(mesh, weld, p);
       k = 0;
     }
@@ -111,7 +114,8 @@ void write_stl(std::ostream& out, const TriMesh& mesh, const MeshWriteOptions& o
     const Vec3 nrm = face_area_normal(mesh, f).normalized();
     for (int c = 0; c < 3; ++c) rec[c] = static_cast<float>(nrm[c]);
     for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c) rec[3 + 3 * k + c] = static_cast<float>(mesh.vertices[mesh.faces[f][k]][c]);
+      for (int c = 0; c < 3; ++c)
+        rec[3 + 3 * k + c] = static_cast<float>(mesh.vertices[mesh.faces[f][k]][c]);
     out.write(reinterpret_cast<const char*>(rec), sizeof rec);
     const std::uint16_t attr = 0;
     out.write(reinterpret_cast<const char*>(&attr), 2);

@@ -23,9 +23,10 @@ struct PolyData {
   std::vector<Vec3> points;
   std::vector<std::vector<int>> lines;  ///< polylines (two or more point ids each)
   std::vector<Face> triangles;
-  std::vector<DataArray> point_data;    ///< one tuple per point
-  std::vector<DataArray> cell_data;     ///< one tuple per cell: lines first, then triangles (VTK's order)
-  std::string comment;                  ///< free text put in an XML comment
+  std::vector<DataArray> point_data;  ///< one tuple per point
+  std::vector<DataArray>
+      cell_data;        ///< one tuple per cell: lines first, then triangles (VTK's order)
+  std::string comment;  ///< free text put in an XML comment
 };
 
 /// @brief Writes PolyData as VTK XML; `binary` uses base64 inline data, else ascii.

@@ -19,7 +19,8 @@ std::string base64_encode(const std::string& bytes) {
   out.reserve((bytes.size() + 2) / 3 * 4);
   size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
+                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
                        static_cast<unsigned char>(bytes[i + 2]);
     out += kBase64[(v >> 18) & 63];
     out += kBase64[(v >> 12) & 63];
@@ -74,12 +75,14 @@ void write_array(std::ostream& out, const char* type, const std::string& name, i
   if (binary) {
     out << encode_block(values);
   } else {
-    for (size_t i = 0; i < values.size(); ++i) out << values[i] << (i + 1 < values.size() ? " " : "");
+    for (size_t i = 0; i < values.size(); ++i)
+      out << values[i] << (i + 1 < values.size() ? " " : "");
   }
   out << "\n        </DataArray>\n";
 }
 
-void write_cells(std::ostream& out, const char* tag, const std::vector<std::vector<int>>& cells, bool binary) {
+void write_cells(std::ostream& out, const char* tag, const std::vector<std::vector<int>>& cells,
+                 bool binary) {
   std::vector<std::int32_t> conn, offsets;
   for (const auto& c : cells) {
     conn.insert(conn.end(), c.begin(), c.end());
@@ -108,18 +111,21 @@ struct RawArray {
 };
 
 // Finds the DataArrays inside the first <section> ... </section>.
-std::vector<RawArray> arrays_in(const std::string& xml, const std::string& section, const std::string& name) {
+std::vector<RawArray> arrays_in(const std::string& xml, const std::string& section,
+                                const std::string& name) {
   std::vector<RawArray> out;
   const auto open = xml.find("<" + section);
   if (open == std::string::npos) return out;
   const auto close = xml.find("</" + section + ">", open);
-  if (close == std::string::npos) throw InputError(name, "<" + section + "> is not closed (truncated?)");
+  if (close == std::string::npos)
+    throw InputError(name, "<" + section + "> is not closed (truncated?)");
   size_t pos = open;
   while (true) {
     const auto a = xml.find("<DataArray", pos);
     if (a == std::string::npos || a > close) break;
     const auto tag_end = xml.find('>', a);
-    if (tag_end == std::string::npos || tag_end > close) throw InputError(name, "malformed DataArray tag");
+    if (tag_end == std::string::npos || tag_end > close)
+      throw InputError(name, "malformed DataArray tag");
     const std::string tag = xml.substr(a, tag_end - a + 1);
     RawArray r;
     r.type = attribute(tag, "type");
@@ -128,7 +134,8 @@ std::vector<RawArray> arrays_in(const std::string& xml, const std::string& secti
     const std::string nc = attribute(tag, "NumberOfComponents");
     r.components = nc.empty() ? 1 : std::atoi(nc.c_str());
     const auto end = xml.find("</DataArray>", tag_end);
-    if (end == std::string::npos || end > close) throw InputError(name, "DataArray is not closed (truncated?)");
+    if (end == std::string::npos || end > close)
+      throw InputError(name, "DataArray is not closed (truncated?)");
     r.text = xml.substr(tag_end + 1, end - tag_end - 1);
     out.push_back(r);
     pos = end;
@@ -136,7 +143,8 @@ std::vector<RawArray> arrays_in(const std::string& xml, const std::string& secti
   return out;
 }
 
-std::vector<double> decode(const RawArray& a, const std::string& name, const std::string& header_type) {
+std::vector<double> decode(const RawArray& a, const std::string& name,
+                           const std::string& header_type) {
   std::vector<double> v;
   if (a.format == "ascii") {
     std::istringstream in(a.text);
@@ -146,13 +154,15 @@ std::vector<double> decode(const RawArray& a, const std::string& name, const std
     return v;
   }
   if (a.format != "binary")
-    throw InputError(name, "DataArray format '" + a.format + "' is not supported; expected ascii or binary (inline)");
+    throw InputError(name, "DataArray format '" + a.format +
+                               "' is not supported; expected ascii or binary (inline)");
   const std::string raw = base64_decode(a.text, name);
   const size_t hsize = header_type == "UInt64" ? 8 : 4;
   if (raw.size() < hsize) throw InputError(name, "binary DataArray '" + a.name + "' is truncated");
   std::uint64_t nbytes = 0;
   std::memcpy(&nbytes, raw.data(), hsize);
-  if (nbytes > raw.size() - hsize) throw InputError(name, "binary DataArray '" + a.name + "' is truncated");
+  if (nbytes > raw.size() - hsize)
+    throw InputError(name, "binary DataArray '" + a.name + "' is truncated");
   const char* p = raw.data() + hsize;
   auto read_all = [&](auto tag) {
     using T = decltype(tag);
@@ -163,19 +173,28 @@ std::vector<double> decode(const RawArray& a, const std::string& name, const std
       v.push_back(static_cast<double>(x));
     }
   };
-  if (a.type == "Float32") read_all(float{});
-  else if (a.type == "Float64") read_all(double{});
-  else if (a.type == "Int32") read_all(std::int32_t{});
-  else if (a.type == "Int64") read_all(std::int64_t{});
-  else if (a.type == "UInt32") read_all(std::uint32_t{});
-  else if (a.type == "UInt64") read_all(std::uint64_t{});
-  else if (a.type == "UInt8") read_all(std::uint8_t{});
-  else throw InputError(name, "DataArray type '" + a.type + "' is not supported");
+  if (a.type == "Float32")
+    read_all(float{});
+  else if (a.type == "Float64")
+    read_all(double{});
+  else if (a.type == "Int32")
+    read_all(std::int32_t{});
+  else if (a.type == "Int64")
+    read_all(std::int64_t{});
+  else if (a.type == "UInt32")
+    read_all(std::uint32_t{});
+  else if (a.type == "UInt64")
+    read_all(std::uint64_t{});
+  else if (a.type == "UInt8")
+    read_all(std::uint8_t{});
+  else
+    throw InputError(name, "DataArray type '" + a.type + "' is not supported");
   return v;
 }
 
-std::vector<std::vector<int>> read_cells(const std::string& xml, const std::string& section, const std::string& name,
-                                         const std::string& header_type, size_t num_points) {
+std::vector<std::vector<int>> read_cells(const std::string& xml, const std::string& section,
+                                         const std::string& name, const std::string& header_type,
+                                         size_t num_points) {
   std::vector<std::vector<int>> cells;
   const auto arrays = arrays_in(xml, section, name);
   if (arrays.empty()) return cells;
@@ -206,11 +225,14 @@ std::vector<std::vector<int>> read_cells(const std::string& xml, const std::stri
 void write_polydata(std::ostream& out, const PolyData& data, bool binary) {
   out.precision(9);
   out << "<?xml version=\"1.0\"?>\n";
-  out << "<!-- medspring SPACE=LPS units=mm" << (data.comment.empty() ? "" : " " + data.comment) << " -->\n";
-  out << "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n";
+  out << "<!-- medspring SPACE=LPS units=mm" << (data.comment.empty() ? "" : " " + data.comment)
+      << " -->\n";
+  out << "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+         "header_type=\"UInt32\">\n";
   out << "  <PolyData>\n";
-  out << "    <Piece NumberOfPoints=\"" << data.points.size() << "\" NumberOfVerts=\"0\" NumberOfLines=\""
-      << data.lines.size() << "\" NumberOfStrips=\"0\" NumberOfPolys=\"" << data.triangles.size() << "\">\n";
+  out << "    <Piece NumberOfPoints=\"" << data.points.size()
+      << "\" NumberOfVerts=\"0\" NumberOfLines=\"" << data.lines.size()
+      << "\" NumberOfStrips=\"0\" NumberOfPolys=\"" << data.triangles.size() << "\">\n";
   auto write_data = [&](const char* tag, const std::vector<DataArray>& arrays) {
     if (arrays.empty()) return;
     out << "      <" << tag << ">\n";
@@ -241,28 +263,35 @@ void write_polydata(std::ostream& out, const PolyData& data, bool binary) {
 PolyData read_polydata(std::istream& in, const std::string& name) {
   const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto vtk = xml.find("<VTKFile");
-  if (vtk == std::string::npos) throw InputError(name, "has no <VTKFile> element; expected VTK XML PolyData");
+  if (vtk == std::string::npos)
+    throw InputError(name, "has no <VTKFile> element; expected VTK XML PolyData");
   const std::string vtk_tag = xml.substr(vtk, xml.find('>', vtk) - vtk);
-  if (attribute(vtk_tag, "type") != "PolyData") throw InputError(name, "is a VTK file but not PolyData");
+  if (attribute(vtk_tag, "type") != "PolyData")
+    throw InputError(name, "is a VTK file but not PolyData");
   if (!attribute(vtk_tag, "compressor").empty())
-    throw InputError(name, "uses compressed data; save it uncompressed (ParaView: Data Mode ascii or binary, no compression)");
+    throw InputError(name,
+                     "uses compressed data; save it uncompressed (ParaView: Data Mode ascii or "
+                     "binary, no compression)");
   if (xml.find("<AppendedData") != std::string::npos)
     throw InputError(name, "uses appended data; save it with inline ascii or binary data");
-  if (attribute(vtk_tag, "byte_order") == "BigEndian") throw InputError(name, "big-endian VTK data is not supported");
+  if (attribute(vtk_tag, "byte_order") == "BigEndian")
+    throw InputError(name, "big-endian VTK data is not supported");
   const std::string header_type = attribute(vtk_tag, "header_type");
   PolyData data;
   const auto pts = arrays_in(xml, "Points", name);
   if (pts.empty()) throw InputError(name, "has no <Points>");
   const std::vector<double> xyz = decode(pts[0], name, header_type);
   if (xyz.size() % 3 != 0) throw InputError(name, "point coordinates are not a multiple of 3");
-  for (size_t i = 0; i < xyz.size(); i += 3) data.points.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
+  for (size_t i = 0; i < xyz.size(); i += 3)
+    data.points.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
   for (const auto& c : read_cells(xml, "Polys", name, header_type, data.points.size())) {
     if (c.size() < 3) throw InputError(name, "a polygon has fewer than 3 points");
     for (size_t k = 1; k + 1 < c.size(); ++k) data.triangles.push_back({c[0], c[k], c[k + 1]});
   }
   data.lines = read_cells(xml, "Lines", name, header_type, data.points.size());
   const auto comment_end = xml.find("-->");
-  if (comment_end != std::string::npos && comment_end < vtk) data.comment = xml.substr(0, comment_end);
+  if (comment_end != std::string::npos && comment_end < vtk)
+    data.comment = xml.substr(0, comment_end);
   return data;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-// A test model with a spring frame: an icosphere whose centre point is tied to every vertex by
-// framed springs (one frame), with the surface's own springs: the hybrid's atom and spokes in
+// A test model with a spring cluster: an icosphere whose centre point is tied to every vertex by
+// clustered springs (one cluster), with the surface's own springs: the hybrid's atom and spokes in
 // miniature.
 
 #include <random>
@@ -11,7 +11,8 @@
 namespace medspring::test {
 
 /// @param x the rest positions with Gaussian jitter of `jitter` metres (seeded)
-inline SpringModel framed_ball(std::uint32_t seed, Eigen::VectorXd& x, double jitter = 2e-3, int level = 1) {
+inline SpringModel clustered_ball(std::uint32_t seed, Eigen::VectorXd& x, double jitter = 2e-3,
+                                  int level = 1) {
   SpringModel m = build_surface_model(make_icosphere(level, 30.0));
   const int c = m.num_points();
   m.rest_positions.conservativeResize(3 * (c + 1));
@@ -20,10 +21,11 @@ inline SpringModel framed_ball(std::uint32_t seed, Eigen::VectorXd& x, double ji
   m.mass[c] = 0.01;
   m.point_damping.conservativeResize(c + 1);
   m.point_damping[c] = 0.0;
-  m.frames = 1;
+  m.clusters = 1;
   for (int i = 0; i < m.surface_points; ++i) {
-    Spring s = make_spring({{c, 1.0}, {i, -1.0}}, Vec3::Zero(), SpringFamily::Spoke, {400.0 + 10 * i, 0.1}, m.rest_positions);
-    s.frame = 0;
+    Spring s = make_spring({{c, 1.0}, {i, -1.0}}, Vec3::Zero(), SpringFamily::Tie,
+                           {400.0 + 10 * i, 0.1}, m.rest_positions);
+    s.cluster = 0;
     m.springs.push_back(s);
   }
   std::mt19937 rng(seed);

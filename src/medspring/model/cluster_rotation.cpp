@@ -1,4 +1,4 @@
-#include "medspring/model/frame_rotation.hpp"
+#include "medspring/model/cluster_rotation.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -9,7 +9,7 @@ namespace medspring {
 namespace {
 
 // F = U diag(sigma) V^T with U V^T a proper rotation: sigma's last entry turns negative when
-// F is a reflection (or inverted frame), as the proper best rotation needs.
+// F is a reflection (or inverted cluster), as the proper best rotation needs.
 void signed_svd(const Mat3& F, Mat3& U, Vec3& sigma, Mat3& V) {
   Eigen::JacobiSVD<Mat3> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
   U = svd.matrixU();
@@ -26,9 +26,9 @@ void signed_svd(const Mat3& F, Mat3& U, Vec3& sigma, Mat3& V) {
 Mat3 best_rotation(const Mat3& F) {
   if (F.squaredNorm() == 0) return Mat3::Identity();
   // F^T F = V diag(sigma^2) V^T in closed form (a tenth of Jacobi's SVD, which the solvers paid
-  // per frame and step): u_i = F v_i / sigma_i for the two largest, u_3 = u_1 x u_2, so that
-  // U V^T is proper with V proper and sigma_3 takes F's sign (planar frames, sigma_3 = 0,
-  // included). Squaring F costs precision; Newton steps on the rotation restore it. Frames
+  // per cluster and step): u_i = F v_i / sigma_i for the two largest, u_3 = u_1 x u_2, so that
+  // U V^T is proper with V proper and sigma_3 takes F's sign (planar clusters, sigma_3 = 0,
+  // included). Squaring F costs precision; Newton steps on the rotation restore it. Clusters
   // whose second singular value is under 1e-4 of the first (springs nearly on one line) take
   // the SVD.
   Eigen::SelfAdjointEigenSolver<Mat3> eig;
@@ -37,7 +37,8 @@ Mat3 best_rotation(const Mat3& F) {
   if (eig.info() == Eigen::Success && lambda.allFinite() && lambda[1] > 1e-8 * lambda[2]) {
     // V orthonormal and proper (within a repeated eigenvalue's plane any basis will do).
     const Vec3 v1 = eig.eigenvectors().col(2).normalized();
-    const Vec3 v2 = (eig.eigenvectors().col(1) - v1.dot(eig.eigenvectors().col(1)) * v1).normalized();
+    const Vec3 v2 =
+        (eig.eigenvectors().col(1) - v1.dot(eig.eigenvectors().col(1)) * v1).normalized();
     Mat3 V;
     V << v1, v2, v1.cross(v2);
     const Vec3 u1 = (F * V.col(0)).normalized();
@@ -59,7 +60,7 @@ Mat3 best_rotation(const Mat3& F) {
 namespace {
 
 // A w = g for symmetric A by its adjugate, one division (Eigen's LLT of a 3x3 is a call and
-// three square roots per Newton step, which every frame pays every solver iteration). False
+// three square roots per Newton step, which every cluster pays every solver iteration). False
 // where A is not positive definite (leading minors a, a d - b^2 and det A, Sylvester).
 bool solve_spd3(const Mat3& A, const Vec3& g, Vec3& w) {
   const double a = A(0, 0), b = A(1, 0), c = A(2, 0), d = A(1, 1), e = A(2, 1), f = A(2, 2);
@@ -77,7 +78,7 @@ bool solve_spd3(const Mat3& A, const Vec3& g, Vec3& w) {
 }  // namespace
 
 bool refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
-  // Newton on tr((R exp[w])^T F) over the body-frame rotation vector w: with G = R^T F, the
+  // Newton on tr((R exp[w])^T F) over the body-cluster rotation vector w: with G = R^T F, the
   // gradient is the axial vector of G - G^T and the Hessian sym(G) - tr(G) I. Near the
   // optimum that Hessian is negative definite and the steps converge quadratically; where it
   // is not, a plain gradient step scaled by 1 / tr(G) (Mueller et al. 2016) goes uphill instead.
@@ -100,15 +101,15 @@ bool refine_rotation(const Mat3& F, Eigen::Quaterniond& q, int iterations) {
   return false;
 }
 
-std::vector<Mat3> frame_matrices(const SpringModel& m, const Eigen::VectorXd& x) {
-  std::vector<Mat3> F(m.frames, Mat3::Zero());
+std::vector<Mat3> cluster_matrices(const SpringModel& m, const Eigen::VectorXd& x) {
+  std::vector<Mat3> F(m.clusters, Mat3::Zero());
   for (const Spring& s : m.springs)
-    if (s.frame >= 0) F[s.frame] += s.stiffness * s.vector(x) * s.rest_vector.transpose();
+    if (s.cluster >= 0) F[s.cluster] += s.stiffness * s.vector(x) * s.rest_vector.transpose();
   return F;
 }
 
-std::vector<Mat3> frame_rotations(const SpringModel& m, const Eigen::VectorXd& x) {
-  std::vector<Mat3> R = frame_matrices(m, x);
+std::vector<Mat3> cluster_rotations(const SpringModel& m, const Eigen::VectorXd& x) {
+  std::vector<Mat3> R = cluster_matrices(m, x);
   for (Mat3& r : R) r = best_rotation(r);
   return R;
 }
@@ -119,7 +120,8 @@ RotationCurvature rotation_curvature(const Mat3& F) {
   Vec3 sigma;
   signed_svd(F, c.U, sigma, c.V);
   for (int p = 0; p < 3; ++p) {
-    const double s = sigma[RotationCurvature::kPairs[p][0]] + sigma[RotationCurvature::kPairs[p][1]];
+    const double s =
+        sigma[RotationCurvature::kPairs[p][0]] + sigma[RotationCurvature::kPairs[p][1]];
     c.weight[p] = std::abs(s) < 1e-300 ? 0.0 : 1.0 / s;
   }
   return c;

@@ -1,5 +1,5 @@
-// Spring frames (shape-matched spokes): the best rotation, its derivative, and a framed model's
-// energy, forces and stiffness against finite differences and rigid motions.
+// Spring clusters (shape-matched spokes): the best rotation, its derivative, and a clustered
+// model's energy, forces and stiffness against finite differences and rigid motions.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -7,10 +7,10 @@
 #include <array>
 #include <random>
 
-#include "medspring/model/frame_rotation.hpp"
+#include "medspring/model/cluster_rotation.hpp"
 #include "medspring/model/spring_forces.hpp"
+#include "model/clustered_ball.hpp"
 #include "model/finite_differences.hpp"
-#include "model/framed_ball.hpp"
 
 using namespace medspring;
 
@@ -31,7 +31,7 @@ Mat3 random_spd(std::mt19937& rng) {
 
 }  // namespace
 
-TEST(FrameRotation, BestRotationIsThePolarFactor) {
+TEST(ClusterRotation, BestRotationIsThePolarFactor) {
   std::mt19937 rng(11);
   for (int t = 0; t < 20; ++t) {
     const Mat3 R = random_rotation(rng);
@@ -41,7 +41,7 @@ TEST(FrameRotation, BestRotationIsThePolarFactor) {
   EXPECT_EQ(best_rotation(Mat3::Zero()), Mat3::Identity());
 }
 
-TEST(FrameRotation, AReflectionStillGivesAProperRotationThatBeatsOthers) {
+TEST(ClusterRotation, AReflectionStillGivesAProperRotationThatBeatsOthers) {
   std::mt19937 rng(12);
   for (int t = 0; t < 20; ++t) {
     Mat3 F = random_rotation(rng) * random_spd(rng);
@@ -49,13 +49,15 @@ TEST(FrameRotation, AReflectionStillGivesAProperRotationThatBeatsOthers) {
     const Mat3 R = best_rotation(F);
     EXPECT_NEAR(R.determinant(), 1.0, 1e-10);
     EXPECT_LT((R.transpose() * R - Mat3::Identity()).norm(), 1e-10);
-    for (int k = 0; k < 50; ++k) EXPECT_GE((R.transpose() * F).trace(), (random_rotation(rng).transpose() * F).trace() - 1e-12);
+    for (int k = 0; k < 50; ++k)
+      EXPECT_GE((R.transpose() * F).trace(),
+                (random_rotation(rng).transpose() * F).trace() - 1e-12);
   }
 }
 
-TEST(FrameRotation, BestRotationMatchesTheSignedSvdOnHardFrames) {
+TEST(ClusterRotation, BestRotationMatchesTheSignedSvdOnHardClusters) {
   // The closed form squares F: check it against Jacobi's SVD where that hurts most. Planar
-  // frames (spokes in one plane: sigma_3 = 0), equal singular values (spokes evenly around),
+  // clusters (spokes in one plane: sigma_3 = 0), equal singular values (spokes evenly around),
   // nearly collinear ones (sigma_2 tiny: the SVD's fallback) and reflections.
   std::mt19937 rng(14);
   auto reference = [](const Mat3& F) {
@@ -66,7 +68,8 @@ TEST(FrameRotation, BestRotationMatchesTheSignedSvdOnHardFrames) {
   };
   for (int t = 0; t < 40; ++t) {
     const Mat3 A = random_rotation(rng), B = random_rotation(rng);
-    const std::array<Vec3, 5> sigmas = {Vec3(2, 1, 0), Vec3(1, 1, 0.2), Vec3(1, 1, 1), Vec3(1, 1e-9, 0), Vec3(3, 2, -1)};
+    const std::array<Vec3, 5> sigmas = {Vec3(2, 1, 0), Vec3(1, 1, 0.2), Vec3(1, 1, 1),
+                                        Vec3(1, 1e-9, 0), Vec3(3, 2, -1)};
     for (const Vec3& sigma : sigmas) {
       const Mat3 F = A * sigma.asDiagonal() * B.transpose();
       const Mat3 R = best_rotation(F);
@@ -75,12 +78,13 @@ TEST(FrameRotation, BestRotationMatchesTheSignedSvdOnHardFrames) {
         EXPECT_LT((R - reference(F)).norm(), 1e-12) << sigma.transpose();
       }
       // Collinear springs leave a turn about their line free: any maximiser of tr(R^T F) will do.
-      EXPECT_NEAR((R.transpose() * F).trace(), (reference(F).transpose() * F).trace(), 1e-12) << sigma.transpose();
+      EXPECT_NEAR((R.transpose() * F).trace(), (reference(F).transpose() * F).trace(), 1e-12)
+          << sigma.transpose();
     }
   }
 }
 
-TEST(FrameRotation, RefinementConvergesToTheBestRotation) {
+TEST(ClusterRotation, RefinementConvergesToTheBestRotation) {
   std::mt19937 rng(13);
   for (int t = 0; t < 20; ++t) {
     const Mat3 R = random_rotation(rng);
@@ -96,9 +100,9 @@ TEST(FrameRotation, RefinementConvergesToTheBestRotation) {
   }
 }
 
-TEST(FrameRotation, RotationCurvatureMatchesFiniteDifferences) {
+TEST(ClusterRotation, RotationCurvatureMatchesFiniteDifferences) {
   // phi(F) = tr(R(F)^T F) with R the best rotation: its second difference along dF is the
-  // curvature's three rank-one terms (what the static solver's low-rank part adds per frame).
+  // curvature's three rank-one terms (what the static solver's low-rank part adds per cluster).
   std::mt19937 rng(14);
   std::uniform_real_distribution<double> u(-1, 1);
   const auto phi = [](const Mat3& F) { return (best_rotation(F).transpose() * F).trace(); };
@@ -119,47 +123,49 @@ TEST(FrameRotation, RotationCurvatureMatchesFiniteDifferences) {
   }
 }
 
-TEST(FramedSprings, ModelIsValidAndAtRestInEquilibrium) {
+TEST(ClusteredSprings, ModelIsValidAndAtRestInEquilibrium) {
   Eigen::VectorXd x;
-  SpringModel m = test::framed_ball(1, x);
+  SpringModel m = test::clustered_ball(1, x);
   EXPECT_EQ(validate_model(m), "");
   Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
   add_elastic_forces(m, m.rest_positions, f);
   EXPECT_LT(f.cwiseAbs().maxCoeff(), 1e-12);
-  // A rest vector that is not the spring's rest stencil, or a frame out of range, is refused.
+  // A rest vector that is not the spring's rest stencil, or a cluster out of range, is refused.
   SpringModel bad = m;
   bad.springs.back().rest_vector.x() += 1e-3;
   EXPECT_NE(validate_model(bad).find("rest vector"), std::string::npos);
   bad = m;
-  bad.springs.back().frame = 1;
-  EXPECT_NE(validate_model(bad).find("frame 1 of 1"), std::string::npos);
+  bad.springs.back().cluster = 1;
+  EXPECT_NE(validate_model(bad).find("cluster 1 of 1"), std::string::npos);
 }
 
-TEST(FramedSprings, RigidMotionCostsNothing) {
+TEST(ClusteredSprings, RigidMotionCostsNothing) {
   Eigen::VectorXd x;
-  const SpringModel m = test::framed_ball(2, x);
+  const SpringModel m = test::clustered_ball(2, x);
   std::mt19937 rng(3);
   const Mat3 R = random_rotation(rng);
   Eigen::VectorXd y = m.rest_positions;
-  for (int i = 0; i < m.num_points(); ++i) y.segment<3>(3 * i) = R * y.segment<3>(3 * i) + Vec3(0.01, 0.02, -0.03);
-  // The return springs hold the organ in place; the framed springs alone do not resist.
-  double framed = 0;
-  const std::vector<Mat3> rot = frame_rotations(m, y);
+  for (int i = 0; i < m.num_points(); ++i)
+    y.segment<3>(3 * i) = R * y.segment<3>(3 * i) + Vec3(0.01, 0.02, -0.03);
+  // The return springs hold the organ in place; the clustered springs alone do not resist.
+  double clustered = 0;
+  const std::vector<Mat3> rot = cluster_rotations(m, y);
   for (const Spring& s : m.springs)
-    if (s.frame >= 0) framed += 0.5 * s.stiffness * (s.vector(y) - rot[s.frame] * s.rest_vector).squaredNorm();
-  EXPECT_LT(framed, 1e-20);
+    if (s.cluster >= 0)
+      clustered += 0.5 * s.stiffness * (s.vector(y) - rot[s.cluster] * s.rest_vector).squaredNorm();
+  EXPECT_LT(clustered, 1e-20);
   EXPECT_LT((rot[0] - R).norm(), 1e-10);
 }
 
-TEST(FramedSprings, ForcesAreMinusTheEnergyGradient) {
+TEST(ClusteredSprings, ForcesAreMinusTheEnergyGradient) {
   Eigen::VectorXd x;
-  const SpringModel m = test::framed_ball(4, x);
+  const SpringModel m = test::clustered_ball(4, x);
   test::expect_forces_are_minus_the_energy_gradient(m, x, 1);
 }
 
-TEST(FramedSprings, StiffnessIsTheForceJacobianWithTheRotationsCoupling) {
+TEST(ClusteredSprings, StiffnessIsTheForceJacobianWithTheRotationsCoupling) {
   Eigen::VectorXd x;
-  const SpringModel m = test::framed_ball(5, x, 4e-3);
+  const SpringModel m = test::clustered_ball(5, x, 4e-3);
   const Eigen::MatrixXd K(stiffness_matrix(m, x, false));
   EXPECT_LT((K - K.transpose()).norm(), 1e-7 * K.norm());
   const Eigen::MatrixXd P(stiffness_matrix(m, x, true));
