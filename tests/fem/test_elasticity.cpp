@@ -13,7 +13,8 @@ namespace medspring {
 namespace {
 
 const Lame kLame = lame_from_young(5e3, 0.45);
-const Material kMaterials[] = {Material::NeoHookean, Material::Corotational};
+const Material kMaterials[] = {Material::NeoHookean, Material::NeoHookeanIsochoric,
+                               Material::Corotational};
 
 Mat3 random_deformation(std::mt19937& rng, double amount) {
   std::uniform_real_distribution<double> u(-amount, amount);
@@ -112,6 +113,7 @@ TEST(Elasticity, NeoHookeanRefusesInversionAndCorotationalDoesNot) {
   Mat3 F = Mat3::Identity();
   F(2, 2) = -0.5;
   EXPECT_TRUE(std::isinf(strain_energy_density(Material::NeoHookean, F, kLame)));
+  EXPECT_TRUE(std::isinf(strain_energy_density(Material::NeoHookeanIsochoric, F, kLame)));
   EXPECT_TRUE(std::isfinite(strain_energy_density(Material::Corotational, F, kLame)));
   EXPECT_GT(strain_energy_density(Material::Corotational, F, kLame),
             strain_energy_density(Material::Corotational, Mat3::Identity(), kLame));
@@ -143,6 +145,26 @@ TEST(Elasticity, ProjectionClampsOnlyNegativeModes) {
   EXPECT_GE(Eigen::SelfAdjointEigenSolver<Mat9>(p).eigenvalues().minCoeff(), -1e-9 * a.norm());
   const Mat9 spd = p + 1e-3 * a.norm() * Mat9::Identity();
   EXPECT_LT((project_psd(spd) - spd).norm(), 1e-12 * spd.norm());
+}
+
+TEST(Elasticity, TheIsochoricFormSplitsShapeFromVolume) {
+  // A change of volume alone (F = s I) costs only K/2 (J - 1)^2; a change of shape at constant
+  // volume only mu/2 (I1 - 3), whatever its size; CalculiX's C10 = mu/2 and D1 = 2/K.
+  const double K = bulk_modulus(kLame);
+  EXPECT_NEAR(K, kLame.lambda + 2 * kLame.mu / 3, 1e-9);
+  for (double s : {0.9, 1.05, 1.2}) {
+    const double J = s * s * s;
+    EXPECT_NEAR(strain_energy_density(Material::NeoHookeanIsochoric, s * Mat3::Identity(), kLame),
+                K / 2 * (J - 1) * (J - 1), 1e-9 * K);
+  }
+  for (double a : {0.7, 1.3, 2.0}) {
+    const Mat3 F = Vec3(a, 1 / std::sqrt(a), 1 / std::sqrt(a)).asDiagonal();
+    EXPECT_NEAR(strain_energy_density(Material::NeoHookeanIsochoric, F, kLame),
+                kLame.mu / 2 * (F.squaredNorm() - 3), 1e-9 * kLame.mu);
+  }
+  EXPECT_EQ(parse_material("isochoric"), Material::NeoHookeanIsochoric);
+  EXPECT_EQ(parse_material(material_name(Material::NeoHookeanIsochoric)),
+            Material::NeoHookeanIsochoric);
 }
 
 TEST(Elasticity, LameConstantsFromYoungsModulus) {

@@ -16,7 +16,8 @@
 namespace medspring {
 namespace {
 
-const Material kMaterials[] = {Material::NeoHookean, Material::Corotational};
+const Material kMaterials[] = {Material::NeoHookean, Material::NeoHookeanIsochoric,
+                               Material::Corotational};
 
 std::vector<int> nodes_where(const TetMesh& mesh, const std::function<bool(const Vec3&)>& pick) {
   std::vector<int> out;
@@ -146,10 +147,19 @@ TEST(Statics, PatchTestReproducesAnAffineDeformationExactly) {
   }
 }
 
-// Nominal axial stress and lateral stress of a neo-Hookean solid stretched by l1 along z and
-// l2 across it.
-void neo_hookean_uniaxial(const Lame& p, double l1, double l2, double& axial, double& lateral) {
-  const double lnJ = std::log(l1 * l2 * l2);
+// Nominal axial stress and lateral stress of a neo-Hookean solid (either form) stretched by l1
+// along z and l2 across it: the energy's derivatives by the principal stretches.
+void neo_hookean_uniaxial(Material m, const Lame& p, double l1, double l2, double& axial,
+                          double& lateral) {
+  const double J = l1 * l2 * l2;
+  if (m == Material::NeoHookeanIsochoric) {
+    const double c = p.mu * std::pow(J, -2.0 / 3), I1 = l1 * l1 + 2 * l2 * l2;
+    const double K = bulk_modulus(p);
+    axial = c * (l1 - I1 / (3 * l1)) + K * (J - 1) * J / l1;
+    lateral = c * (l2 - I1 / (3 * l2)) + K * (J - 1) * J / l2;
+    return;
+  }
+  const double lnJ = std::log(J);
   axial = p.mu * (l1 - 1 / l1) + p.lambda * lnJ / l1;
   lateral = p.mu * (l2 - 1 / l2) + p.lambda * lnJ / l2;
 }
@@ -166,46 +176,49 @@ double increasing_root(F f, double lo, double hi) {
 
 TEST(Statics, UniaxialCompressionMatchesTheAnalyticNeoHookeanStress) {
   // A cube on rollers (each face at 0 held in its normal direction only) under a uniform
-  // nominal pressure T on top: the stretches must satisfy P_zz = -T and P_xx = P_yy = 0.
+  // nominal pressure T on top: the stretches must satisfy P_zz = -T and P_xx = P_yy = 0, for
+  // both forms of the energy.
   const double a = 0.01;
   const TetMesh mesh = box_tet_mesh(Vec3::Zero(), Vec3(a, a, a), Vec3i(2, 2, 2));
   const Lame lame = lame_from_young(5e3, 0.45);
-  const FemModel fem(mesh, Material::NeoHookean, lame, "cube");
-  for (double T : {300.0, 1200.0}) {  // pascals: about 6% and 25% strain
-    StaticLoads loads;
-    for (int i = 0; i < mesh.num_nodes(); ++i)
-      for (int axis = 0; axis < 3; ++axis)
-        if (mesh.nodes[i][axis] < 1e-9) loads.fixed_coords.push_back(3 * i + axis);
-    loads.force = traction_load(
-        mesh, [&](const Vec3& X) { return X.z() > a - 1e-9; }, Vec3(0, 0, -T * a * a));
-    StaticOptions options;
-    options.tolerance = 1e-10;
-    const StaticResult r = solve_static(fem, loads, fem.rest_positions(), options, "compression");
-    ASSERT_TRUE(r.converged);
-    // Every node moved homogeneously; read the stretches off the far corner.
-    const int corner = mesh.num_nodes() - 1;
-    const double l1 = r.x[3 * corner + 2] / a, l2 = r.x[3 * corner] / a;
-    EXPECT_NEAR(r.x[3 * corner + 1] / a, l2, 1e-9);
-    // The analytic answer: l2(l1) from the free lateral faces, then l1 from the load.
-    auto lateral_free = [&](double l1_) {
-      return increasing_root(
-          [&](double l2_) {
+  for (Material m : {Material::NeoHookean, Material::NeoHookeanIsochoric}) {
+    const FemModel fem(mesh, m, lame, "cube");
+    for (double T : {300.0, 1200.0}) {  // pascals: about 6% and 25% strain
+      StaticLoads loads;
+      for (int i = 0; i < mesh.num_nodes(); ++i)
+        for (int axis = 0; axis < 3; ++axis)
+          if (mesh.nodes[i][axis] < 1e-9) loads.fixed_coords.push_back(3 * i + axis);
+      loads.force = traction_load(
+          mesh, [&](const Vec3& X) { return X.z() > a - 1e-9; }, Vec3(0, 0, -T * a * a));
+      StaticOptions options;
+      options.tolerance = 1e-10;
+      const StaticResult r = solve_static(fem, loads, fem.rest_positions(), options, "compression");
+      ASSERT_TRUE(r.converged);
+      // Every node moved homogeneously; read the stretches off the far corner.
+      const int corner = mesh.num_nodes() - 1;
+      const double l1 = r.x[3 * corner + 2] / a, l2 = r.x[3 * corner] / a;
+      EXPECT_NEAR(r.x[3 * corner + 1] / a, l2, 1e-9);
+      // The analytic answer: l2(l1) from the free lateral faces, then l1 from the load.
+      auto lateral_free = [&](double l1_) {
+        return increasing_root(
+            [&](double l2_) {
+              double ax, lat;
+              neo_hookean_uniaxial(m, lame, l1_, l2_, ax, lat);
+              return lat;
+            },
+            0.5, 2.0);
+      };
+      const double want_l1 = increasing_root(
+          [&](double l1_) {
             double ax, lat;
-            neo_hookean_uniaxial(lame, l1_, l2_, ax, lat);
-            return lat;
+            neo_hookean_uniaxial(m, lame, l1_, lateral_free(l1_), ax, lat);
+            return ax + T;
           },
-          0.5, 2.0);
-    };
-    const double want_l1 = increasing_root(
-        [&](double l1_) {
-          double ax, lat;
-          neo_hookean_uniaxial(lame, l1_, lateral_free(l1_), ax, lat);
-          return ax + T;
-        },
-        0.3, 1.0);
-    EXPECT_NEAR(l1, want_l1, 1e-8) << "T = " << T;
-    EXPECT_NEAR(l2, lateral_free(want_l1), 1e-8) << "T = " << T;
-    EXPECT_LT(l1, 1 - 0.04 * T / 300);  // it did compress, by more under more load
+          0.3, 1.0);
+      EXPECT_NEAR(l1, want_l1, 1e-8) << material_name(m) << " T = " << T;
+      EXPECT_NEAR(l2, lateral_free(want_l1), 1e-8) << material_name(m) << " T = " << T;
+      EXPECT_LT(l1, 1 - 0.04 * T / 300);  // it did compress, by more under more load
+    }
   }
 }
 

@@ -1,7 +1,8 @@
 # The finite-element reference: tetrahedral meshes (TetGen, run as a program), hyperelastic
-# materials on linear tets, and a static Newton solver shared with the spring models.
+# materials on linear and quadratic tets, and a static Newton solver shared with the spring models.
 add_library(medspring_fem STATIC
   tet_mesh.cpp
+  quadratic_mesh.cpp
   elasticity.cpp
   fem_model.cpp
   statics.cpp

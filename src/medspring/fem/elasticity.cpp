@@ -11,12 +11,23 @@ namespace medspring {
 
 Material parse_material(const std::string& name, const std::string& flag) {
   if (name == "neo-hookean" || name == "neohookean" || name == "nh") return Material::NeoHookean;
+  if (name == "neo-hookean-isochoric" || name == "isochoric") return Material::NeoHookeanIsochoric;
   if (name == "corotational" || name == "corot") return Material::Corotational;
-  throw InputError(flag + " " + name, "is not a material: expected neo-hookean or corotational");
+  throw InputError(
+      flag + " " + name,
+      "is not a material: expected neo-hookean, neo-hookean-isochoric or corotational");
 }
 
 const char* material_name(Material m) {
-  return m == Material::NeoHookean ? "neo-hookean" : "corotational";
+  switch (m) {
+    case Material::NeoHookean:
+      return "neo-hookean";
+    case Material::NeoHookeanIsochoric:
+      return "neo-hookean-isochoric";
+    case Material::Corotational:
+      break;
+  }
+  return "corotational";
 }
 
 Lame lame_from_young(double E, double nu, const std::string& where) {
@@ -65,7 +76,17 @@ Mat3 cross_matrix(const Vec3& w) {
 
 }  // namespace
 
+double bulk_modulus(const Lame& p) {
+  return p.lambda + 2 * p.mu / 3;
+}
+
 double strain_energy_density(Material m, const Mat3& F, const Lame& p) {
+  if (m == Material::NeoHookeanIsochoric) {
+    const double J = F.determinant();
+    if (!(J > 0)) return std::numeric_limits<double>::infinity();
+    return 0.5 * p.mu * (std::pow(J, -2.0 / 3) * F.squaredNorm() - 3) +
+           0.5 * bulk_modulus(p) * (J - 1) * (J - 1);
+  }
   if (m == Material::NeoHookean) {
     const double J = F.determinant();
     if (!(J > 0)) return std::numeric_limits<double>::infinity();
@@ -79,6 +100,12 @@ double strain_energy_density(Material m, const Mat3& F, const Lame& p) {
 }
 
 Mat3 first_piola(Material m, const Mat3& F, const Lame& p) {
+  if (m == Material::NeoHookeanIsochoric) {
+    const double J = F.determinant();
+    const Mat3 FinvT = F.inverse().transpose();
+    return p.mu * std::pow(J, -2.0 / 3) * (F - F.squaredNorm() / 3 * FinvT) +
+           bulk_modulus(p) * (J - 1) * J * FinvT;
+  }
   if (m == Material::NeoHookean) {
     const double J = F.determinant();
     const Mat3 FinvT = F.inverse().transpose();
@@ -91,6 +118,25 @@ Mat3 first_piola(Material m, const Mat3& F, const Lame& p) {
 
 Mat9 piola_tangent(Material m, const Mat3& F, const Lame& p) {
   Mat9 a;
+  if (m == Material::NeoHookeanIsochoric) {
+    // With d = F^-T : dF (J's relative change) and dF^-T = -F^-T dF^T F^-T:
+    // dP = mu J^-2/3 [dF - 2/3 (F : dF) F^-T + I1/3 F^-T dF^T F^-T - 2/3 d (F - I1/3 F^-T)]
+    //    + K [(2 J - 1) J d F^-T - (J - 1) J F^-T dF^T F^-T]
+    const double J = F.determinant(), I1 = F.squaredNorm(), K = bulk_modulus(p);
+    const double c = p.mu * std::pow(J, -2.0 / 3);
+    const Mat3 FinvT = F.inverse().transpose();
+    const Mat3 deviatoric = F - I1 / 3 * FinvT;
+    for (int k = 0; k < 9; ++k) {
+      const Mat3 dF = basis(k);
+      const double d = FinvT.cwiseProduct(dF).sum();
+      const Mat3 turn = FinvT * dF.transpose() * FinvT;
+      const Mat3 dP = c * (dF - 2.0 / 3 * F.cwiseProduct(dF).sum() * FinvT + I1 / 3 * turn -
+                           2.0 / 3 * d * deviatoric) +
+                      K * ((2 * J - 1) * J * d * FinvT - (J - 1) * J * turn);
+      a.col(k) = Eigen::Map<const Eigen::Matrix<double, 9, 1>>(dP.data());
+    }
+    return a;
+  }
   if (m == Material::NeoHookean) {
     // dP = mu dF + lambda (F^-T : dF) F^-T - (lambda ln J - mu) F^-T dF^T F^-T
     const Mat3 FinvT = F.inverse().transpose();

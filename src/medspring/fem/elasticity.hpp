@@ -6,6 +6,10 @@
 /// Compressible neo-Hookean (Bonet & Wood 2008, eq. 6.27):
 ///     psi = mu/2 (tr(F^T F) - 3) - mu ln J + lambda/2 (ln J)^2,          J = det F > 0
 ///     P   = mu F + (lambda ln J - mu) F^-T
+/// Neo-Hookean with the isochoric split (Simo & Hughes 1998; CalculiX's, Abaqus's and FEBio's
+/// `NEO HOOKE`, with C10 = mu/2 and D1 = 2/K):
+///     psi = mu/2 (J^-2/3 I1 - 3) + K/2 (J - 1)^2,        I1 = tr(F^T F), K = lambda + 2 mu / 3
+///     P   = mu J^-2/3 (F - I1/3 F^-T) + K (J - 1) J F^-T
 /// Corotational linear (McAdams et al. 2011), with F = R S its polar decomposition:
 ///     psi = mu |F - R|^2 + lambda/2 (tr S - 3)^2
 ///     P   = 2 mu (F - R) + lambda (tr S - 3) R
@@ -24,9 +28,11 @@ namespace medspring {
 
 using Mat9 = Eigen::Matrix<double, 9, 9>;
 
-enum class Material { NeoHookean, Corotational };
+/// NeoHookean: the compressible form above; NeoHookeanIsochoric: the isochoric split.
+enum class Material { NeoHookean, NeoHookeanIsochoric, Corotational };
 
-/// @brief Parses "neo-hookean" (also "neohookean", "nh") or "corotational" (also "corot").
+/// @brief Parses "neo-hookean" (also "neohookean", "nh"), "neo-hookean-isochoric" (also
+/// "isochoric") or "corotational" (also "corot").
 /// @throws InputError naming `flag` otherwise
 Material parse_material(const std::string& name, const std::string& flag = "--material");
 const char* material_name(Material m);
@@ -38,8 +44,11 @@ struct Lame {
 /// @brief From Young's modulus E (Pa) and Poisson's ratio nu.
 /// @throws InputError(where, ...) unless E > 0 and -1 < nu < 1/2
 Lame lame_from_young(double E, double nu, const std::string& where = "material");
+/// @brief The bulk modulus K = lambda + 2 mu / 3 (Pa).
+double bulk_modulus(const Lame& p);
 
-/// @brief Strain energy density (J/m^3); +infinity for neo-Hookean when det F <= 0 (inverted).
+/// @brief Strain energy density (J/m^3); +infinity for both neo-Hookean forms when det F <= 0
+/// (inverted).
 double strain_energy_density(Material m, const Mat3& F, const Lame& p);
 /// @brief First Piola-Kirchhoff stress dpsi/dF (Pa).
 Mat3 first_piola(Material m, const Mat3& F, const Lame& p);
