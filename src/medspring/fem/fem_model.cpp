@@ -52,7 +52,7 @@ const Barycentric& quadrature_point(int per_tet, int q) {
 
 // The reference gradients at every quadrature point, computed once per order.
 const std::vector<Vec3>& reference_table(int per_tet) {
-  static const std::array<std::vector<Vec3>, 2> tables = [] {
+  static const std::array<std::vector<Vec3>, 2> kTables = [] {
     std::array<std::vector<Vec3>, 2> t;
     for (int order = 0; order < 2; ++order) {
       const int n = order == 0 ? 4 : 10;
@@ -62,7 +62,7 @@ const std::vector<Vec3>& reference_table(int per_tet) {
     }
     return t;
   }();
-  return tables[per_tet == 4 ? 0 : 1];
+  return kTables[per_tet == 4 ? 0 : 1];
 }
 
 }  // namespace

@@ -123,6 +123,10 @@ struct Problem {
 struct Penalty {
   double energy, force, stiffness;  // phi, phi', phi''
 };
+// The cubic start's width, of the sphere's radius: wide enough that Newton sees a smooth
+// stiffness, narrow enough that the contact is felt at once.
+constexpr double kPenaltySmoothing = 0.02;
+
 Penalty contact_penalty(double kc, double width, double pen) {
   if (pen <= 0) return {0, 0, 0};
   if (pen < width)
@@ -141,7 +145,7 @@ double contact_energy(const Problem& p, const Eigen::VectorXd& x,
   double e = 0;
   for (const StaticSphere& s : spheres)
     for (const ContactSample& c : p.samples)
-      e += contact_penalty(p.kc, 0.02 * s.radius,
+      e += contact_penalty(p.kc, kPenaltySmoothing * s.radius,
                            s.radius - (sample_position(c, x) - s.center).norm())
                .energy;
   return e;
@@ -162,7 +166,7 @@ Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x,
       const double d = y.norm(), pen = s.radius - d;
       if (pen <= 0) continue;
       const Vec3 normal = d > 0 ? Vec3(y / d) : Vec3::UnitZ();
-      const Penalty pe = contact_penalty(p.kc, 0.02 * s.radius, pen);
+      const Penalty pe = contact_penalty(p.kc, kPenaltySmoothing * s.radius, pen);
       for (int k = 0; k < c.count; ++k)
         g.segment<3>(3 * c.point[k]) -= c.weight[k] * pe.force * normal;
       on_spheres -= pe.force * normal;
@@ -375,23 +379,20 @@ bool moves_freely(const Problem& p, const Eigen::SparseMatrix<double>& h,
   return false;
 }
 
-}  // namespace
-
-StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
-                          const Eigen::VectorXd& x0, const StaticOptions& options,
-                          const std::string& name) {
-  Problem p{energy, loads, 0, {}, 0, 0, {}};
-  p.n = energy.num_points();
+// Checks the loads against the energy's points and sets which coordinates are free.
+void check_and_index(Problem& p, const Eigen::VectorXd& x0, const StaticOptions& options,
+                     const std::string& name) {
+  const StaticLoads& loads = p.loads;
+  const auto check_size = [&](Eigen::Index size, const char* what) {
+    if (size != 0 && size != 3 * p.n)
+      throw InputError(name, std::string(what) + " has " + std::to_string(size) +
+                                 " entries, expected " + std::to_string(3 * p.n));
+  };
   if (x0.size() != 3 * p.n)
     throw InputError(name, "the start has " + std::to_string(x0.size()) +
                                " coordinates, expected " + std::to_string(3 * p.n));
-  if (loads.force.size() != 0 && loads.force.size() != 3 * p.n)
-    throw InputError(name, "the force vector has " + std::to_string(loads.force.size()) +
-                               " entries, expected " + std::to_string(3 * p.n));
-  if (loads.force_start.size() != 0 && loads.force_start.size() != 3 * p.n)
-    throw InputError(name, "the starting force vector has " +
-                               std::to_string(loads.force_start.size()) + " entries, expected " +
-                               std::to_string(3 * p.n));
+  check_size(loads.force.size(), "the force vector");
+  check_size(loads.force_start.size(), "the starting force vector");
   if (loads.targets.size() != loads.fixed.size())
     throw InputError(name, "each held point needs one target (" +
                                std::to_string(loads.fixed.size()) + " points, " +
@@ -417,252 +418,328 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
   for (int i : loads.contact_points) check_point(i, "contact point");
   for (const Face& f : loads.contact_faces)
     for (int i : f) check_point(i, "contact face corner");
-  p.samples = contact_samples(loads);
   for (const StaticSphere& s : loads.spheres)
     if (!(s.radius > 0)) throw InputError(name, "a sphere's radius must be positive");
   p.free_index.assign(3 * p.n, -1);
   for (int c = 0; c < 3 * p.n; ++c)
     if (!held[c]) p.free_index[c] = p.free_count++;
+}
 
-  StaticResult r;
-  r.x = x0;
+// The contact stiffness: the option's, or a hundred times the mean stiffness of the points
+// the samples blend (h0: the Hessian at the start).
+double contact_stiffness(const Problem& p, const Eigen::SparseMatrix<double>& h0,
+                         const StaticOptions& options) {
+  if (options.contact_stiffness > 0) return options.contact_stiffness;
+  double k = 0;
+  int count = 0;
+  for (const ContactSample& c : p.samples)
+    for (int j = 0; j < c.count; ++j, ++count) {
+      const int i = c.point[j];
+      k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) +
+            h0.coeff(3 * i + 2, 3 * i + 2)) /
+           3;
+    }
+  constexpr double kPenaltyOverTissue = 1e2;  // stiff enough to keep the probe's depth within
+                                              // 2% of its travel, soft enough for Newton
+  return kPenaltyOverTissue * std::max(k / std::max(1, count), 1e-12);
+}
+
+// One static solve: the loads' increments, each by Newton from a linear predictor.
+class StaticSolve {
+ public:
+  StaticSolve(const Problem& p, const Eigen::VectorXd& x0, const StaticOptions& options,
+              const std::string& name)
+      : m_p(p), m_x0(x0), m_options(options), m_name(name), m_spheres(p.loads.spheres) {
+    m_r.x = x0;
+    m_g.resize(3 * p.n);
+  }
+  StaticResult run();
+
+ private:
+  void set_loads(double s, Eigen::VectorXd& x);
+  Eigen::VectorXd free_gradient(const Eigen::VectorXd& x, double& residual);
+  Eigen::SparseMatrix<double> full_hessian(const Eigen::VectorXd& x, bool project) const;
+  LowRank low_rank_at(const Eigen::VectorXd& x, bool project) const;
+  Eigen::VectorXd solve_free(Eigen::SparseMatrix<double> a, const LowRank& low,
+                             const Eigen::VectorXd& rhs);
+  Eigen::VectorXd scatter(const Eigen::VectorXd& x, const Eigen::VectorXd& dx, double alpha) const;
+  Eigen::VectorXd newton_step(const Eigen::VectorXd& x, const Eigen::VectorXd& gf, double damping,
+                              double& diag_scale, bool& exact);
+  bool newton(Eigen::VectorXd& x);
+  Eigen::VectorXd predict(double s_next);
+  bool increment(double& s, double& ds);
+
+  const Problem& m_p;
+  const Eigen::VectorXd& m_x0;
+  const StaticOptions& m_options;
+  const std::string& m_name;
+  StaticResult m_r;
+  // The exact tangent's and the projected one's: their patterns differ (the exact one has the
+  // clusters' extra unknowns), and each keeps its own symbolic analysis.
+  Tangent m_exact, m_projected;
+  Eigen::VectorXd m_force;              // at the current load fraction
+  std::vector<StaticSphere> m_spheres;  // at the current load fraction
+  Eigen::VectorXd m_g;                  // the last gradient of the total energy
+  std::vector<Eigen::Triplet<double>> m_contact_h, m_contact_transverse;
+};
+
+// Loads at fraction s of the way: the force, the held points' positions, the spheres.
+void StaticSolve::set_loads(double s, Eigen::VectorXd& x) {
+  const StaticLoads& loads = m_p.loads;
+  m_force = loads.force.size() ? Eigen::VectorXd(s * loads.force) : Eigen::VectorXd();
+  if (loads.force_start.size()) {
+    if (!m_force.size()) m_force = Eigen::VectorXd::Zero(3 * m_p.n);
+    m_force += (1 - s) * loads.force_start;
+  }
+  for (size_t k = 0; k < loads.fixed.size(); ++k) {
+    const int i = loads.fixed[k];
+    x.segment<3>(3 * i) = m_x0.segment<3>(3 * i) + s * (loads.targets[k] - m_x0.segment<3>(3 * i));
+  }
+  for (size_t k = 0; k < m_spheres.size(); ++k)
+    m_spheres[k].center =
+        loads.spheres[k].start + s * (loads.spheres[k].center - loads.spheres[k].start);
+}
+
+// The gradient of the total energy at x; returns the free part, and the relative residual.
+Eigen::VectorXd StaticSolve::free_gradient(const Eigen::VectorXd& x, double& residual) {
+  m_p.energy.gradient(x, m_g);
+  if (m_force.size()) m_g -= m_force;
+  m_contact_h.clear();
+  m_contact_transverse.clear();
+  m_r.max_penetration = 0;
+  m_r.contact_force = add_contact(m_p, x, m_spheres, m_g, &m_contact_h, &m_contact_transverse,
+                                  &m_r.max_penetration);
+  Eigen::VectorXd gf(m_p.free_count);
+  double g_held = 0;
+  for (int c = 0; c < 3 * m_p.n; ++c)
+    if (m_p.free_index[c] >= 0)
+      gf(m_p.free_index[c]) = m_g(c);
+    else
+      g_held += m_g(c) * m_g(c);
+  const double scale =
+      (m_force.size() ? m_force.norm() : 0.0) + std::sqrt(g_held) + m_r.contact_force.norm();
+  residual = scale > 0 ? gf.norm() / scale : gf.norm();
+  return gf;
+}
+
+// The Hessian at x (after free_gradient at x, for the contact blocks), projected or exact.
+Eigen::SparseMatrix<double> StaticSolve::full_hessian(const Eigen::VectorXd& x,
+                                                      bool project) const {
+  Eigen::SparseMatrix<double> h = m_p.energy.hessian(x, project);
+  // Into the existing entries (a contact sample's corners share a face, so they are coupled
+  // already): the pattern stays the one analysed.
+  for (const Eigen::Triplet<double>& t : m_contact_h) h.coeffRef(t.row(), t.col()) += t.value();
+  if (!project)
+    for (const Eigen::Triplet<double>& t : m_contact_transverse)
+      h.coeffRef(t.row(), t.col()) += t.value();
+  return h;
+}
+
+// The energy's low-rank part at x: on the free coordinates, and (for the predictor) on all.
+LowRank StaticSolve::low_rank_at(const Eigen::VectorXd& x, bool project) const {
+  LowRank low;
+  low.all_q = m_p.energy.low_rank(x, project, low.all_coef);
+  // A term whose weight vanishes adds nothing (and has no 1 / coef).
+  std::vector<Eigen::Triplet<double>> t;
+  std::vector<double> kept;
+  for (int k = 0; k < low.all_q.outerSize(); ++k) {
+    if (low.all_coef[k] == 0) continue;
+    for (Eigen::SparseMatrix<double>::InnerIterator it(low.all_q, k); it; ++it)
+      if (m_p.free_index[it.row()] >= 0)
+        t.emplace_back(m_p.free_index[it.row()], int(kept.size()), it.value());
+    kept.push_back(low.all_coef[k]);
+  }
+  low.coef = Eigen::Map<const Eigen::VectorXd>(kept.data(), Eigen::Index(kept.size()));
+  low.q.resize(m_p.free_count, low.coef.size());
+  low.q.setFromTriplets(t.begin(), t.end());
+  return low;
+}
+
+// Solves a dx = rhs, shifting a semidefinite a until it factors.
+Eigen::VectorXd StaticSolve::solve_free(Eigen::SparseMatrix<double> a, const LowRank& low,
+                                        const Eigen::VectorXd& rhs) {
+  constexpr int kShifts = 8;            // shifts of 1e-8 .. 1e-1 of the mean diagonal
+  constexpr double kFirstShift = 1e-8;  // below any physical stiffness of the body
+  const double mean_diag = a.diagonal().mean();
+  for (int attempt = 0; attempt < kShifts; ++attempt) {
+    if (m_projected.factor(a, low)) {
+      Eigen::VectorXd dx = m_projected.solve(rhs);
+      if (dx.allFinite()) return dx;
+    }
+    for (int c = 0; c < m_p.free_count; ++c)
+      a.coeffRef(c, c) += kFirstShift * std::pow(10.0, attempt) * mean_diag;
+  }
+  throw InputError(m_name,
+                   "the static system would not factor: the body is not held firmly enough");
+}
+
+Eigen::VectorXd StaticSolve::scatter(const Eigen::VectorXd& x, const Eigen::VectorXd& dx,
+                                     double alpha) const {
+  Eigen::VectorXd y = x;
+  for (int c = 0; c < 3 * m_p.n; ++c)
+    if (m_p.free_index[c] >= 0) y(c) += alpha * dx(m_p.free_index[c]);
+  return y;
+}
+
+// The Newton direction at x: the exact tangent where it is positive definite (near a stable
+// equilibrium: quadratic convergence) and no damping is on, else the projected one plus the
+// damping (always a descent direction).
+Eigen::VectorXd StaticSolve::newton_step(const Eigen::VectorXd& x, const Eigen::VectorXd& gf,
+                                         double damping, double& diag_scale, bool& exact) {
+  // The damping's scale: the first tangent's mean diagonal.
+  const auto set_scale = [&](const Eigen::SparseMatrix<double>& a) {
+    if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
+  };
+  Eigen::VectorXd dx;
+  exact = false;
+  if (damping == 0) {
+    const Eigen::SparseMatrix<double> a = free_block(m_p, full_hessian(x, false));
+    set_scale(a);
+    if (m_exact.factor(a, low_rank_at(x, false))) dx = m_exact.solve(-gf);
+    exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
+  }
+  if (exact) return dx;
+  const LowRank low = low_rank_at(x, true);
+  Eigen::SparseMatrix<double> a = free_block(m_p, full_hessian(x, true));
+  set_scale(a);
+  for (int c = 0; c < m_p.free_count; ++c) a.coeffRef(c, c) += damping;
+  return solve_free(a, low, -gf);
+}
+
+// Newton from x at the current loads; true when it reaches the tolerance. Where the full
+// step does not decrease the energy enough (past a buckling point, say), a damping term
+// (Levenberg-Marquardt: the projected tangent plus d I) shortens and turns the steps toward
+// steepest descent, so the solve goes downhill to a stable state; it fades as steps succeed.
+bool StaticSolve::newton(Eigen::VectorXd& x) {
+  constexpr int kBacktracks = 12;   // halvings of a step: down to 1/4096 of it
+  constexpr double kArmijo = 1e-4;  // sufficient decrease, the usual choice (Nocedal-Wright)
+  constexpr double kRoundingSlack = 1e-12;  // near the solution the energy's change drops below
+                                            // its rounding error
+  double damping = 0, diag_scale = 0;
+  for (int it = 0; it < m_options.max_iterations && m_r.iterations < m_options.max_total_iterations;
+       ++it) {
+    const Eigen::VectorXd gf = free_gradient(x, m_r.residual);
+    if (!std::isfinite(m_r.residual)) return false;
+    if (m_r.residual <= m_options.tolerance || gf.size() == 0) return true;
+    bool exact = false;
+    const Eigen::VectorXd dx = newton_step(x, gf, damping, diag_scale, exact);
+    ++m_r.iterations;
+    const double e0 = total_energy(m_p, x, m_force, m_spheres), slope = gf.dot(dx);
+    double alpha = 1;
+    bool accepted = false;
+    for (int ls = 0; ls < kBacktracks; ++ls, alpha *= 0.5) {
+      Eigen::VectorXd trial = scatter(x, dx, alpha);
+      const double e = total_energy(m_p, trial, m_force, m_spheres);
+      if (std::isfinite(e) && e <= e0 + kArmijo * alpha * slope + kRoundingSlack * std::abs(e0)) {
+        x = std::move(trial);
+        accepted = true;
+        break;
+      }
+    }
+    logger().trace("{}: Newton {} residual {:.3e} {} tangent, damping {:.1e}, step {}", m_name,
+                   m_r.iterations, m_r.residual, exact ? "exact" : "projected",
+                   damping / diag_scale, accepted ? alpha : 0.0);
+    // Levenberg-Marquardt's schedule: fade after full steps, grow after short or failed ones.
+    if (accepted && alpha == 1) {
+      damping = damping < 1e-6 * diag_scale ? 0.0 : damping / 10;
+    } else if (accepted) {
+      damping = std::max(4 * damping, 1e-4 * diag_scale);
+    } else {
+      damping = std::max(16 * damping, 1e-2 * diag_scale);
+      if (damping > 1e10 * diag_scale) return false;  // no descent left
+    }
+  }
+  free_gradient(x, m_r.residual);
+  return m_r.residual <= m_options.tolerance;
+}
+
+// Predictor: the linear response to the increment to s_next, from the last equilibrium
+// (where the energy is finite), so points next to moved ones move with them.
+Eigen::VectorXd StaticSolve::predict(double s_next) {
+  double unused;
+  Eigen::VectorXd trial = m_r.x;
+  set_loads(s_next, trial);
+  const Eigen::VectorXd gf = free_gradient(m_r.x, unused);  // new loads at the old positions
+  const Eigen::SparseMatrix<double> h = full_hessian(m_r.x, true);
+  const LowRank low = low_rank_at(m_r.x, true);
+  Eigen::VectorXd lift = Eigen::VectorXd::Zero(3 * m_p.n);
+  for (int c = 0; c < 3 * m_p.n; ++c)
+    if (m_p.free_index[c] < 0) lift(c) = trial(c) - m_r.x(c);
+  Eigen::VectorXd coupled = h * lift;
+  if (low.all_coef.size() > 0)
+    coupled += low.all_q * low.all_coef.cwiseProduct(low.all_q.transpose() * lift);
+  Eigen::VectorXd rhs(m_p.free_count);
+  for (int c = 0; c < 3 * m_p.n; ++c)
+    if (m_p.free_index[c] >= 0) rhs(m_p.free_index[c]) = -(gf(m_p.free_index[c]) + coupled(c));
+  Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(m_p, h), low, rhs), 1.0);
+  if (!std::isfinite(total_energy(m_p, predicted, m_force, m_spheres))) predicted = trial;
+  return predicted;
+}
+
+// One increment from s by ds: true to go on, false when the solve stops here.
+bool StaticSolve::increment(double& s, double& ds) {
+  constexpr int kHalvings = 4;  // an increment halves at most to 1/16 of the first
+  const double s_next = std::min(1.0, s + ds);
+  Eigen::VectorXd predicted = predict(s_next);
+  const bool ok =
+      std::isfinite(total_energy(m_p, predicted, m_force, m_spheres)) && newton(predicted);
+  if (!ok && m_r.iterations >= m_options.max_total_iterations) {
+    if (m_options.warn)
+      logger().warn(
+          "{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual "
+          "{:.2e})",
+          m_name, s_next, m_r.iterations, m_r.residual);
+    m_r.x = predicted;
+    m_r.converged = false;
+    return false;
+  }
+  if (ok || ds < 1.0 / ((1 << kHalvings) * m_options.load_steps)) {
+    if (!ok && m_options.warn)
+      logger().warn(
+          "{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", m_name,
+          s_next, m_r.iterations, m_r.residual);
+    m_r.x = predicted;
+    m_r.converged = ok;
+    s = s_next;
+    if (ok) ds = std::min(1.0 / m_options.load_steps, 2 * ds);
+  } else {
+    ds /= 2;
+    set_loads(s, m_r.x);
+    logger().debug("{}: load increment halved to {:.3g} at fraction {:.3g}", m_name, ds, s);
+  }
+  return true;
+}
+
+StaticResult StaticSolve::run() {
+  // Increments of the load, halved where one fails (an element would invert, or Newton stalls).
+  double s = 0, ds = 1.0 / m_options.load_steps;
+  set_loads(0, m_r.x);
+  while (s < 1 && increment(s, ds)) {
+  }
+  m_p.energy.gradient(m_r.x, m_g);
+  if (m_force.size()) m_g -= m_force;
+  m_r.reactions.resize(m_p.loads.fixed.size());
+  for (size_t k = 0; k < m_p.loads.fixed.size(); ++k)
+    m_r.reactions[k] = -m_g.segment<3>(3 * m_p.loads.fixed[k]);
+  return m_r;
+}
+
+}  // namespace
+
+StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
+                          const Eigen::VectorXd& x0, const StaticOptions& options,
+                          const std::string& name) {
+  Problem p{energy, loads, energy.num_points(), {}, 0, 0, {}};
+  check_and_index(p, x0, options, name);
+  p.samples = contact_samples(loads);
   const Eigen::SparseMatrix<double> h0 = energy.hessian(x0, true);
   if (moves_freely(p, h0, x0))
     throw InputError(
         name,
         "the body is not held: with these fixed points it could move or turn freely (hold at least "
         "three points that are not on one line, or give the model return springs)");
-  if (!loads.spheres.empty()) {
-    p.kc = options.contact_stiffness;
-    if (!(p.kc > 0)) {
-      double k = 0;
-      // The stiffness of the points touched: the corners of every sample.
-      int count = 0;
-      for (const ContactSample& c : p.samples)
-        for (int j = 0; j < c.count; ++j, ++count) {
-          const int i = c.point[j];
-          k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) +
-                h0.coeff(3 * i + 2, 3 * i + 2)) /
-               3;
-        }
-      p.kc = 1e2 * std::max(k / std::max(1, count), 1e-12);
-    }
-  }
-
-  // The exact tangent's and the projected one's: their patterns differ (the exact one has the
-  // clusters' extra unknowns), and each keeps its own symbolic analysis.
-  Tangent exact_tangent, projected_tangent;
-  // Loads at fraction s of the way: the force, the held points' positions, the spheres.
-  Eigen::VectorXd force;
-  std::vector<StaticSphere> spheres = loads.spheres;
-  auto set_loads = [&](double s, Eigen::VectorXd& x) {
-    force = loads.force.size() ? Eigen::VectorXd(s * loads.force) : Eigen::VectorXd();
-    if (loads.force_start.size()) {
-      if (!force.size()) force = Eigen::VectorXd::Zero(3 * p.n);
-      force += (1 - s) * loads.force_start;
-    }
-    for (size_t k = 0; k < loads.fixed.size(); ++k) {
-      const int i = loads.fixed[k];
-      x.segment<3>(3 * i) = x0.segment<3>(3 * i) + s * (loads.targets[k] - x0.segment<3>(3 * i));
-    }
-    for (size_t k = 0; k < spheres.size(); ++k)
-      spheres[k].center =
-          loads.spheres[k].start + s * (loads.spheres[k].center - loads.spheres[k].start);
-  };
-  // The gradient of the total energy at x; returns the free part, and the relative residual.
-  Eigen::VectorXd g(3 * p.n);
-  std::vector<Eigen::Triplet<double>> contact_h, contact_transverse;
-  auto free_gradient = [&](const Eigen::VectorXd& x, double& residual) {
-    energy.gradient(x, g);
-    if (force.size()) g -= force;
-    contact_h.clear();
-    contact_transverse.clear();
-    r.max_penetration = 0;
-    r.contact_force =
-        add_contact(p, x, spheres, g, &contact_h, &contact_transverse, &r.max_penetration);
-    Eigen::VectorXd gf(p.free_count);
-    double g_held = 0;
-    for (int c = 0; c < 3 * p.n; ++c)
-      if (p.free_index[c] >= 0)
-        gf(p.free_index[c]) = g(c);
-      else
-        g_held += g(c) * g(c);
-    const double scale =
-        (force.size() ? force.norm() : 0.0) + std::sqrt(g_held) + r.contact_force.norm();
-    residual = scale > 0 ? gf.norm() / scale : gf.norm();
-    return gf;
-  };
-  // The Hessian at x (after free_gradient at x, for the contact blocks), projected or exact.
-  auto full_hessian = [&](const Eigen::VectorXd& x, bool project) {
-    Eigen::SparseMatrix<double> h = energy.hessian(x, project);
-    // Into the existing entries (a contact sample's corners share a face, so they are coupled
-    // already): the pattern stays the one analysed.
-    for (const Eigen::Triplet<double>& t : contact_h) h.coeffRef(t.row(), t.col()) += t.value();
-    if (!project)
-      for (const Eigen::Triplet<double>& t : contact_transverse)
-        h.coeffRef(t.row(), t.col()) += t.value();
-    return h;
-  };
-  // The energy's low-rank part at x: on the free coordinates, and (for the predictor) on all.
-  auto low_rank_at = [&](const Eigen::VectorXd& x, bool project) {
-    LowRank low;
-    low.all_q = energy.low_rank(x, project, low.all_coef);
-    // A term whose weight vanishes adds nothing (and has no 1 / coef).
-    std::vector<Eigen::Triplet<double>> t;
-    std::vector<double> kept;
-    for (int k = 0; k < low.all_q.outerSize(); ++k) {
-      if (low.all_coef[k] == 0) continue;
-      for (Eigen::SparseMatrix<double>::InnerIterator it(low.all_q, k); it; ++it)
-        if (p.free_index[it.row()] >= 0)
-          t.emplace_back(p.free_index[it.row()], int(kept.size()), it.value());
-      kept.push_back(low.all_coef[k]);
-    }
-    low.coef = Eigen::Map<const Eigen::VectorXd>(kept.data(), Eigen::Index(kept.size()));
-    low.q.resize(p.free_count, low.coef.size());
-    low.q.setFromTriplets(t.begin(), t.end());
-    return low;
-  };
-  // Solves a dx = rhs, shifting a semidefinite a until it factors.
-  auto solve_free = [&](Eigen::SparseMatrix<double> a, const LowRank& low,
-                        const Eigen::VectorXd& rhs) {
-    const double mean_diag = a.diagonal().mean();
-    for (int attempt = 0; attempt < 8; ++attempt) {
-      if (projected_tangent.factor(a, low)) {
-        Eigen::VectorXd dx = projected_tangent.solve(rhs);
-        if (dx.allFinite()) return dx;
-      }
-      // Semidefinite (a projected tangent): shift until it factors.
-      for (int c = 0; c < p.free_count; ++c)
-        a.coeffRef(c, c) += 1e-8 * std::pow(10.0, attempt) * mean_diag;
-    }
-    throw InputError(name,
-                     "the static system would not factor: the body is not held firmly enough");
-  };
-  auto scatter = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& dx, double alpha) {
-    Eigen::VectorXd y = x;
-    for (int c = 0; c < 3 * p.n; ++c)
-      if (p.free_index[c] >= 0) y(c) += alpha * dx(p.free_index[c]);
-    return y;
-  };
-  // Newton from x at the current loads; true when it reaches the tolerance. Where the full
-  // step does not decrease the energy enough (past a buckling point, say), a damping term
-  // (Levenberg-Marquardt: the projected tangent plus d I) shortens and turns the steps toward
-  // steepest descent, so the solve goes downhill to a stable state; it fades as steps succeed.
-  auto newton = [&](Eigen::VectorXd& x) {
-    double damping = 0, diag_scale = 0;
-    // The damping's scale: the first tangent's mean diagonal.
-    auto set_scale = [&](const Eigen::SparseMatrix<double>& a) {
-      if (diag_scale == 0) diag_scale = std::max(a.diagonal().cwiseAbs().mean(), 1e-300);
-    };
-    for (int it = 0; it < options.max_iterations && r.iterations < options.max_total_iterations;
-         ++it) {
-      const Eigen::VectorXd gf = free_gradient(x, r.residual);
-      if (!std::isfinite(r.residual)) return false;
-      if (r.residual <= options.tolerance || gf.size() == 0) return true;
-      Eigen::VectorXd dx;
-      bool exact = false;
-      if (damping == 0) {
-        // The exact tangent where it is positive definite (near a stable equilibrium:
-        // quadratic convergence), else the projected one (always a descent direction).
-        const Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, false));
-        set_scale(a);
-        if (exact_tangent.factor(a, low_rank_at(x, false))) dx = exact_tangent.solve(-gf);
-        exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
-      }
-      if (!exact) {
-        const LowRank low = low_rank_at(x, true);
-        Eigen::SparseMatrix<double> a = free_block(p, full_hessian(x, true));
-        set_scale(a);
-        for (int c = 0; c < p.free_count; ++c) a.coeffRef(c, c) += damping;
-        dx = solve_free(a, low, -gf);
-      }
-      ++r.iterations;
-      // Backtracking (Armijo), with slack for rounding: near the solution the energy's change
-      // drops below its rounding error.
-      const double e0 = total_energy(p, x, force, spheres), slope = gf.dot(dx);
-      double alpha = 1;
-      bool accepted = false;
-      for (int ls = 0; ls < 12; ++ls, alpha *= 0.5) {
-        Eigen::VectorXd trial = scatter(x, dx, alpha);
-        const double e = total_energy(p, trial, force, spheres);
-        if (std::isfinite(e) && e <= e0 + 1e-4 * alpha * slope + 1e-12 * std::abs(e0)) {
-          x = std::move(trial);
-          accepted = true;
-          break;
-        }
-      }
-      logger().trace("{}: Newton {} residual {:.3e} {} tangent, damping {:.1e}, step {}", name,
-                     r.iterations, r.residual, exact ? "exact" : "projected", damping / diag_scale,
-                     accepted ? alpha : 0.0);
-      if (accepted && alpha == 1) {
-        damping = damping < 1e-6 * diag_scale ? 0.0 : damping / 10;
-      } else if (accepted) {
-        damping = std::max(4 * damping, 1e-4 * diag_scale);
-      } else {
-        damping = std::max(16 * damping, 1e-2 * diag_scale);
-        if (damping > 1e10 * diag_scale) return false;  // no descent left
-      }
-    }
-    free_gradient(x, r.residual);
-    return r.residual <= options.tolerance;
-  };
-
-  // Increments of the load, halved where one fails (an element would invert, or Newton stalls).
-  double s = 0, ds = 1.0 / options.load_steps;
-  set_loads(0, r.x);
-  while (s < 1) {
-    const double s_next = std::min(1.0, s + ds);
-    // Predictor: the linear response to the increment, from the last equilibrium (where the
-    // energy is finite), so points next to moved ones move with them.
-    double unused;
-    Eigen::VectorXd trial = r.x;
-    set_loads(s_next, trial);
-    const Eigen::VectorXd gf = free_gradient(r.x, unused);  // new loads at the old positions
-    const Eigen::SparseMatrix<double> h = full_hessian(r.x, true);
-    const LowRank low = low_rank_at(r.x, true);
-    Eigen::VectorXd lift = Eigen::VectorXd::Zero(3 * p.n);
-    for (int c = 0; c < 3 * p.n; ++c)
-      if (p.free_index[c] < 0) lift(c) = trial(c) - r.x(c);
-    Eigen::VectorXd coupled = h * lift;
-    if (low.all_coef.size() > 0)
-      coupled += low.all_q * low.all_coef.cwiseProduct(low.all_q.transpose() * lift);
-    Eigen::VectorXd rhs(p.free_count);
-    for (int c = 0; c < 3 * p.n; ++c)
-      if (p.free_index[c] >= 0) rhs(p.free_index[c]) = -(gf(p.free_index[c]) + coupled(c));
-    Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(p, h), low, rhs), 1.0);
-    if (!std::isfinite(total_energy(p, predicted, force, spheres))) predicted = trial;
-    const bool ok = std::isfinite(total_energy(p, predicted, force, spheres)) && newton(predicted);
-    if (!ok && r.iterations >= options.max_total_iterations) {
-      if (options.warn)
-        logger().warn(
-            "{}: stopped unconverged at load fraction {:.3g} after {} Newton iterations (residual "
-            "{:.2e})",
-            name, s_next, r.iterations, r.residual);
-      r.x = predicted;
-      r.converged = false;
-      break;
-    }
-    if (ok || ds < 1.0 / (16 * options.load_steps)) {
-      if (!ok && options.warn)
-        logger().warn(
-            "{}: load fraction {:.3g} stopped after {} Newton iterations at residual {:.2e}", name,
-            s_next, r.iterations, r.residual);
-      r.x = predicted;
-      r.converged = ok;
-      s = s_next;
-      if (ok) ds = std::min(1.0 / options.load_steps, 2 * ds);
-    } else {
-      ds /= 2;
-      set_loads(s, r.x);
-      logger().debug("{}: load increment halved to {:.3g} at fraction {:.3g}", name, ds, s);
-    }
-  }
-  energy.gradient(r.x, g);
-  if (force.size()) g -= force;
-  r.reactions.resize(loads.fixed.size());
-  for (size_t k = 0; k < loads.fixed.size(); ++k)
-    r.reactions[k] = -g.segment<3>(3 * loads.fixed[k]);
-  return r;
+  if (!loads.spheres.empty()) p.kc = contact_stiffness(p, h0, options);
+  return StaticSolve(p, x0, options, name).run();
 }
 
 }  // namespace medspring

@@ -634,19 +634,11 @@ TetMesh box_tet_mesh(const Vec3& lo, const Vec3& hi, const Vec3i& cells) {
   return mesh;
 }
 
-TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>& faces,
-                       const TetgenOptions& options, const std::string& name) {
-  check_options(options, name);
-  check_surface(points, faces, name);
-  const fs::path tetgen = find_on_path("tetgen");
-  if (tetgen.empty())
-    throw InputError(name,
-                     "TetGen's program `tetgen` is not on PATH; install the Debian package tetgen");
+namespace {
 
-  TemporaryFolder folder(name);
-  const fs::path input = folder.path() / "surface.smesh";
-  write_smesh(input, points, faces, name);
-
+// TetGen's command line for `input` (a .smesh), run through stdbuf where it is there.
+std::vector<std::string> tetgen_command(const fs::path& tetgen, const fs::path& input,
+                                        const TetgenOptions& options) {
   std::vector<std::string> argv;
   // TetGen stops on errors by an uncaught exception (abort), which drops whatever printf had
   // buffered, its reason included; stdbuf makes its output line-buffered so the log keeps it.
@@ -668,12 +660,12 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   }
   if (!options.split_boundary) argv.push_back("-Y");
   argv.push_back(input.string());
+  return argv;
+}
 
-  const fs::path log = folder.path() / "tetgen.log";
-  const auto start = std::chrono::steady_clock::now();
-  const ProcessResult run = run_process(argv, log, options.timeout_s, name);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+// Throws unless TetGen finished by itself with status 0.
+void check_tetgen_run(const ProcessResult& run, const fs::path& log, const TetgenOptions& options,
+                      const std::string& name) {
   if (run.timed_out)
     throw InputError(name,
                      "TetGen did not finish within timeout_s = " + number_text(options.timeout_s) +
@@ -686,13 +678,11 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
                                 : "exit status " + std::to_string(WEXITSTATUS(run.status));
     throw InputError(name, "TetGen failed (" + how + "); its last output: " + last_lines(log, 6));
   }
+}
 
-  TetMesh mesh;
-  mesh.nodes = read_tetgen_nodes(folder.path() / "surface.1.node", name);
-  mesh.tets = read_tetgen_tets(folder.path() / "surface.1.ele", mesh.num_nodes(), name);
-  mesh.surface_points = static_cast<int>(points.size());
-
-  // The promise of the header: the input points are the first nodes, in order.
+// The promise of the header: the input points are the first nodes, in order, each on a tet.
+void check_input_points_first(const TetMesh& mesh, const std::vector<Vec3>& points,
+                              const fs::path& log, const std::string& name) {
   if (mesh.nodes.size() < points.size())
     throw InputError(name, "TetGen returned " + std::to_string(mesh.nodes.size()) + " nodes for " +
                                std::to_string(points.size()) + " input points");
@@ -708,10 +698,6 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
         << "): the input points are not the mesh's first nodes";
       throw InputError(name, s.str());
     }
-
-  for (int t = 0; t < mesh.num_tets(); ++t)
-    if (tet_volume(mesh, t) < 0) std::swap(mesh.tets[t][2], mesh.tets[t][3]);
-
   // TetGen merges duplicate or nearly coincident points; the dropped one would be a free node.
   std::vector<char> used(mesh.nodes.size(), 0);
   for (const Tet& t : mesh.tets)
@@ -724,13 +710,15 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
                           " is on no tet: TetGen merged it with a duplicate or very close point (" +
                           first_warning(log) + ")"
                     : "TetGen's node " + std::to_string(i) + " is on no tet");
+}
 
-  mesh.boundary = boundary_faces(mesh.tets, mesh.num_nodes());
-  const std::string problem = validate_tet_mesh(mesh);
-  if (!problem.empty()) throw InputError(name, "TetGen's mesh fails the check: " + problem);
-
-  // The tets must fill exactly what the surface encloses (Steiner points on the surface lie in
-  // its triangles' planes, so only rounding separates the volumes).
+// The tets fill exactly what the surface encloses, and (without boundary splitting) their
+// boundary is the input's triangles.
+void check_fills_the_surface(const TetMesh& mesh, const std::vector<Vec3>& points,
+                             const std::vector<Face>& faces, const TetgenOptions& options,
+                             const std::string& name) {
+  // Steiner points on the surface lie in its triangles' planes, so only rounding separates the
+  // volumes.
   TriMesh surface;
   surface.vertices = points;
   surface.faces = faces;
@@ -740,19 +728,52 @@ TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>&
   if (std::abs(filled - enclosed) > 1e-8 * enclosed)
     throw InputError(name, "TetGen's tets fill a volume of " + number_text(filled) +
                                ", the surface encloses " + number_text(enclosed));
+  if (options.split_boundary) return;
+  std::unordered_set<Triple, TripleHash> input_faces;
+  for (const Face& f : faces) input_faces.insert(sorted_triple(f));
+  bool same = mesh.boundary.size() == faces.size();
+  for (size_t i = 0; same && i < mesh.boundary.size(); ++i)
+    same = input_faces.count(sorted_triple(mesh.boundary[i])) > 0;
+  if (!same)
+    throw InputError(
+        name, "TetGen changed the surface's triangles although split_boundary is false (-Y): " +
+                  std::to_string(mesh.boundary.size()) + " boundary faces for " +
+                  std::to_string(faces.size()) + " input faces");
+}
 
-  if (!options.split_boundary) {
-    std::unordered_set<Triple, TripleHash> input_faces;
-    for (const Face& f : faces) input_faces.insert(sorted_triple(f));
-    bool same = mesh.boundary.size() == faces.size();
-    for (size_t i = 0; same && i < mesh.boundary.size(); ++i)
-      same = input_faces.count(sorted_triple(mesh.boundary[i])) > 0;
-    if (!same)
-      throw InputError(
-          name, "TetGen changed the surface's triangles although split_boundary is false (-Y): " +
-                    std::to_string(mesh.boundary.size()) + " boundary faces for " +
-                    std::to_string(faces.size()) + " input faces");
-  }
+}  // namespace
+
+TetMesh tetrahedralize(const std::vector<Vec3>& points, const std::vector<Face>& faces,
+                       const TetgenOptions& options, const std::string& name) {
+  check_options(options, name);
+  check_surface(points, faces, name);
+  const fs::path tetgen = find_on_path("tetgen");
+  if (tetgen.empty())
+    throw InputError(name,
+                     "TetGen's program `tetgen` is not on PATH; install the Debian package tetgen");
+
+  TemporaryFolder folder(name);
+  const fs::path input = folder.path() / "surface.smesh";
+  write_smesh(input, points, faces, name);
+  const fs::path log = folder.path() / "tetgen.log";
+  const auto start = std::chrono::steady_clock::now();
+  const ProcessResult run =
+      run_process(tetgen_command(tetgen, input, options), log, options.timeout_s, name);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  check_tetgen_run(run, log, options, name);
+
+  TetMesh mesh;
+  mesh.nodes = read_tetgen_nodes(folder.path() / "surface.1.node", name);
+  mesh.tets = read_tetgen_tets(folder.path() / "surface.1.ele", mesh.num_nodes(), name);
+  mesh.surface_points = static_cast<int>(points.size());
+  check_input_points_first(mesh, points, log, name);
+  for (int t = 0; t < mesh.num_tets(); ++t)
+    if (tet_volume(mesh, t) < 0) std::swap(mesh.tets[t][2], mesh.tets[t][3]);
+  mesh.boundary = boundary_faces(mesh.tets, mesh.num_nodes());
+  const std::string problem = validate_tet_mesh(mesh);
+  if (!problem.empty()) throw InputError(name, "TetGen's mesh fails the check: " + problem);
+  check_fills_the_surface(mesh, points, faces, options, name);
   logger().debug("TetGen: {} surface points, {} faces -> {} nodes, {} tets in {:.3f} s",
                  points.size(), faces.size(), mesh.num_nodes(), mesh.num_tets(), seconds);
   return mesh;
