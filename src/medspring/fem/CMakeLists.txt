@@ -6,6 +6,7 @@ add_library(medspring_fem STATIC
   elasticity.cpp
   fem_model.cpp
   statics.cpp
+  self_contact.cpp
 )
 find_library(MEDSPRING_CHOLMOD cholmod REQUIRED)
 find_path(MEDSPRING_SUITESPARSE_INCLUDE cholmod.h PATH_SUFFIXES suitesparse REQUIRED)

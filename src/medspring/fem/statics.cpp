@@ -8,10 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <set>
 
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
+#include "medspring/fem/self_contact.hpp"
 #include "medspring/model/spring_forces.hpp"
 
 namespace medspring {
@@ -115,6 +117,7 @@ struct Problem {
   int free_count = 0;
   double kc = 0;  // contact stiffness
   std::vector<ContactSample> samples;
+  std::unique_ptr<SelfContact> self;  // where the loads ask for it
 };
 
 // The penalty on a point `pen` deep inside a sphere: quadratic, k_c pen^2 / 2 less a shift,
@@ -123,16 +126,16 @@ struct Problem {
 struct Penalty {
   double energy, force, stiffness;  // phi, phi', phi''
 };
-// The cubic start's width, of the sphere's radius: wide enough that Newton sees a smooth
-// stiffness, narrow enough that the contact is felt at once.
-constexpr double kPenaltySmoothing = 0.02;
-
-Penalty contact_penalty(double kc, double width, double pen) {
+Penalty smoothed_penalty(double kc, double width, double pen) {
   if (pen <= 0) return {0, 0, 0};
   if (pen < width)
     return {kc * pen * pen * pen / (6 * width), kc * pen * pen / (2 * width), kc * pen / width};
   return {kc * (pen * pen / 2 - width * pen / 2 + width * width / 6), kc * (pen - width / 2), kc};
 }
+
+// The cubic start's width, of the sphere's radius: wide enough that Newton sees a smooth
+// stiffness, narrow enough that the contact is felt at once.
+constexpr double kPenaltySmoothing = 0.02;
 
 Vec3 sample_position(const ContactSample& c, const Eigen::VectorXd& x) {
   Vec3 y = Vec3::Zero();
@@ -145,8 +148,8 @@ double contact_energy(const Problem& p, const Eigen::VectorXd& x,
   double e = 0;
   for (const StaticSphere& s : spheres)
     for (const ContactSample& c : p.samples)
-      e += contact_penalty(p.kc, kPenaltySmoothing * s.radius,
-                           s.radius - (sample_position(c, x) - s.center).norm())
+      e += smoothed_penalty(p.kc, kPenaltySmoothing * s.radius,
+                            s.radius - (sample_position(c, x) - s.center).norm())
                .energy;
   return e;
 }
@@ -166,7 +169,7 @@ Vec3 add_contact(const Problem& p, const Eigen::VectorXd& x,
       const double d = y.norm(), pen = s.radius - d;
       if (pen <= 0) continue;
       const Vec3 normal = d > 0 ? Vec3(y / d) : Vec3::UnitZ();
-      const Penalty pe = contact_penalty(p.kc, kPenaltySmoothing * s.radius, pen);
+      const Penalty pe = smoothed_penalty(p.kc, kPenaltySmoothing * s.radius, pen);
       for (int k = 0; k < c.count; ++k)
         g.segment<3>(3 * c.point[k]) -= c.weight[k] * pe.force * normal;
       on_spheres -= pe.force * normal;
@@ -193,6 +196,7 @@ double total_energy(const Problem& p, const Eigen::VectorXd& x, const Eigen::Vec
   double e = p.energy.energy(x);
   if (!std::isfinite(e)) return std::numeric_limits<double>::infinity();
   if (force.size()) e -= force.dot(x);
+  if (p.self) e += p.self->energy(x);
   return e + contact_energy(p, x, spheres);
 }
 
@@ -425,23 +429,29 @@ void check_and_index(Problem& p, const Eigen::VectorXd& x0, const StaticOptions&
     if (!held[c]) p.free_index[c] = p.free_count++;
 }
 
-// The contact stiffness: the option's, or a hundred times the mean stiffness of the points
-// the samples blend (h0: the Hessian at the start).
+// The mean of the points' diagonal stiffness in h0 (the Hessian at the start).
+double mean_point_stiffness(const Eigen::SparseMatrix<double>& h0, const std::vector<int>& points) {
+  double k = 0;
+  for (int i : points)
+    k +=
+        (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) + h0.coeff(3 * i + 2, 3 * i + 2)) /
+        3;
+  return std::max(k / std::max<size_t>(1, points.size()), 1e-12);
+}
+
+// Stiff enough to keep a contact's depth within a few percent of its travel, soft enough for
+// Newton: this many times the touched points' own stiffness.
+constexpr double kPenaltyOverTissue = 1e2;
+
+// The contact stiffness: the option's, or kPenaltyOverTissue times the mean stiffness of the
+// points the samples blend.
 double contact_stiffness(const Problem& p, const Eigen::SparseMatrix<double>& h0,
                          const StaticOptions& options) {
   if (options.contact_stiffness > 0) return options.contact_stiffness;
-  double k = 0;
-  int count = 0;
+  std::vector<int> corners;
   for (const ContactSample& c : p.samples)
-    for (int j = 0; j < c.count; ++j, ++count) {
-      const int i = c.point[j];
-      k += (h0.coeff(3 * i, 3 * i) + h0.coeff(3 * i + 1, 3 * i + 1) +
-            h0.coeff(3 * i + 2, 3 * i + 2)) /
-           3;
-    }
-  constexpr double kPenaltyOverTissue = 1e2;  // stiff enough to keep the probe's depth within
-                                              // 2% of its travel, soft enough for Newton
-  return kPenaltyOverTissue * std::max(k / std::max(1, count), 1e-12);
+    for (int j = 0; j < c.count; ++j) corners.push_back(c.point[j]);
+  return kPenaltyOverTissue * mean_point_stiffness(h0, corners);
 }
 
 // One static solve: the loads' increments, each by Newton from a linear predictor.
@@ -481,6 +491,7 @@ class StaticSolve {
   std::vector<StaticSphere> m_spheres;  // at the current load fraction
   Eigen::VectorXd m_g;                  // the last gradient of the total energy
   std::vector<Eigen::Triplet<double>> m_contact_h, m_contact_transverse;
+  std::vector<Eigen::Triplet<double>> m_self_h, m_self_transverse;  // the self-contact's
 };
 
 // Loads at fraction s of the way: the force, the held points' positions, the spheres.
@@ -509,6 +520,9 @@ Eigen::VectorXd StaticSolve::free_gradient(const Eigen::VectorXd& x, double& res
   m_r.max_penetration = 0;
   m_r.contact_force = add_contact(m_p, x, m_spheres, m_g, &m_contact_h, &m_contact_transverse,
                                   &m_r.max_penetration);
+  m_self_h.clear();
+  m_self_transverse.clear();
+  if (m_p.self) m_r.self_contacts = m_p.self->add(x, m_g, &m_self_h, &m_self_transverse);
   Eigen::VectorXd gf(m_p.free_count);
   double g_held = 0;
   for (int c = 0; c < 3 * m_p.n; ++c)
@@ -532,6 +546,14 @@ Eigen::SparseMatrix<double> StaticSolve::full_hessian(const Eigen::VectorXd& x,
   if (!project)
     for (const Eigen::Triplet<double>& t : m_contact_transverse)
       h.coeffRef(t.row(), t.col()) += t.value();
+  if (!m_self_h.empty()) {
+    // Blocks of points far apart on the mesh, outside the energy's pattern: added whole.
+    std::vector<Eigen::Triplet<double>> t = m_self_h;
+    if (!project) t.insert(t.end(), m_self_transverse.begin(), m_self_transverse.end());
+    Eigen::SparseMatrix<double> c(h.rows(), h.cols());
+    c.setFromTriplets(t.begin(), t.end());
+    h += c;
+  }
   return h;
 }
 
@@ -618,6 +640,7 @@ bool StaticSolve::newton(Eigen::VectorXd& x) {
   double damping = 0, diag_scale = 0;
   for (int it = 0; it < m_options.max_iterations && m_r.iterations < m_options.max_total_iterations;
        ++it) {
+    if (m_p.self) m_p.self->find_pairs(x);
     const Eigen::VectorXd gf = free_gradient(x, m_r.residual);
     if (!std::isfinite(m_r.residual)) return false;
     if (m_r.residual <= m_options.tolerance || gf.size() == 0) return true;
@@ -625,7 +648,10 @@ bool StaticSolve::newton(Eigen::VectorXd& x) {
     const Eigen::VectorXd dx = newton_step(x, gf, damping, diag_scale, exact);
     ++m_r.iterations;
     const double e0 = total_energy(m_p, x, m_force, m_spheres), slope = gf.dot(dx);
-    double alpha = 1;
+    // A step no longer than the self-contact lets the surface go without passing through.
+    double alpha =
+        m_p.self ? m_p.self->safe_step(x, scatter(Eigen::VectorXd::Zero(x.size()), dx, 1.0)) : 1.0;
+    const double full = alpha;
     bool accepted = false;
     for (int ls = 0; ls < kBacktracks; ++ls, alpha *= 0.5) {
       Eigen::VectorXd trial = scatter(x, dx, alpha);
@@ -640,7 +666,7 @@ bool StaticSolve::newton(Eigen::VectorXd& x) {
                    m_r.iterations, m_r.residual, exact ? "exact" : "projected",
                    damping / diag_scale, accepted ? alpha : 0.0);
     // Levenberg-Marquardt's schedule: fade after full steps, grow after short or failed ones.
-    if (accepted && alpha == 1) {
+    if (accepted && alpha == full) {
       damping = damping < 1e-6 * diag_scale ? 0.0 : damping / 10;
     } else if (accepted) {
       damping = std::max(4 * damping, 1e-4 * diag_scale);
@@ -656,6 +682,7 @@ bool StaticSolve::newton(Eigen::VectorXd& x) {
 // Predictor: the linear response to the increment to s_next, from the last equilibrium
 // (where the energy is finite), so points next to moved ones move with them.
 Eigen::VectorXd StaticSolve::predict(double s_next) {
+  if (m_p.self) m_p.self->find_pairs(m_r.x);
   double unused;
   Eigen::VectorXd trial = m_r.x;
   set_loads(s_next, trial);
@@ -672,6 +699,10 @@ Eigen::VectorXd StaticSolve::predict(double s_next) {
   for (int c = 0; c < 3 * m_p.n; ++c)
     if (m_p.free_index[c] >= 0) rhs(m_p.free_index[c]) = -(gf(m_p.free_index[c]) + coupled(c));
   Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(m_p, h), low, rhs), 1.0);
+  if (m_p.self) {
+    // A predictor that could take the surface through itself is not used.
+    if (m_p.self->safe_step(m_r.x, predicted - m_r.x) < 1) predicted = trial;
+  }
   if (!std::isfinite(total_energy(m_p, predicted, m_force, m_spheres))) predicted = trial;
   return predicted;
 }
@@ -729,7 +760,7 @@ StaticResult StaticSolve::run() {
 StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
                           const Eigen::VectorXd& x0, const StaticOptions& options,
                           const std::string& name) {
-  Problem p{energy, loads, energy.num_points(), {}, 0, 0, {}};
+  Problem p{energy, loads, energy.num_points(), {}, 0, 0, {}, nullptr};
   check_and_index(p, x0, options, name);
   p.samples = contact_samples(loads);
   const Eigen::SparseMatrix<double> h0 = energy.hessian(x0, true);
@@ -739,6 +770,15 @@ StaticResult solve_static(const StaticEnergy& energy, const StaticLoads& loads,
         "the body is not held: with these fixed points it could move or turn freely (hold at least "
         "three points that are not on one line, or give the model return springs)");
   if (!loads.spheres.empty()) p.kc = contact_stiffness(p, h0, options);
+  if (!loads.self_contact.faces.empty()) {
+    std::vector<int> corners;
+    for (const Face& f : loads.self_contact.faces)
+      corners.insert(corners.end(), f.begin(), f.end());
+    const double k = options.contact_stiffness > 0
+                         ? options.contact_stiffness
+                         : kPenaltyOverTissue * mean_point_stiffness(h0, corners);
+    p.self = std::make_unique<SelfContact>(loads.self_contact, x0, k);
+  }
   return StaticSolve(p, x0, options, name).run();
 }
 

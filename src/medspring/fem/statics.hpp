@@ -12,13 +12,15 @@
 /// Levenberg-Marquardt damping takes the solve downhill to a stable state. Loads are applied
 /// in increments, each solved from the last, halved (a few times at most) where one fails.
 /// A rigid sphere (a probe) is a penalty on the points inside it, about 1/2 k_c (r - |x - c|)^2
-/// (smoothed over the first 2% of its radius).
+/// (smoothed over the first 2% of its radius); a surface may be kept from passing through
+/// itself by the penalty of self_contact.hpp, with the same k_c.
 
 #include <Eigen/Sparse>
 #include <string>
 #include <vector>
 
 #include "medspring/core/types.hpp"
+#include "medspring/fem/self_contact.hpp"
 #include "medspring/model/spring_model.hpp"
 
 namespace medspring {
@@ -107,6 +109,7 @@ struct StaticLoads {
   std::vector<StaticSphere> spheres;
   std::vector<int> contact_points;  ///< points the spheres act on
   std::vector<Face> contact_faces;  ///< and surface triangles, sampled a quarter of an edge apart
+  SelfContactSurface self_contact;  ///< a surface that may not pass through itself (none: empty)
 };
 
 struct StaticOptions {
@@ -127,6 +130,7 @@ struct StaticResult {
   std::vector<Vec3> reactions;  ///< per held point: the force of the body on what holds it (N)
   Vec3 contact_force = Vec3::Zero();  ///< force of the body on the spheres (N)
   double max_penetration = 0;         ///< deepest point inside a sphere (m)
+  int self_contacts = 0;  ///< pairs of the self-contact surface pressed together at the end
 };
 
 /// @brief Equilibrium of `energy` under `loads`, from positions x0 (targets and spheres start
