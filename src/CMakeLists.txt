@@ -8,6 +8,7 @@
 #                 model <- fem
 #    fem, scenario, tune <- validate
 #              image <- render
+#   segment, medial, hybrid, tune, render <- pipeline (the jobs on files)
 # The stages are static libraries (the tests link the ones they test); `medspring`, the shared
 # library users link, holds all of them but the viewer.
 configure_file(medspring/core/version.hpp.in ${PROJECT_BINARY_DIR}/include/medspring/core/version.hpp @ONLY)
@@ -26,6 +27,7 @@ add_subdirectory(medspring/tune)
 add_subdirectory(medspring/fem)
 add_subdirectory(medspring/validate)
 add_subdirectory(medspring/realtime)
+add_subdirectory(medspring/pipeline)
 if(MEDSPRING_BUILD_RENDER)
   add_subdirectory(medspring/render)
 endif()
@@ -39,6 +41,7 @@ set(MEDSPRING_STAGES medspring_core medspring_mesh medspring_image medspring_seg
 if(MEDSPRING_BUILD_RENDER)
   list(APPEND MEDSPRING_STAGES medspring_render)
 endif()
+list(APPEND MEDSPRING_STAGES medspring_pipeline)
 set(MEDSPRING_STAGES ${MEDSPRING_STAGES} PARENT_SCOPE)
 
 # The shared library: every stage whole, exporting only medspring's own symbols (the version

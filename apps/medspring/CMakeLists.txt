@@ -16,8 +16,7 @@ set(sources
   cmd_tune.cpp
   cmd_validate.cpp
 )
-set(libs medspring_segment medspring_medial medspring_hybrid medspring_scenario medspring_tune medspring_validate
-    medspring_benchsuite CLI11::CLI11 medspring_options)
+set(libs medspring_pipeline medspring_validate medspring_benchsuite CLI11::CLI11 medspring_options)
 if(MEDSPRING_BUILD_RENDER)
   list(APPEND sources cmd_render.cpp)
   list(APPEND libs medspring_render)

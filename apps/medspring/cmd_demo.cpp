@@ -2,7 +2,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "commands.hpp"
+#include "cli_common.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
 #include "medspring/core/staged_output.hpp"
@@ -38,6 +38,7 @@ Command register_demo(CLI::App& app) {
             job.segment.reference = (dir / "phantom" / "truth_mask.nii.gz").string();
             job.segment.snapshots = "0,50,100,150";
             job.out = dir.string();
+            job.progress = show_progress();
             const nlohmann::json s = run_pipeline(job);
 
             std::string md = "# medspring demo report\n\n";

@@ -1,6 +1,6 @@
 // The subcommands of the parts a build left out (MEDSPRING_BUILD_RENDER, MEDSPRING_BUILD_VIEWER):
 // each says what is missing and how to get it, instead of disappearing from --help.
-#include "commands.hpp"
+#include "cli_common.hpp"
 #include "medspring/core/error.hpp"
 
 namespace medspring::cli {

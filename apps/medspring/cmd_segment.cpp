@@ -1,7 +1,7 @@
 #include <chrono>
 #include <cstdio>
 
-#include "commands.hpp"
+#include "cli_common.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
 #include "medspring/core/staged_output.hpp"
@@ -18,206 +18,13 @@
 
 namespace medspring::cli {
 
-namespace {
-
-const char* status_name(BalloonStatus s) {
-  switch (s) {
-    case BalloonStatus::Converged:
-      return "converged";
-    case BalloonStatus::MaxIterations:
-      return "iteration_limit";
-    case BalloonStatus::ReachedBorder:
-      return "reached_border";
-    case BalloonStatus::Collapsed:
-      return "collapsed";
-  }
-  return "unknown";
-}
-
-nlohmann::json grid_json(const ImageGeometry& g) {
-  nlohmann::json d = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r)
-    d.push_back({g.direction(r, 0), g.direction(r, 1), g.direction(r, 2)});
-  return {{"size", g.size},
-          {"spacing_mm", to_json(g.spacing_mm)},
-          {"origin_lps_mm", to_json(g.origin_mm)},
-          {"direction", d}};
-}
-
-nlohmann::json model_json(const IntensityModel& m) {
-  return {{"mode", m.mean}, {"sigma", m.sigma}, {"lower", m.lower}, {"upper", m.upper}};
-}
-
-Mask load_reference(const SegmentJob& job, const ImageGeometry& grid) {
-  const ImageF ref = read_volume(job.reference);
-  if (!ref.geometry.same_grid(grid, 1e-2))
-    throw InputError(job.reference, "is on a different grid (" + ref.geometry.describe() +
-                                        ") from the image (" + grid.describe() +
-                                        "); expected a mask on the same grid");
-  Mask m(ref.geometry, 0);
-  for (size_t i = 0; i < m.data.size(); ++i)
-    m.data[i] = job.reference_label >= 0 ? std::lround(ref.data[i]) == job.reference_label
-                                         : ref.data[i] != 0;
-  if (count_set(m) == 0)
-    throw InputError(job.reference,
-                     job.reference_label >= 0
-                         ? "has no voxel with label " + std::to_string(job.reference_label)
-                         : std::string("is empty; expected a mask of the organ"));
-  return m;
-}
-
-}  // namespace
-
-nlohmann::json run_segment(const SegmentJob& job) {
-  const auto start = std::chrono::steady_clock::now();
-  const bool from_label = !job.label_map.empty();
-  if (from_label == !job.image.empty())
-    throw InputError("--image / --label-map",
-                     "give exactly one: a volume with a seed, or a label map with --label");
-  if (from_label && job.label < 0)
-    throw InputError("--label-map " + job.label_map, "needs --label N (the organ's label id)");
-  if (from_label && job.seed.given())
-    throw InputError("seed",
-                     "is not used with --label-map; the label's deepest voxel is the start");
-  if (job.vertices > 0 && job.edge_mm > 0)
-    throw InputError("--vertices / --edge-mm", "give one resolution, not both");
-  if (job.vertices < 0 || (job.vertices > 0 && job.vertices < 12))
-    throw InputError("--vertices " + std::to_string(job.vertices), "expected at least 12");
-  if (job.edge_mm < 0) throw InputError("--edge-mm", "expected a positive length in mm");
-  if (job.max_iterations < 1) throw InputError("--max-iterations", "expected at least 1");
-  if (job.out.empty()) throw InputError("--out", "missing; expected an output folder");
-  const MeshFormat format = mesh_format_from_path("surface." + job.format);
-  const std::vector<int> snapshots = parse_int_list(job.snapshots, "--snapshots");
-
-  const std::string input = from_label ? job.label_map : job.image;
-  const ImageF image = read_volume(input);
-  const ImageGeometry& grid = image.geometry;
-  Mask reference;
-  if (!job.reference.empty()) reference = load_reference(job, grid);
-
-  // The advanced flags' values, with the grid-dependent defaults filled in.
-  SegmentOptions so = job.tuning;
-  const SegmentOptions grid_defaults = default_segment_options(grid);
-  so.balloon.edge_mm = job.edge_mm > 0 ? job.edge_mm : grid_defaults.balloon.edge_mm;
-  so.balloon.step_mm = grid_defaults.balloon.step_mm;
-  so.output_vertices = job.vertices;
-  so.balloon.max_iterations = job.max_iterations;
-  so.balloon.snapshots = snapshots;
-  so.balloon.progress = show_progress();
-  so.smoothing_mm = job.smoothing_mm;
-  SegmentResult r;
-  std::string seed_name;
-  if (from_label) {
-    r = segment_from_label(image, job.label, so);
-  } else {
-    const Vec3 seed = job.seed.resolve(grid, seed_name);
-    so.seed_name = seed_name;
-    r = segment_from_seed(image, seed, so);
-  }
-
-  const MeshTopology topo = build_topology(r.surface);
-  const TopologyReport topology = check_topology(r.surface);
-  const MeshQuality quality = measure_quality(r.surface, topo);
-  const int intersections = count_self_intersections(r.surface);
-
-  nlohmann::json j;
-  j["medspring_version"] = MEDSPRING_VERSION;
-  j["command"] = "segment";
-  j["input"] = {{from_label ? "label_map" : "image", input}, {"grid", grid_json(grid)}};
-  if (from_label) {
-    j["input"]["label"] = job.label;
-  } else {
-    j["input"]["seed"] = {{"given", seed_name},
-                          {"lps_mm", to_json(r.seed_lps)},
-                          {"ras_mm", to_json(lps_to_ras(r.seed_lps))},
-                          {"voxel", to_json(grid.lps_to_index(r.seed_lps))}};
-    j["intensity_model"] = model_json(r.model);
-    j["grow_iterations"] = r.grow_iterations;
-  }
-  j["start"] = {{"lps_mm", to_json(r.start_lps)}, {"radius_mm", r.start_radius_mm}};
-  j["status"] = status_name(r.balloon.status);
-  j["converged"] = r.balloon.status == BalloonStatus::Converged;
-  j["iterations"] = r.balloon.iterations;
-  j["vertices"] = r.surface.num_vertices();
-  j["faces"] = r.surface.num_faces();
-  j["volume_ml"] = signed_volume(r.surface) / 1000.0;
-  j["mask_volume_ml"] = count_set(r.mask) * grid.voxel_volume_ml();
-  j["area_mm2"] = surface_area(r.surface);
-  j["edge_length_mean_mm"] = quality.edge_mean;
-  j["edge_length_cv"] = quality.edge_cv;
-  j["valence6_fraction"] = quality.valence6_fraction;
-  j["valence_range"] = {quality.valence_min, quality.valence_max};
-  j["min_angle_deg"] = quality.min_angle_deg;
-  j["closed"] = topology.closed;
-  j["manifold"] = topology.manifold;
-  j["oriented"] = topology.oriented;
-  j["outward"] = topology.outward;
-  j["genus"] = topology.genus;
-  j["self_intersections"] = intersections;
-  j["reverted_moves"] = r.balloon.reverted_moves;
-  if (!job.reference.empty()) {
-    const MaskComparison c = compare_masks(r.mask, reference);
-    j["dice"] = c.dice;
-    j["mean_surface_distance_mm"] = c.mean_surface_distance_mm;
-    j["hausdorff95_mm"] = c.hausdorff95_mm;
-    j["reference"] = {{"path", job.reference},
-                      {"label", job.reference_label},
-                      {"dice", c.dice},
-                      {"jaccard", c.jaccard},
-                      {"mean_surface_distance_mm", c.mean_surface_distance_mm},
-                      {"hausdorff95_mm", c.hausdorff95_mm},
-                      {"hausdorff_mm", c.hausdorff_mm},
-                      {"volume_ml", c.volume_b_ml}};
-  }
-
-  // Everything is computed; now write it all, or nothing.
-  StagedOutput out(job.out);
-  MeshWriteOptions wo;
-  wo.binary = !job.ascii;
-  wo.comment = "balloon surface of " + input;
-  const std::string surface_name = "surface." + job.format;
-  write_mesh(out.stage(surface_name), r.surface, wo);
-  write_mask(out.stage("mask.nii.gz"), r.mask);
-  nlohmann::json snaps = nlohmann::json::array();
-  for (const auto& s : r.balloon.snapshots) {
-    char name[64];
-    std::snprintf(name, sizeof name, "snapshots/surface_iter_%04d.%s", s.iteration,
-                  job.format.c_str());
-    write_mesh(out.stage(name), s.mesh, wo);
-    snaps.push_back(
-        {{"iteration", s.iteration}, {"file", name}, {"vertices", s.mesh.num_vertices()}});
-  }
-  // A look at the result: three slices through the organ's centre, outline red (reference green).
-  {
-    std::vector<SliceOutline> outlines;
-    if (!job.reference.empty()) outlines.push_back({&reference, 0, 220, 0});
-    outlines.push_back({&r.mask, 255, 40, 40});
-    SliceRenderOptions so_render;
-    if (from_label) {
-      so_render.window_center = 0.5;
-      so_render.window_width = 2.0 * std::max(1, job.label);
-    }
-    write_png(out.stage("preview.png"),
-              render_orthogonal_slices(image, volume_centroid(r.surface), outlines, so_render));
-  }
-  j["outputs"] = {{"surface", surface_name},
-                  {"mask", "mask.nii.gz"},
-                  {"preview", "preview.png"},
-                  {"snapshots", snaps}};
-  j["seconds"] = seconds_since(start);
-  out.write("segment.json", j.dump(2) + "\n");
-  out.commit();
-  (void)format;
-  return j;
-}
-
 Command register_segment(CLI::App& app) {
   auto job = std::make_shared<SegmentJob>();
   CLI::App* sub = app.add_subcommand(
       "segment", "Balloon segmentation: a closed, even surface mesh and mask of one organ");
   sub->add_option("--image", job->image,
                   "CT or MR volume: .nii, .nii.gz, .nrrd, .mha/.mhd, or a DICOM folder");
-  job->seed.add_to(sub);
+  add_seed_options(sub, job->seed);
   sub->add_option("--label-map", job->label_map,
                   "Fit a label map instead (e.g. TotalSegmentator output)");
   sub->add_option("--label", job->label, "Label id of the organ in --label-map");
@@ -267,6 +74,7 @@ Command register_segment(CLI::App& app) {
       ->group(adv)
       ->capture_default_str();
   return {sub, [job] {
+            job->progress = show_progress();
             const nlohmann::json j = run_segment(*job);
             std::printf(
                 "segment: %s, %d iterations, %d vertices, %.1f ml, edge cv %.3f, valence-6 %.2f, "

@@ -1,7 +1,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "commands.hpp"
+#include "cli_common.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
 #include "medspring/image/phantom.hpp"
@@ -17,20 +17,21 @@ namespace {
 
 struct ViewArgs {
   std::string model, compare, script, screenshot, image, out;
-  SeedArgs seed;
+  SeedText seed;
   bool demo = false;
   int iterations = 2, width = 1280, height = 720;
   double rate_hz = 1000;
 };
 
 // Segments `image` at the seed, builds the medial representation and both models into `dir`.
-void build_from_image(const std::string& image, const SeedArgs& seed, const fs::path& dir,
+void build_from_image(const std::string& image, const SeedText& seed, const fs::path& dir,
                       ViewArgs& a) {
   SegmentJob seg;
   seg.image = image;
   seg.seed = seed;
   seg.vertices = 458;
   seg.out = (dir / "segment").string();
+  seg.progress = show_progress();
   run_segment(seg);
   MedialJob med;
   med.mask = (dir / "segment" / "mask.nii.gz").string();
@@ -64,7 +65,7 @@ Command register_view(CLI::App& app) {
       "--image", a->image,
       "The CT to show slices of (default: the one the model came from); without a model, "
       "build the models from it first (with a seed)");
-  a->seed.add_to(sub);
+  add_seed_options(sub, a->seed);
   sub->add_option("--out", a->out,
                   "Where --demo or --image keep what they build (default: a folder under /tmp)");
   sub->add_option("--script", a->script,

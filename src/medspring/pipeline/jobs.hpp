@@ -1,6 +1,8 @@
 #pragma once
-/// @file commands.hpp
-/// @brief The jobs `pipeline` and `demo` chain: segment, medial, build.
+/// @file jobs.hpp
+/// @brief Each stage as a job that reads files and writes files: what the CLI's subcommands
+/// and the Python module's functions run. A job's errors name its inputs as the CLI's flags
+/// do (`--seed-ras`, `--out`), so every caller reports the same messages.
 
 #include <filesystem>
 #include <map>
@@ -8,21 +10,21 @@
 #include <string>
 #include <vector>
 
-#include "cli_common.hpp"
 #include "medspring/hybrid/hybrid_model.hpp"
 #include "medspring/medial/medial_rep.hpp"
+#include "medspring/pipeline/job_support.hpp"
 #include "medspring/scenario/scenario.hpp"
 #include "medspring/segment/segment_volume.hpp"
 #include "medspring/tune/tune.hpp"
 
-namespace medspring::cli {
+namespace medspring {
 
 /// @brief Everything `medspring segment` is asked to do.
 struct SegmentJob {
   std::string image;      ///< CT/MR volume (with a seed)
   std::string label_map;  ///< or a label map (with a label id)
   int label = -1;
-  SeedArgs seed;
+  SeedText seed;               ///< with `image`: the seed in one of three frames
   std::string out;             ///< output folder
   std::string format = "ply";  ///< surface format: ply, obj, stl, vtp
   bool ascii = false;          ///< ascii PLY/STL
@@ -34,6 +36,7 @@ struct SegmentJob {
   int max_iterations = 800;
   double smoothing_mm = 0;
   SegmentOptions tuning;  ///< advanced: forces and model settings (defaults are the library's)
+  bool progress = true;   ///< progress lines on standard error
 };
 
 /// @brief Runs a segment job and writes its outputs; returns the summary written to segment.json.
@@ -112,6 +115,7 @@ struct PipelineJob {
   std::string out;
   std::vector<std::string> scenarios = {"global-force", "release", "grasp", "probe"};
   int frame_every = 0;
+  bool progress = true;  ///< progress lines on standard error
   // Tuning target: the hybrid settles `tune_mm` (+-5%) deep under `tune_force_n` pressed into
   // the anterior pole over a 10 mm radius (a few surface points at the paper's resolution).
   // Default: what linear elasticity gives for a flat punch of radius a = 10 mm on tissue of
@@ -131,4 +135,4 @@ nlohmann::json run_pipeline(const PipelineJob& job);
 /// @brief The report's section on the models and the scenarios, from pipeline.json's content.
 std::string pipeline_markdown(const nlohmann::json& summary);
 
-}  // namespace medspring::cli
+}  // namespace medspring
