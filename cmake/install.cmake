@@ -11,7 +11,7 @@ set(excluded "")
 foreach(h ${MEDSPRING_PRIVATE_HEADERS})
   list(APPEND excluded PATTERN ${h} EXCLUDE)
 endforeach()
-set(installed_stages core mesh image segment model solve interact medial hybrid scenario tune fem validate realtime pipeline)
+set(installed_stages core mesh image segment model solve interact medial hybrid scenario tune fem validate realtime pipeline api)
 if(MEDSPRING_BUILD_RENDER)
   list(APPEND installed_stages render)
 endif()
@@ -21,7 +21,10 @@ foreach(stage ${installed_stages})
 endforeach()
 install(FILES ${PROJECT_BINARY_DIR}/include/medspring/core/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/medspring/core)
 
-install(TARGETS medspring EXPORT medspringTargets
+install(FILES ${PROJECT_SOURCE_DIR}/src/medspring/medspring.hpp ${PROJECT_SOURCE_DIR}/src/medspring/medspring.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/medspring)
+
+install(TARGETS medspring medspring_c EXPORT medspringTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS medspring_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

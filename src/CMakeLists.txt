@@ -9,6 +9,7 @@
 #    fem, scenario, tune <- validate
 #              image <- render
 #   segment, medial, hybrid, tune, render <- pipeline (the jobs on files)
+#                       pipeline, realtime <- api (Tissue, and the C API over it)
 # The stages are static libraries (the tests link the ones they test); `medspring`, the shared
 # library users link, holds all of them but the viewer.
 configure_file(medspring/core/version.hpp.in ${PROJECT_BINARY_DIR}/include/medspring/core/version.hpp @ONLY)
@@ -28,6 +29,7 @@ add_subdirectory(medspring/fem)
 add_subdirectory(medspring/validate)
 add_subdirectory(medspring/realtime)
 add_subdirectory(medspring/pipeline)
+add_subdirectory(medspring/api)
 if(MEDSPRING_BUILD_RENDER)
   add_subdirectory(medspring/render)
 endif()
@@ -41,7 +43,7 @@ set(MEDSPRING_STAGES medspring_core medspring_mesh medspring_image medspring_seg
 if(MEDSPRING_BUILD_RENDER)
   list(APPEND MEDSPRING_STAGES medspring_render)
 endif()
-list(APPEND MEDSPRING_STAGES medspring_pipeline)
+list(APPEND MEDSPRING_STAGES medspring_pipeline medspring_api)
 set(MEDSPRING_STAGES ${MEDSPRING_STAGES} PARENT_SCOPE)
 
 # The shared library: every stage whole, exporting only medspring's own symbols (the version
@@ -64,3 +66,12 @@ target_compile_features(medspring PUBLIC cxx_std_20)
 target_link_options(medspring PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/medspring.map -Wl,--no-undefined)
 set_target_properties(medspring PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                       LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/medspring.map EXPORT_NAME medspring)
+
+# The C API (medspring.h): its own shared library over the C++ one, exporting only the C calls.
+add_library(medspring_c SHARED medspring/api/c_api.cpp)
+add_library(medspring::medspring_c ALIAS medspring_c)
+target_link_libraries(medspring_c PRIVATE medspring medspring_options)
+target_link_options(medspring_c PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/medspring_c.map -Wl,--no-undefined)
+set_target_properties(medspring_c PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+                      LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/medspring_c.map EXPORT_NAME medspring_c)
+target_include_directories(medspring_c PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src> $<INSTALL_INTERFACE:include>)

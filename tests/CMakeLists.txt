@@ -58,6 +58,18 @@ if(MEDSPRING_BUILD_RENDER)
   medspring_test(test_render SOURCES render/test_render.cpp LIBS medspring_render GL)
 endif()
 medspring_test(test_realtime SOURCES realtime/test_realtime_loop.cpp LIBS medspring_realtime)
+medspring_test(test_api SOURCES api/test_tissue.cpp LIBS medspring_api)
+
+# The C API from a program written in C, against the C library alone.
+add_executable(test_c_api api/test_c_api.c)
+set_target_properties(test_c_api PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+target_link_libraries(test_c_api PRIVATE medspring_c m)
+add_test(NAME CApi.FromC COMMAND test_c_api ${CMAKE_CURRENT_BINARY_DIR}/c_api_phantom)
+set_tests_properties(CApi.FromC PROPERTIES LABELS quick TIMEOUT 300)
+# The shared libraries export medspring's symbols alone.
+add_test(NAME SharedLibraries.ExportOnlyMedspringsSymbols
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/check_exports.sh $<TARGET_FILE:medspring> $<TARGET_FILE:medspring_c>)
+set_tests_properties(SharedLibraries.ExportOnlyMedspringsSymbols PROPERTIES LABELS quick)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
 medspring_test(test_cli_simulate SOURCES e2e/test_cli_simulate.cpp LIBS medspring_image)

@@ -97,6 +97,30 @@ int nearest_surface_point(const SpringModel& m, const Vec3& p) {
   return surface_points_near(m, p, 0).front();
 }
 
+int nearest_surface_point(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& p,
+                          double* distance) {
+  int best = 0;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < m.surface_points; ++i) {
+    const double d2 = (x.segment<3>(3 * i) - p).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = i;
+    }
+  }
+  if (distance) *distance = std::sqrt(best_d2);
+  return best;
+}
+
+std::vector<int> surface_points_around(const SpringModel& m, const Eigen::VectorXd& x, int point,
+                                       double radius) {
+  std::vector<int> out;
+  const Vec3 c = x.segment<3>(3 * point);
+  for (int i = 0; i < m.surface_points; ++i)
+    if (i == point || (x.segment<3>(3 * i) - c).norm() <= radius) out.push_back(i);
+  return out;
+}
+
 RegionForce::RegionForce(std::vector<int> points, const Vec3& total_force, double start, double end,
                          double ramp, std::vector<double> weights)
     : m_force(total_force),

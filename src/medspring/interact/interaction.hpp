@@ -64,6 +64,13 @@ std::vector<int> surface_points_near(const SpringModel& model, const Vec3& cente
 int extreme_surface_point(const SpringModel& model, const Vec3& direction);
 /// @brief The surface point nearest to `p` (rest positions).
 int nearest_surface_point(const SpringModel& model, const Vec3& p);
+/// @brief The surface point nearest to `p` at positions `x` (3n, m); `distance` gets how far (m).
+int nearest_surface_point(const SpringModel& model, const Eigen::VectorXd& x, const Vec3& p,
+                          double* distance = nullptr);
+/// @brief The surface points within `radius` (m) of surface point `point` at positions `x`
+/// (3n, m), `point` included, in ascending order.
+std::vector<int> surface_points_around(const SpringModel& model, const Eigen::VectorXd& x,
+                                       int point, double radius);
 
 /// @brief A force spread over points in proportion to their mass (times `weights`, when
 /// given: one per point, e.g. a falloff toward the region's edge), ramped up linearly over

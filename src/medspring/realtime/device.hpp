@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "medspring/core/types.hpp"
+#include "medspring/realtime/triple_buffer.hpp"
 
 namespace medspring {
 
@@ -43,6 +44,37 @@ class CallbackDevice final : public Device {
  private:
   std::function<DevicePose(double)> m_poll;
   std::function<void(const Vec3&)> m_render;
+};
+
+/// @brief A device whose pose another thread sets (a tracker's driver, a Python script) and
+/// whose rendered force another thread reads, neither ever making the loop wait: the latest
+/// pose goes in and the latest force comes out through triple buffers. One thread sets poses.
+class LatestPoseDevice final : public Device {
+ public:
+  /// @brief The pose the loop takes at its next tick (the setting thread).
+  void set_pose(const DevicePose& pose) {
+    m_pose.back() = pose;
+    m_pose.publish();
+  }
+  /// @brief The force the loop last rendered (N; any thread).
+  Vec3 force() {
+    Vec3 f;
+    m_force.read(f);
+    return f;
+  }
+  DevicePose poll(double) override {
+    m_pose.read(m_last);
+    return m_last;
+  }
+  void render(const Vec3& force_n) override {
+    m_force.back() = force_n;
+    m_force.publish();
+  }
+
+ private:
+  TripleBuffer<DevicePose> m_pose;
+  TripleBuffer<Vec3> m_force{Vec3::Zero()};
+  DevicePose m_last;
 };
 
 /// @brief Energy exchanged at a device's port: the work the rendered forces did on the device

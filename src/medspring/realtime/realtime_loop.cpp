@@ -16,36 +16,12 @@ constexpr double kBehindPeriods = 50;
 // Statistics are averaged over windows of this many seconds of the loop's clock.
 constexpr double kStatsWindow = 0.5;
 
-// The surface point nearest to `p` at positions `x` (m), and its distance.
-int nearest_surface(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& p,
-                    double& distance) {
-  int best = 0;
-  double best_d2 = 1e300;
-  for (int i = 0; i < m.surface_points; ++i) {
-    const double d2 = (x.segment<3>(3 * i) - p).squaredNorm();
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best = i;
-    }
-  }
-  distance = std::sqrt(best_d2);
-  return best;
-}
-
-std::vector<int> surface_near(const SpringModel& m, const Eigen::VectorXd& x, int point,
-                              double radius) {
-  std::vector<int> out;
-  const Vec3 c = x.segment<3>(3 * point);
-  for (int i = 0; i < m.surface_points; ++i)
-    if ((x.segment<3>(3 * i) - c).norm() <= radius) out.push_back(i);
-  return out;
-}
-
 }  // namespace
 
 RealtimeLoop::RealtimeLoop(std::vector<SpringModel> models, const RealtimeOptions& options)
     : m_options(options),
       m_simulation(options.simulation),
+      m_coupling(options.coupling),
       m_period(1.0 / options.rate_hz),
       m_commands(options.queue_capacity) {
   if (!(options.rate_hz > 0) || !std::isfinite(options.rate_hz))
@@ -235,13 +211,13 @@ void RealtimeLoop::drive_device() {
   if (m_jaw_closed && !was_closed) {
     // The jaws close: on the surface near the tip, or on nothing when it is out of reach.
     double distance = 0;
-    const int p = nearest_surface(*first.scaled, first.sim->state().x, pose.position, distance);
+    const int p =
+        nearest_surface_point(*first.scaled, first.sim->state().x, pose.position, &distance);
     if (distance <= m_options.grasp_reach_m) {
       const std::vector<int> points =
-          surface_near(*first.scaled, first.sim->state().x, p, m_options.grasp_radius_m);
+          surface_points_around(*first.scaled, first.sim->state().x, p, m_options.grasp_radius_m);
       for (auto& b : m_bodies) {
-        b->device_grasp =
-            std::make_shared<CoupledGrasp>(*b->scaled, points, m_options.coupling, dt);
+        b->device_grasp = std::make_shared<CoupledGrasp>(*b->scaled, points, m_coupling, dt);
         b->sim->add(b->device_grasp);
       }
     }
@@ -382,6 +358,15 @@ bool RealtimeLoop::set_device(std::shared_ptr<Device> device) {
     m_device_has_pose = false;
     m_device_force.setZero();
   });
+}
+
+bool RealtimeLoop::set_coupling(const VirtualCoupling& coupling) {
+  if (!(coupling.stiffness >= 0) || !(coupling.damping >= 0) || !(coupling.max_force > 0) ||
+      !std::isfinite(coupling.stiffness + coupling.damping + coupling.max_force))
+    throw InputError(
+        "coupling",
+        "expected stiffness >= 0 N/m, damping >= 0 N s/m and a positive force limit in N");
+  return post([this, coupling] { m_coupling = coupling; });
 }
 
 bool RealtimeLoop::set_family_factors(const std::array<double, kSpringFamilies>& stiffness,

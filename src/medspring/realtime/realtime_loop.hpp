@@ -107,6 +107,9 @@ class RealtimeLoop {
   bool play(const Scenario& scenario);              ///< back to rest, then the scenario's actions
   bool reset();                                     ///< back to rest, tools dropped
   bool set_device(std::shared_ptr<Device> device);  ///< drive the forceps with it (null: none)
+  /// @brief The coupling for the device's next grasp (one held keeps its own).
+  /// @throws InputError for a negative stiffness or damping, or a force limit that is not positive
+  bool set_coupling(const VirtualCoupling& coupling);
   /// @brief Factors on each spring family's stiffness and damping (by SpringFamily), on the
   /// models as loaded; the motion and the tools carry over.
   bool set_family_factors(const std::array<double, kSpringFamilies>& stiffness,
@@ -134,6 +137,7 @@ class RealtimeLoop {
   std::vector<std::unique_ptr<Body>> m_bodies;
   RealtimeOptions m_options;       // as made (options() is safe from any thread)
   SimulationOptions m_simulation;  // the loop's current solver and step (set_solver)
+  VirtualCoupling m_coupling;      // the coupling of the device's next grasp (set_coupling)
   double m_period;
   std::array<double, kSpringFamilies> m_stiffness_factor{}, m_damping_factor{};
   CommandQueue<std::function<void()>> m_commands;
