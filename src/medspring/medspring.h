@@ -47,8 +47,8 @@ MEDSPRING_C_API const char* medspring_version(void);
 
 /* ---- Models and tissues ---------------------------------------------------------------- */
 
-/* Writes the project's kidney phantom (ct.nii.gz and truth_mask.nii.gz) into `folder` and
- * gives a seed inside the kidney (LPS mm). */
+/* Writes the project's kidney phantom (ct.nii.gz, its exact mask.nii.gz and phantom.json) into
+ * `folder` and gives a seed inside the kidney (LPS mm, to the micrometre). */
 MEDSPRING_C_API medspring_status medspring_write_phantom(const char* folder, double seed_lps_mm[3]);
 
 /* A tissue from a model file (model.json from `medspring build` or `pipeline`). `preset` names

@@ -13,8 +13,8 @@
 #include "medspring/api/tissue.hpp"
 #include "medspring/core/error.hpp"
 #include "medspring/core/version.hpp"
-#include "medspring/image/phantom.hpp"
 #include "medspring/image/volume_io.hpp"
+#include "medspring/pipeline/jobs.hpp"
 #include "medspring/realtime/realtime_loop.hpp"
 
 struct medspring_tissue {
@@ -151,11 +151,8 @@ medspring_status medspring_write_phantom(const char* folder, double seed_lps_mm[
   return guarded([&] {
     need(folder, "folder");
     need(seed_lps_mm, "seed_lps_mm");
-    const medspring::KidneyPhantom p = medspring::make_kidney_phantom();
-    std::filesystem::create_directories(folder);
-    medspring::write_volume(std::filesystem::path(folder) / "ct.nii.gz", p.ct);
-    medspring::write_mask(std::filesystem::path(folder) / "truth_mask.nii.gz", p.truth);
-    put(p.center_lps, seed_lps_mm);
+    const nlohmann::json j = medspring::run_phantom(folder);
+    for (int k = 0; k < 3; ++k) seed_lps_mm[k] = j["kidney_center_lps_mm"][k].get<double>();
   });
 }
 

@@ -2,6 +2,7 @@
 # subcommands and the Python module run. Without the renderer the figure jobs say so.
 add_library(medspring_pipeline STATIC
   job_support.cpp
+  phantom_job.cpp
   segment_job.cpp
   medial_job.cpp
   build_job.cpp

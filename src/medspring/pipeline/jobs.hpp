@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "medspring/hybrid/hybrid_model.hpp"
+#include "medspring/image/phantom.hpp"
 #include "medspring/medial/medial_rep.hpp"
 #include "medspring/pipeline/job_support.hpp"
 #include "medspring/scenario/scenario.hpp"
@@ -18,6 +19,11 @@
 #include "medspring/tune/tune.hpp"
 
 namespace medspring {
+
+/// @brief Writes the kidney phantom into folder `out`: ct.nii.gz (HU), mask.nii.gz (its exact
+/// mask) and phantom.json (the grid, a seed inside the kidney in LPS and RAS mm); returns
+/// phantom.json's content.
+nlohmann::json run_phantom(const std::string& out, const KidneyPhantomOptions& options = {});
 
 /// @brief Everything `medspring segment` is asked to do.
 struct SegmentJob {
