@@ -10,6 +10,7 @@ option(MEDSPRING_WITH_BULLET "Bullet's soft body as the benchmark's peer (withou
 option(MEDSPRING_BUILD_PYTHON "The Python module (pybind11, Debian's python3)" ON)
 option(MEDSPRING_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MEDSPRING_WERROR "Treat warnings as errors" OFF)
+option(MEDSPRING_TSAN "Build with ThreadSanitizer (clang; the tsan preset builds the real-time loop's tests)" OFF)
 option(MEDSPRING_FUZZ "Build the libFuzzer targets of the file readers (clang only; see scripts/fuzz.sh)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -62,6 +63,10 @@ if(MEDSPRING_SANITIZE)
     target_compile_options(medspring_options INTERFACE -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/cmake/ubsan_ignorelist.txt
                                                        -D__SANITIZE_ADDRESS__)
   endif()
+endif()
+if(MEDSPRING_TSAN)
+  target_compile_options(medspring_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(medspring_options INTERFACE -fsanitize=thread)
 endif()
 if(MEDSPRING_FUZZ)
   # Coverage feedback for libFuzzer in every library the readers use; the fuzz targets add

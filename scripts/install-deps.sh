@@ -18,6 +18,10 @@ PACKAGES=(
   libglfw3-dev libimgui-dev xvfb xauth
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # format and lint checks
+  clang-format-14 clang-tidy-14
+  # the Python module and its tests and example; the C# program over the C API
+  pybind11-dev python3-pybind11 python3-dev python3-numpy python3-pytest python3-matplotlib mono-mcs mono-runtime
   # fuzzing the file readers (scripts/fuzz.sh): clang, its libFuzzer and sanitizer runtimes, and
   # its OpenMP (the scenario reader links the solvers)
   clang-14 libclang-rt-14-dev libomp-14-dev

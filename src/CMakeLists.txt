@@ -63,7 +63,7 @@ target_link_libraries(medspring PRIVATE -Wl,--whole-archive ${whole} -Wl,--no-wh
 target_include_directories(medspring PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
                                             $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(medspring PUBLIC cxx_std_20)
-target_link_options(medspring PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/medspring.map -Wl,--no-undefined)
+target_link_options(medspring PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/medspring.map)
 set_target_properties(medspring PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                       LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/medspring.map EXPORT_NAME medspring)
 
@@ -71,7 +71,12 @@ set_target_properties(medspring PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 
 add_library(medspring_c SHARED medspring/api/c_api.cpp)
 add_library(medspring::medspring_c ALIAS medspring_c)
 target_link_libraries(medspring_c PRIVATE medspring medspring_options)
-target_link_options(medspring_c PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/medspring_c.map -Wl,--no-undefined)
+target_link_options(medspring_c PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/medspring_c.map)
+# Every symbol resolved at link time (a sanitizer's runtime comes with the program instead).
+if(NOT MEDSPRING_SANITIZE AND NOT MEDSPRING_TSAN)
+  target_link_options(medspring PRIVATE -Wl,--no-undefined)
+  target_link_options(medspring_c PRIVATE -Wl,--no-undefined)
+endif()
 set_target_properties(medspring_c PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                       LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/medspring_c.map EXPORT_NAME medspring_c)
 target_include_directories(medspring_c PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src> $<INSTALL_INTERFACE:include>)

@@ -8,6 +8,7 @@ set(sources
   cmd_info.cpp
   cmd_demo.cpp
   cmd_bench.cpp
+  cmd_loop_bench.cpp
   cmd_soak.cpp
   cmd_medial.cpp
   cmd_build.cpp

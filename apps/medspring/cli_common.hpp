@@ -24,6 +24,7 @@ Command register_phantom(CLI::App& app);
 Command register_info(CLI::App& app);
 Command register_demo(CLI::App& app);
 Command register_bench(CLI::App& app);
+Command register_loop_bench(CLI::App& app);
 Command register_soak(CLI::App& app);
 Command register_medial(CLI::App& app);
 Command register_build(CLI::App& app);

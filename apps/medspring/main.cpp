@@ -23,11 +23,11 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "No progress lines; only warnings and errors in the log");
   namespace cli = medspring::cli;
   const std::vector<cli::Command> commands = {
-      cli::register_segment(app),  cli::register_phantom(app),  cli::register_info(app),
-      cli::register_demo(app),     cli::register_medial(app),   cli::register_build(app),
-      cli::register_simulate(app), cli::register_pipeline(app), cli::register_tune(app),
-      cli::register_render(app),   cli::register_view(app),     cli::register_bench(app),
-      cli::register_soak(app),     cli::register_validate(app)};
+      cli::register_segment(app),    cli::register_phantom(app),  cli::register_info(app),
+      cli::register_demo(app),       cli::register_medial(app),   cli::register_build(app),
+      cli::register_simulate(app),   cli::register_pipeline(app), cli::register_tune(app),
+      cli::register_render(app),     cli::register_view(app),     cli::register_bench(app),
+      cli::register_loop_bench(app), cli::register_soak(app),     cli::register_validate(app)};
   try {
     app.parse(argc, argv);
     medspring::set_log_level(quiet && log_level == "info" ? "warn" : log_level);

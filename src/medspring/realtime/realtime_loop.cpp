@@ -1,7 +1,11 @@
 #include "medspring/realtime/realtime_loop.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
@@ -30,6 +34,9 @@ RealtimeLoop::RealtimeLoop(std::vector<SpringModel> models, const RealtimeOption
   if (!(options.grasp_radius_m >= 0) || !(options.grasp_reach_m >= 0))
     throw InputError("grasp_radius_m", "expected non-negative grasp radius and reach in m");
   if (options.lateness_samples < 0) throw InputError("lateness_samples", "expected 0 or more");
+  if (options.priority < 0 || options.priority > 99)
+    throw InputError("priority " + std::to_string(options.priority),
+                     "expected 0 (none) or 1 to 99 (SCHED_FIFO)");
   m_stiffness_factor.fill(1.0);
   m_damping_factor.fill(1.0);
   for (SpringModel& m : models) {
@@ -67,6 +74,15 @@ void RealtimeLoop::stop() {
 }
 
 void RealtimeLoop::thread_main() {
+  if (m_options.priority > 0) {
+    sched_param p{};
+    p.sched_priority = m_options.priority;
+    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p); rc != 0) {
+      m_stats.warning = std::string("no real-time priority (") + std::strerror(rc) +
+                        "); the loop runs as an ordinary thread";
+      logger().warn("real-time loop: {}", m_stats.warning);
+    }
+  }
   WallClock clock(m_options.spin_s);
   const double t0 = clock.now();
   m_window_start = t0;

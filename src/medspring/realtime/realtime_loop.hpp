@@ -40,6 +40,10 @@ struct RealtimeOptions {
   long lateness_samples = 0;  ///< ticks whose lateness is kept for lateness() (0: none)
   double spin_s =
       0;  ///< wall clock: spin this long before each tick instead of sleeping (0: sleep only)
+  /// The loop thread's real-time priority (Linux SCHED_FIFO, 1 to 99; 0: an ordinary thread).
+  /// Other programs then never delay a tick; setting it needs the privilege (root, or
+  /// CAP_SYS_NICE), and without it the loop runs as an ordinary thread and says so.
+  int priority = 0;
   size_t queue_capacity =
       1024;  ///< commands waiting at most; a command sent to a full queue is refused
 };
