@@ -78,3 +78,8 @@ if(MEDSPRING_BUILD_VIEWER)
   medspring_test(test_cli_view SOURCES e2e/test_cli_view.cpp LIBS medspring_image GL)
 endif()
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)
+
+# Every code block of docs/embedding.md is quoted from a file CI runs.
+add_test(NAME Docs.EmbeddingCodeBlocksComeFromFilesCiRuns
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_doc_examples.py ${PROJECT_SOURCE_DIR}/docs/embedding.md)
+set_tests_properties(Docs.EmbeddingCodeBlocksComeFromFilesCiRuns PROPERTIES LABELS quick)
