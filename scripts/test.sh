@@ -18,7 +18,7 @@ stage() { echo "test.sh: $1 done at $(($(date +%s) - t0))s"; }
 bash scripts/install-deps.sh
 stage deps
 # Trees of the same sources share ccache's objects (paths relative to the project).
-export CCACHE_BASEDIR="$PWD" CCACHE_HASHDIR=false
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 bash scripts/lint.sh --format-only
 stage "format check"
 bash scripts/build.sh
