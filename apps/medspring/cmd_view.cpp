@@ -50,6 +50,81 @@ void build_from_image(const std::string& image, const SeedText& seed, const fs::
   a.compare = (dir / "surface_only.json").string();
 }
 
+// --demo or --image without a model: the models built first, into --out or a folder under /tmp.
+void build_models_first(ViewArgs& args) {
+  const fs::path dir =
+      args.out.empty() ? fs::temp_directory_path() / "medspring-view" : fs::path(args.out);
+  fs::create_directories(dir);
+  if (args.demo) {
+    const nlohmann::json p = run_phantom((dir / "phantom").string());
+    args.seed.lps = std::to_string(p["kidney_center_lps_mm"][0].get<double>()) + "," +
+                    std::to_string(p["kidney_center_lps_mm"][1].get<double>()) + "," +
+                    std::to_string(p["kidney_center_lps_mm"][2].get<double>());
+    args.image = (dir / "phantom" / "ct.nii.gz").string();
+  }
+  logger().info("view: building the models in {}", dir.string());
+  build_from_image(args.image, args.seed, dir, args);
+}
+
+// The model, and beside it the one to compare (--compare, or a surface_only.json beside it).
+void load_models(const ViewArgs& args, ViewerOptions& o, nlohmann::json& provenance) {
+  o.models.push_back(read_model(args.model, &provenance));
+  o.names.push_back(fs::path(args.model).stem().string());
+  std::string compare = args.compare;
+  const fs::path beside = fs::path(args.model).parent_path() / "surface_only.json";
+  std::error_code ec;
+  if (compare.empty() && fs::path(args.model).filename() != "surface_only.json" &&
+      fs::exists(beside, ec))
+    compare = beside.string();
+  if (compare.empty()) return;
+  o.models.push_back(read_model(compare));
+  o.names.push_back(fs::path(compare).stem().string());
+  if (o.models[1].surface_points != o.models[0].surface_points)
+    throw InputError("--compare " + compare,
+                     "has another surface (" + std::to_string(o.models[1].surface_points) +
+                         " points, not " + std::to_string(o.models[0].surface_points) +
+                         "); expected the same surface, so one tool acts on both");
+}
+
+// The CT for the slices: the one given, else the one the model was segmented from (when it is
+// here).
+std::string slices_image(const ViewArgs& args, const nlohmann::json& provenance) {
+  if (!args.image.empty()) return args.image;
+  const nlohmann::json image =
+      provenance.value("/segment/input/image"_json_pointer, nlohmann::json());
+  if (!image.is_string()) return "";
+  std::error_code ec;
+  if (fs::exists(image.get<std::string>(), ec)) return image.get<std::string>();
+  logger().info("view: the CT {} the model came from is not here; no slices",
+                image.get<std::string>());
+  return "";
+}
+
+void run_view(ViewArgs args) {
+  if (args.demo || (!args.image.empty() && args.model.empty())) build_models_first(args);
+  if (args.model.empty())
+    throw InputError("view", "expected a model.json, --demo, or --image with a seed");
+  if (!(args.rate_hz >= 10 && args.rate_hz <= 100000))
+    throw InputError("--rate-hz", "expected 10 to 100000");
+  if (args.iterations < 1) throw InputError("--iterations", "expected at least 1");
+  ViewerOptions o;
+  nlohmann::json provenance;
+  load_models(args, o, provenance);
+  if (const std::string ct = slices_image(args, provenance); !ct.empty())
+    o.image = std::make_shared<const ImageF>(read_volume(ct));
+  o.iterations = args.iterations;
+  o.rate_hz = args.rate_hz;
+  o.width = args.width;
+  o.height = args.height;
+  o.script = args.script;
+  o.screenshot = args.screenshot;
+  const ViewerReport r = run_viewer(o);
+  std::printf(
+      "{\"sim_rate_hz\": %.1f, \"frames_per_second\": %.1f, \"step_us\": %.1f, \"frames\": %ld, "
+      "\"steps\": %ld}\n",
+      r.sim_rate_hz, r.frames_per_second, r.step_us, r.frames, r.steps);
+}
+
 }  // namespace
 
 Command register_view(CLI::App& app) {
@@ -79,72 +154,7 @@ Command register_view(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--width", a->width, "Window width")->capture_default_str();
   sub->add_option("--height", a->height, "Window height")->capture_default_str();
-  return {sub, [a] {
-            ViewArgs args = *a;
-            if (args.demo || (!args.image.empty() && args.model.empty())) {
-              const fs::path dir = args.out.empty() ? fs::temp_directory_path() / "medspring-view"
-                                                    : fs::path(args.out);
-              fs::create_directories(dir);
-              if (args.demo) {
-                const KidneyPhantom p = make_kidney_phantom();
-                write_volume(dir / "ct.nii.gz", p.ct);
-                const Vec3 ras = lps_to_ras(p.center_lps);
-                args.seed.ras = std::to_string(ras.x()) + "," + std::to_string(ras.y()) + "," +
-                                std::to_string(ras.z());
-                args.image = (dir / "ct.nii.gz").string();
-              }
-              logger().info("view: building the models in {}", dir.string());
-              build_from_image(args.image, args.seed, dir, args);
-            }
-            if (args.model.empty())
-              throw InputError("view", "expected a model.json, --demo, or --image with a seed");
-            if (!(args.rate_hz >= 10 && args.rate_hz <= 100000))
-              throw InputError("--rate-hz", "expected 10 to 100000");
-            if (args.iterations < 1) throw InputError("--iterations", "expected at least 1");
-            ViewerOptions o;
-            nlohmann::json provenance;
-            o.models.push_back(read_model(args.model, &provenance));
-            o.names.push_back(fs::path(args.model).stem().string());
-            std::string compare = args.compare;
-            const fs::path beside = fs::path(args.model).parent_path() / "surface_only.json";
-            std::error_code ec;
-            if (compare.empty() && fs::path(args.model).filename() != "surface_only.json" &&
-                fs::exists(beside, ec))
-              compare = beside.string();
-            if (!compare.empty()) {
-              o.models.push_back(read_model(compare));
-              o.names.push_back(fs::path(compare).stem().string());
-              if (o.models[1].surface_points != o.models[0].surface_points)
-                throw InputError("--compare " + compare,
-                                 "has another surface (" +
-                                     std::to_string(o.models[1].surface_points) + " points, not " +
-                                     std::to_string(o.models[0].surface_points) +
-                                     "); expected the same surface, so one tool acts on both");
-            }
-            // The CT for the slices: the one given, else the one the model was segmented from.
-            std::string ct = args.image;
-            if (ct.empty()) {
-              const nlohmann::json image =
-                  provenance.value("/segment/input/image"_json_pointer, nlohmann::json());
-              if (image.is_string()) ct = image.get<std::string>();
-              if (!ct.empty() && !fs::exists(ct, ec)) {
-                logger().info("view: the CT {} the model came from is not here; no slices", ct);
-                ct.clear();
-              }
-            }
-            if (!ct.empty()) o.image = std::make_shared<const ImageF>(read_volume(ct));
-            o.iterations = args.iterations;
-            o.rate_hz = args.rate_hz;
-            o.width = args.width;
-            o.height = args.height;
-            o.script = args.script;
-            o.screenshot = args.screenshot;
-            const ViewerReport r = run_viewer(o);
-            std::printf(
-                "{\"sim_rate_hz\": %.1f, \"frames_per_second\": %.1f, \"step_us\": %.1f, "
-                "\"frames\": %ld, \"steps\": %ld}\n",
-                r.sim_rate_hz, r.frames_per_second, r.step_us, r.frames, r.steps);
-          }};
+  return {sub, [a] { run_view(*a); }};
 }
 
 }  // namespace medspring::cli
