@@ -29,14 +29,9 @@ nlohmann::json springs_by_family(const SpringModel& m) {
   return by;
 }
 
-nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provenance,
-                             const nlohmann::json& report) {
-  nlohmann::json doc;
-  doc["format"] = "medspring-model";
-  doc["version"] = 1;
-  doc["units"] = "SI";
-  doc["space"] = "LPS";
-  doc["damper_mode"] = m.damper_mode == DamperMode::Isotropic ? "isotropic" : "along-spring";
+namespace {
+
+nlohmann::json points_json(const SpringModel& m) {
   const int n = m.num_points();
   nlohmann::json pos = nlohmann::json::array(), mass = nlohmann::json::array(),
                  damp = nlohmann::json::array();
@@ -45,14 +40,56 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
     mass.push_back(m.mass[i]);
     damp.push_back(m.point_damping[i]);
   }
-  doc["points"] = {{"count", n},
-                   {"surface_points", m.surface_points},
-                   {"rest_positions", pos},
-                   {"mass", mass},
-                   {"point_damping", damp}};
-  nlohmann::json faces = nlohmann::json::array();
-  for (const Face& f : m.surface_faces) faces.push_back({f[0], f[1], f[2]});
-  doc["surface_faces"] = faces;
+  return {{"count", n},
+          {"surface_points", m.surface_points},
+          {"rest_positions", pos},
+          {"mass", mass},
+          {"point_damping", damp}};
+}
+
+// One family's springs; each spring's share of the nominal values as "scale", or its own
+// "stiffness" and "damping" where no single share describes both.
+nlohmann::json springs_json(const std::vector<const Spring*>& springs,
+                            const FamilyParameters& nominal) {
+  nlohmann::json pts = nlohmann::json::array(), w = nlohmann::json::array(),
+                 rest = nlohmann::json::array(), off = nlohmann::json::array(),
+                 scale = nlohmann::json::array(), ks = nlohmann::json::array(),
+                 cs = nlohmann::json::array(), cluster = nlohmann::json::array();
+  bool any_offset = false, any_scale = false, scale_suffices = true, any_cluster = false;
+  for (const Spring* s : springs) {
+    nlohmann::json p = nlohmann::json::array(), ww = nlohmann::json::array();
+    for (int k = 0; k < s->count; ++k) {
+      p.push_back(s->points[k]);
+      ww.push_back(s->weights[k]);
+    }
+    pts.push_back(p);
+    w.push_back(ww);
+    rest.push_back(s->rest);
+    off.push_back(vec(s->offset));
+    any_offset = any_offset || s->offset != Vec3::Zero();
+    cluster.push_back(s->cluster);
+    any_cluster = any_cluster || s->cluster >= 0;
+    const double sk = nominal.stiffness > 0 ? s->stiffness / nominal.stiffness : 1.0;
+    const double sc = nominal.damping > 0 ? s->damping / nominal.damping : 1.0;
+    if (std::abs(sk - sc) > 1e-12 * std::max(1.0, std::abs(sk))) scale_suffices = false;
+    any_scale = any_scale || sk != 1.0;
+    scale.push_back(sk);
+    ks.push_back(s->stiffness);
+    cs.push_back(s->damping);
+  }
+  nlohmann::json sp = {{"points", pts}, {"weights", w}, {"rest", rest}};
+  if (any_offset) sp["offset"] = off;
+  if (any_cluster) sp["cluster"] = cluster;
+  if (!scale_suffices) {
+    sp["stiffness"] = ks;  // per-spring values that no single share describes
+    sp["damping"] = cs;
+  } else if (any_scale) {
+    sp["scale"] = scale;
+  }
+  return sp;
+}
+
+nlohmann::json families_json(const SpringModel& m) {
   nlohmann::json families = nlohmann::json::object();
   for (int fam = 0; fam < kSpringFamilies; ++fam) {
     const SpringFamily family = static_cast<SpringFamily>(fam);
@@ -67,46 +104,28 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
         nominal.stiffness = std::max(nominal.stiffness, s->stiffness);
       if (m.families[fam].damping <= 0) nominal.damping = std::max(nominal.damping, s->damping);
     }
-    nlohmann::json pts = nlohmann::json::array(), w = nlohmann::json::array(),
-                   rest = nlohmann::json::array(), off = nlohmann::json::array(),
-                   scale = nlohmann::json::array(), ks = nlohmann::json::array(),
-                   cs = nlohmann::json::array();
-    nlohmann::json cluster = nlohmann::json::array();
-    bool any_offset = false, any_scale = false, scale_suffices = true, any_cluster = false;
-    for (const Spring* s : springs) {
-      nlohmann::json p = nlohmann::json::array(), ww = nlohmann::json::array();
-      for (int k = 0; k < s->count; ++k) {
-        p.push_back(s->points[k]);
-        ww.push_back(s->weights[k]);
-      }
-      pts.push_back(p);
-      w.push_back(ww);
-      rest.push_back(s->rest);
-      off.push_back(vec(s->offset));
-      any_offset = any_offset || s->offset != Vec3::Zero();
-      cluster.push_back(s->cluster);
-      any_cluster = any_cluster || s->cluster >= 0;
-      const double sk = nominal.stiffness > 0 ? s->stiffness / nominal.stiffness : 1.0;
-      const double sc = nominal.damping > 0 ? s->damping / nominal.damping : 1.0;
-      if (std::abs(sk - sc) > 1e-12 * std::max(1.0, std::abs(sk))) scale_suffices = false;
-      any_scale = any_scale || sk != 1.0;
-      scale.push_back(sk);
-      ks.push_back(s->stiffness);
-      cs.push_back(s->damping);
-    }
-    nlohmann::json sp = {{"points", pts}, {"weights", w}, {"rest", rest}};
-    if (any_offset) sp["offset"] = off;
-    if (any_cluster) sp["cluster"] = cluster;
-    if (!scale_suffices) {
-      sp["stiffness"] = ks;  // per-spring values that no single share describes
-      sp["damping"] = cs;
-    } else if (any_scale) {
-      sp["scale"] = scale;
-    }
-    families[family_name(family)] = {
-        {"stiffness", nominal.stiffness}, {"damping", nominal.damping}, {"springs", sp}};
+    families[family_name(family)] = {{"stiffness", nominal.stiffness},
+                                     {"damping", nominal.damping},
+                                     {"springs", springs_json(springs, nominal)}};
   }
-  doc["families"] = families;
+  return families;
+}
+
+}  // namespace
+
+nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provenance,
+                             const nlohmann::json& report) {
+  nlohmann::json doc;
+  doc["format"] = "medspring-model";
+  doc["version"] = 1;
+  doc["units"] = "SI";
+  doc["space"] = "LPS";
+  doc["damper_mode"] = m.damper_mode == DamperMode::Isotropic ? "isotropic" : "along-spring";
+  doc["points"] = points_json(m);
+  nlohmann::json faces = nlohmann::json::array();
+  for (const Face& f : m.surface_faces) faces.push_back({f[0], f[1], f[2]});
+  doc["surface_faces"] = faces;
+  doc["families"] = families_json(m);
   if (m.clusters > 0) doc["clusters"] = m.clusters;
   if (m.volume_modulus > 0) doc["volume"] = {{"modulus", m.volume_modulus}};
   doc["provenance"] = provenance;
@@ -114,14 +133,9 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
   return doc;
 }
 
-SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) {
-  json::require_format(doc, name, "medspring-model", "a medspring model");
-  SpringModel m;
-  const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
-  if (mode == "isotropic")
-    m.damper_mode = DamperMode::Isotropic;
-  else if (mode != "along-spring")
-    throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
+namespace {
+
+void read_points(const nlohmann::json& doc, const std::string& name, SpringModel& m) {
   const nlohmann::json& points = field(doc, "points", name);
   const std::string pw = name + ": points";
   const nlohmann::json& pos = field(points, "rest_positions", pw);
@@ -155,30 +169,110 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
     throw InputError(pw + ".surface_points",
                      "expected a whole number from 0 to " + std::to_string(n));
   m.surface_points = ns.get<int>();
-  if (doc.contains("surface_faces")) {
-    const nlohmann::json& faces = doc["surface_faces"];
-    if (!faces.is_array())
-      throw InputError(name + ": surface_faces", "expected an array of [a, b, c]");
-    for (size_t f = 0; f < faces.size(); ++f) {
-      const std::string fw = name + ": surface_faces[" + std::to_string(f) + "]";
-      if (!faces[f].is_array() || faces[f].size() != 3)
-        throw InputError(fw, "expected three point ids");
-      Face face;
-      for (int k = 0; k < 3; ++k) face[k] = read_index(faces[f][k], fw, m.surface_points);
-      m.surface_faces.push_back(face);
-    }
+}
+
+void read_faces(const nlohmann::json& doc, const std::string& name, SpringModel& m) {
+  if (!doc.contains("surface_faces")) return;
+  const nlohmann::json& faces = doc["surface_faces"];
+  if (!faces.is_array())
+    throw InputError(name + ": surface_faces", "expected an array of [a, b, c]");
+  for (size_t f = 0; f < faces.size(); ++f) {
+    const std::string fw = name + ": surface_faces[" + std::to_string(f) + "]";
+    if (!faces[f].is_array() || faces[f].size() != 3)
+      throw InputError(fw, "expected three point ids");
+    Face face;
+    for (int k = 0; k < 3; ++k) face[k] = read_index(faces[f][k], fw, m.surface_points);
+    m.surface_faces.push_back(face);
   }
-  // "frames" and a spring's "frame": what files before version 0.1's glossary called clusters.
-  const char* clusters_key =
-      doc.contains("clusters") || !doc.contains("frames") ? "clusters" : "frames";
-  if (doc.contains(clusters_key)) {
-    const nlohmann::json& fr = doc[clusters_key];
-    if (!fr.is_number_integer() || fr.get<long long>() < 0 || fr.get<long long>() > n)
-      throw InputError(
-          name + ": clusters",
-          "is " + fr.dump() + "; expected a count of spring clusters from 0 to the points");
-    m.clusters = fr.get<int>();
+}
+
+void read_clusters(const nlohmann::json& doc, const std::string& name, SpringModel& m) {
+  // "frames" (and a spring's "frame"): what files before version 0.1's glossary called clusters.
+  const char* key = doc.contains("clusters") || !doc.contains("frames") ? "clusters" : "frames";
+  if (!doc.contains(key)) return;
+  const nlohmann::json& c = doc[key];
+  if (!c.is_number_integer() || c.get<long long>() < 0 || c.get<long long>() > m.num_points())
+    throw InputError(
+        name + ": clusters",
+        "is " + c.dump() + "; expected a count of spring clusters from 0 to the points");
+  m.clusters = c.get<int>();
+}
+
+// One spring of a family's arrays, `s` its index.
+struct SpringArrays {
+  const nlohmann::json *points = nullptr, *weights = nullptr, *rest = nullptr;
+  const nlohmann::json *offset = nullptr, *scale = nullptr, *stiffness = nullptr,
+                       *damping = nullptr, *cluster = nullptr;
+};
+
+Spring read_spring(const SpringArrays& a, size_t s, const std::string& sw, SpringFamily family,
+                   const FamilyParameters& nominal, const SpringModel& m) {
+  const std::string at = "[" + std::to_string(s) + "]";
+  const nlohmann::json &pts = (*a.points)[s], &w = (*a.weights)[s];
+  if (!pts.is_array() || pts.empty() || pts.size() > 3 || !w.is_array() || w.size() != pts.size())
+    throw InputError(sw + ".points" + at, "expected 1 to 3 point ids with as many weights");
+  Spring spring;
+  spring.family = family;
+  spring.count = static_cast<int>(pts.size());
+  for (int k = 0; k < spring.count; ++k) {
+    spring.points[k] = read_index(pts[k], sw + ".points" + at, m.num_points());
+    spring.weights[k] = read_number(w[k], sw + ".weights" + at);
   }
+  spring.rest = read_number((*a.rest)[s], sw + ".rest" + at);
+  if (a.offset) spring.offset = read_vec((*a.offset)[s], sw + ".offset" + at);
+  const double share = a.scale ? read_number((*a.scale)[s], sw + ".scale" + at) : 1.0;
+  spring.stiffness = a.stiffness ? read_number((*a.stiffness)[s], sw + ".stiffness" + at)
+                                 : share * nominal.stiffness;
+  spring.damping =
+      a.damping ? read_number((*a.damping)[s], sw + ".damping" + at) : share * nominal.damping;
+  if (a.cluster) {
+    const nlohmann::json& c = (*a.cluster)[s];
+    if (!c.is_number_integer() || c.get<long long>() < -1 || c.get<long long>() >= m.clusters)
+      throw InputError(sw + ".cluster" + at,
+                       "is " + c.dump() +
+                           "; expected -1 (none) or a cluster id below \"clusters\" (" +
+                           std::to_string(m.clusters) + ")");
+    spring.cluster = c.get<int>();
+  }
+  spring.rest_vector = spring.vector(m.rest_positions);
+  return spring;
+}
+
+void read_family(const nlohmann::json& fam, const std::string& fw, SpringFamily family,
+                 SpringModel& m) {
+  FamilyParameters& nominal = m.families[static_cast<int>(family)];
+  nominal.stiffness = read_number(field(fam, "stiffness", fw), fw + ".stiffness");
+  nominal.damping = read_number(field(fam, "damping", fw), fw + ".damping");
+  if (nominal.stiffness < 0)
+    throw InputError(fw + ".stiffness", "is negative; expected a stiffness >= 0 N/m");
+  if (nominal.damping < 0)
+    throw InputError(fw + ".damping", "is negative; expected a damping >= 0 N s/m");
+  const nlohmann::json& sp = field(fam, "springs", fw);
+  const std::string sw = fw + ".springs";
+  SpringArrays a;
+  a.points = &field(sp, "points", sw);
+  a.weights = &field(sp, "weights", sw);
+  a.rest = &field(sp, "rest", sw);
+  if (!a.points->is_array() || !a.weights->is_array() || !a.rest->is_array() ||
+      a.weights->size() != a.points->size() || a.rest->size() != a.points->size())
+    throw InputError(sw, "expected \"points\", \"weights\" and \"rest\" arrays of the same length");
+  const size_t count = a.points->size();
+  auto optional = [&](const char* key) -> const nlohmann::json* {
+    if (!sp.contains(key)) return nullptr;
+    if (!sp[key].is_array() || sp[key].size() != count)
+      throw InputError(sw + "." + key,
+                       "expected one value per spring (" + std::to_string(count) + ")");
+    return &sp[key];
+  };
+  a.offset = optional("offset");
+  a.scale = optional("scale");
+  a.stiffness = optional("stiffness");
+  a.damping = optional("damping");
+  a.cluster = optional(sp.contains("cluster") ? "cluster" : "frame");
+  for (size_t s = 0; s < count; ++s) m.springs.push_back(read_spring(a, s, sw, family, nominal, m));
+}
+
+void read_families(const nlohmann::json& doc, const std::string& name, SpringModel& m) {
   const nlohmann::json& families = field(doc, "families", name);
   if (!families.is_object())
     throw InputError(name + ": families", "expected an object of spring families");
@@ -191,81 +285,38 @@ SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) 
     std::string fname = family_name(family);
     if (!families.contains(fname) && family == SpringFamily::Tie)
       fname = "spoke";  // the older name
-    if (!families.contains(fname)) continue;
-    const nlohmann::json& fam = families[fname];
-    const std::string fw = name + ": families." + fname;
-    FamilyParameters& nominal = m.families[static_cast<int>(family)];
-    nominal.stiffness = read_number(field(fam, "stiffness", fw), fw + ".stiffness");
-    nominal.damping = read_number(field(fam, "damping", fw), fw + ".damping");
-    if (nominal.stiffness < 0)
-      throw InputError(fw + ".stiffness", "is negative; expected a stiffness >= 0 N/m");
-    if (nominal.damping < 0)
-      throw InputError(fw + ".damping", "is negative; expected a damping >= 0 N s/m");
-    const nlohmann::json& sp = field(fam, "springs", fw);
-    const std::string sw = fw + ".springs";
-    const nlohmann::json& pts = field(sp, "points", sw);
-    const nlohmann::json& w = field(sp, "weights", sw);
-    const nlohmann::json& rest = field(sp, "rest", sw);
-    if (!pts.is_array() || !w.is_array() || !rest.is_array() || w.size() != pts.size() ||
-        rest.size() != pts.size())
-      throw InputError(sw,
-                       "expected \"points\", \"weights\" and \"rest\" arrays of the same length");
-    const size_t count = pts.size();
-    auto optional = [&](const char* key) -> const nlohmann::json* {
-      if (!sp.contains(key)) return nullptr;
-      if (!sp[key].is_array() || sp[key].size() != count)
-        throw InputError(sw + "." + key,
-                         "expected one value per spring (" + std::to_string(count) + ")");
-      return &sp[key];
-    };
-    const nlohmann::json* off = optional("offset");
-    const nlohmann::json* scale = optional("scale");
-    const nlohmann::json* ks = optional("stiffness");
-    const nlohmann::json* cs = optional("damping");
-    const nlohmann::json* cluster = optional(sp.contains("cluster") ? "cluster" : "frame");
-    for (size_t s = 0; s < count; ++s) {
-      const std::string at = "[" + std::to_string(s) + "]";
-      if (!pts[s].is_array() || pts[s].empty() || pts[s].size() > 3 || !w[s].is_array() ||
-          w[s].size() != pts[s].size())
-        throw InputError(sw + ".points" + at, "expected 1 to 3 point ids with as many weights");
-      Spring spring;
-      spring.family = family;
-      spring.count = static_cast<int>(pts[s].size());
-      for (int k = 0; k < spring.count; ++k) {
-        spring.points[k] = read_index(pts[s][k], sw + ".points" + at, n);
-        spring.weights[k] = read_number(w[s][k], sw + ".weights" + at);
-      }
-      spring.rest = read_number(rest[s], sw + ".rest" + at);
-      if (off) spring.offset = read_vec((*off)[s], sw + ".offset" + at);
-      const double share = scale ? read_number((*scale)[s], sw + ".scale" + at) : 1.0;
-      spring.stiffness =
-          ks ? read_number((*ks)[s], sw + ".stiffness" + at) : share * nominal.stiffness;
-      spring.damping = cs ? read_number((*cs)[s], sw + ".damping" + at) : share * nominal.damping;
-      if (cluster) {
-        const nlohmann::json& fr = (*cluster)[s];
-        if (!fr.is_number_integer() || fr.get<long long>() < -1 ||
-            fr.get<long long>() >= m.clusters)
-          throw InputError(sw + ".cluster" + at,
-                           "is " + fr.dump() +
-                               "; expected -1 (none) or a cluster id below \"clusters\" (" +
-                               std::to_string(m.clusters) + ")");
-        spring.cluster = fr.get<int>();
-      }
-      spring.rest_vector = spring.vector(m.rest_positions);
-      m.springs.push_back(spring);
-    }
+    if (families.contains(fname))
+      read_family(families[fname], name + ": families." + fname, family, m);
   }
-  if (doc.contains("volume")) {
-    const nlohmann::json& vol = doc["volume"];
-    if (!vol.is_object() || !vol.contains("modulus") || !vol["modulus"].is_number() ||
-        !(vol["modulus"].get<double>() >= 0) || !std::isfinite(vol["modulus"].get<double>()))
-      throw InputError(name + ": volume",
-                       "is " + vol.dump() + "; expected {\"modulus\": K}, a bulk modulus >= 0 Pa");
-    if (m.surface_faces.empty() && vol["modulus"].get<double>() > 0)
-      throw InputError(name + ": volume",
-                       "needs surface_faces: the volume is the one they enclose");
-    set_volume_modulus(m, vol["modulus"].get<double>());
-  }
+}
+
+void read_volume(const nlohmann::json& doc, const std::string& name, SpringModel& m) {
+  if (!doc.contains("volume")) return;
+  const nlohmann::json& vol = doc["volume"];
+  if (!vol.is_object() || !vol.contains("modulus") || !vol["modulus"].is_number() ||
+      !(vol["modulus"].get<double>() >= 0) || !std::isfinite(vol["modulus"].get<double>()))
+    throw InputError(name + ": volume",
+                     "is " + vol.dump() + "; expected {\"modulus\": K}, a bulk modulus >= 0 Pa");
+  if (m.surface_faces.empty() && vol["modulus"].get<double>() > 0)
+    throw InputError(name + ": volume", "needs surface_faces: the volume is the one they enclose");
+  set_volume_modulus(m, vol["modulus"].get<double>());
+}
+
+}  // namespace
+
+SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) {
+  json::require_format(doc, name, "medspring-model", "a medspring model");
+  SpringModel m;
+  const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
+  if (mode == "isotropic")
+    m.damper_mode = DamperMode::Isotropic;
+  else if (mode != "along-spring")
+    throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
+  read_points(doc, name, m);
+  read_faces(doc, name, m);
+  read_clusters(doc, name, m);
+  read_families(doc, name, m);
+  read_volume(doc, name, m);
   if (const std::string bad = validate_model(m); !bad.empty()) throw InputError(name, bad);
   return m;
 }
