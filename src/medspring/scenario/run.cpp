@@ -293,6 +293,294 @@ nlohmann::json read_checkpoint(const std::string& path) {
   return doc;
 }
 
+namespace {
+
+// How the run goes: its steps, how often it writes frames, metrics rows and checkpoints, and
+// where it stops; a resumed run takes the rates its checkpoint was saved with unless given.
+struct RunPlan {
+  long steps = 0, checkpoint_steps = 0, stop_step = 0;
+  int frame_every = 0, metrics_every = 0;
+  double last_release = 0;  // the last moment a tool lets go: the recovery is timed from there
+  bool checkpointing = false;
+};
+
+RunPlan plan_run(const Scenario& sc, const RunOptions& o, const nlohmann::json& checkpoint) {
+  RunPlan p;
+  const double dt = sc.simulation.dt;
+  p.checkpointing = o.checkpoint_every > 0 || !o.resume.empty() || o.stop_at > 0;
+  p.steps = std::lround(std::ceil(sc.duration / dt - 1e-9));
+  auto saved_setting = [&](const char* key, int given) {
+    if (checkpoint.is_null() || given != 0) return given;
+    const nlohmann::json& run =
+        checkpoint["identity"]["run"];  // an object: read_checkpoint checked
+    return run.contains(key) && run[key].is_number_integer() ? run[key].get<int>() : given;
+  };
+  const int frame_every = saved_setting("frame_every", o.frame_every);
+  const int metrics_every = saved_setting("metrics_every", o.metrics_every);
+  p.frame_every =
+      frame_every != 0 ? frame_every : std::max(1, static_cast<int>(std::lround(1.0 / 30.0 / dt)));
+  p.metrics_every =
+      metrics_every > 0 ? metrics_every : std::max(1, static_cast<int>(std::lround(0.01 / dt)));
+  for (const Action& a : sc.actions) {
+    if (a.type == Action::Type::Release)
+      p.last_release = std::max(p.last_release, a.start);
+    else if (a.end < 1e299)
+      p.last_release = std::max(p.last_release, a.end);
+  }
+  p.checkpoint_steps =
+      o.checkpoint_every > 0 ? std::max(1L, std::lround(o.checkpoint_every / dt)) : 0;
+  p.stop_step = o.stop_at > 0 ? std::max(1L, std::lround(std::ceil(o.stop_at / dt - 1e-9))) : 0;
+  return p;
+}
+
+// One run of a scenario on a model into its folder: frames, metrics rows, checkpoints, and the
+// summary; resumed from a checkpoint it ends as the uninterrupted run would, bit for bit.
+class ScenarioRun {
+ public:
+  ScenarioRun(const SpringModel& model, const Scenario& sc, const std::string& out_dir,
+              const RunOptions& o)
+      : m_model(model),
+        m_sc(sc),
+        m_o(o),
+        m_dir(out_dir),
+        m_sim(model, sc.simulation),
+        m_checkpoint(o.resume.empty() ? nlohmann::json() : read_checkpoint(o.resume)),
+        m_plan(plan_run(sc, o, m_checkpoint)),
+        m_out(std::make_unique<StagedOutput>(m_dir)),
+        m_frame(model),
+        m_measure(model),
+        m_checkpoint_path(m_dir / "checkpoint.json") {
+    add_actions(m_sim, model, sc);
+    m_csv.precision(9);
+    if (m_plan.checkpointing) {
+      m_model_id = {{"file", o.model_file},
+                    {"file_hash", o.model_file.empty() ? "" : exact::file_hash(o.model_file)},
+                    {"fingerprint", model_fingerprint(model)}};
+      m_identity = run_identity(sc, m_plan.steps, m_plan.frame_every, m_plan.metrics_every, o);
+    }
+  }
+  nlohmann::json run();
+
+ private:
+  void check_same_run() const;
+  void resume();
+  void restore_frames();
+  void write_frame(double t);
+  void row(double t, double ke);
+  void write_checkpoint();
+  void commit_part(bool with_checkpoint);
+  nlohmann::json summary(double dt) const;
+
+  const SpringModel& m_model;
+  const Scenario& m_sc;
+  const RunOptions& m_o;
+  const fs::path m_dir;
+  Simulation m_sim;
+  const nlohmann::json m_checkpoint;
+  const RunPlan m_plan;
+  nlohmann::json m_model_id, m_identity;
+  RunnerState m_acc;
+  std::ostringstream m_csv;
+  std::unique_ptr<StagedOutput> m_out;
+  FrameWriter m_frame;
+  const ShapeMeter m_measure;
+  const fs::path m_checkpoint_path;
+};
+
+// Resuming: the same model, scenario and settings, or it would not be the same run.
+void ScenarioRun::check_same_run() const {
+  const nlohmann::json& m = m_checkpoint["model"];
+  const std::string saved_file = m["file"].get<std::string>(),
+                    saved_hash = m["file_hash"].get<std::string>();
+  const std::string shown = m_o.model_file.empty() ? std::string("this model") : m_o.model_file;
+  if (!saved_hash.empty() && !m_o.model_file.empty() && saved_hash != m_model_id["file_hash"])
+    throw InputError(m_o.resume, "was saved for another model file (" + saved_file + ", " +
+                                     saved_hash + ") than " + shown + " (" +
+                                     m_model_id["file_hash"].get<std::string>() +
+                                     "); expected the model it was saved with");
+  if (m["fingerprint"] != m_model_id["fingerprint"])
+    throw InputError(m_o.resume, "was saved for another model (" +
+                                     (saved_file.empty() ? std::string("in memory") : saved_file) +
+                                     ", " + m["fingerprint"].get<std::string>() + ") than " +
+                                     shown + " (" + m_model_id["fingerprint"].get<std::string>() +
+                                     "); expected the model it was saved with");
+  std::string diff =
+      first_difference(m_checkpoint["identity"]["scenario"], m_identity["scenario"], "scenario");
+  if (diff.empty())
+    diff = first_difference(m_checkpoint["identity"]["run"], m_identity["run"], "run");
+  if (!diff.empty())
+    throw InputError(m_o.resume, "was saved for another scenario or run settings (" + diff +
+                                     "); expected the scenario and options it was saved with");
+}
+
+// The frames before the checkpoint: in the output folder, or else beside the checkpoint.
+void ScenarioRun::restore_frames() {
+  const fs::path saved_dir = fs::path(m_o.resume).parent_path().empty()
+                                 ? fs::path(".")
+                                 : fs::path(m_o.resume).parent_path();
+  const bool elsewhere = !same_folder(saved_dir, m_dir);
+  for (int f = 0; m_plan.frame_every > 0 && f < m_acc.frames; ++f) {
+    const std::string name = frame_name(f);
+    std::error_code ec;
+    if (fs::is_regular_file(m_dir / name, ec)) continue;
+    if (elsewhere && fs::is_regular_file(saved_dir / name, ec)) {
+      m_out->write(name, read_bytes(saved_dir / name));
+      continue;
+    }
+    throw InputError((m_dir / name).string(),
+                     "is missing; expected the frames written before the checkpoint " + m_o.resume +
+                         " in the output folder" + (elsewhere ? " or beside the checkpoint" : ""));
+  }
+}
+
+void ScenarioRun::resume() {
+  check_same_run();
+  const std::string saved_csv =
+      m_acc.from_json(m_checkpoint["runner"], m_o.resume + ": runner", m_plan.steps);
+  if (!m_checkpoint["step"].is_number_integer() ||
+      m_checkpoint["step"].get<long long>() != m_acc.step)
+    throw InputError(m_o.resume + ": step", "does not match runner.step");
+  m_sim.restore_state(m_checkpoint["simulation"], m_o.resume + ": simulation");
+  m_csv.str(saved_csv);
+  m_csv.seekp(0, std::ios::end);
+  restore_frames();
+}
+
+void ScenarioRun::write_frame(double t) {
+  const std::string name = frame_name(m_acc.frames++);
+  m_out->write(name, m_frame(m_sim.state().x));
+  std::ostringstream entry;
+  entry << "<DataSet timestep=\"" << t << "\" file=\"" << name << "\"/>\n";
+  m_acc.pvd_entries += entry.str();
+}
+
+void ScenarioRun::row(double t, double ke) {
+  const ShapeMetrics s = m_measure(m_sim.state().x);
+  const Vec3 f = m_sim.tool_force();
+  m_csv << t << ',' << s.volume_ml << ',' << s.volume_ratio << ',' << s.max_disp_mm << ','
+        << s.rms_disp_mm << ',' << s.inverted_triangles << ',' << s.self_intersections << ',' << ke
+        << ',' << f.norm() << ',' << f.x() << ',' << f.y() << ',' << f.z() << '\n';
+  RunnerState& a = m_acc;
+  a.min_ratio = std::min(a.min_ratio, s.volume_ratio);
+  a.max_ratio = std::max(a.max_ratio, s.volume_ratio);
+  a.max_disp = std::max(a.max_disp, s.max_disp_mm);
+  a.max_force = std::max(a.max_force, f.norm());
+  a.ke_max = std::max(a.ke_max, ke);
+  a.max_inverted = std::max(a.max_inverted, s.inverted_triangles);
+  a.max_intersections = std::max(a.max_intersections, s.self_intersections);
+  a.final_rms = s.rms_disp_mm;
+  if (t > m_plan.last_release && m_plan.last_release > 0) {
+    if (s.rms_disp_mm < m_o.rest_tolerance_mm) {
+      if (a.return_time < 0) a.return_time = t - m_plan.last_release;
+    } else {
+      a.return_time = -1;  // it has to stay back
+    }
+  }
+}
+
+void ScenarioRun::write_checkpoint() {
+  nlohmann::json doc = {{"format", kCheckpointFormat},
+                        {"version", kCheckpointVersion},
+                        {"model", m_model_id},
+                        {"identity", m_identity},
+                        {"step", m_acc.step},
+                        {"time_s", m_sim.state().time},
+                        {"simulation", m_sim.save_state()},
+                        {"runner", m_acc.to_json(m_csv.str())}};
+  doc["checksum"] = checksum_of(doc);
+  write_file_atomic(m_checkpoint_path, doc.dump(1) + "\n");
+}
+
+// Commits what the run has written so far, whole, and then the state that goes on from it.
+void ScenarioRun::commit_part(bool with_checkpoint) {
+  if (m_plan.frame_every > 0)
+    m_out->write(
+        "frames.pvd",
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n" +
+            m_acc.pvd_entries + "</Collection>\n</VTKFile>\n");
+  m_out->write("metrics.csv", m_csv.str());
+  m_out->write("scenario.json", scenario_to_json(m_sc).dump(2) + "\n");
+  m_out->commit();
+  if (with_checkpoint) write_checkpoint();
+  m_out = std::make_unique<StagedOutput>(m_dir);
+}
+
+nlohmann::json ScenarioRun::summary(double dt) const {
+  const RunnerState& a = m_acc;
+  return {
+      {"scenario", m_sc.name},
+      {"points", m_model.num_points()},
+      {"surface_points", m_model.surface_points},
+      {"springs", springs_by_family(m_model)},
+      {"solver", solver_name(m_sc.simulation.solver.kind)},
+      {"iterations", m_sc.simulation.solver.iterations},
+      {"dt_s", dt},
+      {"duration_s", m_plan.steps * dt},
+      {"steps", m_plan.steps},
+      {"frames", a.frames},
+      {"min_volume_ratio", a.min_ratio},
+      {"max_volume_ratio", a.max_ratio},
+      {"max_displacement_mm", a.max_disp},
+      {"max_inverted_triangles", a.max_inverted},
+      {"max_self_intersections", a.max_intersections},
+      {"max_tool_force_n", a.max_force},
+      {"max_kinetic_energy_j", a.ke_max},
+      {"final_rms_displacement_mm", a.final_rms},
+      {"last_release_s", m_plan.last_release},
+      {"return_to_rest_s", a.return_time >= 0 ? nlohmann::json(a.return_time) : nlohmann::json()},
+      {"recovered_steps", m_sim.recovered_steps()},
+      {"steps_per_second", a.step_seconds > 0 ? m_plan.steps / a.step_seconds : 0.0},
+      {"wall_seconds", a.wall_seconds}};
+}
+
+nlohmann::json ScenarioRun::run() {
+  if (!m_checkpoint.is_null()) {
+    resume();
+  } else {
+    m_csv << "time_s,volume_ml,volume_ratio,max_disp_mm,rms_disp_mm,inverted_triangles,self_"
+             "intersections,"
+             "kinetic_energy_j,tool_force_n,tool_fx_n,tool_fy_n,tool_fz_n\n";
+    row(0, 0);
+    if (m_plan.frame_every > 0) write_frame(0);
+  }
+  Progress progress("simulate " + m_sc.name, m_plan.steps, m_o.progress);
+  const auto t0 = std::chrono::steady_clock::now();
+  const double wall_before = m_acc.wall_seconds;
+  auto wall_now = [&] {
+    return wall_before +
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const long steps = m_plan.steps;
+  for (long k = m_acc.step + 1; k <= steps; ++k) {
+    const auto s0 = std::chrono::steady_clock::now();
+    const StepReport r = m_sim.step();
+    m_acc.step_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    m_acc.step = k;
+    const double t = m_sim.state().time;
+    if (k % m_plan.metrics_every == 0 || k == steps) row(t, r.kinetic_energy);
+    if (m_plan.frame_every > 0 && (k % m_plan.frame_every == 0 || k == steps)) write_frame(t);
+    if (k % 100 == 0) progress.update(k);
+    if (k < steps && ((m_plan.checkpoint_steps > 0 && k % m_plan.checkpoint_steps == 0) ||
+                      k == m_plan.stop_step)) {
+      m_acc.wall_seconds = wall_now();
+      commit_part(true);
+      if (k == m_plan.stop_step) {
+        progress.finish("stopped at a checkpoint");
+        return {{"stopped_at_s", t}, {"step", k}, {"checkpoint", m_checkpoint_path.string()}};
+      }
+    }
+  }
+  progress.finish();
+  m_acc.wall_seconds = wall_now();
+  const nlohmann::json s = summary(m_sc.simulation.dt);
+  m_out->write("summary.json", s.dump(2) + "\n");
+  commit_part(m_plan.checkpointing);
+  return s;
+}
+
+}  // namespace
+
 nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc,
                             const std::string& out_dir, const RunOptions& o) {
   if (model.surface_faces.empty())
@@ -301,225 +589,7 @@ nlohmann::json run_scenario(const SpringModel& model, const Scenario& sc,
     throw InputError("--checkpoint-every", "expected a positive simulated time in seconds");
   if (!(o.stop_at >= 0) || !std::isfinite(o.stop_at))
     throw InputError("--stop-at", "expected a positive simulated time in seconds");
-  const bool checkpointing = o.checkpoint_every > 0 || !o.resume.empty() || o.stop_at > 0;
-  Simulation sim(model, sc.simulation);
-  add_actions(sim, model, sc);
-  const double dt = sc.simulation.dt;
-  const long steps = std::lround(std::ceil(sc.duration / dt - 1e-9));
-  // Read the checkpoint first: the run's settings come from it where they are not given.
-  nlohmann::json checkpoint;
-  if (!o.resume.empty()) checkpoint = read_checkpoint(o.resume);
-  auto saved_setting = [&](const char* key, int given) {
-    if (checkpoint.is_null() || given != 0) return given;
-    const nlohmann::json& run =
-        checkpoint["identity"]["run"];  // an object: read_checkpoint checked
-    return run.contains(key) && run[key].is_number_integer() ? run[key].get<int>() : given;
-  };
-  const int frame_every_given = saved_setting("frame_every", o.frame_every);
-  const int metrics_every_given = saved_setting("metrics_every", o.metrics_every);
-  const int frame_every = frame_every_given != 0
-                              ? frame_every_given
-                              : std::max(1, static_cast<int>(std::lround(1.0 / 30.0 / dt)));
-  const int metrics_every = metrics_every_given > 0
-                                ? metrics_every_given
-                                : std::max(1, static_cast<int>(std::lround(0.01 / dt)));
-  // The last moment a tool lets go: the recovery is timed from there.
-  double last_release = 0;
-  for (const Action& a : sc.actions) {
-    if (a.type == Action::Type::Release)
-      last_release = std::max(last_release, a.start);
-    else if (a.end < 1e299)
-      last_release = std::max(last_release, a.end);
-  }
-  const long checkpoint_steps =
-      o.checkpoint_every > 0 ? std::max(1L, std::lround(o.checkpoint_every / dt)) : 0;
-  const long stop_step =
-      o.stop_at > 0 ? std::max(1L, std::lround(std::ceil(o.stop_at / dt - 1e-9))) : 0;
-
-  nlohmann::json model_id, identity;
-  if (checkpointing) {
-    model_id = {{"file", o.model_file},
-                {"file_hash", o.model_file.empty() ? "" : exact::file_hash(o.model_file)},
-                {"fingerprint", model_fingerprint(model)}};
-    identity = run_identity(sc, steps, frame_every, metrics_every, o);
-  }
-
-  RunnerState acc;
-  std::ostringstream csv;
-  csv.precision(9);
-  const fs::path dir(out_dir);
-  auto out = std::make_unique<StagedOutput>(dir);
-  if (!checkpoint.is_null()) {
-    // Resuming: the same model, scenario and settings, or it would not be the same run.
-    const nlohmann::json& m = checkpoint["model"];
-    const std::string saved_file = m["file"].get<std::string>(),
-                      saved_hash = m["file_hash"].get<std::string>();
-    const std::string shown = o.model_file.empty() ? std::string("this model") : o.model_file;
-    if (!saved_hash.empty() && !o.model_file.empty() && saved_hash != model_id["file_hash"])
-      throw InputError(o.resume, "was saved for another model file (" + saved_file + ", " +
-                                     saved_hash + ") than " + shown + " (" +
-                                     model_id["file_hash"].get<std::string>() +
-                                     "); expected the model it was saved with");
-    if (m["fingerprint"] != model_id["fingerprint"])
-      throw InputError(o.resume, "was saved for another model (" +
-                                     (saved_file.empty() ? std::string("in memory") : saved_file) +
-                                     ", " + m["fingerprint"].get<std::string>() + ") than " +
-                                     shown + " (" + model_id["fingerprint"].get<std::string>() +
-                                     "); expected the model it was saved with");
-    std::string diff =
-        first_difference(checkpoint["identity"]["scenario"], identity["scenario"], "scenario");
-    if (diff.empty())
-      diff = first_difference(checkpoint["identity"]["run"], identity["run"], "run");
-    if (!diff.empty())
-      throw InputError(o.resume, "was saved for another scenario or run settings (" + diff +
-                                     "); expected the scenario and options it was saved with");
-    const std::string saved_csv = acc.from_json(checkpoint["runner"], o.resume + ": runner", steps);
-    if (!checkpoint["step"].is_number_integer() || checkpoint["step"].get<long long>() != acc.step)
-      throw InputError(o.resume + ": step", "does not match runner.step");
-    sim.restore_state(checkpoint["simulation"], o.resume + ": simulation");
-    csv.str(saved_csv);
-    csv.seekp(0, std::ios::end);
-    // The frames before the checkpoint: in the output folder, or else beside the checkpoint.
-    const fs::path saved_dir =
-        fs::path(o.resume).parent_path().empty() ? fs::path(".") : fs::path(o.resume).parent_path();
-    const bool elsewhere = !same_folder(saved_dir, dir);
-    for (int f = 0; frame_every > 0 && f < acc.frames; ++f) {
-      const std::string name = frame_name(f);
-      std::error_code ec;
-      if (fs::is_regular_file(dir / name, ec)) continue;
-      if (elsewhere && fs::is_regular_file(saved_dir / name, ec)) {
-        out->write(name, read_bytes(saved_dir / name));
-        continue;
-      }
-      throw InputError((dir / name).string(),
-                       "is missing; expected the frames written before the checkpoint " + o.resume +
-                           " in the output folder" +
-                           (elsewhere ? " or beside the checkpoint" : ""));
-    }
-  } else {
-    csv << "time_s,volume_ml,volume_ratio,max_disp_mm,rms_disp_mm,inverted_triangles,self_"
-           "intersections,kinetic_energy_j,"
-           "tool_force_n,tool_fx_n,tool_fy_n,tool_fz_n\n";
-  }
-  auto pvd_text = [&] {
-    return "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" "
-           "version=\"0.1\">\n<Collection>\n" +
-           acc.pvd_entries + "</Collection>\n</VTKFile>\n";
-  };
-  FrameWriter frame(model);
-  auto write_frame = [&](double t) {
-    const std::string name = frame_name(acc.frames++);
-    out->write(name, frame(sim.state().x));
-    std::ostringstream entry;
-    entry << "<DataSet timestep=\"" << t << "\" file=\"" << name << "\"/>\n";
-    acc.pvd_entries += entry.str();
-  };
-  const ShapeMeter measure(model);
-  auto row = [&](double t, double ke) {
-    const ShapeMetrics s = measure(sim.state().x);
-    const Vec3 f = sim.tool_force();
-    csv << t << ',' << s.volume_ml << ',' << s.volume_ratio << ',' << s.max_disp_mm << ','
-        << s.rms_disp_mm << ',' << s.inverted_triangles << ',' << s.self_intersections << ',' << ke
-        << ',' << f.norm() << ',' << f.x() << ',' << f.y() << ',' << f.z() << '\n';
-    acc.min_ratio = std::min(acc.min_ratio, s.volume_ratio);
-    acc.max_ratio = std::max(acc.max_ratio, s.volume_ratio);
-    acc.max_disp = std::max(acc.max_disp, s.max_disp_mm);
-    acc.max_force = std::max(acc.max_force, f.norm());
-    acc.ke_max = std::max(acc.ke_max, ke);
-    acc.max_inverted = std::max(acc.max_inverted, s.inverted_triangles);
-    acc.max_intersections = std::max(acc.max_intersections, s.self_intersections);
-    acc.final_rms = s.rms_disp_mm;
-    if (t > last_release && last_release > 0) {
-      if (s.rms_disp_mm < o.rest_tolerance_mm) {
-        if (acc.return_time < 0) acc.return_time = t - last_release;
-      } else {
-        acc.return_time = -1;  // it has to stay back
-      }
-    }
-  };
-  const fs::path checkpoint_path = dir / "checkpoint.json";
-  auto write_checkpoint = [&] {
-    nlohmann::json doc = {{"format", kCheckpointFormat},
-                          {"version", kCheckpointVersion},
-                          {"model", model_id},
-                          {"identity", identity},
-                          {"step", acc.step},
-                          {"time_s", sim.state().time},
-                          {"simulation", sim.save_state()},
-                          {"runner", acc.to_json(csv.str())}};
-    doc["checksum"] = checksum_of(doc);
-    write_file_atomic(checkpoint_path, doc.dump(1) + "\n");
-  };
-  // Commits what the run has written so far, whole, and then the state that goes on from it.
-  auto commit_part = [&](bool with_checkpoint) {
-    if (frame_every > 0) out->write("frames.pvd", pvd_text());
-    out->write("metrics.csv", csv.str());
-    out->write("scenario.json", scenario_to_json(sc).dump(2) + "\n");
-    out->commit();
-    if (with_checkpoint) write_checkpoint();
-    out = std::make_unique<StagedOutput>(dir);
-  };
-  if (checkpoint.is_null()) {
-    row(0, 0);
-    if (frame_every > 0) write_frame(0);
-  }
-  Progress progress("simulate " + sc.name, steps, o.progress);
-  const auto t0 = std::chrono::steady_clock::now();
-  const double wall_before = acc.wall_seconds;
-  auto wall_now = [&] {
-    return wall_before +
-           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  for (long k = acc.step + 1; k <= steps; ++k) {
-    const auto s0 = std::chrono::steady_clock::now();
-    const StepReport r = sim.step();
-    acc.step_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
-    acc.step = k;
-    const double t = sim.state().time;
-    if (k % metrics_every == 0 || k == steps) row(t, r.kinetic_energy);
-    if (frame_every > 0 && (k % frame_every == 0 || k == steps)) write_frame(t);
-    if (k % 100 == 0) progress.update(k);
-    if (k < steps && ((checkpoint_steps > 0 && k % checkpoint_steps == 0) || k == stop_step)) {
-      acc.wall_seconds = wall_now();
-      commit_part(true);
-      if (k == stop_step) {
-        progress.finish("stopped at a checkpoint");
-        return {{"stopped_at_s", t}, {"step", k}, {"checkpoint", checkpoint_path.string()}};
-      }
-    }
-  }
-  progress.finish();
-  acc.wall_seconds = wall_now();
-  const double wall = acc.wall_seconds, step_seconds = acc.step_seconds;
-  nlohmann::json summary = {
-      {"scenario", sc.name},
-      {"points", model.num_points()},
-      {"surface_points", model.surface_points},
-      {"springs", springs_by_family(model)},
-      {"solver", solver_name(sc.simulation.solver.kind)},
-      {"iterations", sc.simulation.solver.iterations},
-      {"dt_s", dt},
-      {"duration_s", steps * dt},
-      {"steps", steps},
-      {"frames", acc.frames},
-      {"min_volume_ratio", acc.min_ratio},
-      {"max_volume_ratio", acc.max_ratio},
-      {"max_displacement_mm", acc.max_disp},
-      {"max_inverted_triangles", acc.max_inverted},
-      {"max_self_intersections", acc.max_intersections},
-      {"max_tool_force_n", acc.max_force},
-      {"max_kinetic_energy_j", acc.ke_max},
-      {"final_rms_displacement_mm", acc.final_rms},
-      {"last_release_s", last_release},
-      {"return_to_rest_s",
-       acc.return_time >= 0 ? nlohmann::json(acc.return_time) : nlohmann::json()},
-      {"recovered_steps", sim.recovered_steps()},
-      {"steps_per_second", step_seconds > 0 ? steps / step_seconds : 0.0},
-      {"wall_seconds", wall}};
-  out->write("summary.json", summary.dump(2) + "\n");
-  commit_part(checkpointing);
-  return summary;
+  return ScenarioRun(model, sc, out_dir, o).run();
 }
 
 }  // namespace medspring

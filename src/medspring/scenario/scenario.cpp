@@ -154,6 +154,90 @@ void read_path(const nlohmann::json& j, const char* key, const std::string& wher
 
 }  // namespace
 
+namespace {
+
+void read_solver(const nlohmann::json& sv, const std::string& sw, SimulationOptions& sim) {
+  if (!sv.is_object()) throw InputError(sw, "expected an object");
+  if (sv.contains("kind")) {
+    if (!sv["kind"].is_string())
+      throw InputError(sw + ".kind", "expected symplectic, implicit or projective");
+    sim.solver.kind = parse_solver(sv["kind"].get<std::string>(), sw + ".kind");
+  }
+  if (sv.contains("global_step")) {
+    if (!sv["global_step"].is_string())
+      throw InputError(sw + ".global_step", "expected auto, direct or chebyshev");
+    sim.solver.global_step =
+        parse_global_step(sv["global_step"].get<std::string>(), sw + ".global_step");
+  }
+  if (sv.contains("iterations") && !whole_in(sv["iterations"], 1, INT_MAX, sim.solver.iterations))
+    throw InputError(sw + ".iterations", "expected a whole number >= 1");
+  if (sv.contains("tolerance"))
+    sim.solver.tolerance =
+        require_tolerance(read_number(sv["tolerance"], sw + ".tolerance"), sw + ".tolerance");
+  if (sv.contains("threads") && !whole_in(sv["threads"], 1, INT_MAX, sim.solver.threads))
+    throw InputError(sw + ".threads", "expected a whole number >= 1");
+  if (sv.contains("dt_s")) {
+    sim.dt = read_number(sv["dt_s"], sw + ".dt_s");
+    if (!(sim.dt > 0)) throw InputError(sw + ".dt_s", "expected a positive time step in seconds");
+  }
+}
+
+// A release's grasp: `of`, or the last grasp before it.
+void read_release(const nlohmann::json& j, const std::string& aw,
+                  const std::vector<Action>& earlier, Action& a) {
+  a.type = Action::Type::Release;
+  a.start = read_time(j, "at_s", aw, -1);
+  if (a.start < 0) throw InputError(aw, "has no \"at_s\"");
+  if (j.contains("of")) {
+    if (!whole_in(j["of"], 0, INT_MAX, a.of))
+      throw InputError(aw + ".of", "expected the index of a grasp action");
+  } else {
+    for (int p = static_cast<int>(earlier.size()) - 1; p >= 0 && a.of < 0; --p)
+      if (earlier[p].type == Action::Type::Grasp) a.of = p;
+  }
+  if (a.of < 0 || a.of >= static_cast<int>(earlier.size()) ||
+      earlier[a.of].type != Action::Type::Grasp)
+    throw InputError(aw, "releases no grasp; expected \"of\" to name an earlier grasp action");
+}
+
+Action read_action(const nlohmann::json& j, const std::string& aw,
+                   const std::vector<Action>& earlier) {
+  const nlohmann::json& type = field(j, "type", aw);
+  const std::string t = type.is_string() ? type.get<std::string>() : type.dump();
+  Action a;
+  if (t == "force") {
+    a.type = Action::Type::Force;
+    a.region = read_region(field(j, "region", aw), aw + ".region");
+    a.force_n = read_vec(field(j, "force_n", aw), aw + ".force_n");
+    a.start = read_time(j, "start_s", aw, 0);
+    a.end = read_time(j, "end_s", aw, 1e300);
+    a.ramp = read_time(j, "ramp_s", aw, 0);
+  } else if (t == "grasp" || t == "nip") {  // "nip": the paper's word, the older name
+    a.type = Action::Type::Grasp;
+    a.region = read_region(field(j, "region", aw), aw + ".region");
+    a.start = read_time(j, "start_s", aw, 0);
+    a.end = read_time(j, "release_s", aw, 1e300);
+    read_path(j, "offset_mm", aw, a);
+  } else if (t == "release") {
+    read_release(j, aw, earlier, a);
+  } else if (t == "probe") {
+    a.type = Action::Type::Probe;
+    a.radius_mm = read_number(field(j, "radius_mm", aw), aw + ".radius_mm");
+    if (!(a.radius_mm > 0)) throw InputError(aw + ".radius_mm", "expected a positive radius in mm");
+    a.start = read_time(j, "start_s", aw, 0);
+    a.end = read_time(j, "end_s", aw, 1e300);
+    read_path(j, "center_mm", aw, a);
+  } else {
+    throw InputError(aw + ".type",
+                     "unknown action \"" + t + "\"; expected force, grasp, release or probe");
+  }
+  if (a.type != Action::Type::Release && a.end < a.start)
+    throw InputError(aw, "ends before it starts");
+  return a;
+}
+
+}  // namespace
+
 Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) {
   json::require_format(doc, name, "medspring-scenario", "a scenario");
   Scenario s;
@@ -161,91 +245,13 @@ Scenario scenario_from_json(const nlohmann::json& doc, const std::string& name) 
   s.duration = read_number(field(doc, "duration_s", name), name + ": duration_s");
   if (!(s.duration > 0))
     throw InputError(name + ": duration_s", "expected a positive duration in seconds");
-  if (doc.contains("solver")) {
-    const nlohmann::json& sv = doc["solver"];
-    const std::string sw = name + ": solver";
-    if (!sv.is_object()) throw InputError(sw, "expected an object");
-    if (sv.contains("kind")) {
-      if (!sv["kind"].is_string())
-        throw InputError(sw + ".kind", "expected symplectic, implicit or projective");
-      s.simulation.solver.kind = parse_solver(sv["kind"].get<std::string>(), sw + ".kind");
-    }
-    if (sv.contains("global_step")) {
-      if (!sv["global_step"].is_string())
-        throw InputError(sw + ".global_step", "expected auto, direct or chebyshev");
-      s.simulation.solver.global_step =
-          parse_global_step(sv["global_step"].get<std::string>(), sw + ".global_step");
-    }
-    if (sv.contains("iterations")) {
-      if (!whole_in(sv["iterations"], 1, INT_MAX, s.simulation.solver.iterations))
-        throw InputError(sw + ".iterations", "expected a whole number >= 1");
-    }
-    if (sv.contains("tolerance")) {
-      s.simulation.solver.tolerance =
-          require_tolerance(read_number(sv["tolerance"], sw + ".tolerance"), sw + ".tolerance");
-    }
-    if (sv.contains("threads")) {
-      if (!whole_in(sv["threads"], 1, INT_MAX, s.simulation.solver.threads))
-        throw InputError(sw + ".threads", "expected a whole number >= 1");
-    }
-    if (sv.contains("dt_s")) {
-      s.simulation.dt = read_number(sv["dt_s"], sw + ".dt_s");
-      if (!(s.simulation.dt > 0))
-        throw InputError(sw + ".dt_s", "expected a positive time step in seconds");
-    }
-  }
+  if (doc.contains("solver")) read_solver(doc["solver"], name + ": solver", s.simulation);
   if (doc.contains("gravity")) s.simulation.gravity = read_vec(doc["gravity"], name + ": gravity");
   const nlohmann::json& actions = field(doc, "actions", name);
   if (!actions.is_array()) throw InputError(name + ": actions", "expected an array");
-  for (size_t k = 0; k < actions.size(); ++k) {
-    const nlohmann::json& j = actions[k];
-    const std::string aw = name + ": actions[" + std::to_string(k) + "]";
-    const nlohmann::json& type = field(j, "type", aw);
-    const std::string t = type.is_string() ? type.get<std::string>() : type.dump();
-    Action a;
-    if (t == "force") {
-      a.type = Action::Type::Force;
-      a.region = read_region(field(j, "region", aw), aw + ".region");
-      a.force_n = read_vec(field(j, "force_n", aw), aw + ".force_n");
-      a.start = read_time(j, "start_s", aw, 0);
-      a.end = read_time(j, "end_s", aw, 1e300);
-      a.ramp = read_time(j, "ramp_s", aw, 0);
-    } else if (t == "grasp" || t == "nip") {  // "nip": the paper's word, the older name
-      a.type = Action::Type::Grasp;
-      a.region = read_region(field(j, "region", aw), aw + ".region");
-      a.start = read_time(j, "start_s", aw, 0);
-      a.end = read_time(j, "release_s", aw, 1e300);
-      read_path(j, "offset_mm", aw, a);
-    } else if (t == "release") {
-      a.type = Action::Type::Release;
-      a.start = read_time(j, "at_s", aw, -1);
-      if (a.start < 0) throw InputError(aw, "has no \"at_s\"");
-      if (j.contains("of")) {
-        if (!whole_in(j["of"], 0, INT_MAX, a.of))
-          throw InputError(aw + ".of", "expected the index of a grasp action");
-      } else {
-        for (int p = static_cast<int>(s.actions.size()) - 1; p >= 0 && a.of < 0; --p)
-          if (s.actions[p].type == Action::Type::Grasp) a.of = p;
-      }
-      if (a.of < 0 || a.of >= static_cast<int>(s.actions.size()) ||
-          s.actions[a.of].type != Action::Type::Grasp)
-        throw InputError(aw, "releases no grasp; expected \"of\" to name an earlier grasp action");
-    } else if (t == "probe") {
-      a.type = Action::Type::Probe;
-      a.radius_mm = read_number(field(j, "radius_mm", aw), aw + ".radius_mm");
-      if (!(a.radius_mm > 0))
-        throw InputError(aw + ".radius_mm", "expected a positive radius in mm");
-      a.start = read_time(j, "start_s", aw, 0);
-      a.end = read_time(j, "end_s", aw, 1e300);
-      read_path(j, "center_mm", aw, a);
-    } else {
-      throw InputError(aw + ".type",
-                       "unknown action \"" + t + "\"; expected force, grasp, release or probe");
-    }
-    if (a.type != Action::Type::Release && a.end < a.start)
-      throw InputError(aw, "ends before it starts");
-    s.actions.push_back(a);
-  }
+  for (size_t k = 0; k < actions.size(); ++k)
+    s.actions.push_back(
+        read_action(actions[k], name + ": actions[" + std::to_string(k) + "]", s.actions));
   return s;
 }
 
@@ -388,6 +394,11 @@ std::string preset_name(const std::string& name) {
 
 namespace {
 
+// The global force's sizing: at most this many trial pushes, stopping within this fraction of
+// the wanted push (each trial is a quasi-static run of the whole model).
+constexpr int kPushTrials = 8;
+constexpr double kPushTolerance = 0.05;
+
 // Mean displacement (m) along `dir` of `points` after a quasi-static push with `force`.
 double settled_push(const SpringModel& m, const std::vector<int>& points,
                     const std::vector<double>& weights, const Vec3& force, const Vec3& dir) {
@@ -400,6 +411,111 @@ double settled_push(const SpringModel& m, const std::vector<int>& points,
     w += weights[k];
   }
   return d / w;
+}
+
+}  // namespace
+
+namespace {
+
+// The force (N, pushing down) that pushes `pts` down by `target` (m) in this model: secant steps
+// on log force against log displacement from quasi-static trial runs, kept inside the bracket
+// the trials so far have found (bisecting it when a secant step leaves it: a stiff interior can
+// buckle, so the response may jump); the best trial wins. `reached` gets its push (m).
+double size_push(const SpringModel& m, const std::vector<int>& pts,
+                 const std::vector<double>& weights, double target, double& reached) {
+  auto trial = [&](double force) {
+    const double push = settled_push(m, pts, weights, Vec3(0, 0, -force), -Vec3::UnitZ());
+    logger().debug("global-force preset: trial {:.4g} N pushes {:.2f} mm (want {:.2f})", force,
+                   1e3 * push, 1e3 * target);
+    return push;
+  };
+  double f = 1.0, d = trial(f);
+  double lo = 0, hi = 1e300;  // forces known to push too little / too much
+  double f_prev = 0, d_prev = 0, best_f = f, best_d = d;
+  for (int it = 0; it < kPushTrials && d > 0 && std::abs(d / target - 1) > kPushTolerance; ++it) {
+    (d < target ? lo : hi) = f;
+    double slope = 1.0;  // linear response unless two trials say otherwise
+    if (f_prev > 0 && d_prev > 0 && std::abs(std::log(f / f_prev)) > 1e-6)
+      slope = std::clamp(std::log(d / d_prev) / std::log(f / f_prev), 0.2, 5.0);
+    f_prev = f;
+    d_prev = d;
+    f *= std::exp(std::log(target / d) / slope);
+    if (lo > 0 && hi < 1e300 && (f <= lo || f >= hi)) f = std::sqrt(lo * hi);
+    d = trial(f);
+    if (std::abs(std::log(d / target)) < std::abs(std::log(best_d / target))) {
+      best_f = f;
+      best_d = d;
+    }
+  }
+  reached = best_d;
+  return best_f;
+}
+
+// Figure 7 B: a large force on the top pushes the whole organ down; released at 1.5 s. The
+// load is spread evenly over the top (a palm, not a fingertip), fading only at its rim.
+void add_global_force(Scenario& s, const SpringModel& m, const Vec3& extent,
+                      double global_fraction) {
+  Action a;
+  a.type = Action::Type::Force;
+  a.region.kind = Region::Kind::Pole;
+  a.region.falloff = Region::Falloff::Plateau;
+  a.region.pole = "superior";
+  a.region.radius_mm = 0.3 * extent.maxCoeff();
+  a.start = 0;
+  a.ramp = 0.5;
+  a.end = 1.5;
+  s.duration = 4.0;
+  if (global_fraction <= 0) {  // the caller sizes it
+    a.force_n = Vec3(0, 0, -1);
+    s.actions.push_back(a);
+    return;
+  }
+  std::vector<double> weights;
+  const std::vector<int> pts = select_region(m, a.region, "global-force preset", &weights);
+  double pushed = 0;
+  const double f = size_push(m, pts, weights, global_fraction * 1e-3 * extent.z(), pushed);
+  logger().info(
+      "global-force preset: {:.3g} N on {} points pushes the top {:.1f} mm (height {:.1f} mm)", f,
+      pts.size(), 1e3 * pushed, extent.z());
+  a.force_n = Vec3(0, 0, -f);
+  s.actions.push_back(a);
+}
+
+// Figure 7 C and D: forceps grasp the front of the organ and pull it 15 mm out; "release" lets
+// go at 1.0 s and watches it recover.
+void add_grasp(Scenario& s, bool release) {
+  Action a;
+  a.type = Action::Type::Grasp;
+  a.region.kind = Region::Kind::Pole;
+  a.region.pole = "anterior";
+  a.region.radius_mm = 4.0;
+  a.start = 0.05;
+  a.path_t = {0.05, 0.55};
+  a.path_mm = {Vec3::Zero(), Vec3(0, -15, 0)};
+  s.actions.push_back(a);
+  s.duration = 1.5;
+  if (!release) return;
+  Action r;
+  r.type = Action::Type::Release;
+  r.start = 1.0;
+  r.of = 0;
+  s.actions.push_back(r);
+  s.duration = 3.5;
+}
+
+// A 5 mm probe pressed 10 mm into the front of the organ, held, then withdrawn.
+void add_probe(Scenario& s, const SpringModel& m) {
+  const Vec3 front = extreme_point_mm(m, -Vec3::UnitY());
+  Action a;
+  a.type = Action::Type::Probe;
+  a.radius_mm = 5.0;
+  a.start = 0.0;
+  a.end = 1.6;
+  const Vec3 touch = front + Vec3(0, -5.0, 0);
+  a.path_t = {0.0, 0.5, 1.0, 1.5};
+  a.path_mm = {touch, touch + Vec3(0, 10, 0), touch + Vec3(0, 10, 0), touch};
+  s.actions.push_back(a);
+  s.duration = 2.5;
 }
 
 }  // namespace
@@ -421,98 +537,12 @@ Scenario make_preset(const std::string& given, const SpringModel& m, double glob
   // most.
   s.simulation.solver.tolerance = kPresetTolerance;
   s.simulation.dt = 1e-3;
-  if (name == "global-force") {
-    // Figure 7 B: a large force on the top pushes the whole organ down; released at 1.5 s. The
-    // load is spread evenly over the top (a palm, not a fingertip), fading only at its rim.
-    Action a;
-    a.type = Action::Type::Force;
-    a.region.kind = Region::Kind::Pole;
-    a.region.falloff = Region::Falloff::Plateau;
-    a.region.pole = "superior";
-    a.region.radius_mm = 0.3 * extent.maxCoeff();
-    a.start = 0;
-    a.ramp = 0.5;
-    a.end = 1.5;
-    // Size the force for the wanted push in this model: secant steps on log force against log
-    // displacement from quasi-static trial runs, kept inside the bracket the trials so far
-    // have found (bisecting it when a secant step leaves it: a stiff interior can buckle, so
-    // the response may jump), and the best trial wins.
-    std::vector<double> weights;
-    const std::vector<int> pts = select_region(m, a.region, "global-force preset", &weights);
-    const double target = global_fraction * 1e-3 * extent.z();
-    auto trial = [&](double force) {
-      const double push = settled_push(m, pts, weights, Vec3(0, 0, -force), -Vec3::UnitZ());
-      logger().debug("global-force preset: trial {:.4g} N pushes {:.2f} mm (want {:.2f})", force,
-                     1e3 * push, 1e3 * target);
-      return push;
-    };
-    if (global_fraction <= 0) {  // the caller sizes it
-      a.force_n = Vec3(0, 0, -1);
-      s.actions.push_back(a);
-      s.duration = 4.0;
-      return s;
-    }
-    double f = 1.0, d = trial(f);
-    double lo = 0, hi = 1e300;  // forces known to push too little / too much
-    double f_prev = 0, d_prev = 0, best_f = f, best_d = d;
-    for (int it = 0; it < 8 && d > 0 && std::abs(d / target - 1) > 0.05; ++it) {
-      (d < target ? lo : hi) = f;
-      double slope = 1.0;  // linear response unless two trials say otherwise
-      if (f_prev > 0 && d_prev > 0 && std::abs(std::log(f / f_prev)) > 1e-6)
-        slope = std::clamp(std::log(d / d_prev) / std::log(f / f_prev), 0.2, 5.0);
-      f_prev = f;
-      d_prev = d;
-      f *= std::exp(std::log(target / d) / slope);
-      if (lo > 0 && hi < 1e300 && (f <= lo || f >= hi)) f = std::sqrt(lo * hi);
-      d = trial(f);
-      if (std::abs(std::log(d / target)) < std::abs(std::log(best_d / target))) {
-        best_f = f;
-        best_d = d;
-      }
-    }
-    f = best_f;
-    d = best_d;
-    logger().info(
-        "global-force preset: {:.3g} N on {} points pushes the top {:.1f} mm (height {:.1f} mm)", f,
-        pts.size(), 1e3 * d, extent.z());
-    a.force_n = Vec3(0, 0, -f);
-    s.actions.push_back(a);
-    s.duration = 4.0;
-  } else if (name == "grasp" || name == "release") {
-    // Figure 7 C and D: forceps grasp the front of the organ and pull it 15 mm out; "release"
-    // lets go at 1.0 s and watches it recover.
-    Action a;
-    a.type = Action::Type::Grasp;
-    a.region.kind = Region::Kind::Pole;
-    a.region.pole = "anterior";
-    a.region.radius_mm = 4.0;
-    a.start = 0.05;
-    a.path_t = {0.05, 0.55};
-    a.path_mm = {Vec3::Zero(), Vec3(0, -15, 0)};
-    s.actions.push_back(a);
-    s.duration = 1.5;
-    if (name == "release") {
-      Action r;
-      r.type = Action::Type::Release;
-      r.start = 1.0;
-      r.of = 0;
-      s.actions.push_back(r);
-      s.duration = 3.5;
-    }
-  } else {
-    // A 5 mm probe pressed 10 mm into the front of the organ, held, then withdrawn.
-    const Vec3 front = extreme_point_mm(m, -Vec3::UnitY());
-    Action a;
-    a.type = Action::Type::Probe;
-    a.radius_mm = 5.0;
-    a.start = 0.0;
-    a.end = 1.6;
-    const Vec3 touch = front + Vec3(0, -5.0, 0);
-    a.path_t = {0.0, 0.5, 1.0, 1.5};
-    a.path_mm = {touch, touch + Vec3(0, 10, 0), touch + Vec3(0, 10, 0), touch};
-    s.actions.push_back(a);
-    s.duration = 2.5;
-  }
+  if (name == "global-force")
+    add_global_force(s, m, extent, global_fraction);
+  else if (name == "grasp" || name == "release")
+    add_grasp(s, name == "release");
+  else
+    add_probe(s, m);
   return s;
 }
 
