@@ -196,6 +196,128 @@ SceneDrawer::~SceneDrawer() {
   glDeleteTextures(1, &m_texture);
 }
 
+namespace {
+
+// What one draw call needs of the drawer: its buffers and programs, and the camera's matrices.
+struct DrawContext {
+  const unsigned* vbo;
+  unsigned ebo, surface_program, flat_program, image_program, texture;
+  Eigen::Matrix4f mvp;
+  Eigen::Matrix3f rot;
+};
+
+void upload(const DrawContext& c, int slot, const std::vector<float>& data) {
+  glBindBuffer(GL_ARRAY_BUFFER, c.vbo[slot]);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
+               GL_STREAM_DRAW);
+  glEnableVertexAttribArray(slot);
+  glVertexAttribPointer(slot, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+}
+
+std::vector<float> flat3(const std::vector<Vec3>& v) {
+  std::vector<float> out;
+  out.reserve(3 * v.size());
+  for (const Vec3& p : v) out.insert(out.end(), {float(p.x()), float(p.y()), float(p.z())});
+  return out;
+}
+
+// Smooth normals: the area-weighted mean of each vertex's faces.
+std::vector<Vec3> vertex_normals(const SceneSurface& s) {
+  std::vector<Vec3> normals(s.vertices.size(), Vec3::Zero());
+  for (const Face& f : s.faces) {
+    const Vec3 n = (s.vertices[f[1]] - s.vertices[f[0]]).cross(s.vertices[f[2]] - s.vertices[f[0]]);
+    for (int v : f) normals[v] += n;
+  }
+  for (Vec3& n : normals) n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3::UnitZ();
+  return normals;
+}
+
+void draw_surface(const DrawContext& c, const SceneSurface& s) {
+  if (s.faces.empty()) return;
+  std::vector<Vec3> colors = s.colors;
+  if (colors.size() != s.vertices.size()) colors.assign(s.vertices.size(), s.color);
+  upload(c, 0, flat3(s.vertices));
+  upload(c, 1, flat3(vertex_normals(s)));
+  upload(c, 2, flat3(colors));
+  glUseProgram(c.surface_program);
+  glUniformMatrix4fv(glGetUniformLocation(c.surface_program, "mvp"), 1, GL_FALSE, c.mvp.data());
+  glUniformMatrix3fv(glGetUniformLocation(c.surface_program, "rot"), 1, GL_FALSE, c.rot.data());
+  glUniform1f(glGetUniformLocation(c.surface_program, "alpha"), s.alpha);
+  std::vector<unsigned> idx;
+  for (const Face& f : s.faces)
+    if (s.wireframe)
+      for (int k = 0; k < 3; ++k) idx.insert(idx.end(), {unsigned(f[k]), unsigned(f[(k + 1) % 3])});
+    else
+      idx.insert(idx.end(), {unsigned(f[0]), unsigned(f[1]), unsigned(f[2])});
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, c.ebo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)),
+               idx.data(), GL_STREAM_DRAW);
+  const bool blend = s.alpha < 1.0f;
+  if (blend) {
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+  }
+  glDrawElements(s.wireframe ? GL_LINES : GL_TRIANGLES, static_cast<GLsizei>(idx.size()),
+                 GL_UNSIGNED_INT, nullptr);
+  if (blend) {
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+  }
+  glDisableVertexAttribArray(1);
+  glDisableVertexAttribArray(2);
+}
+
+void draw_flat(const DrawContext& c, const std::vector<Vec3>& pts, const Vec3& color, GLenum mode,
+               float size) {
+  if (pts.empty()) return;
+  upload(c, 0, flat3(pts));
+  glUseProgram(c.flat_program);
+  glUniformMatrix4fv(glGetUniformLocation(c.flat_program, "mvp"), 1, GL_FALSE, c.mvp.data());
+  glUniform3f(glGetUniformLocation(c.flat_program, "color"), float(color.x()), float(color.y()),
+              float(color.z()));
+  glUniform1f(glGetUniformLocation(c.flat_program, "point_size"), size);
+  glUniform1i(glGetUniformLocation(c.flat_program, "round_points"), mode == GL_POINTS ? 1 : 0);
+  glDrawArrays(mode, 0, static_cast<GLsizei>(pts.size()));
+}
+
+void draw_image(const DrawContext& c, const SceneImage& im) {
+  if (im.width <= 0 || im.height <= 0 ||
+      im.rgb.size() != static_cast<size_t>(im.width) * im.height * 3)
+    return;
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, c.texture);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, im.width, im.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
+               im.rgb.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  // Two triangles; texture rows run top to bottom like the image's.
+  const Vec3 a = im.corner, b = im.corner + im.u, cc = im.corner + im.u + im.v,
+             d = im.corner + im.v;
+  upload(c, 0, flat3({a, b, cc, a, cc, d}));
+  upload(c, 1,
+         flat3({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 0, 0), Vec3(1, 1, 0),
+                Vec3(0, 1, 0)}));
+  glUseProgram(c.image_program);
+  glUniformMatrix4fv(glGetUniformLocation(c.image_program, "mvp"), 1, GL_FALSE, c.mvp.data());
+  glUniform1i(glGetUniformLocation(c.image_program, "image"), 0);
+  glDrawArrays(GL_TRIANGLES, 0, 6);
+  glDisableVertexAttribArray(1);
+}
+
+// Lines and points, those drawn over everything or the others.
+void draw_marks(const DrawContext& c, const Scene& scene, bool on_top) {
+  for (const SceneLines& l : scene.lines)
+    if (l.on_top == on_top) draw_flat(c, l.points, l.color, GL_LINES, 1.0f);
+  for (const ScenePoints& p : scene.points)
+    if (p.on_top == on_top) draw_flat(c, p.points, p.color, GL_POINTS, p.size_px);
+}
+
+}  // namespace
+
 void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, int w, int h,
                        const Vec3& background) {
   glViewport(x, y, w, h);
@@ -207,121 +329,18 @@ void SceneDrawer::draw(const Scene& scene, const Camera& camera, int x, int y, i
   glEnable(GL_DEPTH_TEST);
   glEnable(GL_PROGRAM_POINT_SIZE);
   glEnable(GL_MULTISAMPLE);
-  const Eigen::Matrix4f mvp = mvp_of(camera, w, h);
-  const Eigen::Matrix3f rot = eye_basis(camera).cast<float>();
+  const DrawContext c{
+      m_vbo,           m_ebo,     m_surface_program,    m_flat_program,
+      m_image_program, m_texture, mvp_of(camera, w, h), eye_basis(camera).cast<float>()};
   glBindVertexArray(m_vao);
-
-  auto upload = [&](int slot, const std::vector<float>& data) {
-    glBindBuffer(GL_ARRAY_BUFFER, m_vbo[slot]);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
-                 GL_STREAM_DRAW);
-    glEnableVertexAttribArray(slot);
-    glVertexAttribPointer(slot, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
-  };
-  auto flat3 = [](const std::vector<Vec3>& v) {
-    std::vector<float> out;
-    out.reserve(3 * v.size());
-    for (const Vec3& p : v) out.insert(out.end(), {float(p.x()), float(p.y()), float(p.z())});
-    return out;
-  };
-
-  auto draw_surface = [&](const SceneSurface& s) {
-    if (s.faces.empty()) return;
-    // Smooth normals: the area-weighted mean of each vertex's faces.
-    std::vector<Vec3> normals(s.vertices.size(), Vec3::Zero());
-    for (const Face& f : s.faces) {
-      const Vec3 n =
-          (s.vertices[f[1]] - s.vertices[f[0]]).cross(s.vertices[f[2]] - s.vertices[f[0]]);
-      for (int v : f) normals[v] += n;
-    }
-    for (Vec3& n : normals) n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3::UnitZ();
-    std::vector<Vec3> colors = s.colors;
-    if (colors.size() != s.vertices.size()) colors.assign(s.vertices.size(), s.color);
-    upload(0, flat3(s.vertices));
-    upload(1, flat3(normals));
-    upload(2, flat3(colors));
-    glUseProgram(m_surface_program);
-    glUniformMatrix4fv(glGetUniformLocation(m_surface_program, "mvp"), 1, GL_FALSE, mvp.data());
-    glUniformMatrix3fv(glGetUniformLocation(m_surface_program, "rot"), 1, GL_FALSE, rot.data());
-    glUniform1f(glGetUniformLocation(m_surface_program, "alpha"), s.alpha);
-    std::vector<unsigned> idx;
-    if (s.wireframe) {
-      for (const Face& f : s.faces)
-        for (int k = 0; k < 3; ++k)
-          idx.insert(idx.end(), {unsigned(f[k]), unsigned(f[(k + 1) % 3])});
-    } else {
-      for (const Face& f : s.faces)
-        idx.insert(idx.end(), {unsigned(f[0]), unsigned(f[1]), unsigned(f[2])});
-    }
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m_ebo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)),
-                 idx.data(), GL_STREAM_DRAW);
-    const bool blend = s.alpha < 1.0f;
-    if (blend) {
-      glEnable(GL_BLEND);
-      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-      glDepthMask(GL_FALSE);
-    }
-    glDrawElements(s.wireframe ? GL_LINES : GL_TRIANGLES, static_cast<GLsizei>(idx.size()),
-                   GL_UNSIGNED_INT, nullptr);
-    if (blend) {
-      glDisable(GL_BLEND);
-      glDepthMask(GL_TRUE);
-    }
-    glDisableVertexAttribArray(1);
-    glDisableVertexAttribArray(2);
-  };
-  auto draw_flat = [&](const std::vector<Vec3>& pts, const Vec3& color, GLenum mode, float size) {
-    if (pts.empty()) return;
-    upload(0, flat3(pts));
-    glUseProgram(m_flat_program);
-    glUniformMatrix4fv(glGetUniformLocation(m_flat_program, "mvp"), 1, GL_FALSE, mvp.data());
-    glUniform3f(glGetUniformLocation(m_flat_program, "color"), float(color.x()), float(color.y()),
-                float(color.z()));
-    glUniform1f(glGetUniformLocation(m_flat_program, "point_size"), size);
-    glUniform1i(glGetUniformLocation(m_flat_program, "round_points"), mode == GL_POINTS ? 1 : 0);
-    glDrawArrays(mode, 0, static_cast<GLsizei>(pts.size()));
-  };
-
-  for (const SceneImage& im : scene.images) {
-    if (im.width <= 0 || im.height <= 0 ||
-        im.rgb.size() != static_cast<size_t>(im.width) * im.height * 3)
-      continue;
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, m_texture);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, im.width, im.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
-                 im.rgb.data());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    // Two triangles; texture rows run top to bottom like the image's.
-    const Vec3 a = im.corner, b = im.corner + im.u, c = im.corner + im.u + im.v,
-               d = im.corner + im.v;
-    upload(0, flat3({a, b, c, a, c, d}));
-    upload(1, flat3({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 0, 0), Vec3(1, 1, 0),
-                     Vec3(0, 1, 0)}));
-    glUseProgram(m_image_program);
-    glUniformMatrix4fv(glGetUniformLocation(m_image_program, "mvp"), 1, GL_FALSE, mvp.data());
-    glUniform1i(glGetUniformLocation(m_image_program, "image"), 0);
-    glDrawArrays(GL_TRIANGLES, 0, 6);
-    glDisableVertexAttribArray(1);
-  }
+  for (const SceneImage& im : scene.images) draw_image(c, im);
+  for (const SceneSurface& s : scene.surfaces)  // opaque first, then the see-through over them
+    if (s.alpha >= 1.0f) draw_surface(c, s);
+  draw_marks(c, scene, false);
   for (const SceneSurface& s : scene.surfaces)
-    if (s.alpha >= 1.0f) draw_surface(s);
-  for (const SceneLines& l : scene.lines)
-    if (!l.on_top) draw_flat(l.points, l.color, GL_LINES, 1.0f);
-  for (const ScenePoints& p : scene.points)
-    if (!p.on_top) draw_flat(p.points, p.color, GL_POINTS, p.size_px);
-  for (const SceneSurface& s : scene.surfaces)
-    if (s.alpha < 1.0f) draw_surface(s);
+    if (s.alpha < 1.0f) draw_surface(c, s);
   glDisable(GL_DEPTH_TEST);
-  for (const SceneLines& l : scene.lines)
-    if (l.on_top) draw_flat(l.points, l.color, GL_LINES, 1.0f);
-  for (const ScenePoints& p : scene.points)
-    if (p.on_top) draw_flat(p.points, p.color, GL_POINTS, p.size_px);
-
+  draw_marks(c, scene, true);
   glEnable(GL_DEPTH_TEST);
   glBindVertexArray(0);
 }
