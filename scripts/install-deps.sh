@@ -7,7 +7,7 @@ PACKAGES=(
   # toolchain
   cmake g++ make ninja-build ccache pkg-config
   # libraries
-  libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev
+  libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev libpng-dev
   libmetis-dev libnanoflann-dev libbullet-dev libbullet-extras-dev
   # the finite-element reference: CHOLMOD's supernodal Cholesky on OpenBLAS (its dense kernels
   # run 5-10x faster than the reference BLAS's), and TetGen's mesher (run as a program, not linked)

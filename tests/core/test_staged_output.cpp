@@ -345,24 +345,17 @@ TEST(EncodePng, SignatureHeaderAndPixels) {
     if (c.type == "IDAT") idat += c.data;
   ASSERT_FALSE(idat.empty());
 
-  const size_t expected = static_cast<size_t>(h) * (w * 3 + 1);
-  std::string raw(expected + 64, '\0');  // room to notice extra bytes
-  uLongf raw_size = static_cast<uLongf>(raw.size());
-  ASSERT_EQ(
-      uncompress(reinterpret_cast<Bytef*>(raw.data()), &raw_size,
-                 reinterpret_cast<const Bytef*>(idat.data()), static_cast<uLong>(idat.size())),
-      Z_OK);
-  ASSERT_EQ(raw_size, expected);
-  for (int y = 0; y < h; ++y) {
-    const size_t row = static_cast<size_t>(y) * (w * 3 + 1);
-    EXPECT_EQ(static_cast<unsigned char>(raw[row]), 0) << "filter type of row " << y;
+  // The pixels, through libpng's reader (which undoes whatever row filters its writer chose).
+  const RgbImage back = decode_png(png, "img.png");
+  ASSERT_EQ(back.width, w);
+  ASSERT_EQ(back.height, h);
+  for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      const auto* px = reinterpret_cast<const unsigned char*>(raw.data() + row + 1 + 3 * x);
+      const auto* px = back.at(x, y);
       EXPECT_EQ(px[0], 10 * x + y) << x << "," << y;
       EXPECT_EQ(px[1], 200 - 3 * x) << x << "," << y;
       EXPECT_EQ(px[2], 40 * y + x) << x << "," << y;
     }
-  }
 }
 
 TEST(EncodePng, UniformGreyImage) {
@@ -370,18 +363,9 @@ TEST(EncodePng, UniformGreyImage) {
   const std::string png = encode_png(img);
   EXPECT_EQ(be32(png, 16), 4u);
   EXPECT_EQ(be32(png, 20), 7u);
-  std::string idat;
-  for (const auto& c : png_chunks(png))
-    if (c.type == "IDAT") idat += c.data;
-  std::string raw(7 * (4 * 3 + 1), '\0');
-  uLongf n = static_cast<uLongf>(raw.size());
-  ASSERT_EQ(
-      uncompress(reinterpret_cast<Bytef*>(raw.data()), &n,
-                 reinterpret_cast<const Bytef*>(idat.data()), static_cast<uLong>(idat.size())),
-      Z_OK);
-  ASSERT_EQ(n, raw.size());
-  for (size_t i = 0; i < raw.size(); ++i)
-    EXPECT_EQ(static_cast<unsigned char>(raw[i]), i % 13 == 0 ? 0 : 128) << i;
+  const RgbImage back = decode_png(png, "grey.png");
+  ASSERT_EQ(back.pixels.size(), 4u * 7u * 3u);
+  for (size_t i = 0; i < back.pixels.size(); ++i) EXPECT_EQ(back.pixels[i], 128) << i;
 }
 
 TEST(WritePng, FileHoldsTheEncodedBytes) {

@@ -9,4 +9,5 @@ add_library(medspring_core STATIC
   staged_output.cpp
 )
 target_include_directories(medspring_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_BINARY_DIR}/include)
-target_link_libraries(medspring_core PUBLIC Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE medspring_options ZLIB::ZLIB)
+find_package(PNG REQUIRED)
+target_link_libraries(medspring_core PUBLIC Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json PRIVATE medspring_options PNG::PNG)

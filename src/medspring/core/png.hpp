@@ -1,6 +1,6 @@
 #pragma once
 /// @file png.hpp
-/// @brief Writing RGB images as PNG (zlib only): previews, renders, plots.
+/// @brief RGB images, and PNG files of them (libpng): previews, renders, plots.
 
 #include <cstdint>
 #include <filesystem>
