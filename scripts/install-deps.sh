@@ -8,6 +8,8 @@ PACKAGES=(
   cmake g++ make ninja-build ccache pkg-config
   # libraries
   libinsighttoolkit5-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev zlib1g-dev libpng-dev
+  # plots: PLplot and its cairo driver (memcairo draws into memory; DejaVu for its text)
+  libplplot-dev plplot-driver-cairo fonts-dejavu-core
   libmetis-dev libnanoflann-dev libbullet-dev libbullet-extras-dev
   # the finite-element reference: CHOLMOD's supernodal Cholesky on OpenBLAS (its dense kernels
   # run 5-10x faster than the reference BLAS's), and TetGen's mesher (run as a program, not linked)

@@ -33,7 +33,7 @@ endfunction()
 # The shared real data (CT and reference masks) lives beside the project, never inside it.
 set(MEDSPRING_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Folder holding abdomen_ct_3mm/")
 
-medspring_test(test_core SOURCES core/test_staged_output.cpp core/test_png.cpp LIBS medspring_core)
+medspring_test(test_core SOURCES core/test_staged_output.cpp core/test_png.cpp core/test_plot.cpp LIBS medspring_core)
 medspring_test(test_mesh SOURCES mesh/test_icosphere.cpp mesh/test_topology.cpp mesh/test_self_intersection.cpp
   mesh/test_remesh.cpp mesh/test_mesh_io.cpp LIBS medspring_mesh)
 medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_transform.cpp image/test_filters.cpp

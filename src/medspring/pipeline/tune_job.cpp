@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include <cstdio>
 
 #include "medspring/core/error.hpp"
@@ -54,9 +56,12 @@ nlohmann::json run_tune(const TuneJob& job) {
     const TuneResult p =
         tune_paper(model, t, {{1.0, 1.0}, {0.25, 0.25}, {4.0, 4.0}}, job.iterations);
     add("paper", p);
+    const char* starts[] = {"the paper's scheme from x1", "the paper's scheme from x0.25",
+                            "the paper's scheme from x4"};
     for (int st = 0; st < 3; ++st) {
       PlotSeries s;
       s.color = colors[st];
+      s.label = starts[st];
       for (const TuneStep& k : p.steps)
         if (k.start == st)
           s.points.push_back({static_cast<double>(k.iteration), k.displacement_mm});
@@ -69,6 +74,7 @@ nlohmann::json run_tune(const TuneJob& job) {
     add("calibrator", c);
     PlotSeries s;
     s.color = colors[3];
+    s.label = "the calibrator";
     for (const TuneStep& k : c.steps)
       s.points.push_back({static_cast<double>(k.iteration), k.displacement_mm});
     series.push_back(s);
@@ -78,12 +84,17 @@ nlohmann::json run_tune(const TuneJob& job) {
                        {"interior_scale", best.interior_scale},
                        {"displacement_mm", best.displacement_mm}};
   summary["plot"] =
-      "tune.png: settled displacement (mm, log scale) against evaluation; paper's starts x1 red, "
-      "x0.25 orange, x4 purple, calibrator black; the target range green";
+      "tune.png: settled displacement (mm, log scale) against evaluation for each of the paper's "
+      "starts and the calibrator, over the target range";
   StagedOutput out(job.out);
   out.write("tune.csv", tune_csv(all));
   write_png(out.stage("tune.png"),
-            plot_lines(series, {PlotBand{t.min_mm, t.max_mm}}, 640, 400, true));
+            plot_lines(series,
+                       {"Tuning: the settled displacement under " +
+                            fmt::format("{:.3g}", t.force_n.norm()) + " N",
+                        "evaluation", "settled displacement (mm, log scale)"},
+                       {PlotBand{t.min_mm, t.max_mm, {215, 240, 215}, "the target range"}}, 640,
+                       400, true));
   nlohmann::json prov = provenance;
   prov["tuned_from"] = job.model;
   prov["tune"] = summary["chosen"];

@@ -930,12 +930,14 @@ RgbImage force_displacement_plot(const ScenarioValidation& s) {
   for (int k = 0; k < 3; ++k) {
     PlotSeries p;
     p.color = colors[k];
+    p.label = std::array<const char*, 3>{"FEM", "hybrid", "surface-only"}[k];
     p.points.push_back({0.0, 0.0});
     for (size_t j = 0; j < s.fractions.size(); ++j)
       p.points.push_back({s.scores[j][k].displacement_mm, s.scores[j][k].load});
     series.push_back(p);
   }
-  return plot_lines(series);
+  return plot_lines(series, {s.name + ": the load against the displacement where it acts",
+                             "displacement (mm)", "load (N on the tool or region)"});
 }
 
 }  // namespace medspring
