@@ -1,7 +1,7 @@
 # libFuzzer targets, one per file reader (scripts/fuzz.sh builds and runs them). Each links only
 # the library its reader lives in, so the clang build stays small.
 # Debian's ITK 5.2 headers know only GCC ("#error Unsupported compiler" under clang). The one file
-# that includes ITK (src/image/itk_bridge.cpp) gets a copy of the detection header that takes
+# that includes ITK (src/medspring/image/itk_bridge.cpp) gets a copy of the detection header that takes
 # clang for the GCC it emulates, force-included so ITK's own is skipped by its include guard.
 find_package(ITK REQUIRED COMPONENTS ITKCommon)
 find_file(MEDSPRING_ITK_DETECTION itk_compiler_detection.h PATHS ${ITK_INCLUDE_DIRS} NO_DEFAULT_PATH REQUIRED)
@@ -14,7 +14,7 @@ file(READ ${itk_include}/compilers/ITK_COMPILER_INFO_GNU_CXX.h gnu)
 # clang says it is GCC 4.2; it has every C++11 feature the GCC 12 branch assumes.
 string(REPLACE "(__GNUC__ * 100 + __GNUC_MINOR__)" "(1200)" gnu "${gnu}")
 file(WRITE ${shim}/compilers/ITK_COMPILER_INFO_GNU_CXX.h "${gnu}")
-set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/image/itk_bridge.cpp DIRECTORY ${PROJECT_SOURCE_DIR}/src/image
+set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/medspring/image/itk_bridge.cpp DIRECTORY ${PROJECT_SOURCE_DIR}/src/medspring/image
              APPEND PROPERTY COMPILE_OPTIONS -include ${shim}/itk_compiler_detection.h)
 
 function(medspring_fuzz name)
