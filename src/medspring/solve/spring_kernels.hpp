@@ -14,9 +14,8 @@
 namespace medspring {
 
 /// From this many points the projective step's residual loops (springs, gather, and the
-/// solver's sweep over points) split over threads. Below it (10242 points measured 150 steps/s
-/// on two threads against 240 on one), the gather's reads of springs the other core wrote cost
-/// more than the split saves.
+/// solver's sweep over points) split over threads. Below it the gather's reads of springs the
+/// other core wrote cost more than the split saves (`medspring bench --threads 1,2` shows where).
 constexpr int kParallelResidualPoints = 20000;
 
 /// Springs of one stencil size in structure-of-arrays form.
