@@ -14,3 +14,6 @@ target_compile_definitions(bench_medial PRIVATE MEDSPRING_SHARED_DATA="${PROJECT
 add_executable(bench_fem bench_fem.cpp)
 target_include_directories(bench_fem PRIVATE ${MEDSPRING_SUITESPARSE_INCLUDE})
 target_link_libraries(bench_fem PRIVATE medspring_fem benchmark::benchmark medspring_options ${MEDSPRING_CHOLMOD})
+
+add_executable(bench_tissue bench_tissue.cpp)
+target_link_libraries(bench_tissue PRIVATE medspring_api benchmark::benchmark medspring_options)

@@ -312,7 +312,8 @@ std::string to_json(const std::vector<BenchRecord>& records) {
                  {"steps_per_second", r.steps_per_second},
                  {"us_per_step", r.us_per_step},
                  {"substeps", r.substeps},
-                 {"pole_displacement_mm", r.tip_displacement_mm}});
+                 {"pole_displacement_mm", r.tip_displacement_mm},
+                 {"batch_rates", r.batch_rates}});
   return a.dump(2);
 }
 

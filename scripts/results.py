@@ -1,0 +1,235 @@
+"""Regenerates docs/results.md from scratch: runs the segmentation on the real CT and the
+phantom, the pipeline on the real left kidney, validate, the solver benchmark with its Bullet
+peer, the kidney's hybrid against its surface alone, the real-time loop, and Python's cost per
+step against C++'s; writes each figure with the command that made it, the machine and the date.
+
+    python3 scripts/results.py [--out DIR] [--only SECTION,...] [--quick]
+
+It is long work (about an hour on a 2-core machine): a script, not a CI step. --quick shortens
+the benchmarks (for checking the script itself; its figures are not the page's). The JSON of
+every run stays in --out (default /tmp/medspring-results)."""
+
+import argparse
+import datetime
+import json
+import os
+import pathlib
+import platform
+import re
+import shlex
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+CLI = ROOT / "build" / "bin" / "medspring"
+DATA = ROOT.parent / "shared" / "data" / "abdomen_ct_3mm"
+SEED_LEFT = "-78.1,125.6,357.4"
+SEED_RIGHT_VOXEL = "82.52,40.26,83.79"
+
+
+def machine():
+    cpu = "unknown CPU"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    return f"{os.cpu_count()} cores ({cpu}), {mem:.0f} GiB, {platform.system()} {platform.release()}"
+
+
+class Page:
+    """The figures so far, as rows of (section, figure, value, command)."""
+
+    def __init__(self, out):
+        self.out = out
+        self.rows = []
+        self.machine = machine()
+        self.date = datetime.date.today().isoformat()
+
+    def run(self, args, json_out=True, cwd=None, env=None):
+        shown = " ".join(shlex.quote(str(a)) for a in args)
+        shown = shown.replace(str(ROOT) + "/", "").replace(str(DATA.parent.parent), "../shared")
+        print("results:", shown, flush=True)
+        r = subprocess.run([str(a) for a in args], capture_output=True, text=True, cwd=cwd, env=env)
+        if r.returncode != 0:
+            sys.exit(f"results: failed ({r.returncode}): {shown}\n{r.stderr[-3000:]}")
+        return (json.loads(r.stdout) if json_out else r.stdout), shown
+
+    def add(self, section, figure, value, command):
+        self.rows.append((section, figure, value, command))
+
+
+def seg_row(page, name, args):
+    out = page.out / ("seg_" + re.sub(r"\W+", "_", name))
+    j, cmd = page.run([CLI, "-q", "segment", *args, "--out", out])
+    page.add("Segmentation", f"{name}: Dice", f"{j['dice']:.3f}", cmd)
+    page.add("Segmentation", f"{name}: mean surface distance", f"{j['mean_surface_distance_mm']:.2f} mm", cmd)
+    page.add("Segmentation", f"{name}: HD95", f"{j['hausdorff95_mm']:.1f} mm", cmd)
+    page.add("Segmentation", f"{name}: vertices", str(j["vertices"]), cmd)
+    page.add("Segmentation", f"{name}: edge-length CV", f"{j['edge_length_cv']:.3f}", cmd)
+
+
+def segmentation(page, quick):
+    ct, left = DATA / "ct.nii.gz", DATA / "kidney_left_mask.nii.gz"
+    seg_row(page, "left kidney, seed", ["--image", ct, f"--seed-ras={SEED_LEFT}", "--reference", left])
+    seg_row(page, "right kidney, seed", ["--image", ct, "--seed-voxel", SEED_RIGHT_VOXEL,
+                                         "--reference", DATA / "kidney_right_mask.nii.gz"])
+    seg_row(page, "left kidney, 458 vertices", ["--image", ct, f"--seed-ras={SEED_LEFT}", "--vertices", "458",
+                                                "--reference", left])
+    lab = DATA / "seg_total_v2_fast.nii.gz"
+    seg_row(page, "left kidney, label map", ["--label-map", lab, "--label", "3", "--reference", lab,
+                                             "--reference-label", "3"])
+
+
+def pipeline(page, quick):
+    out = page.out / "kl"
+    _, cmd = page.run([CLI, "-q", "pipeline", "--image", DATA / "ct.nii.gz", f"--seed-ras={SEED_LEFT}",
+                       "--reference", DATA / "kidney_left_mask.nii.gz", "--out", out], json_out=False)
+    j = json.load(open(out / "pipeline.json"))
+    page.add("Pipeline", "left kidney: surface points / atoms",
+             f"{j['hybrid']['surface_points']} / {j['hybrid']['atoms']}", cmd)
+    for name, runs in j["scenarios"].items():
+        for model in ("hybrid", "surface_only"):
+            r = runs[model]
+            label = f"{name}, {model.replace('_', '-')}"
+            page.add("Pipeline", f"{label}: lowest volume ratio", f"{r['min_volume_ratio']:.3f}", cmd)
+            page.add("Pipeline", f"{label}: most inverted triangles", str(r["max_inverted_triangles"]), cmd)
+            if r.get("return_to_rest_s") is not None and r["last_release_s"] > 0:
+                page.add("Pipeline", f"{label}: back to rest", f"{r['return_to_rest_s']:.2f} s", cmd)
+    demo = page.out / "demo"
+    _, dcmd = page.run([CLI, "-q", "demo", "--out", demo], json_out=False)
+    d = json.load(open(demo / "pipeline.json"))
+    page.add("Pipeline", "phantom (demo): Dice", f"{d['segment']['dice']:.3f}", dcmd)
+    gf = d["scenarios"]["global-force"]
+    page.add("Pipeline", "phantom global-force: lowest volume ratio, hybrid / surface-only",
+             f"{gf['hybrid']['min_volume_ratio']:.3f} / {gf['surface_only']['min_volume_ratio']:.3f}", dcmd)
+
+
+def validation(page, quick):
+    model = page.out / "kl" / "hybrid.json"
+    if not model.exists():
+        pipeline(page, quick)
+    out = page.out / "validate"
+    j, cmd = page.run([CLI, "-q", "validate", "--model", model, "--out", out, "--threads", "2", "--json"])
+    for s in j["scenarios"]:
+        last = s["fractions"][-1] if "fractions" in s else None
+        for model_name in ("hybrid", "surface_only"):
+            err = s.get(f"{model_name}_rms_error_rel", s.get(model_name, {}).get("rms_error_rel"))
+            if err is not None:
+                page.add("Validation", f"{s['name']}, {model_name.replace('_', '-')}: RMS error over the FEM's peak",
+                         f"{100 * err:.1f}%", cmd)
+
+
+def bench(page, quick):
+    seconds = "0.2" if quick else "1"
+    sizes = "642,2562" if quick else "642,2562,10242,40962"
+    j, cmd = page.run([CLI, "-q", "bench", "--sizes", sizes, "--threads", "1,2", "--engines", "chebyshev,bullet",
+                       "--seconds", seconds, "--json", "--no-accuracy"])
+    by = {}
+    for r in j:
+        by[(r["vertices"], r["solver"], r["threads"])] = r
+    for v in sorted({r["vertices"] for r in j}):
+        cheb, bullet = by.get((v, "chebyshev", 1)), by.get((v, "bullet-pbd", 1))
+        if cheb:
+            page.add("Speed", f"{v} vertices: chebyshev steps/s, 1 thread", f"{cheb['steps_per_second']:.0f}", cmd)
+        two = by.get((v, "chebyshev", 2))
+        if two:
+            page.add("Speed", f"{v} vertices: chebyshev steps/s, 2 threads", f"{two['steps_per_second']:.0f}", cmd)
+        if bullet:
+            page.add("Speed", f"{v} vertices: Bullet steps/s", f"{bullet['steps_per_second']:.0f}", cmd)
+        if cheb and bullet:
+            ratio = sorted(a / b for a, b in zip(cheb["batch_rates"], bullet["batch_rates"]))[len(cheb["batch_rates"]) // 2]
+            page.add("Speed", f"{v} vertices: chebyshev / Bullet", f"{ratio:.2f}", cmd)
+
+
+def kidney_speed(page, quick):
+    kl = page.out / "kl"
+    if not (kl / "hybrid.json").exists():
+        pipeline(page, quick)
+    hybrid, alone = kl / "hybrid.json", kl / "surface_only.json"
+    j, cmd = page.run([CLI, "-q", "bench", "--models", f"{hybrid},{alone}", "--engines", "chebyshev",
+                       "--threads", "1", "--seconds", "0.5" if quick else "2", "--tolerance", "5e-6",
+                       "--no-accuracy", "--json"])
+    h = next(r for r in j if r["model"].startswith("hybrid"))
+    s = next(r for r in j if r["model"].startswith("surface_only"))
+    ratio = sorted(a / b for a, b in zip(h["batch_rates"], s["batch_rates"]))[len(h["batch_rates"]) // 2]
+    page.add("Speed", "kidney hybrid: steps/s at the presets' tolerance, 1 thread", f"{h['steps_per_second']:.0f}", cmd)
+    page.add("Speed", "kidney surface-only: steps/s at the presets' tolerance, 1 thread",
+             f"{s['steps_per_second']:.0f}", cmd)
+    page.add("Speed", "kidney hybrid / surface-only steps/s", f"{ratio:.2f}", cmd)
+
+
+def loop(page, quick):
+    model = page.out / "kl" / "hybrid.json"
+    if not model.exists():
+        pipeline(page, quick)
+    j, cmd = page.run([CLI, "-q", "loop-bench", "--model", model, "--seconds", "2" if quick else "10",
+                       "--search", "1000,2000,4000,6000,8000,12000", "--search-seconds", "1" if quick else "2",
+                       "--json"])
+    r = j["run"]
+    page.add("Real-time loop", "1 kHz lateness p50 / p99 / p99.9 / max",
+             f"{r['lateness_p50_us']:.0f} / {r['lateness_p99_us']:.0f} / {r['lateness_p999_us']:.0f} / "
+             f"{r['lateness_max_us']:.0f} us", cmd)
+    page.add("Real-time loop", "1 kHz ticks missed", f"{r['missed']} of {r['ticks']}", cmd)
+    page.add("Real-time loop", "highest rate with p99 lateness within 10% of its period",
+             f"{j['highest_rate_hz']:.0f} Hz", cmd)
+
+
+def python_cost(page, quick):
+    model = page.out / "kl" / "hybrid.json"
+    if not model.exists():
+        pipeline(page, quick)
+    steps = "500" if quick else "5000"
+    python = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable  # Debian's, with numpy
+    j, cmd = page.run([python, ROOT / "scripts" / "python_step_cost.py", model, steps],
+                      env={**os.environ, "PYTHONPATH": str(ROOT / "build" / "python")})
+    page.add("Embedding", "kidney hybrid: C++ step() + positions", f"{j['cpp_us']:.1f} us", cmd)
+    page.add("Embedding", "kidney hybrid: Python step() + positions(out=)", f"{j['python_us']:.1f} us", cmd)
+    page.add("Embedding", "Python / C++ cost per step", f"{j['ratio']:.2f}", cmd)
+
+
+SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench,
+            "kidney": kidney_speed, "loop": loop, "python": python_cost}
+
+
+def write_page(page, path):
+    lines = ["# Results", "",
+             "Every figure here comes from `scripts/results.py`, which runs the commands shown and",
+             "writes this page from their output. Each row says which command made it; all ran on",
+             f"the machine and the date below. Rerun it to bring the page up to date.", "",
+             f"Machine: {page.machine}. Date: {page.date}.", ""]
+    section = None
+    for s, figure, value, command in page.rows:
+        if s != section:
+            lines += ["", f"## {s}", "", "| figure | value | command | machine | date |", "|---|---|---|---|---|"]
+            section = s
+        lines.append(f"| {figure} | {value} | `{command}` | {page.machine} | {page.date} |")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="/tmp/medspring-results")
+    p.add_argument("--only", default=",".join(SECTIONS))
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--page", default=str(ROOT / "docs" / "results.md"))
+    a = p.parse_args()
+    if not CLI.exists():
+        sys.exit(f"results: {CLI} is missing; build first (bash scripts/build.sh)")
+    page = Page(pathlib.Path(a.out))
+    page.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    for name in a.only.split(","):
+        if name not in SECTIONS:
+            sys.exit(f"results: --only {name}: expected some of {', '.join(SECTIONS)}")
+        SECTIONS[name](page, a.quick)
+    write_page(page, pathlib.Path(a.page))
+    print(f"results: wrote {a.page} ({len(page.rows)} figures, {time.time() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
