@@ -65,7 +65,8 @@ class Page:
 
 def seg_row(page, name, args):
     out = page.out / ("seg_" + re.sub(r"\W+", "_", name))
-    j, cmd = page.run([CLI, "-q", "segment", *args, "--out", out])
+    _, cmd = page.run([CLI, "-q", "segment", *args, "--out", out], json_out=False)
+    j = json.load(open(out / "segment.json"))
     page.add("Segmentation", f"{name}: Dice", f"{j['dice']:.3f}", cmd)
     page.add("Segmentation", f"{name}: mean surface distance", f"{j['mean_surface_distance_mm']:.2f} mm", cmd)
     page.add("Segmentation", f"{name}: HD95", f"{j['hausdorff95_mm']:.1f} mm", cmd)
@@ -197,18 +198,24 @@ SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": va
 
 
 def write_page(page, path):
+    """Sections, and in each the figures grouped under the command that made them."""
     lines = ["# Results", "",
-             "Every figure here comes from `scripts/results.py`, which runs the commands shown and",
-             "writes this page from their output. Each row says which command made it; all ran on",
-             f"the machine and the date below. Rerun it to bring the page up to date.", "",
-             f"Machine: {page.machine}. Date: {page.date}.", ""]
-    section = None
-    for s, figure, value, command in page.rows:
+             "Every figure on this page comes from `scripts/results.py`, which runs the commands",
+             "shown and writes the page from their output: rerun it to bring the page up to date",
+             "(`/usr/bin/python3 scripts/results.py`, about an hour on two cores). Each table",
+             "follows the command that made it, with the machine it ran on and the date.", ""]
+    section = command = None
+    for s, figure, value, cmd in page.rows:
         if s != section:
-            lines += ["", f"## {s}", "", "| figure | value | command | machine | date |", "|---|---|---|---|---|"]
-            section = s
-        lines.append(f"| {figure} | {value} | `{command}` | {page.machine} | {page.date} |")
-    path.write_text("\n".join(lines) + "\n")
+            lines += ["", f"## {s}", ""]
+            section, command = s, None
+        if cmd != command:
+            lines += ["", f"`{cmd}`", "", f"Machine: {page.machine}. Date: {page.date}.", "",
+                      "| figure | value |", "|---|---|"]
+            command = cmd
+        lines.append(f"| {figure} | {value} |")
+    text = "\n".join(lines) + "\n"
+    path.write_text(re.sub(r"\n{3,}", "\n\n", text))
 
 
 def main():
