@@ -22,6 +22,9 @@
 extern "C" {
 #endif
 
+/* C's names, as C libraries spell them (snake_case types, capitals for constants). */
+/* NOLINTBEGIN(readability-identifier-naming) */
+
 #if defined(_WIN32)
 #define MEDSPRING_C_API __declspec(dllexport)
 #else
@@ -158,6 +161,8 @@ MEDSPRING_C_API medspring_status medspring_loop_positions(medspring_loop* loop, 
                                                           size_t count);
 MEDSPRING_C_API medspring_status medspring_loop_stats_get(medspring_loop* loop,
                                                           medspring_loop_stats* out);
+
+/* NOLINTEND(readability-identifier-naming) */
 
 #ifdef __cplusplus
 }

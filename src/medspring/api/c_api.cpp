@@ -17,6 +17,8 @@
 #include "medspring/pipeline/jobs.hpp"
 #include "medspring/realtime/realtime_loop.hpp"
 
+// The C API's handles, named as medspring.h declares them.
+// NOLINTBEGIN(readability-identifier-naming)
 struct medspring_tissue {
   explicit medspring_tissue(medspring::Tissue t) : tissue(std::move(t)) {}
   medspring::Tissue tissue;
@@ -27,6 +29,7 @@ struct medspring_loop {
   medspring::VirtualClock clock;
   int points = 0;
 };
+// NOLINTEND(readability-identifier-naming)
 
 namespace {
 
