@@ -86,22 +86,25 @@ Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> Tissue::positions_mm()
   return p;
 }
 
-void Tissue::positions_mm(double* out, size_t count) const {
-  const Eigen::VectorXd& x = m_sim->state().x;
+namespace {
+
+template <class T>
+void copy_mm(const Eigen::VectorXd& x, T* out, size_t count) {
   if (!out || count != static_cast<size_t>(x.size()))
     throw InputError("positions", "expected room for " + std::to_string(x.size()) +
                                       " numbers (3 per point), got " +
                                       std::to_string(out ? count : 0));
-  for (Eigen::Index k = 0; k < x.size(); ++k) out[k] = x[k] / kMm;
+  for (Eigen::Index k = 0; k < x.size(); ++k) out[k] = static_cast<T>(x[k] / kMm);
+}
+
+}  // namespace
+
+void Tissue::positions_mm(double* out, size_t count) const {
+  copy_mm(m_sim->state().x, out, count);
 }
 
 void Tissue::positions_mm(float* out, size_t count) const {
-  const Eigen::VectorXd& x = m_sim->state().x;
-  if (!out || count != static_cast<size_t>(x.size()))
-    throw InputError("positions", "expected room for " + std::to_string(x.size()) +
-                                      " numbers (3 per point), got " +
-                                      std::to_string(out ? count : 0));
-  for (Eigen::Index k = 0; k < x.size(); ++k) out[k] = static_cast<float>(x[k] / kMm);
+  copy_mm(m_sim->state().x, out, count);
 }
 
 std::vector<int> Tissue::surface_patch(const Vec3& at_mm, double radius_mm,
