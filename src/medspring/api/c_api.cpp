@@ -138,6 +138,14 @@ void require_count(size_t count, size_t expected, const char* what) {
                         " numbers; expected " + std::to_string(expected) + " (3 per point)");
 }
 
+template <class T>
+void copy_positions(const medspring_tissue* tissue, T* xyz, size_t count) {
+  const medspring::Tissue& t = tissue_of(tissue)->tissue;
+  need(xyz, "xyz");
+  require_count(count, 3 * static_cast<size_t>(t.points()), "xyz");
+  t.positions_mm(xyz, count);
+}
+
 }  // namespace
 
 extern "C" {
@@ -219,22 +227,12 @@ medspring_status medspring_tissue_counts(const medspring_tissue* tissue, int* po
 
 medspring_status medspring_tissue_positions(const medspring_tissue* tissue, double* xyz,
                                             size_t count) {
-  return guarded([&] {
-    const medspring::Tissue& t = tissue_of(tissue)->tissue;
-    need(xyz, "xyz");
-    require_count(count, 3 * static_cast<size_t>(t.points()), "xyz");
-    t.positions_mm(xyz, count);
-  });
+  return guarded([&] { copy_positions(tissue, xyz, count); });
 }
 
 medspring_status medspring_tissue_positions_f(const medspring_tissue* tissue, float* xyz,
                                               size_t count) {
-  return guarded([&] {
-    const medspring::Tissue& t = tissue_of(tissue)->tissue;
-    need(xyz, "xyz");
-    require_count(count, 3 * static_cast<size_t>(t.points()), "xyz");
-    t.positions_mm(xyz, count);
-  });
+  return guarded([&] { copy_positions(tissue, xyz, count); });
 }
 
 medspring_status medspring_tissue_triangles(const medspring_tissue* tissue, int* abc,
