@@ -17,10 +17,16 @@ Command register_build(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "build",
       "The hybrid model: surface mass-spring system tied to the medial atoms by their spokes");
-  sub->add_option("--surface", a->surface, "Closed surface mesh (LPS mm): segment's surface.ply")
+  sub->add_option("--surface", a->surface,
+                  "Closed surface mesh (.ply, .obj, .stl, .vtp; LPS mm unless its header says "
+                  "RAS): segment's surface.ply, or one exported from 3D Slicer")
       ->required();
   sub->add_option("--medial", a->medial,
-                  "medial.json from `medspring medial` (needed unless --surface-only)");
+                  "medial.json from `medspring medial` (default: made from the surface with "
+                  "medial's defaults)");
+  sub->add_flag("--repair", a->repair,
+                "Repair an open or non-manifold surface first: weld coincident vertices, drop "
+                "stray faces, orient the faces, close holes");
   sub->add_option("--out", a->out, "Model file to write (model.json)")->required();
   sub->add_flag("--surface-only", a->surface_only,
                 "The surface model alone, without atoms and spokes (the paper's baseline)");

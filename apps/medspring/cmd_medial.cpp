@@ -20,14 +20,21 @@ Command register_medial(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "medial", "Skeleton, medial atoms and spokes of an organ mask (the simplified m-rep)");
   sub->add_option("--mask", a->mask,
-                  "Organ mask (or a label map with --label): .nii.gz, .nrrd, .mha")
-      ->required();
+                  "Organ mask (or a label map with --label): .nii.gz, .nrrd, .mha");
   sub->add_option("--label", a->label, "Label id to take from a label map");
   sub->add_option("--surface", a->surface,
-                  "Surface mesh to cast spokes to (default: a balloon fitted to the mask)");
-  sub->add_option("--atoms", a->medial.atoms, "Atoms in total, ends and junctions included")
+                  "Closed surface mesh (.ply, .obj, .stl, .vtp; LPS mm unless its header says "
+                  "RAS) to cast spokes to (default: a balloon fitted to the mask); alone, it is "
+                  "voxelised for the skeleton (docs/medial.md)");
+  sub->add_flag("--repair", a->repair,
+                "Repair an open or non-manifold surface first: weld coincident vertices, drop "
+                "stray faces, orient the faces, close holes");
+  sub->add_option("--atoms", a->medial.atoms,
+                  "Atoms in total, ends and junctions included (at most one per skeleton grid "
+                  "step)")
       ->capture_default_str();
-  sub->add_option("--spokes", a->medial.spokes, "Spokes per atom")->capture_default_str();
+  sub->add_option("--spokes", a->medial.spokes, "Spokes per atom (3 to 180)")
+      ->capture_default_str();
   sub->add_option("--theta", a->medial.theta_deg, "Angle between spokes and the skeleton (degrees)")
       ->capture_default_str();
   sub->add_flag("--cap-spokes", a->medial.cap_spokes,
@@ -41,6 +48,7 @@ Command register_medial(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--out", a->out, "Output folder: medial.json, skeleton.vtp, spokes.vtp")
       ->required();
+  // One of --mask and --surface is needed; run_medial() says so in medspring's own words.
   return {sub, [a] {
             const nlohmann::json metrics = run_medial(*a);
             std::printf("%s\n", metrics.dump(2).c_str());

@@ -19,23 +19,31 @@ Command register_pipeline(CLI::App& app) {
                                      "Segment, medial, build (hybrid and surface-only), tune and "
                                      "simulate in one go, with a report and figures");
   sub->add_option("--image", job->segment.image,
-                  "CT volume: .nii, .nii.gz, .nrrd, .mha, or a DICOM folder")
-      ->required();
+                  "CT volume (with a seed): .nii, .nii.gz, .nrrd, .mha, or a DICOM folder");
   add_seed_options(sub, job->segment.seed);
+  sub->add_option("--label-map", job->segment.label_map,
+                  "Or a label map (TotalSegmentator, 3D Slicer) with --label");
+  sub->add_option("--label", job->segment.label, "Label id of the organ in --label-map");
+  sub->add_option("--mask", job->segment.mask,
+                  "Or a binary mask of the organ (any non-zero voxel)");
   sub->add_option("--reference", job->segment.reference,
                   "Reference mask or label map to score the segmentation against");
   sub->add_option("--reference-label", job->segment.reference_label, "Label id in the reference");
-  sub->add_option("--vertices", job->vertices, "Surface vertices (the paper's kidney: 458)")
+  sub->add_option("--vertices", job->vertices,
+                  "Surface vertices (the paper's kidney: 458); at most edges of a quarter of the "
+                  "smallest voxel")
       ->capture_default_str();
   sub->add_option("--ties-per-point", job->ties_per_point,
-                  "Atoms each surface point is tied to (more: closer to a finite-element solid, "
-                  "slower steps; docs/validation.md)")
+                  "Atoms each surface point is tied to, 0 to 24 (more: closer to a finite-element "
+                  "solid, slower steps; docs/validation.md)")
       ->capture_default_str();
   sub->add_option("--scenarios", job->scenarios, "Presets or scenario files to run on both models")
       ->delimiter(',')
       ->capture_default_str();
   sub->add_option("--frame-every", job->frame_every,
-                  "Steps between frames (default: about 30 per simulated second; -1: none)");
+                  "Steps between frames (default: about 30 per simulated second; -1: none; at "
+                  "most 1000 frames a run)");
+  sub->add_flag("--no-figures{false}", job->figures, "Draw no figures (the numbers only)");
   sub->add_flag("--no-tune{false}", job->tune, "Keep the default parameters (no tuning)");
   sub->add_option("--tune-force-n", job->tune_force_n, "Tuning load into the anterior pole (N)")
       ->capture_default_str();

@@ -28,21 +28,26 @@ Command register_segment(CLI::App& app) {
   sub->add_option("--label-map", job->label_map,
                   "Fit a label map instead (e.g. TotalSegmentator output)");
   sub->add_option("--label", job->label, "Label id of the organ in --label-map");
+  sub->add_option("--mask", job->mask,
+                  "Fit a binary mask of the organ instead (any non-zero voxel)");
   sub->add_option("--out", job->out, "Output folder")->required();
   sub->add_option("--format", job->format, "Surface format: ply, obj, stl or vtp")
       ->check(CLI::IsMember({"ply", "obj", "stl", "vtp"}))
       ->capture_default_str();
   sub->add_flag("--ascii", job->ascii, "Write ascii PLY/STL instead of binary");
-  sub->add_option("--vertices", job->vertices, "Target vertex count (the paper's kidney has 458)");
+  sub->add_option("--vertices", job->vertices,
+                  "Target vertex count (the paper's kidney has 458); at most edges of a quarter of "
+                  "the smallest voxel");
   sub->add_option("--edge-mm", job->edge_mm,
-                  "Target edge length in mm (default: the mean voxel size)");
+                  "Target edge length in mm (default: the mean voxel size; at least a quarter of "
+                  "the smallest voxel)");
   sub->add_option("--reference", job->reference,
                   "Reference mask (or label map with --reference-label) to score against");
   sub->add_option("--reference-label", job->reference_label,
                   "Label id in --reference (default: any non-zero voxel)");
   sub->add_option("--snapshots", job->snapshots,
-                  "Iterations whose surface to save, e.g. 0,50,100,150");
-  sub->add_option("--max-iterations", job->max_iterations, "Iteration limit")
+                  "Iterations whose surface to save, e.g. 0,50,100,150 (at most 50)");
+  sub->add_option("--max-iterations", job->max_iterations, "Iteration limit (at most 20000)")
       ->capture_default_str();
   sub->add_option("--smoothing-mm", job->smoothing_mm,
                   "Gaussian smoothing of the image (default: half the largest voxel size)");

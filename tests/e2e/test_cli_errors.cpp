@@ -188,10 +188,15 @@ void write_text(const fs::path& p, const std::string& text) {
   std::ofstream(p) << text;
 }
 
-// A pipeline that fails once segment and medial are done: more ties than the phantom has atoms.
+// A pipeline that fails once segment, medial and build are done: a scenario file that is there
+// but is not a scenario.
 medspring::test::RunResult failing_pipeline(const fs::path& out) {
+  static TempDir dir("medspring-cli-scenario");
+  const fs::path bad = dir / "not_a_scenario.json";
+  write_text(bad, "{\"format\": \"something else\"}");
   return run_cli("-q pipeline --image " + (phantom_dir() / "ct.nii.gz").string() + " --seed-ras " +
-                 seed_ras() + " --ties-per-point 1000 --out " + out.string());
+                 seed_ras() + " --no-tune --no-figures --scenarios " + bad.string() + " --out " +
+                 out.string());
 }
 
 }  // namespace
@@ -202,7 +207,7 @@ TEST(CliErrors, APipelineThatFailsLateLeavesItsFolderAsItWas) {
   const fs::path fresh = out.path() / "fresh";
   auto r = failing_pipeline(fresh);
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("--ties-per-point"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not_a_scenario.json"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(fresh)) << "partial results left in " << fresh;
 
   // A previous run's results stay whole, and files that are not the pipeline's stay.

@@ -121,4 +121,121 @@ KidneyPhantom make_kidney_phantom(const KidneyPhantomOptions& o) {
   return p;
 }
 
+namespace {
+
+// The heart's long axis from apex to base, in LPS: the apex points to the patient's left (+x),
+// forward (-y) and down (-z).
+Vec3 heart_base_direction() {
+  return Vec3(-0.62, 0.45, 0.64).normalized();
+}
+
+// Heart frame: a along the long axis (toward the base), b and c across it.
+Vec3 to_heart_frame(const Vec3& lps) {
+  const Vec3 ea = heart_base_direction();
+  const Vec3 eb = ea.cross(Vec3::UnitZ()).normalized();
+  const Vec3 ec = ea.cross(eb);
+  return Vec3(lps.dot(ea), lps.dot(eb), lps.dot(ec));
+}
+
+// Inside an egg: semi-axis `half_length` along a, `radius` across, wider toward +a by `taper`.
+bool in_egg(const Vec3& k, double half_length, double radius, double taper) {
+  const double an = k.x() / half_length;
+  const double r = radius * (1 + taper * an);
+  return an * an + (k.y() * k.y() + k.z() * k.z()) / (r * r) < 1;
+}
+
+bool in_cavity(const HeartPhantomOptions& o, const Vec3& k) {
+  const Vec3& s = o.cavity_semi_axes_mm;
+  const double a = k.x() - o.cavity_shift_mm;
+  const double phi = std::atan2(k.z(), k.y());
+  // Ridges along the wall, turning slowly toward the apex; the papillary muscles reach in from
+  // the apical two thirds; small bumps make the wall rough.
+  const double twist = 0.02 * a;
+  double in = o.ridge_depth * std::pow(0.5 + 0.5 * std::cos(o.ridges * phi + twist), 6);
+  if (a < 0.3 * s.x()) in += o.papillary_depth * std::pow(0.5 + 0.5 * std::cos(2 * phi + 0.6), 12);
+  in += o.roughness * std::sin(0.45 * a) * std::cos(5 * phi + 0.3 * a);
+  const double r = s.y() * std::max(0.05, 1 - in);
+  const double an = a / s.x();
+  return an * an + (k.y() * k.y() + k.z() * k.z()) / (r * r) < 1;
+}
+
+enum class ChestTissue { Air, Lung, Fat, Myocardium, Blood, Bone };
+
+ChestTissue chest_tissue_at(const HeartPhantomOptions& o, const Vec3& lps) {
+  // The chest: an ellipse in the axial plane, the heart forward of its centre; the spine behind.
+  const double bx = lps.x() / 160.0, by = (lps.y() - 30.0) / 115.0;
+  if (bx * bx + by * by > 1.0) return ChestTissue::Air;
+  if (std::hypot(lps.x() + 5.0, lps.y() - 95.0) < 17.0) return ChestTissue::Bone;
+  if (const int part = heart_phantom_part(o, lps); part > 0)
+    return part == 2 ? ChestTissue::Blood : ChestTissue::Myocardium;
+  const Vec3 k = to_heart_frame(lps);
+  const double grow = o.fat_mm;
+  if (in_egg(k, 0.5 * o.length_mm + grow, 0.5 * o.width_mm + grow, o.taper))
+    return ChestTissue::Fat;
+  return ChestTissue::Lung;
+}
+
+double chest_hu(const HeartPhantomOptions& o, ChestTissue t) {
+  switch (t) {
+    case ChestTissue::Air:
+      return o.air_hu;
+    case ChestTissue::Lung:
+      return o.lung_hu;
+    case ChestTissue::Fat:
+      return o.fat_hu;
+    case ChestTissue::Myocardium:
+      return o.myocardium_hu;
+    case ChestTissue::Blood:
+      return o.blood_hu;
+    case ChestTissue::Bone:
+      return o.bone_hu;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int heart_phantom_part(const HeartPhantomOptions& o, const Vec3& lps) {
+  const Vec3 k = to_heart_frame(lps);
+  if (!in_egg(k, 0.5 * o.length_mm, 0.5 * o.width_mm, o.taper)) return 0;
+  return in_cavity(o, k) ? 2 : 1;
+}
+
+HeartPhantom make_heart_phantom(const HeartPhantomOptions& o) {
+  ImageGeometry g;
+  g.size = o.size;
+  g.spacing_mm = o.spacing_mm;
+  g.direction = Vec3(-1, -1, 1).asDiagonal();
+  const Vec3 centre_index(0.5 * (o.size[0] - 1), 0.5 * (o.size[1] - 1), 0.5 * (o.size[2] - 1));
+  g.origin_mm = -(g.index_to_lps_matrix() * centre_index);
+  HeartPhantom p;
+  p.ct = ImageF(g, 0.f);
+  p.labels = ImageF(g, 0.f);
+  p.truth = Mask(g, 0);
+  p.cavity = Mask(g, 0);
+  const int s = std::max(1, o.supersample);
+  for (int k = 0; k < g.size[2]; ++k)
+    for (int j = 0; j < g.size[1]; ++j)
+      for (int i = 0; i < g.size[0]; ++i) {
+        const int part = heart_phantom_part(o, g.index_to_lps(Vec3(i, j, k)));
+        p.labels.at(i, j, k) = static_cast<float>(part);
+        p.truth.at(i, j, k) = part > 0;
+        p.cavity.at(i, j, k) = part == 2;
+        double sum = 0;
+        for (int a = 0; a < s; ++a)
+          for (int b = 0; b < s; ++b)
+            for (int d = 0; d < s; ++d) {
+              const Vec3 off((a + 0.5) / s - 0.5, (b + 0.5) / s - 0.5, (d + 0.5) / s - 0.5);
+              sum += chest_hu(o, chest_tissue_at(o, g.index_to_lps(Vec3(i, j, k) + off)));
+            }
+        p.ct.at(i, j, k) = static_cast<float>(sum / (s * s * s));
+      }
+  if (o.blur_mm > 0) p.ct = gaussian_smooth(p.ct, o.blur_mm);
+  std::mt19937 rng(o.seed);
+  std::normal_distribution<double> noise(0.0, o.noise_hu);
+  for (float& v : p.ct.data) v = static_cast<float>(std::round(v + noise(rng)));
+  p.center_lps = o.cavity_shift_mm * heart_base_direction();
+  return p;
+}
+
 }  // namespace medspring

@@ -84,21 +84,21 @@ nlohmann::json medial_to_json(const MedialRep& rep, const MedialOptions& o) {
   return j;
 }
 
-MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
-  json::require_format(doc, name, "medspring-medial", "a medial representation");
-  MedialRep rep;
+namespace {
+
+SkeletonGraph read_skeleton(const nlohmann::json& doc, const std::string& name) {
+  SkeletonGraph g;
   const auto& sk = field(doc, "skeleton", name);
   const auto& nodes = field(sk, "nodes", name + ": skeleton");
   if (!nodes.is_array()) throw InputError(name + ": skeleton.nodes", "expected an array");
   for (size_t n = 0; n < nodes.size(); ++n) {
     const std::string where = name + ": skeleton.nodes[" + std::to_string(n) + "]";
-    rep.skeleton.nodes.push_back(read_vec(field(nodes[n], "position", where), where + ".position"));
-    rep.skeleton.node_radius.push_back(
-        read_number(field(nodes[n], "radius", where), where + ".radius"));
+    g.nodes.push_back(read_vec(field(nodes[n], "position", where), where + ".position"));
+    g.node_radius.push_back(read_number(field(nodes[n], "radius", where), where + ".radius"));
   }
   const auto& branches = field(sk, "branches", name + ": skeleton");
   if (!branches.is_array()) throw InputError(name + ": skeleton.branches", "expected an array");
-  const int nn = static_cast<int>(rep.skeleton.nodes.size());
+  const int nn = static_cast<int>(g.nodes.size());
   for (size_t b = 0; b < branches.size(); ++b) {
     const std::string where = name + ": skeleton.branches[" + std::to_string(b) + "]";
     SkeletonBranch br;
@@ -112,58 +112,73 @@ MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
       br.points.push_back(read_vec(pts[k], where + ".points[" + std::to_string(k) + "]"));
       br.radius.push_back(read_number(rad[k], where + ".radius[" + std::to_string(k) + "]"));
     }
-    rep.skeleton.branches.push_back(std::move(br));
+    g.branches.push_back(std::move(br));
   }
+  return g;
+}
+
+Spoke read_spoke(const nlohmann::json& j, const std::string& where) {
+  Spoke sp;
+  sp.direction = read_vec(field(j, "direction", where), where + ".direction");
+  sp.length = read_number(field(j, "length", where), where + ".length");
+  if (sp.length < 0) throw InputError(where + ".length", "expected a length >= 0");
+  sp.boundary = read_vec(field(j, "boundary", where), where + ".boundary");
+  auto flag = [&](const char* key, bool fallback) {
+    if (!j.contains(key)) return fallback;
+    if (!j[key].is_boolean()) throw InputError(where + "." + key, "expected true or false");
+    return j[key].get<bool>();
+  };
+  sp.cap = flag("cap", false);
+  sp.hit = flag("hit", true);
+  return sp;
+}
+
+MedialAtom read_atom(const nlohmann::json& j, const std::string& where) {
+  MedialAtom at;
+  at.position = read_vec(field(j, "position", where), where + ".position");
+  at.radius = read_number(field(j, "radius", where), where + ".radius");
+  at.direction = read_vec(field(j, "direction", where), where + ".direction");
+  at.reference = read_vec(field(j, "reference", where), where + ".reference");
+  if (std::abs(at.direction.norm() - 1) > 1e-3 || std::abs(at.reference.norm() - 1) > 1e-3)
+    throw InputError(where, "direction and reference must be unit vectors");
+  const std::string kind = json::read_string(j, "kind", where, "interior");
+  at.kind = kind == "end"        ? AtomKind::End
+            : kind == "junction" ? AtomKind::Junction
+                                 : AtomKind::Interior;
+  const auto& spokes = field(j, "spokes", where);
+  if (!spokes.is_array()) throw InputError(where + ".spokes", "expected an array");
+  for (size_t s = 0; s < spokes.size(); ++s)
+    at.spokes.push_back(read_spoke(spokes[s], where + ".spokes[" + std::to_string(s) + "]"));
+  return at;
+}
+
+std::vector<std::array<int, 2>> read_atom_edges(const nlohmann::json& doc, const std::string& name,
+                                                int atoms) {
+  std::vector<std::array<int, 2>> out;
+  if (!doc.contains("atom_edges")) return out;
+  const auto& edges = doc["atom_edges"];
+  if (!edges.is_array()) throw InputError(name + ": atom_edges", "expected an array of pairs");
+  for (size_t e = 0; e < edges.size(); ++e) {
+    const std::string where = name + ": atom_edges[" + std::to_string(e) + "]";
+    if (!edges[e].is_array() || edges[e].size() != 2)
+      throw InputError(where, "expected a pair of atom ids");
+    out.push_back({read_index(edges[e][0], where, atoms), read_index(edges[e][1], where, atoms)});
+  }
+  return out;
+}
+
+}  // namespace
+
+MedialRep medial_from_json(const nlohmann::json& doc, const std::string& name) {
+  json::require_format(doc, name, "medspring-medial", "a medial representation");
+  MedialRep rep;
+  rep.skeleton = read_skeleton(doc, name);
   const auto& atoms = field(doc, "atoms", name);
   if (!atoms.is_array() || atoms.empty())
     throw InputError(name + ": atoms", "expected a non-empty array");
-  for (size_t a = 0; a < atoms.size(); ++a) {
-    const std::string where = name + ": atoms[" + std::to_string(a) + "]";
-    MedialAtom at;
-    at.position = read_vec(field(atoms[a], "position", where), where + ".position");
-    at.radius = read_number(field(atoms[a], "radius", where), where + ".radius");
-    at.direction = read_vec(field(atoms[a], "direction", where), where + ".direction");
-    at.reference = read_vec(field(atoms[a], "reference", where), where + ".reference");
-    if (std::abs(at.direction.norm() - 1) > 1e-3 || std::abs(at.reference.norm() - 1) > 1e-3)
-      throw InputError(where, "direction and reference must be unit vectors");
-    const std::string kind = json::read_string(
-        atoms[a], "kind", name + ": atoms[" + std::to_string(a) + "]", "interior");
-    at.kind = kind == "end"        ? AtomKind::End
-              : kind == "junction" ? AtomKind::Junction
-                                   : AtomKind::Interior;
-    const auto& spokes = field(atoms[a], "spokes", where);
-    if (!spokes.is_array()) throw InputError(where + ".spokes", "expected an array");
-    for (size_t s = 0; s < spokes.size(); ++s) {
-      const std::string sw = where + ".spokes[" + std::to_string(s) + "]";
-      Spoke sp;
-      sp.direction = read_vec(field(spokes[s], "direction", sw), sw + ".direction");
-      sp.length = read_number(field(spokes[s], "length", sw), sw + ".length");
-      if (sp.length < 0) throw InputError(sw + ".length", "expected a length >= 0");
-      sp.boundary = read_vec(field(spokes[s], "boundary", sw), sw + ".boundary");
-      auto flag = [&](const char* key, bool fallback) {
-        if (!spokes[s].contains(key)) return fallback;
-        if (!spokes[s][key].is_boolean())
-          throw InputError(sw + "." + key, "expected true or false");
-        return spokes[s][key].get<bool>();
-      };
-      sp.cap = flag("cap", false);
-      sp.hit = flag("hit", true);
-      at.spokes.push_back(sp);
-    }
-    rep.atoms.push_back(std::move(at));
-  }
-  const int na = static_cast<int>(rep.atoms.size());
-  if (doc.contains("atom_edges")) {
-    const auto& edges = doc["atom_edges"];
-    if (!edges.is_array()) throw InputError(name + ": atom_edges", "expected an array of pairs");
-    for (size_t e = 0; e < edges.size(); ++e) {
-      const std::string where = name + ": atom_edges[" + std::to_string(e) + "]";
-      if (!edges[e].is_array() || edges[e].size() != 2)
-        throw InputError(where, "expected a pair of atom ids");
-      rep.atom_edges.push_back(
-          {read_index(edges[e][0], where, na), read_index(edges[e][1], where, na)});
-    }
-  }
+  for (size_t a = 0; a < atoms.size(); ++a)
+    rep.atoms.push_back(read_atom(atoms[a], name + ": atoms[" + std::to_string(a) + "]"));
+  rep.atom_edges = read_atom_edges(doc, name, static_cast<int>(rep.atoms.size()));
   return rep;
 }
 

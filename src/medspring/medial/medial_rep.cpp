@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "medspring/core/error.hpp"
@@ -14,11 +15,25 @@ namespace medspring {
 void validate_medial_options(const MedialOptions& o) {
   if (o.atoms < 2)
     throw InputError("--atoms " + std::to_string(o.atoms), "expected at least 2 atoms");
-  if (o.spokes < 3)
-    throw InputError("--spokes " + std::to_string(o.spokes), "expected at least 3 spokes per atom");
+  if (o.spokes < 3 || o.spokes > kMostSpokes)
+    throw InputError("--spokes " + std::to_string(o.spokes),
+                     "expected 3 to " + std::to_string(kMostSpokes) + " spokes per atom");
   if (!(o.theta_deg > 0 && o.theta_deg < 180))
     throw InputError("--theta " + std::to_string(o.theta_deg),
                      "expected an angle strictly between 0 and 180 degrees");
+  if (!(o.skeleton.prune_ratio >= 0 && std::isfinite(o.skeleton.prune_ratio)))
+    throw InputError("--prune-ratio " + std::to_string(o.skeleton.prune_ratio),
+                     "expected a ratio >= 0");
+  if (!(o.skeleton.invalidate_scale > 0 && std::isfinite(o.skeleton.invalidate_scale)))
+    throw InputError("--cover-scale " + std::to_string(o.skeleton.invalidate_scale),
+                     "expected a scale > 0");
+}
+
+int max_atoms(const SkeletonGraph& g, double grid_mm) {
+  const int nodes = static_cast<int>(g.nodes.size());
+  const int branches = static_cast<int>(g.branches.size());
+  const int steps = static_cast<int>(std::floor(g.total_length() / grid_mm));
+  return std::max(nodes, nodes - branches + steps);
 }
 
 std::vector<Vec3> spoke_directions(const Vec3& t, const Vec3& v, int spokes, double theta_deg) {
@@ -36,6 +51,10 @@ std::vector<Vec3> spoke_directions(const Vec3& t, const Vec3& v, int spokes, dou
 }
 
 namespace {
+
+// Cap spokes fan out of an end atom in rings at these angles from its outward axis (and one
+// along it): between them they cover the pole that spokes at theta = 90 leave bare.
+constexpr double kCapPolarDeg[] = {30.0, 60.0};
 
 // Casts from the atom to the boundary: the surface mesh when there is one, else the mask's
 // signed distance (its zero level, found by marching and bisection).
@@ -149,13 +168,12 @@ Sample sample_at(const SkeletonBranch& b, const std::vector<Vec3>& tan,
 
 }  // namespace
 
-MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOptions& o) {
-  validate_medial_options(o);
-  MedialRep rep;
-  rep.skeleton = extract_skeleton(mask, o.skeleton, &rep.report);
+namespace {
+
+// Refuses a ball (its skeleton is its centre, a stub of a few voxels after trimming: no
+// direction to shoot spokes across) and more atoms than the skeleton can hold.
+void check_skeleton_holds(const MedialRep& rep, const MedialOptions& o) {
   const SkeletonGraph& g = rep.skeleton;
-  // A ball's skeleton is its centre (a stub of a few voxels after trimming): no direction to
-  // shoot spokes across.
   if (g.branches.empty() || g.total_length() < rep.report.max_radius_mm)
     throw InputError("mask", "its skeleton is a single point (the organ is ball-shaped, " +
                                  std::to_string(g.total_length()) + " mm of skeleton for a " +
@@ -167,11 +185,23 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
         "--atoms " + std::to_string(o.atoms),
         "the skeleton has " + std::to_string(nodes) +
             " ends and junctions, which each need an atom; expected at least that many");
-  const std::vector<int> deg = g.degrees();
-  // Interior atoms per branch: segments in proportion to length (largest remainder), so the
-  // spacing is about even over the whole graph.
+  const int most = max_atoms(g, rep.report.grid_mm);
+  if (o.atoms > most) {
+    char b[160];
+    std::snprintf(b, sizeof b, "%d branches, %.1f mm at a %.2f mm grid", int(g.branches.size()),
+                  g.total_length(), rep.report.grid_mm);
+    throw InputError("--atoms " + std::to_string(o.atoms),
+                     "is more than the skeleton holds (" + std::string(b) +
+                         ": one atom per grid step); expected " + std::to_string(nodes) + " to " +
+                         std::to_string(most));
+  }
+}
+
+// Segments per branch in proportion to length (largest remainder), so the spacing of the
+// interior atoms is about even over the whole graph.
+std::vector<int> segments_per_branch(const SkeletonGraph& g, int atoms) {
   const int B = static_cast<int>(g.branches.size());
-  const int segments = o.atoms - nodes + B;
+  const int segments = atoms - static_cast<int>(g.nodes.size()) + B;
   const double total = g.total_length();
   std::vector<int> seg(B, 1);
   std::vector<std::pair<double, int>> remainder;
@@ -192,8 +222,26 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
       --seg[b];
       --used;
     }
+  return seg;
+}
 
-  // Node atoms first (one per end or junction), then each branch's interior atoms.
+MedialAtom atom_at(const Sample& s, int branch, double arc) {
+  MedialAtom a;
+  a.position = s.p;
+  a.radius = s.r;
+  a.direction = s.t;
+  a.reference = s.v;
+  a.branch = branch;
+  a.arc_mm = arc;
+  return a;
+}
+
+// Node atoms first (one per end or junction), then each branch's interior atoms; a node takes
+// its direction and reference from its longest branch.
+void place_atoms(MedialRep& rep, const std::vector<int>& seg) {
+  const SkeletonGraph& g = rep.skeleton;
+  const int nodes = static_cast<int>(g.nodes.size());
+  const std::vector<int> deg = g.degrees();
   std::vector<int> node_atom(nodes, -1);
   std::vector<double> longest(nodes, -1);
   for (int n = 0; n < nodes; ++n) {
@@ -204,44 +252,36 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
     node_atom[n] = static_cast<int>(rep.atoms.size());
     rep.atoms.push_back(a);
   }
-  for (int b = 0; b < B; ++b) {
+  for (int b = 0; b < static_cast<int>(g.branches.size()); ++b) {
     const SkeletonBranch& br = g.branches[b];
     std::vector<Vec3> tan, ref;
     transport(br.points, tan, ref);
     const double L = br.length();
-    // A node takes its direction and reference from its longest branch.
     for (int end = 0; end < 2; ++end) {
       const int n = end == 0 ? br.from : br.to;
       if (L <= longest[n]) continue;
       longest[n] = L;
       MedialAtom& a = rep.atoms[node_atom[n]];
-      const Sample s = sample_at(br, tan, ref, end == 0 ? 0.0 : L);
-      a.direction = s.t;
-      a.reference = s.v;
+      const MedialAtom along = atom_at(sample_at(br, tan, ref, end == 0 ? 0.0 : L), b, end ? L : 0);
+      a.direction = along.direction;
+      a.reference = along.reference;
       a.branch = b;
-      a.arc_mm = end == 0 ? 0.0 : L;
+      a.arc_mm = along.arc_mm;
     }
     int prev = node_atom[br.from];
     for (int k = 1; k < seg[b]; ++k) {
       const double s_arc = L * k / seg[b];
-      const Sample s = sample_at(br, tan, ref, s_arc);
-      MedialAtom a;
-      a.position = s.p;
-      a.radius = s.r;
-      a.direction = s.t;
-      a.reference = s.v;
-      a.branch = b;
-      a.arc_mm = s_arc;
       const int id = static_cast<int>(rep.atoms.size());
-      rep.atoms.push_back(a);
+      rep.atoms.push_back(atom_at(sample_at(br, tan, ref, s_arc), b, s_arc));
       rep.atom_edges.push_back({prev, id});
       prev = id;
     }
     rep.atom_edges.push_back({prev, node_atom[br.to]});
   }
+}
 
-  // Spokes, cast to the boundary; cap spokes fan out of end atoms toward their pole.
-  const BoundaryCaster caster(mask, surface);
+// Spokes cast to the boundary; cap spokes fan out of end atoms toward their pole.
+void cast_spokes(MedialRep& rep, const BoundaryCaster& caster, const MedialOptions& o) {
   for (MedialAtom& a : rep.atoms) {
     auto add = [&](const Vec3& dir, bool cap) {
       Spoke s;
@@ -257,13 +297,23 @@ MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOpt
     if (o.cap_spokes && a.kind == AtomKind::End) {
       // Outward: away from the branch, which leaves an end at arc 0 going forward.
       const Vec3 out = a.arc_mm > 0 ? a.direction : Vec3(-a.direction);
-      const Vec3 ref = a.reference;
-      for (double polar : {30.0, 60.0})
-        for (const Vec3& d : spoke_directions(out, ref, std::max(3, o.spokes / 2), polar))
+      for (double polar : kCapPolarDeg)
+        for (const Vec3& d : spoke_directions(out, a.reference, std::max(3, o.spokes / 2), polar))
           add(d, true);
       add(out, true);
     }
   }
+}
+
+}  // namespace
+
+MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOptions& o) {
+  validate_medial_options(o);
+  MedialRep rep;
+  rep.skeleton = extract_skeleton(mask, o.skeleton, &rep.report);
+  check_skeleton_holds(rep, o);
+  place_atoms(rep, segments_per_branch(rep.skeleton, o.atoms));
+  cast_spokes(rep, BoundaryCaster(mask, surface), o);
   return rep;
 }
 

@@ -71,14 +71,24 @@ struct MedialMetrics {
   double coverage_without_caps = 0;
 };
 
-/// @brief Checks the settings: atoms >= 2, spokes >= 3, theta in (0, 180).
+/// @brief The most spokes an atom may shoot: one every two degrees about its axis, finer than
+/// any surface mesh around an atom resolves (each spoke ties one surface point).
+constexpr int kMostSpokes = 180;
+
+/// @brief Checks the settings: atoms >= 2, spokes 3 to kMostSpokes, theta in (0, 180), a prune
+/// ratio >= 0 and a cover scale > 0.
 /// @throws InputError naming the flag
 void validate_medial_options(const MedialOptions& options);
 
+/// @brief The most atoms a skeleton holds: one at each end and junction, and interior atoms no
+/// closer than one step of the grid it was found on (`grid_mm`), finer than which atoms are not
+/// distinct points of it.
+int max_atoms(const SkeletonGraph& skeleton, double grid_mm);
+
 /// @brief Skeleton, atoms and spokes of `mask` (one component). Spokes are cast to `surface`
 /// when given (LPS mm), else to the mask's boundary (the zero level of its signed distance).
-/// @throws InputError for bad settings, an empty mask, or a ball-shaped organ (its skeleton is a
-/// point)
+/// @throws InputError for bad settings, an empty mask, a ball-shaped organ (its skeleton is a
+/// point), or more atoms than the skeleton holds (max_atoms())
 MedialRep build_medial(const Mask& mask, const TriMesh* surface, const MedialOptions& options);
 
 /// @brief Clearance (signed by `mask`: negative for an atom outside it), spoke gaps to

@@ -33,6 +33,12 @@ double SkeletonGraph::total_length() const {
 
 namespace {
 
+// The ridge paths' cost per mm is (Dmax / D) to this power: steep enough that a path keeps to
+// the ridge around a bend instead of cutting the corner along the inner wall.
+constexpr double kRidgePenaltyPower = 3;
+// A path covers at least this share of the largest radius around it, near its thin tips too.
+constexpr double kCoverFloorOfMaxRadius = 0.5;
+
 // An isotropic, LPS-aligned grid holding the resampled mask (background margin all round)
 // and, for its set voxels, compact ids.
 struct Grid {
@@ -151,35 +157,13 @@ struct PathTree {
   std::vector<char> on_tree;
 };
 
-PathTree teasar(const Grid& grid, double scale) {
-  const Neighbours nb = neighbour_table(grid);
-  const int count = static_cast<int>(grid.voxel.size());
-  // Root: the voxel farthest (inside the organ) from an arbitrary one, so it sits at an extremity.
-  std::vector<double> dist;
-  shortest_paths(grid, nb, 0, {}, dist, nullptr);
-  const int root = static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin());
-  std::vector<double> from_root;
-  shortest_paths(grid, nb, root, {}, from_root, nullptr);
-  // Penalised paths: a cost of (Dmax / D)^3 per mm keeps them on the distance map's ridges,
-  // where every side is as far away as it can be, even around bends (where a milder penalty
-  // such as TEASAR's own lets them cut the corner along the inner wall).
-  const double dmax = *std::max_element(grid.radius.begin(), grid.radius.end());
-  std::vector<double> weight(count);
-  for (int c = 0; c < count; ++c) weight[c] = std::pow(dmax / grid.radius[c], 3);
-  std::vector<double> cost;
-  std::vector<int> parent;
-  shortest_paths(grid, nb, root, weight, cost, &parent);
-
-  PathTree tree;
-  tree.adjacent.assign(count, {});
-  tree.on_tree.assign(count, 0);
-  tree.on_tree[root] = 1;
-  std::vector<char> covered(count, 0);
-  const double h = grid.g.spacing_mm.x();
-  // Near the tips D is small; a floor of half the largest radius keeps a path from growing a
-  // twin beside its own thin end.
-  const double floor = std::max(2 * h, 0.5 * dmax);
-  auto cover = [&](int c) {
+// Marks the voxels within scale x D(c) plus `floor` of a path voxel c as covered.
+struct Cover {
+  const Grid& grid;
+  double scale, floor;
+  std::vector<char> covered;
+  void operator()(int c) {
+    const double h = grid.g.spacing_mm.x();
     const double r = scale * grid.radius[c] + floor;
     const int reach = static_cast<int>(std::ceil(r / h));
     const Vec3i at = grid.coords(grid.voxel[c]);
@@ -194,39 +178,74 @@ PathTree teasar(const Grid& grid, double scale) {
           const int o = grid.id[grid.g.linear(x, y, z)];
           if (o >= 0) covered[o] = 1;
         }
+  }
+};
+
+// From `tip` back along the penalised shortest-path tree until the skeleton is reached, or is
+// next door: routes through a thick junction run in parallel lanes a voxel apart and would
+// otherwise meet only far down the tree. The path's own voxels are not "the tree" until it is
+// finished.
+std::vector<int> path_to_tree(const Grid& grid, const Neighbours& nb, const PathTree& tree,
+                              const std::vector<int>& parent, int tip) {
+  auto tree_neighbour = [&](int c) {
+    const std::size_t p = grid.voxel[c];
+    for (int k = 0; k < 26; ++k) {
+      const int o = grid.id[p + nb.offset[k]];
+      if (o >= 0 && tree.on_tree[o]) return o;
+    }
+    return -1;
   };
+  std::vector<int> path = {tip};
+  for (int c = tip;;) {
+    const int near = tree_neighbour(c);
+    const int next = near >= 0 ? near : parent[c];
+    if (next < 0) break;  // the root, when the tree is still only the root
+    path.push_back(next);
+    if (tree.on_tree[next]) break;
+    c = next;
+  }
+  return path;
+}
+
+PathTree teasar(const Grid& grid, double scale) {
+  const Neighbours nb = neighbour_table(grid);
+  const int count = static_cast<int>(grid.voxel.size());
+  // Root: the voxel farthest (inside the organ) from an arbitrary one, so it sits at an extremity.
+  std::vector<double> dist;
+  shortest_paths(grid, nb, 0, {}, dist, nullptr);
+  const int root = static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin());
+  std::vector<double> from_root;
+  shortest_paths(grid, nb, root, {}, from_root, nullptr);
+  // Penalised paths: a cost of (Dmax / D)^3 per mm keeps them on the distance map's ridges,
+  // where every side is as far away as it can be, even around bends (where a milder penalty
+  // such as TEASAR's own lets them cut the corner along the inner wall).
+  const double dmax = *std::max_element(grid.radius.begin(), grid.radius.end());
+  std::vector<double> weight(count);
+  for (int c = 0; c < count; ++c) weight[c] = std::pow(dmax / grid.radius[c], kRidgePenaltyPower);
+  std::vector<double> cost;
+  std::vector<int> parent;
+  shortest_paths(grid, nb, root, weight, cost, &parent);
+
+  PathTree tree;
+  tree.adjacent.assign(count, {});
+  tree.on_tree.assign(count, 0);
+  tree.on_tree[root] = 1;
+  // Near the tips D is small; a floor of half the largest radius keeps a path from growing a
+  // twin beside its own thin end.
+  const double h = grid.g.spacing_mm.x();
+  Cover cover{grid, scale, std::max(2 * h, kCoverFloorOfMaxRadius * dmax),
+              std::vector<char>(count, 0)};
   cover(root);
   while (true) {
     int tip = -1;
     double best = -1;
     for (int c = 0; c < count; ++c)
-      if (!covered[c] && from_root[c] > best) {
+      if (!cover.covered[c] && from_root[c] > best) {
         best = from_root[c];
         tip = c;
       }
     if (tip < 0) break;
-    // Walk back along the penalised shortest-path tree until the skeleton is reached, or is
-    // next door: routes through a thick junction run in parallel lanes a voxel apart and
-    // would otherwise meet only far down the tree.
-    auto tree_neighbour = [&](int c) {
-      const std::size_t p = grid.voxel[c];
-      for (int k = 0; k < 26; ++k) {
-        const int o = grid.id[p + nb.offset[k]];
-        if (o >= 0 && tree.on_tree[o]) return o;
-      }
-      return -1;
-    };
-    // The current path's own voxels are not "the tree" until it is finished.
-    std::vector<int> path = {tip};
-    int c = tip;
-    while (true) {
-      const int near = tree_neighbour(c);
-      const int next = near >= 0 ? near : parent[c];
-      if (next < 0) break;  // the root, when the tree is still only the root
-      path.push_back(next);
-      if (tree.on_tree[next]) break;
-      c = next;
-    }
+    const std::vector<int> path = path_to_tree(grid, nb, tree, parent, tip);
     for (size_t k = 0; k + 1 < path.size(); ++k) {
       tree.adjacent[path[k]].push_back(path[k + 1]);
       tree.adjacent[path[k + 1]].push_back(path[k]);

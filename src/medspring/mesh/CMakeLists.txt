@@ -8,6 +8,7 @@ add_library(medspring_mesh STATIC
   halfedge_mesh.cpp
   point_index.cpp
   remesh.cpp
+  repair.cpp
   io/mesh_io.cpp
   io/obj.cpp
   io/ply.cpp

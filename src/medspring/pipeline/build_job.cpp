@@ -31,7 +31,7 @@ nlohmann::json surface_provenance(const std::string& surface) {
 }  // namespace
 
 BuildResult run_build(const BuildJob& job) {
-  const TriMesh surface = read_closed_surface(job.surface);
+  const TriMesh surface = read_closed_surface(job.surface, job.repair);
   nlohmann::json provenance = {{"surface", job.surface},
                                {"built_by", "medspring " MEDSPRING_VERSION}};
   if (const nlohmann::json seg = surface_provenance(job.surface); !seg.is_null())
@@ -46,12 +46,19 @@ BuildResult run_build(const BuildJob& job) {
               {"springs", springs_by_family(model)},
               {"tied_fraction", 0.0}};
   } else {
-    if (job.medial.empty())
-      throw InputError("--medial", "is required for the hybrid model (or pass --surface-only)");
-    const nlohmann::json doc = json::read_file(job.medial);
-    const MedialRep rep = medial_from_json(doc, job.medial);
-    provenance["medial"] = job.medial;
-    if (doc.contains("settings")) provenance["medial_settings"] = doc["settings"];
+    MedialRep rep;
+    if (job.medial.empty()) {
+      // A surface alone: its medial representation with medial's defaults.
+      MedialResult m = medial_from_surface(surface, MedialOptions{}, job.surface);
+      rep = std::move(m.rep);
+      provenance["medial"] = "computed from the surface (medial's defaults)";
+      provenance["medial_metrics"] = m.metrics;
+    } else {
+      const nlohmann::json doc = json::read_file(job.medial);
+      rep = medial_from_json(doc, job.medial);
+      provenance["medial"] = job.medial;
+      if (doc.contains("settings")) provenance["medial_settings"] = doc["settings"];
+    }
     HybridReport r;
     model = build_hybrid_model(surface, rep, job.hybrid, &r);
     report = r.to_json();

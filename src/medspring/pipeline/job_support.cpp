@@ -5,18 +5,74 @@
 #include <sstream>
 
 #include "medspring/core/error.hpp"
+#include "medspring/core/log.hpp"
+#include "medspring/image/mask_ops.hpp"
+#include "medspring/image/volume_io.hpp"
 #include "medspring/mesh/io/mesh_io.hpp"
+#include "medspring/mesh/repair.hpp"
 #include "medspring/mesh/topology.hpp"
 
 namespace medspring {
 
-TriMesh read_closed_surface(const std::string& path) {
-  TriMesh surface = read_mesh(path);
+namespace {
+
+// An error that lists a label map's ids stops here: a map of a hundred organs is not read out.
+constexpr size_t kLabelsListed = 40;
+
+}  // namespace
+
+TriMesh read_closed_surface(const std::string& path, bool repair, const std::string& flag) {
+  MeshReadInfo info;
+  TriMesh surface = read_mesh(path, &info);
   if (const std::string bad = validate_indices(surface); !bad.empty()) throw InputError(path, bad);
+  if (repair) {
+    const RepairReport r = repair_surface(surface);
+    logger().info("{}: {}", path, r.summary());
+  }
   const TopologyReport t = check_topology(surface);
   if (!t.closed || !t.manifold || !t.oriented)
-    throw InputError(path, t.problems() + "; expected a closed, oriented 2-manifold surface");
+    throw InputError(path, describe_surface_defects(surface) +
+                               "; expected a closed, oriented 2-manifold surface" +
+                               (repair ? std::string(" (repair could not make it one)")
+                                       : " (" + flag +
+                                             " welds coincident vertices, drops stray faces, "
+                                             "orients the faces and closes holes)"));
+  if (!t.outward) {
+    flip_orientation(surface);  // a consistent surface turned inside out: the same organ
+    logger().info("{}: its normals pointed inward; turned outward", path);
+  }
   return surface;
+}
+
+Mask read_organ_voxels(const std::string& path, int label) {
+  const ImageF image = read_volume(path);
+  for (float v : image.data)
+    if (std::abs(v - std::round(v)) > 1e-3)
+      throw InputError(path,
+                       "holds non-integer values; expected a binary mask (0 and 1) or a label map");
+  const std::vector<int> ids = label_ids(image);
+  Mask m;
+  if (label >= 0) {
+    m = select_label(image, label);
+    if (count_set(m) == 0) {
+      std::string present;
+      for (size_t i = 0; i < ids.size() && i < kLabelsListed; ++i)
+        present += (i ? " " : "") + std::to_string(ids[i]);
+      if (ids.size() > kLabelsListed) present += " ...";
+      throw InputError("--label " + std::to_string(label),
+                       "is absent from " + path + "; it holds " +
+                           (ids.empty() ? std::string("no labels") : "labels " + present));
+    }
+    return m;
+  }
+  if (ids.size() > 1)
+    throw InputError(path, "is not binary: it holds " + std::to_string(ids.size()) +
+                               " labels; expected a mask of one organ, or a label map with "
+                               "--label N to pick one");
+  m = Mask(image.geometry, 0);
+  for (size_t i = 0; i < m.data.size(); ++i) m.data[i] = image.data[i] != 0;
+  if (count_set(m) == 0) throw InputError(path, "is empty; expected the organ's voxels set");
+  return m;
 }
 
 Vec3 parse_vec3(const std::string& text, const std::string& flag) {

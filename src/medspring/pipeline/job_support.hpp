@@ -32,9 +32,19 @@ struct SeedText {
   Vec3 resolve(const ImageGeometry& grid, std::string& name) const;
 };
 
-/// @brief Reads a mesh that must be a closed, oriented 2-manifold (an organ's surface).
-/// @throws InputError naming the file and what is wrong with it
-TriMesh read_closed_surface(const std::string& path);
+/// @brief Reads a mesh that must be a closed, oriented 2-manifold (an organ's surface), in the
+/// frame its header declares (LPS when it declares none).
+/// @param repair weld, drop stray faces, orient and close holes first (repair_surface())
+/// @throws InputError naming the file, what is wrong with it and where (`flag` is the option
+/// that would repair it), when it is not closed, manifold and oriented (after repair, if asked)
+TriMesh read_closed_surface(const std::string& path, bool repair = false,
+                            const std::string& flag = "--repair");
+
+/// @brief The voxels of one organ: any non-zero voxel of a binary mask (`label` < 0), or those
+/// of a label map equal to `label`.
+/// @throws InputError naming the file or the label: non-integer values, several labels and no
+/// `label`, a label that is absent, no voxel set
+Mask read_organ_voxels(const std::string& path, int label);
 
 /// @brief [x, y, z] rounded to thousandths (micrometres, for positions in mm).
 nlohmann::json to_json(const Vec3& v);

@@ -24,6 +24,7 @@ struct SegmentJob {
   std::string image;      ///< CT/MR volume (with a seed)
   std::string label_map;  ///< or a label map (with a label id)
   int label = -1;
+  std::string mask;            ///< or a binary mask of the organ (any non-zero voxel)
   SeedText seed;               ///< with `image`: the seed in one of three frames
   std::string out;             ///< output folder
   std::string format = "ply";  ///< surface format: ply, obj, stl, vtp
@@ -44,18 +45,39 @@ struct SegmentJob {
 nlohmann::json run_segment(const SegmentJob& job);
 
 /// @brief Everything `medspring medial` is asked to do.
+/// A mask alone: spokes reach a balloon fitted to it. A surface alone: it is voxelised
+/// (surface_voxel_mm()) for the skeleton. Both: the skeleton of what the surface encloses on
+/// the mask's grid, spokes to the surface.
 struct MedialJob {
-  std::string mask, surface, out;
+  std::string mask;     ///< organ mask or label map (with `label`)
+  std::string surface;  ///< closed surface mesh (LPS mm unless its header says RAS)
+  std::string out;
   int label = -1;
+  bool repair = false;  ///< repair an open or non-manifold surface (repair_surface()) first
   MedialOptions medial;
 };
 
 /// @brief Runs a medial job (medial.json, skeleton.vtp, spokes.vtp); returns its metrics.
+/// @throws InputError for bad input; nothing is written then
 nlohmann::json run_medial(const MedialJob& job);
+
+/// @brief The medial representation and its metrics (as medial.json holds them).
+struct MedialResult {
+  MedialRep rep;
+  nlohmann::json metrics;
+};
+
+/// @brief Atoms and spokes of the organ a closed surface encloses (LPS mm): the surface is
+/// voxelised at surface_voxel_mm() for the skeleton, and the spokes are cast to it. What
+/// `medial --surface` alone and `build` without `--medial` run; `name` appears in messages.
+/// @throws InputError for bad settings or a surface whose skeleton holds no atoms
+MedialResult medial_from_surface(const TriMesh& surface, const MedialOptions& options,
+                                 const std::string& name);
 
 /// @brief Everything `medspring build` is asked to do.
 struct BuildJob {
-  std::string surface, medial, out;
+  std::string surface, medial, out;  ///< without `medial`, it is made from the surface
+  bool repair = false;               ///< repair an open or non-manifold surface first
   bool surface_only = false;
   HybridOptions hybrid;
 };
@@ -109,12 +131,14 @@ nlohmann::json write_pipeline_figures(const std::filesystem::path& dir, const Sp
 
 /// @brief Everything `medspring pipeline` is asked to do (`demo` runs it on the phantom).
 struct PipelineJob {
-  SegmentJob segment;  ///< image, seed, reference; out and vertices are set by the pipeline
+  SegmentJob segment;  ///< image and seed, label map and label, or mask; reference; its out and
+                       ///< vertices are set by the pipeline
   int vertices = 458;  ///< surface resolution (the paper's kidney: 458 points)
   int ties_per_point = HybridOptions{}.ties_per_point;  ///< atoms each surface point is tied to
   std::string out;
   std::vector<std::string> scenarios = {"global-force", "release", "grasp", "probe"};
-  int frame_every = 0;
+  int frame_every = 0;   ///< steps between frames (0: about 30 per simulated second; -1: none)
+  bool figures = true;   ///< draw the figures (where OpenGL is at hand)
   bool progress = true;  ///< progress lines on standard error
   // Tuning target: the hybrid settles `tune_mm` (+-5%) deep under `tune_force_n` pressed into
   // the anterior pole over a 10 mm radius (a few surface points at the paper's resolution).

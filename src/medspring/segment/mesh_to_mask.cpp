@@ -53,3 +53,53 @@ Mask mesh_to_mask(const TriMesh& mesh, const ImageGeometry& grid) {
 }
 
 }  // namespace medspring
+
+namespace medspring {
+
+namespace {
+
+// A surface's own resolution is its edge length; the distance map the skeleton reads needs the
+// organ's thinnest side resolved by this many voxels whatever the mesh's resolution.
+constexpr double kVoxelsAcrossThinnestSide = 32;
+// The skeleton works on a 1 to 2 mm grid: finer voxels than half a millimetre only cost memory,
+// and coarser than a typical abdominal CT's 3 mm lose the organ's thin parts.
+constexpr double kFinestVoxelMm = 0.5, kCoarsestVoxelMm = 3.0;
+// A bound on memory (a byte per voxel for the mask, four for each distance map).
+constexpr double kMostVoxels = 16e6;
+// Background all round, so the mask's boundary never touches the grid's edge.
+constexpr int kMarginVoxels = 3;
+
+double mean_edge(const TriMesh& mesh) {
+  double sum = 0;
+  for (const Face& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) sum += (mesh.vertices[f[k]] - mesh.vertices[f[(k + 1) % 3]]).norm();
+  return mesh.faces.empty() ? 0.0 : sum / (3.0 * mesh.faces.size());
+}
+
+}  // namespace
+
+double surface_voxel_mm(const TriMesh& mesh) {
+  Vec3 lo, hi;
+  bounding_box(mesh, lo, hi);
+  const Vec3 extent = hi - lo;
+  double h = std::min(mean_edge(mesh), extent.minCoeff() / kVoxelsAcrossThinnestSide);
+  h = std::clamp(h, kFinestVoxelMm, kCoarsestVoxelMm);
+  const Vec3 box = extent + Vec3::Constant(2.0 * kMarginVoxels * h);
+  const double voxels = box.prod() / (h * h * h);
+  if (voxels > kMostVoxels) h *= std::cbrt(voxels / kMostVoxels);
+  return h;
+}
+
+Mask voxelise_surface(const TriMesh& mesh, double voxel_mm) {
+  Vec3 lo, hi;
+  bounding_box(mesh, lo, hi);
+  ImageGeometry g;
+  g.spacing_mm = Vec3::Constant(voxel_mm);
+  g.direction = Mat3::Identity();
+  g.origin_mm = lo - Vec3::Constant(kMarginVoxels * voxel_mm);
+  for (int a = 0; a < 3; ++a)
+    g.size[a] = static_cast<int>(std::ceil((hi[a] - lo[a]) / voxel_mm)) + 2 * kMarginVoxels + 1;
+  return mesh_to_mask(mesh, g);
+}
+
+}  // namespace medspring

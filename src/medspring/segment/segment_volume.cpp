@@ -12,18 +12,87 @@
 #include "medspring/image/distance_transform.hpp"
 #include "medspring/image/filters.hpp"
 #include "medspring/image/mask_ops.hpp"
+#include "medspring/mesh/aabb_tree.hpp"
 #include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/quality.hpp"
 #include "medspring/mesh/remesh.hpp"
 #include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/topology.hpp"
 #include "medspring/segment/mesh_to_mask.hpp"
 
 namespace medspring {
+
+namespace {
+
+// The balloon's finest edge, as a share of the smallest voxel (its own floor on --edge-mm):
+// finer edges only interpolate between voxels.
+constexpr double kFinestEdgeVoxels = 0.25;
+// The final remesh runs where the balloon's mesh comes within these margins of the bounds, so
+// an organ at the edge of a bound (a liver's CV 0.23) is brought well inside it.
+constexpr double kRemeshMarginCv = 0.05, kRemeshMarginValence6 = 0.05;
+// Rounds of split, collapse, flip and relaxation: as many as resampling a surface takes to
+// settle on an even mesh (resample_to_vertex_count()'s second passes).
+constexpr int kFinalRemeshRounds = 6;
+
+}  // namespace
 
 double default_smoothing_mm(const ImageGeometry& grid) {
   return std::max(1.0, 0.5 * grid.spacing_mm.maxCoeff());
 }
 double default_edge_mm(const ImageGeometry& grid) {
   return grid.spacing_mm.mean();
+}
+
+double finest_edge_mm(const ImageGeometry& grid) {
+  return kFinestEdgeVoxels * grid.spacing_mm.minCoeff();
+}
+
+int max_vertices_for(double area_mm2, const ImageGeometry& grid) {
+  // edge_for_vertex_count() inverted: 2V - 4 equilateral faces of side L cover the area.
+  const double L = finest_edge_mm(grid);
+  return static_cast<int>(std::floor((4.0 * area_mm2 / (std::sqrt(3.0) * L * L) + 4.0) / 2.0));
+}
+
+SurfaceReadiness make_simulation_ready(TriMesh& surface, double edge_mm,
+                                       const SurfaceBounds& bounds) {
+  SurfaceReadiness s;
+  s.bounds = bounds;
+  const MeshQuality before = measure_quality(surface);
+  s.balloon_edge_cv = before.edge_cv;
+  s.balloon_valence6 = before.valence6_fraction;
+  if (before.edge_cv > bounds.max_edge_cv - kRemeshMarginCv ||
+      before.valence6_fraction < bounds.min_valence6 + kRemeshMarginValence6) {
+    TriMesh remeshed = surface;
+    const AabbTree on(surface);
+    RemeshOptions ro;
+    ro.target_edge = edge_mm;
+    ro.rounds = kFinalRemeshRounds;
+    ro.project = [&](const Vec3& p) { return on.closest_point(p).point; };
+    remesh_isotropic(remeshed, ro);
+    const TopologyReport t = check_topology(remeshed);
+    const MeshQuality after = measure_quality(remeshed);
+    if (t.closed && t.manifold && t.oriented && find_self_intersections(remeshed, 1).empty() &&
+        after.edge_cv < before.edge_cv) {
+      surface = std::move(remeshed);
+      s.remeshed = true;
+    }
+  }
+  const MeshQuality q = s.remeshed ? measure_quality(surface) : before;
+  const TopologyReport t = check_topology(surface);
+  s.edge_cv = q.edge_cv;
+  s.valence6 = q.valence6_fraction;
+  s.closed = t.closed && t.manifold && t.oriented;
+  s.self_intersections = count_self_intersections(surface);
+  if (!s.closed) s.missed.push_back("not a closed, oriented 2-manifold (" + t.problems() + ")");
+  if (s.self_intersections > 0)
+    s.missed.push_back(std::to_string(s.self_intersections) + " self-intersecting face pairs");
+  if (s.edge_cv > bounds.max_edge_cv)
+    s.missed.push_back(
+        fmt::format("edge-length CV {:.3f} above {:.2f}", s.edge_cv, bounds.max_edge_cv));
+  if (s.valence6 < bounds.min_valence6)
+    s.missed.push_back(fmt::format("{:.0f}% of vertices of valence six, under {:.0f}%",
+                                   100 * s.valence6, 100 * bounds.min_valence6));
+  return s;
 }
 
 SegmentOptions default_segment_options(const ImageGeometry& grid) {
@@ -239,6 +308,30 @@ void check_status(const BalloonResult& b, const SegmentOptions& o) {
     logger().warn("balloon stopped at the iteration limit ({}) before it converged", b.iterations);
 }
 
+// Even where the balloon could not keep it so; for a coarser model (the paper's 458 points),
+// resampled from the finished surface, so it keeps the fine surface's accuracy.
+void finish_surface(SegmentResult& r, const ImageGeometry& g, const SegmentOptions& o) {
+  if (o.output_vertices <= 0) {
+    r.readiness = make_simulation_ready(r.surface, std::max(o.balloon.edge_mm, finest_edge_mm(g)));
+  } else {
+    const double area = surface_area(r.surface);
+    if (const int most = max_vertices_for(area, g); o.output_vertices > most)
+      throw InputError(fmt::format("--vertices {}", o.output_vertices),
+                       fmt::format("the surface ({:.0f} mm2) would have edges of {:.2f} mm, finer "
+                                   "than the image supports (a quarter of its smallest voxel, "
+                                   "{:.2f} mm); expected at most {} vertices",
+                                   area, edge_for_vertex_count(area, o.output_vertices),
+                                   finest_edge_mm(g), most));
+    const MeshQuality balloon = measure_quality(r.surface);
+    resample_to_vertex_count(r.surface, o.output_vertices);
+    r.readiness = make_simulation_ready(r.surface, edge_for_vertex_count(area, o.output_vertices));
+    r.readiness.balloon_edge_cv = balloon.edge_cv;
+    r.readiness.balloon_valence6 = balloon.valence6_fraction;
+  }
+  for (const std::string& m : r.readiness.missed)
+    logger().warn("the surface is not simulation-ready: {}", m);
+}
+
 // Grows a balloon with `driver` from the seed, then refines it with the driver `refine`
 // makes from the grown surface's mask (if given).
 using RefineFactory = std::function<std::unique_ptr<BalloonDriver>(const Mask& grown, double band)>;
@@ -288,14 +381,7 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
     r.balloon = std::move(refined);
   }
   r.surface = r.balloon.mesh;
-  // The balloon works at the image's resolution; a coarser model (the paper's 458 points) is
-  // resampled from the finished surface, so it keeps the fine surface's accuracy.
-  if (o.output_vertices > 0) {
-    resample_to_vertex_count(r.surface, o.output_vertices);
-    if (count_self_intersections(r.surface) > 0)
-      logger().warn("resampling to {} vertices made the surface touch itself; keeping it anyway",
-                    o.output_vertices);
-  }
+  finish_surface(r, g, o);
   r.mask = mesh_to_mask(r.surface, g);
   return r;
 }

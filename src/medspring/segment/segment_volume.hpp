@@ -4,6 +4,7 @@
 /// balloon to one label of an existing label map.
 
 #include <string>
+#include <vector>
 
 #include "medspring/image/volume.hpp"
 #include "medspring/segment/balloon.hpp"
@@ -28,6 +29,25 @@ struct SegmentOptions {
   std::string seed_name = "seed";  ///< how the seed was given, for error messages
 };
 
+/// @brief The bounds a simulation-ready surface meets, besides being closed, manifold and free
+/// of self-intersections: the spring model assumes even edges and mostly six neighbours.
+struct SurfaceBounds {
+  double max_edge_cv = 0.25;   ///< std / mean of the edge lengths
+  double min_valence6 = 0.70;  ///< share of vertices with exactly six neighbours
+};
+
+/// @brief How the finished surface measures against SurfaceBounds, and what made it so.
+struct SurfaceReadiness {
+  SurfaceBounds bounds;
+  double balloon_edge_cv = 0;        ///< the balloon's own mesh, before any remesh or resampling
+  double balloon_valence6 = 0;       ///< the same
+  bool remeshed = false;             ///< a final isotropic remesh was kept
+  double edge_cv = 0, valence6 = 0;  ///< the surface as returned
+  bool closed = false;               ///< closed, manifold and oriented
+  int self_intersections = 0;
+  std::vector<std::string> missed;  ///< the bounds missed, in words (empty: all met)
+};
+
 /// @brief A finished segmentation.
 struct SegmentResult {
   TriMesh surface;          ///< closed, outward surface (LPS mm)
@@ -37,10 +57,20 @@ struct SegmentResult {
   Vec3 seed_lps;            ///< where the user put the seed
   Vec3 start_lps;           ///< where the balloon started (moved to organ-like tissue if needed)
   double start_radius_mm = 0;
-  BalloonResult balloon;  ///< iterations, snapshots, status
+  BalloonResult balloon;       ///< iterations, snapshots, status
+  SurfaceReadiness readiness;  ///< the surface against the simulation's bounds
 };
 
-/// @brief Segments the organ containing `seed_lps` by inflating a balloon.
+/// @brief Measures `surface` against the bounds; where it misses the edge or valence bound
+/// (or comes within a margin of it), remeshes it isotropically at `edge_mm` on itself (every
+/// vertex projected back onto the surface as it was) and keeps the result when it is closed,
+/// free of self-intersections and more even; `missed` lists the bounds it still misses.
+SurfaceReadiness make_simulation_ready(TriMesh& surface, double edge_mm,
+                                       const SurfaceBounds& bounds = {});
+
+/// @brief Segments the organ containing `seed_lps` by inflating a balloon; the surface is made
+/// simulation-ready (make_simulation_ready(), after any resampling), with a warning for each
+/// bound it still misses.
 ///
 /// Two phases. Growth: the balloon inflates where the smoothed image is within tolerance of
 /// the organ's intensity mode, slowed by edges; narrow bounds keep it from leaking into
@@ -49,7 +79,9 @@ struct SegmentResult {
 /// neighbour's just outside (where a blurred step edge lies), within a short band of the
 /// grown surface.
 /// @throws InputError (named by options.seed_name) when the seed lies outside the volume, in
-/// air, or where nothing organ-like surrounds it, or when the balloon leaks to the image border
+/// air, or where nothing organ-like surrounds it, or when the balloon leaks to the image border;
+/// InputError("--vertices N") when that many vertices would make edges finer than the image
+/// supports (max_vertices_for())
 SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
                                 const SegmentOptions& options);
 
@@ -57,6 +89,13 @@ SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
 /// Slicer label map): the same surface quality as from a CT, with the label as the image.
 /// @throws InputError("--label N") when the label is absent
 SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentOptions& options);
+
+/// @brief The most vertices a surface of `area_mm2` may be resampled to on `grid`: edges no
+/// finer than a quarter of the smallest voxel, the balloon's own finest.
+int max_vertices_for(double area_mm2, const ImageGeometry& grid);
+
+/// @brief The finest edge length the balloon works at on `grid` (a quarter of its smallest voxel).
+double finest_edge_mm(const ImageGeometry& grid);
 
 /// @brief The default smoothing for a grid (half the largest voxel size, at least 1 mm).
 double default_smoothing_mm(const ImageGeometry& grid);
