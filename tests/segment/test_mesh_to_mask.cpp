@@ -54,3 +54,22 @@ TEST(MeshToMask, InsideOutOrientationGivesTheSameMask) {
   flip_orientation(s);
   EXPECT_EQ(mesh_to_mask(s, g).data, m1.data);
 }
+
+TEST(MeshToMask, ASurfaceAloneIsVoxelisedAtItsOwnResolution) {
+  // A sphere of radius 20 mm with 2.6 mm edges: a 32nd of its 40 mm is finer than its edges.
+  const TriMesh s = make_icosphere(4, 20.0, Vec3(5, -7, 30));
+  const double h = surface_voxel_mm(s);
+  EXPECT_NEAR(h, 40.0 / 32.0, 0.05);
+  const Mask m = voxelise_surface(s, h);
+  EXPECT_DOUBLE_EQ(m.geometry.spacing_mm.x(), h);
+  EXPECT_FALSE(touches_border(m));
+  EXPECT_NEAR(count_set(m) * m.geometry.voxel_volume_ml(), signed_volume(s) / 1000.0,
+              0.02 * signed_volume(s) / 1000.0);
+  // A coarse mesh of a small shape is voxelised by its size; a huge one stays within memory.
+  EXPECT_NEAR(surface_voxel_mm(make_icosphere(1, 10.0)), 0.625, 1e-9);
+  EXPECT_DOUBLE_EQ(surface_voxel_mm(make_icosphere(1, 2.0)), 0.5);
+  const TriMesh big = make_icosphere(3, 1000.0);
+  const double huge = surface_voxel_mm(big);
+  EXPECT_GT(huge, 3.0);
+  EXPECT_LE(voxelise_surface(big, huge).geometry.num_voxels(), 16e6);
+}

@@ -148,11 +148,15 @@ bool in_cavity(const HeartPhantomOptions& o, const Vec3& k) {
   const Vec3& s = o.cavity_semi_axes_mm;
   const double a = k.x() - o.cavity_shift_mm;
   const double phi = std::atan2(k.z(), k.y());
-  // Ridges along the wall, turning slowly toward the apex; the papillary muscles reach in from
-  // the apical two thirds; small bumps make the wall rough.
+  // Trabeculae: a meshwork of muscle reaching into the cavity, with narrow crypts of blood
+  // between its ridges (where the product of the sines vanishes, the wall is sharply deepest),
+  // turning slowly toward the apex; the papillary muscles reach in from the apical two thirds.
   const double twist = 0.02 * a;
-  double in = o.ridge_depth * std::pow(0.5 + 0.5 * std::cos(o.ridges * phi + twist), 6);
-  if (a < 0.3 * s.x()) in += o.papillary_depth * std::pow(0.5 + 0.5 * std::cos(2 * phi + 0.6), 12);
+  const double mesh = std::sin(0.5 * o.ridges * phi + twist) * std::sin(M_PI * o.ridges * a /
+                                                                        (4.0 * s.x()));
+  double in = o.ridge_depth * std::pow(std::abs(mesh), 0.3);
+  if (a < 0.3 * s.x())
+    in += o.papillary_depth * std::pow(0.5 + 0.5 * std::cos(2 * phi + 0.6), 12);
   in += o.roughness * std::sin(0.45 * a) * std::cos(5 * phi + 0.3 * a);
   const double r = s.y() * std::max(0.05, 1 - in);
   const double an = a / s.x();

@@ -4,6 +4,7 @@
 
 #include "medspring/mesh/aabb_tree.hpp"
 #include "medspring/mesh/halfedge_mesh.hpp"
+#include "medspring/mesh/self_intersection.hpp"
 #include "medspring/mesh/topology.hpp"
 
 namespace medspring {
@@ -155,6 +156,30 @@ void relax_tangential(TriMesh& mesh, double weight) {
   HalfEdgeMesh m(mesh);
   relax(m, weight, {});
   mesh = m.to_mesh();
+}
+
+int untangle_self_intersections(TriMesh& mesh, int passes) {
+  const MeshTopology topo = build_topology(mesh);
+  for (int pass = 0; pass < passes; ++pass) {
+    const auto hits = find_self_intersections(mesh);
+    if (hits.empty()) return 0;
+    std::vector<char> moving(mesh.vertices.size(), 0);
+    for (const auto& [f, g] : hits)
+      for (int face : {f, g})
+        for (int v : mesh.faces[face]) {
+          moving[v] = 1;
+          for (int u : topo.one_ring[v]) moving[u] = 1;
+        }
+    std::vector<Vec3> next = mesh.vertices;
+    for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+      if (!moving[v] || topo.one_ring[v].empty()) continue;
+      Vec3 c = Vec3::Zero();
+      for (int u : topo.one_ring[v]) c += mesh.vertices[u];
+      next[v] = 0.5 * (mesh.vertices[v] + c / static_cast<double>(topo.one_ring[v].size()));
+    }
+    mesh.vertices = std::move(next);
+  }
+  return count_self_intersections(mesh);
 }
 
 }  // namespace medspring

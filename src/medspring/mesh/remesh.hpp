@@ -47,4 +47,10 @@ double edge_for_vertex_count(double area, int vertices);
 /// @brief One pass of tangential (in-plane) Laplacian relaxation of every vertex.
 void relax_tangential(TriMesh& mesh, double weight);
 
+/// @brief Moves the vertices of faces that pass through each other (and their neighbours)
+/// halfway to the centroid of their one-ring, pass after pass, until no face crosses another
+/// or `passes` are spent: a fold in a narrow crevice opens out, the rest of the mesh stays.
+/// @return the intersecting face pairs left (0: untangled)
+int untangle_self_intersections(TriMesh& mesh, int passes);
+
 }  // namespace medspring

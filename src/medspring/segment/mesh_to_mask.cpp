@@ -84,9 +84,14 @@ double surface_voxel_mm(const TriMesh& mesh) {
   const Vec3 extent = hi - lo;
   double h = std::min(mean_edge(mesh), extent.minCoeff() / kVoxelsAcrossThinnestSide);
   h = std::clamp(h, kFinestVoxelMm, kCoarsestVoxelMm);
-  const Vec3 box = extent + Vec3::Constant(2.0 * kMarginVoxels * h);
-  const double voxels = box.prod() / (h * h * h);
-  if (voxels > kMostVoxels) h *= std::cbrt(voxels / kMostVoxels);
+  // voxelise_surface()'s grid at h.
+  auto voxels = [&](double h) {
+    double n = 1;
+    for (int a = 0; a < 3; ++a) n *= std::ceil(extent[a] / h) + 2 * kMarginVoxels + 1;
+    return n;
+  };
+  if (voxels(h) > kMostVoxels) h *= std::cbrt(voxels(h) / kMostVoxels);
+  while (voxels(h) > kMostVoxels) h *= 1.01;
   return h;
 }
 

@@ -27,12 +27,17 @@ namespace {
 // The balloon's finest edge, as a share of the smallest voxel (its own floor on --edge-mm):
 // finer edges only interpolate between voxels.
 constexpr double kFinestEdgeVoxels = 0.25;
-// The final remesh runs where the balloon's mesh comes within these margins of the bounds, so
-// an organ at the edge of a bound (a liver's CV 0.23) is brought well inside it.
-constexpr double kRemeshMarginCv = 0.05, kRemeshMarginValence6 = 0.05;
+// The final remesh runs where the mesh misses a bound or comes this close to the edge-length
+// bound, so an organ at its edge (a liver's CV 0.23) is brought well inside it. Valence six
+// needs no margin: the mesh only comes close to its bound once resampled to a few hundred
+// points, where the remesh would gain nothing.
+constexpr double kRemeshMarginCv = 0.03, kRemeshMarginValence6 = 0.0;
 // Rounds of split, collapse, flip and relaxation: as many as resampling a surface takes to
 // settle on an even mesh (resample_to_vertex_count()'s second passes).
 constexpr int kFinalRemeshRounds = 6;
+// Smoothing passes that may open a fold the remesh left in a crevice; each moves only the
+// faces that cross and their neighbours.
+constexpr int kUntanglePasses = 10;
 
 }  // namespace
 
@@ -53,8 +58,7 @@ int max_vertices_for(double area_mm2, const ImageGeometry& grid) {
   return static_cast<int>(std::floor((4.0 * area_mm2 / (std::sqrt(3.0) * L * L) + 4.0) / 2.0));
 }
 
-SurfaceReadiness make_simulation_ready(TriMesh& surface, double edge_mm,
-                                       const SurfaceBounds& bounds) {
+SurfaceReadiness make_simulation_ready(TriMesh& surface, const SurfaceBounds& bounds) {
   SurfaceReadiness s;
   s.bounds = bounds;
   const MeshQuality before = measure_quality(surface);
@@ -65,10 +69,14 @@ SurfaceReadiness make_simulation_ready(TriMesh& surface, double edge_mm,
     TriMesh remeshed = surface;
     const AabbTree on(surface);
     RemeshOptions ro;
-    ro.target_edge = edge_mm;
+    // At the mesh's own mean edge: as many vertices as it has (the count asked of a resampled
+    // surface is kept), spread evenly.
+    ro.target_edge = before.edge_mean;
     ro.rounds = kFinalRemeshRounds;
     ro.project = [&](const Vec3& p) { return on.closest_point(p).point; };
     remesh_isotropic(remeshed, ro);
+    // Projection can fold a vertex into the far wall of a crevice narrower than an edge.
+    untangle_self_intersections(remeshed, kUntanglePasses);
     const TopologyReport t = check_topology(remeshed);
     const MeshQuality after = measure_quality(remeshed);
     if (t.closed && t.manifold && t.oriented && find_self_intersections(remeshed, 1).empty() &&
@@ -312,7 +320,7 @@ void check_status(const BalloonResult& b, const SegmentOptions& o) {
 // resampled from the finished surface, so it keeps the fine surface's accuracy.
 void finish_surface(SegmentResult& r, const ImageGeometry& g, const SegmentOptions& o) {
   if (o.output_vertices <= 0) {
-    r.readiness = make_simulation_ready(r.surface, std::max(o.balloon.edge_mm, finest_edge_mm(g)));
+    r.readiness = make_simulation_ready(r.surface);
   } else {
     const double area = surface_area(r.surface);
     if (const int most = max_vertices_for(area, g); o.output_vertices > most)
@@ -324,7 +332,7 @@ void finish_surface(SegmentResult& r, const ImageGeometry& g, const SegmentOptio
                                    finest_edge_mm(g), most));
     const MeshQuality balloon = measure_quality(r.surface);
     resample_to_vertex_count(r.surface, o.output_vertices);
-    r.readiness = make_simulation_ready(r.surface, edge_for_vertex_count(area, o.output_vertices));
+    r.readiness = make_simulation_ready(r.surface);
     r.readiness.balloon_edge_cv = balloon.edge_cv;
     r.readiness.balloon_valence6 = balloon.valence6_fraction;
   }

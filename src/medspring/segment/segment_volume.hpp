@@ -62,11 +62,11 @@ struct SegmentResult {
 };
 
 /// @brief Measures `surface` against the bounds; where it misses the edge or valence bound
-/// (or comes within a margin of it), remeshes it isotropically at `edge_mm` on itself (every
-/// vertex projected back onto the surface as it was) and keeps the result when it is closed,
-/// free of self-intersections and more even; `missed` lists the bounds it still misses.
-SurfaceReadiness make_simulation_ready(TriMesh& surface, double edge_mm,
-                                       const SurfaceBounds& bounds = {});
+/// (or comes within a margin of the edge bound), remeshes it isotropically on itself at its
+/// mean edge length (every vertex projected back onto the surface as it was) and keeps the
+/// result when it is closed, free of self-intersections and more even; `missed` lists the
+/// bounds it still misses.
+SurfaceReadiness make_simulation_ready(TriMesh& surface, const SurfaceBounds& bounds = {});
 
 /// @brief Segments the organ containing `seed_lps` by inflating a balloon; the surface is made
 /// simulation-ready (make_simulation_ready(), after any resampling), with a warning for each
