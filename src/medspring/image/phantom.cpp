@@ -152,11 +152,10 @@ bool in_cavity(const HeartPhantomOptions& o, const Vec3& k) {
   // between its ridges (where the product of the sines vanishes, the wall is sharply deepest),
   // turning slowly toward the apex; the papillary muscles reach in from the apical two thirds.
   const double twist = 0.02 * a;
-  const double mesh = std::sin(0.5 * o.ridges * phi + twist) * std::sin(M_PI * o.ridges * a /
-                                                                        (4.0 * s.x()));
+  const double mesh =
+      std::sin(0.5 * o.ridges * phi + twist) * std::sin(M_PI * o.ridges * a / (4.0 * s.x()));
   double in = o.ridge_depth * std::pow(std::abs(mesh), 0.3);
-  if (a < 0.3 * s.x())
-    in += o.papillary_depth * std::pow(0.5 + 0.5 * std::cos(2 * phi + 0.6), 12);
+  if (a < 0.3 * s.x()) in += o.papillary_depth * std::pow(0.5 + 0.5 * std::cos(2 * phi + 0.6), 12);
   in += o.roughness * std::sin(0.45 * a) * std::cos(5 * phi + 0.3 * a);
   const double r = s.y() * std::max(0.05, 1 - in);
   const double an = a / s.x();

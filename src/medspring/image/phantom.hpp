@@ -66,7 +66,8 @@ struct HeartPhantomOptions {
   double papillary_depth = 0.3;  ///< the two papillary muscles' reach, the same way
   double roughness = 0.04;       ///< small bumps on the cavity wall, the same way
   double myocardium_hu = 50;     ///< heart muscle
-  double blood_hu = 40;          ///< blood in the cavity: native CT (contrast: about 350)
+  double blood_hu = 45;          ///< blood in the cavity: native CT, as dense as the muscle
+                                 ///< within its noise (contrast: about 350)
   double fat_hu = -90;           ///< epicardial fat
   double fat_mm = 4;             ///< its thickness
   double lung_hu = -850;         ///< lungs around

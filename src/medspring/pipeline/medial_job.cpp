@@ -84,15 +84,20 @@ MedialResult medial_on_grid(const TriMesh& surface, const ImageGeometry& grid,
   return r;
 }
 
+// With a surface, the skeleton of what it encloses on the mask's grid. Without one, a balloon
+// fitted to the mask is the surface, and the medial representation is that surface's, as
+// `medial --surface` makes it from the balloon's file: the mask alone or its balloon's surface
+// alone give the same atoms.
 MedialResult medial_from_mask(const MedialJob& job) {
   const Mask mask = load_organ_mask(job.mask, job.label);
-  // Spokes end on the organ's surface mesh: the one given, or a balloon fitted to the mask.
-  const TriMesh surface =
-      job.surface.empty() ? balloon_for(mask) : read_closed_surface(job.surface, job.repair);
-  MedialResult r = medial_on_grid(surface, mask.geometry, job.medial,
-                                  job.surface.empty() ? job.mask : job.surface);
-  r.metrics["surface"] =
-      job.surface.empty() ? std::string("balloon fitted to the mask") : job.surface;
+  if (job.surface.empty()) {
+    MedialResult r = medial_from_surface(balloon_for(mask), job.medial, job.mask);
+    r.metrics["surface"] = "balloon fitted to the mask";
+    return r;
+  }
+  const TriMesh surface = read_closed_surface(job.surface, job.repair);
+  MedialResult r = medial_on_grid(surface, mask.geometry, job.medial, job.surface);
+  r.metrics["surface"] = job.surface;
   return r;
 }
 
