@@ -21,6 +21,8 @@ PACKAGES=(
   # fuzzing the file readers (scripts/fuzz.sh): clang, its libFuzzer and sanitizer runtimes, and
   # its OpenMP (the scenario reader links the solvers)
   clang-14 libclang-rt-14-dev libomp-14-dev
+  # many cases at once: the cohort workflow (workflows/Snakefile, Snakemake 7)
+  snakemake
 )
 
 missing=()
