@@ -18,6 +18,40 @@
 
 namespace medspring::cli {
 
+namespace {
+
+// The forces and the organ model's settings, for those who tune the balloon by hand.
+void add_advanced_options(CLI::App* sub, SegmentOptions& t) {
+  const std::string adv = "Advanced";
+  sub->add_option("--model-radius-mm", t.model_radius_mm,
+                  "Neighbourhood of the seed the organ model is learned from")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--tolerance-sigma", t.tolerance_sigma,
+                  "Sigmas from the organ mode that still inflate, where no valley bounds it")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option(
+         "--refine-band-mm", t.refine_band_mm,
+         "How far refinement may move the grown surface (0: 1.5 voxels; -1: no refinement)")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--pressure", t.balloon.pressure_weight, "Inflation weight")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--edge-weight", t.balloon.edge_weight, "Attraction to edges")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--tension", t.balloon.tension_weight, "Membrane smoothing")
+      ->group(adv)
+      ->capture_default_str();
+  sub->add_option("--rigidity", t.balloon.rigidity_weight, "Thin-plate smoothing")
+      ->group(adv)
+      ->capture_default_str();
+}
+
+}  // namespace
+
 Command register_segment(CLI::App& app) {
   auto job = std::make_shared<SegmentJob>();
   CLI::App* sub = app.add_subcommand(
@@ -51,33 +85,7 @@ Command register_segment(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--smoothing-mm", job->smoothing_mm,
                   "Gaussian smoothing of the image (default: half the largest voxel size)");
-  auto& t = job->tuning;
-  const std::string adv = "Advanced";
-  sub->add_option("--model-radius-mm", t.model_radius_mm,
-                  "Neighbourhood of the seed the organ model is learned from")
-      ->group(adv)
-      ->capture_default_str();
-  sub->add_option("--tolerance-sigma", t.tolerance_sigma,
-                  "Sigmas from the organ mode that still inflate, where no valley bounds it")
-      ->group(adv)
-      ->capture_default_str();
-  sub->add_option(
-         "--refine-band-mm", t.refine_band_mm,
-         "How far refinement may move the grown surface (0: 1.5 voxels; -1: no refinement)")
-      ->group(adv)
-      ->capture_default_str();
-  sub->add_option("--pressure", t.balloon.pressure_weight, "Inflation weight")
-      ->group(adv)
-      ->capture_default_str();
-  sub->add_option("--edge-weight", t.balloon.edge_weight, "Attraction to edges")
-      ->group(adv)
-      ->capture_default_str();
-  sub->add_option("--tension", t.balloon.tension_weight, "Membrane smoothing")
-      ->group(adv)
-      ->capture_default_str();
-  sub->add_option("--rigidity", t.balloon.rigidity_weight, "Thin-plate smoothing")
-      ->group(adv)
-      ->capture_default_str();
+  add_advanced_options(sub, job->tuning);
   return {sub, [job] {
             job->progress = show_progress();
             const nlohmann::json j = run_segment(*job);

@@ -55,6 +55,11 @@ namespace {
 // Cap spokes fan out of an end atom in rings at these angles from its outward axis (and one
 // along it): between them they cover the pole that spokes at theta = 90 leave bare.
 constexpr double kCapPolarDeg[] = {30.0, 60.0};
+// Casting to a mask's boundary marches in steps of half its smallest voxel (no boundary is
+// stepped over) up to four times the deepest point's depth plus four voxels (past any spoke of
+// an organ), then bisects this many times (to far below a micrometre).
+constexpr double kCastStepVoxels = 0.5, kCastReachDepths = 4, kCastReachVoxels = 4;
+constexpr int kCastBisections = 30;
 
 // Casts from the atom to the boundary: the surface mesh when there is one, else the mask's
 // signed distance (its zero level, found by marching and bisection).
@@ -62,10 +67,10 @@ class BoundaryCaster {
  public:
   BoundaryCaster(const Mask& mask, const TriMesh* surface) : m_sd(signed_distance(mask)) {
     if (surface) m_tree = std::make_unique<AabbTree>(*surface);
-    m_step = 0.5 * mask.geometry.spacing_mm.minCoeff();
+    m_step = kCastStepVoxels * mask.geometry.spacing_mm.minCoeff();
     m_reach = 0;
     for (float v : m_sd.data) m_reach = std::max(m_reach, static_cast<double>(-v));
-    m_reach = 4 * m_reach + 4 * mask.geometry.spacing_mm.maxCoeff();
+    m_reach = kCastReachDepths * m_reach + kCastReachVoxels * mask.geometry.spacing_mm.maxCoeff();
   }
   double signed_distance_at(const Vec3& p) const {
     const Vec3 ijk = m_sd.geometry.lps_to_index(p);
@@ -84,7 +89,7 @@ class BoundaryCaster {
       const double ft = signed_distance_at(from + t * dir);
       if (ft > 0) {
         double b = t;
-        for (int it = 0; it < 30; ++it) {
+        for (int it = 0; it < kCastBisections; ++it) {
           const double m = 0.5 * (a + b);
           (signed_distance_at(from + m * dir) > 0 ? b : a) = m;
         }

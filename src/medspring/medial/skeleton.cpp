@@ -38,6 +38,15 @@ namespace {
 constexpr double kRidgePenaltyPower = 3;
 // A path covers at least this share of the largest radius around it, near its thin tips too.
 constexpr double kCoverFloorOfMaxRadius = 0.5;
+// The working grid: half the smallest voxel, from 1 to 2 mm (finer costs time for no better
+// ridges; coarser loses a thin organ's).
+constexpr double kGridVoxels = 0.5, kFinestGridMm = 1.0, kCoarsestGridMm = 2.0;
+// An end is trimmed on while its ball is under this share of the branch's largest (a thin
+// tongue of the organ, such as a hilum's lip, leaves a tiny ball almost on the surface).
+constexpr double kTrimBelowRadiusShare = 1.0 / 3.0;
+// Smoothing moves a point only where its ball keeps this share of its radius, so a curved
+// branch never cuts a corner out of the organ.
+constexpr double kSmoothingKeepsRadius = 0.8;
 
 // An isotropic, LPS-aligned grid holding the resampled mask (background margin all round)
 // and, for its set voxels, compact ids.
@@ -319,7 +328,7 @@ void trim_ends(SkeletonGraph& g, double h) {
         // A thin tongue of the organ (the lip of a kidney's hilum) leaves an end with a tiny ball,
         // almost on the surface: trim on to a third of the branch's largest radius.
         const double rmax = *std::max_element(b.radius.begin(), b.radius.begin() + keep);
-        while (keep > 2 && b.radius[keep - 1] < rmax / 3) --keep;
+        while (keep > 2 && b.radius[keep - 1] < kTrimBelowRadiusShare * rmax) --keep;
         b.points.resize(keep);
         b.radius.resize(keep);
         g.nodes[b.to] = b.points.back();
@@ -412,7 +421,7 @@ void smooth(SkeletonGraph& g, int passes, const ImageF& radius) {
       for (size_t k = 1; k + 1 < b.points.size(); ++k) {
         const Vec3 q = 0.25 * b.points[k - 1] + 0.5 * b.points[k] + 0.25 * b.points[k + 1];
         const double rq = r_at(q);
-        if (rq >= 0.8 * b.radius[k]) {
+        if (rq >= kSmoothingKeepsRadius * b.radius[k]) {
           next[k] = q;
           b.radius[k] = std::max(rq, 0.0);
         }
@@ -426,8 +435,9 @@ void smooth(SkeletonGraph& g, int passes, const ImageF& radius) {
 
 SkeletonGraph extract_skeleton(const Mask& mask, const SkeletonOptions& o, SkeletonReport* report) {
   if (count_set(mask) == 0) throw InputError("mask", "is empty; expected the organ's voxels set");
-  const double h =
-      o.grid_mm > 0 ? o.grid_mm : std::clamp(0.5 * mask.geometry.spacing_mm.minCoeff(), 1.0, 2.0);
+  const double h = o.grid_mm > 0 ? o.grid_mm
+                                 : std::clamp(kGridVoxels * mask.geometry.spacing_mm.minCoeff(),
+                                              kFinestGridMm, kCoarsestGridMm);
   const Grid grid = resample(mask, h);
   if (grid.voxel.empty())
     throw InputError("mask", "has no part thick enough to keep at " + std::to_string(h) + " mm");

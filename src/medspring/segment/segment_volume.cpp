@@ -38,11 +38,40 @@ constexpr int kFinalRemeshRounds = 6;
 // Smoothing passes that may open a fold the remesh left in a crevice; each moves only the
 // faces that cross and their neighbours.
 constexpr int kUntanglePasses = 10;
+// Image smoothing: half the largest voxel, at least a millimetre (noise, not edges, goes).
+constexpr double kSmoothingVoxels = 0.5, kMinSmoothingMm = 1.0;
+// The balloon's largest move per iteration, as a share of the smallest voxel: it never steps
+// over a one-voxel fat plane.
+constexpr double kStepVoxels = 0.4;
+// With adapt_model, the organ model is re-learned every this many iterations, once the balloon
+// holds this many voxels (enough to speak for the organ).
+constexpr int kAdaptEvery = 12;
+constexpr size_t kAdaptMinVoxels = 200;
+// Refinement finds an edge only where inside and outside differ by this many noise sigmas.
+constexpr double kMinContrastSigmas = 3.0;
+// A seed is organ-like where the pressure exceeds this; a start found near it needs this
+// pressure and its six neighbours that much.
+constexpr double kSeedPressure = 0.25, kStartPressure = 0.5;
+// The starting sphere: as large as this share of its surface stays organ-like allows, from
+// 0.75 to 4 voxels in radius (large enough to be a mesh, small enough to stay inside).
+constexpr double kOrganLikeShare = 0.9, kStartRadiusVoxels[2] = {0.75, 4.0};
+// Refinement may move the grown surface this many voxels (a blurred step edge's half-width).
+constexpr double kRefineBandVoxels = 1.5;
+// CT: an image spanning air (at most -900 HU) to dense tissue (100 HU and up); a seed whose
+// neighbourhood's mode is under -400 HU lies in air or lung.
+constexpr double kAirHu = -900, kDenseHu = 100, kLungHu = -400;
+// The edge scale K: this share of the organ's intensity range per voxel, so noise inside the
+// organ barely slows the balloon and a step to fat nearly stops it.
+constexpr double kEdgeScaleShare = 0.25;
+// A label map is smoothed by half its smallest voxel: its staircase goes, its shape stays.
+constexpr double kLabelSmoothingVoxels = 0.5;
+// An error that lists a label map's ids stops here.
+constexpr size_t kLabelsListed = 40;
 
 }  // namespace
 
 double default_smoothing_mm(const ImageGeometry& grid) {
-  return std::max(1.0, 0.5 * grid.spacing_mm.maxCoeff());
+  return std::max(kMinSmoothingMm, kSmoothingVoxels * grid.spacing_mm.maxCoeff());
 }
 double default_edge_mm(const ImageGeometry& grid) {
   return grid.spacing_mm.mean();
@@ -106,7 +135,7 @@ SurfaceReadiness make_simulation_ready(TriMesh& surface, const SurfaceBounds& bo
 SegmentOptions default_segment_options(const ImageGeometry& grid) {
   SegmentOptions o;
   o.balloon.edge_mm = default_edge_mm(grid);
-  o.balloon.step_mm = 0.4 * grid.spacing_mm.minCoeff();
+  o.balloon.step_mm = kStepVoxels * grid.spacing_mm.minCoeff();
   return o;
 }
 
@@ -146,11 +175,11 @@ class IntensityDriver : public BalloonDriver {
   }
   Vec3 edge_gradient(const Vec3& ijk) const override { return m_edges.gradient(ijk); }
   void update(const TriMesh& surface, int iteration) override {
-    if (!m_adapt || iteration % 12 != 0) return;
+    if (!m_adapt || iteration % kAdaptEvery != 0) return;
     // Re-learn from the balloon's interior once it holds enough voxels to speak for the organ.
     const Mask inside = mesh_to_mask(surface, m_image.geometry);
     const std::vector<float> values = sample_mask(m_image, inside);
-    if (values.size() < 200) return;
+    if (values.size() < kAdaptMinVoxels) return;
     // The interior's mode replaces the seed's; the bounds keep their distance from it.
     const IntensityModel learned = density_mode(values, 0, m_model.tolerance);
     const double shift = learned.mean - m_model.mean;
@@ -192,7 +221,7 @@ class MaskDriver : public BalloonDriver {
 class LocalContrastDriver : public BalloonDriver {
  public:
   LocalContrastDriver(const ImageF& smoothed, const Mask& grown, double band, double noise_sigma)
-      : m_image(smoothed), m_band(band), m_min_contrast(3.0 * noise_sigma) {
+      : m_image(smoothed), m_band(band), m_min_contrast(kMinContrastSigmas * noise_sigma) {
     const ImageGeometry& g = smoothed.geometry;
     m_distance = signed_distance(grown);
     const double s = g.spacing_mm.maxCoeff();
@@ -262,7 +291,7 @@ double organ_like_radius(const BalloonDriver& driver, const ImageGeometry& g, co
   for (double r = lo; r <= hi + 1e-9; r += 0.25 * lo) {
     int good = 0;
     for (const Vec3& d : probe.vertices) good += driver.pressure(g.lps_to_index(c + r * d)) > 0;
-    if (good < 0.9 * probe.num_vertices()) break;
+    if (good < kOrganLikeShare * probe.num_vertices()) break;
     best = r;
   }
   return best;
@@ -287,12 +316,12 @@ bool find_organ_start(const BalloonDriver& driver, const ImageGeometry& g, const
         const Vec3 p = g.index_to_lps(Vec3(i, j, k));
         const double d = (p - seed).norm();
         if (d > radius_mm || d >= best) continue;
-        bool ok = driver.pressure(Vec3(i, j, k)) > 0.5;
+        bool ok = driver.pressure(Vec3(i, j, k)) > kStartPressure;
         for (int a = 0; a < 3 && ok; ++a)
           for (int s : {-1, 1}) {
             Vec3 q(i, j, k);
             q[a] += s;
-            if (driver.pressure(q) <= 0.25) ok = false;
+            if (driver.pressure(q) <= kSeedPressure) ok = false;
           }
         if (ok) {
           best = d;
@@ -350,7 +379,7 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   r.seed_lps = seed_lps;
   r.start_lps = seed_lps;
   const double vox = g.spacing_mm.maxCoeff();
-  const bool seed_ok = driver.pressure(g.lps_to_index(seed_lps)) > 0.25;
+  const bool seed_ok = driver.pressure(g.lps_to_index(seed_lps)) > kSeedPressure;
   if (!seed_ok) {
     if (!find_organ_start(driver, g, seed_lps, search_radius_mm, r.start_lps))
       throw InputError(o.seed_name,
@@ -362,7 +391,8 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   }
   r.start_radius_mm = o.initial_radius_mm > 0
                           ? o.initial_radius_mm
-                          : organ_like_radius(driver, g, r.start_lps, 0.75 * vox, 4.0 * vox);
+                          : organ_like_radius(driver, g, r.start_lps, kStartRadiusVoxels[0] * vox,
+                                              kStartRadiusVoxels[1] * vox);
   BalloonOptions bo = o.balloon;
   const TriMesh initial =
       make_icosphere(std::max(1, icosphere_level_for_edge(r.start_radius_mm, bo.edge_mm, 3)),
@@ -371,7 +401,7 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   check_status(r.balloon, o);
   r.grow_iterations = r.balloon.iterations;
   if (refine) {
-    const double band = o.refine_band_mm > 0 ? o.refine_band_mm : 1.5 * vox;
+    const double band = o.refine_band_mm > 0 ? o.refine_band_mm : kRefineBandVoxels * vox;
     const std::unique_ptr<BalloonDriver> refiner = refine(mesh_to_mask(r.balloon.mesh, g), band);
     BalloonOptions ro = bo;
     ro.first_iteration = r.balloon.iterations;
@@ -423,8 +453,8 @@ SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
   model.upper = std::max(model.upper, model.mean + model.tolerance * model.sigma);
   // Where the organ gives way to its neighbours: valleys of the density over a wider region.
   // CT: air and lung are not organs (HU images span air at -1000 to bone).
-  const bool looks_like_ct = *mn <= -900 && *mx >= 100;
-  if (looks_like_ct && model.mean < -400)
+  const bool looks_like_ct = *mn <= kAirHu && *mx >= kDenseHu;
+  if (looks_like_ct && model.mean < kLungHu)
     throw InputError(options.seed_name,
                      "lies in air or lung (about " + std::to_string(static_cast<int>(model.mean)) +
                          " HU around it); expected a seed inside a soft-tissue organ");
@@ -432,9 +462,7 @@ SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
       "organ model from the seed's {:.0f} mm neighbourhood: mode {:.1f}, sigma {:.1f}; grows "
       "within {:.1f} to {:.1f}",
       options.model_radius_mm, model.mean, model.sigma, model.lower, model.upper);
-  // Edge scale K: a quarter of the organ's intensity range per voxel. Noise inside the organ
-  // barely slows the balloon; a step to fat or a partial-volume rim nearly stops it.
-  const double K = 0.25 * (model.upper - model.lower) / g.spacing_mm.mean();
+  const double K = kEdgeScaleShare * (model.upper - model.lower) / g.spacing_mm.mean();
   IntensityDriver driver(smoothed, model, options.adapt_model, K);
   RefineFactory refine;
   if (options.refine_band_mm >= 0)
@@ -451,9 +479,9 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
   if (count_set(selected) == 0) {
     const auto ids = label_ids(labels);
     std::string present;
-    for (size_t i = 0; i < ids.size() && i < 40; ++i)
+    for (size_t i = 0; i < ids.size() && i < kLabelsListed; ++i)
       present += fmt::format("{}{}", i ? " " : "", ids[i]);
-    if (ids.size() > 40) present += " ...";
+    if (ids.size() > kLabelsListed) present += " ...";
     throw InputError(fmt::format("--label {}", label),
                      "is absent from the label map; it holds " +
                          (ids.empty() ? std::string("no labels") : "labels " + present));
@@ -471,9 +499,10 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
     logger().warn("label {} touches the edge of the image: the organ is cut off there", label);
   ImageF field(organ.geometry);
   for (size_t i = 0; i < field.data.size(); ++i) field.data[i] = organ.data[i];
-  const double sigma = 0.5 * labels.geometry.spacing_mm.minCoeff();
+  const double sigma = kLabelSmoothingVoxels * labels.geometry.spacing_mm.minCoeff();
   const ImageF smoothed = gaussian_smooth(field, sigma);
-  MaskDriver driver(smoothed, 0.25 / labels.geometry.spacing_mm.mean());
+  // The edge scale of a 0-to-1 image.
+  MaskDriver driver(smoothed, kEdgeScaleShare / labels.geometry.spacing_mm.mean());
   double depth = 0;
   const Vec3i deep = deepest_voxel(organ, &depth);
   const Vec3 seed = labels.geometry.index_to_lps(deep.cast<double>());

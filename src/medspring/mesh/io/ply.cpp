@@ -127,20 +127,45 @@ constexpr long kMaxElements = 200'000'000;  // refuse absurd headers before allo
 
 }  // namespace
 
-TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) {
+namespace {
+
+struct Header {
+  std::string format;
+  std::vector<Element> elements;
+};
+
+Property parse_property(std::istringstream& ls, const std::string& line, const std::string& name) {
+  Property p;
+  std::string t;
+  ls >> t;
+  if (t == "list") {
+    std::string ct, it;
+    ls >> ct >> it >> p.name;
+    p.is_list = true;
+    p.count_type = parse_type(ct);
+    p.type = parse_type(it);
+    if (p.count_type == Type::Invalid || p.count_type == Type::F32 || p.count_type == Type::F64)
+      throw InputError(name, "bad list count type in '" + line + "'");
+  } else {
+    p.type = parse_type(t);
+    ls >> p.name;
+  }
+  if (p.type == Type::Invalid) throw InputError(name, "unknown property type in '" + line + "'");
+  return p;
+}
+
+Header read_header(std::istream& in, const std::string& name, MeshReadInfo& info) {
   std::string line;
   if (!std::getline(in, line) || line.rfind("ply", 0) != 0)
     throw InputError(name, "does not start with 'ply'; expected a PLY file");
-  std::string format;
-  std::vector<Element> elements;
-  bool ended = false;
+  Header h;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ls(line);
     std::string tag;
     ls >> tag;
     if (tag == "format") {
-      ls >> format;
+      ls >> h.format;
     } else if (tag == "comment" || tag == "obj_info") {
       note_space(line, info);
     } else if (tag == "element") {
@@ -151,98 +176,119 @@ TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) 
         throw InputError(name, "declares " + std::to_string(e.count) + " " + e.name +
                                    " elements; at most " + std::to_string(kMaxElements) +
                                    " are supported");
-      elements.push_back(e);
+      h.elements.push_back(e);
     } else if (tag == "property") {
-      if (elements.empty()) throw InputError(name, "header has a property before any element");
-      Property p;
-      std::string t;
-      ls >> t;
-      if (t == "list") {
-        std::string ct, it;
-        ls >> ct >> it >> p.name;
-        p.is_list = true;
-        p.count_type = parse_type(ct);
-        p.type = parse_type(it);
-        if (p.count_type == Type::Invalid || p.count_type == Type::F32 || p.count_type == Type::F64)
-          throw InputError(name, "bad list count type in '" + line + "'");
-      } else {
-        p.type = parse_type(t);
-        ls >> p.name;
-      }
-      if (p.type == Type::Invalid)
-        throw InputError(name, "unknown property type in '" + line + "'");
-      elements.back().props.push_back(p);
+      if (h.elements.empty()) throw InputError(name, "header has a property before any element");
+      h.elements.back().props.push_back(parse_property(ls, line, name));
     } else if (tag == "end_header") {
-      ended = true;
-      break;
+      if (h.format != "ascii" && h.format != "binary_big_endian" &&
+          h.format != "binary_little_endian")
+        throw InputError(name, "unknown PLY format '" + h.format +
+                                   "'; expected ascii, binary_little_endian or binary_big_endian");
+      return h;
     }
   }
-  if (!ended) throw InputError(name, "header has no end_header line (truncated or not a PLY file)");
-  const bool ascii = format == "ascii";
-  const bool big = format == "binary_big_endian";
-  if (!ascii && !big && format != "binary_little_endian")
-    throw InputError(name, "unknown PLY format '" + format +
-                               "'; expected ascii, binary_little_endian or binary_big_endian");
+  throw InputError(name, "header has no end_header line (truncated or not a PLY file)");
+}
 
-  TriMesh mesh;
-  BinaryReader bin(in, big, name);
-  auto read_value = [&](Type t) -> double {
-    if (!ascii) return bin.read(t);
-    double v;
-    if (!(in >> v))
-      throw InputError(name, "ends before all the elements its header declares (truncated?)");
-    return v;
-  };
-  std::vector<int> poly;
-  for (const Element& e : elements) {
-    const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
-    int ix = -1, iy = -1, iz = -1, ifaces = -1;
-    for (size_t k = 0; k < e.props.size(); ++k) {
-      const auto& p = e.props[k];
-      if (p.name == "x" && !p.is_list) ix = static_cast<int>(k);
-      if (p.name == "y" && !p.is_list) iy = static_cast<int>(k);
-      if (p.name == "z" && !p.is_list) iz = static_cast<int>(k);
-      if ((p.name == "vertex_indices" || p.name == "vertex_index") && p.is_list)
-        ifaces = static_cast<int>(k);
-    }
-    if (is_vertex && (ix < 0 || iy < 0 || iz < 0))
-      throw InputError(name, "vertex element lacks x, y or z");
-    if (is_face && ifaces < 0) throw InputError(name, "face element lacks a vertex_indices list");
+// Where an element's positions and face indices are among its properties (-1: absent).
+struct Layout {
+  int x = -1, y = -1, z = -1, faces = -1;
+};
+
+Layout layout_of(const Element& e, const std::string& name) {
+  Layout l;
+  for (size_t k = 0; k < e.props.size(); ++k) {
+    const auto& p = e.props[k];
+    const int i = static_cast<int>(k);
+    if (p.name == "x" && !p.is_list) l.x = i;
+    if (p.name == "y" && !p.is_list) l.y = i;
+    if (p.name == "z" && !p.is_list) l.z = i;
+    if ((p.name == "vertex_indices" || p.name == "vertex_index") && p.is_list) l.faces = i;
+  }
+  if (e.name == "vertex" && (l.x < 0 || l.y < 0 || l.z < 0))
+    throw InputError(name, "vertex element lacks x, y or z");
+  if (e.name == "face" && l.faces < 0)
+    throw InputError(name, "face element lacks a vertex_indices list");
+  return l;
+}
+
+// Reads every element's data after the header into `mesh`, ascii or binary.
+class BodyReader {
+ public:
+  BodyReader(std::istream& in, const Header& h, const std::string& name)
+      : m_in(in),
+        m_ascii(h.format == "ascii"),
+        m_bin(in, h.format == "binary_big_endian", name),
+        m_name(name) {}
+
+  void read(const Element& e, TriMesh& mesh) {
+    const Layout l = layout_of(e, m_name);
     // An element without properties takes no bytes: nothing to read, however many it claims.
-    if (e.props.empty()) continue;
+    if (e.props.empty()) return;
+    const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
     // The count is only a claim until the data is there: reserve a little, let it grow.
     if (is_vertex) mesh.vertices.reserve(std::min<long>(e.count, 1 << 20));
     for (long i = 0; i < e.count; ++i) {
       Vec3 p = Vec3::Zero();
       for (size_t k = 0; k < e.props.size(); ++k) {
         const Property& prop = e.props[k];
+        const int ki = static_cast<int>(k);
         if (prop.is_list) {
-          const double cnt = read_value(prop.count_type);
-          if (cnt < 0 || cnt > 1000)
-            throw InputError(name, "a " + e.name + " list has " + std::to_string(cnt) + " entries");
-          poly.clear();
-          for (int j = 0; j < static_cast<int>(cnt); ++j) {
-            const double idx = read_value(prop.type);
-            if (!(idx >= 0 && idx < 2147483647.0))
-              throw InputError(name, e.name + " " + std::to_string(i) + " has an invalid index");
-            poly.push_back(static_cast<int>(idx));
-          }
-          if (is_face && static_cast<int>(k) == ifaces) {
-            if (poly.size() < 3)
-              throw InputError(name, "face " + std::to_string(i) + " has fewer than 3 vertices");
-            for (size_t j = 1; j + 1 < poly.size(); ++j)
-              mesh.faces.push_back({poly[0], poly[j], poly[j + 1]});
-          }
+          read_list(prop, e.name, i);
+          if (is_face && ki == l.faces) add_polygon(mesh, i);
         } else {
-          const double v = read_value(prop.type);
-          if (static_cast<int>(k) == ix) p.x() = v;
-          if (static_cast<int>(k) == iy) p.y() = v;
-          if (static_cast<int>(k) == iz) p.z() = v;
+          const double v = value(prop.type);
+          if (ki == l.x) p.x() = v;
+          if (ki == l.y) p.y() = v;
+          if (ki == l.z) p.z() = v;
         }
       }
       if (is_vertex) mesh.vertices.push_back(p);
     }
   }
+
+ private:
+  double value(Type t) {
+    if (!m_ascii) return m_bin.read(t);
+    double v;
+    if (!(m_in >> v))
+      throw InputError(m_name, "ends before all the elements its header declares (truncated?)");
+    return v;
+  }
+  void read_list(const Property& prop, const std::string& element, long i) {
+    const double cnt = value(prop.count_type);
+    if (cnt < 0 || cnt > 1000)
+      throw InputError(m_name, "a " + element + " list has " + std::to_string(cnt) + " entries");
+    m_poly.clear();
+    for (int j = 0; j < static_cast<int>(cnt); ++j) {
+      const double idx = value(prop.type);
+      if (!(idx >= 0 && idx < 2147483647.0))
+        throw InputError(m_name, element + " " + std::to_string(i) + " has an invalid index");
+      m_poly.push_back(static_cast<int>(idx));
+    }
+  }
+  void add_polygon(TriMesh& mesh, long i) const {
+    if (m_poly.size() < 3)
+      throw InputError(m_name, "face " + std::to_string(i) + " has fewer than 3 vertices");
+    for (size_t j = 1; j + 1 < m_poly.size(); ++j)
+      mesh.faces.push_back({m_poly[0], m_poly[j], m_poly[j + 1]});
+  }
+
+  std::istream& m_in;
+  bool m_ascii;
+  BinaryReader m_bin;
+  const std::string& m_name;
+  std::vector<int> m_poly;
+};
+
+}  // namespace
+
+TriMesh read_ply(std::istream& in, const std::string& name, MeshReadInfo& info) {
+  const Header h = read_header(in, name, info);
+  TriMesh mesh;
+  BodyReader body(in, h, name);
+  for (const Element& e : h.elements) body.read(e, mesh);
   return mesh;
 }
 
