@@ -90,6 +90,16 @@ TEST(CliLimits, TiesOutOfRangeAreRefusedBeforeAnythingRuns) {
         out_path(d), {bad, "expected 0 to 24"});
 }
 
+TEST(CliLimits, TiesBeyondTheAtomsAreRefusedByBuild) {
+  TempDir d("medspring-limit");
+  const auto r = run_cli("-q segment --mask " + phantom().mask.string() + " --vertices 458 --out " +
+                         (d / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_cli_refusal("build --surface " + (d / "s" / "surface.ply").string() +
+                         " --ties-per-point 1000 --out " + (d / "h.json").string(),
+                     d / "h.json", {"--ties-per-point", "1000"});
+}
+
 TEST(CliLimits, FrameCountsOutOfRange) {
   TempDir d("medspring-limit");
   expect_cli_refusal("pipeline --mask " + phantom().mask.string() + " --frame-every -5 --out " +

@@ -193,8 +193,9 @@ void check_skeleton_holds(const MedialRep& rep, const MedialOptions& o) {
   const int most = max_atoms(g, rep.report.grid_mm);
   if (o.atoms > most) {
     char b[160];
-    std::snprintf(b, sizeof b, "%d branches, %.1f mm at a %.2f mm grid", int(g.branches.size()),
-                  g.total_length(), rep.report.grid_mm);
+    const int branches = static_cast<int>(g.branches.size());
+    std::snprintf(b, sizeof b, "%d branch%s, %.1f mm at a %.2f mm grid", branches,
+                  branches == 1 ? "" : "es", g.total_length(), rep.report.grid_mm);
     throw InputError("--atoms " + std::to_string(o.atoms),
                      "is more than the skeleton holds (" + std::string(b) +
                          ": one atom per grid step); expected " + std::to_string(nodes) + " to " +
