@@ -86,10 +86,10 @@ TEST(HeartPhantom, ThroughTheChainUnchanged) {
   const std::string seed = std::to_string(s[0].get<double>()) + "," +
                            std::to_string(s[1].get<double>()) + "," +
                            std::to_string(s[2].get<double>());
-  const auto j = pipeline("--image " + (out.path() / "heart" / "ct.nii.gz").string() +
-                              " --seed-ras=" + seed + " --reference " +
-                              (out.path() / "heart" / "mask.nii.gz").string(),
-                          out);
+  const auto j =
+      pipeline("--image " + (out.path() / "heart" / "ct.nii.gz").string() + " --seed-ras=" + seed +
+                   " --reference " + (out.path() / "heart" / "mask.nii.gz").string(),
+               out);
   EXPECT_GE(j["segment"]["dice"].get<double>(), 0.95);
   expect_holds_and_recovers(j);
 }
