@@ -4,6 +4,8 @@
 // and after the grasp's release (and the global force's) it comes back to rest.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -92,4 +94,50 @@ TEST(HeartPhantom, ThroughTheChainUnchanged) {
                out);
   EXPECT_GE(j["segment"]["dice"].get<double>(), 0.95);
   expect_holds_and_recovers(j);
+}
+
+namespace {
+
+nlohmann::json medial_json(const std::string& args, const fs::path& out) {
+  const auto r = run_cli("-q medial " + args + " --out " + out.string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::ifstream in(out / "medial.json");
+  return nlohmann::json::parse(in);
+}
+
+double farthest_atom(const nlohmann::json& a, const nlohmann::json& b) {
+  double worst = 0;
+  for (const auto& x : a) {
+    double best = 1e300;
+    for (const auto& y : b) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k)
+        d2 += std::pow(x["position"][k].get<double>() - y["position"][k].get<double>(), 2);
+      best = std::min(best, std::sqrt(d2));
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+}  // namespace
+
+// The real organs' masks and their balloons' surfaces alone give the same atoms (within one of
+// the CT's 3 mm voxels), branched or not.
+TEST_F(RealOrgans, MedialOfABalloonsSurfaceAloneIsThatOfItsMask) {
+  for (const char* organ : {"kidney_left", "kidney_right", "liver"}) {
+    TempDir out("medspring-real-medial");
+    const std::string mask = data(std::string(organ) + "_mask.nii.gz").string();
+    const auto r = run_cli("-q segment --mask " + mask + " --out " + (out.path() / "s").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto a = medial_json("--mask " + mask, out.path() / "from_mask");
+    const auto b = medial_json("--surface " + (out.path() / "s" / "surface.ply").string(),
+                               out.path() / "from_surface");
+    EXPECT_EQ(a["metrics"]["branches"], b["metrics"]["branches"]) << organ;
+    EXPECT_LE(std::abs(static_cast<int>(a["atoms"].size()) - static_cast<int>(b["atoms"].size())),
+              1)
+        << organ;
+    EXPECT_LE(farthest_atom(a["atoms"], b["atoms"]), 3.0) << organ;
+    EXPECT_LE(farthest_atom(b["atoms"], a["atoms"]), 3.0) << organ;
+  }
 }
