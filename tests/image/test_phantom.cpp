@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
+#include "medspring/image/distance_transform.hpp"
 #include "medspring/image/mask_ops.hpp"
 #include "medspring/image/phantom.hpp"
 
@@ -76,4 +79,88 @@ TEST(Phantom, IsDeterministicForASeedAndVariesWithIt) {
   EXPECT_EQ(a.ct.data, b.ct.data);
   small.seed = 2;
   EXPECT_NE(make_kidney_phantom(small).ct.data, a.ct.data);
+}
+
+namespace {
+
+const HeartPhantom& heart() {
+  static const HeartPhantom p = [] {
+    HeartPhantomOptions o;
+    o.supersample = 1;  // the shape, not the partial volume, is under test
+    return make_heart_phantom(o);
+  }();
+  return p;
+}
+
+}  // namespace
+
+TEST(HeartPhantom, IsHeartSizedRounderAndThickWalled) {
+  const HeartPhantom& p = heart();
+  const ImageGeometry& g = p.truth.geometry;
+  std::vector<int> labels;
+  std::vector<std::size_t> sizes;
+  EXPECT_EQ(label_components(p.truth, labels, sizes), 1);
+  EXPECT_FALSE(touches_border(p.truth));
+  // Extents along the principal axes of the organ's voxels: about 12 x 9 x 9 cm.
+  std::vector<Vec3> pts;
+  Vec3 mean = Vec3::Zero();
+  for (int k = 0; k < g.size[2]; ++k)
+    for (int j = 0; j < g.size[1]; ++j)
+      for (int i = 0; i < g.size[0]; ++i)
+        if (p.truth.at(i, j, k)) {
+          pts.push_back(g.index_to_lps(Vec3(i, j, k)));
+          mean += pts.back();
+        }
+  mean /= static_cast<double>(pts.size());
+  Mat3 cov = Mat3::Zero();
+  for (const Vec3& q : pts) cov += (q - mean) * (q - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);
+  Vec3 lo = Vec3::Constant(1e300), hi = -lo;
+  for (const Vec3& q : pts) {
+    const Vec3 c = eig.eigenvectors().transpose() * (q - mean);
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  const Vec3 extent = hi - lo;  // ascending eigenvalues: the long axis last
+  EXPECT_NEAR(extent.z(), 120, 8);
+  EXPECT_NEAR(extent.y(), 92, 8);
+  EXPECT_NEAR(extent.x(), 92, 8);
+  // A thick wall: the cavity lies inside, at least 8 mm from the outside everywhere, and holds a
+  // sixth to two fifths of the organ.
+  const ImageF depth = distance_to_value(p.truth, 0);
+  std::size_t cavity = 0;
+  for (size_t i = 0; i < p.cavity.data.size(); ++i)
+    if (p.cavity.data[i]) {
+      ++cavity;
+      ASSERT_TRUE(p.truth.data[i]);
+      ASSERT_GE(depth.data[i], 8.0);
+      ASSERT_EQ(p.labels.data[i], 2.f);
+    }
+  const double share = static_cast<double>(cavity) / count_set(p.truth);
+  EXPECT_GT(share, 1.0 / 6);
+  EXPECT_LT(share, 0.4);
+  EXPECT_EQ(heart_phantom_part(HeartPhantomOptions{}, p.center_lps), 2);
+}
+
+TEST(HeartPhantom, NativeBloodIsAsDenseAsTheWallAndContrastSetsItApart) {
+  HeartPhantomOptions o;
+  o.supersample = 1;
+  o.size = {50, 50, 38};
+  o.spacing_mm = Vec3(3, 3, 4);
+  const HeartPhantom native = make_heart_phantom(o);
+  auto mean_in = [](const HeartPhantom& p, float label) {
+    double s = 0;
+    long n = 0;
+    for (size_t i = 0; i < p.labels.data.size(); ++i)
+      if (p.labels.data[i] == label) {
+        s += p.ct.data[i];
+        ++n;
+      }
+    return s / n;
+  };
+  EXPECT_NEAR(mean_in(native, 2) - mean_in(native, 1), 0.0, 15.0);
+  o.blood_hu = 350;
+  const HeartPhantom contrast = make_heart_phantom(o);
+  EXPECT_GT(mean_in(contrast, 2) - mean_in(contrast, 1), 200.0);
+  EXPECT_EQ(native.truth.data, contrast.truth.data);
 }
