@@ -20,7 +20,7 @@ namespace {
 // The phantom kidney's balloon surface, and broken copies of it.
 struct Surfaces {
   TempDir dir{"medspring-surfaces"};
-  fs::path good, open, nonmanifold, ras;
+  fs::path good, open, nonmanifold, ras, two;
   Surfaces() {
     auto r = run_cli("-q phantom --out " + (dir / "p").string());
     EXPECT_EQ(r.status, 0) << r.output;
@@ -38,6 +38,13 @@ struct Surfaces {
     fin.faces.push_back({fin.faces[0][1], fin.faces[0][0], fin.num_vertices() - 1});
     nonmanifold = dir / "fin.obj";
     write_mesh(nonmanifold, fin);
+    TriMesh pair = m;  // two organs in one file: the surface and a copy beside it
+    for (const Vec3& v : m.vertices) pair.vertices.push_back(v + Vec3(200, 0, 0));
+    for (const Face& f : m.faces)
+      pair.faces.push_back(
+          {f[0] + m.num_vertices(), f[1] + m.num_vertices(), f[2] + m.num_vertices()});
+    two = dir / "two.ply";
+    write_mesh(two, pair);
     // The same surface in RAS, as the header says (3D Slicer's older models).
     ras = dir / "ras.obj";
     std::ofstream o(ras);
@@ -82,9 +89,15 @@ TEST(CliSurfaces, ANonManifoldMeshIsRefusedWithWhereItIsNot) {
       d / "h.json", {"fin.obj", "edges on 3 or more faces"});
 }
 
+TEST(CliSurfaces, TwoPiecesAreRefused) {
+  TempDir d("medspring-surface-out");
+  expect_cli_refusal("medial --surface " + surfaces().two.string() + " --out " + (d / "m").string(),
+                     d / "m", {"two.ply", "2 separate pieces", "--repair keeps the largest"});
+}
+
 TEST(CliSurfaces, RepairMakesThemUsable) {
   TempDir d("medspring-surface-out");
-  for (const fs::path& in : {surfaces().open, surfaces().nonmanifold}) {
+  for (const fs::path& in : {surfaces().open, surfaces().nonmanifold, surfaces().two}) {
     const auto r = run_cli("medial --surface " + in.string() + " --repair --out " +
                            (d / in.stem().string()).string());
     EXPECT_EQ(r.status, 0) << r.output;

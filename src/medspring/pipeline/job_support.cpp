@@ -37,6 +37,10 @@ TriMesh read_closed_surface(const std::string& path, bool repair, const std::str
                                        : " (" + flag +
                                              " welds coincident vertices, drops stray faces, "
                                              "orients the faces and closes holes)"));
+  if (t.components > 1)
+    throw InputError(path, "has " + std::to_string(t.components) +
+                               " separate pieces; expected the surface of one organ (" + flag +
+                               " keeps the largest)");
   if (!t.outward) {
     flip_orientation(surface);  // a consistent surface turned inside out: the same organ
     logger().info("{}: its normals pointed inward; turned outward", path);

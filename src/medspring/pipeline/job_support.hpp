@@ -36,7 +36,8 @@ struct SeedText {
 /// frame its header declares (LPS when it declares none).
 /// @param repair weld, drop stray faces, orient and close holes first (repair_surface())
 /// @throws InputError naming the file, what is wrong with it and where (`flag` is the option
-/// that would repair it), when it is not closed, manifold and oriented (after repair, if asked)
+/// that would repair it), when it is not closed, manifold and oriented, or in several pieces
+/// (after repair, if asked); a surface turned inside out is turned outward
 TriMesh read_closed_surface(const std::string& path, bool repair = false,
                             const std::string& flag = "--repair");
 
