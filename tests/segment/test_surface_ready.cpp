@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "medspring/image/phantom.hpp"
 #include "medspring/mesh/icosphere.hpp"
@@ -95,6 +96,11 @@ TEST(SurfaceReady, ACavityWithARoughPittedWallSeededFromInside) {
   SegmentOptions o = default_segment_options(ct.geometry);
   o.balloon.progress = false;
   const SegmentResult r = segment_from_seed(ct, Vec3::Zero(), o);
+  std::printf(
+      "pitted cavity: the balloon's edge CV %.3f, valence six %.2f; after the final "
+      "remesh %.3f, %.2f\n",
+      r.readiness.balloon_edge_cv, r.readiness.balloon_valence6, r.readiness.edge_cv,
+      r.readiness.valence6);
   EXPECT_GT(r.readiness.balloon_edge_cv, 0.25);
   EXPECT_TRUE(r.readiness.remeshed);
   expect_ready(r);

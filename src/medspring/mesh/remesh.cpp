@@ -11,6 +11,14 @@ namespace medspring {
 
 namespace {
 
+// Split passes per round: each splits the edges it started with, and a few passes bring even
+// a stretched mesh's longest edges under the bound.
+constexpr int kSplitPasses = 6;
+// Resampling to a vertex count corrects the edge length by the count it gave this many times,
+// until the count is within this share of the one asked.
+constexpr int kResampleAttempts = 4;
+constexpr double kResampleCountTolerance = 0.03;
+
 // Would collapsing h (from(h) into to(h), moved to p) keep every surviving face turned less than
 // the limit and every new edge shorter than `max_edge`?
 bool collapse_keeps_shape(const HalfEdgeMesh& m, int h, const Vec3& p, double max_edge,
@@ -88,7 +96,7 @@ RemeshStats remesh_isotropic(TriMesh& mesh, const RemeshOptions& options) {
   for (int round = 0; round < options.rounds; ++round) {
     // Split long edges. Each pass looks only at the edges it started with: chasing the edges a
     // split creates would fan slivers around one vertex without end.
-    for (int pass = 0; pass < 6; ++pass) {
+    for (int pass = 0; pass < kSplitPasses; ++pass) {
       const int edges = m.num_edge_slots();
       int splits = 0;
       for (int e = 0; e < edges; ++e)
@@ -139,13 +147,13 @@ RemeshStats resample_to_vertex_count(TriMesh& mesh, int vertices, int rounds) {
   RemeshStats total;
   // Remeshing settles a little off the equilateral estimate; correct the edge length by the
   // count it gave (vertex count goes as 1 / L^2) and go again.
-  for (int attempt = 0; attempt < 4; ++attempt) {
+  for (int attempt = 0; attempt < kResampleAttempts; ++attempt) {
     const RemeshStats s = remesh_isotropic(mesh, o);
     total.splits += s.splits;
     total.collapses += s.collapses;
     total.flips += s.flips;
     const double ratio = static_cast<double>(mesh.num_vertices()) / vertices;
-    if (std::abs(ratio - 1.0) < 0.03) break;
+    if (std::abs(ratio - 1.0) < kResampleCountTolerance) break;
     o.target_edge *= std::sqrt(ratio);
     o.rounds = std::max(4, rounds / 2);
   }
