@@ -28,15 +28,16 @@ config=(cases="$work/cases.csv" out="$work/cohort" medspring="$medspring"
         pipeline_args="--no-figures --no-tune --scenarios global-force --frame-every -1")
 
 # The cluster profile: every case would be one batch job.
-snakemake --snakefile workflows/Snakefile --profile workflows/profiles/slurm -n --quiet \
-  --config "${config[@]}" >"$work/dry-run.txt" 2>&1 ||
+snakemake --snakefile workflows/Snakefile --directory "$work" --profile workflows/profiles/slurm \
+  -n --quiet --config "${config[@]}" >"$work/dry-run.txt" 2>&1 ||
   { cat "$work/dry-run.txt" >&2; echo "workflow_check: the Slurm profile's dry run failed" >&2; exit 1; }
 grep -q "case" "$work/dry-run.txt" ||
   { cat "$work/dry-run.txt" >&2; echo "workflow_check: the dry run plans no case jobs" >&2; exit 1; }
 
 # The run: it must fail, for the one case meant to.
 set +e
-snakemake --snakefile workflows/Snakefile -j 2 --config "${config[@]}" >"$work/run.txt" 2>&1
+snakemake --snakefile workflows/Snakefile --directory "$work" -j 2 --config "${config[@]}" \
+  >"$work/run.txt" 2>&1
 status=$?
 set -e
 fail() { cat "$work/run.txt" >&2; echo "workflow_check: $1" >&2; exit 1; }
