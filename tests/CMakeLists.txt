@@ -35,11 +35,11 @@ set(MEDSPRING_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Fol
 
 medspring_test(test_core SOURCES core/test_staged_output.cpp core/test_png.cpp core/test_plot.cpp LIBS medspring_core)
 medspring_test(test_mesh SOURCES mesh/test_icosphere.cpp mesh/test_topology.cpp mesh/test_self_intersection.cpp
-  mesh/test_remesh.cpp mesh/test_mesh_io.cpp LIBS medspring_mesh)
+  mesh/test_remesh.cpp mesh/test_mesh_io.cpp mesh/test_repair.cpp LIBS medspring_mesh)
 medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_transform.cpp image/test_filters.cpp
   image/test_volume_io.cpp image/test_phantom.cpp image/test_mask_metrics.cpp LIBS medspring_image)
 medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
-  segment/test_balloon_phantom.cpp LIBS medspring_segment)
+  segment/test_balloon_phantom.cpp segment/test_surface_ready.cpp LIBS medspring_segment)
 medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp model/test_model_io.cpp
   model/test_clusters.cpp model/test_volume_term.cpp
   LIBS medspring_model)
@@ -70,7 +70,9 @@ set_tests_properties(CApi.FromC PROPERTIES LABELS quick TIMEOUT 300)
 add_test(NAME SharedLibraries.ExportOnlyMedspringsSymbols
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/check_exports.sh $<TARGET_FILE:medspring> $<TARGET_FILE:medspring_c>)
 set_tests_properties(SharedLibraries.ExportOnlyMedspringsSymbols PROPERTIES LABELS quick)
-medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp LIBS medspring_core)
+medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp e2e/test_cli_limits.cpp e2e/test_cli_surfaces.cpp
+  LIBS medspring_mesh)
+medspring_test(test_cli_inputs SOURCES e2e/test_cli_inputs.cpp LIBS medspring_mesh)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
 medspring_test(test_cli_simulate SOURCES e2e/test_cli_simulate.cpp LIBS medspring_image)
 medspring_test(test_cli_validate SOURCES e2e/test_cli_validate.cpp LIBS medspring_image medspring_mesh LABEL slow TIMEOUT 900)
@@ -78,6 +80,7 @@ if(MEDSPRING_BUILD_VIEWER)
   medspring_test(test_cli_view SOURCES e2e/test_cli_view.cpp LIBS medspring_image GL)
 endif()
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)
+medspring_test(test_real_organs SOURCES e2e/test_real_organs.cpp LIBS medspring_core LABEL slow TIMEOUT 900)
 
 # Every code block of docs/embedding.md is quoted from a file CI runs.
 add_test(NAME Docs.EmbeddingCodeBlocksComeFromFilesCiRuns
