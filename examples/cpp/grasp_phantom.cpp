@@ -9,8 +9,9 @@ int main() {
     // The phantom CT and a seed inside its kidney (LPS mm), then the hybrid model of the organ.
     const medspring::KidneyPhantom phantom = medspring::make_kidney_phantom();
     medspring::Tissue tissue(medspring::model_from_image(phantom.ct, phantom.center_lps));
-    std::printf("medspring %s: %d points (%d on the surface), %zu triangles\n", medspring::version(),
-                tissue.points(), tissue.surface_points(), tissue.triangles().size());
+    std::printf("medspring %s: %d points (%d on the surface), %zu triangles\n",
+                medspring::version(), tissue.points(), tissue.surface_points(),
+                tissue.triangles().size());
 
     // Forceps on the most anterior surface point (LPS: anterior is -y), pulled 5 mm out.
     const auto x = tissue.positions_mm();
@@ -24,7 +25,8 @@ int main() {
       tissue.step();
       if (ms % 250 == 0) {
         const medspring::Vec3 f = tissue.tool_force_n(jaws);
-        std::printf("t = %.3f s: reaction force (%.4f, %.4f, %.4f) N\n", tissue.time_s(), f.x(), f.y(), f.z());
+        std::printf("t = %.3f s: reaction force (%.4f, %.4f, %.4f) N\n", tissue.time_s(), f.x(),
+                    f.y(), f.z());
       }
     }
     return tissue.tool_force_n(jaws).y() > 0 ? 0 : 1;  // the kidney pulls the forceps back (+y)
