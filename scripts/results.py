@@ -4,10 +4,13 @@ peer, the kidney's hybrid against its surface alone, the real-time loop, and Pyt
 step against C++'s; writes each figure with the command that made it, the machine and the date.
 
     python3 scripts/results.py [--out DIR] [--only SECTION,...] [--quick]
+    python3 scripts/results.py check        # the README's headline table against the page
 
-It is long work (about an hour on a 2-core machine): a script, not a CI step. --quick shortens
-the benchmarks (for checking the script itself; its figures are not the page's). The JSON of
-every run stays in --out (default /tmp/medspring-results)."""
+It is long work (about an hour on a 2-core machine): a script, not a CI step. --only reruns some
+sections and keeps the others' figures (docs/results.json holds every figure with its command,
+machine and date). --quick shortens the benchmarks (for checking the script itself; its figures
+are not the page's). The output of every run stays in --out (default /tmp/medspring-results).
+The README's headline table is rewritten from the page's figures named in HEADLINE."""
 
 import argparse
 import datetime
@@ -42,7 +45,7 @@ def machine():
 
 
 class Page:
-    """The figures so far, as rows of (section, figure, value, command)."""
+    """The figures of this run, as rows of {section, figure, value, command, machine, date}."""
 
     def __init__(self, out):
         self.out = out
@@ -60,7 +63,8 @@ class Page:
         return (json.loads(r.stdout) if json_out else r.stdout), shown
 
     def add(self, section, figure, value, command):
-        self.rows.append((section, figure, value, command))
+        self.rows.append({"section": section, "figure": figure, "value": value, "command": command,
+                          "machine": self.machine, "date": self.date})
 
 
 def seg_row(page, name, args):
@@ -158,10 +162,10 @@ def kidney_speed(page, quick):
     h = next(r for r in j if r["model"].startswith("hybrid"))
     s = next(r for r in j if r["model"].startswith("surface_only"))
     ratio = sorted(a / b for a, b in zip(h["batch_rates"], s["batch_rates"]))[len(h["batch_rates"]) // 2]
-    page.add("Speed", "kidney hybrid: steps/s at the presets' tolerance, 1 thread", f"{h['steps_per_second']:.0f}", cmd)
-    page.add("Speed", "kidney surface-only: steps/s at the presets' tolerance, 1 thread",
+    page.add("Kidney speed", "kidney hybrid: steps/s at the presets' tolerance, 1 thread", f"{h['steps_per_second']:.0f}", cmd)
+    page.add("Kidney speed", "kidney surface-only: steps/s at the presets' tolerance, 1 thread",
              f"{s['steps_per_second']:.0f}", cmd)
-    page.add("Speed", "kidney hybrid / surface-only steps/s", f"{ratio:.2f}", cmd)
+    page.add("Kidney speed", "kidney hybrid / surface-only steps/s", f"{ratio:.2f}", cmd)
 
 
 def loop(page, quick):
@@ -193,32 +197,116 @@ def python_cost(page, quick):
     page.add("Embedding", "Python / C++ cost per step", f"{j['ratio']:.2f}", cmd)
 
 
+SECTION_TITLES = {"segmentation": "Segmentation", "pipeline": "Pipeline", "validation": "Validation",
+                  "bench": "Speed", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding"}
 SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench,
             "kidney": kidney_speed, "loop": loop, "python": python_cost}
 
 
-def write_page(page, path):
+# The README's headline table: (section, figure) of the page, in this order.
+HEADLINE = [
+    ("Segmentation", "left kidney, seed: Dice"),
+    ("Pipeline", "global-force, hybrid: lowest volume ratio"),
+    ("Pipeline", "global-force, surface-only: lowest volume ratio"),
+    ("Kidney speed", "kidney hybrid: steps/s at the presets' tolerance, 1 thread"),
+    ("Speed", "10242 vertices: chebyshev / Bullet"),
+    ("Real-time loop", "1 kHz lateness p50 / p99 / p99.9 / max"),
+    ("Embedding", "Python / C++ cost per step"),
+]
+README = ROOT / "README.md"
+HEAD_BEGIN = "<!-- headline: written by scripts/results.py from docs/results.md; do not edit by hand -->"
+HEAD_END = "<!-- headline: end -->"
+
+
+def merged_rows(previous, rows, rerun):
+    """The previous figures of sections not rerun, then this run's, in SECTIONS' order."""
+    kept = [r for r in previous if r["section"] not in rerun]
+    order = {title: i for i, title in enumerate(SECTION_TITLES.values())}
+    return sorted(kept + rows, key=lambda r: order.get(r["section"], len(order)))
+
+
+def page_text(rows):
     """Sections, and in each the figures grouped under the command that made them."""
     lines = ["# Results", "",
              "Every figure on this page comes from `scripts/results.py`, which runs the commands",
              "shown and writes the page from their output: rerun it to bring the page up to date",
              "(`/usr/bin/python3 scripts/results.py`, about an hour on two cores). Each table",
              "follows the command that made it, with the machine it ran on and the date.", ""]
-    section = command = None
-    for s, figure, value, cmd in page.rows:
-        if s != section:
-            lines += ["", f"## {s}", ""]
-            section, command = s, None
-        if cmd != command:
-            lines += ["", f"`{cmd}`", "", f"Machine: {page.machine}. Date: {page.date}.", "",
+    section = group = None
+    for r in rows:
+        if r["section"] != section:
+            lines += ["", f"## {r['section']}", ""]
+            section, group = r["section"], None
+        if (r["command"], r["machine"], r["date"]) != group:
+            lines += ["", f"`{r['command']}`", "", f"Machine: {r['machine']}. Date: {r['date']}.", "",
                       "| figure | value |", "|---|---|"]
-            command = cmd
-        lines.append(f"| {figure} | {value} |")
-    text = "\n".join(lines) + "\n"
-    path.write_text(re.sub(r"\n{3,}", "\n\n", text))
+            group = (r["command"], r["machine"], r["date"])
+        lines.append(f"| {r['figure']} | {r['value']} |")
+    return re.sub(r"\n{3,}", "\n\n", "\n".join(lines) + "\n")
+
+
+def headline_table(rows):
+    by = {(r["section"], r["figure"]): r for r in rows}
+    lines = ["| figure | value | measured |", "|---|---|---|"]
+    for key in HEADLINE:
+        if key in by:
+            r = by[key]
+            lines.append(f"| {r['figure']} | {r['value']} | {r['date']}, [results](docs/results.md) |")
+    return "\n".join(lines)
+
+
+def write_readme(rows):
+    text = README.read_text()
+    a, b = text.index(HEAD_BEGIN) + len(HEAD_BEGIN), text.index(HEAD_END)
+    README.write_text(text[:a] + "\n" + headline_table(rows) + "\n" + text[b:])
+
+
+def parse_page(text):
+    """(section, figure) -> (value, command, machine, date) from a page that page_text() wrote."""
+    figures, section, command, stamp = {}, None, None, None
+    for line in text.splitlines():
+        if line.startswith("## "):
+            section = line[3:]
+        elif line.startswith("`") and line.endswith("`"):
+            command, stamp = line.strip("`"), None
+        elif line.startswith("Machine: "):
+            stamp = line
+        elif line.startswith("| ") and not line.startswith("| figure") and section:
+            figure, value = [c.strip() for c in line.strip("|").split("|")][:2]
+            figures[(section, figure)] = (value, command, stamp)
+    return figures
+
+
+def check(readme, page):
+    """Each headline figure is on the page, with the same value, under a command, a machine and a
+    date; every table on the page has all three. Returns the problems found."""
+    figures = parse_page(page.read_text())
+    problems = [f"{page}: {s} / {f}: no command, machine and date above it"
+                for (s, f), (_, cmd, stamp) in figures.items() if not cmd or not stamp]
+    text = readme.read_text()
+    if HEAD_BEGIN not in text or HEAD_END not in text:
+        return problems + [f"{readme}: the headline table's markers are missing"]
+    table = text[text.index(HEAD_BEGIN):text.index(HEAD_END)].splitlines()[3:]
+    wanted = {f: s for s, f in HEADLINE}
+    for line in table:
+        figure, value = [c.strip() for c in line.strip("|").split("|")][:2]
+        key = (wanted.get(figure), figure)
+        if key not in figures:
+            problems.append(f"{readme}: headline figure '{figure}' is not on {page}")
+        elif figures[key][0] != value:
+            problems.append(f"{readme}: '{figure}' is {value} but {page} says {figures[key][0]}")
+    if not table:
+        problems.append(f"{readme}: the headline table is empty")
+    return problems
 
 
 def main():
+    if sys.argv[1:2] == ["check"]:
+        readme = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else README
+        page = pathlib.Path(sys.argv[3]) if len(sys.argv) > 3 else ROOT / "docs" / "results.md"
+        problems = check(readme, page)
+        print("\n".join(problems) or f"results: {readme}'s headline figures are on {page}")
+        sys.exit(1 if problems else 0)
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default="/tmp/medspring-results")
     p.add_argument("--only", default=",".join(SECTIONS))
@@ -229,13 +317,22 @@ def main():
         sys.exit(f"results: {CLI} is missing; build first (bash scripts/build.sh)")
     page = Page(pathlib.Path(a.out))
     page.out.mkdir(parents=True, exist_ok=True)
-    t0 = time.time()
-    for name in a.only.split(","):
+    names = a.only.split(",")
+    for name in names:
         if name not in SECTIONS:
             sys.exit(f"results: --only {name}: expected some of {', '.join(SECTIONS)}")
+    t0 = time.time()
+    for name in names:
         SECTIONS[name](page, a.quick)
-    write_page(page, pathlib.Path(a.page))
-    print(f"results: wrote {a.page} ({len(page.rows)} figures, {time.time() - t0:.0f} s)")
+    store = pathlib.Path(a.page).with_suffix(".json")
+    previous = json.loads(store.read_text()) if store.exists() else []
+    rows = merged_rows(previous, page.rows, {SECTION_TITLES[n] for n in names})
+    store.write_text(json.dumps(rows, indent=1) + "\n")
+    pathlib.Path(a.page).write_text(page_text(rows))
+    if pathlib.Path(a.page).resolve() == (ROOT / "docs" / "results.md").resolve():
+        write_readme(rows)
+    print(f"results: wrote {a.page} ({len(page.rows)} new figures, {len(rows)} in all, "
+          f"{time.time() - t0:.0f} s)")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@
 #      Python module come from it) and its quick tier (C++, C and pytest tests);
 #   3. embedding: the install, the C++ consumer, the C# program and the Python example against
 #      the installed prefix (scripts/embedding_check.sh), then the library and CLI with every
-#      optional part off (the minimal preset);
+#      optional part off (the minimal preset), then the cohort workflow on three small phantoms
+#      (scripts/workflow_check.sh);
 #   4. the slow tier (the real CT in ../shared/data, long runs);
 #   5. the real-time loop under ThreadSanitizer (the tsan preset: its libraries only);
 #   6. the quick tier under ASan + UBSan, and each file reader's fuzz target briefly (one clang
@@ -28,7 +29,8 @@ stage "quick tier"
 bash scripts/embedding_check.sh build
 cmake --preset minimal >/dev/null
 cmake --build build-minimal -j"$(nproc)" >/dev/null
-stage "embedding and the minimal build"
+bash scripts/workflow_check.sh >/dev/null
+stage "embedding, the minimal build and the cohort workflow"
 (cd build && ctest -L slow --output-on-failure -j"$(nproc)")
 stage "slow tier"
 
