@@ -91,6 +91,12 @@ void print_table(const std::vector<bench::BenchRecord>& records) {
                   r.config.engine.c_str(), r.solver_name.c_str(), r.vertices, r.springs,
                   r.config.threads, r.steps_per_second, r.us_per_step, r.substeps,
                   r.iterations_per_step, r.tip_displacement_mm);
+  std::vector<std::string> shown;
+  for (const auto& r : records)
+    if (!r.settings.empty() && std::find(shown.begin(), shown.end(), r.settings) == shown.end()) {
+      std::printf("%s: %s\n", r.solver_name.c_str(), r.settings.c_str());
+      shown.push_back(r.settings);
+    }
 }
 
 // Two models (a hybrid and its surface alone): the first's cost against the second's per solver

@@ -6,6 +6,8 @@
 #include <BulletSoftBody/btSoftRigidDynamicsWorld.h>
 #include <btBulletDynamicsCommon.h>
 
+#include <fmt/format.h>
+
 #include <set>
 
 #include "medspring/mesh/topology.hpp"
@@ -104,6 +106,17 @@ void BulletSoftBody::step() {
   const btScalar press = btScalar(press_factor(m->time));
   for (int i : m->pushed) m->body->addForce(press * m->push_per_node, i);
   m->world->stepSimulation(btScalar(m->dt), 0, btScalar(m->dt));
+}
+
+std::string BulletSoftBody::settings() const {
+  const btSoftBody::Config& c = m->body->m_cfg;
+  const btSoftBody::Material* mat = m->body->m_materials[0];
+  return fmt::format(
+      "btDefaultSoftBodySolver (CPU, one thread), {} position iterations, kLST {:g}, kAST {:g}, "
+      "kDP {:g}, kMT {:g} (pose matching), links on the edges and bending links, total mass "
+      "{:g} kg, return forces {:g} N/m, collisions off, dt {:g} s, Bullet {}",
+      c.piterations, mat->m_kLST, mat->m_kAST, c.kDP, c.kMT, m->body->getTotalMass(), m->k_return,
+      m->dt, btGetVersion());
 }
 
 int BulletSoftBody::links() const {

@@ -4,6 +4,7 @@
 /// Bullet's headers stay inside bullet_peer.cpp.
 
 #include <memory>
+#include <string>
 
 #include "medspring/mesh/tri_mesh.hpp"
 
@@ -24,6 +25,8 @@ class BulletSoftBody {
   void set_push(const Vec3& center_mm, double radius_mm, const Vec3& force_n);
   void step();
   int links() const;
+  /// @brief Its settings in one line: iterations, stiffnesses, damping, pose matching, mass, step.
+  std::string settings() const;
   /// @brief How far the pushed pole's nearest node has moved (mm).
   double pole_displacement_mm() const;
 

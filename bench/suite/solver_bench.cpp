@@ -114,6 +114,7 @@ class BulletStepper final : public Stepper {
   int springs() const override { return m_body.links(); }
   double pole_displacement_mm() const override { return m_body.pole_displacement_mm(); }
   std::string solver_name() const override { return "bullet-pbd"; }
+  std::string settings() const override { return m_body.settings(); }
 
  private:
   TriMesh m_mesh;
@@ -157,6 +158,7 @@ std::vector<BenchRecord> run_cases(const std::vector<BenchCase>& cases, double s
     r.model = c.model_path.empty() ? "icosphere-" + std::to_string(r.vertices)
                                    : std::filesystem::path(c.model_path).stem().string();
     r.solver_name = steppers[k]->solver_name();
+    r.settings = steppers[k]->settings();
     try {
       for (int i = 0; i < 20; ++i) steppers[k]->step();  // warm up: caches, the load's first rise
     } catch (const SimulationError&) {
@@ -296,7 +298,7 @@ std::pair<double, double> projective_error(int level, const std::string& model_p
 
 std::string to_json(const std::vector<BenchRecord>& records) {
   nlohmann::json a = nlohmann::json::array();
-  for (const auto& r : records)
+  for (const auto& r : records) {
     a.push_back({{"engine", r.config.engine},
                  {"solver", r.solver_name},
                  {"model", r.model},
@@ -314,6 +316,8 @@ std::string to_json(const std::vector<BenchRecord>& records) {
                  {"substeps", r.substeps},
                  {"pole_displacement_mm", r.tip_displacement_mm},
                  {"batch_rates", r.batch_rates}});
+    if (!r.settings.empty()) a.back()["settings"] = r.settings;
+  }
   return a.dump(2);
 }
 

@@ -48,6 +48,7 @@ struct BenchRecord {
   double tip_displacement_mm =
       0;                  ///< how far the loaded pole moved: the response, to compare engines
   bool unstable = false;  ///< the guard could not save a step: no rate
+  std::string settings;   ///< the peer's settings, as the bench prints them (Bullet; else empty)
 };
 
 /// @brief A case set up and ready to step (the loaded icosphere in one engine).
@@ -61,6 +62,7 @@ class Stepper {
   virtual long iterations() const { return 0; }  ///< solver iterations over every step so far
   virtual double pole_displacement_mm() const = 0;
   virtual std::string solver_name() const = 0;
+  virtual std::string settings() const { return {}; }  ///< a peer's settings, for the record
 };
 
 /// @brief Builds the case's model and load in its engine.
