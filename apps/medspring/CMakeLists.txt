@@ -8,6 +8,7 @@ set(sources
   cmd_info.cpp
   cmd_demo.cpp
   cmd_bench.cpp
+  cmd_loop_bench.cpp
   cmd_soak.cpp
   cmd_medial.cpp
   cmd_build.cpp
@@ -16,8 +17,7 @@ set(sources
   cmd_tune.cpp
   cmd_validate.cpp
 )
-set(libs medspring_segment medspring_medial medspring_hybrid medspring_scenario medspring_tune medspring_validate
-    medspring_benchsuite CLI11::CLI11 medspring_options)
+set(libs medspring_pipeline medspring_validate medspring_benchsuite CLI11::CLI11 medspring_options)
 if(MEDSPRING_BUILD_RENDER)
   list(APPEND sources cmd_render.cpp)
   list(APPEND libs medspring_render)
