@@ -14,6 +14,8 @@ PACKAGES=(
   # the finite-element reference: CHOLMOD's supernodal Cholesky on OpenBLAS (its dense kernels
   # run 5-10x faster than the reference BLAS's), and TetGen's mesher (run as a program, not linked)
   libsuitesparse-dev libopenblas0-pthread tetgen
+  # an independent solver of the same problem (the slow tier's test_calculix): CalculiX's ccx
+  calculix-ccx
   # offscreen rendering: EGL and OpenGL from Mesa (llvmpipe when there is no GPU)
   libegl-dev libgl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
   # the viewer, and a virtual display to test it on

@@ -52,6 +52,8 @@ medspring_test(test_medial SOURCES medial/test_skeleton.cpp medial/test_medial_r
 medspring_test(test_scenario SOURCES scenario/test_scenario.cpp scenario/test_checkpoint.cpp LIBS medspring_scenario)
 medspring_test(test_fem SOURCES fem/test_tet_mesh.cpp fem/test_elasticity.cpp fem/test_statics.cpp fem/test_statics_volume.cpp
   fem/test_quadratic.cpp fem/test_self_contact.cpp LIBS medspring_fem)
+# CalculiX (ccx) as an independent solver of the global-force problem; fails without ccx.
+medspring_test(test_calculix SOURCES fem/test_calculix.cpp LIBS medspring_fem medspring_mesh LABEL slow TIMEOUT 300)
 medspring_test(test_validate SOURCES validate/test_validate.cpp LIBS medspring_validate medspring_hybrid)
 medspring_test(test_tune SOURCES tune/test_tune.cpp LIBS medspring_tune)
 medspring_test(test_hybrid SOURCES hybrid/test_hybrid_model.cpp LIBS medspring_hybrid medspring_scenario)
