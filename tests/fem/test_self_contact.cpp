@@ -1,6 +1,6 @@
 // A surface kept from passing through itself: two blocks of one mesh pressed together stop at
 // each other and share the load; the barrier's gradient against finite differences; a surface
-// at rest is not pressed, however narrow its gaps.
+// at rest is not pressed, however narrow its gaps; a state whose surface crosses itself is told.
 
 #include <gtest/gtest.h>
 
@@ -124,6 +124,22 @@ TEST(SelfContact, GradientMatchesFiniteDifferencesAndNothingIsPressedAtRest) {
     EXPECT_NEAR(g[c], (contact.energy(xp) - contact.energy(xm)) / (2 * step), 1e-5 * g.norm())
         << "coordinate " << c;
   }
+}
+
+TEST(SelfContact, TellsAStateWhoseSurfaceCrossesItself) {
+  // The line search refuses a step after which two triangles cross (a long step can jump the
+  // skin): crosses() is that check, the same as counting the surface's intersections.
+  const double a = 0.01, gap = 0.002;
+  const TetMesh mesh = two_blocks(a, gap, 2);
+  const FemModel fem(mesh, Material::NeoHookean, lame_from_young(5e3, 0.45), "blocks");
+  const Eigen::VectorXd rest = fem.rest_positions();
+  const SelfContact contact({mesh.boundary}, rest, 100.0);
+  EXPECT_FALSE(contact.crosses(rest));
+  Eigen::VectorXd sunk = rest;
+  for (int i = 0; i < mesh.num_nodes(); ++i)
+    if (mesh.nodes[i].z() > a + 1e-9) sunk[3 * i + 2] -= gap + 0.3 * a;  // a third into it
+  ASSERT_GT(crossings(mesh, sunk), 0);
+  EXPECT_TRUE(contact.crosses(sunk));
 }
 
 }  // namespace

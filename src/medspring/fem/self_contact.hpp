@@ -1,22 +1,22 @@
 #pragma once
 /// @file self_contact.hpp
 /// @brief A surface that may not pass through itself: a barrier between each of its points and
-/// the triangles of the same surface that are not its neighbours (no corner within two rings
-/// of it), felt within a thin skin.
+/// each of its triangles that the point is not a corner of, and between each two of its edges
+/// that share no end (IPC's pairs: a surface cannot cross itself without one of them meeting),
+/// felt within a thin skin.
 ///
-/// The barrier is IPC's (Li et al. 2020): b(d) = -k (d - skin)^2 ln(d / skin) for a point at
-/// distance d < skin from a triangle (its closest point q), zero beyond, infinite at contact,
-/// smooth (C2) where it starts. Its gradient, with q's barycentric weights held, is exact (the
-/// distance's gradient is the unit vector from q to the point wherever q is unique); its
-/// Hessian is the differences of that gradient (q's move and the face's turning included),
-/// and its convex part, by the eigenvalues of each pair's 12 x 12 block, goes to a projected
-/// tangent. The pairs within a search distance are found at
-/// each Newton iteration, and a step is cut short so that no point can reach a triangle within
-/// it (the distance to a triangle moves at most by the point's and the corners' moves, and a
-/// pair beyond the search distance cannot close it in one step): the surface never passes
-/// through itself, which a barrier alone would not ensure (a long step can jump across). The
-/// skin is half the smallest gap of the surface at rest (so nothing is pressed at rest), at
-/// most a tenth of its mean edge.
+/// The barrier is IPC's (Li et al. 2020): b(d) = -k (d - skin)^2 ln(d / skin) for a pair at
+/// distance d < skin (between their closest points), zero beyond, infinite at contact, smooth
+/// (C2) where it starts. Its gradient, with the closest points' parameters held, is exact (the
+/// distance's gradient is the unit vector between them wherever they are unique); its
+/// Hessian is the differences of that gradient (the closest points' moves and the face's
+/// turning included), and its convex part, by the eigenvalues of each pair's 12 x 12 block,
+/// goes to a projected tangent. A barrier alone does not keep a surface whole (a long step can
+/// jump across), so a Newton step is cut short where a pair within three edges would meet in
+/// it (a pair's distance moves no faster than one side's points relative to the other's), and
+/// a step after which two triangles cross is not taken (the solver's line search). The skin is
+/// half the smallest gap of the surface at rest (so nothing is pressed at rest), at most a
+/// tenth of its mean edge.
 
 #include <Eigen/Sparse>
 #include <vector>
@@ -35,8 +35,10 @@ class SelfContact {
   /// @param rest  every point's rest position (3n): the skin comes from the rest gaps
   /// @param stiffness  the barrier's k (N/m)
   SelfContact(const SelfContactSurface& surface, const Eigen::VectorXd& rest, double stiffness);
-  /// @brief The pairs within the search distance at state x.
+  /// @brief The pairs within three mean edges of each other at x.
   void find_pairs(const Eigen::VectorXd& x);
+  /// @brief Whether two of the surface's triangles cross at x.
+  bool crosses(const Eigen::VectorXd& x) const;
   /// @brief The barrier's energy over the pairs; +infinity where one touches.
   double energy(const Eigen::VectorXd& x) const;
   /// @brief Adds the gradient to g and (where given) the Hessian's blocks of the pairs pressed:
@@ -44,27 +46,27 @@ class SelfContact {
   /// @return the pairs pressed (d < skin)
   int add(const Eigen::VectorXd& x, Eigen::VectorXd& g, std::vector<Eigen::Triplet<double>>* h,
           std::vector<Eigen::Triplet<double>>* transverse) const;
-  /// @brief The largest share (at most 1) of the step dx (3n) from x that no point can take
-  /// into a triangle: 0.9 of the room the pairs found at x leave.
+  /// @brief The largest share (at most 1) of the step dx (3n) from x that takes no pair found
+  /// at x into contact: 0.9 of the room their distances leave.
   double safe_step(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) const;
   double skin() const { return m_skin; }
   int pairs() const { return static_cast<int>(m_pairs.size()); }
 
  private:
+  using Edge = std::array<int, 2>;
   struct Pair {
-    int point, face;
+    bool edges;  // two edges (a, b), or a point a and a face b
+    int a, b;
   };
-  struct Touch {
-    std::array<double, 3> w{};  // the closest point's barycentric weights on the face
-    Vec3 r = Vec3::Zero();      // the point less its closest point
-  };
-  Touch touch(const Eigen::VectorXd& x, const Pair& pair) const;
-  std::vector<Pair> candidates(const Eigen::VectorXd& x) const;
+  std::array<int, 4> nodes(const Pair& pair) const;
+  double distance(const Eigen::VectorXd& x, const Pair& pair) const;
+  std::vector<Pair> candidates(const Eigen::VectorXd& x, const Eigen::VectorXd& dx,
+                               double grow) const;
 
   std::vector<Face> m_faces;
-  std::vector<int> m_points;             // the surface's points
-  std::vector<std::vector<int>> m_near;  // per point: the points within two rings, sorted
-  double m_k = 0, m_skin = 0, m_search = 0;
+  std::vector<Edge> m_edges;
+  std::vector<int> m_points;  // the surface's points
+  double m_k = 0, m_skin = 0, m_cell = 0, m_search = 0;
   std::vector<Pair> m_pairs;
 };
 

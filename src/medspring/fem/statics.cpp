@@ -647,16 +647,17 @@ bool StaticSolve::newton(Eigen::VectorXd& x) {
     bool exact = false;
     const Eigen::VectorXd dx = newton_step(x, gf, damping, diag_scale, exact);
     ++m_r.iterations;
-    const double e0 = total_energy(m_p, x, m_force, m_spheres), slope = gf.dot(dx);
     // A step no longer than the self-contact lets the surface go without passing through.
     double alpha =
         m_p.self ? m_p.self->safe_step(x, scatter(Eigen::VectorXd::Zero(x.size()), dx, 1.0)) : 1.0;
+    const double e0 = total_energy(m_p, x, m_force, m_spheres), slope = gf.dot(dx);
     const double full = alpha;
     bool accepted = false;
     for (int ls = 0; ls < kBacktracks; ++ls, alpha *= 0.5) {
       Eigen::VectorXd trial = scatter(x, dx, alpha);
       const double e = total_energy(m_p, trial, m_force, m_spheres);
-      if (std::isfinite(e) && e <= e0 + kArmijo * alpha * slope + kRoundingSlack * std::abs(e0)) {
+      if (std::isfinite(e) && e <= e0 + kArmijo * alpha * slope + kRoundingSlack * std::abs(e0) &&
+          !(m_p.self && m_p.self->crosses(trial))) {
         x = std::move(trial);
         accepted = true;
         break;
@@ -701,7 +702,8 @@ Eigen::VectorXd StaticSolve::predict(double s_next) {
   Eigen::VectorXd predicted = scatter(trial, solve_free(free_block(m_p, h), low, rhs), 1.0);
   if (m_p.self) {
     // A predictor that could take the surface through itself is not used.
-    if (m_p.self->safe_step(m_r.x, predicted - m_r.x) < 1) predicted = trial;
+    if (m_p.self->safe_step(m_r.x, predicted - m_r.x) < 1 || m_p.self->crosses(predicted))
+      predicted = trial;
   }
   if (!std::isfinite(total_energy(m_p, predicted, m_force, m_spheres))) predicted = trial;
   return predicted;
