@@ -17,3 +17,7 @@ target_link_libraries(bench_fem PRIVATE medspring_fem benchmark::benchmark medsp
 
 add_executable(bench_tissue bench_tissue.cpp)
 target_link_libraries(bench_tissue PRIVATE medspring_api benchmark::benchmark medspring_options)
+
+# P1 against P2 tets and the two neo-Hookean forms on one surface (scripts/fem_orders.sh)
+add_executable(fem_orders fem_orders.cpp)
+target_link_libraries(fem_orders PRIVATE medspring_fem medspring_mesh medspring_options)
