@@ -269,8 +269,10 @@ void SelfContact::find_pairs(const Eigen::VectorXd& x) {
 }
 
 bool SelfContact::crosses(const Eigen::VectorXd& x) const {
+  if (!x.allFinite()) return true;  // no surface to speak of: refused like a crossing one
   TriMesh mesh;
-  mesh.vertices.resize(x.size() / 3);
+  // Points off the surface are in no face; zero, not Eigen's uninitialized values.
+  mesh.vertices.assign(x.size() / 3, Vec3::Zero());
   for (int p : m_points) mesh.vertices[p] = point(x, p);
   mesh.faces = m_faces;
   return !find_self_intersections(mesh, 1).empty();

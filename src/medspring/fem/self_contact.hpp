@@ -37,7 +37,7 @@ class SelfContact {
   SelfContact(const SelfContactSurface& surface, const Eigen::VectorXd& rest, double stiffness);
   /// @brief The pairs within three mean edges of each other at x.
   void find_pairs(const Eigen::VectorXd& x);
-  /// @brief Whether two of the surface's triangles cross at x.
+  /// @brief Whether two of the surface's triangles cross at x (a non-finite x: true).
   bool crosses(const Eigen::VectorXd& x) const;
   /// @brief The barrier's energy over the pairs; +infinity where one touches.
   double energy(const Eigen::VectorXd& x) const;
