@@ -77,6 +77,53 @@ TEST(HybridModel, ThePapersLinkingRuleGivesEachSurfacePointAtMostOneSpoke) {
             5.0);  // spoke ends lie on this surface, within about an edge of a vertex
 }
 
+TEST(HybridModel, ThePapersPresetIsThePapersModel) {
+  // HybridOptions::paper() (`build --paper`): at most one tie per surface point, ties that keep
+  // only their lengths, no skeleton bending, no return springs on the atoms, no volume term,
+  // and every damper along its spring in every solver.
+  const TriMesh surface = ellipsoid_surface();
+  const MedialRep& rep = ellipsoid_medial();
+  HybridReport r;
+  const SpringModel m = build_hybrid_model(surface, rep, HybridOptions::paper(), &r);
+  const int ns = surface.num_vertices();
+  EXPECT_EQ(m.damper_mode, DamperMode::AlongSpringEverywhere);
+  EXPECT_EQ(m.volume_modulus, 0.0);
+  EXPECT_EQ(r.volume_modulus_pa, 0.0);
+  EXPECT_EQ(m.clusters, 0);
+  EXPECT_EQ(r.fill_in_ties, 0);
+  std::map<int, int> ties_of;
+  for (const Spring& s : m.springs) {
+    EXPECT_EQ(s.cluster, -1) << family_name(s.family) << " spring in a cluster";
+    if (s.family == SpringFamily::Tie) {
+      EXPECT_EQ(s.count, 2);
+      ++ties_of[s.points[1]];
+    }
+    // Skeleton springs join two atoms only: no 3-point (bending) springs.
+    if (s.family == SpringFamily::Skeleton) EXPECT_EQ(s.count, 2);
+    // Return springs hold surface points only.
+    if (s.family == SpringFamily::Return) EXPECT_LT(s.points[0], ns);
+    // Equation 1's dampers on every spring but the zero-length return springs (none by default).
+    if (s.family != SpringFamily::Return)
+      EXPECT_GT(s.damping, 0.0) << family_name(s.family) << " spring without its damper";
+  }
+  for (const auto& [v, n] : ties_of) EXPECT_EQ(n, 1) << "surface point " << v;
+  EXPECT_EQ(m.count(SpringFamily::Tie), r.spokes_kept);
+  EXPECT_EQ(m.count(SpringFamily::Skeleton), static_cast<int>(rep.atom_edges.size()));
+  EXPECT_EQ(m.count(SpringFamily::Return), ns);
+  // The same through model.json.
+  const SpringModel back = model_from_json(model_to_json(m), "paper.json");
+  EXPECT_EQ(back.damper_mode, DamperMode::AlongSpringEverywhere);
+  EXPECT_EQ(back.clusters, 0);
+  // Each of the paper's departures can be switched back on alone.
+  HybridOptions ties = HybridOptions::paper();
+  ties.ties_per_point = 2;
+  EXPECT_GT(build_hybrid_model(surface, rep, ties).count(SpringFamily::Tie), r.spokes_kept);
+  HybridOptions returns = HybridOptions::paper();
+  returns.atom_return_springs = true;
+  EXPECT_EQ(build_hybrid_model(surface, rep, returns).count(SpringFamily::Return),
+            ns + static_cast<int>(rep.atoms.size()));
+}
+
 // Each surface point's atoms, from its spokes.
 std::map<int, std::set<int>> atoms_of_points(const SpringModel& m) {
   std::map<int, std::set<int>> atoms_of;

@@ -11,7 +11,8 @@
 /// than the surface's; the atoms also get return springs, like the surface points, so the
 /// whole organ is held in place by its surroundings.
 ///
-/// Beyond the paper (all on by default, all can be turned off to get its model exactly):
+/// Beyond the paper (all on by default; HybridOptions::paper() turns them off to get its model
+/// exactly):
 ///   - ties_per_point: every surface point is tied to this many atoms, its nearest ones (a
 ///     point with a paper spoke keeps it and gets the rest). The paper's kidney had 458 points
 ///     for 432 spokes; a finer surface has most points untied, free to dent inward. And one
@@ -30,6 +31,10 @@
 ///     rotation. Spokes that keep only their lengths let the surface swing about the atoms: a
 ///     large push slides the cap of the organ around its end atom and turns it inside out,
 ///     while every spoke keeps its length.
+///   - atom_return_springs: the atoms are held in place like the surface points.
+///   - the projective solver's isotropic dampers (DamperMode::AlongSpring): the paper's dampers
+///     act along each spring (DamperMode::AlongSpringEverywhere), which the projective solver
+///     keeps at some cost (docs/simulation.md).
 
 #include <nlohmann/json.hpp>
 
@@ -51,6 +56,12 @@ struct HybridOptions {
   /// Bulk modulus (Pa) of the volume the surface encloses (spring_model.hpp; 0: none). The
   /// default is soft tissue's K = E / (3 (1 - 2 nu)) at E 5 kPa, nu 0.45.
   double volume_modulus = 5e3 / (3 * (1 - 2 * 0.45));
+
+  /// @brief The paper's model exactly: spokes only where the paper puts them (ties_per_point
+  /// 0), ties that keep only their lengths, no skeleton bending, no volume term, no return
+  /// springs on the atoms, and every damper along its spring in every solver (equation 1).
+  /// The surface's and the interior's parameters are the defaults'.
+  static HybridOptions paper();
 };
 
 /// @brief What the builder made.

@@ -36,7 +36,7 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
   doc["version"] = 1;
   doc["units"] = "SI";
   doc["space"] = "LPS";
-  doc["damper_mode"] = m.damper_mode == DamperMode::Isotropic ? "isotropic" : "along-spring";
+  doc["damper_mode"] = damper_mode_name(m.damper_mode);
   const int n = m.num_points();
   nlohmann::json pos = nlohmann::json::array(), mass = nlohmann::json::array(),
                  damp = nlohmann::json::array();
@@ -117,11 +117,8 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
 SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) {
   json::require_format(doc, name, "medspring-model", "a medspring model");
   SpringModel m;
-  const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
-  if (mode == "isotropic")
-    m.damper_mode = DamperMode::Isotropic;
-  else if (mode != "along-spring")
-    throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
+  m.damper_mode = parse_damper_mode(
+      json::read_string(doc, "damper_mode", name + ":", "along-spring"), name + ": damper_mode");
   const nlohmann::json& points = field(doc, "points", name);
   const std::string pw = name + ": points";
   const nlohmann::json& pos = field(points, "rest_positions", pw);

@@ -5,7 +5,7 @@
 /// SI units (m, kg, s, N) like the model itself; rest positions in the image's LPS cluster.
 /// {
 ///   "format": "medspring-model", "version": 1, "units": "SI", "space": "LPS",
-///   "damper_mode": "along-spring" | "isotropic",
+///   "damper_mode": "along-spring" | "isotropic" | "along-spring-everywhere",  (DamperMode)
 ///   "points": {"count": n, "surface_points": ns,
 ///              "rest_positions": [[x, y, z], ...], "mass": [...], "point_damping": [...]},
 ///   "surface_faces": [[a, b, c], ...],            (over the first ns points, outward)

@@ -24,6 +24,27 @@ const char* family_name(SpringFamily f) {
   return "unknown";
 }
 
+const char* damper_mode_name(DamperMode mode) {
+  switch (mode) {
+    case DamperMode::AlongSpring:
+      return "along-spring";
+    case DamperMode::Isotropic:
+      return "isotropic";
+    case DamperMode::AlongSpringEverywhere:
+      return "along-spring-everywhere";
+  }
+  return "unknown";
+}
+
+DamperMode parse_damper_mode(const std::string& name, const std::string& where) {
+  for (DamperMode m :
+       {DamperMode::AlongSpring, DamperMode::Isotropic, DamperMode::AlongSpringEverywhere})
+    if (name == damper_mode_name(m)) return m;
+  throw InputError(where, "is \"" + name +
+                              "\"; expected \"along-spring\", \"isotropic\" or "
+                              "\"along-spring-everywhere\"");
+}
+
 void rest_bounds(const SpringModel& model, Vec3& lo, Vec3& hi, bool surface_only) {
   const int n = surface_only ? model.surface_points : model.num_points();
   lo = hi = Vec3::Zero();

@@ -75,9 +75,21 @@ Spring make_spring(std::initializer_list<std::pair<int, double>> stencil, const 
 
 /// @brief How spring dampers act.
 enum class DamperMode {
-  AlongSpring,  ///< on the rate of change of length only (the paper's damper)
-  Isotropic,    ///< on the whole relative velocity: linear, so implicit solvers can prefactor it
+  /// On the rate of change of length (the paper's damper) in the symplectic and implicit
+  /// solvers; the projective solver takes them isotropic, which keeps its step cheapest.
+  AlongSpring,
+  Isotropic,  ///< on the whole relative velocity, in every solver
+  /// On the rate of change of length in every solver, the projective one too (the paper's
+  /// equation 1 exactly; HybridOptions::paper()).
+  AlongSpringEverywhere,
 };
+
+/// @brief The name model.json gives `mode` ("along-spring", "isotropic",
+/// "along-spring-everywhere").
+const char* damper_mode_name(DamperMode mode);
+/// @brief The mode of a name damper_mode_name() gives.
+/// @throws InputError naming `where` for any other
+DamperMode parse_damper_mode(const std::string& name, const std::string& where);
 
 /// @brief Point masses and the springs between them.
 struct SpringModel {

@@ -22,6 +22,7 @@ SpringModel build_surface_model(const TriMesh& mesh, const SurfaceModelOptions& 
   SpringModel m;
   m.surface_points = n;
   m.surface_faces = mesh.faces;
+  m.damper_mode = o.damper_mode;
   m.rest_positions.resize(3 * n);
   for (int i = 0; i < n; ++i)
     m.rest_positions.segment<3>(3 * i) = o.mesh_units_to_m * mesh.vertices[i];

@@ -17,6 +17,7 @@ struct SurfaceModelOptions {
   FamilyParameters angular{20.0, 0.01};       ///< vertex to midpoint of opposite neighbours
   FamilyParameters return_springs{4.0, 0.0};  ///< zero-length springs to the rest position
   double mesh_units_to_m = 1e-3;              ///< mesh coordinates are millimetres
+  DamperMode damper_mode = DamperMode::AlongSpring;  ///< how the springs' dampers act
 };
 
 /// @brief Builds the surface model: a point per vertex, structural springs on the edges,

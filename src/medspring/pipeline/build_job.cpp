@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -40,11 +41,20 @@ BuildResult run_build(const BuildJob& job) {
   nlohmann::json report;
   if (job.surface_only) {
     model = build_surface_model(surface, job.hybrid.surface);
+    if (!(job.surface_volume_modulus >= 0) || !std::isfinite(job.surface_volume_modulus))
+      throw InputError("bulk modulus (--bulk-modulus)",
+                       "is " + std::to_string(job.surface_volume_modulus) +
+                           "; expected a finite value >= 0 Pa (0: no volume term)");
+    set_volume_modulus(model, job.surface_volume_modulus);
     report = {{"surface_points", model.surface_points},
               {"atoms", 0},
               {"points", model.num_points()},
               {"springs", springs_by_family(model)},
               {"tied_fraction", 0.0}};
+    if (model.volume_modulus > 0) {
+      report["volume_modulus_pa"] = model.volume_modulus;
+      report["rest_volume_ml"] = model.rest_volume * 1e6;
+    }
   } else {
     if (job.medial.empty())
       throw InputError("--medial", "is required for the hybrid model (or pass --surface-only)");

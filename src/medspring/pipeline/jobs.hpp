@@ -57,7 +57,10 @@ nlohmann::json run_medial(const MedialJob& job);
 struct BuildJob {
   std::string surface, medial, out;
   bool surface_only = false;
-  HybridOptions hybrid;
+  HybridOptions hybrid;  ///< the hybrid's settings; `surface_only` builds from their surface part
+  /// The surface-only model's bulk modulus (Pa; 0: none, the paper's baseline). A volume term on
+  /// the surface alone is what a Bullet user gets from its soft bodies' pressure.
+  double surface_volume_modulus = 0;
 };
 
 /// @brief What a build made: the model (as written) and the builder's report.

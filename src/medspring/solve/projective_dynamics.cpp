@@ -56,7 +56,7 @@ inline double carried(const SimState& s, Carry carry, Eigen::Index k) {
 constexpr double kAutoRho = 0.95;
 
 // Extreme eigenvalues of P^-1 H, H the Hessian of the step's incremental potential at rest
-// (mass, isotropic dampers, exact spring stiffness) and P the sweep's preconditioner (S's
+// (mass, the solver's dampers, exact spring stiffness) and P the sweep's preconditioner (S's
 // diagonal, or that plus the stiff interior's springs), by Lanczos in P's inner product (P^-1 H
 // is self-adjoint there): only products with P and solves with it. Near a solution the
 // local/global iteration with this global step contracts errors by I - gamma P^-1 H, so these
@@ -65,8 +65,9 @@ constexpr double kAutoRho = 0.95;
 template <class Apply, class Solve>
 std::pair<double, double> sweep_spectrum(const SpringModel& model, double dt, const Apply& apply_p,
                                          const Solve& solve_p) {
-  SpringModel iso = model;
-  iso.damper_mode = DamperMode::Isotropic;
+  SpringModel iso = model;  // the dampers as the solver takes them
+  if (model.damper_mode != DamperMode::AlongSpringEverywhere)
+    iso.damper_mode = DamperMode::Isotropic;
   const Eigen::SparseMatrix<double> K = stiffness_matrix(model, model.rest_positions, false);
   const Eigen::SparseMatrix<double> C = damping_matrix(iso, model.rest_positions);
   const int m = static_cast<int>(K.rows());
@@ -293,7 +294,7 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   m_return_damping.assign(n, 0.0);
   m_return_anchor.assign(3 * static_cast<size_t>(n), 0.0);
   for (const Spring& sp : model.springs) {
-    if (sp.count != 1 || sp.rest > 0 || sp.cluster >= 0) continue;  // as SpringKernels leaves out
+    if (!folded_anchor(sp, model.damper_mode)) continue;  // as SpringKernels leaves out
     const int i = sp.points[0];
     const double w = sp.weights[0];
     m_return_stiffness[i] += sp.stiffness * w * w;
@@ -304,7 +305,7 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   for (int i = 0; i < n; ++i)
     for (int e = m_stiffness_start[i]; e < m_stiffness_start[i + 1]; ++e)
       m_stiffness_row_sum[i] += m_stiffness_value[e];
-  if (model.damper_mode == DamperMode::AlongSpring) {
+  if (model.damper_mode == DamperMode::AlongSpring) {  // AlongSpringEverywhere keeps them
     bool any = std::any_of(model.springs.begin(), model.springs.end(),
                            [](const Spring& s) { return s.damping > 0; });
     if (any)
@@ -563,7 +564,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   }
   // The volume term, linear over the step: its constant part (with the fixed points' moves)
   // joins the base; its rank-one part the factor, by Sherman-Morrison.
-  if (m_model.volume_modulus > 0)  // begin_volume_step reads the step's start from m_x4
+  if (m_model.volume_modulus > 0 || m_projected.along_spring_dampers())  // the step's start
     for (int i = 0; i < n; ++i)
       for (int c = 0; c < 3; ++c) m_x4[4 * i + c] = s.x[3 * i + c];
   const VolumeStep vol = begin_volume_step(loads);
@@ -576,13 +577,19 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   // targets.
   Eigen::VectorXd z = s.x + dt * s.v;
   const double speed = s.v.norm();
-  const Carry carry = carry_on(s, dt, speed, false);
+  // Dampers along their springs leave modes undamped that this matrix resolves slowly (a
+  // length-only tie's swing, which its (k + c/dt) A^T A resists as if it were a stretch); an
+  // acceleration carried on into them builds on itself (the kidney's paper hybrid under the
+  // probe went from 0.998 of its volume to -0.42), so those steps start from x + dt v.
+  const Carry carry =
+      m_projected.along_spring_dampers() ? Carry::None : carry_on(s, dt, speed, false);
   if (carry != Carry::None)
     for (Eigen::Index k = 0; k < z.size(); ++k) z[k] += (dt * dt) * carried(s, carry, k);
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
   const double scale = std::max(m_motion_floor, dt * speed);
   const bool warm = m_projected.start_rotations_from(s.cluster_rotations);
+  m_projected.begin_along_spring_dampers(m_x4.data(), 1.0 / dt);
   for (int it = 0; it < m_options.iterations; ++it) {
     // Local step: each spring's d projected onto the sphere of its rest length.
     std::fill(m_full.begin(), m_full.end(), 0.0);
@@ -646,6 +653,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
+  m_projected.begin_along_spring_dampers(m_x4.data(), 1.0 / dt);
   // The volume term's force at z, linear over the step, into the residual.
   const VolumeStep vol = begin_volume_step(loads);
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.

@@ -38,7 +38,7 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   }
   for (size_t s = 0; s < model.springs.size(); ++s) {
     const Spring& sp = model.springs[s];
-    if (skip_anchors && sp.count == 1 && sp.rest <= 0 && sp.cluster < 0) continue;
+    if (skip_anchors && folded_anchor(sp, model.damper_mode)) continue;
     SpringBlock& blk = m_blocks[sp.count - 1 + (sp.cluster >= 0 ? 3 : 0)];
     if (blk.clustered) {
       blk.cluster.push_back(sp.cluster);
@@ -121,6 +121,12 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   for (const SpringBlock& blk : m_blocks)
     m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(),
                                                  [](double c) { return c != 0; });
+  m_along = m_has_dampers && model.damper_mode == DamperMode::AlongSpringEverywhere;
+  if (m_along) {
+    m_damper_axis4.assign(4 * static_cast<size_t>(m_block_start[nb]), 0.0);
+    m_damper_rate.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
+    m_stiffness_damped_along.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
+  }
 }
 
 void SpringKernels::update_rotations(const double* x, bool refine) {
@@ -349,16 +355,42 @@ void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   double* out = m_buffer.data();
   double* scale = m_scale.data();
   double* len2 = m_scratch.data();
-  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scale + m_block_start[0],
-                          len2, m_threads);
-  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scale + m_block_start[1],
-                          len2, m_threads);
-  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scale + m_block_start[2],
-                          len2, m_threads);
-  for (int b = 3; b < 6; ++b)
+  using Projections = void (*)(const SpringBlock&, const double*, double*, double*, double*, int);
+  static constexpr Projections kPlain[3] = {projections_of_block<1>, projections_of_block<2>,
+                                            projections_of_block<3>};
+  for (int b = 0; b < 3; ++b) {
+    kPlain[b](m_blocks[b], z, out + 3 * m_block_start[b], scale + m_block_start[b], len2,
+              m_threads);
+    if (m_along) add_damper_splits(b, z, len2, out, scale);  // len2: this block's
+  }
+  for (int b = 3; b < 6; ++b) {
     clustered_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b],
                           scale + m_block_start[b]);
+    if (m_along) add_damper_splits(b, z, nullptr, out, scale);
+  }
   gather_scaled(out, scale, rhs);
+}
+
+void SpringKernels::add_damper_splits(int b, const double* z, const double* len2, double* out,
+                                      double* scale) const {
+  const SpringBlock& blk = m_blocks[b];
+  const size_t first = m_block_start[b];
+  for_each_index(blk.count(), blk.count() >= kParallelSprings, m_threads, [&](int s) {
+    const size_t k = first + s;
+    Eigen::Map<Vec3> o(out + 3 * k);
+    Vec3 d;
+    if (len2) {  // a plain spring: its local step left d(z) in `out` (where it has a length)
+      d = len2[s] > 1e-24 ? Vec3(o) : Vec3::Zero();
+    } else {
+      d = Vec3(blk.offset.data() + 3 * s);
+      for (int j = 0; j < blk.size; ++j)
+        d += blk.weights[blk.size * s + j] * Vec3(z + 3 * blk.points[blk.size * s + j]);
+    }
+    // q = e d - (a . d) a, a = sqrt(c/dt) n0: the isotropic damper's part across n0.
+    const Vec3 a(m_damper_axis4.data() + 4 * k);
+    o = scale[k] * o + m_damper_rate[k] * d - a.dot(d) * a;
+    scale[k] = 1;
+  });
 }
 
 namespace {
@@ -450,16 +482,23 @@ void clustered_vectors(const SpringBlock& blk, const double* z4, double* d4, dou
 }
 
 // Clustered springs' terms g = R (k d0) - (k + c/dt) d in place of d, R4 each cluster's rotation by
-// columns (3 Lane4 per cluster).
+// columns (3 Lane4 per cluster); where `axis4` is given (dampers along the springs), less
+// (a . d) a, with k + c/dt - e in stiffness_damped (SpringKernels::begin_along_spring_dampers).
 MEDSPRING_SIMD_CLONES void clustered_terms4(const int* cluster, const double* kd0_4,
                                             const double* stiffness_damped, const double* R4,
-                                            int count, double* g4) {
+                                            const double* axis4, int count, double* g4) {
   for (int s = 0; s < count; ++s) {
     const double* R = R4 + 12 * static_cast<size_t>(cluster[s]);
     const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
     double* g = g4 + 4 * static_cast<size_t>(s);
-    store4(g, kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) -
-                  stiffness_damped[s] * load4(g));
+    const Lane4 d = load4(g);
+    Lane4 term =
+        kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) - stiffness_damped[s] * d;
+    if (axis4) {
+      const Lane4 a = load4(axis4 + 4 * static_cast<size_t>(s)), ad = a * d;
+      term -= (ad[0] + ad[1] + ad[2]) * a;
+    }
+    store4(g, term);
   }
 }
 
@@ -495,12 +534,15 @@ inline __attribute__((always_inline)) Lane4 lane_sums4(Lane4 a, Lane4 b, Lane4 c
 // The residual's term of plain springs [begin, end) of stencil size N, four springs at a time
 // in one pass: d = b + sum w_k z_{p_k}, then g = (k L/|d| - (k + c/dt)) d (4 per spring). A
 // spring of no length has no direction: its projection is taken along x (k L e_x). `Offset`:
-// the block has offsets b (surface springs have none).
-template <int N, bool Offset, bool Unit>
+// the block has offsets b (surface springs have none). `Along`: the dampers act along the
+// springs, g += q = e d - (a . d) a (axis4: a, 4 per spring; stiffness_damped then holds
+// k + c/dt - e; see SpringKernels::begin_along_spring_dampers).
+template <int N, bool Offset, bool Unit, bool Along>
 MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const double* __restrict w,
                                             const double* __restrict b,
                                             const double* __restrict stiffness_rest,
                                             const double* __restrict stiffness_damped,
+                                            const double* __restrict axis4,
                                             const double* __restrict z4, int begin, int end,
                                             double* __restrict g4) {
   const auto vector_of = [&](int s) __attribute__((always_inline)) {
@@ -531,8 +573,15 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
                                                (reinterpret_cast<Mask4>(one) & ~ok));
     const Lane4 scale =
         reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(kl * inverse_sqrt4(safe)) & ok) - kc;
+    [[maybe_unused]] Lane4 a[4], dots = {0, 0, 0, 0};
+    if constexpr (Along) {
+      for (int j = 0; j < 4; ++j)
+        a[j] = load4(axis4 + 4 * static_cast<size_t>(s0 + (j < count ? j : count - 1)));
+      dots = lane_sums4(a[0] * d[0], a[1] * d[1], a[2] * d[2], a[3] * d[3]);
+    }
     for (int j = 0; j < count; ++j) {
       Lane4 g = scale[j] * d[j];
+      if constexpr (Along) g -= dots[j] * a[j];
       if (__builtin_expect(!ok[j], 0)) g[0] += kl[j];
       store4(g4 + 4 * static_cast<size_t>(s0 + j), g);
     }
@@ -560,23 +609,32 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
   }
 }
 
-// The residual's terms of plain springs [begin, end) of `blk`.
-void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* z4,
-                     int begin, int end, double* g4) {
+// The residual's terms of plain springs [begin, end) of `blk`; axis4 (the dampers along the
+// springs, or null) starts at the block's first spring.
+void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* axis4,
+                     const double* z4, int begin, int end, double* g4) {
   using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*,
-                          const double*, int, int, double*);
-  static constexpr Kernel kKernels[2][2][3] = {
-      {{plain_residuals4<1, false, false>, plain_residuals4<2, false, false>,
-        plain_residuals4<3, false, false>},
-       {plain_residuals4<1, false, false>, plain_residuals4<2, false, true>,
-        plain_residuals4<3, false, true>}},
-      {{plain_residuals4<1, true, false>, plain_residuals4<2, true, false>,
-        plain_residuals4<3, true, false>},
-       {plain_residuals4<1, true, false>, plain_residuals4<2, true, true>,
-        plain_residuals4<3, true, true>}}};
-  kKernels[blk.has_offsets][blk.unit_weights][blk.size - 1](
+                          const double*, const double*, int, int, double*);
+  static constexpr Kernel kKernels[2][2][2][3] = {
+      {{{plain_residuals4<1, false, false, false>, plain_residuals4<2, false, false, false>,
+         plain_residuals4<3, false, false, false>},
+        {plain_residuals4<1, false, false, false>, plain_residuals4<2, false, true, false>,
+         plain_residuals4<3, false, true, false>}},
+       {{plain_residuals4<1, true, false, false>, plain_residuals4<2, true, false, false>,
+         plain_residuals4<3, true, false, false>},
+        {plain_residuals4<1, true, false, false>, plain_residuals4<2, true, true, false>,
+         plain_residuals4<3, true, true, false>}}},
+      {{{plain_residuals4<1, false, false, true>, plain_residuals4<2, false, false, true>,
+         plain_residuals4<3, false, false, true>},
+        {plain_residuals4<1, false, false, true>, plain_residuals4<2, false, true, true>,
+         plain_residuals4<3, false, true, true>}},
+       {{plain_residuals4<1, true, false, true>, plain_residuals4<2, true, false, true>,
+         plain_residuals4<3, true, false, true>},
+        {plain_residuals4<1, true, false, true>, plain_residuals4<2, true, true, true>,
+         plain_residuals4<3, true, true, true>}}}};
+  kKernels[axis4 != nullptr][blk.has_offsets][blk.unit_weights][blk.size - 1](
       blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.stiffness_rest.data(),
-      stiffness_damped, z4, begin, end, g4);
+      stiffness_damped, axis4, z4, begin, end, g4);
 }
 
 // out_i = sum over point i's incidences of w g_s, for points [begin, end).
@@ -596,6 +654,48 @@ MEDSPRING_SIMD_CLONES void add_gathered_rows4(IncidenceView incidence, const dou
 }
 
 }  // namespace
+
+namespace {
+
+// Dampers along springs [begin, end) of stencil size N: from d = d(x) (as stencil4), a =
+// sqrt(c/dt) d/|d| (4 per spring) and e = c/dt, both zero where d has no length (no direction:
+// the damper stays isotropic) or there is no damper, and the residual's k + c/dt - e.
+template <int N, bool Offset>
+MEDSPRING_SIMD_CLONES void damper_axes4(const int* pts, const double* w, const double* b,
+                                        const double* stiffness, const double* damping,
+                                        double inv_dt, const double* x4, int begin, int end,
+                                        double* axis4, double* rate, double* stiffness_damped) {
+  for (int s = begin; s < end; ++s) {
+    const Lane4 d = stencil4<N, Offset>(pts, w, b, x4, s), d2 = d * d;
+    const double len2 = d2[0] + d2[1] + d2[2], r = damping[s] * inv_dt;
+    const bool along = r > 0 && len2 > 1e-24;
+    store4(axis4 + 4 * static_cast<size_t>(s), (along ? std::sqrt(r / len2) : 0.0) * d);
+    rate[s] = along ? r : 0.0;
+    stiffness_damped[s] = along ? stiffness[s] : stiffness[s] + r;
+  }
+}
+
+}  // namespace
+
+void SpringKernels::begin_along_spring_dampers(const double* x4, double inv_dt) {
+  if (!m_along) return;
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*,
+                          double, const double*, int, int, double*, double*, double*);
+  static constexpr Kernel kKernels[2][3] = {
+      {damper_axes4<1, false>, damper_axes4<2, false>, damper_axes4<3, false>},
+      {damper_axes4<1, true>, damper_axes4<2, true>, damper_axes4<3, true>}};
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  for (size_t b = 0; b < m_blocks.size(); ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    const size_t first = m_block_start[b];
+    for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
+      kKernels[blk.has_offsets][blk.size - 1](
+          blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.stiffness.data(),
+          blk.damping.data(), inv_dt, x4, begin, end, m_damper_axis4.data() + 4 * first,
+          m_damper_rate.data() + first, m_stiffness_damped_along.data() + first);
+    });
+  }
+}
 
 void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double* base4) {
   if (inv_dt != m_stiffness_damped_inv_dt) {
@@ -637,8 +737,10 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
     if (blk.count() == 0) continue;
     const size_t first = m_block_start[b];
     double* g4 = m_buffer4.data() + 4 * first;
+    const double* axis4 = m_along ? m_damper_axis4.data() + 4 * first : nullptr;
+    const double* kc = (m_along ? m_stiffness_damped_along : m_stiffness_damped).data() + first;
     for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
-      plain_residuals(blk, m_stiffness_damped.data() + first, z4, begin, end, g4);
+      plain_residuals(blk, kc, axis4, z4, begin, end, g4);
     });
   }
   if (!m_rotation.empty()) {
@@ -660,8 +762,9 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
       const SpringBlock& blk = m_blocks[b];
       const size_t first = m_block_start[b];
       clustered_terms4(blk.cluster.data(), blk.stiff_rest_vector4.data(),
-                       m_stiffness_damped.data() + first, m_rotation4.data(), blk.count(),
-                       m_buffer4.data() + 4 * first);
+                       (m_along ? m_stiffness_damped_along : m_stiffness_damped).data() + first,
+                       m_rotation4.data(), m_along ? m_damper_axis4.data() + 4 * first : nullptr,
+                       blk.count(), m_buffer4.data() + 4 * first);
     }
   }
 }

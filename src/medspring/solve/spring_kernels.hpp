@@ -76,10 +76,19 @@ __attribute__((always_inline)) inline Lane4 gather_row4(IncidenceView incidence,
 }
 #pragma GCC diagnostic pop
 
+/// Whether SpringKernels(model, true) leaves spring `s` out as a return spring (one point, no
+/// rest length, no cluster), for the projective solver to take per point: a linear pull
+/// toward a fixed point, with an isotropic damper. Under DamperMode::AlongSpringEverywhere a
+/// damped one stays in, so its damper acts along it.
+inline bool folded_anchor(const Spring& s, DamperMode mode) {
+  return s.count == 1 && s.rest <= 0 && s.cluster < 0 &&
+         (s.damping == 0 || mode != DamperMode::AlongSpringEverywhere);
+}
+
 class SpringKernels {
  public:
-  /// @param skip_anchors leave out the return springs (one point, no rest length, no cluster):
-  /// linear pulls toward a fixed point, which the projective solver takes per point
+  /// @param skip_anchors leave out the return springs that folded_anchor() names: linear
+  /// pulls toward a fixed point, which the projective solver takes per point
   SpringKernels(const SpringModel& model, bool skip_anchors);
   const std::vector<SpringBlock>& blocks() const { return m_blocks; }
   int threads() const { return m_threads; }
@@ -92,21 +101,34 @@ class SpringKernels {
   /// then gathered into f (3n, added).
   void add_forces(const double* x, const double* v, DamperMode mode, double* f);
 
-  /// Projective local step: per spring k p with p = L d / |d| (clustered: p = R d0), gathered
-  /// into rhs (the offsets' - k b are constant: the solver adds them once per step).
+  /// Projective local step: per spring k p with p = L d / |d| (clustered: p = R d0), and q
+  /// (begin_along_spring_dampers()) where the dampers act along the springs, gathered into rhs
+  /// (the offsets' - k b are constant: the solver adds them once per step).
   /// `refine`: start the clusters' rotations from the last call's (between iterations of one
   /// step) or start_rotations_from()'s, instead of computing them afresh; a cluster whose
   /// refinement does not converge in three Newton steps is computed afresh.
   void add_projections(const double* z, double* rhs, bool refine = false);
 
+  /// Whether the projective step keeps the dampers along their springs
+  /// (DamperMode::AlongSpringEverywhere, and some spring has a damper).
+  bool along_spring_dampers() const { return m_along; }
+  /// Once per step, before add_projections() or residual() where along_spring_dampers(): from
+  /// the positions at the step's start x (4 per point, the fourth unused) and 1/dt, each damper's
+  /// direction n0 (d(x)/|d(x)|), frozen over the step as implicit Euler freezes it. Backward
+  /// Euler's damper is then (c/dt) n0 n0^T (d(z) - d(x)); the global matrix keeps (c/dt) A^T A
+  /// (isotropic, constant), and the residual and the local step give back each spring's
+  ///     q = (c/dt) (d(z) - (n0 . d(z)) n0),
+  /// the isotropic damper's part across the spring. A damper whose spring has no length at the
+  /// step's start has no direction and stays isotropic (q = 0).
+  void begin_along_spring_dampers(const double* x4, double inv_dt);
   /// Once per step, before residual(): from the positions at the step's start x (4 per point,
   /// the fourth unused) and 1/dt, each spring's k + c/dt, and the dampers' part of the
   /// residual, sum over incident springs of w (c/dt) d(x), added to base4 (4 per point).
   void begin_residual_step(const double* x4, double inv_dt, double* base4);
   /// The springs' part of the projective step's residual at z (4 per point) but for the
   /// dampers' constant part: out_i (4 per point, overwritten) = sum over incident springs of
-  /// w g_s, g_s = k p - (k + c/dt) d(z), with p the spring's local step (L d/|d|, or R d0 in
-  /// a cluster). `refine` as for add_projections.
+  /// w g_s, g_s = k p - (k + c/dt) d(z) (+ q where the dampers act along the springs), with p
+  /// the spring's local step (L d/|d|, or R d0 in a cluster). `refine` as for add_projections.
   void residual(const double* z4, double* out4, bool refine);
   /// residual()'s first half, for callers that gather per point themselves (gather_row4):
   /// each spring's g_s into terms4() (4 per spring).
@@ -141,6 +163,17 @@ class SpringKernels {
   std::vector<double> m_stiffness_damped;
   double m_stiffness_damped_inv_dt = -1;  // the 1/dt m_stiffness_damped was computed for
   bool m_has_dampers = false;
+  // Dampers along their springs (begin_along_spring_dampers): per spring a = sqrt(c/dt) n0 (4
+  // per spring) and e = c/dt where n0 exists (0 where it does not), so q = e d - (a . d) a;
+  // and the residual's k + c/dt - e.
+  bool m_along = false;
+  Buffer4 m_damper_axis4;
+  std::vector<double> m_damper_rate, m_stiffness_damped_along;
+  // Block b's q into its local step's buffer: out = scale out + q, scale = 1. Plain blocks
+  // take d(z) from `out` (len2: the block's |d|^2, as its local step left them), clustered
+  // ones (len2 null) from z.
+  void add_damper_splits(int b, const double* z, const double* len2, double* out,
+                         double* scale) const;
   std::vector<Mat3> m_cluster_matrix, m_rotation;
   Buffer4 m_cluster4, m_rotation4;  // the residual's F and R by columns, 3 Lane4 per cluster
   std::vector<Eigen::Quaterniond> m_quaternion;
