@@ -39,7 +39,7 @@ medspring_test(test_mesh SOURCES mesh/test_icosphere.cpp mesh/test_topology.cpp 
 medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_transform.cpp image/test_filters.cpp
   image/test_volume_io.cpp image/test_phantom.cpp image/test_mask_metrics.cpp LIBS medspring_image)
 medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
-  segment/test_balloon_phantom.cpp LIBS medspring_segment)
+  segment/test_balloon_phantom.cpp segment/test_balloon_stop.cpp LIBS medspring_segment)
 medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp model/test_model_io.cpp
   model/test_clusters.cpp model/test_volume_term.cpp
   LIBS medspring_model)

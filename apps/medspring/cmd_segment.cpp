@@ -44,6 +44,9 @@ Command register_segment(CLI::App& app) {
                   "Iterations whose surface to save, e.g. 0,50,100,150");
   sub->add_option("--max-iterations", job->max_iterations, "Iteration limit")
       ->capture_default_str();
+  sub->add_flag("!--no-convergence-stop", job->tuning.balloon.stop_on_convergence,
+                "Run all --max-iterations iterations instead of stopping once the surface has "
+                "settled (the paper's stop: e.g. --max-iterations 150)");
   sub->add_option("--smoothing-mm", job->smoothing_mm,
                   "Gaussian smoothing of the image (default: half the largest voxel size)");
   auto& t = job->tuning;

@@ -44,6 +44,13 @@ Command register_tune(CLI::App& app) {
   sub->add_option("--method", a->method, "paper, calibrate or both")
       ->check(CLI::IsMember({"paper", "calibrate", "both"}))
       ->capture_default_str();
+  sub->add_option("--scaling", a->scaling,
+                  "What a scale multiplies: stiffness (the springs' k and c; the organ keeps its "
+                  "mass) or paper (c, m and k together, as the paper does)")
+      ->capture_default_str();
+  sub->add_option("--scales", a->scales,
+                  "Apply these scales, surface[,interior], instead of searching (how the pipeline "
+                  "gives the surface-only model its hybrid's surface scale)");
   return {sub, [a] { std::printf("%s\n", run_tune(*a).dump(2).c_str()); }};
 }
 

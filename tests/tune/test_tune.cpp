@@ -101,3 +101,34 @@ TEST(Tune, TheCalibratorsSearchStartsWhereItIsTold) {
   EXPECT_EQ(from_four.front().scale, 4.0);
   expect_input_error([&] { calibrate_scale(respond, 2.99, 3.01, 12, -1.0); }, {"starting scale"});
 }
+
+TEST(Tune, ThePapersScalingTakesTheMassesAndPointDampersAlong) {
+  // c, m and k together: the atoms by the interior's scale, the surface points by the
+  // surface's; the springs as the default scaling has them.
+  SpringModel m = sphere();
+  m.surface_points -= 2;  // the last two points stand in for atoms
+  const SpringModel ours = scaled_model(m, 2.0, 3.0);
+  const SpringModel paper = scaled_model(m, 2.0, 3.0, TuneScaling::Paper);
+  for (size_t k = 0; k < m.springs.size(); ++k) {
+    EXPECT_EQ(paper.springs[k].stiffness, ours.springs[k].stiffness);
+    EXPECT_EQ(paper.springs[k].damping, ours.springs[k].damping);
+  }
+  EXPECT_EQ(ours.mass, m.mass);
+  for (int i = 0; i < m.num_points(); ++i) {
+    const double f = i < m.surface_points ? 2.0 : 3.0;
+    EXPECT_DOUBLE_EQ(paper.mass[i], f * m.mass[i]);
+    EXPECT_DOUBLE_EQ(paper.point_damping[i], f * m.point_damping[i]);
+  }
+  EXPECT_EQ(parse_tune_scaling("c-m-k", "--scaling"), TuneScaling::Paper);
+  expect_input_error([&] { parse_tune_scaling("mass", "--scaling"); }, {"--scaling", "mass"});
+}
+
+TEST(Tune, BothScalingsFitTheSameStiffness) {
+  // A settled displacement depends on k alone: both scalings land on about the same scale.
+  const TuneTarget t = target(0.97, 1.03);
+  const TuneResult ours = calibrate(sphere(), t, 10);
+  const TuneResult paper = calibrate(sphere(), t, 10, TuneScaling::Paper);
+  ASSERT_TRUE(ours.converged);
+  ASSERT_TRUE(paper.converged);
+  EXPECT_NEAR(paper.best.surface_scale / ours.best.surface_scale, 1.0, 0.05);
+}

@@ -80,12 +80,18 @@ struct TuneJob {
   std::string force = "0,1,0";    ///< N, LPS x,y,z, on the loaded point's neighbourhood
   std::string pole = "anterior";  ///< load the extreme surface point this way (unless `point`)
   std::string method = "both";    ///< paper, calibrate or both
+  /// What a scale multiplies: "stiffness" (k and c; the organ keeps its mass) or "paper" (c, m
+  /// and k together)
+  std::string scaling = "stiffness";
+  /// "S" or "S,SI": apply these surface and interior scales instead of searching (empty: search)
+  std::string scales;
   int point = -1, iterations = 12;
   TuneTarget target;  ///< radius and thresholds (its point and force are set from the above)
 };
 
-/// @brief Runs the paper's scheme and/or the calibrator; writes tune.csv, tune.png, tune.json
-/// and tuned_model.json (the chosen scales applied) to `out`; returns tune.json's content.
+/// @brief Runs the paper's scheme and/or the calibrator (or takes the given scales); writes
+/// tune.csv, tune.png, tune.json and tuned_model.json (the chosen scales applied) to `out`;
+/// returns tune.json's content.
 nlohmann::json run_tune(const TuneJob& job);
 
 /// @brief Everything `medspring render` is asked to do.

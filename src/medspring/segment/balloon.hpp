@@ -32,12 +32,16 @@ struct BalloonOptions {
   double edge_weight = 0.6;        ///< attraction to the edge map's ridges
   double tension_weight = 0.35;    ///< membrane smoothing: umbrella Laplacian along the normal
   double rigidity_weight = 0.08;   ///< thin-plate smoothing: bi-Laplacian along the normal
-  int max_iterations = 800;        ///< hard stop
+  int max_iterations = 800;        ///< hard stop (with stop_on_convergence false: the stop)
   int min_iterations = 30;         ///< do not test convergence before this
   int remesh_every = 4;            ///< iterations between remeshing passes
   int window = 15;                 ///< iterations over which convergence is judged
   double converged_change = 2e-3;  ///< converged when volume and area change less than this
                                    ///< fraction over the window
+  /// Stop once the surface has settled (converged_change over the window). False: run all
+  /// max_iterations, as the paper stops its balloon after a set number of iterations; the
+  /// status then says whether it had settled by the last.
+  bool stop_on_convergence = true;
   int first_iteration = 0;     ///< number of the first iteration (a second phase goes on counting)
   bool stop_at_border = true;  ///< touching the image's edge means a leak: stop and report it
   std::vector<int> snapshots;  ///< iterations whose surface is kept (the paper's 0, 50, 100, 150)
@@ -52,8 +56,8 @@ struct BalloonSnapshot {
 
 /// @brief How a balloon run ended.
 enum class BalloonStatus {
-  Converged,      ///< motion fell below the threshold
-  MaxIterations,  ///< stopped by the iteration limit
+  Converged,      ///< motion fell below the threshold (by the last iteration, where it runs all)
+  MaxIterations,  ///< stopped by the iteration limit, not settled
   ReachedBorder,  ///< touched the edge of the image: leaked out of the organ
   Collapsed,      ///< shrank to nothing: the seed region does not look like the organ
 };

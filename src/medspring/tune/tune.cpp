@@ -23,9 +23,9 @@ void check(const SpringModel& m, const TuneTarget& t) {
 }
 
 // Displacement (mm) of the loaded point along the force, and of the atom nearest it.
-std::pair<double, double> respond(const SpringModel& base, const TuneTarget& t, double s,
-                                  double si) {
-  const SpringModel m = scaled_model(base, s, si);
+std::pair<double, double> respond(const SpringModel& base, const TuneTarget& t, double s, double si,
+                                  TuneScaling scaling) {
+  const SpringModel m = scaled_model(base, s, si, scaling);
   const Vec3 c = m.rest_positions.segment<3>(3 * t.point);
   const std::vector<int> pts = surface_points_near(m, c, 1e-3 * t.radius_mm);
   const Eigen::VectorXd x = settle_under_force(m, pts, {}, t.force_n);
@@ -63,17 +63,36 @@ void pick_best(TuneResult& r, const TuneTarget& t) {
 
 }  // namespace
 
-SpringModel scaled_model(const SpringModel& model, double surface, double interior) {
+const char* tune_scaling_name(TuneScaling scaling) {
+  return scaling == TuneScaling::Paper ? "paper" : "stiffness";
+}
+
+TuneScaling parse_tune_scaling(const std::string& name, const std::string& where) {
+  if (name == "stiffness" || name == "k-c") return TuneScaling::Stiffness;
+  if (name == "paper" || name == "c-m-k") return TuneScaling::Paper;
+  throw InputError(
+      where, "is \"" + name + "\"; expected \"stiffness\" (k and c) or \"paper\" (c, m and k)");
+}
+
+SpringModel scaled_model(const SpringModel& model, double surface, double interior,
+                         TuneScaling scaling) {
   SpringModel m = model;
   for (int f = 0; f < kSpringFamilies; ++f) {
     const SpringFamily fam = static_cast<SpringFamily>(f);
     scale_family(m, fam, is_interior(fam) ? interior : surface);
   }
+  if (scaling == TuneScaling::Paper)
+    for (int i = 0; i < m.num_points(); ++i) {
+      const double f = i < m.surface_points ? surface : interior;
+      m.mass[i] *= f;
+      m.point_damping[i] *= f;
+    }
   return m;
 }
 
 TuneResult tune_paper(const SpringModel& model, const TuneTarget& t,
-                      const std::vector<std::array<double, 2>>& starts, int iterations) {
+                      const std::vector<std::array<double, 2>>& starts, int iterations,
+                      TuneScaling scaling) {
   check(model, t);
   TuneResult r;
   const bool own_interior = t.interior_min_mm > 0 && t.interior_max_mm >= t.interior_min_mm;
@@ -81,7 +100,7 @@ TuneResult tune_paper(const SpringModel& model, const TuneTarget& t,
     double s = starts[st][0], si = starts[st][1];
     int last_move = 0, reversals = 0;
     for (int it = 0; it < iterations; ++it) {
-      const auto [d, di] = respond(model, t, s, si);
+      const auto [d, di] = respond(model, t, s, si, scaling);
       TuneStep step{"paper", static_cast<int>(st),          it, s, si, d,
                     di,      d >= t.min_mm && d <= t.max_mm};
       r.steps.push_back(step);
@@ -142,12 +161,13 @@ std::vector<ScaleTrial> calibrate_scale(const std::function<double(double)>& res
   return trials;
 }
 
-TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iterations) {
+TuneResult calibrate(const SpringModel& model, const TuneTarget& t, int iterations,
+                     TuneScaling scaling) {
   check(model, t);
   TuneResult r;
   calibrate_scale(
       [&](double s) {
-        const auto [d, di] = respond(model, t, s, s);
+        const auto [d, di] = respond(model, t, s, s, scaling);
         r.steps.push_back({"calibrator", 0, static_cast<int>(r.steps.size()), s, s, d, di,
                            d >= t.min_mm && d <= t.max_mm});
         return d;
