@@ -67,3 +67,13 @@ if(MEDSPRING_BUILD_VIEWER)
   medspring_test(test_cli_view SOURCES e2e/test_cli_view.cpp LIBS medspring_image GL)
 endif()
 medspring_test(test_real_ct SOURCES e2e/test_real_ct.cpp LIBS medspring_core LABEL slow TIMEOUT 900)
+
+# The ablation (scripts/ablation.py, Debian's python3): one small variant end to end, and the
+# docs' table against the committed CSV.
+add_test(NAME ablation.smoke
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/ablation.py smoke
+    --medspring $<TARGET_FILE:medspring_cli> --out ${CMAKE_CURRENT_BINARY_DIR}/ablation_smoke)
+add_test(NAME ablation.docs_table
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/ablation.py check
+    ${PROJECT_SOURCE_DIR}/docs/ablation.csv ${PROJECT_SOURCE_DIR}/docs/hybrid.md)
+set_tests_properties(ablation.smoke ablation.docs_table PROPERTIES LABELS quick TIMEOUT 120)

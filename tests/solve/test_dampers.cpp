@@ -33,8 +33,7 @@ Eigen::VectorXd kernel_residual(const SpringModel& m, const Eigen::VectorXd& x,
   SpringKernels kernels(m, true);
   const std::vector<double> x4 = four_per_point(x), z4 = four_per_point(z);
   std::vector<double> constant4(x4.size(), 0.0), out4(x4.size(), 1.0);
-  kernels.begin_residual_step(x4.data(), 1.0 / dt, constant4.data());
-  kernels.begin_along_spring_dampers(x4.data(), 1.0 / dt);
+  kernels.begin_residual_step(x4.data(), 1.0 / dt, constant4.data());  // and the directions
   kernels.residual(z4.data(), out4.data(), false);
   Eigen::VectorXd out(x.size());
   for (Eigen::Index i = 0; i < x.size() / 3; ++i)

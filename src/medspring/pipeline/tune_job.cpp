@@ -138,7 +138,7 @@ nlohmann::json run_tune(const TuneJob& job) {
   nlohmann::json summary = {
       {"model", job.model},       {"point", t.point},   {"force_n", to_json(t.force_n)},
       {"radius_mm", t.radius_mm}, {"min_mm", t.min_mm}, {"max_mm", t.max_mm}};
-  summary.update(o.summary);
+  if (o.summary.is_object()) summary.update(o.summary);
   summary["chosen"] = {{"method", o.chosen.method},
                        {"surface_scale", o.chosen.surface_scale},
                        {"interior_scale", o.chosen.interior_scale},

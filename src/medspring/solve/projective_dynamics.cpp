@@ -653,7 +653,6 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     for (int a = 0; a < 3; ++a) m_z4[4 * loads.fixed[c] + a] = loads.targets[c][a];
   m_projected.begin_residual_step(m_x4.data(), 1.0 / dt, m_base4.data());
-  m_projected.begin_along_spring_dampers(m_x4.data(), 1.0 / dt);
   // The volume term's force at z, linear over the step, into the residual.
   const VolumeStep vol = begin_volume_step(loads);
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.

@@ -121,12 +121,20 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   for (const SpringBlock& blk : m_blocks)
     m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(),
                                                  [](double c) { return c != 0; });
-  m_along = m_has_dampers && model.damper_mode == DamperMode::AlongSpringEverywhere;
-  if (m_along) {
-    m_damper_axis4.assign(4 * static_cast<size_t>(m_block_start[nb]), 0.0);
-    m_damper_rate.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
-    m_stiffness_damped_along.assign(static_cast<size_t>(m_block_start[nb]), 0.0);
-  }
+  keep_dampers_along(model.damper_mode);
+}
+
+void SpringKernels::keep_dampers_along(DamperMode mode) {
+  m_along = m_has_dampers && mode == DamperMode::AlongSpringEverywhere;
+  if (!m_along) return;
+  const size_t springs = m_block_start.back();
+  m_damper_axis4.assign(4 * springs, 0.0);
+  m_damper_rate.assign(springs, 0.0);
+  m_stiffness_damped_along.assign(springs, 0.0);
+  m_damper_root_c.assign(springs, 0.0);
+  for (size_t b = 0; b < m_blocks.size(); ++b)
+    for (int s = 0; s < m_blocks[b].count(); ++s)
+      m_damper_root_c[m_block_start[b] + s] = std::sqrt(m_blocks[b].damping[s]);
 }
 
 void SpringKernels::update_rotations(const double* x, bool refine) {
@@ -371,23 +379,44 @@ void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   gather_scaled(out, scale, rhs);
 }
 
+namespace {
+
+// Plain springs [0, count): their local step (k L/|d| in scale, d in out where |d|^2 = len2 is
+// not tiny) plus q = e d - (a . d) a into out, scale 1 (SpringKernels::add_damper_splits).
+MEDSPRING_SIMD_CLONES void plain_damper_splits(int count, const double* __restrict len2,
+                                               const double* __restrict axis4,
+                                               const double* __restrict rate,
+                                               double* __restrict out, double* __restrict scale) {
+  for (int s = 0; s < count; ++s) {
+    double* o = out + 3 * static_cast<size_t>(s);
+    const double* a = axis4 + 4 * static_cast<size_t>(s);
+    const double keep = len2[s] > 1e-24 ? 1.0 : 0.0;  // no length: out holds no d
+    const double ad = keep * (a[0] * o[0] + a[1] * o[1] + a[2] * o[2]);
+    const double f = scale[s] + keep * rate[s];
+    for (int c = 0; c < 3; ++c) o[c] = f * o[c] - ad * a[c];
+    scale[s] = 1;
+  }
+}
+
+}  // namespace
+
 void SpringKernels::add_damper_splits(int b, const double* z, const double* len2, double* out,
                                       double* scale) const {
   const SpringBlock& blk = m_blocks[b];
   const size_t first = m_block_start[b];
+  if (len2) {  // a plain block: its local step left d(z) in `out`
+    plain_damper_splits(blk.count(), len2, m_damper_axis4.data() + 4 * first,
+                        m_damper_rate.data() + first, out + 3 * first, scale + first);
+    return;
+  }
   for_each_index(blk.count(), blk.count() >= kParallelSprings, m_threads, [&](int s) {
     const size_t k = first + s;
-    Eigen::Map<Vec3> o(out + 3 * k);
-    Vec3 d;
-    if (len2) {  // a plain spring: its local step left d(z) in `out` (where it has a length)
-      d = len2[s] > 1e-24 ? Vec3(o) : Vec3::Zero();
-    } else {
-      d = Vec3(blk.offset.data() + 3 * s);
-      for (int j = 0; j < blk.size; ++j)
-        d += blk.weights[blk.size * s + j] * Vec3(z + 3 * blk.points[blk.size * s + j]);
-    }
+    Vec3 d(blk.offset.data() + 3 * s);
+    for (int j = 0; j < blk.size; ++j)
+      d += blk.weights[blk.size * s + j] * Vec3(z + 3 * blk.points[blk.size * s + j]);
     // q = e d - (a . d) a, a = sqrt(c/dt) n0: the isotropic damper's part across n0.
     const Vec3 a(m_damper_axis4.data() + 4 * k);
+    Eigen::Map<Vec3> o(out + 3 * k);
     o = scale[k] * o + m_damper_rate[k] * d - a.dot(d) * a;
     scale[k] = 1;
   });
@@ -675,6 +704,41 @@ MEDSPRING_SIMD_CLONES void damper_axes4(const int* pts, const double* w, const d
   }
 }
 
+// The same from each spring's c d(x) (damped4, 4 per spring, as damped_vectors4 leaves it),
+// for springs [begin, end) of a block, four at a time: a = sqrt(c/dt) cd/|cd| =
+// sqrt(1/dt) sqrt(c) cd / |cd| (root_c: sqrt(c) per spring), so no square root or division
+// per spring, only inverse_sqrt4.
+MEDSPRING_SIMD_CLONES void damper_axes_of_damped4(const double* damped4, const double* stiffness,
+                                                  const double* damping, const double* root_c,
+                                                  double inv_dt, int begin, int end, double* axis4,
+                                                  double* rate, double* stiffness_damped) {
+  const double root_inv_dt = std::sqrt(inv_dt);
+  for (int s0 = begin; s0 < end; s0 += 4) {
+    const int count = std::min(4, end - s0);
+    Lane4 cd[4], c, k;
+    for (int j = 0; j < 4; ++j) {
+      const int s = s0 + (j < count ? j : count - 1);
+      cd[j] = load4(damped4 + 4 * static_cast<size_t>(s));
+      c[j] = damping[s];
+      k[j] = root_c[s];
+    }
+    const Lane4 l2 = lane_sums4(cd[0] * cd[0], cd[1] * cd[1], cd[2] * cd[2], cd[3] * cd[3]);
+    const Lane4 tiny = 1e-24 * c * c, one = {1, 1, 1, 1};
+    const Mask4 along = (l2 > tiny) & (c > 0);  // |d|^2 > 1e-24, as damper_axes4
+    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & along) |
+                                               (reinterpret_cast<Mask4>(one) & ~along));
+    const Lane4 f = reinterpret_cast<Lane4>(
+        reinterpret_cast<Mask4>(root_inv_dt * k * inverse_sqrt4(safe)) & along);
+    for (int j = 0; j < count; ++j) {
+      const int s = s0 + j;
+      const double r = c[j] * inv_dt;
+      store4(axis4 + 4 * static_cast<size_t>(s), f[j] * cd[j]);
+      rate[s] = along[j] ? r : 0.0;
+      stiffness_damped[s] = along[j] ? stiffness[s] : stiffness[s] + r;
+    }
+  }
+}
+
 }  // namespace
 
 void SpringKernels::begin_along_spring_dampers(const double* x4, double inv_dt) {
@@ -720,6 +784,19 @@ void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double*
   for_each_range(n, parallel, m_threads, [&](int begin, int end) {
     add_gathered_rows4(incidence(), m_buffer4.data(), inv_dt, begin, end, base4);
   });
+  if (!m_along) return;
+  // The dampers' directions from the same c d(x) (begin_along_spring_dampers' work, without
+  // its stencils).
+  for (size_t b = 0; b < m_blocks.size(); ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    const size_t first = m_block_start[b];
+    for_each_range(blk.count(), parallel, m_threads, [&](int begin, int end) {
+      damper_axes_of_damped4(m_buffer4.data() + 4 * first, blk.stiffness.data(), blk.damping.data(),
+                             m_damper_root_c.data() + first, inv_dt, begin, end,
+                             m_damper_axis4.data() + 4 * first, m_damper_rate.data() + first,
+                             m_stiffness_damped_along.data() + first);
+    });
+  }
 }
 
 void SpringKernels::residual(const double* z4, double* out4, bool refine) {

@@ -112,7 +112,8 @@ class SpringKernels {
   /// Whether the projective step keeps the dampers along their springs
   /// (DamperMode::AlongSpringEverywhere, and some spring has a damper).
   bool along_spring_dampers() const { return m_along; }
-  /// Once per step, before add_projections() or residual() where along_spring_dampers(): from
+  /// Once per step, before add_projections() where along_spring_dampers() (begin_residual_step()
+  /// does it for residual()): from
   /// the positions at the step's start x (4 per point, the fourth unused) and 1/dt, each damper's
   /// direction n0 (d(x)/|d(x)|), frozen over the step as implicit Euler freezes it. Backward
   /// Euler's damper is then (c/dt) n0 n0^T (d(z) - d(x)); the global matrix keeps (c/dt) A^T A
@@ -123,7 +124,8 @@ class SpringKernels {
   void begin_along_spring_dampers(const double* x4, double inv_dt);
   /// Once per step, before residual(): from the positions at the step's start x (4 per point,
   /// the fourth unused) and 1/dt, each spring's k + c/dt, and the dampers' part of the
-  /// residual, sum over incident springs of w (c/dt) d(x), added to base4 (4 per point).
+  /// residual, sum over incident springs of w (c/dt) d(x), added to base4 (4 per point); where
+  /// along_spring_dampers(), also begin_along_spring_dampers()'s directions.
   void begin_residual_step(const double* x4, double inv_dt, double* base4);
   /// The springs' part of the projective step's residual at z (4 per point) but for the
   /// dampers' constant part: out_i (4 per point, overwritten) = sum over incident springs of
@@ -169,6 +171,8 @@ class SpringKernels {
   bool m_along = false;
   Buffer4 m_damper_axis4;
   std::vector<double> m_damper_rate, m_stiffness_damped_along;
+  std::vector<double> m_damper_root_c;       // sqrt(c) per spring
+  void keep_dampers_along(DamperMode mode);  // sets m_along and its buffers
   // Block b's q into its local step's buffer: out = scale out + q, scale = 1. Plain blocks
   // take d(z) from `out` (len2: the block's |d|^2, as its local step left them), clustered
   // ones (len2 null) from z.
