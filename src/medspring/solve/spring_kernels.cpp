@@ -131,10 +131,6 @@ void SpringKernels::keep_dampers_along(DamperMode mode) {
   m_damper_axis4.assign(4 * springs, 0.0);
   m_damper_rate.assign(springs, 0.0);
   m_stiffness_damped_along.assign(springs, 0.0);
-  m_damper_root_c.assign(springs, 0.0);
-  for (size_t b = 0; b < m_blocks.size(); ++b)
-    for (int s = 0; s < m_blocks[b].count(); ++s)
-      m_damper_root_c[m_block_start[b] + s] = std::sqrt(m_blocks[b].damping[s]);
 }
 
 void SpringKernels::update_rotations(const double* x, bool refine) {
@@ -705,37 +701,18 @@ MEDSPRING_SIMD_CLONES void damper_axes4(const int* pts, const double* w, const d
 }
 
 // The same from each spring's c d(x) (damped4, 4 per spring, as damped_vectors4 leaves it),
-// for springs [begin, end) of a block, four at a time: a = sqrt(c/dt) cd/|cd| =
-// sqrt(1/dt) sqrt(c) cd / |cd| (root_c: sqrt(c) per spring), so no square root or division
-// per spring, only inverse_sqrt4.
+// for springs [begin, end) of a block: a = sqrt(c/dt) cd/|cd|.
 MEDSPRING_SIMD_CLONES void damper_axes_of_damped4(const double* damped4, const double* stiffness,
-                                                  const double* damping, const double* root_c,
-                                                  double inv_dt, int begin, int end, double* axis4,
-                                                  double* rate, double* stiffness_damped) {
-  const double root_inv_dt = std::sqrt(inv_dt);
-  for (int s0 = begin; s0 < end; s0 += 4) {
-    const int count = std::min(4, end - s0);
-    Lane4 cd[4], c, k;
-    for (int j = 0; j < 4; ++j) {
-      const int s = s0 + (j < count ? j : count - 1);
-      cd[j] = load4(damped4 + 4 * static_cast<size_t>(s));
-      c[j] = damping[s];
-      k[j] = root_c[s];
-    }
-    const Lane4 l2 = lane_sums4(cd[0] * cd[0], cd[1] * cd[1], cd[2] * cd[2], cd[3] * cd[3]);
-    const Lane4 tiny = 1e-24 * c * c, one = {1, 1, 1, 1};
-    const Mask4 along = (l2 > tiny) & (c > 0);  // |d|^2 > 1e-24, as damper_axes4
-    const Lane4 safe = reinterpret_cast<Lane4>((reinterpret_cast<Mask4>(l2) & along) |
-                                               (reinterpret_cast<Mask4>(one) & ~along));
-    const Lane4 f = reinterpret_cast<Lane4>(
-        reinterpret_cast<Mask4>(root_inv_dt * k * inverse_sqrt4(safe)) & along);
-    for (int j = 0; j < count; ++j) {
-      const int s = s0 + j;
-      const double r = c[j] * inv_dt;
-      store4(axis4 + 4 * static_cast<size_t>(s), f[j] * cd[j]);
-      rate[s] = along[j] ? r : 0.0;
-      stiffness_damped[s] = along[j] ? stiffness[s] : stiffness[s] + r;
-    }
+                                                  const double* damping, double inv_dt, int begin,
+                                                  int end, double* axis4, double* rate,
+                                                  double* stiffness_damped) {
+  for (int s = begin; s < end; ++s) {
+    const Lane4 cd = load4(damped4 + 4 * static_cast<size_t>(s)), cd2 = cd * cd;
+    const double c = damping[s], r = c * inv_dt, len2 = cd2[0] + cd2[1] + cd2[2];
+    const bool along = r > 0 && len2 > 1e-24 * c * c;  // |d|^2 > 1e-24, as damper_axes4
+    store4(axis4 + 4 * static_cast<size_t>(s), (along ? std::sqrt(r / len2) : 0.0) * cd);
+    rate[s] = along ? r : 0.0;
+    stiffness_damped[s] = along ? stiffness[s] : stiffness[s] + r;
   }
 }
 
@@ -792,9 +769,8 @@ void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double*
     const size_t first = m_block_start[b];
     for_each_range(blk.count(), parallel, m_threads, [&](int begin, int end) {
       damper_axes_of_damped4(m_buffer4.data() + 4 * first, blk.stiffness.data(), blk.damping.data(),
-                             m_damper_root_c.data() + first, inv_dt, begin, end,
-                             m_damper_axis4.data() + 4 * first, m_damper_rate.data() + first,
-                             m_stiffness_damped_along.data() + first);
+                             inv_dt, begin, end, m_damper_axis4.data() + 4 * first,
+                             m_damper_rate.data() + first, m_stiffness_damped_along.data() + first);
     });
   }
 }

@@ -171,7 +171,6 @@ class SpringKernels {
   bool m_along = false;
   Buffer4 m_damper_axis4;
   std::vector<double> m_damper_rate, m_stiffness_damped_along;
-  std::vector<double> m_damper_root_c;       // sqrt(c) per spring
   void keep_dampers_along(DamperMode mode);  // sets m_along and its buffers
   // Block b's q into its local step's buffer: out = scale out + q, scale = 1. Plain blocks
   // take d(z) from `out` (len2: the block's |d|^2, as its local step left them), clustered
