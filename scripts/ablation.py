@@ -302,9 +302,9 @@ def figure(rows, png):
             ax.set_xticks(range(len(variants)))
             ax.set_xticklabels([labels.get(v, v) for v in variants] if mi == len(metrics) - 1
                                else [], rotation=40, ha="right", fontsize=8)
-            if mi == 0 and ci == 0:
-                ax.legend(fontsize=8)
-    fig.tight_layout()
+    handles, names = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="upper center", ncol=len(names), fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     fig.savefig(png, dpi=100)
 
 
