@@ -3,8 +3,10 @@
 
 #include "expect_input_error.hpp"
 #include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/model_io.hpp"
 #include "medspring/model/surface_model.hpp"
 #include "medspring/tune/tune.hpp"
+#include "test_support.hpp"
 
 using namespace medspring;
 using medspring::test::expect_input_error;
@@ -131,4 +133,28 @@ TEST(Tune, BothScalingsFitTheSameStiffness) {
   ASSERT_TRUE(ours.converged);
   ASSERT_TRUE(paper.converged);
   EXPECT_NEAR(paper.best.surface_scale / ours.best.surface_scale, 1.0, 0.05);
+}
+
+TEST(Tune, GivenScalesAreAppliedWithoutASearch) {
+  // `tune --scales S --scaling paper`: the tuned model is the model scaled so, nothing
+  // evaluated; a bad factor is refused naming the flag, with nothing written.
+  const test::TempDir dir("medspring-tune");
+  write_model((dir / "m.json").string(), sphere());
+  const test::RunResult r =
+      test::run_cli("-q tune --model " + (dir / "m.json").string() + " --out " +
+                    (dir / "out").string() + " --scales 2 --scaling paper");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const SpringModel tuned = read_model((dir / "out" / "tuned_model.json").string());
+  const SpringModel want = scaled_model(sphere(), 2.0, 2.0, TuneScaling::Paper);
+  EXPECT_EQ(tuned.mass, want.mass);
+  EXPECT_EQ(tuned.point_damping, want.point_damping);
+  ASSERT_EQ(tuned.springs.size(), want.springs.size());
+  for (size_t k = 0; k < want.springs.size(); ++k)
+    EXPECT_DOUBLE_EQ(tuned.springs[k].stiffness, want.springs[k].stiffness);
+  EXPECT_EQ(test::slurp(dir / "out" / "tune.csv").find("calibrator"), std::string::npos);
+  const test::RunResult bad = test::run_cli("-q tune --model " + (dir / "m.json").string() +
+                                            " --out " + (dir / "bad").string() + " --scales 0,1");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--scales"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }

@@ -2,7 +2,7 @@
 /// @file model_io.hpp
 /// @brief model.json: a SpringModel on disk (schema "medspring-model", version 1).
 ///
-/// SI units (m, kg, s, N) like the model itself; rest positions in the image's LPS cluster.
+/// SI units (m, kg, s, N) like the model itself; rest positions in the image's LPS space.
 /// {
 ///   "format": "medspring-model", "version": 1, "units": "SI", "space": "LPS",
 ///   "damper_mode": "along-spring" | "isotropic" | "along-spring-everywhere",  (DamperMode)

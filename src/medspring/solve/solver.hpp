@@ -19,8 +19,11 @@
 ///     computed once (per step size and set of fixed points) and reused every iteration.
 ///     Each step starts from x + dt v + dt^2 a, the last step's motion carried on
 ///     (SimState::acceleration). Zero-length and midpoint springs are the same kind of
-///     constraint. Dampers act on the whole relative velocity here (DamperMode::Isotropic),
-///     which keeps the matrix constant.
+///     constraint. Dampers act on the whole relative velocity here (DamperMode::AlongSpring
+///     and Isotropic), which keeps the matrix constant and the sweep cheapest; with
+///     DamperMode::AlongSpringEverywhere they act along each spring, frozen along its
+///     direction at the step's start: the matrix keeps the isotropic damper and every
+///     iteration gives back its part across the spring.
 ///     GlobalStep::Chebyshev replaces the factor by one Jacobi sweep per iteration, accelerated
 ///     by Chebyshev's semi-iterative method (Wang 2015, "A Chebyshev Semi-Iterative Approach for
 ///     Accelerating Projective and Position-based Dynamics"): each iteration then costs one pass
