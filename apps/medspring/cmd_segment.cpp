@@ -18,38 +18,10 @@
 
 namespace medspring::cli {
 
-Command register_segment(CLI::App& app) {
-  auto job = std::make_shared<SegmentJob>();
-  CLI::App* sub = app.add_subcommand(
-      "segment", "Balloon segmentation: a closed, even surface mesh and mask of one organ");
-  sub->add_option("--image", job->image,
-                  "CT or MR volume: .nii, .nii.gz, .nrrd, .mha/.mhd, or a DICOM folder");
-  add_seed_options(sub, job->seed);
-  sub->add_option("--label-map", job->label_map,
-                  "Fit a label map instead (e.g. TotalSegmentator output)");
-  sub->add_option("--label", job->label, "Label id of the organ in --label-map");
-  sub->add_option("--out", job->out, "Output folder")->required();
-  sub->add_option("--format", job->format, "Surface format: ply, obj, stl or vtp")
-      ->check(CLI::IsMember({"ply", "obj", "stl", "vtp"}))
-      ->capture_default_str();
-  sub->add_flag("--ascii", job->ascii, "Write ascii PLY/STL instead of binary");
-  sub->add_option("--vertices", job->vertices, "Target vertex count (the paper's kidney has 458)");
-  sub->add_option("--edge-mm", job->edge_mm,
-                  "Target edge length in mm (default: the mean voxel size)");
-  sub->add_option("--reference", job->reference,
-                  "Reference mask (or label map with --reference-label) to score against");
-  sub->add_option("--reference-label", job->reference_label,
-                  "Label id in --reference (default: any non-zero voxel)");
-  sub->add_option("--snapshots", job->snapshots,
-                  "Iterations whose surface to save, e.g. 0,50,100,150");
-  sub->add_option("--max-iterations", job->max_iterations, "Iteration limit")
-      ->capture_default_str();
-  sub->add_flag("!--no-convergence-stop", job->tuning.balloon.stop_on_convergence,
-                "Run all --max-iterations iterations instead of stopping once the surface has "
-                "settled (the paper's stop: e.g. --max-iterations 150)");
-  sub->add_option("--smoothing-mm", job->smoothing_mm,
-                  "Gaussian smoothing of the image (default: half the largest voxel size)");
-  auto& t = job->tuning;
+namespace {
+
+// The forces and the organ model's settings, for those who tune the balloon by hand.
+void add_advanced_options(CLI::App* sub, SegmentOptions& t) {
   const std::string adv = "Advanced";
   sub->add_option("--model-radius-mm", t.model_radius_mm,
                   "Neighbourhood of the seed the organ model is learned from")
@@ -76,6 +48,47 @@ Command register_segment(CLI::App& app) {
   sub->add_option("--rigidity", t.balloon.rigidity_weight, "Thin-plate smoothing")
       ->group(adv)
       ->capture_default_str();
+}
+
+}  // namespace
+
+Command register_segment(CLI::App& app) {
+  auto job = std::make_shared<SegmentJob>();
+  CLI::App* sub = app.add_subcommand(
+      "segment", "Balloon segmentation: a closed, even surface mesh and mask of one organ");
+  sub->add_option("--image", job->image,
+                  "CT or MR volume: .nii, .nii.gz, .nrrd, .mha/.mhd, or a DICOM folder");
+  add_seed_options(sub, job->seed);
+  sub->add_option("--label-map", job->label_map,
+                  "Fit a label map instead (e.g. TotalSegmentator output)");
+  sub->add_option("--label", job->label, "Label id of the organ in --label-map");
+  sub->add_option("--mask", job->mask,
+                  "Fit a binary mask of the organ instead (any non-zero voxel)");
+  sub->add_option("--out", job->out, "Output folder")->required();
+  sub->add_option("--format", job->format, "Surface format: ply, obj, stl or vtp")
+      ->check(CLI::IsMember({"ply", "obj", "stl", "vtp"}))
+      ->capture_default_str();
+  sub->add_flag("--ascii", job->ascii, "Write ascii PLY/STL instead of binary");
+  sub->add_option("--vertices", job->vertices,
+                  "Target vertex count (the paper's kidney has 458); at most edges of a quarter of "
+                  "the smallest voxel");
+  sub->add_option("--edge-mm", job->edge_mm,
+                  "Target edge length in mm (default: the mean voxel size; at least a quarter of "
+                  "the smallest voxel)");
+  sub->add_option("--reference", job->reference,
+                  "Reference mask (or label map with --reference-label) to score against");
+  sub->add_option("--reference-label", job->reference_label,
+                  "Label id in --reference (default: any non-zero voxel)");
+  sub->add_option("--snapshots", job->snapshots,
+                  "Iterations whose surface to save, e.g. 0,50,100,150 (at most 50)");
+  sub->add_option("--max-iterations", job->max_iterations, "Iteration limit (at most 20000)")
+      ->capture_default_str();
+  sub->add_flag("!--no-convergence-stop", job->tuning.balloon.stop_on_convergence,
+                "Run all --max-iterations iterations instead of stopping once the surface has "
+                "settled (the paper's stop: e.g. --max-iterations 150)");
+  sub->add_option("--smoothing-mm", job->smoothing_mm,
+                  "Gaussian smoothing of the image (default: half the largest voxel size)");
+  add_advanced_options(sub, job->tuning);
   return {sub, [job] {
             job->progress = show_progress();
             const nlohmann::json j = run_segment(*job);

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -51,9 +53,11 @@ nlohmann::json result_json(const TuneResult& r) {
 }
 
 // Displacement per evaluation of one start (or the calibrator's), for tune.png.
-PlotSeries series_of(const std::vector<TuneStep>& steps, int start, std::array<std::uint8_t, 3> c) {
+PlotSeries series_of(const std::vector<TuneStep>& steps, int start, std::array<std::uint8_t, 3> c,
+                     const std::string& label) {
   PlotSeries s;
   s.color = c;
+  s.label = label;
   for (const TuneStep& k : steps)
     if (k.start == start) s.points.push_back({static_cast<double>(k.iteration), k.displacement_mm});
   return s;
@@ -80,13 +84,15 @@ TuneOutcome search(const TuneJob& job, const SpringModel& model, const TuneTarge
     const TuneResult p = tune_paper(model, t, kPaperStarts, job.iterations, scaling);
     add("paper", p);
     for (int st = 0; st < static_cast<int>(kPaperStarts.size()); ++st)
-      out.series.push_back(series_of(p.steps, st, colors[st]));
+      out.series.push_back(
+          series_of(p.steps, st, colors[st],
+                    fmt::format("the paper's scheme from x{:g}", kPaperStarts[st][0])));
   }
   if (job.method != "paper") {
     logger().info("tune: calibrator");
     const TuneResult c = calibrate(model, t, job.iterations, scaling);
     add("calibrator", c);
-    out.series.push_back(series_of(c.steps, 0, colors[3]));
+    out.series.push_back(series_of(c.steps, 0, colors[3], "the calibrator"));
   }
   return out;
 }
@@ -116,7 +122,12 @@ void write_outputs(const TuneJob& job, const SpringModel& model, const nlohmann:
   StagedOutput out(job.out);
   out.write("tune.csv", tune_csv(o.steps));
   write_png(out.stage("tune.png"),
-            plot_lines(o.series, {PlotBand{t.min_mm, t.max_mm}}, 640, 400, true));
+            plot_lines(o.series,
+                       {"Tuning: the settled displacement under " +
+                            fmt::format("{:.3g}", t.force_n.norm()) + " N",
+                        "evaluation", "settled displacement (mm, log scale)"},
+                       {PlotBand{t.min_mm, t.max_mm, {215, 240, 215}, "the target range"}}, 640,
+                       400, true));
   nlohmann::json prov = provenance;
   prov["tuned_from"] = job.model;
   prov["tune"] = o.summary["chosen"];
@@ -145,8 +156,8 @@ nlohmann::json run_tune(const TuneJob& job) {
                        {"displacement_mm", o.chosen.displacement_mm}};
   if (scaling != TuneScaling::Stiffness) summary["chosen"]["scaling"] = tune_scaling_name(scaling);
   summary["plot"] =
-      "tune.png: settled displacement (mm, log scale) against evaluation; paper's starts x1 red, "
-      "x0.25 orange, x4 purple, calibrator black; the target range green";
+      "tune.png: settled displacement (mm, log scale) against evaluation for each of the paper's "
+      "starts and the calibrator, over the target range";
   o.summary = summary;
   write_outputs(job, model, provenance, t, scaling, o);
   return summary;

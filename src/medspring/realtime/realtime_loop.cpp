@@ -1,7 +1,11 @@
 #include "medspring/realtime/realtime_loop.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "medspring/core/error.hpp"
 #include "medspring/core/log.hpp"
@@ -16,36 +20,12 @@ constexpr double kBehindPeriods = 50;
 // Statistics are averaged over windows of this many seconds of the loop's clock.
 constexpr double kStatsWindow = 0.5;
 
-// The surface point nearest to `p` at positions `x` (m), and its distance.
-int nearest_surface(const SpringModel& m, const Eigen::VectorXd& x, const Vec3& p,
-                    double& distance) {
-  int best = 0;
-  double best_d2 = 1e300;
-  for (int i = 0; i < m.surface_points; ++i) {
-    const double d2 = (x.segment<3>(3 * i) - p).squaredNorm();
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best = i;
-    }
-  }
-  distance = std::sqrt(best_d2);
-  return best;
-}
-
-std::vector<int> surface_near(const SpringModel& m, const Eigen::VectorXd& x, int point,
-                              double radius) {
-  std::vector<int> out;
-  const Vec3 c = x.segment<3>(3 * point);
-  for (int i = 0; i < m.surface_points; ++i)
-    if ((x.segment<3>(3 * i) - c).norm() <= radius) out.push_back(i);
-  return out;
-}
-
 }  // namespace
 
 RealtimeLoop::RealtimeLoop(std::vector<SpringModel> models, const RealtimeOptions& options)
     : m_options(options),
       m_simulation(options.simulation),
+      m_coupling(options.coupling),
       m_period(1.0 / options.rate_hz),
       m_commands(options.queue_capacity) {
   if (!(options.rate_hz > 0) || !std::isfinite(options.rate_hz))
@@ -54,6 +34,9 @@ RealtimeLoop::RealtimeLoop(std::vector<SpringModel> models, const RealtimeOption
   if (!(options.grasp_radius_m >= 0) || !(options.grasp_reach_m >= 0))
     throw InputError("grasp_radius_m", "expected non-negative grasp radius and reach in m");
   if (options.lateness_samples < 0) throw InputError("lateness_samples", "expected 0 or more");
+  if (options.priority < 0 || options.priority > 99)
+    throw InputError("priority " + std::to_string(options.priority),
+                     "expected 0 (none) or 1 to 99 (SCHED_FIFO)");
   m_stiffness_factor.fill(1.0);
   m_damping_factor.fill(1.0);
   for (SpringModel& m : models) {
@@ -91,6 +74,15 @@ void RealtimeLoop::stop() {
 }
 
 void RealtimeLoop::thread_main() {
+  if (m_options.priority > 0) {
+    sched_param p{};
+    p.sched_priority = m_options.priority;
+    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p); rc != 0) {
+      m_stats.warning = std::string("no real-time priority (") + std::strerror(rc) +
+                        "); the loop runs as an ordinary thread";
+      logger().warn("real-time loop: {}", m_stats.warning);
+    }
+  }
   WallClock clock(m_options.spin_s);
   const double t0 = clock.now();
   m_window_start = t0;
@@ -235,13 +227,13 @@ void RealtimeLoop::drive_device() {
   if (m_jaw_closed && !was_closed) {
     // The jaws close: on the surface near the tip, or on nothing when it is out of reach.
     double distance = 0;
-    const int p = nearest_surface(*first.scaled, first.sim->state().x, pose.position, distance);
+    const int p =
+        nearest_surface_point(*first.scaled, first.sim->state().x, pose.position, &distance);
     if (distance <= m_options.grasp_reach_m) {
       const std::vector<int> points =
-          surface_near(*first.scaled, first.sim->state().x, p, m_options.grasp_radius_m);
+          surface_points_around(*first.scaled, first.sim->state().x, p, m_options.grasp_radius_m);
       for (auto& b : m_bodies) {
-        b->device_grasp =
-            std::make_shared<CoupledGrasp>(*b->scaled, points, m_options.coupling, dt);
+        b->device_grasp = std::make_shared<CoupledGrasp>(*b->scaled, points, m_coupling, dt);
         b->sim->add(b->device_grasp);
       }
     }
@@ -382,6 +374,15 @@ bool RealtimeLoop::set_device(std::shared_ptr<Device> device) {
     m_device_has_pose = false;
     m_device_force.setZero();
   });
+}
+
+bool RealtimeLoop::set_coupling(const VirtualCoupling& coupling) {
+  if (!(coupling.stiffness >= 0) || !(coupling.damping >= 0) || !(coupling.max_force > 0) ||
+      !std::isfinite(coupling.stiffness + coupling.damping + coupling.max_force))
+    throw InputError(
+        "coupling",
+        "expected stiffness >= 0 N/m, damping >= 0 N s/m and a positive force limit in N");
+  return post([this, coupling] { m_coupling = coupling; });
 }
 
 bool RealtimeLoop::set_family_factors(const std::array<double, kSpringFamilies>& stiffness,

@@ -12,24 +12,130 @@
 #include "medspring/image/distance_transform.hpp"
 #include "medspring/image/filters.hpp"
 #include "medspring/image/mask_ops.hpp"
+#include "medspring/mesh/aabb_tree.hpp"
 #include "medspring/mesh/icosphere.hpp"
+#include "medspring/mesh/quality.hpp"
 #include "medspring/mesh/remesh.hpp"
 #include "medspring/mesh/self_intersection.hpp"
+#include "medspring/mesh/topology.hpp"
 #include "medspring/segment/mesh_to_mask.hpp"
 
 namespace medspring {
 
+namespace {
+
+// The balloon's finest edge, as a share of the smallest voxel (its own floor on --edge-mm):
+// finer edges only interpolate between voxels.
+constexpr double kFinestEdgeVoxels = 0.25;
+// The final remesh runs where the mesh misses a bound or comes this close to the edge-length
+// bound, so an organ at its edge (a liver's CV 0.23) is brought well inside it. Valence six
+// needs no margin: the mesh only comes close to its bound once resampled to a few hundred
+// points, where the remesh would gain nothing.
+constexpr double kRemeshMarginCv = 0.03, kRemeshMarginValence6 = 0.0;
+// Rounds of split, collapse, flip and relaxation: as many as resampling a surface takes to
+// settle on an even mesh (resample_to_vertex_count()'s second passes).
+constexpr int kFinalRemeshRounds = 6;
+// Smoothing passes that may open a fold the remesh left in a crevice; each moves only the
+// faces that cross and their neighbours.
+constexpr int kUntanglePasses = 10;
+// Image smoothing: half the largest voxel, at least a millimetre (noise, not edges, goes).
+constexpr double kSmoothingVoxels = 0.5, kMinSmoothingMm = 1.0;
+// The balloon's largest move per iteration, as a share of the smallest voxel: it never steps
+// over a one-voxel fat plane.
+constexpr double kStepVoxels = 0.4;
+// With adapt_model, the organ model is re-learned every this many iterations, once the balloon
+// holds this many voxels (enough to speak for the organ).
+constexpr int kAdaptEvery = 12;
+constexpr size_t kAdaptMinVoxels = 200;
+// Refinement finds an edge only where inside and outside differ by this many noise sigmas.
+constexpr double kMinContrastSigmas = 3.0;
+// A seed is organ-like where the pressure exceeds this; a start found near it needs this
+// pressure and its six neighbours that much.
+constexpr double kSeedPressure = 0.25, kStartPressure = 0.5;
+// The starting sphere: as large as this share of its surface stays organ-like allows, from
+// 0.75 to 4 voxels in radius (large enough to be a mesh, small enough to stay inside).
+constexpr double kOrganLikeShare = 0.9, kStartRadiusVoxels[2] = {0.75, 4.0};
+// Refinement may move the grown surface this many voxels (a blurred step edge's half-width).
+constexpr double kRefineBandVoxels = 1.5;
+// CT: an image spanning air (at most -900 HU) to dense tissue (100 HU and up); a seed whose
+// neighbourhood's mode is under -400 HU lies in air or lung.
+constexpr double kAirHu = -900, kDenseHu = 100, kLungHu = -400;
+// The edge scale K: this share of the organ's intensity range per voxel, so noise inside the
+// organ barely slows the balloon and a step to fat nearly stops it.
+constexpr double kEdgeScaleShare = 0.25;
+// A label map is smoothed by half its smallest voxel: its staircase goes, its shape stays.
+constexpr double kLabelSmoothingVoxels = 0.5;
+// An error that lists a label map's ids stops here.
+constexpr size_t kLabelsListed = 40;
+
+}  // namespace
+
 double default_smoothing_mm(const ImageGeometry& grid) {
-  return std::max(1.0, 0.5 * grid.spacing_mm.maxCoeff());
+  return std::max(kMinSmoothingMm, kSmoothingVoxels * grid.spacing_mm.maxCoeff());
 }
 double default_edge_mm(const ImageGeometry& grid) {
   return grid.spacing_mm.mean();
 }
 
+double finest_edge_mm(const ImageGeometry& grid) {
+  return kFinestEdgeVoxels * grid.spacing_mm.minCoeff();
+}
+
+int max_vertices_for(double area_mm2, const ImageGeometry& grid) {
+  // edge_for_vertex_count() inverted: 2V - 4 equilateral faces of side L cover the area.
+  const double L = finest_edge_mm(grid);
+  return static_cast<int>(std::floor((4.0 * area_mm2 / (std::sqrt(3.0) * L * L) + 4.0) / 2.0));
+}
+
+SurfaceReadiness make_simulation_ready(TriMesh& surface, const SurfaceBounds& bounds) {
+  SurfaceReadiness s;
+  s.bounds = bounds;
+  const MeshQuality before = measure_quality(surface);
+  s.balloon_edge_cv = before.edge_cv;
+  s.balloon_valence6 = before.valence6_fraction;
+  if (before.edge_cv > bounds.max_edge_cv - kRemeshMarginCv ||
+      before.valence6_fraction < bounds.min_valence6 + kRemeshMarginValence6) {
+    TriMesh remeshed = surface;
+    const AabbTree on(surface);
+    RemeshOptions ro;
+    // At the mesh's own mean edge: as many vertices as it has (the count asked of a resampled
+    // surface is kept), spread evenly.
+    ro.target_edge = before.edge_mean;
+    ro.rounds = kFinalRemeshRounds;
+    ro.project = [&](const Vec3& p) { return on.closest_point(p).point; };
+    remesh_isotropic(remeshed, ro);
+    // Projection can fold a vertex into the far wall of a crevice narrower than an edge.
+    untangle_self_intersections(remeshed, kUntanglePasses);
+    const TopologyReport t = check_topology(remeshed);
+    const MeshQuality after = measure_quality(remeshed);
+    if (t.closed && t.manifold && t.oriented && find_self_intersections(remeshed, 1).empty() &&
+        after.edge_cv < before.edge_cv) {
+      surface = std::move(remeshed);
+      s.remeshed = true;
+    }
+  }
+  const MeshQuality q = s.remeshed ? measure_quality(surface) : before;
+  const TopologyReport t = check_topology(surface);
+  s.edge_cv = q.edge_cv;
+  s.valence6 = q.valence6_fraction;
+  s.closed = t.closed && t.manifold && t.oriented;
+  s.self_intersections = count_self_intersections(surface);
+  if (!s.closed) s.missed.push_back("not a closed, oriented 2-manifold (" + t.problems() + ")");
+  if (s.self_intersections > 0)
+    s.missed.push_back(std::to_string(s.self_intersections) + " self-intersecting face pairs");
+  if (s.edge_cv > bounds.max_edge_cv)
+    s.missed.push_back(
+        fmt::format("edge-length CV {:.3f} above {:.2f}", s.edge_cv, bounds.max_edge_cv));
+  if (s.valence6 < bounds.min_valence6)
+    s.missed.push_back(fmt::format("{:.0f}% of vertices of valence six, under {:.0f}%",
+                                   100 * s.valence6, 100 * bounds.min_valence6));
+  return s;
+}
+
 SegmentOptions default_segment_options(const ImageGeometry& grid) {
   SegmentOptions o;
   o.balloon.edge_mm = default_edge_mm(grid);
-  o.balloon.step_mm = 0.4 * grid.spacing_mm.minCoeff();
+  o.balloon.step_mm = kStepVoxels * grid.spacing_mm.minCoeff();
   return o;
 }
 
@@ -69,11 +175,11 @@ class IntensityDriver : public BalloonDriver {
   }
   Vec3 edge_gradient(const Vec3& ijk) const override { return m_edges.gradient(ijk); }
   void update(const TriMesh& surface, int iteration) override {
-    if (!m_adapt || iteration % 12 != 0) return;
+    if (!m_adapt || iteration % kAdaptEvery != 0) return;
     // Re-learn from the balloon's interior once it holds enough voxels to speak for the organ.
     const Mask inside = mesh_to_mask(surface, m_image.geometry);
     const std::vector<float> values = sample_mask(m_image, inside);
-    if (values.size() < 200) return;
+    if (values.size() < kAdaptMinVoxels) return;
     // The interior's mode replaces the seed's; the bounds keep their distance from it.
     const IntensityModel learned = density_mode(values, 0, m_model.tolerance);
     const double shift = learned.mean - m_model.mean;
@@ -115,7 +221,7 @@ class MaskDriver : public BalloonDriver {
 class LocalContrastDriver : public BalloonDriver {
  public:
   LocalContrastDriver(const ImageF& smoothed, const Mask& grown, double band, double noise_sigma)
-      : m_image(smoothed), m_band(band), m_min_contrast(3.0 * noise_sigma) {
+      : m_image(smoothed), m_band(band), m_min_contrast(kMinContrastSigmas * noise_sigma) {
     const ImageGeometry& g = smoothed.geometry;
     m_distance = signed_distance(grown);
     const double s = g.spacing_mm.maxCoeff();
@@ -185,7 +291,7 @@ double organ_like_radius(const BalloonDriver& driver, const ImageGeometry& g, co
   for (double r = lo; r <= hi + 1e-9; r += 0.25 * lo) {
     int good = 0;
     for (const Vec3& d : probe.vertices) good += driver.pressure(g.lps_to_index(c + r * d)) > 0;
-    if (good < 0.9 * probe.num_vertices()) break;
+    if (good < kOrganLikeShare * probe.num_vertices()) break;
     best = r;
   }
   return best;
@@ -210,12 +316,12 @@ bool find_organ_start(const BalloonDriver& driver, const ImageGeometry& g, const
         const Vec3 p = g.index_to_lps(Vec3(i, j, k));
         const double d = (p - seed).norm();
         if (d > radius_mm || d >= best) continue;
-        bool ok = driver.pressure(Vec3(i, j, k)) > 0.5;
+        bool ok = driver.pressure(Vec3(i, j, k)) > kStartPressure;
         for (int a = 0; a < 3 && ok; ++a)
           for (int s : {-1, 1}) {
             Vec3 q(i, j, k);
             q[a] += s;
-            if (driver.pressure(q) <= 0.25) ok = false;
+            if (driver.pressure(q) <= kSeedPressure) ok = false;
           }
         if (ok) {
           best = d;
@@ -239,6 +345,30 @@ void check_status(const BalloonResult& b, const SegmentOptions& o) {
     logger().warn("balloon stopped at the iteration limit ({}) before it converged", b.iterations);
 }
 
+// Even where the balloon could not keep it so; for a coarser model (the paper's 458 points),
+// resampled from the finished surface, so it keeps the fine surface's accuracy.
+void finish_surface(SegmentResult& r, const ImageGeometry& g, const SegmentOptions& o) {
+  if (o.output_vertices <= 0) {
+    r.readiness = make_simulation_ready(r.surface);
+  } else {
+    const double area = surface_area(r.surface);
+    if (const int most = max_vertices_for(area, g); o.output_vertices > most)
+      throw InputError(fmt::format("--vertices {}", o.output_vertices),
+                       fmt::format("the surface ({:.0f} mm2) would have edges of {:.2f} mm, finer "
+                                   "than the image supports (a quarter of its smallest voxel, "
+                                   "{:.2f} mm); expected at most {} vertices",
+                                   area, edge_for_vertex_count(area, o.output_vertices),
+                                   finest_edge_mm(g), most));
+    const MeshQuality balloon = measure_quality(r.surface);
+    resample_to_vertex_count(r.surface, o.output_vertices);
+    r.readiness = make_simulation_ready(r.surface);
+    r.readiness.balloon_edge_cv = balloon.edge_cv;
+    r.readiness.balloon_valence6 = balloon.valence6_fraction;
+  }
+  for (const std::string& m : r.readiness.missed)
+    logger().warn("the surface is not simulation-ready: {}", m);
+}
+
 // Grows a balloon with `driver` from the seed, then refines it with the driver `refine`
 // makes from the grown surface's mask (if given).
 using RefineFactory = std::function<std::unique_ptr<BalloonDriver>(const Mask& grown, double band)>;
@@ -249,7 +379,7 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   r.seed_lps = seed_lps;
   r.start_lps = seed_lps;
   const double vox = g.spacing_mm.maxCoeff();
-  const bool seed_ok = driver.pressure(g.lps_to_index(seed_lps)) > 0.25;
+  const bool seed_ok = driver.pressure(g.lps_to_index(seed_lps)) > kSeedPressure;
   if (!seed_ok) {
     if (!find_organ_start(driver, g, seed_lps, search_radius_mm, r.start_lps))
       throw InputError(o.seed_name,
@@ -261,7 +391,8 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   }
   r.start_radius_mm = o.initial_radius_mm > 0
                           ? o.initial_radius_mm
-                          : organ_like_radius(driver, g, r.start_lps, 0.75 * vox, 4.0 * vox);
+                          : organ_like_radius(driver, g, r.start_lps, kStartRadiusVoxels[0] * vox,
+                                              kStartRadiusVoxels[1] * vox);
   BalloonOptions bo = o.balloon;
   const TriMesh initial =
       make_icosphere(std::max(1, icosphere_level_for_edge(r.start_radius_mm, bo.edge_mm, 3)),
@@ -270,7 +401,7 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
   check_status(r.balloon, o);
   r.grow_iterations = r.balloon.iterations;
   if (refine) {
-    const double band = o.refine_band_mm > 0 ? o.refine_band_mm : 1.5 * vox;
+    const double band = o.refine_band_mm > 0 ? o.refine_band_mm : kRefineBandVoxels * vox;
     const std::unique_ptr<BalloonDriver> refiner = refine(mesh_to_mask(r.balloon.mesh, g), band);
     BalloonOptions ro = bo;
     ro.first_iteration = r.balloon.iterations;
@@ -288,14 +419,7 @@ SegmentResult run(BalloonDriver& driver, const RefineFactory& refine, const Imag
     r.balloon = std::move(refined);
   }
   r.surface = r.balloon.mesh;
-  // The balloon works at the image's resolution; a coarser model (the paper's 458 points) is
-  // resampled from the finished surface, so it keeps the fine surface's accuracy.
-  if (o.output_vertices > 0) {
-    resample_to_vertex_count(r.surface, o.output_vertices);
-    if (count_self_intersections(r.surface) > 0)
-      logger().warn("resampling to {} vertices made the surface touch itself; keeping it anyway",
-                    o.output_vertices);
-  }
+  finish_surface(r, g, o);
   r.mask = mesh_to_mask(r.surface, g);
   return r;
 }
@@ -329,8 +453,8 @@ SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
   model.upper = std::max(model.upper, model.mean + model.tolerance * model.sigma);
   // Where the organ gives way to its neighbours: valleys of the density over a wider region.
   // CT: air and lung are not organs (HU images span air at -1000 to bone).
-  const bool looks_like_ct = *mn <= -900 && *mx >= 100;
-  if (looks_like_ct && model.mean < -400)
+  const bool looks_like_ct = *mn <= kAirHu && *mx >= kDenseHu;
+  if (looks_like_ct && model.mean < kLungHu)
     throw InputError(options.seed_name,
                      "lies in air or lung (about " + std::to_string(static_cast<int>(model.mean)) +
                          " HU around it); expected a seed inside a soft-tissue organ");
@@ -338,9 +462,7 @@ SegmentResult segment_from_seed(const ImageF& image, const Vec3& seed_lps,
       "organ model from the seed's {:.0f} mm neighbourhood: mode {:.1f}, sigma {:.1f}; grows "
       "within {:.1f} to {:.1f}",
       options.model_radius_mm, model.mean, model.sigma, model.lower, model.upper);
-  // Edge scale K: a quarter of the organ's intensity range per voxel. Noise inside the organ
-  // barely slows the balloon; a step to fat or a partial-volume rim nearly stops it.
-  const double K = 0.25 * (model.upper - model.lower) / g.spacing_mm.mean();
+  const double K = kEdgeScaleShare * (model.upper - model.lower) / g.spacing_mm.mean();
   IntensityDriver driver(smoothed, model, options.adapt_model, K);
   RefineFactory refine;
   if (options.refine_band_mm >= 0)
@@ -357,9 +479,9 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
   if (count_set(selected) == 0) {
     const auto ids = label_ids(labels);
     std::string present;
-    for (size_t i = 0; i < ids.size() && i < 40; ++i)
+    for (size_t i = 0; i < ids.size() && i < kLabelsListed; ++i)
       present += fmt::format("{}{}", i ? " " : "", ids[i]);
-    if (ids.size() > 40) present += " ...";
+    if (ids.size() > kLabelsListed) present += " ...";
     throw InputError(fmt::format("--label {}", label),
                      "is absent from the label map; it holds " +
                          (ids.empty() ? std::string("no labels") : "labels " + present));
@@ -377,9 +499,10 @@ SegmentResult segment_from_label(const ImageF& labels, int label, const SegmentO
     logger().warn("label {} touches the edge of the image: the organ is cut off there", label);
   ImageF field(organ.geometry);
   for (size_t i = 0; i < field.data.size(); ++i) field.data[i] = organ.data[i];
-  const double sigma = 0.5 * labels.geometry.spacing_mm.minCoeff();
+  const double sigma = kLabelSmoothingVoxels * labels.geometry.spacing_mm.minCoeff();
   const ImageF smoothed = gaussian_smooth(field, sigma);
-  MaskDriver driver(smoothed, 0.25 / labels.geometry.spacing_mm.mean());
+  // The edge scale of a 0-to-1 image.
+  MaskDriver driver(smoothed, kEdgeScaleShare / labels.geometry.spacing_mm.mean());
   double depth = 0;
   const Vec3i deep = deepest_voxel(organ, &depth);
   const Vec3 seed = labels.geometry.index_to_lps(deep.cast<double>());
