@@ -171,13 +171,14 @@ py::object medial(const std::string& out, const std::string& mask, const std::st
 }
 
 py::object build(const std::string& surface, const std::string& out, const std::string& medial_file,
-                 bool surface_only, int ties_per_point) {
+                 bool surface_only, const py::object& ties_per_point, bool paper) {
   BuildJob job;
   job.surface = surface;
   job.medial = medial_file;
   job.out = out;
   job.surface_only = surface_only;
-  job.hybrid.ties_per_point = ties_per_point;
+  if (paper) job.hybrid = HybridOptions::paper();
+  if (!ties_per_point.is_none()) job.hybrid.ties_per_point = ties_per_point.cast<int>();
   return without_gil([&] { return run_build(job).report; });
 }
 
@@ -266,12 +267,16 @@ void bind_tissue(py::module_& m) {
           "model.")
       .def_static(
           "from_files",
-          [](const std::string& surface, const std::string& medial_file,
-             const std::string& preset) {
-            return Tissue(model_from_files(surface, medial_file), simulation_preset(preset));
+          [](const std::string& surface, const std::string& medial_file, const std::string& preset,
+             bool paper) {
+            const HybridOptions options = paper ? HybridOptions::paper() : HybridOptions{};
+            return Tissue(model_from_files(surface, medial_file, options),
+                          simulation_preset(preset));
           },
           py::arg("surface"), py::arg("medial") = "", py::arg("preset") = "realtime",
-          "A closed surface mesh (LPS mm) and a medial.json (empty: the surface alone).")
+          py::arg("paper") = false,
+          "A closed surface mesh (LPS mm) and a medial.json (empty: the surface alone); "
+          "paper=True builds the paper's own model (as `build --paper`).")
       .def_property_readonly("points", &Tissue::points,
                              "Points: the surface's first, then the atoms.")
       .def_property_readonly("surface_points", &Tissue::surface_points)
@@ -446,9 +451,11 @@ PYBIND11_MODULE(_medspring, m) {
         py::arg("label") = -1, py::arg("atoms") = 24, py::arg("spokes") = 18,
         "Medial atoms and spokes (as `medspring medial`); returns its metrics.");
   m.def("build", &build, py::arg("surface"), py::arg("out"), py::arg("medial") = "",
-        py::arg("surface_only") = false, py::arg("ties_per_point") = HybridOptions{}.ties_per_point,
-        "The hybrid model (or the surface alone) into model file `out` (as `medspring build`); "
-        "returns its report.");
+        py::arg("surface_only") = false, py::arg("ties_per_point") = py::none(),
+        py::arg("paper") = false,
+        "The hybrid model (or the surface alone) into model file `out` (as `medspring build`; "
+        "paper=True: the paper's own model, as `build --paper`; ties_per_point: None for the "
+        "model's default); returns its report.");
   m.def("tune", &tune, py::arg("model"), py::arg("out"),
         py::arg("force_n") = std::vector<double>{0, 1, 0}, py::arg("min_mm") = TuneTarget{}.min_mm,
         py::arg("max_mm") = TuneTarget{}.max_mm, py::arg("method") = "both",

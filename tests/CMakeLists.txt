@@ -73,6 +73,7 @@ add_test(NAME SharedLibraries.ExportOnlyMedspringsSymbols
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/check_exports.sh $<TARGET_FILE:medspring> $<TARGET_FILE:medspring_c>)
 set_tests_properties(SharedLibraries.ExportOnlyMedspringsSymbols PROPERTIES LABELS quick)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp e2e/test_cli_limits.cpp e2e/test_cli_surfaces.cpp
+  e2e/test_cli_bench.cpp
   LIBS medspring_mesh)
 medspring_test(test_cli_inputs SOURCES e2e/test_cli_inputs.cpp LIBS medspring_mesh)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)

@@ -114,9 +114,9 @@ std::string BulletSoftBody::settings() const {
   return fmt::format(
       "btDefaultSoftBodySolver (CPU, one thread), {} position iterations, kLST {:g}, kAST {:g}, "
       "kDP {:g}, kMT {:g} (pose matching), links on the edges and bending links, total mass "
-      "{:g} kg, return forces {:g} N/m, collisions off, dt {:g} s, Bullet {}",
+      "{:g} kg, return forces {:g} N/m, collisions off, dt {:g} s, Bullet {}.{:02d}",
       c.piterations, mat->m_kLST, mat->m_kAST, c.kDP, c.kMT, m->body->getTotalMass(), m->k_return,
-      m->dt, btGetVersion());
+      m->dt, btGetVersion() / 100, btGetVersion() % 100);
 }
 
 int BulletSoftBody::links() const {

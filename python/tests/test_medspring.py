@@ -1,6 +1,7 @@
 """The Python module: the stages on the phantom, a grasp with numpy arrays in mm and N, the
 real-time loop driven from a Python thread, and bad input raising with the CLI's messages."""
 
+import json
 import threading
 import time
 
@@ -129,3 +130,22 @@ def test_a_step_that_fails_raises_and_reset_makes_it_usable(phantom_models):
     t.reset()
     assert t.time == 0 and t.tools == []
     assert issubclass(medspring.SimulationError, RuntimeError)
+
+
+def test_paper_builds_the_papers_own_model(phantom_models, workdir):
+    surface = str(workdir / "segment" / "surface.ply")
+    medial_file = str(workdir / "medial" / "medial.json")
+    paper = medspring.build(surface, str(workdir / "paper.json"), medial=medial_file, paper=True)
+    ours = phantom_models["hybrid"]
+    assert paper["kind"] == "hybrid" and paper["atoms"] == ours["atoms"]
+    assert paper["fill_in_ties"] == 0 and ours["fill_in_ties"] > 0
+    assert paper["volume_modulus_pa"] == 0 and ours["volume_modulus_pa"] > 0
+    # No return springs on the atoms: one per surface point only.
+    assert paper["springs"]["return"] == paper["surface_points"]
+    assert ours["springs"]["return"] == ours["points"]
+    assert paper["springs"]["skeleton"] < ours["springs"]["skeleton"]  # no skeleton bending
+    doc = json.load(open(workdir / "paper.json"))
+    assert doc["damper_mode"] == "along-spring-everywhere"
+    assert "clusters" not in doc  # ties that keep only their lengths
+    t = medspring.Tissue.from_files(surface, medial_file, paper=True)
+    assert t.points == paper["points"]
