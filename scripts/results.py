@@ -5,6 +5,7 @@ step against C++'s; writes each figure with the command that made it, the machin
 
     python3 scripts/results.py [--out DIR] [--only SECTION,...] [--quick]
     python3 scripts/results.py check        # the README's headline table against the page
+    python3 scripts/results.py selftest     # the check catches a changed headline value
 
 It is long work (about an hour on a 2-core machine): a script, not a CI step. --only reruns some
 sections and keeps the others' figures (docs/results.json holds every figure with its command,
@@ -300,7 +301,28 @@ def check(readme, page):
     return problems
 
 
+def selftest(readme, page):
+    """The check catches a headline value that is not the page's: one changed value must fail."""
+    import tempfile
+    text = readme.read_text()
+    begin = text.index(HEAD_BEGIN)
+    row = text.index("\n| ", text.index("|---|", begin)) + 1
+    cells = text[row:text.index("\n", row)].split("|")
+    cells[2] = " " + cells[2].strip() + "0 "
+    with tempfile.NamedTemporaryFile("w", suffix=".md", delete=False) as f:
+        f.write(text[:row] + "|".join(cells) + text[text.index("\n", row):])
+    problems = check(pathlib.Path(f.name), page)
+    os.unlink(f.name)
+    return problems
+
+
 def main():
+    if sys.argv[1:2] == ["selftest"]:
+        readme = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else README
+        page = pathlib.Path(sys.argv[3]) if len(sys.argv) > 3 else ROOT / "docs" / "results.md"
+        caught = selftest(readme, page)
+        print("\n".join(caught) or "results: a changed headline value went unnoticed")
+        sys.exit(0 if caught else 1)
     if sys.argv[1:2] == ["check"]:
         readme = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else README
         page = pathlib.Path(sys.argv[3]) if len(sys.argv) > 3 else ROOT / "docs" / "results.md"

@@ -99,3 +99,14 @@ add_test(NAME ablation.docs_table
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/ablation.py check
     ${PROJECT_SOURCE_DIR}/docs/ablation.csv ${PROJECT_SOURCE_DIR}/docs/hybrid.md)
 set_tests_properties(ablation.smoke ablation.docs_table PROPERTIES LABELS quick TIMEOUT 120)
+
+# The README's headline figures are on docs/results.md with the same values, each under its
+# command, machine and date; and the check catches a value that is not.
+add_test(NAME Docs.ReadmeHeadlineFiguresAreOnTheResultsPage
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/results.py check
+                 ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/results.md)
+add_test(NAME Docs.TheResultsCheckCatchesAChangedFigure
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/results.py selftest
+                 ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/results.md)
+set_tests_properties(Docs.ReadmeHeadlineFiguresAreOnTheResultsPage
+                     Docs.TheResultsCheckCatchesAChangedFigure PROPERTIES LABELS quick)
