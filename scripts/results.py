@@ -152,6 +152,25 @@ def bench(page, quick):
             page.add("Speed", f"{v} vertices: chebyshev / Bullet", f"{ratio:.2f}", cmd)
 
 
+def roofline(page, quick):
+    j, cmd = page.run([CLI, "-q", "bench", "--roofline", "--sizes", "642,2562" if quick else "642,2562,10242,40962",
+                       "--seconds", "0.2" if quick else "1", "--json"])
+    m = j["machine"]
+    page.add("Roofline", "memory bandwidth (STREAM triad, 192 MiB), 1 / 2 threads",
+             f"{m['triad_gbs_1_thread']:.1f} / {m['triad_gbs_2_threads']:.1f} GB/s", cmd)
+    page.add("Roofline", "FMA peak of one core, AVX2 / AVX-512",
+             f"{m['fma_gflops_avx2']:.1f} / {m['fma_gflops_avx512']:.1f} GFLOP/s", cmd)
+    for r in j["rows"]:
+        v = r["vertices"]
+        page.add("Roofline", f"{v} vertices: operations and bytes streamed per spring",
+                 f"{r['flops'] / r['springs']:.1f} / {r['bytes_streamed'] / r['springs']:.1f}", cmd)
+        page.add("Roofline", f"{v} vertices: one iteration", f"{1e6 * r['seconds_per_iteration']:.1f} us", cmd)
+        page.add("Roofline", f"{v} vertices: GFLOP/s, GB/s streamed, the triad's GB/s over its working set",
+                 f"{r['gflops']:.2f}, {r['gbs_streamed']:.1f}, {r['working_set_bandwidth_gbs']:.1f}", cmd)
+        page.add("Roofline", f"{v} vertices: bound, and the share of it reached",
+                 f"{r['bound']}, {100 * r['gflops'] / r['bound_gflops']:.0f}%", cmd)
+
+
 def kidney_speed(page, quick):
     kl = page.out / "kl"
     if not (kl / "hybrid.json").exists():
@@ -199,8 +218,8 @@ def python_cost(page, quick):
 
 
 SECTION_TITLES = {"segmentation": "Segmentation", "pipeline": "Pipeline", "validation": "Validation",
-                  "bench": "Speed", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding"}
-SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench,
+                  "bench": "Speed", "roofline": "Roofline", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding"}
+SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench, "roofline": roofline,
             "kidney": kidney_speed, "loop": loop, "python": python_cost}
 
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli_common.hpp"
@@ -11,7 +12,10 @@
 #include "medspring/core/log.hpp"
 #include "medspring/core/progress.hpp"
 #include "medspring/interact/simulation.hpp"
+#include "medspring/mesh/icosphere.hpp"
 #include "medspring/model/model_io.hpp"
+#include "medspring/model/surface_model.hpp"
+#include "roofline.hpp"
 #include "solver_bench.hpp"
 
 namespace medspring::cli {
@@ -30,6 +34,7 @@ struct BenchArgs {
   double dt = 1e-3;
   bool json = false;
   bool accuracy = true;
+  bool roofline = false;
 };
 
 std::vector<int> icosphere_levels(const std::string& sizes) {
@@ -175,6 +180,80 @@ void run_bench(const BenchArgs& a) {
   if (a.accuracy) print_accuracy(a, levels, cases);
 }
 
+nlohmann::json roofline_json(const bench::MachineLimits& m,
+                             const std::vector<bench::RooflineRow>& rows) {
+  nlohmann::json out = {{"machine",
+                         {{"triad_gbs_1_thread", m.bandwidth_gbs_1},
+                          {"triad_gbs_2_threads", m.bandwidth_gbs_2},
+                          {"fma_gflops_avx2", m.fma_gflops_avx2},
+                          {"fma_gflops_avx512", m.fma_gflops_avx512},
+                          {"l2_bytes", m.l2_bytes},
+                          {"l3_bytes", m.l3_bytes}}},
+                        {"rows", nlohmann::json::array()}};
+  for (const auto& r : rows)
+    out["rows"].push_back({{"vertices", r.vertices},
+                           {"springs", r.cost.springs},
+                           {"incidences", r.cost.incidences},
+                           {"flops", r.cost.flops},
+                           {"bytes_touched", r.cost.bytes_touched},
+                           {"bytes_streamed", r.cost.bytes_streamed},
+                           {"seconds_per_iteration", r.seconds_per_iteration},
+                           {"gflops", r.gflops},
+                           {"gbs_streamed", r.gbs_streamed},
+                           {"intensity", r.intensity},
+                           {"working_set_bandwidth_gbs", r.bandwidth_gbs},
+                           {"bound", r.bound},
+                           {"bound_gflops", r.bound_gflops}});
+  return out;
+}
+
+void print_roofline(const bench::MachineLimits& m, const std::vector<bench::RooflineRow>& rows) {
+  std::printf(
+      "machine: triad %.1f GB/s on 1 thread, %.1f on 2; FMA %.1f GFLOP/s (AVX2), %.1f (AVX-512) "
+      "on 1 core; L2 %ld KiB, L3 %ld MiB\n",
+      m.bandwidth_gbs_1, m.bandwidth_gbs_2, m.fma_gflops_avx2, m.fma_gflops_avx512,
+      m.l2_bytes >> 10, m.l3_bytes >> 20);
+  std::printf("%8s %8s %10s %10s %10s %9s %9s %9s %9s %8s %8s %8s %8s %8s\n", "vertices", "springs",
+              "flops/it", "touched", "streamed", "flops/sp", "bytes/sp", "us/it", "GFLOP/s", "GB/s",
+              "ws GB/s", "flop/B", "bound", "of bound");
+  for (const auto& r : rows)
+    std::printf(
+        "%8d %8ld %10.3g %10.3g %10.3g %9.1f %9.1f %9.1f %9.2f %8.2f %8.1f %8.3f %8s %7.0f%%\n",
+        r.vertices, r.cost.springs, r.cost.flops, r.cost.bytes_touched, r.cost.bytes_streamed,
+        r.cost.flops / r.cost.springs, r.cost.bytes_streamed / r.cost.springs,
+        1e6 * r.seconds_per_iteration, r.gflops, r.gbs_streamed, r.bandwidth_gbs, r.intensity,
+        r.bound.c_str(), 100 * r.gflops / r.bound_gflops);
+}
+
+// The Chebyshev solver at a fixed iteration count on one thread, each size placed against the
+// machine's measured limits.
+void run_roofline(const BenchArgs& a) {
+  const std::vector<int> levels = icosphere_levels(a.sizes);
+  const bench::MachineLimits limits = bench::measure_machine();
+  std::vector<bench::BenchCase> cases;
+  for (int level : levels) {
+    bench::BenchCase c;
+    c.global_step = GlobalStep::Chebyshev;
+    c.level = level;
+    c.iterations = a.iterations;
+    c.dt = a.dt;
+    cases.push_back(c);
+  }
+  const auto records = bench::run_cases(cases, a.seconds, 5);
+  std::vector<bench::RooflineRow> rows;
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const auto& r = records[k];
+    const bench::IterationCost cost =
+        bench::chebyshev_iteration_cost(build_surface_model(make_icosphere(cases[k].level, 30)));
+    rows.push_back(bench::roofline_row(r.vertices, cost,
+                                       1e-6 * r.us_per_step / r.iterations_per_step, limits));
+  }
+  if (a.json)
+    std::printf("%s\n", roofline_json(limits, rows).dump(2).c_str());
+  else
+    print_roofline(limits, rows);
+}
+
 }  // namespace
 
 Command register_bench(CLI::App& app) {
@@ -206,7 +285,11 @@ Command register_bench(CLI::App& app) {
   sub->add_flag("--json", a->json, "Print the records as a JSON array instead of a table");
   sub->add_flag("!--no-accuracy", a->accuracy,
                 "Skip the fast solver's distance to converged implicit Euler");
-  return {sub, [a] { run_bench(*a); }};
+  sub->add_flag("--roofline", a->roofline,
+                "Measure this machine's memory bandwidth and FMA peak, and place the Chebyshev "
+                "solver's iterations at --sizes against them (bytes and operations counted from "
+                "the kernels)");
+  return {sub, [a] { a->roofline ? run_roofline(*a) : run_bench(*a); }};
 }
 
 }  // namespace medspring::cli
