@@ -127,13 +127,15 @@ py::object without_gil(const F& job) {
   return to_python(result);
 }
 
-py::object phantom(const std::string& out, unsigned seed, double noise_hu) {
-  if (!(noise_hu >= 0))
-    throw InputError("noise_hu", "expected a non-negative standard deviation in HU");
-  KidneyPhantomOptions o;
-  o.seed = seed;
-  o.noise_hu = noise_hu;
-  return without_gil([&] { return run_phantom(out, o); });
+py::object phantom(const std::string& out, unsigned seed, double noise_hu, const std::string& organ,
+                   double voxel_mm) {
+  PhantomJob job;
+  job.out = out;
+  job.seed = seed;
+  job.noise_hu = noise_hu;
+  job.organ = organ;
+  job.voxel_mm = voxel_mm;
+  return without_gil([&] { return run_phantom(job); });
 }
 
 py::object segment(const std::string& out, const std::string& image, const std::string& seed_ras,
@@ -438,8 +440,9 @@ PYBIND11_MODULE(_medspring, m) {
     }
   });
   m.def("phantom", &phantom, py::arg("out"), py::arg("seed") = 1u, py::arg("noise_hu") = 12.0,
-        "Writes the kidney phantom (ct.nii.gz, mask.nii.gz, phantom.json) into `out`; returns "
-        "phantom.json.");
+        py::arg("organ") = "kidney", py::arg("voxel_mm") = 0.0,
+        "Writes a phantom (organ: kidney or heart; ct.nii.gz, mask.nii.gz, phantom.json) into "
+        "`out`, as `medspring phantom`; returns phantom.json.");
   m.def("segment", &segment, py::arg("out"), py::arg("image") = "", py::arg("seed_ras") = "",
         py::arg("seed_lps") = "", py::arg("seed_voxel") = "", py::arg("label_map") = "",
         py::arg("label") = -1, py::arg("vertices") = 0, py::arg("edge_mm") = 0.0,

@@ -56,7 +56,9 @@ void build_models_first(ViewArgs& args) {
       args.out.empty() ? fs::temp_directory_path() / "medspring-view" : fs::path(args.out);
   fs::create_directories(dir);
   if (args.demo) {
-    const nlohmann::json p = run_phantom((dir / "phantom").string());
+    PhantomJob job;
+    job.out = (dir / "phantom").string();
+    const nlohmann::json p = run_phantom(job);
     args.seed.lps = std::to_string(p["kidney_center_lps_mm"][0].get<double>()) + "," +
                     std::to_string(p["kidney_center_lps_mm"][1].get<double>()) + "," +
                     std::to_string(p["kidney_center_lps_mm"][2].get<double>());

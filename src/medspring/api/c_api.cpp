@@ -162,7 +162,9 @@ medspring_status medspring_write_phantom(const char* folder, double seed_lps_mm[
   return guarded([&] {
     need(folder, "folder");
     need(seed_lps_mm, "seed_lps_mm");
-    const nlohmann::json j = medspring::run_phantom(folder);
+    medspring::PhantomJob job;
+    job.out = folder;
+    const nlohmann::json j = medspring::run_phantom(job);
     for (int k = 0; k < 3; ++k) seed_lps_mm[k] = j["kidney_center_lps_mm"][k].get<double>();
   });
 }

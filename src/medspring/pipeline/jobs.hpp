@@ -20,10 +20,23 @@
 
 namespace medspring {
 
-/// @brief Writes the kidney phantom into folder `out`: ct.nii.gz (HU), mask.nii.gz (its exact
-/// mask) and phantom.json (the grid, a seed inside the kidney in LPS and RAS mm); returns
-/// phantom.json's content.
-nlohmann::json run_phantom(const std::string& out, const KidneyPhantomOptions& options = {});
+/// @brief Everything `medspring phantom` is asked to do.
+struct PhantomJob {
+  std::string out;
+  std::string organ = "kidney";  ///< kidney, or heart (a thick wall around a ridged cavity)
+  std::uint32_t seed = 1;        ///< the noise's seed
+  double noise_hu = 12;          ///< the noise's standard deviation (HU)
+  double voxel_mm = 0;    ///< isotropic voxels over the same field of view (0: the phantom's own)
+  bool contrast = false;  ///< heart: contrast-enhanced blood (350 HU)
+  bool dicom = false;     ///< also the CT as a DICOM series in ct_dicom/
+};
+
+/// @brief Writes a phantom into folder `job.out`: ct.nii.gz (HU), mask.nii.gz (its exact mask)
+/// and phantom.json (the grid, a seed inside the organ in RAS mm, the kidney's centre in LPS
+/// and RAS mm); the heart also cavity_mask.nii.gz and labels.nii.gz. Returns phantom.json's
+/// content.
+/// @throws InputError for settings out of range
+nlohmann::json run_phantom(const PhantomJob& job);
 
 /// @brief Everything `medspring segment` is asked to do.
 struct SegmentJob {
