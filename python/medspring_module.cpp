@@ -226,8 +226,9 @@ py::object pipeline(const std::string& out, const std::string& image, const std:
                     const std::string& seed_lps, const std::string& seed_voxel,
                     const std::string& reference, int vertices,
                     const std::vector<std::string>& scenarios, bool tune_model, int frame_every,
-                    bool progress) {
+                    bool progress, bool paper) {
   PipelineJob job;
+  job.paper = paper;
   job.out = out;
   job.segment.image = image;
   job.segment.seed.ras = seed_ras;
@@ -476,9 +477,9 @@ PYBIND11_MODULE(_medspring, m) {
         py::arg("seed_lps") = "", py::arg("seed_voxel") = "", py::arg("reference") = "",
         py::arg("vertices") = PipelineJob{}.vertices,
         py::arg("scenarios") = PipelineJob{}.scenarios, py::arg("tune") = true,
-        py::arg("frame_every") = 0, py::arg("progress") = false,
-        "Segment, medial, build, tune and simulate in one go (as `medspring pipeline`); returns "
-        "pipeline.json.");
+        py::arg("frame_every") = 0, py::arg("progress") = false, py::arg("paper") = false,
+        "Segment, medial, build, tune and simulate in one go (as `medspring pipeline`; "
+        "paper=True: the paper's own models, as `pipeline --paper`); returns pipeline.json.");
   bind_tissue(m);
   bind_loop(m);
 }

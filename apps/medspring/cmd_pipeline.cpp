@@ -34,9 +34,11 @@ Command register_pipeline(CLI::App& app) {
                   "smallest voxel")
       ->capture_default_str();
   sub->add_option("--ties-per-point", job->ties_per_point,
-                  "Atoms each surface point is tied to, 0 to 24 (more: closer to a finite-element "
-                  "solid, slower steps; docs/validation.md)")
-      ->capture_default_str();
+                  "Atoms each surface point is tied to, 0 to 24 (default 2, 0 with --paper; "
+                  "more: closer to a finite-element solid, slower steps; docs/validation.md)");
+  sub->add_flag("--paper", job->paper,
+                "The paper's own models (as `build --paper`), tuned by the paper's scaling (c, m "
+                "and k together, as `tune --scaling paper`)");
   sub->add_option("--scenarios", job->scenarios, "Presets or scenario files to run on both models")
       ->delimiter(',')
       ->capture_default_str();

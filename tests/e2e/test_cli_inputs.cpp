@@ -136,3 +136,25 @@ TEST(CliInputs, TheBalloonOfAMaskIsItsSegmentation) {
       hausdorff95(read_mesh(d / "fine" / "surface.ply"), read_mesh(d / "coarse" / "surface.ply")),
       2.5);
 }
+
+TEST(CliInputs, PipelineWithPaperBuildsAndTunesThePapersOwnModels) {
+  TempDir dir("medspring-pipeline-paper");
+  run_ok("phantom --voxel-mm 3 --out " + (dir / "p").string());
+  run_ok("pipeline --image " + (dir / "p" / "ct.nii.gz").string() +
+         " --seed-ras=0,0,0 --paper --no-figures --scenarios grasp --frame-every -1 --out " +
+         (dir / "out").string());
+  const nlohmann::json summary = read_json(dir / "out" / "pipeline.json");
+  EXPECT_EQ(summary["models"], "the paper's (--paper)");
+  EXPECT_EQ(summary["tune"]["chosen"]["scaling"], "paper");
+  for (const char* file : {"hybrid.json", "surface_only.json"}) {
+    const nlohmann::json model = read_json(dir / "out" / file);
+    EXPECT_EQ(model["damper_mode"], "along-spring-everywhere") << file;
+    EXPECT_FALSE(model.contains("volume")) << file;
+  }
+  const nlohmann::json hybrid = read_json(dir / "out" / "hybrid.json");
+  const auto& report = hybrid["report"];
+  EXPECT_FALSE(hybrid.contains("clusters"));  // ties that keep only their lengths
+  EXPECT_EQ(report["fill_in_ties"], 0);
+  EXPECT_EQ(report["springs"]["return"], report["surface_points"]);  // none on the atoms
+  EXPECT_GT(report["atoms"].get<int>(), 0);
+}

@@ -162,7 +162,11 @@ struct PipelineJob {
   SegmentJob segment;  ///< image and seed, label map and label, or mask; reference; its out and
                        ///< vertices are set by the pipeline
   int vertices = 458;  ///< surface resolution (the paper's kidney: 458 points)
-  int ties_per_point = HybridOptions{}.ties_per_point;  ///< atoms each surface point is tied to
+  /// Atoms each surface point is tied to (-1: the model's own, 2, or 0 with `paper`).
+  int ties_per_point = -1;
+  /// The paper's own models (HybridOptions::paper(), and its surface's dampers for the surface
+  /// alone), tuned by the paper's scaling (c, m and k together).
+  bool paper = false;
   std::string out;
   std::vector<std::string> scenarios = {"global-force", "release", "grasp", "probe"};
   int frame_every = 0;   ///< steps between frames (0: about 30 per simulated second; -1: none)

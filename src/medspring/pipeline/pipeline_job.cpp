@@ -44,7 +44,7 @@ void validate_pipeline(const PipelineJob& job) {
   if (job.tune && !(job.tune_mm > 0 && std::isfinite(job.tune_mm)))
     throw InputError("--tune-mm " + std::to_string(job.tune_mm), "expected a positive depth in mm");
   const int atoms = MedialOptions{}.atoms;
-  if (job.ties_per_point < 0 || job.ties_per_point > atoms)
+  if (job.ties_per_point < -1 || job.ties_per_point > atoms)
     throw InputError("--ties-per-point " + std::to_string(job.ties_per_point),
                      "expected 0 to " + std::to_string(atoms) +
                          " atoms per surface point (the pipeline's medial representation has " +
@@ -88,7 +88,8 @@ Built build_models(const PipelineJob& job, const fs::path& dir) {
   build.surface = (dir / "segment" / "surface.ply").string();
   build.medial = (dir / "medial" / "medial.json").string();
   build.out = (dir / "untuned" / "hybrid.json").string();
-  build.hybrid.ties_per_point = job.ties_per_point;
+  if (job.paper) build.hybrid = HybridOptions::paper();
+  if (job.ties_per_point >= 0) build.hybrid.ties_per_point = job.ties_per_point;
   fs::create_directories(dir / "untuned");
   Built b{run_build(build), {}};
   build.surface_only = true;
@@ -111,16 +112,17 @@ std::pair<double, double> tune_hybrid(const PipelineJob& job, const fs::path& di
   tune.target.radius_mm = kTuneRadiusMm;
   tune.target.min_mm = (1 - kTuneTolerance) * job.tune_mm;
   tune.target.max_mm = (1 + kTuneTolerance) * job.tune_mm;
+  if (job.paper) tune.scaling = "paper";
   summary["tune"] = run_tune(tune);
   return {summary["tune"]["chosen"]["surface_scale"], summary["tune"]["chosen"]["interior_scale"]};
 }
 
 // The tuned models (the surface-only one takes the hybrid's surface parameters), written.
 std::pair<SpringModel, SpringModel> write_tuned(const Built& b, std::pair<double, double> scale,
-                                                const fs::path& dir) {
+                                                TuneScaling scaling, const fs::path& dir) {
   const auto [surface_scale, interior_scale] = scale;
-  SpringModel hybrid = scaled_model(b.hybrid.model, surface_scale, interior_scale);
-  SpringModel surface = scaled_model(b.surface.model, surface_scale, 1.0);
+  SpringModel hybrid = scaled_model(b.hybrid.model, surface_scale, interior_scale, scaling);
+  SpringModel surface = scaled_model(b.surface.model, surface_scale, 1.0, scaling);
   const nlohmann::json tuned = {{"surface_scale", surface_scale},
                                 {"interior_scale", interior_scale}};
   nlohmann::json hybrid_prov = b.hybrid.provenance, surface_prov = b.surface.provenance;
@@ -192,6 +194,7 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
       dir, {"segment", "medial", "untuned", "tune", "hybrid.json", "surface_only.json", "simulate",
             "figures", "pipeline.json", "report.md"});
   nlohmann::json summary;
+  summary["models"] = job.paper ? "the paper's (--paper)" : "medspring's defaults";
   SegmentJob seg = job.segment;
   seg.progress = job.progress;
   seg.out = (dir / "segment").string();
@@ -204,7 +207,9 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   const Built built = build_models(job, dir);
   summary["hybrid"] = built.hybrid.report;
   summary["surface_only"] = built.surface.report;
-  const auto [hybrid, surface] = write_tuned(built, tune_hybrid(job, dir, summary), dir);
+  const auto [hybrid, surface] =
+      write_tuned(built, tune_hybrid(job, dir, summary),
+                  job.paper ? TuneScaling::Paper : TuneScaling::Stiffness, dir);
   const std::vector<Scenario> resolved = resolve_scenarios(job, hybrid);
   summary["scenarios"] = run_scenarios(job, resolved, hybrid, surface, dir);
   std::map<std::string, Scenario> by_name;
@@ -212,7 +217,8 @@ nlohmann::json run_pipeline(const PipelineJob& job) {
   summary["figures"] = figures(job, dir, hybrid, surface, by_name);
   write_file_atomic(dir / "pipeline.json", summary.dump(2) + "\n");
   write_file_atomic(dir / "report.md",
-                    "# medspring pipeline report\n\nInput: " + input_text(job.segment) + "\n\n" +
+                    "# medspring pipeline report\n\nInput: " + input_text(job.segment) +
+                        ". Models: " + summary["models"].get<std::string>() + ".\n\n" +
                         pipeline_markdown(summary));
   outputs.commit();
   return summary;
