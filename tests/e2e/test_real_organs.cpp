@@ -46,7 +46,9 @@ void expect_holds_and_recovers(const nlohmann::json& j) {
     EXPECT_TRUE(j["scenarios"][s]["hybrid"]["return_to_rest_s"].is_number())
         << s << " never came back within 0.5 mm RMS";
   const auto& rel = j["scenarios"]["release"]["hybrid"]["return_to_rest_s"];
-  if (rel.is_number()) EXPECT_LT(rel.get<double>(), 2.0);
+  if (rel.is_number()) {
+    EXPECT_LT(rel.get<double>(), 2.0);
+  }
   EXPECT_EQ(j["scenarios"]["grasp"]["hybrid"]["max_inverted_triangles"].get<int>(), 0);
 }
 

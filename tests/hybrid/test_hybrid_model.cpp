@@ -99,12 +99,17 @@ TEST(HybridModel, ThePapersPresetIsThePapersModel) {
       ++ties_of[s.points[1]];
     }
     // Skeleton springs join two atoms only: no 3-point (bending) springs.
-    if (s.family == SpringFamily::Skeleton) EXPECT_EQ(s.count, 2);
+    if (s.family == SpringFamily::Skeleton) {
+      EXPECT_EQ(s.count, 2);
+    }
     // Return springs hold surface points only.
-    if (s.family == SpringFamily::Return) EXPECT_LT(s.points[0], ns);
+    if (s.family == SpringFamily::Return) {
+      EXPECT_LT(s.points[0], ns);
+    }
     // Equation 1's dampers on every spring but the zero-length return springs (none by default).
-    if (s.family != SpringFamily::Return)
+    if (s.family != SpringFamily::Return) {
       EXPECT_GT(s.damping, 0.0) << family_name(s.family) << " spring without its damper";
+    }
   }
   for (const auto& [v, n] : ties_of) EXPECT_EQ(n, 1) << "surface point " << v;
   EXPECT_EQ(m.count(SpringFamily::Tie), r.spokes_kept);

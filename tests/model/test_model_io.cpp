@@ -79,7 +79,9 @@ void expect_same_model(const SpringModel& a, const SpringModel& b) {
       EXPECT_EQ(sa[k].rest, sb[k].rest) << at;
       EXPECT_EQ(sa[k].offset, sb[k].offset) << at;
       EXPECT_EQ(sa[k].cluster, sb[k].cluster) << at;
-      if (sa[k].cluster >= 0) EXPECT_EQ(sa[k].rest_vector, sb[k].rest_vector) << at;
+      if (sa[k].cluster >= 0) {
+        EXPECT_EQ(sa[k].rest_vector, sb[k].rest_vector) << at;
+      }
       expect_rel(sb[k].stiffness, sa[k].stiffness, at + " stiffness");
       expect_rel(sb[k].damping, sa[k].damping, at + " damping");
     }

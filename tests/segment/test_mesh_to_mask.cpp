@@ -30,7 +30,9 @@ TEST(MeshToMask, SphereVolumeMatchesVoxelCount) {
   for (int k = 0; k < g.size[2]; ++k)
     for (int j = 0; j < g.size[1]; ++j)
       for (int i = 0; i < g.size[0]; ++i)
-        if (m.at(i, j, k)) ASSERT_LT((g.index_to_lps(Vec3(i, j, k)) - centre).norm(), 12.0 + 1e-9);
+        if (m.at(i, j, k)) {
+          ASSERT_LT((g.index_to_lps(Vec3(i, j, k)) - centre).norm(), 12.0 + 1e-9);
+        }
 }
 
 TEST(MeshToMask, BoxCountsExactly) {
