@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -162,8 +163,8 @@ struct PipelineJob {
   SegmentJob segment;  ///< image and seed, label map and label, or mask; reference; its out and
                        ///< vertices are set by the pipeline
   int vertices = 458;  ///< surface resolution (the paper's kidney: 458 points)
-  /// Atoms each surface point is tied to (-1: the model's own, 2, or 0 with `paper`).
-  int ties_per_point = -1;
+  /// Atoms each surface point is tied to (none: the model's own, 2, or 0 with `paper`).
+  std::optional<int> ties_per_point;
   /// The paper's own models (HybridOptions::paper(), and its surface's dampers for the surface
   /// alone), tuned by the paper's scaling (c, m and k together).
   bool paper = false;

@@ -44,8 +44,8 @@ void validate_pipeline(const PipelineJob& job) {
   if (job.tune && !(job.tune_mm > 0 && std::isfinite(job.tune_mm)))
     throw InputError("--tune-mm " + std::to_string(job.tune_mm), "expected a positive depth in mm");
   const int atoms = MedialOptions{}.atoms;
-  if (job.ties_per_point < -1 || job.ties_per_point > atoms)
-    throw InputError("--ties-per-point " + std::to_string(job.ties_per_point),
+  if (job.ties_per_point && (*job.ties_per_point < 0 || *job.ties_per_point > atoms))
+    throw InputError("--ties-per-point " + std::to_string(*job.ties_per_point),
                      "expected 0 to " + std::to_string(atoms) +
                          " atoms per surface point (the pipeline's medial representation has " +
                          std::to_string(atoms) + " atoms)");
@@ -89,7 +89,7 @@ Built build_models(const PipelineJob& job, const fs::path& dir) {
   build.medial = (dir / "medial" / "medial.json").string();
   build.out = (dir / "untuned" / "hybrid.json").string();
   if (job.paper) build.hybrid = HybridOptions::paper();
-  if (job.ties_per_point >= 0) build.hybrid.ties_per_point = job.ties_per_point;
+  if (job.ties_per_point) build.hybrid.ties_per_point = *job.ties_per_point;
   fs::create_directories(dir / "untuned");
   Built b{run_build(build), {}};
   build.surface_only = true;
