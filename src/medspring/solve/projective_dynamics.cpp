@@ -314,91 +314,124 @@ ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions
   }
 }
 
+namespace {
+// The diagonal of the global matrix S = M/dt^2 + C/dt + sum (k + c/dt) A^T A (the same for x, y
+// and z), for the spectrum and the Jacobi sweep.
+std::vector<double> global_diagonal(const SpringModel& model, double dt) {
+  const int n = model.num_points();
+  std::vector<double> diag(n);
+  for (int i = 0; i < n; ++i) diag[i] = model.mass[i] / (dt * dt) + model.point_damping[i] / dt;
+  for (const Spring& sp : model.springs)
+    for (int a = 0; a < sp.count; ++a)
+      diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
+  return diag;
+}
+
+// sweep_spectrum with P the interior's preconditioner over every point, less the clusters'
+// turns and with the volume term's rank-one part, as the sweep uses it.
+std::pair<double, double> preconditioned_spectrum(const SpringModel& model, double dt,
+                                                  const std::vector<double>& diag) {
+  const int n = model.num_points();
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  const Eigen::SparseMatrix<double> P = interior_preconditioner(model, dt, diag, all, n);
+  Cholesky3 factor;
+  if (!factor.factor(P))
+    throw InputError(
+        "projective solver",
+        "the interior's preconditioner is not positive definite (are all masses positive?)");
+  using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  // P as the sweep uses it: less the clusters' turns, with the volume term's rank-one part.
+  Eigen::VectorXd u;
+  const double coef = volume_rank_one(model, model.rest_positions, u);
+  LowRankCorrection low_rank;
+  low_rank.build(model, all, n, P, factor.order(), interior_spring,
+                 std::vector<double>(u.data(), u.data() + u.size()), coef);
+  return sweep_spectrum(
+      model, dt,
+      [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+        const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
+        Eigen::VectorXd out =
+            Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
+        low_rank.add_product(v.data(), out.data());
+        return out;
+      },
+      [&](Eigen::VectorXd& v) {
+        low_rank.solve(v.data(), [&](double* y4) { factor.solve_in_order(y4); });
+      });
+}
+
+// sweep_spectrum with P S's diagonal.
+std::pair<double, double> diagonal_spectrum(const SpringModel& model, double dt,
+                                            const std::vector<double>& diag) {
+  return sweep_spectrum(
+      model, dt,
+      [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+        Eigen::VectorXd out(v.size());
+        for (Eigen::Index i = 0; i < v.size(); ++i) out[i] = diag[i / 3] * v[i];
+        return out;
+      },
+      [&](Eigen::VectorXd& v) {
+        for (Eigen::Index i = 0; i < v.size(); ++i) v[i] /= diag[i / 3];
+      });
+}
+}  // namespace
+
 bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   if (dt == m_dt && fixed == m_fixed) return false;
   m_dt = dt;
   m_fixed = fixed;
+  index_points(fixed);
+  const std::vector<double> diag = global_diagonal(m_model, dt);
+  // The spectrum of the whole model's iteration, so a grasp does not recompute it.
+  if (m_options.global_step != GlobalStep::Direct && dt != m_spectrum_dt)
+    estimate_sweep_spectrum(dt, diag);
+  choose_global_step(dt);
+  if (m_global == GlobalStep::Chebyshev)
+    prepare_sweep(dt, diag);
+  else
+    prepare_direct(dt);
+  return true;
+}
+
+void ProjectiveSolver::index_points(const std::vector<int>& fixed) {
   const int n = m_model.num_points();
   m_free_index.assign(n, -1);
   m_fixed_index.assign(n, -1);
   m_free.clear();
   int nf = 0, nc = 0;
-  {
-    size_t c = 0;
-    for (int i = 0; i < n; ++i) {
-      if (c < fixed.size() && fixed[c] == i) {
-        m_fixed_index[i] = nc++;
-        ++c;
-      } else {
-        m_free_index[i] = nf++;
-        m_free.push_back(i);
-      }
-    }
-  }
-  // The global matrix S = M/dt^2 + C/dt + sum (k + c/dt) A^T A (the same for x, y and z): its
-  // diagonal first, for the spectrum and the Jacobi sweep.
-  std::vector<double> diag(n);
-  for (int i = 0; i < n; ++i) diag[i] = m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt;
-  for (const Spring& sp : m_model.springs)
-    for (int a = 0; a < sp.count; ++a)
-      diag[sp.points[a]] += (sp.stiffness + sp.damping / dt) * sp.weights[a] * sp.weights[a];
-  const bool sweep_wanted = m_options.global_step != GlobalStep::Direct;
-  if (sweep_wanted && dt != m_spectrum_dt) {
-    // The spectrum of the whole model's iteration, so a grasp does not recompute it.
-    double lo = 0, hi = 0;
-    if (m_preconditioned) {
-      std::vector<int> all(n);
-      for (int i = 0; i < n; ++i) all[i] = i;
-      const Eigen::SparseMatrix<double> P = interior_preconditioner(m_model, dt, diag, all, n);
-      Cholesky3 factor;
-      if (!factor.factor(P))
-        throw InputError(
-            "projective solver",
-            "the interior's preconditioner is not positive definite (are all masses positive?)");
-      using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-      // P as the sweep uses it: less the clusters' turns, with the volume term's rank-one part.
-      Eigen::VectorXd u;
-      const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
-      LowRankCorrection low_rank;
-      low_rank.build(m_model, all, n, P, factor.order(), interior_spring,
-                     std::vector<double>(u.data(), u.data() + u.size()), coef);
-      std::tie(lo, hi) = sweep_spectrum(
-          m_model, dt,
-          [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-            const Rows3 pv = P * Eigen::Map<const Rows3>(v.data(), n, 3);
-            Eigen::VectorXd out =
-                Eigen::Map<const Eigen::VectorXd>(pv.data(), 3 * static_cast<Eigen::Index>(n));
-            low_rank.add_product(v.data(), out.data());
-            return out;
-          },
-          [&](Eigen::VectorXd& v) {
-            low_rank.solve(v.data(), [&](double* y4) { factor.solve_in_order(y4); });
-          });
+  size_t c = 0;
+  for (int i = 0; i < n; ++i) {
+    if (c < fixed.size() && fixed[c] == i) {
+      m_fixed_index[i] = nc++;
+      ++c;
     } else {
-      std::tie(lo, hi) = sweep_spectrum(
-          m_model, dt,
-          [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-            Eigen::VectorXd out(v.size());
-            for (Eigen::Index i = 0; i < v.size(); ++i) out[i] = diag[i / 3] * v[i];
-            return out;
-          },
-          [&](Eigen::VectorXd& v) {
-            for (Eigen::Index i = 0; i < v.size(); ++i) v[i] /= diag[i / 3];
-          });
+      m_free_index[i] = nf++;
+      m_free.push_back(i);
     }
-    // Lanczos's extreme values lie just inside the true ones; widen them so the Chebyshev
-    // interval covers the spectrum (an interval too wide only slows convergence a little).
-    lo = std::max(lo * 0.9, 1e-9 * hi);
-    hi *= 1.05;
-    m_relaxation = 2.0 / (lo + hi);
-    m_rho = (hi - lo) / (hi + lo);
-    m_spectrum_dt = dt;
-    logger().debug(
-        "projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}{}), relaxation {:.4g}, "
-        "rho {:.6f}",
-        lo, hi, m_interior ? "S's diagonal and the interior" : "S's diagonal",
-        m_model.volume_modulus > 0 ? " and the volume term" : "", m_relaxation, m_rho);
   }
+}
+
+void ProjectiveSolver::estimate_sweep_spectrum(double dt, const std::vector<double>& diag) {
+  double lo = 0, hi = 0;
+  std::tie(lo, hi) = m_preconditioned ? preconditioned_spectrum(m_model, dt, diag)
+                                      : diagonal_spectrum(m_model, dt, diag);
+  // Lanczos's extreme values lie just inside the true ones; widen them so the Chebyshev
+  // interval covers the spectrum (an interval too wide only slows convergence a little).
+  lo = std::max(lo * 0.9, 1e-9 * hi);
+  hi *= 1.05;
+  m_relaxation = 2.0 / (lo + hi);
+  m_rho = (hi - lo) / (hi + lo);
+  m_spectrum_dt = dt;
+  logger().debug(
+      "projective solver: the sweep's P^-1 H in [{:.4g}, {:.4g}] (P {}{}), relaxation {:.4g}, "
+      "rho {:.6f}",
+      lo, hi, m_interior ? "S's diagonal and the interior" : "S's diagonal",
+      m_model.volume_modulus > 0 ? " and the volume term" : "", m_relaxation, m_rho);
+}
+
+void ProjectiveSolver::choose_global_step(double dt) {
+  const bool sweep_wanted = m_options.global_step != GlobalStep::Direct;
   m_global = m_options.global_step == GlobalStep::Auto
                  ? (sweep_wanted && m_rho <= kAutoRho ? GlobalStep::Chebyshev : GlobalStep::Direct)
                  : m_options.global_step;
@@ -411,47 +444,55 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
         "the factor",
         dt, m_rho, kAutoRho);
   }
-  if (m_global == GlobalStep::Chebyshev) {
-    // Matrix-free: per point the relaxation over S's diagonal and the residual's linear part
-    // (mass, point dampers, return springs).
-    m_sweep_coef.resize(2 * static_cast<size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      m_sweep_coef[2 * i] = m_relaxation / diag[i];
-      m_sweep_coef[2 * i + 1] = m_model.mass[i] / (dt * dt) +
-                                (m_model.point_damping[i] + m_return_damping[i]) / dt +
-                                m_return_stiffness[i];
-    }
-    if (m_preconditioned) {
-      const Eigen::SparseMatrix<double> P =
-          interior_preconditioner(m_model, dt, diag, m_free_index, nf);
-      if (!m_preconditioner.factor(P, m_options.threads, true))
-        throw InputError(
-            "projective solver",
-            "the interior's preconditioner is not positive definite (are all masses positive?)");
-      // The volume term's rank-one part joins P with its u at rest: built once, it stays a close
-      // preconditioner as the organ deforms (the residual takes each step's own u), and depends
-      // on no step's state (a restored run steps on bit for bit).
-      Eigen::VectorXd u;
-      const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
-      std::vector<double> u_free(3 * static_cast<size_t>(nf));
-      for (int r = 0; r < nf; ++r)
-        for (int c = 0; c < 3; ++c) u_free[3 * r + c] = u[3 * m_free[r] + c];
-      m_low_rank.build(m_model, m_free_index, nf, P, m_preconditioner.order(), interior_spring,
-                       u_free, coef);
-      m_factor_point.assign(nf, 0);
-      for (int r = 0; r < nf; ++r) m_factor_point[m_preconditioner.order()[r]] = m_free[r];
-      m_solved4.assign(4 * static_cast<size_t>(nf), 0.0);
-      m_low_rank4.assign(4 * static_cast<size_t>(nf), 0.0);
-    }
-    logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
-                   m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)",
-                                                  m_preconditioner.nonzeros())
-                                    : "");
-    for (auto* v : {&m_x4, &m_base4, &m_z4, &m_z4_prev, &m_z4_next})
-      v->assign(4 * static_cast<size_t>(n), 0.0);
-    return true;
+}
+
+void ProjectiveSolver::prepare_sweep(double dt, const std::vector<double>& diag) {
+  const int n = m_model.num_points();
+  const int nf = static_cast<int>(m_free.size());
+  // Matrix-free: per point the relaxation over S's diagonal and the residual's linear part
+  // (mass, point dampers, return springs).
+  m_sweep_coef.resize(2 * static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    m_sweep_coef[2 * i] = m_relaxation / diag[i];
+    m_sweep_coef[2 * i + 1] = m_model.mass[i] / (dt * dt) +
+                              (m_model.point_damping[i] + m_return_damping[i]) / dt +
+                              m_return_stiffness[i];
   }
-  // The direct global step: S's free block, factored, and its coupling to the fixed points.
+  if (m_preconditioned) {
+    const Eigen::SparseMatrix<double> P =
+        interior_preconditioner(m_model, dt, diag, m_free_index, nf);
+    if (!m_preconditioner.factor(P, m_options.threads, true))
+      throw InputError(
+          "projective solver",
+          "the interior's preconditioner is not positive definite (are all masses positive?)");
+    // The volume term's rank-one part joins P with its u at rest: built once, it stays a close
+    // preconditioner as the organ deforms (the residual takes each step's own u), and depends
+    // on no step's state (a restored run steps on bit for bit).
+    Eigen::VectorXd u;
+    const double coef = volume_rank_one(m_model, m_model.rest_positions, u);
+    std::vector<double> u_free(3 * static_cast<size_t>(nf));
+    for (int r = 0; r < nf; ++r)
+      for (int c = 0; c < 3; ++c) u_free[3 * r + c] = u[3 * m_free[r] + c];
+    m_low_rank.build(m_model, m_free_index, nf, P, m_preconditioner.order(), interior_spring,
+                     u_free, coef);
+    m_factor_point.assign(nf, 0);
+    for (int r = 0; r < nf; ++r) m_factor_point[m_preconditioner.order()[r]] = m_free[r];
+    m_solved4.assign(4 * static_cast<size_t>(nf), 0.0);
+    m_low_rank4.assign(4 * static_cast<size_t>(nf), 0.0);
+  }
+  logger().debug("projective solver: {} free points, Chebyshev global step{}", nf,
+                 m_preconditioned ? fmt::format(" preconditioned ({} nonzeros in P's factor)",
+                                                m_preconditioner.nonzeros())
+                                  : "");
+  for (auto* v : {&m_x4, &m_base4, &m_z4, &m_z4_prev, &m_z4_next})
+    v->assign(4 * static_cast<size_t>(n), 0.0);
+}
+
+// The direct global step: S's free block, factored, and its coupling to the fixed points.
+void ProjectiveSolver::prepare_direct(double dt) {
+  const int n = m_model.num_points();
+  const int nf = static_cast<int>(m_free.size());
+  const int nc = n - nf;
   std::vector<Eigen::Triplet<double>> ff, fc;
   auto add = [&](int i, int j, double v) {
     if (m_free_index[i] < 0) return;
@@ -484,7 +525,6 @@ bool ProjectiveSolver::prepare(double dt, const std::vector<int>& fixed) {
   m_fixed_pos.resize(nc, 3);
   m_start_pos.resize(nf, 3);
   m_x4.assign(4 * static_cast<size_t>(n), 0.0);
-  return true;
 }
 
 VolumeStep ProjectiveSolver::begin_volume_step(const StepLoads& loads) {
@@ -519,14 +559,9 @@ VolumeStep ProjectiveSolver::begin_volume_step(const StepLoads& loads) {
   return v;
 }
 
-StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) {
-  StepInfo info;
-  if (prepare(dt, loads.fixed)) info.factorizations = 1;
-  if (m_global == GlobalStep::Chebyshev) {
-    const StepInfo cheb = chebyshev_step(s, loads, dt);
-    info.iterations = cheb.iterations;
-    return info;
-  }
+// The parts of the direct step's right-hand side that stay the same over its iterations, into
+// m_base (free rows), with the fixed points' targets and the free points' start.
+void ProjectiveSolver::begin_direct_step(const SimState& s, const StepLoads& loads, double dt) {
   const int n = m_model.num_points();
   const int nf = static_cast<int>(m_free.size());
   const bool has_force = loads.force.size() == 3 * n;
@@ -572,6 +607,18 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
     for (size_t k = 0; k < m_volume_uf.size(); ++k)
       m_base[k] -= vol.coef * vol.excess * m_volume_uf[k];
   m_direct_volume.set(m_volume_uf, vol.coef, [&](double* y) { m_factor.solve(y); });
+}
+
+StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) {
+  StepInfo info;
+  if (prepare(dt, loads.fixed)) info.factorizations = 1;
+  if (m_global == GlobalStep::Chebyshev) {
+    const StepInfo cheb = chebyshev_step(s, loads, dt);
+    info.iterations = cheb.iterations;
+    return info;
+  }
+  const int nf = static_cast<int>(m_free.size());
+  begin_direct_step(s, loads, dt);
 
   // First guess: the motion carried on (SimState::acceleration), prescribed points at their
   // targets.
@@ -622,22 +669,37 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   return info;
 }
 
-StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, double dt) {
-  StepInfo info;
+namespace {
+// The step's end z (4 per point) into the state: positions, velocities and accelerations.
+void end_step4(SimState& s, const double* z4, int n, double dt) {
+  std::swap(s.earlier_acceleration, s.acceleration);
+  s.acceleration.resize(3 * n);
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double z = z4[4 * i + c], v = (z - s.x[3 * i + c]) / dt;
+      s.acceleration[3 * i + c] = (v - s.v[3 * i + c]) / dt;
+      s.v[3 * i + c] = v;
+      s.x[3 * i + c] = z;
+    }
+}
+}  // namespace
+
+// The step's start and first guess (4 per point), the residual's constant part, and the volume
+// term's linear force over the step.
+VolumeStep ProjectiveSolver::begin_chebyshev_step(const SimState& s, const StepLoads& loads,
+                                                  double dt, double speed) {
   const int n = m_model.num_points();
-  const int nf = static_cast<int>(m_free.size());
   const bool has_force = loads.force.size() == 3 * n;
   // With z the positions at the step's end, backward Euler's residual is
   //   r(z) = M v/dt + f - (M/dt^2 + C/dt)(z - x) + sum A^T (k p - (k + c/dt) d(z) + (c/dt) d(x)),
   // p each spring's local step; the springs' terms come from SpringKernels::spring_terms, the
   // return springs' (linear, one point) are folded into the per-point part here, and the
-  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step: r = base + springs - linear
-  // z,
+  // dampers' constant part sum A^T (c/dt) d(x) by begin_residual_step:
+  //   r = base + springs - linear z,
   //   base = M v/dt + f - sum k w (w x + b) + sum A^T (c/dt) d(x) + linear x,
   //   linear = M/dt^2 + C/dt + sum (k + c/dt) w^2 (the return springs' sums).
   // One sweep is z += relaxation P^-1 r(z), P S's diagonal (or that plus the interior's
   // springs, less its clusters' turns): the Jacobi sweep on S u = rhs, without forming S.
-  const double speed = s.v.norm();
   const Carry carry = carry_on(s, dt, speed, true);
   for (int i = 0; i < n; ++i) {
     const double* xi = s.x.data() + 3 * i;
@@ -658,6 +720,51 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
   // The fixed points sit at their targets in all three iterates; the sweep moves free ones only.
   m_z4_prev = m_z4;
   m_z4_next = m_z4;
+  return vol;
+}
+
+// One sweep z += relaxation A^-1 r(z), A = P and its low-rank part, with Chebyshev's
+// extrapolation omega, into m_z4_next; `first`: the step's first iteration. Returns the largest
+// squared move.
+double ProjectiveSolver::preconditioned_sweep(const VolumeStep& vol, bool first, double omega) {
+  const int nf = static_cast<int>(m_free.size());
+  const bool volume = vol.coef > 0;
+  const double f =
+      volume
+          ? -vol.coef * (vol.excess + volume_moved(nf, m_factor_point.data(), m_volume_u4f.data(),
+                                                   m_z4.data(), m_x4.data()))
+          : 0.0;
+  m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
+    return residual_forward(order, count, step, t, m_factor_point.data(), m_projected.incidence(),
+                            m_projected.terms4(), m_base4.data(), m_z4.data(), m_sweep_coef.data(),
+                            volume ? m_volume_u4f.data() : nullptr, f, m_solved4.data());
+  });
+  const auto update = [&](const double* solved4, double* v4) {
+    return m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
+      return update_backward(order, count, step, t, m_factor_point.data(), solved4, m_z4.data(),
+                             m_z4_prev.data(), m_relaxation, omega, v4, m_z4_next.data());
+    });
+  };
+  if (m_low_rank.empty()) return update(nullptr, m_solved4.data());
+  m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
+    return triangular_pass(order, count, step, t, m_solved4.data());
+  });
+  // The clusters' rotations as of the step's first iteration: one preconditioner per step.
+  if (first) m_low_rank.set_rotations(m_projected.rotations());
+  m_low_rank.set_coefficients(m_solved4.data());
+  const LowRankCorrection::Rows low_rank = m_low_rank.rows();
+  m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
+    return low_rank_forward(order, count, step, t, low_rank, m_low_rank4.data());
+  });
+  return update(m_solved4.data(), m_low_rank4.data());
+}
+
+StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, double dt) {
+  StepInfo info;
+  const int n = m_model.num_points();
+  const int nf = static_cast<int>(m_free.size());
+  const double speed = s.v.norm();
+  const VolumeStep vol = begin_chebyshev_step(s, loads, dt, speed);
   const double scale = std::max(m_motion_floor, dt * speed);
   const double rho2 = m_rho * m_rho;
   double omega = 1, last_change = 0;
@@ -676,40 +783,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     };
     double change = 0;
     if (m_preconditioned) {
-      // z += relaxation A^-1 r(z), A = P and its low-rank part, with Chebyshev's extrapolation.
-      const bool volume = vol.coef > 0;
-      const double f = volume ? -vol.coef * (vol.excess + volume_moved(nf, m_factor_point.data(),
-                                                                       m_volume_u4f.data(),
-                                                                       m_z4.data(), m_x4.data()))
-                              : 0.0;
-      m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
-        return residual_forward(order, count, step, t, m_factor_point.data(),
-                                m_projected.incidence(), m_projected.terms4(), m_base4.data(),
-                                m_z4.data(), m_sweep_coef.data(),
-                                volume ? m_volume_u4f.data() : nullptr, f, m_solved4.data());
-      });
-      const auto update = [&](const double* solved4, double* v4) {
-        return m_preconditioner.backward([&](const int* order, int count, int step,
-                                             TriangleView t) {
-          return update_backward(order, count, step, t, m_factor_point.data(), solved4, m_z4.data(),
-                                 m_z4_prev.data(), m_relaxation, omega, v4, m_z4_next.data());
-        });
-      };
-      if (m_low_rank.empty()) {
-        change = update(nullptr, m_solved4.data());
-      } else {
-        m_preconditioner.backward([&](const int* order, int count, int step, TriangleView t) {
-          return triangular_pass(order, count, step, t, m_solved4.data());
-        });
-        // The clusters' rotations as of the step's first iteration: one preconditioner per step.
-        if (it == 0) m_low_rank.set_rotations(m_projected.rotations());
-        m_low_rank.set_coefficients(m_solved4.data());
-        const LowRankCorrection::Rows low_rank = m_low_rank.rows();
-        m_preconditioner.forward([&](const int* order, int count, int step, TriangleView t) {
-          return low_rank_forward(order, count, step, t, low_rank, m_low_rank4.data());
-        });
-        change = update(m_solved4.data(), m_low_rank4.data());
-      }
+      change = preconditioned_sweep(vol, it == 0, omega);
     } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {
       const int threads = m_options.threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)
@@ -730,15 +804,7 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     last_change = change;
   }
   if (m_model.clusters > 0) m_projected.save_rotations(s.cluster_rotations);
-  std::swap(s.earlier_acceleration, s.acceleration);
-  s.acceleration.resize(3 * n);
-  for (int i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) {
-      const double z = m_z4[4 * i + c], v = (z - s.x[3 * i + c]) / dt;
-      s.acceleration[3 * i + c] = (v - s.v[3 * i + c]) / dt;
-      s.v[3 * i + c] = v;
-      s.x[3 * i + c] = z;
-    }
+  end_step4(s, m_z4.data(), n, dt);
   s.time += dt;
   return info;
 }

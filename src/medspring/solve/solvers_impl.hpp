@@ -89,6 +89,16 @@ class ProjectiveSolver final : public Solver {
   // Builds (and, for the direct global step, factors) the global matrix for this step size
   // and set of fixed points.
   bool prepare(double dt, const std::vector<int>& fixed);
+  void index_points(const std::vector<int>& fixed);  // m_free, m_free_index, m_fixed_index
+  // The sweep's relaxation and spectral radius for this dt, from its spectrum at rest.
+  void estimate_sweep_spectrum(double dt, const std::vector<double>& diag);
+  void choose_global_step(double dt);  // m_global from the options and the spectrum
+  void prepare_sweep(double dt, const std::vector<double>& diag);
+  void prepare_direct(double dt);
+  void begin_direct_step(const SimState& s, const StepLoads& loads, double dt);
+  VolumeStep begin_chebyshev_step(const SimState& s, const StepLoads& loads, double dt,
+                                  double speed);
+  double preconditioned_sweep(const VolumeStep& vol, bool first, double omega);
   // A step whose global step is Chebyshev-extrapolated Jacobi: matrix-free, each iteration
   // one pass over the springs (their residual) and one over the points.
   StepInfo chebyshev_step(SimState& state, const StepLoads& loads, double dt);

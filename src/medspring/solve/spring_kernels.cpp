@@ -29,17 +29,18 @@ inline void for_each_index(int count, bool parallel, int threads, const F& f) {
 }
 }  // namespace
 
-SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
-  // Blocks 0-2: plain springs of 1-3 points; 3-5: clustered springs of 1-3 points.
-  m_blocks.resize(6);
+namespace {
+// Blocks 0-2: plain springs of 1-3 points; 3-5: clustered springs of 1-3 points.
+std::vector<SpringBlock> gather_blocks(const SpringModel& model, bool skip_anchors) {
+  std::vector<SpringBlock> blocks(6);
   for (int b = 0; b < 6; ++b) {
-    m_blocks[b].size = b % 3 + 1;
-    m_blocks[b].clustered = b >= 3;
+    blocks[b].size = b % 3 + 1;
+    blocks[b].clustered = b >= 3;
   }
   for (size_t s = 0; s < model.springs.size(); ++s) {
     const Spring& sp = model.springs[s];
     if (skip_anchors && folded_anchor(sp, model.damper_mode)) continue;
-    SpringBlock& blk = m_blocks[sp.count - 1 + (sp.cluster >= 0 ? 3 : 0)];
+    SpringBlock& blk = blocks[sp.count - 1 + (sp.cluster >= 0 ? 3 : 0)];
     if (blk.clustered) {
       blk.cluster.push_back(sp.cluster);
       blk.rest_vector.insert(blk.rest_vector.end(),
@@ -58,10 +59,14 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
     blk.stiffness_rest.push_back(sp.stiffness * sp.rest);
     blk.damping.push_back(sp.damping);
   }
-  // A plain spring's d and term change sign together, and so do their weights, so a two-point
-  // spring written (-1, 1) is stored as (1, -1) with its offset negated: one form of weights.
+  return blocks;
+}
+
+// A plain spring's d and term change sign together, and so do their weights, so a two-point
+// spring written (-1, 1) is stored as (1, -1) with its offset negated: one form of weights.
+void unify_plain_weights(std::vector<SpringBlock>& blocks) {
   for (int b = 0; b < 3; ++b) {
-    SpringBlock& blk = m_blocks[b];
+    SpringBlock& blk = blocks[b];
     const int N = blk.size;
     const double midpoint[3] = {1.0, -0.5, -0.5}, difference[2] = {1.0, -1.0};
     const double* unit = N == 3 ? midpoint : difference;
@@ -76,31 +81,45 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
       blk.unit_weights = blk.unit_weights && std::equal(w, w + N, unit);
     }
   }
-  const int n = model.num_points();
+}
+
+// Each block's first spring in the buffer, and each point's springs (with their weights) so the
+// gather over a point's springs reads one contiguous run.
+void index_springs(const std::vector<SpringBlock>& blocks, int n, Incidence& incidence,
+                   std::vector<int>& block_start) {
   std::vector<int> count(n + 1, 0);
-  for (const SpringBlock& blk : m_blocks)
+  for (const SpringBlock& blk : blocks)
     for (int p : blk.points) ++count[p + 1];
-  m_incidence.start.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i) m_incidence.start[i + 1] = m_incidence.start[i] + count[i + 1];
-  const int total = m_incidence.start[n];
-  m_incidence.spring.resize(total);
-  m_incidence.spring_bytes.resize(total);
-  m_incidence.weight.resize(total);
-  const int nb = static_cast<int>(m_blocks.size());
-  m_block_start.assign(nb + 1, 0);
-  for (int b = 0; b < nb; ++b) m_block_start[b + 1] = m_block_start[b] + m_blocks[b].count();
-  std::vector<int> fill(m_incidence.start.begin(), m_incidence.start.end() - 1);
+  incidence.start.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) incidence.start[i + 1] = incidence.start[i] + count[i + 1];
+  const int total = incidence.start[n];
+  incidence.spring.resize(total);
+  incidence.spring_bytes.resize(total);
+  incidence.weight.resize(total);
+  const int nb = static_cast<int>(blocks.size());
+  block_start.assign(nb + 1, 0);
+  for (int b = 0; b < nb; ++b) block_start[b + 1] = block_start[b] + blocks[b].count();
+  std::vector<int> fill(incidence.start.begin(), incidence.start.end() - 1);
   for (int b = 0; b < nb; ++b) {
-    const SpringBlock& blk = m_blocks[b];
+    const SpringBlock& blk = blocks[b];
     for (int s = 0; s < blk.count(); ++s)
       for (int k = 0; k < blk.size; ++k) {
         const int p = blk.points[s * blk.size + k];
         const int at = fill[p]++;
-        m_incidence.spring[at] = m_block_start[b] + s;
-        m_incidence.spring_bytes[at] = 32 * (m_block_start[b] + s);
-        m_incidence.weight[at] = blk.weights[s * blk.size + k];
+        incidence.spring[at] = block_start[b] + s;
+        incidence.spring_bytes[at] = 32 * (block_start[b] + s);
+        incidence.weight[at] = blk.weights[s * blk.size + k];
       }
   }
+}
+}  // namespace
+
+SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors)
+    : m_blocks(gather_blocks(model, skip_anchors)) {
+  unify_plain_weights(m_blocks);
+  const int n = model.num_points();
+  index_springs(m_blocks, n, m_incidence, m_block_start);
+  const int nb = static_cast<int>(m_blocks.size());
   if (m_block_start[nb] >= (1 << 26) || n >= (1 << 26))
     throw InputError("spring model",
                      "more than 2^26 points or springs (the solvers' byte offsets are 32-bit)");
