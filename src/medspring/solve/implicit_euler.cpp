@@ -80,8 +80,9 @@ void ImplicitEulerSolver::hessian_times(const Eigen::VectorXd& p, Eigen::VectorX
   mask_fixed(out);
 }
 
-StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double dt) {
-  StepInfo info;
+// The step's fixed data: start, inertia, loads, and the dampers frozen at the step's start
+// (along each spring's current direction, or isotropic).
+void ImplicitEulerSolver::begin_step(const SimState& s, const StepLoads& loads, double dt) {
   const int n = m_model.num_points();
   m_dt = dt;
   m_x0 = s.x;
@@ -89,7 +90,6 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
   m_fext = loads.force.size() == 3 * n ? loads.force : Eigen::VectorXd();
   m_is_fixed.assign(n, 0);
   for (int i : loads.fixed) m_is_fixed[i] = 1;
-  // Dampers frozen at the step's start: along each spring's current direction (or isotropic).
   m_damper.resize(m_model.springs.size());
   for (size_t k = 0; k < m_model.springs.size(); ++k) {
     const Spring& sp = m_model.springs[k];
@@ -100,6 +100,51 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
     else
       m_damper[k] = sp.damping * (d / len) * (d / len).transpose();
   }
+}
+
+// The springs' Hessian blocks and the volume term's rank-one part at z, and the Hessian's
+// diagonal into diag (the Jacobi preconditioner's).
+void ImplicitEulerSolver::linearize(const Eigen::VectorXd& z, Eigen::VectorXd& diag) {
+  const int n = m_model.num_points();
+  const double dt = m_dt;
+  for (size_t k = 0; k < m_model.springs.size(); ++k) {
+    const Spring& sp = m_model.springs[k];
+    // Clustered springs: k I, their Hessian without the rotation's coupling (positive definite).
+    const Mat3 H = sp.cluster >= 0 ? Mat3(sp.stiffness * Mat3::Identity())
+                                   : spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true);
+    m_hessian[k] = H + m_damper[k] / dt;
+  }
+  m_volume_coef = volume_rank_one(m_model, z, m_volume_u);
+  diag.setZero();
+  for (int i = 0; i < n; ++i)
+    diag.segment<3>(3 * i).setConstant(m_model.mass[i] / (dt * dt) + m_model.point_damping[i] / dt);
+  for (size_t k = 0; k < m_model.springs.size(); ++k) {
+    const Spring& sp = m_model.springs[k];
+    for (int a = 0; a < sp.count; ++a)
+      diag.segment<3>(3 * sp.points[a]) += sp.weights[a] * sp.weights[a] * m_hessian[k].diagonal();
+  }
+  if (m_volume_coef > 0) diag += m_volume_coef * m_volume_u.cwiseAbs2();
+}
+
+// Backtracking line search on Phi (Armijo) from z along dz, g the gradient at z.
+Eigen::VectorXd ImplicitEulerSolver::line_search(const Eigen::VectorXd& z,
+                                                 const Eigen::VectorXd& dz,
+                                                 const Eigen::VectorXd& g) const {
+  const double phi0 = objective(z);
+  const double slope = g.dot(dz);
+  double step = 1.0;
+  Eigen::VectorXd trial = z + dz;
+  while (step > 1e-4 && objective(trial) > phi0 + 1e-4 * step * slope) {
+    step *= 0.5;
+    trial = z + step * dz;
+  }
+  return trial;
+}
+
+StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double dt) {
+  StepInfo info;
+  const int n = m_model.num_points();
+  begin_step(s, loads, dt);
   Eigen::VectorXd z = m_inertia;
   for (size_t c = 0; c < loads.fixed.size(); ++c)
     z.segment<3>(3 * loads.fixed[c]) = loads.targets[c];
@@ -113,25 +158,7 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
     const double gnorm = g.norm();
     if (g0 < 0) g0 = gnorm;
     if (gnorm == 0 || gnorm < m_options.newton_tolerance * g0) break;
-    for (size_t k = 0; k < m_model.springs.size(); ++k) {
-      const Spring& sp = m_model.springs[k];
-      // Clustered springs: k I, their Hessian without the rotation's coupling (positive definite).
-      const Mat3 H = sp.cluster >= 0 ? Mat3(sp.stiffness * Mat3::Identity())
-                                     : spring_hessian(sp.vector(z), sp.rest, sp.stiffness, true);
-      m_hessian[k] = H + m_damper[k] / dt;
-    }
-    m_volume_coef = volume_rank_one(m_model, z, m_volume_u);
-    diag.setZero();
-    for (int i = 0; i < n; ++i)
-      diag.segment<3>(3 * i).setConstant(m_model.mass[i] / (dt * dt) +
-                                         m_model.point_damping[i] / dt);
-    for (size_t k = 0; k < m_model.springs.size(); ++k) {
-      const Spring& sp = m_model.springs[k];
-      for (int a = 0; a < sp.count; ++a)
-        diag.segment<3>(3 * sp.points[a]) +=
-            sp.weights[a] * sp.weights[a] * m_hessian[k].diagonal();
-    }
-    if (m_volume_coef > 0) diag += m_volume_coef * m_volume_u.cwiseAbs2();
+    linearize(z, diag);
     // Preconditioned conjugate gradients on H dz = -g (fixed DOFs masked out).
     dz.setZero(3 * n);
     r = -g;
@@ -153,16 +180,7 @@ StepInfo ImplicitEulerSolver::step(SimState& s, const StepLoads& loads, double d
       rz = rz_new;
     }
     info.linear_iterations += cg;
-    // Backtracking line search on Phi (Armijo).
-    const double phi0 = objective(z);
-    const double slope = g.dot(dz);
-    double step = 1.0;
-    Eigen::VectorXd trial = z + dz;
-    while (step > 1e-4 && objective(trial) > phi0 + 1e-4 * step * slope) {
-      step *= 0.5;
-      trial = z + step * dz;
-    }
-    z = trial;
+    z = line_search(z, dz, g);
     ++info.iterations;
   }
   s.v = (z - m_x0) / dt;

@@ -53,6 +53,84 @@ MEDSPRING_SIMD_CLONES void skew_columns(int pairs, const int* pair_cluster, cons
   }
 }
 
+// Per cluster J = sum k (|d0|^2 I - d0 d0^T) over its springs, and per (cluster, P's row) pair
+// c = sum k w d0, in a fixed order.
+using PairMap = std::map<std::pair<int, int>, Eigen::Vector3d>;
+void gather_pairs(const std::vector<const Spring*>& clustered, const std::vector<int>& row,
+                  std::vector<Eigen::Matrix3d>& J, PairMap& pairs) {
+  for (const Spring* s : clustered) {
+    const Eigen::Vector3d& d0 = s->rest_vector;
+    J[s->cluster] +=
+        s->stiffness * (d0.squaredNorm() * Eigen::Matrix3d::Identity() - d0 * d0.transpose());
+    for (int a = 0; a < s->count; ++a) {
+      const int r = row[s->points[a]];
+      if (r < 0) continue;
+      auto [it, fresh] = pairs.try_emplace({s->cluster, r}, Eigen::Vector3d::Zero());
+      it->second += s->stiffness * s->weights[a] * d0;
+    }
+  }
+}
+
+// A cluster whose rest vectors are all parallel cannot feel a turn about them; the
+// regularisation leaves that axis alone (U has no part along it). A cluster without springs
+// here has no columns in U: an identity block keeps M invertible, and J^-1 is zero.
+void regularise_moments(std::vector<Eigen::Matrix3d>& J, std::vector<Eigen::Matrix3d>& inv_j) {
+  const int clusters = static_cast<int>(J.size());
+  inv_j.assign(clusters, Eigen::Matrix3d::Zero());
+  for (int f = 0; f < clusters; ++f) {
+    const double scale = J[f].trace();
+    J[f] = scale > 0 ? Eigen::Matrix3d(J[f] + 1e-12 * scale * Eigen::Matrix3d::Identity())
+                     : Eigen::Matrix3d::Identity();
+    if (scale > 0) inv_j[f] = J[f].inverse();
+  }
+}
+
+// V, one column per cluster and axis (and the volume term's u where given), each laid out
+// rows x 3 (P acts on x, y, z alike): column 3 (3 f + axis) + coordinate.
+Eigen::MatrixXd low_rank_columns(int rows, int dim, const std::vector<Eigen::Vector3d>& pair_c,
+                                 const std::vector<int>& pair_cluster,
+                                 const std::vector<int>& pair_row, bool volume,
+                                 const std::vector<double>& volume_u) {
+  const int m = volume ? dim - 1 : dim;
+  Eigen::MatrixXd V = Eigen::MatrixXd::Zero(rows, 3 * dim);
+  for (size_t k = 0; k < pair_c.size(); ++k)
+    for (int axis = 0; axis < 3; ++axis) {
+      const Eigen::Vector3d u = pair_c[k].cross(Eigen::Vector3d::Unit(axis));
+      for (int c = 0; c < 3; ++c) V(pair_row[k], 3 * (3 * pair_cluster[k] + axis) + c) = u[c];
+    }
+  if (volume)
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < 3; ++c) V(r, 3 * m + c) = volume_u[3 * r + c];
+  return V;
+}
+
+// C = J - U^T P^-1 U (W = P^-1 V) and its inverse into inv_c; U's column (f, axis) is
+// c x e_axis on cluster f's rows only: sum over its pairs. False where C is not positive
+// definite.
+bool invert_capacitance(const std::vector<Eigen::Matrix3d>& J, const Eigen::MatrixXd& W,
+                        const std::vector<Eigen::Vector3d>& pair_c,
+                        const std::vector<int>& pair_cluster, const std::vector<int>& pair_row,
+                        Eigen::MatrixXd& inv_c) {
+  const int clusters = static_cast<int>(J.size()), m = 3 * clusters;
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(m, m);
+  for (int f = 0; f < clusters; ++f) C.block<3, 3>(3 * f, 3 * f) = J[f];
+  for (size_t k = 0; k < pair_c.size(); ++k)
+    for (int axis = 0; axis < 3; ++axis) {
+      const Eigen::Vector3d u = pair_c[k].cross(Eigen::Vector3d::Unit(axis));
+      const int i = 3 * pair_cluster[k] + axis;
+      for (int j = 0; j < m; ++j) C(i, j) -= u.dot(W.row(pair_row[k]).segment<3>(3 * j));
+    }
+  if (m == 0) return true;
+  C = 0.5 * (C + C.transpose());
+  const Eigen::LDLT<Eigen::MatrixXd> capacitance(C);
+  if (capacitance.info() != Eigen::Success || !capacitance.isPositive() ||
+      (capacitance.vectorD().array() <= 0).any())
+    return false;
+  inv_c = capacitance.solve(Eigen::MatrixXd::Identity(m, m));
+  inv_c = 0.5 * (inv_c + inv_c.transpose()).eval();
+  return true;
+}
+
 }  // namespace
 
 bool LowRankCorrection::build(int clusters, const std::vector<const Spring*>& clustered,
@@ -66,100 +144,25 @@ bool LowRankCorrection::build(int clusters, const std::vector<const Spring*>& cl
   if (clustered.empty()) clusters = 0;
   if (clusters == 0 && !volume) return false;
   std::vector<Eigen::Matrix3d> J(clusters, Eigen::Matrix3d::Zero());
-  std::map<std::pair<int, int>, Eigen::Vector3d>
-      pairs;  // (cluster, P's row) -> c, in a fixed order
-  for (const Spring* s : clustered) {
-    const Eigen::Vector3d& d0 = s->rest_vector;
-    J[s->cluster] +=
-        s->stiffness * (d0.squaredNorm() * Eigen::Matrix3d::Identity() - d0 * d0.transpose());
-    for (int a = 0; a < s->count; ++a) {
-      const int r = row[s->points[a]];
-      if (r < 0) continue;
-      auto [it, fresh] = pairs.try_emplace({s->cluster, r}, Eigen::Vector3d::Zero());
-      it->second += s->stiffness * s->weights[a] * d0;
-    }
-  }
+  PairMap pairs;  // (cluster, P's row) -> c
+  gather_pairs(clustered, row, J, pairs);
   std::vector<int> pair_row;  // P's rows
   for (const auto& [key, c] : pairs) {
     m_pair_cluster.push_back(key.first);
     pair_row.push_back(key.second);
     m_pair_c.push_back(c);
   }
-  // A cluster whose rest vectors are all parallel cannot feel a turn about them; the
-  // regularisation leaves that axis alone (U has no part along it). A cluster without springs
-  // here has no columns in U: an identity block keeps M invertible, and J^-1 is zero.
-  m_inv_j.assign(clusters, Eigen::Matrix3d::Zero());
-  for (int f = 0; f < clusters; ++f) {
-    const double scale = J[f].trace();
-    J[f] = scale > 0 ? Eigen::Matrix3d(J[f] + 1e-12 * scale * Eigen::Matrix3d::Identity())
-                     : Eigen::Matrix3d::Identity();
-    if (scale > 0) m_inv_j[f] = J[f].inverse();
-  }
-  // P^-1 V, one column per cluster and axis (and the volume term's u), each laid out rows x 3 (P
-  // acts on x, y, z alike).
+  regularise_moments(J, m_inv_j);
+  // P^-1 V, one column per cluster and axis (and the volume term's u).
   const int m = 3 * clusters, dim = m + (volume ? 1 : 0);  // M's
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> p_factor(P);
   if (p_factor.info() != Eigen::Success) return false;
-  Eigen::MatrixXd V = Eigen::MatrixXd::Zero(rows, 3 * dim);  // column 3 (3 f + axis) + coordinate
-  for (size_t k = 0; k < m_pair_c.size(); ++k)
-    for (int axis = 0; axis < 3; ++axis) {
-      const Eigen::Vector3d u = m_pair_c[k].cross(Eigen::Vector3d::Unit(axis));
-      for (int c = 0; c < 3; ++c) V(pair_row[k], 3 * (3 * m_pair_cluster[k] + axis) + c) = u[c];
-    }
-  if (volume)
-    for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < 3; ++c) V(r, 3 * m + c) = volume_u[3 * r + c];
-  const Eigen::MatrixXd W = p_factor.solve(V);
-  // C = J - U^T P^-1 U; U's column (f, axis) is c x e_axis on cluster f's rows only: sum over its
-  // pairs.
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(m, m);
-  for (int f = 0; f < clusters; ++f) C.block<3, 3>(3 * f, 3 * f) = J[f];
-  for (size_t k = 0; k < m_pair_c.size(); ++k)
-    for (int axis = 0; axis < 3; ++axis) {
-      const Eigen::Vector3d u = m_pair_c[k].cross(Eigen::Vector3d::Unit(axis));
-      const int i = 3 * m_pair_cluster[k] + axis;
-      for (int j = 0; j < m; ++j) C(i, j) -= u.dot(W.row(pair_row[k]).segment<3>(3 * j));
-    }
-  if (m > 0) {
-    C = 0.5 * (C + C.transpose());
-    const Eigen::LDLT<Eigen::MatrixXd> capacitance(C);
-    if (capacitance.info() != Eigen::Success || !capacitance.isPositive() ||
-        (capacitance.vectorD().array() <= 0).any())
-      return false;
-    m_inv_c = capacitance.solve(Eigen::MatrixXd::Identity(m, m));
-    m_inv_c = 0.5 * (m_inv_c + m_inv_c.transpose()).eval();
-  }
+  const Eigen::MatrixXd W = p_factor.solve(
+      low_rank_columns(rows, dim, m_pair_c, m_pair_cluster, pair_row, volume, volume_u));
+  if (!invert_capacitance(J, W, m_pair_c, m_pair_cluster, pair_row, m_inv_c)) return false;
   m_clusters = clusters;
-  if (volume) {
-    // u and w = P^-1 u laid out, and d = -1/coef - u . w (M's last entry: negative).
-    m_volume_coef = volume_coef;
-    m_volume_u4 = Buffer4(4 * static_cast<size_t>(rows), 0.0);
-    m_volume_w4 = Buffer4(4 * static_cast<size_t>(rows), 0.0);
-    m_volume_d = -1.0 / volume_coef;
-    for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < 3; ++c) {
-        m_volume_u4[4 * static_cast<size_t>(order[r]) + c] = volume_u[3 * r + c];
-        m_volume_w4[4 * static_cast<size_t>(order[r]) + c] = W(r, 3 * m + c);
-        m_volume_d -= volume_u[3 * r + c] * W(r, 3 * m + c);
-      }
-  }
-  // The pairs came out of the map cluster by cluster; they run row by row of the layout (every row
-  // has its range in m_row_start, even one without pairs), so each kernel reads them in turn.
-  std::vector<int> by_row(pair_row.size());
-  for (size_t k = 0; k < by_row.size(); ++k) by_row[k] = static_cast<int>(k);
-  std::stable_sort(by_row.begin(), by_row.end(),
-                   [&](int a, int b) { return order[pair_row[a]] < order[pair_row[b]]; });
-  std::vector<int> cluster_by_row(by_row.size());
-  std::vector<Eigen::Vector3d> c_by_row(by_row.size());
-  m_row_start.assign(rows + 1, 0);
-  for (size_t k = 0; k < by_row.size(); ++k) {
-    cluster_by_row[k] = m_pair_cluster[by_row[k]];
-    c_by_row[k] = m_pair_c[by_row[k]];
-    ++m_row_start[order[pair_row[by_row[k]]] + 1];
-  }
-  for (int r = 0; r < rows; ++r) m_row_start[r + 1] += m_row_start[r];
-  m_pair_cluster = std::move(cluster_by_row);
-  m_pair_c = std::move(c_by_row);
+  if (volume) lay_out_volume(volume_u, volume_coef, W, m);
+  order_pairs_by_row(pair_row);
   m_pair_skew4.assign(12 * m_pair_c.size(), 0.0);
   m_rotation4.assign(12 * static_cast<size_t>(clusters), 0.0);
   m_t4.assign(4 * static_cast<size_t>(clusters), 0.0);
@@ -169,6 +172,43 @@ bool LowRankCorrection::build(int clusters, const std::vector<const Spring*>& cl
   m_s.setZero(dim);
   set_rotations(std::vector<Eigen::Matrix3d>(clusters, Eigen::Matrix3d::Identity()));
   return true;
+}
+
+// u and w = P^-1 u (W's columns from 3 m) laid out, and d = -1/coef - u . w (M's last entry:
+// negative).
+void LowRankCorrection::lay_out_volume(const std::vector<double>& volume_u, double volume_coef,
+                                       const Eigen::MatrixXd& W, int m) {
+  m_volume_coef = volume_coef;
+  m_volume_u4 = Buffer4(4 * static_cast<size_t>(m_rows), 0.0);
+  m_volume_w4 = Buffer4(4 * static_cast<size_t>(m_rows), 0.0);
+  m_volume_d = -1.0 / volume_coef;
+  for (int r = 0; r < m_rows; ++r)
+    for (int c = 0; c < 3; ++c) {
+      m_volume_u4[4 * static_cast<size_t>(m_order[r]) + c] = volume_u[3 * r + c];
+      m_volume_w4[4 * static_cast<size_t>(m_order[r]) + c] = W(r, 3 * m + c);
+      m_volume_d -= volume_u[3 * r + c] * W(r, 3 * m + c);
+    }
+}
+
+// The pairs came out of the map cluster by cluster; they run row by row of the layout (every row
+// has its range in m_row_start, even one without pairs), so each kernel reads them in turn.
+void LowRankCorrection::order_pairs_by_row(const std::vector<int>& pair_row) {
+  const std::vector<int>& order = m_order;
+  std::vector<int> by_row(pair_row.size());
+  for (size_t k = 0; k < by_row.size(); ++k) by_row[k] = static_cast<int>(k);
+  std::stable_sort(by_row.begin(), by_row.end(),
+                   [&](int a, int b) { return order[pair_row[a]] < order[pair_row[b]]; });
+  std::vector<int> cluster_by_row(by_row.size());
+  std::vector<Eigen::Vector3d> c_by_row(by_row.size());
+  m_row_start.assign(m_rows + 1, 0);
+  for (size_t k = 0; k < by_row.size(); ++k) {
+    cluster_by_row[k] = m_pair_cluster[by_row[k]];
+    c_by_row[k] = m_pair_c[by_row[k]];
+    ++m_row_start[order[pair_row[by_row[k]]] + 1];
+  }
+  for (int r = 0; r < m_rows; ++r) m_row_start[r + 1] += m_row_start[r];
+  m_pair_cluster = std::move(cluster_by_row);
+  m_pair_c = std::move(c_by_row);
 }
 
 void LowRankCorrection::set_rotations(const std::vector<Eigen::Matrix3d>& R) {

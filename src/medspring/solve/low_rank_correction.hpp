@@ -113,6 +113,9 @@ class LowRankCorrection {
   bool build(int clusters, const std::vector<const Spring*>& clustered, const std::vector<int>& row,
              int rows, const Eigen::SparseMatrix<double>& P, const std::vector<int>& order,
              const std::vector<double>& volume_u, double volume_coef);
+  void lay_out_volume(const std::vector<double>& volume_u, double volume_coef,
+                      const Eigen::MatrixXd& W, int m);
+  void order_pairs_by_row(const std::vector<int>& pair_row);  // and m_row_start
   // t = V^T y, the clusters' parts in their rest axes (where M and J were built).
   void transpose_times(const double* y4, Eigen::VectorXd& t) const;
   // V s laid out, every row's row_term(), s as last set.

@@ -35,6 +35,10 @@ class ImplicitEulerSolver final : public Solver {
   void gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g) const;
   void hessian_times(const Eigen::VectorXd& p, Eigen::VectorXd& out) const;
   void mask_fixed(Eigen::VectorXd& v) const;
+  void begin_step(const SimState& s, const StepLoads& loads, double dt);
+  void linearize(const Eigen::VectorXd& z, Eigen::VectorXd& diag);
+  Eigen::VectorXd line_search(const Eigen::VectorXd& z, const Eigen::VectorXd& dz,
+                              const Eigen::VectorXd& g) const;
 
   const SpringModel& m_model;
   SolverOptions m_options;
