@@ -214,104 +214,125 @@ Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
   return c / std::max<size_t>(1, points.size());
 }
 
+// A force action's loads into `l`, spread over its region by mass and weight; the first
+// action's also as the region and direction the push is measured by.
+void add_force(SurfaceLoads& l, const SpringModel& model, const Action& a, const std::string& where,
+               bool first, Vec3& load_at) {
+  std::vector<double> w;
+  const std::vector<int> pts = select_region(model, a.region, where, &w);
+  double total = 0;
+  for (size_t j = 0; j < pts.size(); ++j) total += model.mass[pts[j]] * w[j];
+  for (size_t j = 0; j < pts.size(); ++j)
+    l.force.segment<3>(3 * pts[j]) += a.force_n * (model.mass[pts[j]] * w[j] / total);
+  if (!first) return;
+  l.kind = "force";
+  l.region = pts;
+  for (size_t j = 0; j < pts.size(); ++j) l.region_weights.push_back(model.mass[pts[j]] * w[j]);
+  l.direction = a.force_n.norm() > 0 ? Vec3(a.force_n.normalized()) : Vec3::UnitZ();
+  l.full_load = a.force_n.norm();
+  load_at = surface_centroid(model, pts);
+}
+
+// A grasp at its farthest offset into `l`: a support where it does not move (then false: it
+// loads nothing).
+bool add_grasp(SurfaceLoads& l, const SpringModel& model, const Action& a, const std::string& where,
+               bool first, Vec3& load_at) {
+  HeldGroup g;
+  g.points = select_region(model, a.region, where);
+  set_ball(g, model, a.region, where);
+  for (const Vec3& p : a.path_mm)
+    if (1e-3 * p.norm() > g.offset.norm()) g.offset = 1e-3 * (p - a.path_mm.front());
+  if (g.offset.norm() == 0) {
+    l.supports.push_back(g);
+    return false;
+  }
+  if (first) {
+    l.kind = "grasp";
+    l.direction = g.offset.normalized();
+    load_at = surface_centroid(model, g.points);
+  }
+  l.grasps.push_back(g);
+  return true;
+}
+
+// A probe from its start to its farthest point into `l`.
+void add_probe(SurfaceLoads& l, const Action& a, bool first, Vec3& load_at) {
+  StaticSphere s;
+  s.radius = 1e-3 * a.radius_mm;
+  s.start = s.center = 1e-3 * a.path_mm.front();
+  for (const Vec3& p : a.path_mm)
+    if ((1e-3 * p - s.start).norm() > (s.center - s.start).norm()) s.center = 1e-3 * p;
+  if (first) {
+    l.kind = "probe";
+    l.direction =
+        (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized()) : Vec3::UnitY();
+    load_at = s.start;
+  }
+  l.probes.push_back(s);
+}
+
+// Statics needs the body held: by the surface around the pole opposite where the load acts
+// (`load_at`), less the points loaded (a point both loaded and held would be held twice: the
+// load wins).
+void add_support(SurfaceLoads& l, const SpringModel& model, const Scenario& sc,
+                 double support_radius, const Vec3& load_at) {
+  const int m = model.surface_points;
+  std::vector<int> all(m);
+  for (int i = 0; i < m; ++i) all[i] = i;
+  const Vec3 c = surface_centroid(model, all), d = load_at - c;
+  const std::array<std::pair<const char*, const char*>, 6> poles{{{"superior", "inferior"},
+                                                                  {"inferior", "superior"},
+                                                                  {"left", "right"},
+                                                                  {"right", "left"},
+                                                                  {"anterior", "posterior"},
+                                                                  {"posterior", "anterior"}}};
+  double best = -1e300;
+  for (const auto& [near, far] : poles) {
+    const double s = pole_direction(near, "pole").dot(d);
+    if (s > best) {
+      best = s;
+      l.support_pole = far;
+    }
+  }
+  Region r;
+  r.kind = Region::Kind::Pole;
+  r.pole = l.support_pole;
+  r.radius_mm = support_radius * 1e3 * surface_extent(model).maxCoeff();
+  HeldGroup g;
+  g.points = select_region(model, r, "support of scenario " + sc.name);
+  set_ball(g, model, r, "support of scenario " + sc.name);
+  std::vector<char> loaded(m, 0);
+  for (int i : l.region) loaded[i] = 1;
+  for (const HeldGroup& gr : l.grasps)
+    for (int i : gr.points) loaded[i] = 1;
+  g.points.erase(std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }),
+                 g.points.end());
+  l.supports.push_back(g);
+}
+
 SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double support_radius,
                            bool needs_support) {
   SurfaceLoads l;
-  const int m = model.surface_points;
-  l.force = Eigen::VectorXd::Zero(3 * m);
+  l.force = Eigen::VectorXd::Zero(3 * model.surface_points);
   Vec3 load_at = Vec3::Zero();
   bool first = true;
   for (size_t k = 0; k < sc.actions.size(); ++k) {
     const Action& a = sc.actions[k];
     const std::string where = "scenario " + sc.name + ", action " + std::to_string(k);
     if (a.type == Action::Type::Release) continue;
-    if (a.type == Action::Type::Force) {
-      std::vector<double> w;
-      const std::vector<int> pts = select_region(model, a.region, where, &w);
-      double total = 0;
-      for (size_t j = 0; j < pts.size(); ++j) total += model.mass[pts[j]] * w[j];
-      for (size_t j = 0; j < pts.size(); ++j)
-        l.force.segment<3>(3 * pts[j]) += a.force_n * (model.mass[pts[j]] * w[j] / total);
-      if (first) {
-        l.kind = "force";
-        l.region = pts;
-        for (size_t j = 0; j < pts.size(); ++j)
-          l.region_weights.push_back(model.mass[pts[j]] * w[j]);
-        l.direction = a.force_n.norm() > 0 ? Vec3(a.force_n.normalized()) : Vec3::UnitZ();
-        l.full_load = a.force_n.norm();
-        load_at = surface_centroid(model, pts);
-      }
-    } else if (a.type == Action::Type::Grasp) {
-      HeldGroup g;
-      g.points = select_region(model, a.region, where);
-      set_ball(g, model, a.region, where);
-      for (const Vec3& p : a.path_mm)
-        if (1e-3 * p.norm() > g.offset.norm()) g.offset = 1e-3 * (p - a.path_mm.front());
-      if (g.offset.norm() == 0) {
-        l.supports.push_back(g);
-        continue;
-      }
-      if (first) {
-        l.kind = "grasp";
-        l.direction = g.offset.normalized();
-        load_at = surface_centroid(model, g.points);
-      }
-      l.grasps.push_back(g);
-    } else {
-      StaticSphere s;
-      s.radius = 1e-3 * a.radius_mm;
-      s.start = s.center = 1e-3 * a.path_mm.front();
-      for (const Vec3& p : a.path_mm)
-        if ((1e-3 * p - s.start).norm() > (s.center - s.start).norm()) s.center = 1e-3 * p;
-      if (first) {
-        l.kind = "probe";
-        l.direction = (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized())
-                                                      : Vec3::UnitY();
-        load_at = s.start;
-      }
-      l.probes.push_back(s);
-    }
-    first = false;
+    bool loads = true;  // a grasp that does not move only holds
+    if (a.type == Action::Type::Force)
+      add_force(l, model, a, where, first, load_at);
+    else if (a.type == Action::Type::Grasp)
+      loads = add_grasp(l, model, a, where, first, load_at);
+    else
+      add_probe(l, a, first, load_at);
+    if (loads) first = false;
   }
   if (l.kind.empty())
     throw InputError("scenario " + sc.name,
                      "has nothing that loads the organ (a force, a moving grasp or a probe)");
-  if (l.supports.empty() && needs_support) {
-    // Statics needs the body held: by the surface around the pole opposite where the load acts.
-    std::vector<int> all(m);
-    for (int i = 0; i < m; ++i) all[i] = i;
-    const Vec3 c = surface_centroid(model, all), d = load_at - c;
-    const std::array<std::pair<const char*, const char*>, 6> poles{{{"superior", "inferior"},
-                                                                    {"inferior", "superior"},
-                                                                    {"left", "right"},
-                                                                    {"right", "left"},
-                                                                    {"anterior", "posterior"},
-                                                                    {"posterior", "anterior"}}};
-    double best = -1e300;
-    for (const auto& [near, far] : poles) {
-      const double s = pole_direction(near, "pole").dot(d);
-      if (s > best) {
-        best = s;
-        l.support_pole = far;
-      }
-    }
-    Region r;
-    r.kind = Region::Kind::Pole;
-    r.pole = l.support_pole;
-    r.radius_mm = support_radius * 1e3 * surface_extent(model).maxCoeff();
-    HeldGroup g;
-    g.points = select_region(model, r, "support of scenario " + sc.name);
-    set_ball(g, model, r, "support of scenario " + sc.name);
-    // A point both loaded and held would be held twice: the load wins.
-    std::vector<char> loaded(m, 0);
-    for (int i : l.region) loaded[i] = 1;
-    for (const HeldGroup& gr : l.grasps)
-      for (int i : gr.points) loaded[i] = 1;
-    g.points.erase(
-        std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }),
-        g.points.end());
-    l.supports.push_back(g);
-  }
+  if (l.supports.empty() && needs_support) add_support(l, model, sc, support_radius, load_at);
   return l;
 }
 
@@ -500,11 +521,9 @@ nlohmann::json score_json(const ModelScore& s) {
           {"displacement_mm", s.displacement_mm}};
 }
 
-}  // namespace
-
-ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in,
-                                      const ValidateOptions& o) {
-  const auto t0 = Clock::now();
+// The checks on validate_against_fem's inputs; returns the calibration fraction's index.
+int check_validation_inputs(const SpringModel& hybrid_in, const SpringModel& surface_in,
+                            const ValidateOptions& o) {
   require_valid_model(hybrid_in, "--model");
   require_valid_model(surface_in, "--surface-only");
   if (hybrid_in.surface_points != surface_in.surface_points ||
@@ -523,75 +542,59 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   });
   if (cal == o.fractions.end())
     throw InputError("--calibrate-at", "must be one of the load fractions");
-  const int cal_index = static_cast<int>(cal - o.fractions.begin());
   if (o.refine < 0 || o.refine > 3)
     throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
   if (o.refine_local < 0 || o.refine_local > 3)
     throw InputError("--refine-local", "expected 0 to 3 more subdivisions near the tools");
-  const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
+  return static_cast<int>(cal - o.fractions.begin());
+}
 
-  // A volume term stands for the tissue's bulk modulus: it takes the FEM's, K = lambda + 2 mu / 3.
-  const double bulk_modulus = lame.lambda + 2 * lame.mu / 3;
-  SpringModel hybrid = hybrid_in;
-  SpringModel surface = surface_in;
-  for (SpringModel* model : {&hybrid, &surface})
-    if (model->volume_modulus > 0) set_volume_modulus(*model, bulk_modulus);
-  const int m = hybrid.surface_points;
-  // The surroundings: the hybrid's return springs per surface point (zero: none).
-  std::vector<double> k_return(m, 0.0);
-  for (const Spring& sp : hybrid.springs)
-    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m)
-      k_return[sp.points[0]] += sp.stiffness;
-  const bool has_surroundings = *std::max_element(k_return.begin(), k_return.end()) > 0;
-
-  auto resolve = [&](const std::string& name) {
-    const auto& presets = preset_names();
-    const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end()
-                            ? make_preset(name, hybrid_in, 0.0)
-                            : load_scenario(name, hybrid_in);
-    return resolve_loads(hybrid, sc, o.support_radius, !has_surroundings);
-  };
-  // Every scenario resolved before the long work, so a bad one fails at once.
-  std::vector<SurfaceLoads> scenario_loads;
-  for (const std::string& name : o.scenarios) scenario_loads.push_back(resolve(name));
-  // The FEM mesh: TetGen inside the refined surface, its points kept as the first nodes.
-  ValidationResult result;
-  auto t_mesh = Clock::now();
+// The FEM's surface: the model's refined `o.refine` times, and finer still where a tool acts on
+// a small region: around each probe's path (what it touches and the dent's rim) and each grasp's
+// region (its grasp and the stretch around it).
+RefinedSurface fem_surface(const SpringModel& hybrid, const std::vector<SurfaceLoads>& loads,
+                           const ValidateOptions& o, double& edge) {
   RefinedSurface rs = refine_surface(hybrid, o.refine);
-  double edge = 0;
+  edge = 0;
   for (const Face& f : rs.faces) edge += (rs.points[f[0]] - rs.points[f[1]]).norm();
   edge /= std::max<size_t>(1, rs.faces.size());
-  // Finer still where a tool acts on a small region: around each probe's path (what it touches
-  // and the dent's rim) and each grasp's region (its grasp and the stretch around it).
   std::vector<std::pair<Vec3, double>> tool_balls;
-  for (const SurfaceLoads& l : scenario_loads) {
+  for (const SurfaceLoads& l : loads) {
     for (const StaticSphere& p : l.probes)
       tool_balls.push_back({p.start, (p.center - p.start).norm() + 2 * p.radius});
     for (const HeldGroup& g : l.grasps)
       if (g.ball) tool_balls.push_back({g.center, g.radius + g.offset.norm()});
   }
   refine_near(rs, tool_balls, o.refine_local);
+  return rs;
+}
+
+// TetGen inside the refined surface (its mean edge `edge`), its points kept as the first nodes.
+TetMesh fem_mesh(const RefinedSurface& rs, double edge, const ValidateOptions& o) {
   TetgenOptions to;
   to.max_radius_edge = o.max_radius_edge;
   to.min_dihedral_deg = o.min_dihedral_deg;
   to.split_boundary = false;  // the refined surface is the boundary, so loads map exactly
   to.max_volume = edge * edge * edge / (6 * std::sqrt(2.0));  // a regular tet of the surface's edge
-  result.fem_mesh = tetrahedralize(rs.points, rs.faces, to, "the model's surface");
-  result.surface_points.assign(rs.points.begin(), rs.points.begin() + m);
-  result.surface_faces = hybrid.surface_faces;
-  const TetMesh& mesh = result.fem_mesh;
-  const TetQuality q = tet_quality(mesh);
-  logger().info(
-      "validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the "
-      "tools: {} "
-      "triangles) in {:.1f} s",
-      mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(),
-      seconds_since(t_mesh));
-  FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
-  fem_solid.set_threads(o.threads);
-  const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
-  // The same surroundings under the FEM: the return springs as a foundation, per unit area,
-  // spread over its boundary nodes.
+  return tetrahedralize(rs.points, rs.faces, to, "the model's surface");
+}
+
+// The hybrid's return springs per surface point (zero: none): the surroundings.
+std::vector<double> return_stiffness(const SpringModel& hybrid) {
+  const int m = hybrid.surface_points;
+  std::vector<double> k_return(m, 0.0);
+  for (const Spring& sp : hybrid.springs)
+    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m)
+      k_return[sp.points[0]] += sp.stiffness;
+  return k_return;
+}
+
+// The same surroundings under the FEM: the return springs as a foundation, per unit area,
+// spread over its boundary nodes (none where `k_return` is all zero).
+AnchoredEnergy with_foundation(const FemModel& solid, const RefinedSurface& rs,
+                               const SpringModel& hybrid, const std::vector<double>& k_return,
+                               bool has_surroundings) {
+  const int m = hybrid.surface_points;
   std::vector<int> f_points;
   std::vector<double> f_k;
   std::vector<Vec3> f_anchor;
@@ -606,10 +609,23 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
       f_anchor.push_back(rs.points[p]);
     }
   }
-  const AnchoredEnergy fem(fem_solid, f_points, f_k, f_anchor);
-  const double fem_volume = fem_solid.volume(fem_rest);
+  return AnchoredEnergy(solid, f_points, f_k, f_anchor);
+}
 
-  nlohmann::json& js = result.summary;
+// The FEM side of a validation, shared by the calibration and every scenario.
+struct FemReference {
+  const TetMesh& mesh;
+  const RefinedSurface& rs;
+  const FemModel& solid;
+  const AnchoredEnergy& energy;
+  const Eigen::VectorXd& rest;
+  double volume;
+};
+
+// The summary's "fem" and "models" sections.
+void describe_setup(nlohmann::json& js, const ValidateOptions& o, const Lame& lame,
+                    const FemReference& fem, const TetQuality& q, double mesh_seconds,
+                    const SpringModel& hybrid, const SpringModel& surface, bool has_surroundings) {
   js["format"] = "medspring-validation";
   js["version"] = 1;
   js["fem"] = {{"material", material_name(o.material)},
@@ -619,15 +635,15 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
                {"lambda_pa", lame.lambda},
                {"refine", o.refine},
                {"refine_local", o.refine_local},
-               {"nodes", mesh.num_nodes()},
-               {"tets", mesh.num_tets()},
-               {"surface_triangles", rs.faces.size()},
+               {"nodes", fem.mesh.num_nodes()},
+               {"tets", fem.mesh.num_tets()},
+               {"surface_triangles", fem.rs.faces.size()},
                {"max_radius_edge", q.max_radius_edge},
                {"min_dihedral_deg", q.min_dihedral_deg},
                {"max_dihedral_deg", q.max_dihedral_deg},
-               {"mesh_seconds", seconds_since(t_mesh)}};
+               {"mesh_seconds", mesh_seconds}};
   js["models"] = {
-      {"surface_points", m},
+      {"surface_points", hybrid.surface_points},
       {"hybrid_points", hybrid.num_points()},
       {"hybrid_springs", hybrid.springs.size()},
       {"surface_only_springs", surface.springs.size()},
@@ -637,271 +653,406 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
        has_surroundings
            ? "the return springs, under the FEM as a foundation of the same stiffness per area"
            : "none: each scenario gets a fixed support"}};
+}
 
-  // Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
-  SurfaceLoads gf = resolve("global-force");
-  {
-    const double small = 1e-3 / gf.full_load;  // scale to a 1 mN load
-    SurfaceLoads probe = gf;
-    probe.force *= small;
-    probe.full_load *= small;
-    const ModelLoads ml = fem_loads(mesh, rs, hybrid, probe);
-    const Chain c = solve_chain(fem, fem_rest, ml, probe, {1.0}, "FEM, sizing global-force");
-    const double scale =
-        o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
-    gf.force *= small * scale;
-    gf.full_load *= small * scale;
-    logger().info(
-        "validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's "
-        "small-load stiffness)",
-        gf.full_load, 100 * o.push_fraction);
+// Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
+void size_global_force(SurfaceLoads& gf, const FemReference& fem, const SpringModel& hybrid,
+                       const ValidateOptions& o) {
+  const double small = 1e-3 / gf.full_load;  // scale to a 1 mN load
+  SurfaceLoads probe = gf;
+  probe.force *= small;
+  probe.full_load *= small;
+  const ModelLoads ml = fem_loads(fem.mesh, fem.rs, hybrid, probe);
+  const Chain c = solve_chain(fem.energy, fem.rest, ml, probe, {1.0}, "FEM, sizing global-force");
+  const double scale =
+      o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
+  gf.force *= small * scale;
+  gf.full_load *= small * scale;
+  logger().info(
+      "validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's "
+      "small-load stiffness)",
+      gf.full_load, 100 * o.push_fraction);
+}
+
+// RMS distance (m) over the first m points of x's field from the FEM's at the same load.
+double field_rms(const Eigen::VectorXd& x, const Eigen::VectorXd& rest,
+                 const Eigen::VectorXd& fem_x, const Eigen::VectorXd& fem_rest, int m) {
+  double sum = 0;
+  for (int i = 0; i < m; ++i)
+    sum += ((x.segment<3>(3 * i) - rest.segment<3>(3 * i)) -
+            (fem_x.segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
+               .squaredNorm();
+  return std::sqrt(sum / m);
+}
+
+// The push matched with `shaped` (the second factor applied): its trials, the model, and
+// its RMS distance from the FEM's surface field at the calibration load.
+struct Calibrated {
+  std::vector<ScaleTrial> trials;
+  SpringModel model;
+  Eigen::VectorXd x;          // the last trial's state
+  double field_error_mm = 0;  // infinite where the solve did not converge (a buckled surface)
+};
+// `give_up`: a candidate of the second factor stops at its first unconverged solve (one
+// that buckles would spend every trial on Newton's iteration limit), scoring infinity.
+struct Unconverged {};
+
+// One spring model's calibration to the FEM's push under global-force: its overall stiffness
+// factor, and a second factor on the family that sets how far a local load spreads.
+struct ModelCalibration {
+  const SpringModel& base;
+  const char* key;
+  const SurfaceLoads& gf;
+  const ValidateOptions& o;
+  double target;                              // the FEM's push (mm) at the calibration load
+  const Eigen::VectorXd& fem_at_calibration;  // the FEM's state there
+  const Eigen::VectorXd& fem_rest;
+  ModelLoads ml = spring_loads(base, gf);
+  // The hybrid's spokes tie each surface point to the skeleton; the surface-only model's
+  // angular springs bend its surface.
+  SpringFamily shape_family =
+      base.count(SpringFamily::Tie) > 0 ? SpringFamily::Tie : SpringFamily::Angular;
+  bool has_family = base.count(shape_family) > 0;
+  std::map<double, Calibrated> tried = {};  // by log10 of the second factor
+
+  Calibrated calibrate_push(const SpringModel& shaped, bool give_up, double start,
+                            const Eigen::VectorXd* warm) const;
+  const Calibrated& at(double lg);
+  double best_shape();
+  void report(nlohmann::json& calibration, double best_lg);
+};
+
+// `warm`, if given: a state at the calibration load to start from (a nearby candidate's).
+Calibrated ModelCalibration::calibrate_push(const SpringModel& shaped, bool give_up, double start,
+                                            const Eigen::VectorXd* warm) const {
+  Calibrated c;
+  Eigen::VectorXd last;
+  bool converged = true;
+  std::vector<ScaleTrial> done;
+  // Each trial starts from the last converged state, scaled to its stiffness (a linear
+  // response moves as 1 / scale), a third of the Newton steps of loading up from rest.
+  Eigen::VectorXd from = warm ? *warm : Eigen::VectorXd();
+  double from_scale = start;
+  try {
+    c.trials = calibrate_scale(
+        [&](double s) {
+          const SpringModel scaled = organ_scaled(shaped, s);
+          const SpringEnergy energy(scaled);
+          const std::string name = std::string(key) + ", calibrating";
+          Chain ch;
+          if (from.size()) {
+            const Eigen::VectorXd x0 =
+                scaled.rest_positions + (from_scale / s) * (from - scaled.rest_positions);
+            ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name,
+                             &x0);
+          }
+          if (!from.size() || !ch.converged)
+            ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction}, name);
+          last = ch.x.back();
+          converged = ch.converged;
+          if (converged) {
+            from = last;
+            from_scale = s;
+          }
+          done.push_back({s, ch.displacement_mm.back()});
+          if (!converged && give_up) throw Unconverged{};
+          return ch.displacement_mm.back();
+        },
+        0.995 * target, 1.005 * target, 12, start);
+  } catch (const Unconverged&) {
+    c.trials = done;
   }
+  c.model = organ_scaled(shaped, c.trials.back().scale);
+  c.x = last;
+  c.field_error_mm = converged ? 1e3 * field_rms(last, c.model.rest_positions, fem_at_calibration,
+                                                 fem_rest, base.surface_points)
+                               : std::numeric_limits<double>::infinity();
+  return c;
+}
 
+// The calibration with the second factor 10^lg, made once.
+const Calibrated& ModelCalibration::at(double lg) {
+  auto it = tried.find(lg);
+  if (it != tried.end()) return it->second;
+  SpringModel shaped = base;
+  scale_family(shaped, shape_family, std::pow(10.0, lg));
+  // The push's scale and state move smoothly with the second factor: start from the
+  // nearest tried.
+  double start = 1, nearest = 1e300;
+  const Eigen::VectorXd* warm = nullptr;
+  for (const auto& [other, cal] : tried)
+    if (std::abs(other - lg) < nearest && std::isfinite(cal.field_error_mm)) {
+      nearest = std::abs(other - lg);
+      start = cal.trials.back().scale;
+      warm = &cal.x;
+    }
+  return tried.emplace(lg, calibrate_push(shaped, lg != 0, start, warm)).first->second;
+}
+
+// log10 of the second factor: decades down from 1 while the field gets closer (else up, to
+// 100), then golden-section steps within a decade of the best. A factor whose solve does not
+// converge (a surface too soft to bend buckles) ends the walk that way. 0 where the shape is
+// not fitted.
+double ModelCalibration::best_shape() {
+  double best_lg = 0;
+  if (!(o.fit_shape && has_family)) return best_lg;
+  for (int step : {-1, 1}) {
+    for (int d = step; d >= -6 && d <= 2 && at(d).field_error_mm < at(best_lg).field_error_mm;
+         d += step)
+      best_lg = d;
+    if (best_lg != 0) break;
+  }
+  double a = std::max(-6.0, best_lg - 1), b = std::min(2.0, best_lg + 1);
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  double c = b - g * (b - a), d = a + g * (b - a);
+  for (int it = 0; it < 4; ++it) {
+    if (at(c).field_error_mm < at(d).field_error_mm) {
+      b = d, d = c, c = b - g * (b - a);
+    } else {
+      a = c, c = d, d = a + g * (b - a);
+    }
+  }
+  for (const auto& [lg, cal] : tried)
+    if (cal.field_error_mm < at(best_lg).field_error_mm) best_lg = lg;
+  return best_lg;
+}
+
+// The chosen calibration into the summary's calibration section, and the log.
+void ModelCalibration::report(nlohmann::json& calibration, double best_lg) {
+  const Calibrated& chosen = at(best_lg);
+  nlohmann::json tj = nlohmann::json::array();
+  for (const ScaleTrial& t : chosen.trials)
+    tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
+  calibration[key] = {{"scale", chosen.trials.back().scale}, {"trials", tj}};
+  if (!(o.fit_shape && has_family)) {
+    logger().info(
+        "validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key,
+        target, chosen.trials.back().scale, chosen.trials.size());
+    return;
+  }
+  nlohmann::json fits = nlohmann::json::array();
+  for (const auto& [lg, cal] : tried)
+    fits.push_back({{"factor", std::pow(10.0, lg)},
+                    {"scale", cal.trials.back().scale},
+                    {"converged", std::isfinite(cal.field_error_mm)},
+                    {"field_rms_error_mm", std::isfinite(cal.field_error_mm)
+                                               ? nlohmann::json(cal.field_error_mm)
+                                               : nlohmann::json()}});
+  calibration[key]["shape"] = {{"family", family_name(shape_family)},
+                               {"factor", std::pow(10.0, best_lg)},
+                               {"field_rms_error_mm", chosen.field_error_mm},
+                               {"fits", fits}};
+  logger().info(
+      "validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g}, its {} springs "
+      "x{:.3g} more "
+      "(field {:.2f} mm RMS from the FEM's; {} fits)",
+      key, target, chosen.trials.back().scale, family_name(shape_family), std::pow(10.0, best_lg),
+      chosen.field_error_mm, tried.size());
+}
+
+// Each spring model's calibration to the FEM's push `target` under global-force `gf` at the
+// calibration fraction (the FEM's state there `fem_at_calibration`), into `calibration`.
+std::array<SpringModel, 2> calibrate_models(const SpringModel& hybrid, const SpringModel& surface,
+                                            const SurfaceLoads& gf,
+                                            const Eigen::VectorXd& fem_at_calibration,
+                                            double target, const Eigen::VectorXd& fem_rest,
+                                            const ValidateOptions& o, nlohmann::json& calibration) {
+  std::array<SpringModel, 2> tuned;
+  calibration = {{"scenario", "global-force"},
+                 {"fraction", o.calibration_fraction},
+                 {"load_n", o.calibration_fraction * gf.full_load},
+                 {"fem_push_mm", target}};
+  for (int k = 0; k < 2; ++k) {
+    ModelCalibration cal{k == 0 ? hybrid : surface,
+                         kValidatedModels[k + 1],
+                         gf,
+                         o,
+                         target,
+                         fem_at_calibration,
+                         fem_rest};
+    const double best_lg = cal.best_shape();
+    tuned[k] = cal.at(best_lg).model;
+    cal.report(calibration, best_lg);
+  }
+  return tuned;
+}
+
+// The three models' scores at fraction j: the FEM's volume change, load and push; each tuned
+// model's distance from the FEM's surface field. `peak`: the FEM's largest surface displacement.
+std::array<ModelScore, 3> score_fraction(const FemReference& fem, const Chain& cf,
+                                         const std::array<SpringModel, 2>& tuned,
+                                         const std::array<Chain, 2>& cs, size_t j, int m,
+                                         double& peak) {
+  std::array<ModelScore, 3> s;
+  peak = 0;
+  for (int i = 0; i < m; ++i)
+    peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem.rest.segment<3>(3 * i)).norm());
+  s[0].volume_change = fem.solid.volume(cf.x[j]) / fem.volume - 1;
+  s[0].load = cf.load[j];
+  s[0].displacement_mm = cf.displacement_mm[j];
+  for (int k = 0; k < 2; ++k) {
+    const SpringModel& mk = tuned[k];
+    const Eigen::VectorXd& x = cs[k].x[j];
+    double sum = 0, worst = 0;
+    for (int i = 0; i < m; ++i) {
+      const double e = ((x.segment<3>(3 * i) - mk.rest_positions.segment<3>(3 * i)) -
+                        (cf.x[j].segment<3>(3 * i) - fem.rest.segment<3>(3 * i)))
+                           .norm();
+      sum += e * e;
+      worst = std::max(worst, e);
+    }
+    ModelScore& sc = s[k + 1];
+    sc.rms_error_mm = 1e3 * std::sqrt(sum / m);
+    sc.rms_error_rel = peak > 0 ? 1e-3 * sc.rms_error_mm / peak : 0;
+    sc.max_error_mm = 1e3 * worst;
+    sc.volume_change = enclosed_volume(mk, x) / enclosed_volume(mk, mk.rest_positions) - 1;
+    sc.load = cs[k].load[j];
+    sc.displacement_mm = cs[k].displacement_mm[j];
+  }
+  return s;
+}
+
+// One scenario's summary: its scores at the full load and by fraction, the solves' iterations
+// and convergence, and how it was held.
+nlohmann::json scenario_json(const ScenarioValidation& sv, const SurfaceLoads& l, const Chain& cf,
+                             const std::array<Chain, 2>& cs, const ModelLoads& fem_held,
+                             const SpringModel& hybrid, double seconds) {
+  nlohmann::json sj = {
+      {"load_kind", l.kind},
+      {"peak_fem_mm", sv.peak_fem_mm.back()},
+      {"seconds", seconds},
+      {"newton_iterations",
+       {{"fem", cf.iterations}, {"hybrid", cs[0].iterations}, {"surface_only", cs[1].iterations}}},
+      {"converged",
+       {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
+  if (!l.support_pole.empty())
+    sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
+  if (!fem_held.held.empty())
+    sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()},
+                  {"fem_nodes", fem_held.held.size()}};
+  for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
+  nlohmann::json byf = nlohmann::json::array();
+  for (size_t j = 0; j < sv.fractions.size(); ++j) {
+    nlohmann::json fj = {{"fraction", sv.fractions[j]}, {"peak_fem_mm", sv.peak_fem_mm[j]}};
+    for (int k = 0; k < 3; ++k) fj[kValidatedModels[k]] = score_json(sv.scores[j][k]);
+    byf.push_back(fj);
+  }
+  sj["by_fraction"] = byf;
+  return sj;
+}
+
+// One scenario: the FEM's chain `cf` under `fem_held` and the two tuned models' at each
+// fraction, scored against the FEM; its summary into js["scenarios"].
+ScenarioValidation validate_scenario(const std::string& name, const SurfaceLoads& l,
+                                     const FemReference& fem, const ModelLoads& fem_held,
+                                     const Chain& cf, const std::array<SpringModel, 2>& tuned,
+                                     const SpringModel& hybrid, const ValidateOptions& o,
+                                     Clock::time_point t_sc, nlohmann::json& js) {
+  const int m = hybrid.surface_points;
+  ScenarioValidation sv;
+  sv.name = name;
+  sv.load_kind = l.kind;
+  sv.fractions = o.fractions;
+  std::array<Chain, 2> cs;
+  for (int k = 0; k < 2; ++k)
+    cs[k] = solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l),
+                        l, o.fractions, std::string(kValidatedModels[k + 1]) + ", " + name);
+  for (size_t j = 0; j < o.fractions.size(); ++j) {
+    double peak = 0;
+    sv.scores.push_back(score_fraction(fem, cf, tuned, cs, j, m, peak));
+    sv.peak_fem_mm.push_back(1e3 * peak);
+  }
+  for (int k = 0; k < 2; ++k)
+    for (int i = 0; i < m; ++i)
+      sv.model_displacement[k].push_back(cs[k].x.back().segment<3>(3 * i) -
+                                         tuned[k].rest_positions.segment<3>(3 * i));
+  sv.fem_displacement.resize(fem.mesh.num_nodes());
+  for (int i = 0; i < fem.mesh.num_nodes(); ++i)
+    sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem.rest.segment<3>(3 * i);
+  js["scenarios"][name] = scenario_json(sv, l, cf, cs, fem_held, hybrid, seconds_since(t_sc));
+  logger().info(
+      "validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only "
+      "{:.1f}%; volume change "
+      "FEM {:+.2f}%, hybrid {:+.2f}%, surface-only {:+.2f}% ({:.1f} s)",
+      name, sv.peak_fem_mm.back(), 100 * sv.scores.back()[1].rms_error_rel,
+      100 * sv.scores.back()[2].rms_error_rel, 100 * sv.scores.back()[0].volume_change,
+      100 * sv.scores.back()[1].volume_change, 100 * sv.scores.back()[2].volume_change,
+      seconds_since(t_sc));
+  return sv;
+}
+
+}  // namespace
+
+ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in,
+                                      const ValidateOptions& o) {
+  const auto t0 = Clock::now();
+  const int cal_index = check_validation_inputs(hybrid_in, surface_in, o);
+  const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
+  // A volume term stands for the tissue's bulk modulus: it takes the FEM's, K = lambda + 2 mu / 3.
+  const double bulk_modulus = lame.lambda + 2 * lame.mu / 3;
+  SpringModel hybrid = hybrid_in;
+  SpringModel surface = surface_in;
+  for (SpringModel* model : {&hybrid, &surface})
+    if (model->volume_modulus > 0) set_volume_modulus(*model, bulk_modulus);
+  const int m = hybrid.surface_points;
+  const std::vector<double> k_return = return_stiffness(hybrid);
+  const bool has_surroundings = *std::max_element(k_return.begin(), k_return.end()) > 0;
+  auto resolve = [&](const std::string& name) {
+    const auto& presets = preset_names();
+    const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end()
+                            ? make_preset(name, hybrid_in, 0.0)
+                            : load_scenario(name, hybrid_in);
+    return resolve_loads(hybrid, sc, o.support_radius, !has_surroundings);
+  };
+  // Every scenario resolved before the long work, so a bad one fails at once.
+  std::vector<SurfaceLoads> scenario_loads;
+  for (const std::string& name : o.scenarios) scenario_loads.push_back(resolve(name));
+  ValidationResult result;
+  auto t_mesh = Clock::now();
+  double edge = 0;
+  const RefinedSurface rs = fem_surface(hybrid, scenario_loads, o, edge);
+  result.fem_mesh = fem_mesh(rs, edge, o);
+  result.surface_points.assign(rs.points.begin(), rs.points.begin() + m);
+  result.surface_faces = hybrid.surface_faces;
+  const TetMesh& mesh = result.fem_mesh;
+  const TetQuality q = tet_quality(mesh);
+  logger().info(
+      "validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the "
+      "tools: {} "
+      "triangles) in {:.1f} s",
+      mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(),
+      seconds_since(t_mesh));
+  FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
+  fem_solid.set_threads(o.threads);
+  const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
+  const AnchoredEnergy fem_energy =
+      with_foundation(fem_solid, rs, hybrid, k_return, has_surroundings);
+  const FemReference fem{mesh, rs, fem_solid, fem_energy, fem_rest, fem_solid.volume(fem_rest)};
+  nlohmann::json& js = result.summary;
+  describe_setup(js, o, lame, fem, q, seconds_since(t_mesh), hybrid, surface, has_surroundings);
+
+  SurfaceLoads gf = resolve("global-force");
+  size_global_force(gf, fem, hybrid, o);
   // Calibration: each spring model's overall stiffness factor to the FEM's push at one fraction.
   const ModelLoads gf_fem_loads = fem_loads(mesh, rs, hybrid, gf);
   const Chain gf_fem =
-      solve_chain(fem, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
-  const double target = gf_fem.displacement_mm[cal_index];
-  std::array<SpringModel, 2> tuned;
-  js["calibration"] = {{"scenario", "global-force"},
-                       {"fraction", o.calibration_fraction},
-                       {"load_n", o.calibration_fraction * gf.full_load},
-                       {"fem_push_mm", target}};
-  const Eigen::VectorXd& fem_at_calibration = gf_fem.x[cal_index];
-  for (int k = 0; k < 2; ++k) {
-    const SpringModel& base = k == 0 ? hybrid : surface;
-    const char* key = kValidatedModels[k + 1];
-    const ModelLoads ml = spring_loads(base, gf);
-    // The push matched with `shaped` (the second factor applied): its trials, the model, and
-    // its RMS distance from the FEM's surface field at the calibration load.
-    struct Calibrated {
-      std::vector<ScaleTrial> trials;
-      SpringModel model;
-      Eigen::VectorXd x;          // the last trial's state
-      double field_error_mm = 0;  // infinite where the solve did not converge (a buckled surface)
-    };
-    // `give_up`: a candidate of the second factor stops at its first unconverged solve (one
-    // that buckles would spend every trial on Newton's iteration limit), scoring infinity.
-    struct Unconverged {};
-    // `warm`, if given: a state at the calibration load to start from (a nearby candidate's).
-    const auto calibrate_push = [&](const SpringModel& shaped, bool give_up, double start,
-                                    const Eigen::VectorXd* warm) {
-      Calibrated c;
-      Eigen::VectorXd last;
-      bool converged = true;
-      std::vector<ScaleTrial> done;
-      // Each trial starts from the last converged state, scaled to its stiffness (a linear
-      // response moves as 1 / scale), a third of the Newton steps of loading up from rest.
-      Eigen::VectorXd from = warm ? *warm : Eigen::VectorXd();
-      double from_scale = start;
-      try {
-        c.trials = calibrate_scale(
-            [&](double s) {
-              const SpringModel scaled = organ_scaled(shaped, s);
-              const SpringEnergy energy(scaled);
-              const std::string name = std::string(key) + ", calibrating";
-              Chain ch;
-              if (from.size()) {
-                const Eigen::VectorXd x0 =
-                    scaled.rest_positions + (from_scale / s) * (from - scaled.rest_positions);
-                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction},
-                                 name, &x0);
-              }
-              if (!from.size() || !ch.converged)
-                ch = solve_chain(energy, scaled.rest_positions, ml, gf, {o.calibration_fraction},
-                                 name);
-              last = ch.x.back();
-              converged = ch.converged;
-              if (converged) {
-                from = last;
-                from_scale = s;
-              }
-              done.push_back({s, ch.displacement_mm.back()});
-              if (!converged && give_up) throw Unconverged{};
-              return ch.displacement_mm.back();
-            },
-            0.995 * target, 1.005 * target, 12, start);
-      } catch (const Unconverged&) {
-        c.trials = done;
-      }
-      c.model = organ_scaled(shaped, c.trials.back().scale);
-      c.x = last;
-      double sum = 0;
-      for (int i = 0; i < m; ++i)
-        sum += ((last.segment<3>(3 * i) - c.model.rest_positions.segment<3>(3 * i)) -
-                (fem_at_calibration.segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
-                   .squaredNorm();
-      c.field_error_mm =
-          converged ? 1e3 * std::sqrt(sum / m) : std::numeric_limits<double>::infinity();
-      return c;
-    };
-    // The second factor: the family that sets how far a local load spreads (the hybrid's
-    // spokes tie each surface point to the skeleton; the surface-only model's angular springs
-    // bend its surface): decades down from 1 while the field gets closer (else up, to 100),
-    // then golden-section steps within a decade of the best. A factor whose solve does not
-    // converge (a surface too soft to bend buckles) ends the walk that way.
-    const SpringFamily shape_family =
-        base.count(SpringFamily::Tie) > 0 ? SpringFamily::Tie : SpringFamily::Angular;
-    const bool has_family = base.count(shape_family) > 0;
-    std::map<double, Calibrated> tried;  // by log10 of the second factor
-    const auto at = [&](double lg) -> const Calibrated& {
-      auto it = tried.find(lg);
-      if (it != tried.end()) return it->second;
-      SpringModel shaped = base;
-      scale_family(shaped, shape_family, std::pow(10.0, lg));
-      // The push's scale and state move smoothly with the second factor: start from the
-      // nearest tried.
-      double start = 1, nearest = 1e300;
-      const Eigen::VectorXd* warm = nullptr;
-      for (const auto& [other, cal] : tried)
-        if (std::abs(other - lg) < nearest && std::isfinite(cal.field_error_mm)) {
-          nearest = std::abs(other - lg);
-          start = cal.trials.back().scale;
-          warm = &cal.x;
-        }
-      return tried.emplace(lg, calibrate_push(shaped, lg != 0, start, warm)).first->second;
-    };
-    double best_lg = 0;
-    if (o.fit_shape && has_family) {
-      for (int step : {-1, 1}) {
-        for (int d = step; d >= -6 && d <= 2 && at(d).field_error_mm < at(best_lg).field_error_mm;
-             d += step)
-          best_lg = d;
-        if (best_lg != 0) break;
-      }
-      double a = std::max(-6.0, best_lg - 1), b = std::min(2.0, best_lg + 1);
-      const double g = (std::sqrt(5.0) - 1) / 2;
-      double c = b - g * (b - a), d = a + g * (b - a);
-      for (int it = 0; it < 4; ++it) {
-        if (at(c).field_error_mm < at(d).field_error_mm) {
-          b = d, d = c, c = b - g * (b - a);
-        } else {
-          a = c, c = d, d = a + g * (b - a);
-        }
-      }
-      for (const auto& [lg, cal] : tried)
-        if (cal.field_error_mm < at(best_lg).field_error_mm) best_lg = lg;
-    }
-    const Calibrated& chosen = at(best_lg);
-    tuned[k] = chosen.model;
-    nlohmann::json tj = nlohmann::json::array();
-    for (const ScaleTrial& t : chosen.trials)
-      tj.push_back({{"scale", t.scale}, {"push_mm", t.response}});
-    js["calibration"][key] = {{"scale", chosen.trials.back().scale}, {"trials", tj}};
-    if (o.fit_shape && has_family) {
-      nlohmann::json fits = nlohmann::json::array();
-      for (const auto& [lg, cal] : tried)
-        fits.push_back({{"factor", std::pow(10.0, lg)},
-                        {"scale", cal.trials.back().scale},
-                        {"converged", std::isfinite(cal.field_error_mm)},
-                        {"field_rms_error_mm", std::isfinite(cal.field_error_mm)
-                                                   ? nlohmann::json(cal.field_error_mm)
-                                                   : nlohmann::json()}});
-      js["calibration"][key]["shape"] = {{"family", family_name(shape_family)},
-                                         {"factor", std::pow(10.0, best_lg)},
-                                         {"field_rms_error_mm", chosen.field_error_mm},
-                                         {"fits", fits}};
-      logger().info(
-          "validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g}, its {} springs "
-          "x{:.3g} more "
-          "(field {:.2f} mm RMS from the FEM's; {} fits)",
-          key, target, chosen.trials.back().scale, family_name(shape_family),
-          std::pow(10.0, best_lg), chosen.field_error_mm, tried.size());
-    } else {
-      logger().info(
-          "validate: {} calibrated to the FEM's {:.2f} mm push: stiffness x{:.3g} ({} trials)", key,
-          target, chosen.trials.back().scale, chosen.trials.size());
-    }
-  }
+      solve_chain(fem_energy, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
+  const std::array<SpringModel, 2> tuned =
+      calibrate_models(hybrid, surface, gf, gf_fem.x[cal_index], gf_fem.displacement_mm[cal_index],
+                       fem_rest, o, js["calibration"]);
 
   // Each scenario: the three models at each fraction, scored against the FEM.
-  for (const std::string& name : o.scenarios) {
+  for (size_t s = 0; s < o.scenarios.size(); ++s) {
+    const std::string& name = o.scenarios[s];
     const auto t_sc = Clock::now();
-    const SurfaceLoads l = name == "global-force" ? gf : scenario_loads[&name - o.scenarios.data()];
-    ScenarioValidation sv;
-    sv.name = name;
-    sv.load_kind = l.kind;
-    sv.fractions = o.fractions;
-    const ModelLoads fem_held =
-        name == "global-force" ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
-    const Chain cf = name == "global-force"
-                         ? gf_fem
-                         : solve_chain(fem, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
-    std::array<Chain, 2> cs;
-    for (int k = 0; k < 2; ++k)
-      cs[k] =
-          solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l), l,
-                      o.fractions, std::string(kValidatedModels[k + 1]) + ", " + name);
-    for (size_t j = 0; j < o.fractions.size(); ++j) {
-      std::array<ModelScore, 3> s;
-      double peak = 0;
-      for (int i = 0; i < m; ++i)
-        peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)).norm());
-      s[0].volume_change = fem_solid.volume(cf.x[j]) / fem_volume - 1;
-      s[0].load = cf.load[j];
-      s[0].displacement_mm = cf.displacement_mm[j];
-      for (int k = 0; k < 2; ++k) {
-        const SpringModel& mk = tuned[k];
-        const Eigen::VectorXd& x = cs[k].x[j];
-        double sum = 0, worst = 0;
-        for (int i = 0; i < m; ++i) {
-          const double e = ((x.segment<3>(3 * i) - mk.rest_positions.segment<3>(3 * i)) -
-                            (cf.x[j].segment<3>(3 * i) - fem_rest.segment<3>(3 * i)))
-                               .norm();
-          sum += e * e;
-          worst = std::max(worst, e);
-        }
-        ModelScore& sc = s[k + 1];
-        sc.rms_error_mm = 1e3 * std::sqrt(sum / m);
-        sc.rms_error_rel = peak > 0 ? 1e-3 * sc.rms_error_mm / peak : 0;
-        sc.max_error_mm = 1e3 * worst;
-        sc.volume_change = enclosed_volume(mk, x) / enclosed_volume(mk, mk.rest_positions) - 1;
-        sc.load = cs[k].load[j];
-        sc.displacement_mm = cs[k].displacement_mm[j];
-      }
-      sv.scores.push_back(s);
-      sv.peak_fem_mm.push_back(1e3 * peak);
-    }
-    for (int k = 0; k < 2; ++k)
-      for (int i = 0; i < m; ++i)
-        sv.model_displacement[k].push_back(cs[k].x.back().segment<3>(3 * i) -
-                                           tuned[k].rest_positions.segment<3>(3 * i));
-    sv.fem_displacement.resize(mesh.num_nodes());
-    for (int i = 0; i < mesh.num_nodes(); ++i)
-      sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem_rest.segment<3>(3 * i);
-    nlohmann::json sj = {
-        {"load_kind", l.kind},
-        {"peak_fem_mm", sv.peak_fem_mm.back()},
-        {"seconds", seconds_since(t_sc)},
-        {"newton_iterations",
-         {{"fem", cf.iterations},
-          {"hybrid", cs[0].iterations},
-          {"surface_only", cs[1].iterations}}},
-        {"converged",
-         {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
-    if (!l.support_pole.empty())
-      sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
-    if (!fem_held.held.empty())
-      sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()},
-                    {"fem_nodes", fem_held.held.size()}};
-    for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
-    nlohmann::json byf = nlohmann::json::array();
-    for (size_t j = 0; j < o.fractions.size(); ++j) {
-      nlohmann::json fj = {{"fraction", o.fractions[j]}, {"peak_fem_mm", sv.peak_fem_mm[j]}};
-      for (int k = 0; k < 3; ++k) fj[kValidatedModels[k]] = score_json(sv.scores[j][k]);
-      byf.push_back(fj);
-    }
-    sj["by_fraction"] = byf;
-    js["scenarios"][name] = sj;
-    logger().info(
-        "validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only "
-        "{:.1f}%; volume change "
-        "FEM {:+.2f}%, hybrid {:+.2f}%, surface-only {:+.2f}% ({:.1f} s)",
-        name, sv.peak_fem_mm.back(), 100 * sv.scores.back()[1].rms_error_rel,
-        100 * sv.scores.back()[2].rms_error_rel, 100 * sv.scores.back()[0].volume_change,
-        100 * sv.scores.back()[1].volume_change, 100 * sv.scores.back()[2].volume_change,
-        seconds_since(t_sc));
-    result.scenarios.push_back(std::move(sv));
+    const bool is_gf = name == "global-force";
+    const SurfaceLoads l = is_gf ? gf : scenario_loads[s];
+    const ModelLoads fem_held = is_gf ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
+    const Chain cf =
+        is_gf ? gf_fem
+              : solve_chain(fem_energy, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
+    result.scenarios.push_back(
+        validate_scenario(name, l, fem, fem_held, cf, tuned, hybrid, o, t_sc, js));
   }
   js["seconds"] = seconds_since(t0);
   return result;
