@@ -35,6 +35,10 @@ class ImplicitEulerSolver final : public Solver {
   void gradient(const Eigen::VectorXd& z, Eigen::VectorXd& g) const;
   void hessian_times(const Eigen::VectorXd& p, Eigen::VectorXd& out) const;
   void mask_fixed(Eigen::VectorXd& v) const;
+  void begin_step(const SimState& s, const StepLoads& loads, double dt);
+  void linearize(const Eigen::VectorXd& z, Eigen::VectorXd& diag);
+  Eigen::VectorXd line_search(const Eigen::VectorXd& z, const Eigen::VectorXd& dz,
+                              const Eigen::VectorXd& g) const;
 
   const SpringModel& m_model;
   SolverOptions m_options;
@@ -89,6 +93,16 @@ class ProjectiveSolver final : public Solver {
   // Builds (and, for the direct global step, factors) the global matrix for this step size
   // and set of fixed points.
   bool prepare(double dt, const std::vector<int>& fixed);
+  void index_points(const std::vector<int>& fixed);  // m_free, m_free_index, m_fixed_index
+  // The sweep's relaxation and spectral radius for this dt, from its spectrum at rest.
+  void estimate_sweep_spectrum(double dt, const std::vector<double>& diag);
+  void choose_global_step(double dt);  // m_global from the options and the spectrum
+  void prepare_sweep(double dt, const std::vector<double>& diag);
+  void prepare_direct(double dt);
+  void begin_direct_step(const SimState& s, const StepLoads& loads, double dt);
+  VolumeStep begin_chebyshev_step(const SimState& s, const StepLoads& loads, double dt,
+                                  double speed);
+  double preconditioned_sweep(const VolumeStep& vol, bool first, double omega);
   // A step whose global step is Chebyshev-extrapolated Jacobi: matrix-free, each iteration
   // one pass over the springs (their residual) and one over the points.
   StepInfo chebyshev_step(SimState& state, const StepLoads& loads, double dt);
