@@ -32,7 +32,7 @@ constexpr double kCarryLimit = 0.5;
 // misses only the change of its change). `speed` is |v|. Only the sweep extrapolates: the
 // direct step's matrix resists turning a cluster with its points (the sweep's takes that out), so
 // it resolves the guess's error slowly in those modes, and extrapolating the acceleration of
-// steps it left unconverged took the kidney hybrid from 2.6 to 6.9 iterations a step.
+// steps it left unconverged costs it more iterations than it saves.
 enum class Carry { None, Last, Extrapolated };
 Carry carry_on(const SimState& s, double dt, double speed, bool extrapolate) {
   const Eigen::Index n = s.v.size();
