@@ -127,13 +127,15 @@ py::object without_gil(const F& job) {
   return to_python(result);
 }
 
-py::object phantom(const std::string& out, unsigned seed, double noise_hu) {
-  if (!(noise_hu >= 0))
-    throw InputError("noise_hu", "expected a non-negative standard deviation in HU");
-  KidneyPhantomOptions o;
-  o.seed = seed;
-  o.noise_hu = noise_hu;
-  return without_gil([&] { return run_phantom(out, o); });
+py::object phantom(const std::string& out, unsigned seed, double noise_hu, const std::string& organ,
+                   double voxel_mm) {
+  PhantomJob job;
+  job.out = out;
+  job.seed = seed;
+  job.noise_hu = noise_hu;
+  job.organ = organ;
+  job.voxel_mm = voxel_mm;
+  return without_gil([&] { return run_phantom(job); });
 }
 
 py::object segment(const std::string& out, const std::string& image, const std::string& seed_ras,
@@ -171,13 +173,14 @@ py::object medial(const std::string& out, const std::string& mask, const std::st
 }
 
 py::object build(const std::string& surface, const std::string& out, const std::string& medial_file,
-                 bool surface_only, int ties_per_point) {
+                 bool surface_only, const py::object& ties_per_point, bool paper) {
   BuildJob job;
   job.surface = surface;
   job.medial = medial_file;
   job.out = out;
   job.surface_only = surface_only;
-  job.hybrid.ties_per_point = ties_per_point;
+  if (paper) job.hybrid = HybridOptions::paper();
+  if (!ties_per_point.is_none()) job.hybrid.ties_per_point = ties_per_point.cast<int>();
   return without_gil([&] { return run_build(job).report; });
 }
 
@@ -223,8 +226,9 @@ py::object pipeline(const std::string& out, const std::string& image, const std:
                     const std::string& seed_lps, const std::string& seed_voxel,
                     const std::string& reference, int vertices,
                     const std::vector<std::string>& scenarios, bool tune_model, int frame_every,
-                    bool progress) {
+                    bool progress, bool paper) {
   PipelineJob job;
+  job.paper = paper;
   job.out = out;
   job.segment.image = image;
   job.segment.seed.ras = seed_ras;
@@ -266,12 +270,16 @@ void bind_tissue(py::module_& m) {
           "model.")
       .def_static(
           "from_files",
-          [](const std::string& surface, const std::string& medial_file,
-             const std::string& preset) {
-            return Tissue(model_from_files(surface, medial_file), simulation_preset(preset));
+          [](const std::string& surface, const std::string& medial_file, const std::string& preset,
+             bool paper) {
+            const HybridOptions options = paper ? HybridOptions::paper() : HybridOptions{};
+            return Tissue(model_from_files(surface, medial_file, options),
+                          simulation_preset(preset));
           },
           py::arg("surface"), py::arg("medial") = "", py::arg("preset") = "realtime",
-          "A closed surface mesh (LPS mm) and a medial.json (empty: the surface alone).")
+          py::arg("paper") = false,
+          "A closed surface mesh (LPS mm) and a medial.json (empty: the surface alone); "
+          "paper=True builds the paper's own model (as `build --paper`).")
       .def_property_readonly("points", &Tissue::points,
                              "Points: the surface's first, then the atoms.")
       .def_property_readonly("surface_points", &Tissue::surface_points)
@@ -433,8 +441,9 @@ PYBIND11_MODULE(_medspring, m) {
     }
   });
   m.def("phantom", &phantom, py::arg("out"), py::arg("seed") = 1u, py::arg("noise_hu") = 12.0,
-        "Writes the kidney phantom (ct.nii.gz, mask.nii.gz, phantom.json) into `out`; returns "
-        "phantom.json.");
+        py::arg("organ") = "kidney", py::arg("voxel_mm") = 0.0,
+        "Writes a phantom (organ: kidney or heart; ct.nii.gz, mask.nii.gz, phantom.json) into "
+        "`out`, as `medspring phantom`; returns phantom.json.");
   m.def("segment", &segment, py::arg("out"), py::arg("image") = "", py::arg("seed_ras") = "",
         py::arg("seed_lps") = "", py::arg("seed_voxel") = "", py::arg("label_map") = "",
         py::arg("label") = -1, py::arg("vertices") = 0, py::arg("edge_mm") = 0.0,
@@ -446,9 +455,11 @@ PYBIND11_MODULE(_medspring, m) {
         py::arg("label") = -1, py::arg("atoms") = 24, py::arg("spokes") = 18,
         "Medial atoms and spokes (as `medspring medial`); returns its metrics.");
   m.def("build", &build, py::arg("surface"), py::arg("out"), py::arg("medial") = "",
-        py::arg("surface_only") = false, py::arg("ties_per_point") = HybridOptions{}.ties_per_point,
-        "The hybrid model (or the surface alone) into model file `out` (as `medspring build`); "
-        "returns its report.");
+        py::arg("surface_only") = false, py::arg("ties_per_point") = py::none(),
+        py::arg("paper") = false,
+        "The hybrid model (or the surface alone) into model file `out` (as `medspring build`; "
+        "paper=True: the paper's own model, as `build --paper`; ties_per_point: None for the "
+        "model's default); returns its report.");
   m.def("tune", &tune, py::arg("model"), py::arg("out"),
         py::arg("force_n") = std::vector<double>{0, 1, 0}, py::arg("min_mm") = TuneTarget{}.min_mm,
         py::arg("max_mm") = TuneTarget{}.max_mm, py::arg("method") = "both",
@@ -466,9 +477,9 @@ PYBIND11_MODULE(_medspring, m) {
         py::arg("seed_lps") = "", py::arg("seed_voxel") = "", py::arg("reference") = "",
         py::arg("vertices") = PipelineJob{}.vertices,
         py::arg("scenarios") = PipelineJob{}.scenarios, py::arg("tune") = true,
-        py::arg("frame_every") = 0, py::arg("progress") = false,
-        "Segment, medial, build, tune and simulate in one go (as `medspring pipeline`); returns "
-        "pipeline.json.");
+        py::arg("frame_every") = 0, py::arg("progress") = false, py::arg("paper") = false,
+        "Segment, medial, build, tune and simulate in one go (as `medspring pipeline`; "
+        "paper=True: the paper's own models, as `pipeline --paper`); returns pipeline.json.");
   bind_tissue(m);
   bind_loop(m);
 }

@@ -5,6 +5,7 @@ step against C++'s; writes each figure with the command that made it, the machin
 
     python3 scripts/results.py [--out DIR] [--only SECTION,...] [--quick]
     python3 scripts/results.py check        # the README's headline table against the page
+    python3 scripts/results.py selftest     # the check catches a changed headline value
 
 It is long work (about an hour on a 2-core machine): a script, not a CI step. --only reruns some
 sections and keeps the others' figures (docs/results.json holds every figure with its command,
@@ -151,6 +152,25 @@ def bench(page, quick):
             page.add("Speed", f"{v} vertices: chebyshev / Bullet", f"{ratio:.2f}", cmd)
 
 
+def roofline(page, quick):
+    j, cmd = page.run([CLI, "-q", "bench", "--roofline", "--sizes", "642,2562" if quick else "642,2562,10242,40962",
+                       "--seconds", "0.2" if quick else "1", "--json"])
+    m = j["machine"]
+    page.add("Roofline", "memory bandwidth (STREAM triad, 192 MiB), 1 / 2 threads",
+             f"{m['triad_gbs_1_thread']:.1f} / {m['triad_gbs_2_threads']:.1f} GB/s", cmd)
+    page.add("Roofline", "FMA peak of one core, AVX2 / AVX-512",
+             f"{m['fma_gflops_avx2']:.1f} / {m['fma_gflops_avx512']:.1f} GFLOP/s", cmd)
+    for r in j["rows"]:
+        v = r["vertices"]
+        page.add("Roofline", f"{v} vertices: operations and bytes streamed per spring",
+                 f"{r['flops'] / r['springs']:.1f} / {r['bytes_streamed'] / r['springs']:.1f}", cmd)
+        page.add("Roofline", f"{v} vertices: one iteration", f"{1e6 * r['seconds_per_iteration']:.1f} us", cmd)
+        page.add("Roofline", f"{v} vertices: GFLOP/s, GB/s streamed, the triad's GB/s over its working set",
+                 f"{r['gflops']:.2f}, {r['gbs_streamed']:.1f}, {r['working_set_bandwidth_gbs']:.1f}", cmd)
+        page.add("Roofline", f"{v} vertices: bound, and the share of it reached",
+                 f"{r['bound']}, {100 * r['gflops'] / r['bound_gflops']:.0f}%", cmd)
+
+
 def kidney_speed(page, quick):
     kl = page.out / "kl"
     if not (kl / "hybrid.json").exists():
@@ -198,8 +218,8 @@ def python_cost(page, quick):
 
 
 SECTION_TITLES = {"segmentation": "Segmentation", "pipeline": "Pipeline", "validation": "Validation",
-                  "bench": "Speed", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding"}
-SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench,
+                  "bench": "Speed", "roofline": "Roofline", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding"}
+SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench, "roofline": roofline,
             "kidney": kidney_speed, "loop": loop, "python": python_cost}
 
 
@@ -300,7 +320,28 @@ def check(readme, page):
     return problems
 
 
+def selftest(readme, page):
+    """The check catches a headline value that is not the page's: one changed value must fail."""
+    import tempfile
+    text = readme.read_text()
+    begin = text.index(HEAD_BEGIN)
+    row = text.index("\n| ", text.index("|---|", begin)) + 1
+    cells = text[row:text.index("\n", row)].split("|")
+    cells[2] = " " + cells[2].strip() + "0 "
+    with tempfile.NamedTemporaryFile("w", suffix=".md", delete=False) as f:
+        f.write(text[:row] + "|".join(cells) + text[text.index("\n", row):])
+    problems = check(pathlib.Path(f.name), page)
+    os.unlink(f.name)
+    return problems
+
+
 def main():
+    if sys.argv[1:2] == ["selftest"]:
+        readme = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else README
+        page = pathlib.Path(sys.argv[3]) if len(sys.argv) > 3 else ROOT / "docs" / "results.md"
+        caught = selftest(readme, page)
+        print("\n".join(caught) or "results: a changed headline value went unnoticed")
+        sys.exit(0 if caught else 1)
     if sys.argv[1:2] == ["check"]:
         readme = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else README
         page = pathlib.Path(sys.argv[3]) if len(sys.argv) > 3 else ROOT / "docs" / "results.md"

@@ -39,11 +39,13 @@ medspring_test(test_mesh SOURCES mesh/test_icosphere.cpp mesh/test_topology.cpp 
 medspring_test(test_image SOURCES image/test_volume.cpp image/test_distance_transform.cpp image/test_filters.cpp
   image/test_volume_io.cpp image/test_phantom.cpp image/test_mask_metrics.cpp LIBS medspring_image)
 medspring_test(test_segment SOURCES segment/test_mesh_to_mask.cpp segment/test_intensity_model.cpp
-  segment/test_balloon_phantom.cpp segment/test_surface_ready.cpp LIBS medspring_segment)
+  segment/test_balloon_phantom.cpp segment/test_surface_ready.cpp segment/test_balloon_stop.cpp
+  LIBS medspring_segment)
 medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surface_model.cpp model/test_model_io.cpp
   model/test_clusters.cpp model/test_volume_term.cpp
   LIBS medspring_model)
-medspring_test(test_solve SOURCES solve/test_known_answers.cpp solve/test_spring_kernels.cpp solve/test_low_rank_correction.cpp LIBS medspring_solve)
+medspring_test(test_solve SOURCES solve/test_known_answers.cpp solve/test_spring_kernels.cpp solve/test_low_rank_correction.cpp
+  solve/test_dampers.cpp LIBS medspring_solve)
 medspring_test(test_interact SOURCES interact/test_interactions.cpp interact/test_simulation_state.cpp LIBS medspring_interact)
 medspring_test(test_global_step SOURCES interact/test_global_step.cpp LIBS medspring_interact)
 medspring_test(test_stress SOURCES interact/test_stress.cpp LIBS medspring_interact LABEL slow TIMEOUT 900)
@@ -74,6 +76,7 @@ add_test(NAME SharedLibraries.ExportOnlyMedspringsSymbols
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/check_exports.sh $<TARGET_FILE:medspring> $<TARGET_FILE:medspring_c>)
 set_tests_properties(SharedLibraries.ExportOnlyMedspringsSymbols PROPERTIES LABELS quick)
 medspring_test(test_cli SOURCES e2e/test_cli_errors.cpp e2e/test_cli_limits.cpp e2e/test_cli_surfaces.cpp
+  e2e/test_cli_bench.cpp
   LIBS medspring_mesh)
 medspring_test(test_cli_inputs SOURCES e2e/test_cli_inputs.cpp LIBS medspring_mesh)
 medspring_test(test_cli_medial SOURCES e2e/test_cli_medial.cpp LIBS medspring_image)
@@ -89,3 +92,24 @@ medspring_test(test_real_organs SOURCES e2e/test_real_organs.cpp LIBS medspring_
 add_test(NAME Docs.EmbeddingCodeBlocksComeFromFilesCiRuns
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_doc_examples.py ${PROJECT_SOURCE_DIR}/docs/embedding.md)
 set_tests_properties(Docs.EmbeddingCodeBlocksComeFromFilesCiRuns PROPERTIES LABELS quick)
+
+# The ablation (scripts/ablation.py, Debian's python3): one small variant end to end, and the
+# docs' table against the committed CSV.
+add_test(NAME ablation.smoke
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/ablation.py smoke
+    --medspring $<TARGET_FILE:medspring_cli> --out ${CMAKE_CURRENT_BINARY_DIR}/ablation_smoke)
+add_test(NAME ablation.docs_table
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/ablation.py check
+    ${PROJECT_SOURCE_DIR}/docs/ablation.csv ${PROJECT_SOURCE_DIR}/docs/hybrid.md)
+set_tests_properties(ablation.smoke ablation.docs_table PROPERTIES LABELS quick TIMEOUT 120)
+
+# The README's headline figures are on docs/results.md with the same values, each under its
+# command, machine and date; and the check catches a value that is not.
+add_test(NAME Docs.ReadmeHeadlineFiguresAreOnTheResultsPage
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/results.py check
+                 ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/results.md)
+add_test(NAME Docs.TheResultsCheckCatchesAChangedFigure
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/results.py selftest
+                 ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/results.md)
+set_tests_properties(Docs.ReadmeHeadlineFiguresAreOnTheResultsPage
+                     Docs.TheResultsCheckCatchesAChangedFigure PROPERTIES LABELS quick)

@@ -3,8 +3,10 @@
 
 #include "expect_input_error.hpp"
 #include "medspring/mesh/icosphere.hpp"
+#include "medspring/model/model_io.hpp"
 #include "medspring/model/surface_model.hpp"
 #include "medspring/tune/tune.hpp"
+#include "test_support.hpp"
 
 using namespace medspring;
 using medspring::test::expect_input_error;
@@ -100,4 +102,59 @@ TEST(Tune, TheCalibratorsSearchStartsWhereItIsTold) {
   ASSERT_EQ(from_four.size(), 1u);
   EXPECT_EQ(from_four.front().scale, 4.0);
   expect_input_error([&] { calibrate_scale(respond, 2.99, 3.01, 12, -1.0); }, {"starting scale"});
+}
+
+TEST(Tune, ThePapersScalingTakesTheMassesAndPointDampersAlong) {
+  // c, m and k together: the atoms by the interior's scale, the surface points by the
+  // surface's; the springs as the default scaling has them.
+  SpringModel m = sphere();
+  m.surface_points -= 2;  // the last two points stand in for atoms
+  const SpringModel ours = scaled_model(m, 2.0, 3.0);
+  const SpringModel paper = scaled_model(m, 2.0, 3.0, TuneScaling::Paper);
+  for (size_t k = 0; k < m.springs.size(); ++k) {
+    EXPECT_EQ(paper.springs[k].stiffness, ours.springs[k].stiffness);
+    EXPECT_EQ(paper.springs[k].damping, ours.springs[k].damping);
+  }
+  EXPECT_EQ(ours.mass, m.mass);
+  for (int i = 0; i < m.num_points(); ++i) {
+    const double f = i < m.surface_points ? 2.0 : 3.0;
+    EXPECT_DOUBLE_EQ(paper.mass[i], f * m.mass[i]);
+    EXPECT_DOUBLE_EQ(paper.point_damping[i], f * m.point_damping[i]);
+  }
+  EXPECT_EQ(parse_tune_scaling("c-m-k", "--scaling"), TuneScaling::Paper);
+  expect_input_error([&] { parse_tune_scaling("mass", "--scaling"); }, {"--scaling", "mass"});
+}
+
+TEST(Tune, BothScalingsFitTheSameStiffness) {
+  // A settled displacement depends on k alone: both scalings land on about the same scale.
+  const TuneTarget t = target(0.97, 1.03);
+  const TuneResult ours = calibrate(sphere(), t, 10);
+  const TuneResult paper = calibrate(sphere(), t, 10, TuneScaling::Paper);
+  ASSERT_TRUE(ours.converged);
+  ASSERT_TRUE(paper.converged);
+  EXPECT_NEAR(paper.best.surface_scale / ours.best.surface_scale, 1.0, 0.05);
+}
+
+TEST(Tune, GivenScalesAreAppliedWithoutASearch) {
+  // `tune --scales S --scaling paper`: the tuned model is the model scaled so, nothing
+  // evaluated; a bad factor is refused naming the flag, with nothing written.
+  const test::TempDir dir("medspring-tune");
+  write_model((dir / "m.json").string(), sphere());
+  const test::RunResult r =
+      test::run_cli("-q tune --model " + (dir / "m.json").string() + " --out " +
+                    (dir / "out").string() + " --scales 2 --scaling paper");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const SpringModel tuned = read_model((dir / "out" / "tuned_model.json").string());
+  const SpringModel want = scaled_model(sphere(), 2.0, 2.0, TuneScaling::Paper);
+  EXPECT_EQ(tuned.mass, want.mass);
+  EXPECT_EQ(tuned.point_damping, want.point_damping);
+  ASSERT_EQ(tuned.springs.size(), want.springs.size());
+  for (size_t k = 0; k < want.springs.size(); ++k)
+    EXPECT_DOUBLE_EQ(tuned.springs[k].stiffness, want.springs[k].stiffness);
+  EXPECT_EQ(test::slurp(dir / "out" / "tune.csv").find("calibrator"), std::string::npos);
+  const test::RunResult bad = test::run_cli("-q tune --model " + (dir / "m.json").string() +
+                                            " --out " + (dir / "bad").string() + " --scales 0,1");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--scales"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }

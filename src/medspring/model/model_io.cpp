@@ -120,7 +120,7 @@ nlohmann::json model_to_json(const SpringModel& m, const nlohmann::json& provena
   doc["version"] = 1;
   doc["units"] = "SI";
   doc["space"] = "LPS";
-  doc["damper_mode"] = m.damper_mode == DamperMode::Isotropic ? "isotropic" : "along-spring";
+  doc["damper_mode"] = damper_mode_name(m.damper_mode);
   doc["points"] = points_json(m);
   nlohmann::json faces = nlohmann::json::array();
   for (const Face& f : m.surface_faces) faces.push_back({f[0], f[1], f[2]});
@@ -307,11 +307,8 @@ void read_volume(const nlohmann::json& doc, const std::string& name, SpringModel
 SpringModel model_from_json(const nlohmann::json& doc, const std::string& name) {
   json::require_format(doc, name, "medspring-model", "a medspring model");
   SpringModel m;
-  const std::string mode = json::read_string(doc, "damper_mode", name + ":", "along-spring");
-  if (mode == "isotropic")
-    m.damper_mode = DamperMode::Isotropic;
-  else if (mode != "along-spring")
-    throw InputError(name + ": damper_mode", "expected \"along-spring\" or \"isotropic\"");
+  m.damper_mode = parse_damper_mode(
+      json::read_string(doc, "damper_mode", name + ":", "along-spring"), name + ": damper_mode");
   read_points(doc, name, m);
   read_faces(doc, name, m);
   read_clusters(doc, name, m);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,10 +21,23 @@
 
 namespace medspring {
 
-/// @brief Writes the kidney phantom into folder `out`: ct.nii.gz (HU), mask.nii.gz (its exact
-/// mask) and phantom.json (the grid, a seed inside the kidney in LPS and RAS mm); returns
-/// phantom.json's content.
-nlohmann::json run_phantom(const std::string& out, const KidneyPhantomOptions& options = {});
+/// @brief Everything `medspring phantom` is asked to do.
+struct PhantomJob {
+  std::string out;
+  std::string organ = "kidney";  ///< kidney, or heart (a thick wall around a ridged cavity)
+  std::uint32_t seed = 1;        ///< the noise's seed
+  double noise_hu = 12;          ///< the noise's standard deviation (HU)
+  double voxel_mm = 0;    ///< isotropic voxels over the same field of view (0: the phantom's own)
+  bool contrast = false;  ///< heart: contrast-enhanced blood (350 HU)
+  bool dicom = false;     ///< also the CT as a DICOM series in ct_dicom/
+};
+
+/// @brief Writes a phantom into folder `job.out`: ct.nii.gz (HU), mask.nii.gz (its exact mask)
+/// and phantom.json (the grid, a seed inside the organ in RAS mm, the kidney's centre in LPS
+/// and RAS mm); the heart also cavity_mask.nii.gz and labels.nii.gz. Returns phantom.json's
+/// content.
+/// @throws InputError for settings out of range
+nlohmann::json run_phantom(const PhantomJob& job);
 
 /// @brief Everything `medspring segment` is asked to do.
 struct SegmentJob {
@@ -85,7 +99,10 @@ struct BuildJob {
   std::string surface, medial, out;  ///< without `medial`, it is made from the surface
   bool repair = false;               ///< repair an open or non-manifold surface first
   bool surface_only = false;
-  HybridOptions hybrid;
+  HybridOptions hybrid;  ///< the hybrid's settings; `surface_only` builds from their surface part
+  /// The surface-only model's bulk modulus (Pa; 0: none, the paper's baseline). A volume term on
+  /// the surface alone is what a Bullet user gets from its soft bodies' pressure.
+  double surface_volume_modulus = 0;
 };
 
 /// @brief What a build made: the model (as written) and the builder's report.
@@ -105,12 +122,18 @@ struct TuneJob {
   std::string force = "0,1,0";    ///< N, LPS x,y,z, on the loaded point's neighbourhood
   std::string pole = "anterior";  ///< load the extreme surface point this way (unless `point`)
   std::string method = "both";    ///< paper, calibrate or both
+  /// What a scale multiplies: "stiffness" (k and c; the organ keeps its mass) or "paper" (c, m
+  /// and k together)
+  std::string scaling = "stiffness";
+  /// "S" or "S,SI": apply these surface and interior scales instead of searching (empty: search)
+  std::string scales;
   int point = -1, iterations = 12;
   TuneTarget target;  ///< radius and thresholds (its point and force are set from the above)
 };
 
-/// @brief Runs the paper's scheme and/or the calibrator; writes tune.csv, tune.png, tune.json
-/// and tuned_model.json (the chosen scales applied) to `out`; returns tune.json's content.
+/// @brief Runs the paper's scheme and/or the calibrator (or takes the given scales); writes
+/// tune.csv, tune.png, tune.json and tuned_model.json (the chosen scales applied) to `out`;
+/// returns tune.json's content.
 nlohmann::json run_tune(const TuneJob& job);
 
 /// @brief Everything `medspring render` is asked to do.
@@ -140,7 +163,11 @@ struct PipelineJob {
   SegmentJob segment;  ///< image and seed, label map and label, or mask; reference; its out and
                        ///< vertices are set by the pipeline
   int vertices = 458;  ///< surface resolution (the paper's kidney: 458 points)
-  int ties_per_point = HybridOptions{}.ties_per_point;  ///< atoms each surface point is tied to
+  /// Atoms each surface point is tied to (none: the model's own, 2, or 0 with `paper`).
+  std::optional<int> ties_per_point;
+  /// The paper's own models (HybridOptions::paper(), and its surface's dampers for the surface
+  /// alone), tuned by the paper's scaling (c, m and k together).
+  bool paper = false;
   std::string out;
   std::vector<std::string> scenarios = {"global-force", "release", "grasp", "probe"};
   int frame_every = 0;   ///< steps between frames (0: about 30 per simulated second; -1: none)

@@ -29,17 +29,18 @@ inline void for_each_index(int count, bool parallel, int threads, const F& f) {
 }
 }  // namespace
 
-SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
-  // Blocks 0-2: plain springs of 1-3 points; 3-5: clustered springs of 1-3 points.
-  m_blocks.resize(6);
+namespace {
+// Blocks 0-2: plain springs of 1-3 points; 3-5: clustered springs of 1-3 points.
+std::vector<SpringBlock> gather_blocks(const SpringModel& model, bool skip_anchors) {
+  std::vector<SpringBlock> blocks(6);
   for (int b = 0; b < 6; ++b) {
-    m_blocks[b].size = b % 3 + 1;
-    m_blocks[b].clustered = b >= 3;
+    blocks[b].size = b % 3 + 1;
+    blocks[b].clustered = b >= 3;
   }
   for (size_t s = 0; s < model.springs.size(); ++s) {
     const Spring& sp = model.springs[s];
-    if (skip_anchors && sp.count == 1 && sp.rest <= 0 && sp.cluster < 0) continue;
-    SpringBlock& blk = m_blocks[sp.count - 1 + (sp.cluster >= 0 ? 3 : 0)];
+    if (skip_anchors && folded_anchor(sp, model.damper_mode)) continue;
+    SpringBlock& blk = blocks[sp.count - 1 + (sp.cluster >= 0 ? 3 : 0)];
     if (blk.clustered) {
       blk.cluster.push_back(sp.cluster);
       blk.rest_vector.insert(blk.rest_vector.end(),
@@ -58,10 +59,14 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
     blk.stiffness_rest.push_back(sp.stiffness * sp.rest);
     blk.damping.push_back(sp.damping);
   }
-  // A plain spring's d and term change sign together, and so do their weights, so a two-point
-  // spring written (-1, 1) is stored as (1, -1) with its offset negated: one form of weights.
+  return blocks;
+}
+
+// A plain spring's d and term change sign together, and so do their weights, so a two-point
+// spring written (-1, 1) is stored as (1, -1) with its offset negated: one form of weights.
+void unify_plain_weights(std::vector<SpringBlock>& blocks) {
   for (int b = 0; b < 3; ++b) {
-    SpringBlock& blk = m_blocks[b];
+    SpringBlock& blk = blocks[b];
     const int N = blk.size;
     const double midpoint[3] = {1.0, -0.5, -0.5}, difference[2] = {1.0, -1.0};
     const double* unit = N == 3 ? midpoint : difference;
@@ -76,31 +81,45 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
       blk.unit_weights = blk.unit_weights && std::equal(w, w + N, unit);
     }
   }
-  const int n = model.num_points();
+}
+
+// Each block's first spring in the buffer, and each point's springs (with their weights) so the
+// gather over a point's springs reads one contiguous run.
+void index_springs(const std::vector<SpringBlock>& blocks, int n, Incidence& incidence,
+                   std::vector<int>& block_start) {
   std::vector<int> count(n + 1, 0);
-  for (const SpringBlock& blk : m_blocks)
+  for (const SpringBlock& blk : blocks)
     for (int p : blk.points) ++count[p + 1];
-  m_incidence.start.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i) m_incidence.start[i + 1] = m_incidence.start[i] + count[i + 1];
-  const int total = m_incidence.start[n];
-  m_incidence.spring.resize(total);
-  m_incidence.spring_bytes.resize(total);
-  m_incidence.weight.resize(total);
-  const int nb = static_cast<int>(m_blocks.size());
-  m_block_start.assign(nb + 1, 0);
-  for (int b = 0; b < nb; ++b) m_block_start[b + 1] = m_block_start[b] + m_blocks[b].count();
-  std::vector<int> fill(m_incidence.start.begin(), m_incidence.start.end() - 1);
+  incidence.start.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) incidence.start[i + 1] = incidence.start[i] + count[i + 1];
+  const int total = incidence.start[n];
+  incidence.spring.resize(total);
+  incidence.spring_bytes.resize(total);
+  incidence.weight.resize(total);
+  const int nb = static_cast<int>(blocks.size());
+  block_start.assign(nb + 1, 0);
+  for (int b = 0; b < nb; ++b) block_start[b + 1] = block_start[b] + blocks[b].count();
+  std::vector<int> fill(incidence.start.begin(), incidence.start.end() - 1);
   for (int b = 0; b < nb; ++b) {
-    const SpringBlock& blk = m_blocks[b];
+    const SpringBlock& blk = blocks[b];
     for (int s = 0; s < blk.count(); ++s)
       for (int k = 0; k < blk.size; ++k) {
         const int p = blk.points[s * blk.size + k];
         const int at = fill[p]++;
-        m_incidence.spring[at] = m_block_start[b] + s;
-        m_incidence.spring_bytes[at] = 32 * (m_block_start[b] + s);
-        m_incidence.weight[at] = blk.weights[s * blk.size + k];
+        incidence.spring[at] = block_start[b] + s;
+        incidence.spring_bytes[at] = 32 * (block_start[b] + s);
+        incidence.weight[at] = blk.weights[s * blk.size + k];
       }
   }
+}
+}  // namespace
+
+SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors)
+    : m_blocks(gather_blocks(model, skip_anchors)) {
+  unify_plain_weights(m_blocks);
+  const int n = model.num_points();
+  index_springs(m_blocks, n, m_incidence, m_block_start);
+  const int nb = static_cast<int>(m_blocks.size());
   if (m_block_start[nb] >= (1 << 26) || n >= (1 << 26))
     throw InputError("spring model",
                      "more than 2^26 points or springs (the solvers' byte offsets are 32-bit)");
@@ -121,6 +140,16 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors) {
   for (const SpringBlock& blk : m_blocks)
     m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(),
                                                  [](double c) { return c != 0; });
+  keep_dampers_along(model.damper_mode);
+}
+
+void SpringKernels::keep_dampers_along(DamperMode mode) {
+  m_along = m_has_dampers && mode == DamperMode::AlongSpringEverywhere;
+  if (!m_along) return;
+  const size_t springs = m_block_start.back();
+  m_damper_axis4.assign(4 * springs, 0.0);
+  m_damper_rate.assign(springs, 0.0);
+  m_stiffness_damped_along.assign(springs, 0.0);
 }
 
 void SpringKernels::update_rotations(const double* x, bool refine) {
@@ -349,16 +378,63 @@ void SpringKernels::add_projections(const double* z, double* rhs, bool refine) {
   double* out = m_buffer.data();
   double* scale = m_scale.data();
   double* len2 = m_scratch.data();
-  projections_of_block<1>(m_blocks[0], z, out + 3 * m_block_start[0], scale + m_block_start[0],
-                          len2, m_threads);
-  projections_of_block<2>(m_blocks[1], z, out + 3 * m_block_start[1], scale + m_block_start[1],
-                          len2, m_threads);
-  projections_of_block<3>(m_blocks[2], z, out + 3 * m_block_start[2], scale + m_block_start[2],
-                          len2, m_threads);
-  for (int b = 3; b < 6; ++b)
+  using Projections = void (*)(const SpringBlock&, const double*, double*, double*, double*, int);
+  static constexpr Projections kPlain[3] = {projections_of_block<1>, projections_of_block<2>,
+                                            projections_of_block<3>};
+  for (int b = 0; b < 3; ++b) {
+    kPlain[b](m_blocks[b], z, out + 3 * m_block_start[b], scale + m_block_start[b], len2,
+              m_threads);
+    if (m_along) add_damper_splits(b, z, len2, out, scale);  // len2: this block's
+  }
+  for (int b = 3; b < 6; ++b) {
     clustered_projections(m_blocks[b], m_rotation, out + 3 * m_block_start[b],
                           scale + m_block_start[b]);
+    if (m_along) add_damper_splits(b, z, nullptr, out, scale);
+  }
   gather_scaled(out, scale, rhs);
+}
+
+namespace {
+
+// Plain springs [0, count): their local step (k L/|d| in scale, d in out where |d|^2 = len2 is
+// not tiny) plus q = e d - (a . d) a into out, scale 1 (SpringKernels::add_damper_splits).
+MEDSPRING_SIMD_CLONES void plain_damper_splits(int count, const double* __restrict len2,
+                                               const double* __restrict axis4,
+                                               const double* __restrict rate,
+                                               double* __restrict out, double* __restrict scale) {
+  for (int s = 0; s < count; ++s) {
+    double* o = out + 3 * static_cast<size_t>(s);
+    const double* a = axis4 + 4 * static_cast<size_t>(s);
+    const double keep = len2[s] > 1e-24 ? 1.0 : 0.0;  // no length: out holds no d
+    const double ad = keep * (a[0] * o[0] + a[1] * o[1] + a[2] * o[2]);
+    const double f = scale[s] + keep * rate[s];
+    for (int c = 0; c < 3; ++c) o[c] = f * o[c] - ad * a[c];
+    scale[s] = 1;
+  }
+}
+
+}  // namespace
+
+void SpringKernels::add_damper_splits(int b, const double* z, const double* len2, double* out,
+                                      double* scale) const {
+  const SpringBlock& blk = m_blocks[b];
+  const size_t first = m_block_start[b];
+  if (len2) {  // a plain block: its local step left d(z) in `out`
+    plain_damper_splits(blk.count(), len2, m_damper_axis4.data() + 4 * first,
+                        m_damper_rate.data() + first, out + 3 * first, scale + first);
+    return;
+  }
+  for_each_index(blk.count(), blk.count() >= kParallelSprings, m_threads, [&](int s) {
+    const size_t k = first + s;
+    Vec3 d(blk.offset.data() + 3 * s);
+    for (int j = 0; j < blk.size; ++j)
+      d += blk.weights[blk.size * s + j] * Vec3(z + 3 * blk.points[blk.size * s + j]);
+    // q = e d - (a . d) a, a = sqrt(c/dt) n0: the isotropic damper's part across n0.
+    const Vec3 a(m_damper_axis4.data() + 4 * k);
+    Eigen::Map<Vec3> o(out + 3 * k);
+    o = scale[k] * o + m_damper_rate[k] * d - a.dot(d) * a;
+    scale[k] = 1;
+  });
 }
 
 namespace {
@@ -450,16 +526,23 @@ void clustered_vectors(const SpringBlock& blk, const double* z4, double* d4, dou
 }
 
 // Clustered springs' terms g = R (k d0) - (k + c/dt) d in place of d, R4 each cluster's rotation by
-// columns (3 Lane4 per cluster).
+// columns (3 Lane4 per cluster); where `axis4` is given (dampers along the springs), less
+// (a . d) a, with k + c/dt - e in stiffness_damped (SpringKernels::begin_along_spring_dampers).
 MEDSPRING_SIMD_CLONES void clustered_terms4(const int* cluster, const double* kd0_4,
                                             const double* stiffness_damped, const double* R4,
-                                            int count, double* g4) {
+                                            const double* axis4, int count, double* g4) {
   for (int s = 0; s < count; ++s) {
     const double* R = R4 + 12 * static_cast<size_t>(cluster[s]);
     const double* kd0 = kd0_4 + 4 * static_cast<size_t>(s);
     double* g = g4 + 4 * static_cast<size_t>(s);
-    store4(g, kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) -
-                  stiffness_damped[s] * load4(g));
+    const Lane4 d = load4(g);
+    Lane4 term =
+        kd0[0] * load4(R) + kd0[1] * load4(R + 4) + kd0[2] * load4(R + 8) - stiffness_damped[s] * d;
+    if (axis4) {
+      const Lane4 a = load4(axis4 + 4 * static_cast<size_t>(s)), ad = a * d;
+      term -= (ad[0] + ad[1] + ad[2]) * a;
+    }
+    store4(g, term);
   }
 }
 
@@ -495,12 +578,15 @@ inline __attribute__((always_inline)) Lane4 lane_sums4(Lane4 a, Lane4 b, Lane4 c
 // The residual's term of plain springs [begin, end) of stencil size N, four springs at a time
 // in one pass: d = b + sum w_k z_{p_k}, then g = (k L/|d| - (k + c/dt)) d (4 per spring). A
 // spring of no length has no direction: its projection is taken along x (k L e_x). `Offset`:
-// the block has offsets b (surface springs have none).
-template <int N, bool Offset, bool Unit>
+// the block has offsets b (surface springs have none). `Along`: the dampers act along the
+// springs, g += q = e d - (a . d) a (axis4: a, 4 per spring; stiffness_damped then holds
+// k + c/dt - e; see SpringKernels::begin_along_spring_dampers).
+template <int N, bool Offset, bool Unit, bool Along>
 MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const double* __restrict w,
                                             const double* __restrict b,
                                             const double* __restrict stiffness_rest,
                                             const double* __restrict stiffness_damped,
+                                            const double* __restrict axis4,
                                             const double* __restrict z4, int begin, int end,
                                             double* __restrict g4) {
   const auto vector_of = [&](int s) __attribute__((always_inline)) {
@@ -531,8 +617,15 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
                                                (reinterpret_cast<Mask4>(one) & ~ok));
     const Lane4 scale =
         reinterpret_cast<Lane4>(reinterpret_cast<Mask4>(kl * inverse_sqrt4(safe)) & ok) - kc;
+    [[maybe_unused]] Lane4 a[4], dots = {0, 0, 0, 0};
+    if constexpr (Along) {
+      for (int j = 0; j < 4; ++j)
+        a[j] = load4(axis4 + 4 * static_cast<size_t>(s0 + (j < count ? j : count - 1)));
+      dots = lane_sums4(a[0] * d[0], a[1] * d[1], a[2] * d[2], a[3] * d[3]);
+    }
     for (int j = 0; j < count; ++j) {
       Lane4 g = scale[j] * d[j];
+      if constexpr (Along) g -= dots[j] * a[j];
       if (__builtin_expect(!ok[j], 0)) g[0] += kl[j];
       store4(g4 + 4 * static_cast<size_t>(s0 + j), g);
     }
@@ -560,23 +653,32 @@ MEDSPRING_SIMD_CLONES void plain_residuals4(const int* __restrict pts, const dou
   }
 }
 
-// The residual's terms of plain springs [begin, end) of `blk`.
-void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* z4,
-                     int begin, int end, double* g4) {
+// The residual's terms of plain springs [begin, end) of `blk`; axis4 (the dampers along the
+// springs, or null) starts at the block's first spring.
+void plain_residuals(const SpringBlock& blk, const double* stiffness_damped, const double* axis4,
+                     const double* z4, int begin, int end, double* g4) {
   using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*,
-                          const double*, int, int, double*);
-  static constexpr Kernel kKernels[2][2][3] = {
-      {{plain_residuals4<1, false, false>, plain_residuals4<2, false, false>,
-        plain_residuals4<3, false, false>},
-       {plain_residuals4<1, false, false>, plain_residuals4<2, false, true>,
-        plain_residuals4<3, false, true>}},
-      {{plain_residuals4<1, true, false>, plain_residuals4<2, true, false>,
-        plain_residuals4<3, true, false>},
-       {plain_residuals4<1, true, false>, plain_residuals4<2, true, true>,
-        plain_residuals4<3, true, true>}}};
-  kKernels[blk.has_offsets][blk.unit_weights][blk.size - 1](
+                          const double*, const double*, int, int, double*);
+  static constexpr Kernel kKernels[2][2][2][3] = {
+      {{{plain_residuals4<1, false, false, false>, plain_residuals4<2, false, false, false>,
+         plain_residuals4<3, false, false, false>},
+        {plain_residuals4<1, false, false, false>, plain_residuals4<2, false, true, false>,
+         plain_residuals4<3, false, true, false>}},
+       {{plain_residuals4<1, true, false, false>, plain_residuals4<2, true, false, false>,
+         plain_residuals4<3, true, false, false>},
+        {plain_residuals4<1, true, false, false>, plain_residuals4<2, true, true, false>,
+         plain_residuals4<3, true, true, false>}}},
+      {{{plain_residuals4<1, false, false, true>, plain_residuals4<2, false, false, true>,
+         plain_residuals4<3, false, false, true>},
+        {plain_residuals4<1, false, false, true>, plain_residuals4<2, false, true, true>,
+         plain_residuals4<3, false, true, true>}},
+       {{plain_residuals4<1, true, false, true>, plain_residuals4<2, true, false, true>,
+         plain_residuals4<3, true, false, true>},
+        {plain_residuals4<1, true, false, true>, plain_residuals4<2, true, true, true>,
+         plain_residuals4<3, true, true, true>}}}};
+  kKernels[axis4 != nullptr][blk.has_offsets][blk.unit_weights][blk.size - 1](
       blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.stiffness_rest.data(),
-      stiffness_damped, z4, begin, end, g4);
+      stiffness_damped, axis4, z4, begin, end, g4);
 }
 
 // out_i = sum over point i's incidences of w g_s, for points [begin, end).
@@ -596,6 +698,64 @@ MEDSPRING_SIMD_CLONES void add_gathered_rows4(IncidenceView incidence, const dou
 }
 
 }  // namespace
+
+namespace {
+
+// Dampers along springs [begin, end) of stencil size N: from d = d(x) (as stencil4), a =
+// sqrt(c/dt) d/|d| (4 per spring) and e = c/dt, both zero where d has no length (no direction:
+// the damper stays isotropic) or there is no damper, and the residual's k + c/dt - e.
+template <int N, bool Offset>
+MEDSPRING_SIMD_CLONES void damper_axes4(const int* pts, const double* w, const double* b,
+                                        const double* stiffness, const double* damping,
+                                        double inv_dt, const double* x4, int begin, int end,
+                                        double* axis4, double* rate, double* stiffness_damped) {
+  for (int s = begin; s < end; ++s) {
+    const Lane4 d = stencil4<N, Offset>(pts, w, b, x4, s), d2 = d * d;
+    const double len2 = d2[0] + d2[1] + d2[2], r = damping[s] * inv_dt;
+    const bool along = r > 0 && len2 > 1e-24;
+    store4(axis4 + 4 * static_cast<size_t>(s), (along ? std::sqrt(r / len2) : 0.0) * d);
+    rate[s] = along ? r : 0.0;
+    stiffness_damped[s] = along ? stiffness[s] : stiffness[s] + r;
+  }
+}
+
+// The same from each spring's c d(x) (damped4, 4 per spring, as damped_vectors4 leaves it),
+// for springs [begin, end) of a block: a = sqrt(c/dt) cd/|cd|.
+MEDSPRING_SIMD_CLONES void damper_axes_of_damped4(const double* damped4, const double* stiffness,
+                                                  const double* damping, double inv_dt, int begin,
+                                                  int end, double* axis4, double* rate,
+                                                  double* stiffness_damped) {
+  for (int s = begin; s < end; ++s) {
+    const Lane4 cd = load4(damped4 + 4 * static_cast<size_t>(s)), cd2 = cd * cd;
+    const double c = damping[s], r = c * inv_dt, len2 = cd2[0] + cd2[1] + cd2[2];
+    const bool along = r > 0 && len2 > 1e-24 * c * c;  // |d|^2 > 1e-24, as damper_axes4
+    store4(axis4 + 4 * static_cast<size_t>(s), (along ? std::sqrt(r / len2) : 0.0) * cd);
+    rate[s] = along ? r : 0.0;
+    stiffness_damped[s] = along ? stiffness[s] : stiffness[s] + r;
+  }
+}
+
+}  // namespace
+
+void SpringKernels::begin_along_spring_dampers(const double* x4, double inv_dt) {
+  if (!m_along) return;
+  using Kernel = void (*)(const int*, const double*, const double*, const double*, const double*,
+                          double, const double*, int, int, double*, double*, double*);
+  static constexpr Kernel kKernels[2][3] = {
+      {damper_axes4<1, false>, damper_axes4<2, false>, damper_axes4<3, false>},
+      {damper_axes4<1, true>, damper_axes4<2, true>, damper_axes4<3, true>}};
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  for (size_t b = 0; b < m_blocks.size(); ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    const size_t first = m_block_start[b];
+    for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
+      kKernels[blk.has_offsets][blk.size - 1](
+          blk.point_bytes.data(), blk.weights.data(), blk.offset.data(), blk.stiffness.data(),
+          blk.damping.data(), inv_dt, x4, begin, end, m_damper_axis4.data() + 4 * first,
+          m_damper_rate.data() + first, m_stiffness_damped_along.data() + first);
+    });
+  }
+}
 
 void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double* base4) {
   if (inv_dt != m_stiffness_damped_inv_dt) {
@@ -620,6 +780,18 @@ void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double*
   for_each_range(n, parallel, m_threads, [&](int begin, int end) {
     add_gathered_rows4(incidence(), m_buffer4.data(), inv_dt, begin, end, base4);
   });
+  if (!m_along) return;
+  // The dampers' directions from the same c d(x) (begin_along_spring_dampers' work, without
+  // its stencils).
+  for (size_t b = 0; b < m_blocks.size(); ++b) {
+    const SpringBlock& blk = m_blocks[b];
+    const size_t first = m_block_start[b];
+    for_each_range(blk.count(), parallel, m_threads, [&](int begin, int end) {
+      damper_axes_of_damped4(m_buffer4.data() + 4 * first, blk.stiffness.data(), blk.damping.data(),
+                             inv_dt, begin, end, m_damper_axis4.data() + 4 * first,
+                             m_damper_rate.data() + first, m_stiffness_damped_along.data() + first);
+    });
+  }
 }
 
 void SpringKernels::residual(const double* z4, double* out4, bool refine) {
@@ -637,8 +809,10 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
     if (blk.count() == 0) continue;
     const size_t first = m_block_start[b];
     double* g4 = m_buffer4.data() + 4 * first;
+    const double* axis4 = m_along ? m_damper_axis4.data() + 4 * first : nullptr;
+    const double* kc = (m_along ? m_stiffness_damped_along : m_stiffness_damped).data() + first;
     for_each_range(blk.count(), n >= kParallelResidualPoints, m_threads, [&](int begin, int end) {
-      plain_residuals(blk, m_stiffness_damped.data() + first, z4, begin, end, g4);
+      plain_residuals(blk, kc, axis4, z4, begin, end, g4);
     });
   }
   if (!m_rotation.empty()) {
@@ -660,8 +834,9 @@ void SpringKernels::spring_terms(const double* z4, bool refine) {
       const SpringBlock& blk = m_blocks[b];
       const size_t first = m_block_start[b];
       clustered_terms4(blk.cluster.data(), blk.stiff_rest_vector4.data(),
-                       m_stiffness_damped.data() + first, m_rotation4.data(), blk.count(),
-                       m_buffer4.data() + 4 * first);
+                       (m_along ? m_stiffness_damped_along : m_stiffness_damped).data() + first,
+                       m_rotation4.data(), m_along ? m_damper_axis4.data() + 4 * first : nullptr,
+                       blk.count(), m_buffer4.data() + 4 * first);
     }
   }
 }
