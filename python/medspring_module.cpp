@@ -210,6 +210,23 @@ py::object simulate(const std::string& model_path, const std::string& scenario,
   });
 }
 
+py::object validate(const std::string& model, const std::string& out,
+                    const std::string& surface_only, const std::vector<std::string>& scenarios,
+                    const std::string& material, const std::string& fractions, int refine,
+                    int refine_local, int threads) {
+  ValidateJob job;
+  job.model = model;
+  job.out = out;
+  job.surface_only = surface_only;
+  job.scenarios = scenarios;
+  job.material = material;
+  job.fractions = fractions;
+  job.options.refine = refine;
+  job.options.refine_local = refine_local;
+  job.options.threads = threads;
+  return without_gil([&] { return run_validate(job); });
+}
+
 void render(const std::string& out, const std::string& model, const std::string& scenario,
             const std::string& times, const std::string& balloon, const std::string& view) {
   RenderJob job;
@@ -469,6 +486,14 @@ PYBIND11_MODULE(_medspring, m) {
         py::arg("frame_every") = 0, py::arg("progress") = false,
         "Runs a scenario (preset or file) on a model file (as `medspring simulate`); returns "
         "summary.json.");
+  m.def("validate", &validate, py::arg("model"), py::arg("out"), py::arg("surface_only") = "",
+        py::arg("scenarios") = std::vector<std::string>{}, py::arg("material") = "neo-hookean",
+        py::arg("fractions") = ValidateJob{}.fractions,
+        py::arg("refine") = ValidateOptions{}.refine,
+        py::arg("refine_local") = ValidateOptions{}.refine_local, py::arg("threads") = 1,
+        "The hybrid (and surface-only) model against the finite-element reference, as `medspring "
+        "validate` (scenarios: presets or files; empty: global-force, grasp, probe); writes "
+        "validation.json, .csv, plots and meshes into `out`; returns validation.json.");
   m.def("render", &render, py::arg("out"), py::arg("model") = "", py::arg("scenario") = "",
         py::arg("times") = "", py::arg("balloon") = "", py::arg("view") = "anterior",
         py::call_guard<py::gil_scoped_release>(),

@@ -67,8 +67,11 @@ medspring_test(test_api SOURCES api/test_tissue.cpp LIBS medspring_api)
 
 # The C API from a program written in C, against the C library alone.
 add_executable(test_c_api api/test_c_api.c)
-set_target_properties(test_c_api PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
-target_link_libraries(test_c_api PRIVATE medspring_c m)
+# Compiled as C99; linked by the C++ driver, as a C program on a C++ library is, so a sanitizer
+# tree's runtimes include their C++ parts.
+set_target_properties(test_c_api PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON LINKER_LANGUAGE CXX)
+# medspring_options: the warnings, and in a sanitizer tree the runtimes the libraries need.
+target_link_libraries(test_c_api PRIVATE medspring_c medspring_options m)
 add_test(NAME CApi.FromC COMMAND test_c_api ${CMAKE_CURRENT_BINARY_DIR}/c_api_phantom)
 set_tests_properties(CApi.FromC PROPERTIES LABELS quick TIMEOUT 300)
 # The shared libraries export medspring's symbols alone.

@@ -3,7 +3,7 @@
 Each pipeline stage is a function on files that returns, as plain Python values, what the
 command-line tool writes as JSON:
 
-    phantom, segment, medial, build, tune, simulate, render, pipeline
+    phantom, segment, medial, build, tune, simulate, validate, render, pipeline
 
 and the simulation is a class with numpy arrays (n x 3, millimetres, LPS) and forces in
 newtons:
@@ -35,6 +35,7 @@ from ._medspring import (  # noqa: F401
     segment,
     simulate,
     tune,
+    validate,
 )
 
 __all__ = [
@@ -51,4 +52,5 @@ __all__ = [
     "segment",
     "simulate",
     "tune",
+    "validate",
 ]

@@ -149,3 +149,14 @@ def test_paper_builds_the_papers_own_model(phantom_models, workdir):
     assert "clusters" not in doc  # ties that keep only their lengths
     t = medspring.Tissue.from_files(surface, medial_file, paper=True)
     assert t.points == paper["points"]
+
+
+def test_validate_compares_the_models_with_the_fem(phantom_models, workdir):
+    out = workdir / "validate"
+    summary = medspring.validate(phantom_models["hybrid_path"], str(out), scenarios=["grasp"],
+                                 fractions="0.25", refine=0, refine_local=0, threads=2)
+    assert (out / "validation.json").exists() and (out / "validation.csv").exists()
+    assert json.load(open(out / "validation.json")) == summary
+    assert list(summary["scenarios"]) == ["grasp"]
+    with pytest.raises(ValueError, match="--fractions"):
+        medspring.validate(phantom_models["hybrid_path"], str(workdir / "v2"), fractions="a,b")

@@ -18,6 +18,7 @@
 #include "medspring/scenario/scenario.hpp"
 #include "medspring/segment/segment_volume.hpp"
 #include "medspring/tune/tune.hpp"
+#include "medspring/validate/validate.hpp"
 
 namespace medspring {
 
@@ -115,6 +116,23 @@ struct BuildResult {
 
 /// @brief Builds and writes a model file.
 BuildResult run_build(const BuildJob& job);
+
+/// @brief Everything `medspring validate` is asked to do.
+struct ValidateJob {
+  std::string model;         ///< the hybrid model.json
+  std::string surface_only;  ///< the surface-only model.json (empty: the hybrid's surface)
+  std::string out;
+  std::string material = "neo-hookean";       ///< or corotational
+  std::string fractions = "0.25,0.5,0.75,1";  ///< of each scenario's load, ascending
+  std::vector<std::string> scenarios;         ///< empty: the options' (the three presets)
+  ValidateOptions options;
+};
+
+/// @brief Compares the models with the FEM; writes validation.json, validation.csv,
+/// force_displacement_<scenario>.png, fem_<scenario>.vtk and surface_<scenario>.vtp into
+/// `job.out` (all or none); returns validation.json's content.
+/// @throws InputError for an unusable model, scenario, material or fraction list
+nlohmann::json run_validate(const ValidateJob& job);
 
 /// @brief Everything `medspring tune` is asked to do.
 struct TuneJob {
