@@ -6,6 +6,7 @@ step against C++'s; writes each figure with the command that made it, the machin
     python3 scripts/results.py [--out DIR] [--only SECTION,...] [--quick]
     python3 scripts/results.py check        # the README's headline table against the page
     python3 scripts/results.py selftest     # the check catches a changed headline value
+    python3 scripts/results.py render       # the page and the README's table from results.json
 
 It is long work (about an hour on a 2-core machine): a script, not a CI step. --only reruns some
 sections and keeps the others' figures (docs/results.json holds every figure with its command,
@@ -121,13 +122,13 @@ def validation(page, quick):
         pipeline(page, quick)
     out = page.out / "validate"
     j, cmd = page.run([CLI, "-q", "validate", "--model", model, "--out", out, "--threads", "2", "--json"])
-    for s in j["scenarios"]:
-        last = s["fractions"][-1] if "fractions" in s else None
-        for model_name in ("hybrid", "surface_only"):
-            err = s.get(f"{model_name}_rms_error_rel", s.get(model_name, {}).get("rms_error_rel"))
-            if err is not None:
-                page.add("Validation", f"{s['name']}, {model_name.replace('_', '-')}: RMS error over the FEM's peak",
-                         f"{100 * err:.1f}%", cmd)
+    for name, s in j["scenarios"].items():
+        for m in ("hybrid", "surface_only"):
+            page.add("Validation", f"{name}, {m.replace('_', '-')}: RMS error over the FEM's peak",
+                     f"{100 * s[m]['rms_error_rel']:.1f}%", cmd)
+        page.add("Validation", f"{name}: the FEM's peak displacement", f"{s['peak_fem_mm']:.1f} mm", cmd)
+        page.add("Validation", f"{name}: volume change, FEM / hybrid / surface-only",
+                 " / ".join(f"{100 * s[m]['volume_change']:.2f}%" for m in ("fem", "hybrid", "surface_only")), cmd)
 
 
 def bench(page, quick):
@@ -196,7 +197,7 @@ def loop(page, quick):
                        "--search", "1000,2000,4000,6000,8000,12000", "--search-seconds", "1" if quick else "2",
                        "--json"])
     r = j["run"]
-    page.add("Real-time loop", "1 kHz lateness p50 / p99 / p99.9 / max",
+    page.add("Real-time loop", "1 kHz lateness p50 / p99 / p99.9 / max (negative: before the deadline)",
              f"{r['lateness_p50_us']:.0f} / {r['lateness_p99_us']:.0f} / {r['lateness_p999_us']:.0f} / "
              f"{r['lateness_max_us']:.0f} us", cmd)
     page.add("Real-time loop", "1 kHz ticks missed", f"{r['missed']} of {r['ticks']}", cmd)
@@ -230,7 +231,7 @@ HEADLINE = [
     ("Pipeline", "global-force, surface-only: lowest volume ratio"),
     ("Kidney speed", "kidney hybrid: steps/s at the presets' tolerance, 1 thread"),
     ("Speed", "10242 vertices: chebyshev / Bullet"),
-    ("Real-time loop", "1 kHz lateness p50 / p99 / p99.9 / max"),
+    ("Real-time loop", "1 kHz lateness p50 / p99 / p99.9 / max (negative: before the deadline)"),
     ("Embedding", "Python / C++ cost per step"),
 ]
 README = ROOT / "README.md"
@@ -342,6 +343,12 @@ def main():
         caught = selftest(readme, page)
         print("\n".join(caught) or "results: a changed headline value went unnoticed")
         sys.exit(0 if caught else 1)
+    if sys.argv[1:2] == ["render"]:  # the page and the README's table again from results.json
+        page = ROOT / "docs" / "results.md"
+        rows = json.loads(page.with_suffix(".json").read_text())
+        page.write_text(page_text(rows))
+        write_readme(rows)
+        return
     if sys.argv[1:2] == ["check"]:
         readme = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else README
         page = pathlib.Path(sys.argv[3]) if len(sys.argv) > 3 else ROOT / "docs" / "results.md"
