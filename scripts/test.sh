@@ -20,8 +20,8 @@ bash scripts/install-deps.sh
 stage deps
 # Trees of the same sources share ccache's objects (paths relative to the project).
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
-bash scripts/lint.sh --format-only
-stage "format check"
+bash scripts/lint.sh
+stage "format and lint"
 bash scripts/build.sh
 stage "release build"
 (cd build && ctest -L quick --output-on-failure -j"$(nproc)")
