@@ -116,10 +116,15 @@ def pipeline(page, quick):
              f"{gf['hybrid']['min_volume_ratio']:.3f} / {gf['surface_only']['min_volume_ratio']:.3f}", dcmd)
 
 
-def validation(page, quick):
-    model = page.out / "kl" / "hybrid.json"
-    if not model.exists():
+def kidney(page, quick):
+    """The pipeline's folder on the real left kidney (its models), made first where missing."""
+    if not (page.out / "kl" / "hybrid.json").exists():
         pipeline(page, quick)
+    return page.out / "kl"
+
+
+def validation(page, quick):
+    model = kidney(page, quick) / "hybrid.json"
     out = page.out / "validate"
     j, cmd = page.run([CLI, "-q", "validate", "--model", model, "--out", out, "--threads", "2", "--json"])
     for name, s in j["scenarios"].items():
@@ -173,9 +178,7 @@ def roofline(page, quick):
 
 
 def kidney_speed(page, quick):
-    kl = page.out / "kl"
-    if not (kl / "hybrid.json").exists():
-        pipeline(page, quick)
+    kl = kidney(page, quick)
     hybrid, alone = kl / "hybrid.json", kl / "surface_only.json"
     j, cmd = page.run([CLI, "-q", "bench", "--models", f"{hybrid},{alone}", "--engines", "chebyshev",
                        "--threads", "1", "--seconds", "0.5" if quick else "2", "--tolerance", "5e-6",
@@ -190,9 +193,7 @@ def kidney_speed(page, quick):
 
 
 def loop(page, quick):
-    model = page.out / "kl" / "hybrid.json"
-    if not model.exists():
-        pipeline(page, quick)
+    model = kidney(page, quick) / "hybrid.json"
     j, cmd = page.run([CLI, "-q", "loop-bench", "--model", model, "--seconds", "2" if quick else "10",
                        "--search", "1000,2000,4000,6000,8000,12000", "--search-seconds", "1" if quick else "2",
                        "--json"])
@@ -206,9 +207,7 @@ def loop(page, quick):
 
 
 def python_cost(page, quick):
-    model = page.out / "kl" / "hybrid.json"
-    if not model.exists():
-        pipeline(page, quick)
+    model = kidney(page, quick) / "hybrid.json"
     steps = "500" if quick else "5000"
     python = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable  # Debian's, with numpy
     j, cmd = page.run([python, ROOT / "scripts" / "python_step_cost.py", model, steps],
