@@ -8,7 +8,8 @@ status=0
 cxx=$(nm -D --defined-only -C "$1" | cut -d' ' -f3-)
 c=$(nm -D --defined-only "$2" | awk '{print $3}')
 [ -n "$cxx" ] && [ -n "$c" ] || { echo "no exported symbols found in $1 or $2" >&2; exit 1; }
-foreign=$(grep -v -E '^((vtable|typeinfo|typeinfo name|VTT|non-virtual thunk to|construction vtable for) (for )?)?[^ ]*medspring::' <<<"$cxx" || true)
+# A function template's instance is named with its return type first (e.g. "bool medspring::...").
+foreign=$(grep -v -E '^((vtable|typeinfo|typeinfo name|VTT|non-virtual thunk to|construction vtable for) (for )?)?([A-Za-z_][A-Za-z0-9_:]* )?[^ ]*medspring::' <<<"$cxx" || true)
 if [ -n "$foreign" ]; then
   echo "$1 exports symbols that are not medspring's:" >&2
   head -20 <<<"$foreign" >&2
