@@ -37,12 +37,10 @@ struct RunResult {
   std::string output;  // stdout and stderr together
 };
 
-/// Runs the medspring CLI with `args` (a shell-quoted string).
-/// Runs the CLI under a wrapper command (`xvfb-run -a`, `env -u DISPLAY`).
-inline RunResult run_cli_with_prefix(const std::string& prefix, const std::string& args) {
+/// Runs a shell command, its standard error with its output.
+inline RunResult run_command(const std::string& command) {
   RunResult r;
-  const std::string cmd = prefix + " " + std::string(MEDSPRING_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
   if (!p) return r;
   char buf[4096];
   size_t n;
@@ -52,6 +50,12 @@ inline RunResult run_cli_with_prefix(const std::string& prefix, const std::strin
   return r;
 }
 
+/// Runs the CLI under a wrapper command (`xvfb-run -a`, `env -u DISPLAY`).
+inline RunResult run_cli_with_prefix(const std::string& prefix, const std::string& args) {
+  return run_command(prefix + " " + std::string(MEDSPRING_CLI) + " " + args);
+}
+
+/// Runs the medspring CLI with `args` (a shell-quoted string).
 inline RunResult run_cli(const std::string& args) {
   return run_cli_with_prefix("", args);
 }

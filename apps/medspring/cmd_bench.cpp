@@ -186,9 +186,7 @@ nlohmann::json roofline_json(const bench::MachineLimits& m,
                          {{"triad_gbs_1_thread", m.bandwidth_gbs_1},
                           {"triad_gbs_2_threads", m.bandwidth_gbs_2},
                           {"fma_gflops_avx2", m.fma_gflops_avx2},
-                          {"fma_gflops_avx512", m.fma_gflops_avx512},
-                          {"l2_bytes", m.l2_bytes},
-                          {"l3_bytes", m.l3_bytes}}},
+                          {"fma_gflops_avx512", m.fma_gflops_avx512}}},
                         {"rows", nlohmann::json::array()}};
   for (const auto& r : rows)
     out["rows"].push_back({{"vertices", r.vertices},
@@ -210,9 +208,8 @@ nlohmann::json roofline_json(const bench::MachineLimits& m,
 void print_roofline(const bench::MachineLimits& m, const std::vector<bench::RooflineRow>& rows) {
   std::printf(
       "machine: triad %.1f GB/s on 1 thread, %.1f on 2; FMA %.1f GFLOP/s (AVX2), %.1f (AVX-512) "
-      "on 1 core; L2 %ld KiB, L3 %ld MiB\n",
-      m.bandwidth_gbs_1, m.bandwidth_gbs_2, m.fma_gflops_avx2, m.fma_gflops_avx512,
-      m.l2_bytes >> 10, m.l3_bytes >> 20);
+      "on 1 core\n",
+      m.bandwidth_gbs_1, m.bandwidth_gbs_2, m.fma_gflops_avx2, m.fma_gflops_avx512);
   std::printf("%8s %8s %10s %10s %10s %9s %9s %9s %9s %8s %8s %8s %8s %8s\n", "vertices", "springs",
               "flops/it", "touched", "streamed", "flops/sp", "bytes/sp", "us/it", "GFLOP/s", "GB/s",
               "ws GB/s", "flop/B", "bound", "of bound");

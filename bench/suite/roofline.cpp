@@ -1,7 +1,6 @@
 #include "roofline.hpp"
 
 #include <omp.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -138,8 +137,6 @@ constexpr double kPointFlops = 32, kPointBytes = 32 * 3 + 16 + 4 + 32;
 
 MachineLimits measure_machine(int repeats) {
   MachineLimits m;
-  m.l2_bytes = std::max(0L, sysconf(_SC_LEVEL2_CACHE_SIZE));
-  m.l3_bytes = std::max(0L, sysconf(_SC_LEVEL3_CACHE_SIZE));
   m.bandwidth_gbs_1 = triad_gbs(kBeyondCaches, 1, repeats);
   m.bandwidth_gbs_2 = triad_gbs(kBeyondCaches, 2, repeats);
 #if defined(__x86_64__) && defined(__GNUC__)

@@ -13,12 +13,11 @@ namespace medspring::bench {
 
 /// @brief This machine's limits, measured.
 struct MachineLimits {
-  double bandwidth_gbs_1 = 0;       ///< STREAM triad a = b + s c on arrays far beyond the caches,
-                                    ///< one thread (GB/s, 24 bytes per element as STREAM counts)
-  double bandwidth_gbs_2 = 0;       ///< the same on two threads
-  double fma_gflops_avx2 = 0;       ///< double-precision FMA throughput of one core, 4 lanes
-  double fma_gflops_avx512 = 0;     ///< the same with 8 lanes (0 where the CPU has no AVX-512)
-  long l2_bytes = 0, l3_bytes = 0;  ///< cache sizes as the system reports them (0: unknown)
+  double bandwidth_gbs_1 = 0;    ///< STREAM triad a = b + s c on arrays far beyond the caches,
+                                 ///< one thread (GB/s, 24 bytes per element as STREAM counts)
+  double bandwidth_gbs_2 = 0;    ///< the same on two threads
+  double fma_gflops_avx2 = 0;    ///< double-precision FMA throughput of one core, 4 lanes
+  double fma_gflops_avx512 = 0;  ///< the same with 8 lanes (0 where the CPU has no AVX-512)
 };
 
 /// @brief Measures the limits: the best of `repeats` runs of each.

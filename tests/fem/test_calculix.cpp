@@ -142,18 +142,6 @@ Eigen::VectorXd last_displacements(const std::filesystem::path& dat, int n) {
   return u;
 }
 
-test::RunResult run_shell(const std::string& command) {
-  test::RunResult r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t got;
-  while ((got = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, got);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
 struct FieldAgreement {
   double rms_of_peak = 0, max_of_peak = 0, peak_mm = 0, push_ratio = 0;
 };
@@ -174,7 +162,7 @@ FieldAgreement compare(const GlobalForceProblem& p, const Eigen::VectorXd& ours,
 }
 
 TEST(CalculiX, AgreesWithMedspringsLinearTetsOnTheGlobalForceProblem) {
-  const test::RunResult which = run_shell("command -v ccx");
+  const test::RunResult which = test::run_command("command -v ccx");
   ASSERT_EQ(which.status, 0) << "ccx (CalculiX, Debian's calculix-ccx) is not on PATH: "
                                 "scripts/install-deps.sh installs it";
   const GlobalForceProblem p = make_problem();
@@ -197,7 +185,7 @@ TEST(CalculiX, AgreesWithMedspringsLinearTetsOnTheGlobalForceProblem) {
     for (int i = 0; i < n; ++i) u.segment<3>(3 * i) = ours.x.segment<3>(3 * i) - p.mesh.nodes[i];
     std::ofstream(dir / "deck.inp") << calculix_deck(p, share * full);
     const test::RunResult run =
-        run_shell("cd '" + dir.path().string() + "' && OMP_NUM_THREADS=1 ccx -i deck");
+        test::run_command("cd '" + dir.path().string() + "' && OMP_NUM_THREADS=1 ccx -i deck");
     ASSERT_EQ(run.status, 0) << run.output;
     const Eigen::VectorXd theirs = last_displacements(dir / "deck.dat", n);
     ASSERT_EQ(theirs.size(), 3 * n) << "no displacements in CalculiX's output:\n" << run.output;
