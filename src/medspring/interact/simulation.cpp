@@ -54,6 +54,34 @@ void Simulation::reset_budget() {
   m_budget_valid = true;
 }
 
+Simulation::StepCheck Simulation::check_step(const Eigen::VectorXd& force,
+                                             const Eigen::VectorXd& x_before) const {
+  // One pass over the points: the step's checks run at haptic rates, and on small organs
+  // separate passes cost as much as a solver iteration.
+  StepCheck c;
+  const int n = m_model.num_points();
+  const double* x = m_state.x.data();
+  const double* v = m_state.v.data();
+  const double* rest = m_model.rest_positions.data();
+  const bool forced = force.size() == m_state.x.size();
+  double sum = 0, max_disp = 0, work = 0, kinetic = 0;
+  for (int i = 0; i < n; ++i) {
+    double v2 = 0;
+    for (int k = 3 * i; k < 3 * i + 3; ++k) {
+      sum += x[k] + v[k];  // NaN or infinite if any term is
+      max_disp = std::max(max_disp, std::abs(x[k] - rest[k]));
+      if (forced) work += force[k] * (x[k] - x_before[k]);
+      v2 += v[k] * v[k];
+    }
+    kinetic += 0.5 * m_model.mass[i] * v2;
+  }
+  c.finite = std::isfinite(sum);
+  c.max_displacement = max_disp;
+  c.work = work;
+  c.kinetic_energy = kinetic;
+  return c;
+}
+
 bool Simulation::substep(double dt, StepInfo& info) {
   // Members, so that a step at haptic rates allocates nothing: assignment reuses their storage.
   SimState& before = m_before;
@@ -77,14 +105,12 @@ bool Simulation::substep(double dt, StepInfo& info) {
   bool ok = m_state.x.allFinite() && m_state.v.allFinite();
   if (ok) {
     for (const auto& tool : m_tools) tool->after_step(m_model, before, m_state, dt);
-    ok = m_state.x.allFinite() && m_state.v.allFinite();
-  }
-  if (ok) {
-    m_budget += std::abs(loads.force.dot(m_state.x - before.x));
+    const StepCheck c = check_step(loads.force, before.x);
+    m_budget += std::abs(c.work);
     for (const auto& tool : m_tools) m_budget += std::abs(tool->work());
-    const double max_disp = (m_state.x - m_model.rest_positions).cwiseAbs().maxCoeff();
-    ok = max_disp < 10 * m_size &&
-         kinetic_energy(m_model, m_state.v) <= m_options.blowup_factor * m_budget + 1e-12;
+    m_kinetic_energy = c.kinetic_energy;
+    ok = c.finite && c.max_displacement < 10 * m_size &&
+         c.kinetic_energy <= m_options.blowup_factor * m_budget + 1e-12;
   }
   if (!ok) {
     m_state = before;
@@ -112,8 +138,8 @@ StepReport Simulation::step() {
     const int parts = m_base_parts << level;
     const double h = m_options.dt / parts;
     bool ok = true;
-    m_step_start = m_state;
-    const SimState& start = m_step_start;
+    // A single substep rolls itself back; several need the step's start.
+    if (parts > 1) m_step_start = m_state;
     const double budget = m_budget;
     StepInfo info;
     for (int k = 0; k < parts && ok; ++k) ok = substep(h, info);
@@ -133,10 +159,10 @@ StepReport Simulation::step() {
               t0, m_options.dt / (m_base_parts << m_level), parts, h, m_recovered);
       }
       m_level = level;
-      report.kinetic_energy = kinetic_energy(m_model, m_state.v);
+      report.kinetic_energy = m_kinetic_energy;
       return report;
     }
-    m_state = start;
+    if (parts > 1) m_state = m_step_start;
     m_budget = budget;
   }
   throw SimulationError(

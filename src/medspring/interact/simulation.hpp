@@ -89,8 +89,16 @@ class Simulation {
   std::vector<std::shared_ptr<Interaction>> m_tools;
   SimState m_state;
   SimState m_before, m_step_start;  // a substep's and a step's starting states, for rolling back
-  StepLoads m_loads;                // a substep's loads
-  double m_size = 1;                // model's bounding-box diagonal (m)
+  double m_kinetic_energy = 0;      // after the last substep (J)
+  // A substep's end, checked for blow-up: all finite, the largest displacement from rest (m),
+  // the loads' work over the substep (J) and the kinetic energy (J).
+  struct StepCheck {
+    bool finite = false;
+    double max_displacement = 0, work = 0, kinetic_energy = 0;
+  };
+  StepCheck check_step(const Eigen::VectorXd& force, const Eigen::VectorXd& x_before) const;
+  StepLoads m_loads;  // a substep's loads
+  double m_size = 1;  // model's bounding-box diagonal (m)
   double m_stable_step = 0;
   int m_recovered = 0;
   int m_base_parts = 1;  // substeps the stable step bound asks for up front

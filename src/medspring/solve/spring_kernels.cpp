@@ -1,5 +1,6 @@
 #include "medspring/solve/spring_kernels.hpp"
 
+#include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #if defined(__x86_64__)
@@ -141,6 +142,33 @@ SpringKernels::SpringKernels(const SpringModel& model, bool skip_anchors)
     m_has_dampers = m_has_dampers || std::any_of(blk.damping.begin(), blk.damping.end(),
                                                  [](double c) { return c != 0; });
   keep_dampers_along(model.damper_mode);
+  if (m_has_dampers && !m_along) index_dampers();
+}
+
+void SpringKernels::index_dampers() {
+  const int n = static_cast<int>(m_incidence.start.size()) - 1;
+  std::vector<Eigen::Triplet<double>> t;
+  m_damper_rows.offset4.assign(4 * static_cast<size_t>(n), 0.0);
+  for (const SpringBlock& blk : m_blocks)
+    for (int s = 0; s < blk.count(); ++s) {
+      const double c = blk.damping[s];
+      if (c == 0) continue;
+      const int* pts = blk.points.data() + blk.size * s;
+      const double* w = blk.weights.data() + blk.size * s;
+      for (int a = 0; a < blk.size; ++a) {
+        for (int b = 0; b < blk.size; ++b) t.emplace_back(pts[a], pts[b], c * w[a] * w[b]);
+        for (int k = 0; k < 3; ++k)
+          m_damper_rows.offset4[4 * static_cast<size_t>(pts[a]) + k] +=
+              c * w[a] * blk.offset[3 * static_cast<size_t>(s) + k];
+      }
+    }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> C(n, n);
+  C.setFromTriplets(t.begin(), t.end());
+  m_damper_rows.start.assign(C.outerIndexPtr(), C.outerIndexPtr() + n + 1);
+  m_damper_rows.column_bytes.resize(C.nonZeros());
+  for (Eigen::Index e = 0; e < C.nonZeros(); ++e)
+    m_damper_rows.column_bytes[e] = 32 * C.innerIndexPtr()[e];
+  m_damper_rows.value.assign(C.valuePtr(), C.valuePtr() + C.nonZeros());
 }
 
 void SpringKernels::keep_dampers_along(DamperMode mode) {
@@ -735,6 +763,25 @@ MEDSPRING_SIMD_CLONES void damper_axes_of_damped4(const double* damped4, const d
   }
 }
 
+// base_i += (1/dt) (sum_j C_ij x_j + offset_i) for points [begin, end): the dampers' pull at
+// the step's start (C by rows, as SpringKernels::DamperRows), two sums per point.
+MEDSPRING_SIMD_CLONES void add_damper_rows4(const int* start, const int* column_bytes,
+                                            const double* value, const double* offset4,
+                                            const double* x4, double inv_dt, int begin, int end,
+                                            double* base4) {
+  for (int i = begin; i < end; ++i) {
+    Lane4 a = load4(offset4 + 4 * static_cast<size_t>(i)), b = {0, 0, 0, 0};
+    int e = start[i];
+    for (; e + 1 < start[i + 1]; e += 2) {
+      a += value[e] * load4_at(x4, column_bytes[e]);
+      b += value[e + 1] * load4_at(x4, column_bytes[e + 1]);
+    }
+    if (e < start[i + 1]) a += value[e] * load4_at(x4, column_bytes[e]);
+    double* out = base4 + 4 * static_cast<size_t>(i);
+    store4(out, load4(out) + inv_dt * (a + b));
+  }
+}
+
 }  // namespace
 
 void SpringKernels::begin_along_spring_dampers(const double* x4, double inv_dt) {
@@ -769,6 +816,14 @@ void SpringKernels::begin_residual_step(const double* x4, double inv_dt, double*
   if (!m_has_dampers) return;
   const int n = static_cast<int>(m_incidence.start.size()) - 1;
   const bool parallel = n >= kParallelResidualPoints;
+  if (!m_along) {
+    for_each_range(n, parallel, m_threads, [&](int begin, int end) {
+      add_damper_rows4(m_damper_rows.start.data(), m_damper_rows.column_bytes.data(),
+                       m_damper_rows.value.data(), m_damper_rows.offset4.data(), x4, inv_dt, begin,
+                       end, base4);
+    });
+    return;
+  }
   // sum w (c/dt) d(x): the dampers pull d(z) back toward the spring's vector at the step's
   // start. It is the same in every iteration, so it joins the per-point part once.
   for (size_t b = 0; b < m_blocks.size(); ++b) {

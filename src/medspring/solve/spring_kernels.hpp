@@ -176,6 +176,16 @@ class SpringKernels {
   // ones (len2 null) from z.
   void add_damper_splits(int b, const double* z, const double* len2, double* out,
                          double* scale) const;
+  // The dampers' matrix C = sum c A^T A by rows, 32-byte column offsets into a 4-per-point
+  // buffer, and each point's sum w c b (4 per point): begin_residual_step's sum w c d(x) is
+  // then C x + that, one pass over the points instead of a pass over the springs and a gather.
+  struct DamperRows {
+    std::vector<int> start, column_bytes;
+    std::vector<double> value;
+    Buffer4 offset4;
+  };
+  DamperRows m_damper_rows;
+  void index_dampers();
   std::vector<Mat3> m_cluster_matrix, m_rotation;
   Buffer4 m_cluster4, m_rotation4;  // the residual's F and R by columns, 3 Lane4 per cluster
   std::vector<Eigen::Quaterniond> m_quaternion;
