@@ -14,20 +14,6 @@ std::size_t count_set(const Mask& mask) {
       std::count_if(mask.data.begin(), mask.data.end(), [](std::uint8_t v) { return v != 0; }));
 }
 
-Vec3 centroid_index(const Mask& mask) {
-  const auto& n = mask.geometry.size;
-  Vec3 sum = Vec3::Zero();
-  double count = 0;
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i)
-        if (mask.at(i, j, k)) {
-          sum += Vec3(i, j, k);
-          ++count;
-        }
-  return count > 0 ? Vec3(sum / count) : Vec3::Zero();
-}
-
 int label_components(const Mask& mask, std::vector<int>& labels, std::vector<std::size_t>& sizes) {
   const auto& n = mask.geometry.size;
   labels.assign(mask.data.size(), 0);

@@ -11,9 +11,6 @@ namespace medspring {
 /// @brief Number of voxels that are set.
 std::size_t count_set(const Mask& mask);
 
-/// @brief Mean continuous index of the set voxels (zero when empty).
-Vec3 centroid_index(const Mask& mask);
-
 /// @brief Labels 6-connected components of the set voxels: 0 outside, 1..n inside, ordered
 /// by decreasing size. Returns n; `sizes[c - 1]` is the size of component c.
 int label_components(const Mask& mask, std::vector<int>& labels, std::vector<std::size_t>& sizes);
