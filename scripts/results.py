@@ -107,6 +107,13 @@ def pipeline(page, quick):
             page.add("Pipeline", f"{label}: most inverted triangles", str(r["max_inverted_triangles"]), cmd)
             if r.get("return_to_rest_s") is not None and r["last_release_s"] > 0:
                 page.add("Pipeline", f"{label}: back to rest", f"{r['return_to_rest_s']:.2f} s", cmd)
+        h, s = runs["hybrid"], runs["surface_only"]
+        page.add("Pipeline", f"{name}: steps/s of the solver alone, hybrid / surface-only (ratio)",
+                 f"{h['steps_per_second']:.0f} / {s['steps_per_second']:.0f} "
+                 f"({h['steps_per_second'] / s['steps_per_second']:.2f})", cmd)
+        page.add("Pipeline", f"{name}: steps/s with frames written, hybrid / surface-only (ratio)",
+                 f"{h['steps'] / h['wall_seconds']:.0f} / {s['steps'] / s['wall_seconds']:.0f} "
+                 f"({(h['steps'] / h['wall_seconds']) / (s['steps'] / s['wall_seconds']):.2f})", cmd)
     demo = page.out / "demo"
     _, dcmd = page.run([CLI, "-q", "demo", "--out", demo], json_out=False)
     d = json.load(open(demo / "pipeline.json"))
