@@ -22,6 +22,7 @@ import pathlib
 import platform
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -224,10 +225,51 @@ def python_cost(page, quick):
     page.add("Embedding", "Python / C++ cost per step", f"{j['ratio']:.2f}", cmd)
 
 
+def hot_spots(report, top=6):
+    """The `top` functions of a `perf report --stdio --sort symbol` with their shares, names short."""
+    spots = []
+    for line in report.splitlines():
+        m = re.match(r"\s*([\d.]+)%\s+(?:\S+\s+)?\[[.k]\]\s+(.+?)\s*$", line)
+        if not m or m.group(2).startswith(("pvm_", "_raw_", "exc_", "asm_")):
+            continue
+        name = re.sub(r"\s+-\s+-$", "", m.group(2))  # perf's empty columns
+        name = re.sub(r"medspring::|\(anonymous namespace\)::|bench::", "", name)
+        name = re.sub(r"<(\d), [^>]*>", r"<\1>", name)  # a kernel's stencil size, not its flags
+        name = re.sub(r"<(?!\d>).*", "", re.sub(r"\(.*", "", name))  # no other template arguments
+        spots.append(f"{name} {float(m.group(1)):.0f}%")
+        if len(spots) == top:
+            break
+    return ", ".join(spots)
+
+
+def profile(page, quick):
+    """Where a step's time goes: perf's samples of the bench's stepping (recording starts after
+    the setup, which --delay skips), the functions with the largest shares."""
+    if not shutil.which("perf"):
+        sys.exit("results: the profile section needs perf (Debian's linux-perf)")
+    kl = kidney(page, quick)
+    seconds = "0.5" if quick else "2"
+    cases = [("642 vertices, chebyshev, 1 thread", 300, ["--sizes", "642"]),
+             ("40962 vertices, chebyshev, 1 thread", 5000, ["--sizes", "40962"]),
+             ("kidney hybrid, the presets' tolerance", 300,
+              ["--models", kl / "hybrid.json", "--tolerance", "5e-6"]),
+             ("kidney surface-only, the presets' tolerance", 300,
+              ["--models", kl / "surface_only.json", "--tolerance", "5e-6"])]
+    for name, delay_ms, args in cases:
+        data = page.out / "perf.data"
+        _, cmd = page.run(["perf", "record", "-q", "-F", "2000", "-D", str(delay_ms), "-o", data, "--", CLI, "-q",
+                           "bench", *args, "--engines", "chebyshev", "--threads", "1", "--seconds", seconds,
+                           "--no-accuracy"], json_out=False)
+        report, _ = page.run(["perf", "report", "-i", data, "--stdio", "--no-children", "--sort", "symbol"],
+                             json_out=False)
+        page.add("Profile", f"{name}: largest shares of the time", hot_spots(report), cmd)
+
+
 SECTION_TITLES = {"segmentation": "Segmentation", "pipeline": "Pipeline", "validation": "Validation",
-                  "bench": "Speed", "roofline": "Roofline", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding"}
+                  "bench": "Speed", "roofline": "Roofline", "kidney": "Kidney speed", "loop": "Real-time loop", "python": "Embedding",
+                  "profile": "Profile"}
 SECTIONS = {"segmentation": segmentation, "pipeline": pipeline, "validation": validation, "bench": bench, "roofline": roofline,
-            "kidney": kidney_speed, "loop": loop, "python": python_cost}
+            "kidney": kidney_speed, "loop": loop, "python": python_cost, "profile": profile}
 
 
 # The README's headline table: (section, figure) of the page, in this order.
