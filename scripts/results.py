@@ -78,7 +78,16 @@ def seg_row(page, name, args):
     page.add("Segmentation", f"{name}: mean surface distance", f"{j['mean_surface_distance_mm']:.2f} mm", cmd)
     page.add("Segmentation", f"{name}: HD95", f"{j['hausdorff95_mm']:.1f} mm", cmd)
     page.add("Segmentation", f"{name}: vertices", str(j["vertices"]), cmd)
+    if "grow_iterations" in j:  # a label map's fit has no growth phase
+        page.add("Segmentation", f"{name}: iterations of growth / of refinement",
+                 f"{j['grow_iterations']} / {j['iterations'] - j['grow_iterations']}", cmd)
     page.add("Segmentation", f"{name}: edge-length CV", f"{j['edge_length_cv']:.3f}", cmd)
+    page.add("Segmentation", f"{name}: vertices of valence six", f"{100 * j['valence6_fraction']:.0f}%", cmd)
+    ready = j["simulation_ready"]
+    b = ready["balloon"]
+    page.add("Segmentation", f"{name}: the balloon's own mesh (before resampling and any final remesh), edge-length CV / valence six",
+             f"{b['edge_length_cv']:.3f} / {100 * b['valence6_fraction']:.0f}%", cmd)
+    page.add("Segmentation", f"{name}: final remesh", "yes" if ready["final_remesh"] else "no", cmd)
 
 
 def segmentation(page, quick):
@@ -88,9 +97,14 @@ def segmentation(page, quick):
                                          "--reference", DATA / "kidney_right_mask.nii.gz"])
     seg_row(page, "left kidney, 458 vertices", ["--image", ct, f"--seed-ras={SEED_LEFT}", "--vertices", "458",
                                                 "--reference", left])
+    seg_row(page, "left kidney, 458 vertices, the paper's 150 iterations",
+            ["--image", ct, f"--seed-ras={SEED_LEFT}", "--vertices", "458", "--max-iterations", "150",
+             "--no-convergence-stop", "--reference", left])
     lab = DATA / "seg_total_v2_fast.nii.gz"
     seg_row(page, "left kidney, label map", ["--label-map", lab, "--label", "3", "--reference", lab,
                                              "--reference-label", "3"])
+    seg_row(page, "liver, label map", ["--label-map", lab, "--label", "5", "--reference", lab,
+                                       "--reference-label", "5"])
 
 
 def pipeline(page, quick):

@@ -7,7 +7,8 @@
 // fits to the springs. The global step's matrix takes each clustered spring as k A^T A, so it also
 // resists turning a cluster with its points rigidly, which costs the model nothing: R turns with
 // them. With spokes far stiffer than the surface, those modes (3 per cluster) contract at about
-// mass / spoke stiffness per iteration, and they held the kidney hybrid's sweep at rho 0.88.
+// mass / spoke stiffness per iteration: left in the preconditioner, they hold the sweep's rho
+// near 0.9.
 //
 // Linearised at rest, eliminating each cluster's rotation angles theta from
 //   E = sum 1/2 k |d - (I + [theta]x) d0|^2
@@ -24,7 +25,7 @@
 // R_f J R_f^T, and C's blocks R_f C_fg R_g^T up to R_f^T R_g ~ I between clusters (exact within
 // one). So U takes the turned c, C, built at rest, is applied in each cluster's rest axes, and b
 // (u does not turn) is taken afresh with the turned U. Without this a large deformation (the
-// kidney's global force) made the sweep blow up.
+// kidney's global force) makes the sweep blow up.
 //
 // Vectors are laid out 4 doubles a row in a given order of P's rows (the sweep uses its factor's,
 // Cholesky3::order()), so the sweep fuses these products into its triangular passes.

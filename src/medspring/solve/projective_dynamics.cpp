@@ -201,8 +201,8 @@ MEDSPRING_SIMD_CLONES double chebyshev_rows(const int* rows, int begin, int end,
 //     next = omega (z + relaxation (y + v) - prev) + prev,
 //   returning the largest squared move.
 // One pass each instead of a pass for each of these and a copy into and out of the factor's
-// order around each solve: the kidney hybrid's rows are few (473), so passes, not arithmetic,
-// were the time.
+// order around each solve: a kidney hybrid's rows are few (about 500), so passes, not
+// arithmetic, are the time.
 MEDSPRING_SIMD_CLONES double residual_forward(const int* order, int count, int step, TriangleView L,
                                               const int* point, IncidenceView incidence,
                                               const double* g4, const double* base4,

@@ -20,7 +20,7 @@
 namespace medspring {
 
 /// Allocates on 64-byte boundaries, so no Lane4 of a 4-per-row buffer straddles a cache line
-/// (malloc's 16-byte alignment splits every other one, and made timings vary run to run).
+/// (malloc's 16-byte alignment splits every other one, and timings then vary run to run).
 template <class T>
 struct CacheLineAllocator {
   using value_type = T;
