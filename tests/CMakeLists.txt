@@ -45,7 +45,7 @@ medspring_test(test_model SOURCES model/test_spring_forces.cpp model/test_surfac
   model/test_clusters.cpp model/test_volume_term.cpp
   LIBS medspring_model)
 medspring_test(test_solve SOURCES solve/test_known_answers.cpp solve/test_spring_kernels.cpp solve/test_low_rank_correction.cpp
-  solve/test_dampers.cpp LIBS medspring_solve)
+  solve/test_dampers.cpp solve/test_thread_trial.cpp LIBS medspring_solve)
 medspring_test(test_interact SOURCES interact/test_interactions.cpp interact/test_simulation_state.cpp LIBS medspring_interact)
 medspring_test(test_global_step SOURCES interact/test_global_step.cpp LIBS medspring_interact)
 medspring_test(test_stress SOURCES interact/test_stress.cpp LIBS medspring_interact LABEL slow TIMEOUT 900)

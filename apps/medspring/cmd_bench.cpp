@@ -260,7 +260,10 @@ Command register_bench(CLI::App& app) {
                                      "surfaces pressed at a pole twice a second: steps per second");
   sub->add_option("--sizes", a->sizes, "Vertex counts (icospheres: 642, 2562, 10242, 40962)")
       ->capture_default_str();
-  sub->add_option("--threads", a->threads, "Thread counts to try")->capture_default_str();
+  sub->add_option("--threads", a->threads,
+                  "Thread counts to try (0: the solver times one thread and all cores in its "
+                  "first steps and keeps the faster)")
+      ->capture_default_str();
   sub->add_option("--engines", a->engines,
                   "symplectic, implicit, projective (direct global step), chebyshev (projective, "
                   "Chebyshev global step), bullet")

@@ -59,7 +59,9 @@ Command register_loop_bench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--seconds", a->options.seconds, "Wall time of the run at --rate")
       ->capture_default_str();
-  sub->add_option("--threads", a->options.threads, "Solver threads")->capture_default_str();
+  sub->add_option("--threads", a->options.threads,
+                  "Solver threads (0: the solver times one and all cores and keeps the faster)")
+      ->capture_default_str();
   sub->add_option("--priority", a->options.priority,
                   "The loop thread's real-time priority (SCHED_FIFO 1-99; needs root or "
                   "CAP_SYS_NICE; 0: none)")
@@ -80,7 +82,7 @@ Command register_loop_bench(CLI::App& app) {
               throw InputError("--rate", "expected a positive rate in Hz");
             if (!(a->options.seconds > 0))
               throw InputError("--seconds", "expected a positive time in s");
-            if (a->options.threads < 1) throw InputError("--threads", "expected 1 or more");
+            if (a->options.threads < 0) throw InputError("--threads", "expected 0 or more");
             for (double r : a->rates)
               if (!(r > 0)) throw InputError("--search", "expected positive rates in Hz");
             const SpringModel model = read_model(a->model);

@@ -10,7 +10,7 @@ namespace medspring::cli {
 Command register_simulate(CLI::App& app) {
   struct Args {
     std::string model, scenario, out, solver, global_step, resume;
-    int frame_every = 0, iterations = 0, threads = 0;
+    int frame_every = 0, iterations = 0, threads = -1;
     double dt = 0, checkpoint_every = 0, stop_at = 0, tolerance = -1;
   };
   auto a = std::make_shared<Args>();
@@ -34,7 +34,10 @@ Command register_simulate(CLI::App& app) {
                   "Override the projective solver's early stop: the update's fraction of the "
                   "step's motion (0: every iteration)");
   sub->add_option("--dt", a->dt, "Override the scenario's time step (s)");
-  sub->add_option("--threads", a->threads, "Threads for the solver");
+  sub->add_option(
+      "--threads", a->threads,
+      "Override the solver's threads (0: it times one thread and all cores in its first "
+      "steps and keeps the faster)");
   sub->add_option("--checkpoint-every", a->checkpoint_every,
                   "Save the whole state to OUT/checkpoint.json every this many simulated seconds, "
                   "and at the end; "
@@ -64,8 +67,8 @@ Command register_simulate(CLI::App& app) {
                 throw InputError("--dt", "expected a positive time step in seconds");
               s.simulation.dt = a->dt;
             }
-            if (a->threads != 0) {
-              if (a->threads < 1) throw InputError("--threads", "expected a whole number >= 1");
+            if (a->threads != -1) {
+              if (a->threads < 0) throw InputError("--threads", "expected a whole number >= 0");
               s.simulation.solver.threads = a->threads;
             }
             RunOptions o;

@@ -243,6 +243,25 @@ TEST(Determinism, TheThreadCountDoesNotChangeTheBits) {
   }
 }
 
+TEST(Determinism, TheSolverChoosingItsThreadsDoesNotChangeTheBits) {
+  // 40962 points: the residual's loops split, so the solver times one thread against all cores
+  // (SolverOptions::threads 0) over its first 17 steps and switches between them as it does.
+  const SpringModel m = sphere_model(6);
+  auto run = [&](int threads) {
+    SimulationOptions o = options(SolverKind::Projective);
+    o.solver.global_step = GlobalStep::Chebyshev;
+    o.solver.threads = threads;
+    Simulation sim(m, o);
+    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01),
+                                          Vec3(0, -0.4, 0), 0, 1, 0.01));
+    for (int k = 0; k < 20; ++k) sim.step();
+    return sim.state().x;
+  };
+  const Eigen::VectorXd one = run(1);
+  EXPECT_GT((one - m.rest_positions).norm(), 0);
+  EXPECT_EQ(one, run(0));
+}
+
 TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
   // Both minimise the same incremental potential when dampers are isotropic. The load is
   // moderate: under a dent deep enough to invert the surface's curvature, the angular

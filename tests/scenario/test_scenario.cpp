@@ -309,8 +309,10 @@ TEST(Scenario, BadSolverSettingsAreRefused) {
     doc["solver"] = {{"tolerance", bad}};
     expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.tolerance"});
   }
-  doc["solver"] = {{"threads", 0}};
+  doc["solver"] = {{"threads", -1}};
   expect_input_error([&] { scenario_from_json(doc, "s.json"); }, {"solver.threads"});
+  doc["solver"] = {{"threads", 0}};  // the solver chooses
+  EXPECT_EQ(scenario_from_json(doc, "s.json").simulation.solver.threads, 0);
 }
 
 TEST(Scenario, BadRegionsAreRefusedWhenRead) {

@@ -174,8 +174,8 @@ void read_solver(const nlohmann::json& sv, const std::string& sw, SimulationOpti
   if (sv.contains("tolerance"))
     sim.solver.tolerance =
         require_tolerance(read_number(sv["tolerance"], sw + ".tolerance"), sw + ".tolerance");
-  if (sv.contains("threads") && !whole_in(sv["threads"], 1, INT_MAX, sim.solver.threads))
-    throw InputError(sw + ".threads", "expected a whole number >= 1");
+  if (sv.contains("threads") && !whole_in(sv["threads"], 0, INT_MAX, sim.solver.threads))
+    throw InputError(sw + ".threads", "expected a whole number >= 0 (0: the solver chooses)");
   if (sv.contains("dt_s")) {
     sim.dt = read_number(sv["dt_s"], sw + ".dt_s");
     if (!(sim.dt > 0)) throw InputError(sw + ".dt_s", "expected a positive time step in seconds");

@@ -6,6 +6,7 @@ add_library(medspring_solve STATIC
   spring_kernels.cpp
   cholesky3.cpp
   low_rank_correction.cpp
+  thread_trial.cpp
 )
 find_package(OpenMP REQUIRED)
 find_library(MEDSPRING_METIS metis REQUIRED)

@@ -81,8 +81,18 @@ bool Cholesky3::factor(const Eigen::SparseMatrix<double>& S, int threads, bool k
   // L L^T = P S P^T: with sigma = P's indices, (P b)[sigma(i)] = b[i].
   m_perm.assign(perm.data(), perm.data() + m_n);
   m_work.assign(4 * static_cast<size_t>(m_n), 0.0);
-  plan_threads(nonzeros() >= kParallelNonzeros ? std::max(1, threads) : 1);
+  m_threads = 0;  // no plan yet
+  set_threads(threads);
   return true;
+}
+
+bool Cholesky3::splits() const {
+  return nonzeros() >= kParallelNonzeros;
+}
+
+void Cholesky3::set_threads(int threads) {
+  const int t = splits() ? std::max(1, threads) : 1;
+  if (t != m_threads) plan_threads(t);
 }
 
 void Cholesky3::plan_threads(int threads) {

@@ -90,6 +90,10 @@ class Cholesky3 {
   /// forward() and backward() without added work, on y (4 doubles a row, the factor's order).
   void solve_in_order(double* y) const;
   long nonzeros() const { return static_cast<long>(m_col_value.size()); }
+  /// Whether the factor is large enough for solve() to split over threads.
+  bool splits() const;
+  /// The threads solve() works on from now on (the same bits whatever the count).
+  void set_threads(int threads);
 
  private:
   void plan_threads(int threads);

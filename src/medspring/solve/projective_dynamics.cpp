@@ -1,6 +1,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <tuple>
 
 #include "medspring/core/error.hpp"
@@ -265,8 +267,11 @@ MEDSPRING_SIMD_CLONES double volume_moved(int rows, const int* point, const doub
 }  // namespace
 
 ProjectiveSolver::ProjectiveSolver(const SpringModel& model, const SolverOptions& options)
-    : m_model(model), m_options(options), m_projected(model, true) {
-  m_projected.set_threads(options.threads);
+    : m_model(model),
+      m_options(options),
+      m_threads(std::max(1, options.threads)),
+      m_projected(model, true) {
+  m_projected.set_threads(m_threads);
   // K = sum k A^T A over every spring, and the anchors sum k A^T b (b the springs' offsets):
   // the parts of each step's right-hand side that depend on the model only.
   const int n = model.num_points();
@@ -461,7 +466,7 @@ void ProjectiveSolver::prepare_sweep(double dt, const std::vector<double>& diag)
   if (m_preconditioned) {
     const Eigen::SparseMatrix<double> P =
         interior_preconditioner(m_model, dt, diag, m_free_index, nf);
-    if (!m_preconditioner.factor(P, m_options.threads, true))
+    if (!m_preconditioner.factor(P, m_threads, true))
       throw InputError(
           "projective solver",
           "the interior's preconditioner is not positive definite (are all masses positive?)");
@@ -514,7 +519,7 @@ void ProjectiveSolver::prepare_direct(double dt) {
   m_matrix.setFromTriplets(ff.begin(), ff.end());
   m_coupling.resize(nf, nc);
   m_coupling.setFromTriplets(fc.begin(), fc.end());
-  if (!m_factor.factor(m_matrix, m_options.threads))
+  if (!m_factor.factor(m_matrix, m_threads))
     throw InputError("projective solver",
                      "the global matrix is not positive definite (are all masses positive?)");
   logger().debug("projective solver: {} free points, {} nonzeros in the matrix, {} in its factor",
@@ -610,13 +615,44 @@ void ProjectiveSolver::begin_direct_step(const SimState& s, const StepLoads& loa
 }
 
 StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) {
+  const auto t0 = std::chrono::steady_clock::now();
   StepInfo info;
   if (prepare(dt, loads.fixed)) info.factorizations = 1;
-  if (m_global == GlobalStep::Chebyshev) {
-    const StepInfo cheb = chebyshev_step(s, loads, dt);
-    info.iterations = cheb.iterations;
-    return info;
+  if (m_options.threads == 0 && !m_trial) begin_thread_trial();
+  if (m_trial && m_trial->threads() != m_threads) use_threads(m_trial->threads());
+  const StepInfo done =
+      m_global == GlobalStep::Chebyshev ? chebyshev_step(s, loads, dt) : direct_step(s, loads, dt);
+  info.iterations = done.iterations;
+  if (m_trial && !m_trial->decided()) {
+    m_trial->record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (m_trial->decided())
+      logger().debug(
+          "projective solver: {} thread(s) (median step {:.4g} s on one, {:.4g} s on {})",
+          m_trial->threads(), m_trial->median_one(), m_trial->median_candidate(),
+          std::max(1u, std::thread::hardware_concurrency()));
   }
+  return info;
+}
+
+void ProjectiveSolver::begin_thread_trial() {
+  // Threads split the residual's loops only from kParallelResidualPoints points, and the
+  // factors' solves only where they are large: below both, one thread is the only choice.
+  const bool splits =
+      m_model.num_points() >= kParallelResidualPoints ||
+      (m_global == GlobalStep::Direct ? m_factor.splits()
+                                      : m_preconditioned && m_preconditioner.splits());
+  m_trial.emplace(splits ? static_cast<int>(std::thread::hardware_concurrency()) : 1);
+}
+
+void ProjectiveSolver::use_threads(int threads) {
+  m_threads = threads;
+  m_projected.set_threads(threads);
+  m_factor.set_threads(threads);
+  m_preconditioner.set_threads(threads);
+}
+
+StepInfo ProjectiveSolver::direct_step(SimState& s, const StepLoads& loads, double dt) {
+  StepInfo info;
   const int nf = static_cast<int>(m_free.size());
   begin_direct_step(s, loads, dt);
 
@@ -784,8 +820,8 @@ StepInfo ProjectiveSolver::chebyshev_step(SimState& s, const StepLoads& loads, d
     double change = 0;
     if (m_preconditioned) {
       change = preconditioned_sweep(vol, it == 0, omega);
-    } else if (m_options.threads > 1 && nf >= kParallelResidualPoints) {
-      const int threads = m_options.threads;
+    } else if (m_threads > 1 && nf >= kParallelResidualPoints) {
+      const int threads = m_threads;
 #pragma omp parallel for schedule(static, 1) num_threads(threads) reduction(max : change)
       for (int t = 0; t < threads; ++t)
         change =

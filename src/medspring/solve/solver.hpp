@@ -102,7 +102,10 @@ struct SolverOptions {
                                    ///< potential falls below this fraction of its first value
   int cg_iterations = 200;         ///< most conjugate-gradient iterations per Newton step
   double cg_tolerance = 1e-4;  ///< relative residual that ends conjugate gradients (inexact Newton)
-  int threads = 1;             ///< threads for the per-spring loops (results do not depend on it)
+  /// Projective: threads for the per-spring loops and the factors' solves; 0 lets the solver
+  /// choose, by timing its first steps on one thread and on all the machine's cores. Results
+  /// do not depend on it.
+  int threads = 0;
 };
 
 /// @brief `tolerance` when it is a valid SolverOptions::tolerance (a fraction in [0, 1)).

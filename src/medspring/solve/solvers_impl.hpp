@@ -3,11 +3,13 @@
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <optional>
 
 #include "medspring/solve/cholesky3.hpp"
 #include "medspring/solve/low_rank_correction.hpp"
 #include "medspring/solve/solver.hpp"
 #include "medspring/solve/spring_kernels.hpp"
+#include "medspring/solve/thread_trial.hpp"
 
 namespace medspring {
 
@@ -106,10 +108,16 @@ class ProjectiveSolver final : public Solver {
   // A step whose global step is Chebyshev-extrapolated Jacobi: matrix-free, each iteration
   // one pass over the springs (their residual) and one over the points.
   StepInfo chebyshev_step(SimState& state, const StepLoads& loads, double dt);
+  StepInfo direct_step(SimState& state, const StepLoads& loads, double dt);
+  // SolverOptions::threads 0: the trial of this machine's cores, begun after the first prepare.
+  void begin_thread_trial();
+  void use_threads(int threads);  // the kernels' and factors' threads
 
   const SpringModel& m_model;
   SolverOptions m_options;
-  SpringKernels m_projected;  // every spring but the return springs
+  int m_threads = 1;                   // in use
+  std::optional<ThreadTrial> m_trial;  // where the options leave the count to the solver
+  SpringKernels m_projected;           // every spring but the return springs
   // K = sum k A^T A by rows (all points), its row sums, and sum k A^T b of zero-length springs.
   std::vector<int> m_stiffness_start, m_stiffness_col;
   std::vector<double> m_stiffness_value, m_stiffness_row_sum, m_anchor;
