@@ -243,7 +243,7 @@ TEST(Determinism, TheThreadCountDoesNotChangeTheBits) {
   }
 }
 
-TEST(Determinism, TheSolverChoosingItsThreadsDoesNotChangeTheBits) {
+TEST(Determinism, TheThreadCountTheSolverChoosesDoesNotChangeTheBits) {
   // 40962 points: the residual's loops split, so the solver times one thread against all cores
   // (SolverOptions::threads 0) over its first 17 steps and switches between them as it does.
   const SpringModel m = sphere_model(6);
