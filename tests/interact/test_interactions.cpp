@@ -224,22 +224,26 @@ TEST(Determinism, SameInputSameBits) {
     EXPECT_EQ(run(kind), run(kind)) << solver_name(kind);
 }
 
+namespace {
+// Positions after `steps` steps of `m` pushed near its top, with `o` on `threads`.
+Eigen::VectorXd pushed_on_threads(const SpringModel& m, SimulationOptions o, int threads,
+                                  int steps) {
+  o.solver.threads = threads;
+  Simulation sim(m, o);
+  sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01),
+                                        Vec3(0, -0.4, 0), 0, 1, 0.01));
+  for (int k = 0; k < steps; ++k) sim.step();
+  return sim.state().x;
+}
+}  // namespace
+
 TEST(Determinism, TheThreadCountDoesNotChangeTheBits) {
   // Large enough (10242 points) that the spring loops and the factor's solve both split work.
   const SpringModel m = sphere_model(5);
-  auto run = [&](SolverKind kind, int threads) {
-    SimulationOptions o = options(kind);
-    o.solver.threads = threads;
-    Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01),
-                                          Vec3(0, -0.4, 0), 0, 1, 0.01));
-    for (int k = 0; k < 5; ++k) sim.step();
-    return sim.state().x;
-  };
   for (SolverKind kind : {SolverKind::SymplecticEuler, SolverKind::Projective}) {
-    const Eigen::VectorXd one = run(kind, 1);
+    const Eigen::VectorXd one = pushed_on_threads(m, options(kind), 1, 5);
     EXPECT_GT((one - m.rest_positions).norm(), 0) << solver_name(kind);
-    EXPECT_EQ(one, run(kind, 2)) << solver_name(kind);
+    EXPECT_EQ(one, pushed_on_threads(m, options(kind), 2, 5)) << solver_name(kind);
   }
 }
 
@@ -247,19 +251,11 @@ TEST(Determinism, TheThreadCountTheSolverChoosesDoesNotChangeTheBits) {
   // 40962 points: the residual's loops split, so the solver times one thread against all cores
   // (SolverOptions::threads 0) over its first 17 steps and switches between them as it does.
   const SpringModel m = sphere_model(6);
-  auto run = [&](int threads) {
-    SimulationOptions o = options(SolverKind::Projective);
-    o.solver.global_step = GlobalStep::Chebyshev;
-    o.solver.threads = threads;
-    Simulation sim(m, o);
-    sim.add(std::make_shared<RegionForce>(surface_points_near(m, Vec3(0, 0.03, 0), 0.01),
-                                          Vec3(0, -0.4, 0), 0, 1, 0.01));
-    for (int k = 0; k < 20; ++k) sim.step();
-    return sim.state().x;
-  };
-  const Eigen::VectorXd one = run(1);
+  SimulationOptions o = options(SolverKind::Projective);
+  o.solver.global_step = GlobalStep::Chebyshev;
+  const Eigen::VectorXd one = pushed_on_threads(m, o, 1, 20);
   EXPECT_GT((one - m.rest_positions).norm(), 0);
-  EXPECT_EQ(one, run(0));
+  EXPECT_EQ(one, pushed_on_threads(m, o, 0, 20));
 }
 
 TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {
