@@ -249,13 +249,13 @@ TEST(Determinism, TheThreadCountDoesNotChangeTheBits) {
 
 TEST(Determinism, TheThreadCountTheSolverChoosesDoesNotChangeTheBits) {
   // 40962 points: the residual's loops split, so the solver times one thread against all cores
-  // (SolverOptions::threads 0) over its first 17 steps and switches between them as it does.
+  // (SolverOptions::threads 0) over its first 20 steps and switches between them as it does.
   const SpringModel m = sphere_model(6);
   SimulationOptions o = options(SolverKind::Projective);
   o.solver.global_step = GlobalStep::Chebyshev;
-  const Eigen::VectorXd one = pushed_on_threads(m, o, 1, 20);
+  const Eigen::VectorXd one = pushed_on_threads(m, o, 1, 24);
   EXPECT_GT((one - m.rest_positions).norm(), 0);
-  EXPECT_EQ(one, pushed_on_threads(m, o, 0, 20));
+  EXPECT_EQ(one, pushed_on_threads(m, o, 0, 24));
 }
 
 TEST(Convergence, ProjectiveApproachesImplicitEulerWithIterations) {

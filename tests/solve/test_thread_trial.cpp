@@ -27,13 +27,12 @@ TEST(ThreadTrial, OneCandidateDecidesAtOnce) {
   EXPECT_EQ(none.threads(), 1);
 }
 
-TEST(ThreadTrial, AlternatesBlocksAfterAWarmStepAndKeepsTheFaster) {
+TEST(ThreadTrial, AlternatesBlocksEachAfterAWarmStepAndKeepsTheFaster) {
   ThreadTrial trial(4);
   const std::vector<int> asked = run_trial(trial, 2e-3, 1e-3);
   const int b = ThreadTrial::kBlock;
-  ASSERT_EQ(asked.size(), 1u + 4 * b);  // the warm step, then two blocks of each
-  EXPECT_EQ(asked[0], 1);
-  for (int k = 0; k < 4 * b; ++k) EXPECT_EQ(asked[1 + k], (k / b) % 2 == 0 ? 1 : 4) << k;
+  ASSERT_EQ(asked.size(), 4u * (1 + b));  // two blocks of each count, each after a warm step
+  for (int k = 0; k < 4 * (1 + b); ++k) EXPECT_EQ(asked[k], (k / (1 + b)) % 2 == 0 ? 1 : 4) << k;
   EXPECT_TRUE(trial.decided());
   EXPECT_EQ(trial.threads(), 4);
   EXPECT_DOUBLE_EQ(trial.median_one(), 2e-3);
@@ -66,7 +65,8 @@ TEST(ThreadTrial, AStepFarSlowerOnMoreThreadsEndsTheTrialOnOne) {
   // stops there rather than run its remaining steps on them.
   ThreadTrial trial(2);
   const std::vector<int> asked = run_trial(trial, 1e-3, 1e-3 * (ThreadTrial::kGiveUp + 0.5));
-  EXPECT_EQ(asked.size(), 2u + ThreadTrial::kBlock);  // warm, a block on one, one step on two
+  // warm, a block on one, then a warm step and one timed step on two
+  EXPECT_EQ(asked.size(), 3u + ThreadTrial::kBlock);
   EXPECT_EQ(asked.back(), 2);
   EXPECT_EQ(trial.threads(), 1);
 }

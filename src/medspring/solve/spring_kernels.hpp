@@ -14,9 +14,11 @@
 namespace medspring {
 
 /// From this many points the projective step's residual loops (springs, gather, and the
-/// solver's sweep over points) split over threads. Below it the gather's reads of springs the
-/// other core wrote cost more than the split saves (`medspring bench --threads 1,2` shows where).
-constexpr int kParallelResidualPoints = 20000;
+/// solver's sweep over points) split over threads. Below it an iteration is a few microseconds,
+/// and waking the other thread three times in each costs more than the split saves (642
+/// points: slower on two; 2562: faster; `medspring bench --threads 1,2` shows where). Where the
+/// caller leaves the count to the solver, it times the split against one thread as well.
+constexpr int kParallelResidualPoints = 2000;
 
 /// Springs of one stencil size in structure-of-arrays form.
 struct SpringBlock {

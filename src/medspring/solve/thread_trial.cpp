@@ -16,8 +16,8 @@ ThreadTrial::ThreadTrial(int candidate)
 
 void ThreadTrial::record(double seconds) {
   if (m_decided) return;
-  if (!m_warm) {
-    m_warm = true;
+  if (threads() != m_last) {
+    m_last = threads();
     return;
   }
   const bool many = threads() > 1;

@@ -26,7 +26,9 @@ class ThreadTrial {
   /// The thread count the next step runs with.
   int threads() const { return m_decided ? m_choice : (block() % 2 == 0 ? 1 : m_candidate); }
   bool decided() const { return m_decided; }
-  /// The last step's time (s), run with threads(). The first is left out (it prepares).
+  /// The last step's time (s), run with threads(). The first step on each count is left out:
+  /// the first prepares, and the first after a switch wakes or starts the threads and fills
+  /// their caches.
   void record(double seconds);
   /// The medians of the steps timed at one thread and at the candidate (s; 0 before decided).
   double median_one() const { return m_median_one; }
@@ -35,7 +37,8 @@ class ThreadTrial {
  private:
   int block() const { return static_cast<int>(m_one.size() + m_many.size()) / kBlock; }
   int m_candidate = 1, m_choice = 1;
-  bool m_decided = false, m_warm = false;
+  bool m_decided = false;
+  int m_last = 0;  // the count of the last step recorded or left out
   std::vector<double> m_one, m_many;
   double m_median_one = 0, m_median_candidate = 0;
 };
