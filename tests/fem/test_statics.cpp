@@ -277,7 +277,11 @@ TEST(Statics, ProbeContactIsInEquilibriumWithTheHolders) {
                              loads.contact_points.end());
   const double r = 0.005, depth = 0.003;
   loads.spheres.push_back({Vec3(a / 2, a / 2, a + r), Vec3(a / 2, a / 2, a + r - depth), r});
-  const StaticResult res = solve_static(fem, loads, fem.rest_positions(), {}, "probe");
+  // The residual is the free gradient's norm; the sum of its entries (the forces' imbalance)
+  // can be a few times larger, so the solve goes well below the 1e-6 checked.
+  StaticOptions o;
+  o.tolerance = 1e-8;
+  const StaticResult res = solve_static(fem, loads, fem.rest_positions(), o, "probe");
   ASSERT_TRUE(res.converged);
   Vec3 held = Vec3::Zero();
   for (const Vec3& f : res.reactions) held += f;

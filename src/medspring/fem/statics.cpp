@@ -603,6 +603,11 @@ Eigen::VectorXd StaticSolve::scatter(const Eigen::VectorXd& x, const Eigen::Vect
   return y;
 }
 
+// Shifts of an indefinite exact tangent tried before the projected one: 1e-6 .. 1e-2 of its
+// mean diagonal.
+constexpr int kExactShifts = 5;
+constexpr double kFirstExactShift = 1e-6;
+
 // The Newton direction at x: the exact tangent where it is positive definite (near a stable
 // equilibrium: quadratic convergence) and no damping is on, else the projected one plus the
 // damping (always a descent direction).
@@ -614,11 +619,25 @@ Eigen::VectorXd StaticSolve::newton_step(const Eigen::VectorXd& x, const Eigen::
   };
   Eigen::VectorXd dx;
   exact = false;
-  if (damping == 0) {
-    const Eigen::SparseMatrix<double> a = free_block(m_p, full_hessian(x, false));
+  {
+    // The exact tangent plus the damping, and where it is indefinite, shifted further by
+    // growing multiples of its mean diagonal until it factors: it keeps the clusters' rotation
+    // coupling, which the projected tangent drops (a cluster's turning then looks as stiff as
+    // its springs, and Newton crawls along it).
+    Eigen::SparseMatrix<double> a = free_block(m_p, full_hessian(x, false));
     set_scale(a);
-    if (m_exact.factor(a, low_rank_at(x, false))) dx = m_exact.solve(-gf);
-    exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
+    const LowRank low = low_rank_at(x, false);
+    double shift = 0;
+    for (int attempt = 0; attempt <= kExactShifts && !exact; ++attempt) {
+      const double next =
+          attempt == 0 ? damping : std::max(10 * shift, kFirstExactShift * diag_scale);
+      if (next != shift)
+        for (int c = 0; c < m_p.free_count; ++c) a.coeffRef(c, c) += next - shift;
+      shift = next;
+      dx.resize(0);
+      if (m_exact.factor(a, low)) dx = m_exact.solve(-gf);
+      exact = dx.size() && dx.allFinite() && gf.dot(dx) < 0;
+    }
   }
   if (exact) return dx;
   const LowRank low = low_rank_at(x, true);
