@@ -31,7 +31,8 @@ Command register_validate(CLI::App& app) {
   sub->add_option("--E", a->options.young_pa, "Young's modulus of the FEM (Pa)")
       ->capture_default_str();
   sub->add_option("--nu", a->options.poisson, "Poisson's ratio of the FEM")->capture_default_str();
-  sub->add_option("--material", a->material, "neo-hookean or corotational")->capture_default_str();
+  sub->add_option("--material", a->material, "neo-hookean, neo-hookean-isochoric or corotational")
+      ->capture_default_str();
   sub->add_option("--refine", a->options.refine,
                   "Subdivisions of the surface for the FEM mesh (each: 4x the triangles)")
       ->capture_default_str();
@@ -51,6 +52,20 @@ Command register_validate(CLI::App& app) {
                 "springs') share to the FEM's displacement field");
   sub->add_option("--push", a->options.push_fraction,
                   "Global-force pushes the FEM's top by about this fraction of the height")
+      ->capture_default_str();
+  sub->add_option("--min-push", a->options.min_push_fraction,
+                  "Global-force's load rises where the FEM's push falls under this fraction of "
+                  "the height")
+      ->capture_default_str();
+  sub->add_option("--support-pole", a->options.support_pole,
+                  "Pole of the surface the organ's bed holds (superior, inferior, left, right, "
+                  "anterior, posterior)")
+      ->capture_default_str();
+  sub->add_option("--support-radius", a->options.support_radius,
+                  "Radius of the support patch, as a fraction of the organ's largest extent")
+      ->capture_default_str();
+  sub->add_option("--support-modulus", a->options.support_young_ratio,
+                  "Young's modulus of the surroundings under the patch, over the organ's")
       ->capture_default_str();
   sub->add_option("--threads", a->options.threads,
                   "Threads for the FEM's element loops (results do not depend on it)")

@@ -10,8 +10,10 @@
 
 #include "expect_input_error.hpp"
 #include "medial/shapes.hpp"
+#include "medspring/fem/statics.hpp"
 #include "medspring/hybrid/hybrid_model.hpp"
 #include "medspring/mesh/icosphere.hpp"
+#include "medspring/scenario/scenario.hpp"
 #include "medspring/validate/validate.hpp"
 
 namespace medspring {
@@ -40,6 +42,7 @@ ValidateOptions quick_options() {
   o.calibration_fraction = 0.5;
   o.push_fraction =
       0.1;  // a slender organ on soft surroundings: a third of its height would buckle it
+  o.min_push_fraction = 0.05;
   return o;
 }
 
@@ -92,6 +95,68 @@ TEST(Validate, ScoresEachModelAgainstTheFem) {
   }
   // A nearly incompressible solid (nu = 0.45) keeps its volume within a couple of percent.
   EXPECT_LT(std::abs(r.scenarios[0].scores[1][0].volume_change), 0.02);
+}
+
+TEST(Validate, EverySolveConvergesAndTheFemNeverPassesThroughItself) {
+  const ValidationResult& r = quick_result();
+  EXPECT_TRUE(r.calibration_converged);
+  for (int k = 1; k < 3; ++k)
+    EXPECT_TRUE(r.summary["calibration"][kValidatedModels[k]]["converged"].get<bool>())
+        << kValidatedModels[k];
+  for (const ScenarioValidation& s : r.scenarios)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(s.converged[k]) << s.name << " " << kValidatedModels[k];
+      EXPECT_EQ(r.summary["scenarios"][s.name]["converged"][kValidatedModels[k]].get<bool>(),
+                s.converged[k]);
+    }
+  // The FEM's surface has self-contact: no scored state of it crosses itself (a spring model's
+  // may, and is flagged).
+  for (const ScenarioValidation& s : r.scenarios) {
+    for (const auto& per_fraction : s.scores) EXPECT_EQ(per_fraction[0].self_intersections, 0);
+    EXPECT_FALSE(r.summary["scenarios"][s.name]["self_intersecting"]["fem"].get<bool>());
+  }
+}
+
+TEST(Validate, GlobalForceIsSizedOnTheFemsRealPushAndReportsIt) {
+  const ValidationResult& r = quick_result();
+  const nlohmann::json& g = r.summary["global_force"];
+  const double height = g["height_mm"].get<double>(), push = g["push_mm"].get<double>();
+  EXPECT_NEAR(height, 2 * kAxes.z(), 0.5);
+  EXPECT_NEAR(g["target_push_mm"].get<double>(), 0.1 * height, 1e-9);
+  EXPECT_GE(push, g["floor_push_mm"].get<double>());
+  EXPECT_NEAR(push, g["target_push_mm"].get<double>(), 0.1 * g["target_push_mm"].get<double>());
+  EXPECT_NEAR(push, r.scenarios[0].scores.back()[0].displacement_mm, 1e-9);
+  EXPECT_NEAR(g["peak_mm"].get<double>(), r.scenarios[0].peak_fem_mm.back(), 1e-9);
+  EXPECT_NEAR(g["force_n"].get<double>(), r.scenarios[0].scores.back()[0].load, 1e-12);
+}
+
+TEST(Validate, TheHybridOnAPatchWithoutReturnSpringsSolvesToEquilibrium) {
+  // The statics of validate's spring models: no return springs, held by a small elastic patch
+  // at the back, a force on the top that tips it on the patch. Its exact tangent is indefinite
+  // on the way; the projected one leaves out the clusters' rotation coupling, and Newton on it
+  // crawled (the residual 5e-2 after 300 iterations); the shifted exact one converges.
+  const SpringModel model = without_return_springs(ellipsoid_hybrid());
+  Region patch;
+  patch.kind = Region::Kind::Pole;
+  patch.pole = "posterior";
+  patch.radius_mm = 15;
+  const std::vector<int> pts = select_region(model, patch, "patch");
+  std::vector<Vec3> anchors;
+  for (int i : pts) anchors.push_back(model.rest_positions.segment<3>(3 * i));
+  const SpringEnergy springs(model);
+  const AnchoredEnergy energy(springs, pts, std::vector<double>(pts.size(), 300.0 / pts.size()),
+                              anchors);
+  Region top;
+  top.kind = Region::Kind::Pole;
+  top.pole = "superior";
+  top.radius_mm = 12;
+  StaticLoads loads;
+  loads.force = Eigen::VectorXd::Zero(3 * model.num_points());
+  const std::vector<int> loaded = select_region(model, top, "top");
+  for (int i : loaded) loads.force[3 * i + 2] = -0.5 / loaded.size();
+  const StaticResult r = solve_static(energy, loads, model.rest_positions, {}, "hybrid on a patch");
+  EXPECT_TRUE(r.converged) << "residual " << r.residual << " after " << r.iterations;
+  EXPECT_LE(r.residual, 1e-6);
 }
 
 TEST(Validate, KeepsEachModelsSurfaceDisplacementWhoseDifferenceIsTheScore) {
@@ -209,40 +274,65 @@ TEST(Validate, WritesOneCsvRowPerScenarioFractionAndModelAndAPlot) {
             << key << " " << model << " " << field;
 }
 
-TEST(Validate, AModelWithoutSurroundingsStandsOnASupport) {
-  // (The surface-only model stands in for both: what is tested is the support.)
-  const SpringModel bare = without_return_springs(surface_only_of(ellipsoid_hybrid()));
-  ValidateOptions o = quick_options();
-  o.scenarios = {"grasp"};
-  o.fit_shape =
-      false;  // the bare surface buckles at the calibration load when its bending is softened
-  const ValidationResult r = validate_against_fem(bare, bare, o);
-  // The grasp pulls the front out, so the organ is held at the back.
-  EXPECT_EQ(r.summary["scenarios"]["grasp"]["support"]["pole"], "posterior");
-  EXPECT_GT(r.summary["scenarios"]["grasp"]["support"]["points"].get<int>(), 3);
-  EXPECT_GT(r.scenarios[0].peak_fem_mm.back(), 1.0);
+TEST(Validate, TheThreeModelsStandOnTheSameSupportAndNothingInsideIsAnchored) {
+  const ValidationResult& r = quick_result();
+  const OrganSupport& s = r.support;
+  const SpringModel& h = ellipsoid_hybrid();
+  const int m = h.surface_points;
+  EXPECT_EQ(s.pole, "posterior");
+  ASSERT_GE(s.points.size(), 3u);
+  // The patch is the surface around the posterior pole, each point's share of its stiffness
+  // its share of the area, the whole that of a circular patch of the tissue's modulus.
+  double ymax = -1e300, total = 0;
+  for (int i = 0; i < m; ++i) ymax = std::max(ymax, h.rest_positions[3 * i + 1]);
+  for (int i : s.points) {
+    EXPECT_GT(h.rest_positions[3 * i + 1], ymax - 0.3 * 0.08 - 1e-9) << i;
+    EXPECT_GT(s.stiffness[i], 0) << i;
+    total += s.stiffness[i];
+  }
+  int stiff = 0;
+  for (double k : s.stiffness) stiff += k > 0;
+  EXPECT_EQ(stiff, static_cast<int>(s.points.size())) << "nothing off the patch";
+  EXPECT_NEAR(total, s.total, 1e-9 * s.total);
+  EXPECT_NEAR(s.total, 2 * 5e3 * std::sqrt(s.area / M_PI) / (1 - 0.45 * 0.45), 1e-9 * s.total);
+  // The FEM (not refined here: its surface nodes are the model's points) stands on the same
+  // springs at the same points, and on nothing else.
+  ASSERT_EQ(r.fem_support_stiffness.size(), static_cast<size_t>(r.fem_mesh.num_nodes()));
+  for (int i = 0; i < r.fem_mesh.num_nodes(); ++i)
+    EXPECT_NEAR(r.fem_support_stiffness[i], i < m ? s.stiffness[i] : 0.0, 1e-9 * s.total) << i;
+  EXPECT_NEAR(r.summary["support"]["fem_stiffness_n_per_m"].get<double>(), s.total, 1e-9 * s.total);
+  // The spring models' own return springs (the atoms' too) are left out of the comparison.
+  EXPECT_GT(h.count(SpringFamily::Return), 0);
+  EXPECT_NE(r.summary["models"]["surroundings"].get<std::string>().find("left out"),
+            std::string::npos);
 }
 
-TEST(Validate, AFinerFemMeshHoldsTheGraspsWholeRegion) {
-  // The grasp's region is a ball around the anterior pole: on the refined surface the FEM holds
-  // every node within it, not only the model's points there (which would pull one node of a
-  // fine mesh: a point load, whose answer depends on the mesh).
+TEST(Validate, OnAFinerFemMeshTheSupportKeepsItsStiffnessAndTheGraspItsArea) {
   ValidateOptions o = quick_options();
   o.refine = 1;
+  o.refine_local = 2;
   o.fractions = {1.0};
   o.calibration_fraction = 1.0;
   o.scenarios = {"grasp"};
   o.fit_shape = false;
   const ValidationResult r =
       validate_against_fem(ellipsoid_hybrid(), surface_only_of(ellipsoid_hybrid()), o);
+  // The patch's springs spread over the finer boundary by area: the same total stiffness.
+  double fem_total = 0;
+  for (double k : r.fem_support_stiffness) fem_total += k;
+  EXPECT_NEAR(fem_total, r.support.total, 0.02 * r.support.total);
+  // The FEM holds its nodes in the share of the surface of the model's grasped points: more
+  // nodes, the same area within 10%.
+  const ScenarioValidation& g = r.scenarios[0];
   const nlohmann::json& held = r.summary["scenarios"]["grasp"]["held"];
-  const int model_points = held["model_points"].get<int>(),
-            fem_nodes = held["fem_nodes"].get<int>();
-  ASSERT_GE(model_points, 1);
-  EXPECT_GT(fem_nodes, model_points);
+  ASSERT_GE(held["model_points"].get<int>(), 1);
+  EXPECT_GT(held["fem_nodes"].get<int>(), held["model_points"].get<int>());
+  ASSERT_GT(g.grasp_area_mm2[1], 0);
+  EXPECT_EQ(g.grasp_area_mm2[1], g.grasp_area_mm2[2]);
+  EXPECT_NEAR(g.grasp_area_mm2[0], g.grasp_area_mm2[1], 0.1 * g.grasp_area_mm2[1])
+      << "FEM " << g.grasp_area_mm2[0] << " mm^2, spring models " << g.grasp_area_mm2[1] << " mm^2";
   // The grasp moves by the grasp's offset, and nothing on the surface moves further.
-  EXPECT_NEAR(r.scenarios[0].peak_fem_mm.back(), r.scenarios[0].scores.back()[0].displacement_mm,
-              1e-6);
+  EXPECT_NEAR(g.peak_fem_mm.back(), g.scores.back()[0].displacement_mm, 1e-6);
 }
 
 TEST(Validate, RefiningNearTheToolsSplitsTheirRegionsAndKeepsTheSurfaceClosed) {

@@ -1,4 +1,4 @@
 add_library(medspring_validate STATIC
   validate.cpp
 )
-target_link_libraries(medspring_validate PUBLIC medspring_fem medspring_scenario medspring_tune PRIVATE medspring_options)
+target_link_libraries(medspring_validate PUBLIC medspring_fem medspring_scenario medspring_tune PRIVATE medspring_mesh medspring_options)

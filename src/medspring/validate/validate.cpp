@@ -13,6 +13,7 @@
 #include "medspring/core/plot.hpp"
 #include "medspring/fem/fem_model.hpp"
 #include "medspring/fem/statics.hpp"
+#include "medspring/mesh/self_intersection.hpp"
 #include "medspring/model/spring_forces.hpp"
 #include "medspring/scenario/scenario.hpp"
 #include "medspring/tune/tune.hpp"
@@ -182,7 +183,7 @@ Vec3 surface_extent(const SpringModel& m) {
 struct HeldGroup {
   std::vector<int> points;
   Vec3 offset = Vec3::Zero();  // m, at the full load
-  // The region as a ball (m), where it is one: a finer mesh holds its own points within it.
+  // The region as a ball (m), where it is one: the FEM's surface is refined there.
   bool ball = false;
   Vec3 center = Vec3::Zero();
   double radius = 0;
@@ -205,7 +206,6 @@ struct SurfaceLoads {
   std::vector<HeldGroup> grasps;   // grasps that move
   std::vector<HeldGroup> supports;
   std::vector<StaticSphere> probes;  // start and centre at the full load (m)
-  std::string support_pole;          // when added here
 };
 
 Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
@@ -271,47 +271,7 @@ void add_probe(SurfaceLoads& l, const Action& a, bool first, Vec3& load_at) {
   l.probes.push_back(s);
 }
 
-// Statics needs the body held: by the surface around the pole opposite where the load acts
-// (`load_at`), less the points loaded (a point both loaded and held would be held twice: the
-// load wins).
-void add_support(SurfaceLoads& l, const SpringModel& model, const Scenario& sc,
-                 double support_radius, const Vec3& load_at) {
-  const int m = model.surface_points;
-  std::vector<int> all(m);
-  for (int i = 0; i < m; ++i) all[i] = i;
-  const Vec3 c = surface_centroid(model, all), d = load_at - c;
-  const std::array<std::pair<const char*, const char*>, 6> poles{{{"superior", "inferior"},
-                                                                  {"inferior", "superior"},
-                                                                  {"left", "right"},
-                                                                  {"right", "left"},
-                                                                  {"anterior", "posterior"},
-                                                                  {"posterior", "anterior"}}};
-  double best = -1e300;
-  for (const auto& [near, far] : poles) {
-    const double s = pole_direction(near, "pole").dot(d);
-    if (s > best) {
-      best = s;
-      l.support_pole = far;
-    }
-  }
-  Region r;
-  r.kind = Region::Kind::Pole;
-  r.pole = l.support_pole;
-  r.radius_mm = support_radius * 1e3 * surface_extent(model).maxCoeff();
-  HeldGroup g;
-  g.points = select_region(model, r, "support of scenario " + sc.name);
-  set_ball(g, model, r, "support of scenario " + sc.name);
-  std::vector<char> loaded(m, 0);
-  for (int i : l.region) loaded[i] = 1;
-  for (const HeldGroup& gr : l.grasps)
-    for (int i : gr.points) loaded[i] = 1;
-  g.points.erase(std::remove_if(g.points.begin(), g.points.end(), [&](int i) { return loaded[i]; }),
-                 g.points.end());
-  l.supports.push_back(g);
-}
-
-SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double support_radius,
-                           bool needs_support) {
+SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc) {
   SurfaceLoads l;
   l.force = Eigen::VectorXd::Zero(3 * model.surface_points);
   Vec3 load_at = Vec3::Zero();
@@ -332,7 +292,6 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc, double 
   if (l.kind.empty())
     throw InputError("scenario " + sc.name,
                      "has nothing that loads the organ (a force, a moving grasp or a probe)");
-  if (l.supports.empty() && needs_support) add_support(l, model, sc, support_radius, load_at);
   return l;
 }
 
@@ -346,6 +305,7 @@ struct ModelLoads {
   std::vector<char> grasped;  // per held point: a grasp (else a support)
   std::vector<int> contact;
   std::vector<Face> contact_faces;
+  std::vector<Face> self_contact;  // the FEM's boundary: it may not pass through itself
 };
 
 StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::VectorXd& rest,
@@ -361,45 +321,51 @@ StaticLoads loads_at(const ModelLoads& ml, const SurfaceLoads& l, const Eigen::V
         {p.start + f0 * (p.center - p.start), p.start + f * (p.center - p.start), p.radius});
   s.contact_points = ml.contact;
   s.contact_faces = ml.contact_faces;
+  s.self_contact.faces = ml.self_contact;
   return s;
 }
 
-// The model's points join their held groups; a point of a finer surface (past the first m)
-// joins a group where all its `parents` lie in it or where it lies in the group's ball
-// (`points`, its rest positions), so a finer mesh grasps the same area, not the same points.
+// The points of each held group (grasps first, then the supports): the model's own, and on a
+// finer surface (`area`: its points' shares of it, `model_area`: the model's points'), the
+// points past the first m whose `parents` weigh most in the group's points, as many as make
+// the group's area (the model's points' shares), so a finer mesh holds the same area as the
+// model, not the same points. Without `area` (a spring model) only the model's points.
 void add_held(ModelLoads& ml, const std::vector<std::vector<std::pair<int, double>>>& parents,
-              const std::vector<Vec3>& points, const SurfaceLoads& l, int m) {
-  std::vector<int> group(m, -1);
-  std::vector<Vec3> offsets;
-  std::vector<char> is_grasp;
-  for (const HeldGroup& g : l.grasps) {
-    for (int i : g.points) group[i] = static_cast<int>(offsets.size());
-    offsets.push_back(g.offset);
-    is_grasp.push_back(1);
-  }
-  for (const HeldGroup& g : l.supports) {
-    for (int i : g.points) group[i] = static_cast<int>(offsets.size());
-    offsets.push_back(g.offset);
-    is_grasp.push_back(0);
-  }
+              const SurfaceLoads& l, int m, const std::vector<double>* area = nullptr,
+              const std::vector<double>* model_area = nullptr) {
   std::vector<const HeldGroup*> groups;
   for (const HeldGroup& g : l.grasps) groups.push_back(&g);
   for (const HeldGroup& g : l.supports) groups.push_back(&g);
-  for (size_t p = 0; p < parents.size(); ++p) {
-    int g = group[parents[p].front().first];
-    bool all = g >= 0;
-    for (const auto& [q, w] : parents[p]) all = all && group[q] == g;
-    if (!all && static_cast<int>(p) >= m) {
-      g = -1;
-      for (size_t k = 0; k < groups.size() && g < 0; ++k)
-        if (groups[k]->ball && (points[p] - groups[k]->center).norm() <= groups[k]->radius)
-          g = static_cast<int>(k);
-      all = g >= 0;
+  std::vector<char> taken(parents.size(), 0);
+  for (size_t k = 0; k < groups.size(); ++k) {
+    const HeldGroup* g = groups[k];
+    const bool grasp = k < l.grasps.size();
+    std::vector<char> in(m, 0);
+    double want = 0, have = 0;
+    for (int i : g->points) {
+      in[i] = 1;
+      if (model_area) want += (*model_area)[i];
     }
-    if (!all) continue;
-    ml.held.push_back(static_cast<int>(p));
-    ml.offset.push_back(offsets[g]);
-    ml.grasped.push_back(is_grasp[g]);
+    std::vector<std::pair<double, int>> candidates;  // (weight in the group, point)
+    for (size_t p = 0; p < parents.size(); ++p) {
+      if (taken[p]) continue;
+      double w = 0;
+      for (const auto& [q, x] : parents[p]) w += in[q] ? x : 0.0;
+      if (w > 0) candidates.emplace_back(static_cast<int>(p) < m ? 2.0 : w, static_cast<int>(p));
+    }
+    // The model's own points first, then by weight; on a tie, by index (deterministic).
+    std::sort(candidates.begin(), candidates.end(), [](const auto& x, const auto& y) {
+      return x.first > y.first || (x.first == y.first && x.second < y.second);
+    });
+    for (const auto& [w, p] : candidates) {
+      const double a = area ? (*area)[p] : 0.0;
+      if (p >= m && std::abs(have + a - want) >= std::abs(have - want)) break;
+      have += a;
+      taken[p] = 1;
+      ml.held.push_back(p);
+      ml.offset.push_back(g->offset);
+      ml.grasped.push_back(grasp);
+    }
   }
 }
 
@@ -410,7 +376,7 @@ ModelLoads spring_loads(const SpringModel& model, const SurfaceLoads& l) {
   ml.force.head(3 * m) = l.force;
   std::vector<std::vector<std::pair<int, double>>> identity(m);
   for (int i = 0; i < m; ++i) identity[i] = {{i, 1.0}};
-  add_held(ml, identity, {}, l, m);
+  add_held(ml, identity, l, m);
   for (int i = 0; i < m; ++i) ml.contact.push_back(i);
   ml.contact_faces = model.surface_faces;
   return ml;
@@ -436,9 +402,11 @@ ModelLoads fem_loads(const TetMesh& mesh, const RefinedSurface& rs, const Spring
       ml.force.segment<3>(3 * f[k]) +=
           A / 12 * (2 * traction[f[k]] + traction[f[(k + 1) % 3]] + traction[f[(k + 2) % 3]]);
   }
-  add_held(ml, rs.parents, rs.points, l, m);
+  const std::vector<double> fine_area = vertex_areas(rs.points, rs.faces, rs.points.size());
+  add_held(ml, rs.parents, l, m, &fine_area, &area);
   for (size_t p = 0; p < rs.points.size(); ++p) ml.contact.push_back(static_cast<int>(p));
   ml.contact_faces = rs.faces;
+  ml.self_contact = rs.faces;
   return ml;
 }
 
@@ -516,6 +484,8 @@ nlohmann::json score_json(const ModelScore& s) {
   return {{"rms_error_mm", s.rms_error_mm},
           {"rms_error_rel", s.rms_error_rel},
           {"max_error_mm", s.max_error_mm},
+          {"max_error_rel", s.max_error_rel},
+          {"self_intersections", s.self_intersections},
           {"volume_change", s.volume_change},
           {"load", s.load},
           {"displacement_mm", s.displacement_mm}};
@@ -546,6 +516,10 @@ int check_validation_inputs(const SpringModel& hybrid_in, const SpringModel& sur
     throw InputError("--refine", "expected 0 to 3 subdivisions of the surface");
   if (o.refine_local < 0 || o.refine_local > 3)
     throw InputError("--refine-local", "expected 0 to 3 more subdivisions near the tools");
+  if (!(o.push_fraction > 0) || !std::isfinite(o.push_fraction))
+    throw InputError("--push", "expected a positive share of the organ's height");
+  if (!(o.min_push_fraction >= 0) || o.min_push_fraction > o.push_fraction)
+    throw InputError("--min-push", "expected a share of the height from 0 to --push's");
   return static_cast<int>(cal - o.fractions.begin());
 }
 
@@ -579,38 +553,53 @@ TetMesh fem_mesh(const RefinedSurface& rs, double edge, const ValidateOptions& o
   return tetrahedralize(rs.points, rs.faces, to, "the model's surface");
 }
 
-// The hybrid's return springs per surface point (zero: none): the surroundings.
-std::vector<double> return_stiffness(const SpringModel& hybrid) {
-  const int m = hybrid.surface_points;
-  std::vector<double> k_return(m, 0.0);
-  for (const Spring& sp : hybrid.springs)
-    if (sp.family == SpringFamily::Return && sp.count == 1 && sp.points[0] < m)
-      k_return[sp.points[0]] += sp.stiffness;
-  return k_return;
-}
-
-// The same surroundings under the FEM: the return springs as a foundation, per unit area,
-// spread over its boundary nodes (none where `k_return` is all zero).
+// The support under the FEM: the patch's springs per unit area, interpolated over its finer
+// boundary like the loads, on every node where that is not zero.
 AnchoredEnergy with_foundation(const FemModel& solid, const RefinedSurface& rs,
-                               const SpringModel& hybrid, const std::vector<double>& k_return,
-                               bool has_surroundings) {
+                               const SpringModel& hybrid, const OrganSupport& support,
+                               std::vector<double>& node_stiffness) {
   const int m = hybrid.surface_points;
   std::vector<int> f_points;
   std::vector<double> f_k;
   std::vector<Vec3> f_anchor;
-  if (has_surroundings) {
-    const std::vector<double> coarse_area = vertex_areas(rs.points, hybrid.surface_faces, m);
-    const std::vector<double> fine_area = vertex_areas(rs.points, rs.faces, rs.points.size());
-    for (size_t p = 0; p < rs.points.size(); ++p) {
-      double kappa = 0;
-      for (const auto& [q, w] : rs.parents[p]) kappa += w * k_return[q] / coarse_area[q];
-      f_points.push_back(static_cast<int>(p));
-      f_k.push_back(kappa * fine_area[p]);
-      f_anchor.push_back(rs.points[p]);
-    }
+  const std::vector<double> coarse_area = vertex_areas(rs.points, hybrid.surface_faces, m);
+  const std::vector<double> fine_area = vertex_areas(rs.points, rs.faces, rs.points.size());
+  node_stiffness.assign(solid.rest_positions().size() / 3, 0.0);
+  for (size_t p = 0; p < rs.points.size(); ++p) {
+    double kappa = 0;
+    for (const auto& [q, w] : rs.parents[p]) kappa += w * support.stiffness[q] / coarse_area[q];
+    if (!(kappa > 0)) continue;
+    f_points.push_back(static_cast<int>(p));
+    f_k.push_back(kappa * fine_area[p]);
+    f_anchor.push_back(rs.points[p]);
+    node_stiffness[p] = f_k.back();
   }
   return AnchoredEnergy(solid, f_points, f_k, f_anchor);
 }
+
+// A spring model standing on the support: its springs plus the patch's.
+class SupportedSprings {
+ public:
+  SupportedSprings(const SpringModel& model, const OrganSupport& support)
+      : m_springs(model),
+        m_energy(m_springs, support.points, patch_stiffness(support),
+                 patch_anchors(model, support)) {}
+  const StaticEnergy& energy() const { return m_energy; }
+
+ private:
+  static std::vector<double> patch_stiffness(const OrganSupport& s) {
+    std::vector<double> k;
+    for (int i : s.points) k.push_back(s.stiffness[i]);
+    return k;
+  }
+  static std::vector<Vec3> patch_anchors(const SpringModel& model, const OrganSupport& s) {
+    std::vector<Vec3> a;
+    for (int i : s.points) a.push_back(model.rest_positions.segment<3>(3 * i));
+    return a;
+  }
+  SpringEnergy m_springs;
+  AnchoredEnergy m_energy;
+};
 
 // The FEM side of a validation, shared by the calibration and every scenario.
 struct FemReference {
@@ -625,7 +614,8 @@ struct FemReference {
 // The summary's "fem" and "models" sections.
 void describe_setup(nlohmann::json& js, const ValidateOptions& o, const Lame& lame,
                     const FemReference& fem, const TetQuality& q, double mesh_seconds,
-                    const SpringModel& hybrid, const SpringModel& surface, bool has_surroundings) {
+                    const SpringModel& hybrid, const SpringModel& surface,
+                    const OrganSupport& support, const std::vector<double>& fem_support) {
   js["format"] = "medspring-validation";
   js["version"] = 1;
   js["fem"] = {{"material", material_name(o.material)},
@@ -650,28 +640,119 @@ void describe_setup(nlohmann::json& js, const ValidateOptions& o, const Lame& la
       {"hybrid_volume_modulus_pa", hybrid.volume_modulus},
       {"surface_only_volume_modulus_pa", surface.volume_modulus},
       {"surroundings",
-       has_surroundings
-           ? "the return springs, under the FEM as a foundation of the same stiffness per area"
-           : "none: each scenario gets a fixed support"}};
+       "an elastic patch under all three models; the spring models' return springs left out"}};
+  double fem_total = 0;
+  int fem_nodes = 0;
+  for (double k : fem_support) {
+    fem_total += k;
+    fem_nodes += k > 0;
+  }
+  js["support"] = {{"pole", support.pole},
+                   {"points", support.points.size()},
+                   {"fem_nodes", fem_nodes},
+                   {"area_mm2", 1e6 * support.area},
+                   {"modulus_pa", support.modulus_pa},
+                   {"stiffness_n_per_m", support.total},
+                   {"fem_stiffness_n_per_m", fem_total}};
 }
 
-// Global-force, sized on the FEM: its small-load stiffness scaled up to the wanted push.
+// The largest displacement (m) of the first m points of x from rest.
+double peak_of(const Eigen::VectorXd& x, const Eigen::VectorXd& rest, int m) {
+  double peak = 0;
+  for (int i = 0; i < m; ++i)
+    peak = std::max(peak, (x.segment<3>(3 * i) - rest.segment<3>(3 * i)).norm());
+  return peak;
+}
+
+// Global-force as the FEM takes it: its loads and its state at each fraction.
+struct GlobalForce {
+  SurfaceLoads loads;
+  ModelLoads fem_loads;
+  Chain fem;
+};
+
+// `gf` times `factor`.
+void scale_load(SurfaceLoads& gf, double factor) {
+  gf.force *= factor;
+  gf.full_load *= factor;
+}
+
+// The FEM's push (m) under `gf` at its full load, solved from rest.
+double fem_push(const SurfaceLoads& gf, const FemReference& fem, const SpringModel& hybrid,
+                const char* name) {
+  const Chain c =
+      solve_chain(fem.energy, fem.rest, fem_loads(fem.mesh, fem.rs, hybrid, gf), gf, {1.0}, name);
+  return 1e-3 * c.displacement_mm.back();
+}
+
+// Global-force's load on the FEM for a real push of `push_fraction` of the height: from the
+// small-load stiffness, then secant steps on log force against log push (the response
+// softens as the organ tips on its bed), until within kPushTolerance of the target or the
+// steps run out; never a push under the floor where a step can reach it.
 void size_global_force(SurfaceLoads& gf, const FemReference& fem, const SpringModel& hybrid,
                        const ValidateOptions& o) {
-  const double small = 1e-3 / gf.full_load;  // scale to a 1 mN load
-  SurfaceLoads probe = gf;
-  probe.force *= small;
-  probe.full_load *= small;
-  const ModelLoads ml = fem_loads(fem.mesh, fem.rs, hybrid, probe);
-  const Chain c = solve_chain(fem.energy, fem.rest, ml, probe, {1.0}, "FEM, sizing global-force");
-  const double scale =
-      o.push_fraction * surface_extent(hybrid).z() / (1e-3 * c.displacement_mm.back());
-  gf.force *= small * scale;
-  gf.full_load *= small * scale;
+  constexpr int kSecantSteps = 3;
+  constexpr double kPushTolerance = 0.05;
+  const double height = surface_extent(hybrid).z(), target = o.push_fraction * height;
+  scale_load(gf, 1e-3 / gf.full_load);  // a 1 mN load: the linear response
+  double f_prev = gf.full_load, p_prev = fem_push(gf, fem, hybrid, "FEM, sizing global-force");
+  if (!(p_prev > 0))
+    throw InputError("scenario global-force", "does not push the FEM's loaded region inward");
+  scale_load(gf, target / p_prev);
+  double slope = 1;
+  for (int step = 0; step < kSecantSteps; ++step) {
+    const double p = fem_push(gf, fem, hybrid, "FEM, sizing global-force");
+    logger().info("validate: global-force {:.3g} N pushes the FEM {:.1f} mm (target {:.1f} mm)",
+                  gf.full_load, 1e3 * p, 1e3 * target);
+    if (!(p > 0) || std::abs(std::log(p / target)) < kPushTolerance) break;
+    const double s = std::log(p / p_prev) / std::log(gf.full_load / f_prev);
+    if (std::isfinite(s) && s > 0.1) slope = s;
+    f_prev = gf.full_load;
+    p_prev = p;
+    scale_load(gf, std::exp(std::log(target / p) / slope));
+  }
+}
+
+// Global-force, sized on the FEM (size_global_force), then solved at every fraction; where the
+// FEM's real push at the full load falls short of the floor, the load rises by the shortfall and
+// is solved again (twice at most). The target, the floor and the real push and peak go into
+// js["global_force"].
+GlobalForce global_force(SurfaceLoads gf, const FemReference& fem, const SpringModel& hybrid,
+                         const ValidateOptions& o, nlohmann::json& js) {
+  const double height = surface_extent(hybrid).z();
+  size_global_force(gf, fem, hybrid, o);
+  GlobalForce g{gf, fem_loads(fem.mesh, fem.rs, hybrid, gf), {}};
+  constexpr int kRaises = 2;
+  constexpr double kOverFloor = 1.02;  // a raise aims just past the floor
+  int raises = 0;
+  for (;; ++raises) {
+    g.fem =
+        solve_chain(fem.energy, fem.rest, g.fem_loads, g.loads, o.fractions, "FEM, global-force");
+    const double push = 1e-3 * g.fem.displacement_mm.back();
+    if (push >= o.min_push_fraction * height || raises == kRaises || !(push > 0)) break;
+    const double factor = kOverFloor * o.min_push_fraction * height / push;
+    logger().info(
+        "validate: global-force's FEM push {:.1f} mm is under the floor ({:.0f}% of the "
+        "height): the load rises x{:.3g}",
+        1e3 * push, 100 * o.min_push_fraction, factor);
+    scale_load(g.loads, factor);
+    g.fem_loads.force *= factor;
+  }
+  const double push_mm = g.fem.displacement_mm.back();
+  const double peak_mm = 1e3 * peak_of(g.fem.x.back(), fem.rest, hybrid.surface_points);
+  js["global_force"] = {{"force_n", g.loads.full_load},
+                        {"height_mm", 1e3 * height},
+                        {"target_push_mm", 1e3 * o.push_fraction * height},
+                        {"floor_push_mm", 1e3 * o.min_push_fraction * height},
+                        {"push_mm", push_mm},
+                        {"peak_mm", peak_mm},
+                        {"raises", raises}};
   logger().info(
-      "validate: global-force is {:.3g} N (a push of {:.0f}% of the height by the FEM's "
-      "small-load stiffness)",
-      gf.full_load, 100 * o.push_fraction);
+      "validate: global-force is {:.3g} N: the FEM's push {:.1f} mm ({:.0f}% of the height; "
+      "target {:.0f}%, floor {:.0f}%), peak {:.1f} mm",
+      g.loads.full_load, push_mm, 100 * push_mm / (1e3 * height), 100 * o.push_fraction,
+      100 * o.min_push_fraction, peak_mm);
+  return g;
 }
 
 // RMS distance (m) over the first m points of x's field from the FEM's at the same load.
@@ -707,6 +788,7 @@ struct ModelCalibration {
   double target;                              // the FEM's push (mm) at the calibration load
   const Eigen::VectorXd& fem_at_calibration;  // the FEM's state there
   const Eigen::VectorXd& fem_rest;
+  const OrganSupport& support;
   ModelLoads ml = spring_loads(base, gf);
   // The hybrid's spokes tie each surface point to the skeleton; the surface-only model's
   // angular springs bend its surface.
@@ -737,7 +819,8 @@ Calibrated ModelCalibration::calibrate_push(const SpringModel& shaped, bool give
     c.trials = calibrate_scale(
         [&](double s) {
           const SpringModel scaled = organ_scaled(shaped, s);
-          const SpringEnergy energy(scaled);
+          const SupportedSprings supported(scaled, support);
+          const StaticEnergy& energy = supported.energy();
           const std::string name = std::string(key) + ", calibrating";
           Chain ch;
           if (from.size()) {
@@ -850,13 +933,15 @@ void ModelCalibration::report(nlohmann::json& calibration, double best_lg) {
       chosen.field_error_mm, tried.size());
 }
 
-// Each spring model's calibration to the FEM's push `target` under global-force `gf` at the
-// calibration fraction (the FEM's state there `fem_at_calibration`), into `calibration`.
+// Each spring model's calibration, on `support`, to the FEM's push `target` under global-force
+// `gf` at the calibration fraction (the FEM's state there `fem_at_calibration`), into
+// `calibration`; `converged`: both chosen calibrations' solves converged.
 std::array<SpringModel, 2> calibrate_models(const SpringModel& hybrid, const SpringModel& surface,
                                             const SurfaceLoads& gf,
                                             const Eigen::VectorXd& fem_at_calibration,
                                             double target, const Eigen::VectorXd& fem_rest,
-                                            const ValidateOptions& o, nlohmann::json& calibration) {
+                                            const OrganSupport& support, const ValidateOptions& o,
+                                            nlohmann::json& calibration, bool& converged) {
   std::array<SpringModel, 2> tuned;
   calibration = {{"scenario", "global-force"},
                  {"fraction", o.calibration_fraction},
@@ -869,27 +954,42 @@ std::array<SpringModel, 2> calibrate_models(const SpringModel& hybrid, const Spr
                          o,
                          target,
                          fem_at_calibration,
-                         fem_rest};
+                         fem_rest,
+                         support};
     const double best_lg = cal.best_shape();
     tuned[k] = cal.at(best_lg).model;
     cal.report(calibration, best_lg);
+    const bool ok = std::isfinite(cal.at(best_lg).field_error_mm);
+    calibration[kValidatedModels[k + 1]]["converged"] = ok;
+    if (!ok)
+      logger().warn("validate: {}'s calibration did not converge at the calibration load",
+                    kValidatedModels[k + 1]);
+    converged = converged && ok;
   }
   return tuned;
 }
 
+// Pairs of triangles of the surface `faces` that cross at x (its first points' positions).
+int crossings(const Eigen::VectorXd& x, const std::vector<Face>& faces, size_t points) {
+  TriMesh t;
+  t.faces = faces;
+  for (size_t i = 0; i < points; ++i) t.vertices.push_back(x.segment<3>(3 * i));
+  return count_self_intersections(t);
+}
+
 // The three models' scores at fraction j: the FEM's volume change, load and push; each tuned
-// model's distance from the FEM's surface field. `peak`: the FEM's largest surface displacement.
+// model's distance from the FEM's surface field; whether each surface crosses itself. `peak`:
+// the FEM's largest surface displacement.
 std::array<ModelScore, 3> score_fraction(const FemReference& fem, const Chain& cf,
                                          const std::array<SpringModel, 2>& tuned,
                                          const std::array<Chain, 2>& cs, size_t j, int m,
                                          double& peak) {
   std::array<ModelScore, 3> s;
-  peak = 0;
-  for (int i = 0; i < m; ++i)
-    peak = std::max(peak, (cf.x[j].segment<3>(3 * i) - fem.rest.segment<3>(3 * i)).norm());
+  peak = peak_of(cf.x[j], fem.rest, m);
   s[0].volume_change = fem.solid.volume(cf.x[j]) / fem.volume - 1;
   s[0].load = cf.load[j];
   s[0].displacement_mm = cf.displacement_mm[j];
+  s[0].self_intersections = crossings(cf.x[j], fem.rs.faces, fem.rs.points.size());
   for (int k = 0; k < 2; ++k) {
     const SpringModel& mk = tuned[k];
     const Eigen::VectorXd& x = cs[k].x[j];
@@ -905,9 +1005,11 @@ std::array<ModelScore, 3> score_fraction(const FemReference& fem, const Chain& c
     sc.rms_error_mm = 1e3 * std::sqrt(sum / m);
     sc.rms_error_rel = peak > 0 ? 1e-3 * sc.rms_error_mm / peak : 0;
     sc.max_error_mm = 1e3 * worst;
+    sc.max_error_rel = peak > 0 ? worst / peak : 0;
     sc.volume_change = enclosed_volume(mk, x) / enclosed_volume(mk, mk.rest_positions) - 1;
     sc.load = cs[k].load[j];
     sc.displacement_mm = cs[k].displacement_mm[j];
+    sc.self_intersections = crossings(x, mk.surface_faces, m);
   }
   return s;
 }
@@ -925,11 +1027,20 @@ nlohmann::json scenario_json(const ScenarioValidation& sv, const SurfaceLoads& l
        {{"fem", cf.iterations}, {"hybrid", cs[0].iterations}, {"surface_only", cs[1].iterations}}},
       {"converged",
        {{"fem", cf.converged}, {"hybrid", cs[0].converged}, {"surface_only", cs[1].converged}}}};
-  if (!l.support_pole.empty())
-    sj["support"] = {{"pole", l.support_pole}, {"points", l.supports.front().points.size()}};
   if (!fem_held.held.empty())
     sj["held"] = {{"model_points", spring_loads(hybrid, l).held.size()},
                   {"fem_nodes", fem_held.held.size()}};
+  if (sv.grasp_area_mm2[0] > 0)
+    sj["grasp_area_mm2"] = {{"fem", sv.grasp_area_mm2[0]},
+                            {"hybrid", sv.grasp_area_mm2[1]},
+                            {"surface_only", sv.grasp_area_mm2[2]}};
+  nlohmann::json crossed;
+  for (int k = 0; k < 3; ++k) {
+    bool any = false;
+    for (const auto& per_model : sv.scores) any = any || per_model[k].self_intersections > 0;
+    crossed[kValidatedModels[k]] = any;
+  }
+  sj["self_intersecting"] = crossed;
   for (int k = 0; k < 3; ++k) sj[kValidatedModels[k]] = score_json(sv.scores.back()[k]);
   nlohmann::json byf = nlohmann::json::array();
   for (size_t j = 0; j < sv.fractions.size(); ++j) {
@@ -943,11 +1054,48 @@ nlohmann::json scenario_json(const ScenarioValidation& sv, const SurfaceLoads& l
 
 // One scenario: the FEM's chain `cf` under `fem_held` and the two tuned models' at each
 // fraction, scored against the FEM; its summary into js["scenarios"].
+// The area (mm^2) each model's moving grasps hold: the spring models' points' and the FEM's
+// nodes' shares of their surfaces; zeros where nothing is grasped.
+std::array<double, 3> grasp_areas(const FemReference& fem, const SpringModel& hybrid,
+                                  const SurfaceLoads& l, const ModelLoads& fem_held) {
+  std::array<double, 3> a{};
+  if (l.grasps.empty()) return a;
+  const int m = hybrid.surface_points;
+  const std::vector<double> coarse = vertex_areas(fem.rs.points, hybrid.surface_faces, m);
+  const std::vector<double> fine = vertex_areas(fem.rs.points, fem.rs.faces, fem.rs.points.size());
+  const ModelLoads springs = spring_loads(hybrid, l);
+  for (size_t k = 0; k < springs.held.size(); ++k)
+    if (springs.grasped[k]) a[1] += 1e6 * coarse[springs.held[k]];
+  a[2] = a[1];  // the same surface
+  for (size_t k = 0; k < fem_held.held.size(); ++k)
+    if (fem_held.grasped[k]) a[0] += 1e6 * fine[fem_held.held[k]];
+  return a;
+}
+
+// Warnings for what a scenario's figures should not be read without: an unconverged solve, a
+// surface that passes through itself.
+void warn_about(const ScenarioValidation& sv) {
+  for (int k = 0; k < 3; ++k) {
+    if (!sv.converged[k])
+      logger().warn("validate: {}: the {} did not converge at every load", sv.name,
+                    kValidatedModels[k]);
+    int worst = 0;
+    for (const auto& per_model : sv.scores)
+      worst = std::max(worst, per_model[k].self_intersections);
+    if (worst > 0)
+      logger().warn(
+          "validate: {}: the {}'s surface passes through itself ({} crossing triangle "
+          "pairs at worst); scored and flagged",
+          sv.name, kValidatedModels[k], worst);
+  }
+}
+
 ScenarioValidation validate_scenario(const std::string& name, const SurfaceLoads& l,
                                      const FemReference& fem, const ModelLoads& fem_held,
                                      const Chain& cf, const std::array<SpringModel, 2>& tuned,
-                                     const SpringModel& hybrid, const ValidateOptions& o,
-                                     Clock::time_point t_sc, nlohmann::json& js) {
+                                     const SpringModel& hybrid, const OrganSupport& support,
+                                     const ValidateOptions& o, Clock::time_point t_sc,
+                                     nlohmann::json& js) {
   const int m = hybrid.surface_points;
   ScenarioValidation sv;
   sv.name = name;
@@ -955,8 +1103,11 @@ ScenarioValidation validate_scenario(const std::string& name, const SurfaceLoads
   sv.fractions = o.fractions;
   std::array<Chain, 2> cs;
   for (int k = 0; k < 2; ++k)
-    cs[k] = solve_chain(SpringEnergy(tuned[k]), tuned[k].rest_positions, spring_loads(tuned[k], l),
-                        l, o.fractions, std::string(kValidatedModels[k + 1]) + ", " + name);
+    cs[k] = solve_chain(SupportedSprings(tuned[k], support).energy(), tuned[k].rest_positions,
+                        spring_loads(tuned[k], l), l, o.fractions,
+                        std::string(kValidatedModels[k + 1]) + ", " + name);
+  sv.converged = {cf.converged, cs[0].converged, cs[1].converged};
+  sv.grasp_area_mm2 = grasp_areas(fem, hybrid, l, fem_held);
   for (size_t j = 0; j < o.fractions.size(); ++j) {
     double peak = 0;
     sv.scores.push_back(score_fraction(fem, cf, tuned, cs, j, m, peak));
@@ -970,6 +1121,7 @@ ScenarioValidation validate_scenario(const std::string& name, const SurfaceLoads
   for (int i = 0; i < fem.mesh.num_nodes(); ++i)
     sv.fem_displacement[i] = cf.x.back().segment<3>(3 * i) - fem.rest.segment<3>(3 * i);
   js["scenarios"][name] = scenario_json(sv, l, cf, cs, fem_held, hybrid, seconds_since(t_sc));
+  warn_about(sv);
   logger().info(
       "validate: {}: peak FEM displacement {:.2f} mm; RMS error hybrid {:.1f}%, surface-only "
       "{:.1f}%; volume change "
@@ -983,31 +1135,62 @@ ScenarioValidation validate_scenario(const std::string& name, const SurfaceLoads
 
 }  // namespace
 
+OrganSupport organ_support(const SpringModel& model, const ValidateOptions& o) {
+  if (!(o.support_radius > 0) || !std::isfinite(o.support_radius))
+    throw InputError("--support-radius", "expected a positive share of the organ's largest extent");
+  if (!(o.support_young_ratio > 0) || !std::isfinite(o.support_young_ratio))
+    throw InputError(
+        "--support-modulus",
+        "expected a positive ratio of the surroundings' Young's modulus to the organ's");
+  static_cast<void>(lame_from_young(o.young_pa, o.poisson, "--E/--nu"));  // checks E and nu
+  OrganSupport s;
+  s.pole = o.support_pole;
+  Region r;
+  r.kind = Region::Kind::Pole;
+  r.pole = o.support_pole;
+  r.radius_mm = o.support_radius * 1e3 * surface_extent(model).maxCoeff();
+  s.points = select_region(model, r, "--support-pole " + o.support_pole);
+  if (s.points.size() < 3)
+    throw InputError("--support-radius", "the support patch holds " +
+                                             std::to_string(s.points.size()) +
+                                             " surface points; it needs at least three");
+  const int m = model.surface_points;
+  std::vector<Vec3> rest(m);
+  for (int i = 0; i < m; ++i) rest[i] = model.rest_positions.segment<3>(3 * i);
+  const std::vector<double> area = vertex_areas(rest, model.surface_faces, m);
+  for (int i : s.points) s.area += area[i];
+  // A rigid circular punch of radius a on an elastic half-space: 2 E a / (1 - nu^2).
+  s.modulus_pa = o.support_young_ratio * o.young_pa;
+  s.total = 2 * s.modulus_pa * std::sqrt(s.area / M_PI) / (1 - o.poisson * o.poisson);
+  s.stiffness.assign(m, 0.0);
+  for (int i : s.points) s.stiffness[i] = s.total * area[i] / s.area;
+  return s;
+}
+
 ValidationResult validate_against_fem(const SpringModel& hybrid_in, const SpringModel& surface_in,
                                       const ValidateOptions& o) {
   const auto t0 = Clock::now();
   const int cal_index = check_validation_inputs(hybrid_in, surface_in, o);
   const Lame lame = lame_from_young(o.young_pa, o.poisson, "--E/--nu");
   // A volume term stands for the tissue's bulk modulus: it takes the FEM's, K = lambda + 2 mu / 3.
-  const double bulk_modulus = lame.lambda + 2 * lame.mu / 3;
-  SpringModel hybrid = hybrid_in;
-  SpringModel surface = surface_in;
+  // The models' own surroundings (return springs, the atoms' too) give way to the shared patch.
+  SpringModel hybrid = without_return_springs(hybrid_in);
+  SpringModel surface = without_return_springs(surface_in);
   for (SpringModel* model : {&hybrid, &surface})
-    if (model->volume_modulus > 0) set_volume_modulus(*model, bulk_modulus);
+    if (model->volume_modulus > 0) set_volume_modulus(*model, lame.lambda + 2 * lame.mu / 3);
   const int m = hybrid.surface_points;
-  const std::vector<double> k_return = return_stiffness(hybrid);
-  const bool has_surroundings = *std::max_element(k_return.begin(), k_return.end()) > 0;
-  auto resolve = [&](const std::string& name) {
+  ValidationResult result;
+  result.support = organ_support(hybrid, o);
+  const auto resolve = [&](const std::string& name) {
     const auto& presets = preset_names();
     const Scenario sc = std::find(presets.begin(), presets.end(), name) != presets.end()
                             ? make_preset(name, hybrid_in, 0.0)
                             : load_scenario(name, hybrid_in);
-    return resolve_loads(hybrid, sc, o.support_radius, !has_surroundings);
+    return resolve_loads(hybrid, sc);
   };
   // Every scenario resolved before the long work, so a bad one fails at once.
   std::vector<SurfaceLoads> scenario_loads;
   for (const std::string& name : o.scenarios) scenario_loads.push_back(resolve(name));
-  ValidationResult result;
   auto t_mesh = Clock::now();
   double edge = 0;
   const RefinedSurface rs = fem_surface(hybrid, scenario_loads, o, edge);
@@ -1015,44 +1198,40 @@ ValidationResult validate_against_fem(const SpringModel& hybrid_in, const Spring
   result.surface_points.assign(rs.points.begin(), rs.points.begin() + m);
   result.surface_faces = hybrid.surface_faces;
   const TetMesh& mesh = result.fem_mesh;
-  const TetQuality q = tet_quality(mesh);
   logger().info(
       "validate: FEM mesh of {} nodes, {} tets (surface {} points, refined {}x, {}x more near the "
-      "tools: {} "
-      "triangles) in {:.1f} s",
+      "tools: {} triangles) in {:.1f} s",
       mesh.num_nodes(), mesh.num_tets(), m, o.refine, o.refine_local, rs.faces.size(),
       seconds_since(t_mesh));
   FemModel fem_solid(mesh, o.material, lame, "FEM mesh");
   fem_solid.set_threads(o.threads);
   const Eigen::VectorXd fem_rest = fem_solid.rest_positions();
   const AnchoredEnergy fem_energy =
-      with_foundation(fem_solid, rs, hybrid, k_return, has_surroundings);
+      with_foundation(fem_solid, rs, hybrid, result.support, result.fem_support_stiffness);
   const FemReference fem{mesh, rs, fem_solid, fem_energy, fem_rest, fem_solid.volume(fem_rest)};
   nlohmann::json& js = result.summary;
-  describe_setup(js, o, lame, fem, q, seconds_since(t_mesh), hybrid, surface, has_surroundings);
+  describe_setup(js, o, lame, fem, tet_quality(mesh), seconds_since(t_mesh), hybrid, surface,
+                 result.support, result.fem_support_stiffness);
 
-  SurfaceLoads gf = resolve("global-force");
-  size_global_force(gf, fem, hybrid, o);
   // Calibration: each spring model's overall stiffness factor to the FEM's push at one fraction.
-  const ModelLoads gf_fem_loads = fem_loads(mesh, rs, hybrid, gf);
-  const Chain gf_fem =
-      solve_chain(fem_energy, fem_rest, gf_fem_loads, gf, o.fractions, "FEM, global-force");
-  const std::array<SpringModel, 2> tuned =
-      calibrate_models(hybrid, surface, gf, gf_fem.x[cal_index], gf_fem.displacement_mm[cal_index],
-                       fem_rest, o, js["calibration"]);
+  const GlobalForce gf = global_force(resolve("global-force"), fem, hybrid, o, js);
+  result.calibration_converged = true;
+  const std::array<SpringModel, 2> tuned = calibrate_models(
+      hybrid, surface, gf.loads, gf.fem.x[cal_index], gf.fem.displacement_mm[cal_index], fem_rest,
+      result.support, o, js["calibration"], result.calibration_converged);
 
   // Each scenario: the three models at each fraction, scored against the FEM.
   for (size_t s = 0; s < o.scenarios.size(); ++s) {
     const std::string& name = o.scenarios[s];
     const auto t_sc = Clock::now();
     const bool is_gf = name == "global-force";
-    const SurfaceLoads l = is_gf ? gf : scenario_loads[s];
-    const ModelLoads fem_held = is_gf ? gf_fem_loads : fem_loads(mesh, rs, hybrid, l);
+    const SurfaceLoads& l = is_gf ? gf.loads : scenario_loads[s];
+    const ModelLoads fem_held = is_gf ? gf.fem_loads : fem_loads(mesh, rs, hybrid, l);
     const Chain cf =
-        is_gf ? gf_fem
+        is_gf ? gf.fem
               : solve_chain(fem_energy, fem_rest, fem_held, l, o.fractions, "FEM, " + name);
     result.scenarios.push_back(
-        validate_scenario(name, l, fem, fem_held, cf, tuned, hybrid, o, t_sc, js));
+        validate_scenario(name, l, fem, fem_held, cf, tuned, hybrid, result.support, o, t_sc, js));
   }
   js["seconds"] = seconds_since(t0);
   return result;
@@ -1062,14 +1241,15 @@ std::string validation_csv(const ValidationResult& r) {
   std::ostringstream out;
   out.precision(9);
   out << "scenario,fraction,model,load,displacement_mm,rms_error_mm,rms_error_rel,max_error_mm,"
-         "volume_change,peak_fem_mm\n";
+         "volume_change,peak_fem_mm,max_error_rel,self_intersections\n";
   for (const ScenarioValidation& s : r.scenarios)
     for (size_t j = 0; j < s.fractions.size(); ++j)
       for (int k = 0; k < 3; ++k) {
         const ModelScore& m = s.scores[j][k];
         out << s.name << ',' << s.fractions[j] << ',' << kValidatedModels[k] << ',' << m.load << ','
             << m.displacement_mm << ',' << m.rms_error_mm << ',' << m.rms_error_rel << ','
-            << m.max_error_mm << ',' << m.volume_change << ',' << s.peak_fem_mm[j] << '\n';
+            << m.max_error_mm << ',' << m.volume_change << ',' << s.peak_fem_mm[j] << ','
+            << m.max_error_rel << ',' << m.self_intersections << '\n';
       }
   return out.str();
 }
