@@ -127,13 +127,38 @@ def validation(page, quick):
     model = kidney(page, quick) / "hybrid.json"
     out = page.out / "validate"
     j, cmd = page.run([CLI, "-q", "validate", "--model", model, "--out", out, "--threads", "2", "--json"])
+    sup = j["support"]
+    page.add("Validation", "support patch (all three models): pole, points, area, stiffness",
+             f"{sup['pole']}, {sup['points']}, {sup['area_mm2']:.0f} mm^2, {sup['stiffness_n_per_m']:.0f} N/m "
+             f"(FEM {sup['fem_stiffness_n_per_m']:.0f} N/m on {sup['fem_nodes']} nodes)", cmd)
+    g = j["global_force"]
+    page.add("Validation", "global-force: force; the FEM's push, target / floor; peak",
+             f"{g['force_n']:.3g} N; {g['push_mm']:.1f} mm, {g['target_push_mm']:.1f} / {g['floor_push_mm']:.1f} mm; "
+             f"{g['peak_mm']:.1f} mm", cmd)
     for name, s in j["scenarios"].items():
         for m in ("hybrid", "surface_only"):
-            page.add("Validation", f"{name}, {m.replace('_', '-')}: RMS error over the FEM's peak",
-                     f"{100 * s[m]['rms_error_rel']:.1f}%", cmd)
+            page.add("Validation", f"{name}, {m.replace('_', '-')}: RMS / max error over the FEM's peak",
+                     f"{100 * s[m]['rms_error_rel']:.1f}% / {100 * s[m]['max_error_rel']:.1f}%", cmd)
         page.add("Validation", f"{name}: the FEM's peak displacement", f"{s['peak_fem_mm']:.1f} mm", cmd)
+        page.add("Validation", f"{name}: the push or travel, FEM / hybrid / surface-only",
+                 " / ".join(f"{s[m]['displacement_mm']:.1f} mm" for m in ("fem", "hybrid", "surface_only")), cmd)
         page.add("Validation", f"{name}: volume change, FEM / hybrid / surface-only",
                  " / ".join(f"{100 * s[m]['volume_change']:.2f}%" for m in ("fem", "hybrid", "surface_only")), cmd)
+        page.add("Validation", f"{name}: a scored state crosses itself, FEM / hybrid / surface-only",
+                 " / ".join("yes" if s["self_intersecting"][m] else "no" for m in ("fem", "hybrid", "surface_only")),
+                 cmd)
+        page.add("Validation", f"{name}: every solve converged, FEM / hybrid / surface-only",
+                 " / ".join("yes" if s["converged"][m] else "no" for m in ("fem", "hybrid", "surface_only")), cmd)
+        if "grasp_area_mm2" in s:
+            a = s["grasp_area_mm2"]
+            page.add("Validation", f"{name}: grasped area, FEM / spring models",
+                     f"{a['fem']:.1f} / {a['hybrid']:.1f} mm^2", cmd)
+    iso, icmd = page.run([CLI, "-q", "validate", "--model", model, "--out", page.out / "validate_isochoric",
+                          "--threads", "2", "--material", "neo-hookean-isochoric", "--scenario", "global-force",
+                          "--json"])
+    page.add("Validation", "global-force: the FEM's volume change, compressible / isochoric neo-Hookean",
+             f"{100 * j['scenarios']['global-force']['fem']['volume_change']:.2f}% / "
+             f"{100 * iso['scenarios']['global-force']['fem']['volume_change']:.2f}%", icmd)
 
 
 def bench(page, quick):

@@ -42,6 +42,22 @@ TEST(CliValidate, WritesTheComparisonAndItsPictures) {
     EXPECT_EQ(surface.points.size(), j["models"]["surface_points"].get<size_t>()) << s;
     EXPECT_FALSE(surface.triangles.empty()) << s;
   }
+  // The support all three stand on, global-force's real push beside its target, and whether
+  // each solve converged and each surface stayed free of itself.
+  EXPECT_EQ(j["support"]["pole"], "posterior");
+  EXPECT_GE(j["support"]["points"].get<int>(), 3);
+  EXPECT_NEAR(j["support"]["fem_stiffness_n_per_m"].get<double>(),
+              j["support"]["stiffness_n_per_m"].get<double>(),
+              1e-6 * j["support"]["stiffness_n_per_m"].get<double>());
+  for (const char* key : {"push_mm", "target_push_mm", "floor_push_mm", "peak_mm", "force_n"})
+    EXPECT_TRUE(j["global_force"][key].is_number()) << key;
+  for (const char* s : {"global-force", "grasp", "probe"})
+    for (const char* m : {"hybrid", "surface_only", "fem"}) {
+      EXPECT_TRUE(j["scenarios"][s]["converged"][m].is_boolean()) << s << " " << m;
+      EXPECT_TRUE(j["scenarios"][s]["self_intersecting"][m].is_boolean()) << s << " " << m;
+    }
+  EXPECT_FALSE(j["scenarios"]["global-force"]["self_intersecting"]["fem"].get<bool>());
+  EXPECT_TRUE(j["scenarios"]["grasp"]["grasp_area_mm2"]["fem"].is_number());
   EXPECT_TRUE(fs::exists(fs::path(out) / "validation.csv"));
   // --json prints the same summary.
   EXPECT_NE(r.output.find("\"medspring-validation\""), std::string::npos);
@@ -59,7 +75,10 @@ TEST(CliValidate, RefusesBadInputsWithAMessageAndNoFiles) {
        {Case{" --E -5", "Young's modulus"}, Case{" --nu 0.5", "Poisson"},
         Case{" --material rubber", "rubber"}, Case{" --scenario nowhere.json", "nowhere.json"},
         Case{" --fractions 0.5,x", "--fractions"}, Case{" --refine 9", "--refine"},
-        Case{" --refine-local 5", "--refine-local"}}) {
+        Case{" --refine-local 5", "--refine-local"}, Case{" --support-pole nowhere", "nowhere"},
+        Case{" --support-radius 0", "--support-radius"},
+        Case{" --support-modulus -1", "--support-modulus"},
+        Case{" --min-push 0.9", "--min-push"}}) {
     const auto r = run_cli("-q validate" + model + c.args);
     EXPECT_NE(r.status, 0) << c.args;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;

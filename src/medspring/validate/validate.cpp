@@ -208,16 +208,10 @@ struct SurfaceLoads {
   std::vector<StaticSphere> probes;  // start and centre at the full load (m)
 };
 
-Vec3 surface_centroid(const SpringModel& m, const std::vector<int>& points) {
-  Vec3 c = Vec3::Zero();
-  for (int i : points) c += m.rest_positions.segment<3>(3 * i);
-  return c / std::max<size_t>(1, points.size());
-}
-
 // A force action's loads into `l`, spread over its region by mass and weight; the first
 // action's also as the region and direction the push is measured by.
 void add_force(SurfaceLoads& l, const SpringModel& model, const Action& a, const std::string& where,
-               bool first, Vec3& load_at) {
+               bool first) {
   std::vector<double> w;
   const std::vector<int> pts = select_region(model, a.region, where, &w);
   double total = 0;
@@ -230,13 +224,12 @@ void add_force(SurfaceLoads& l, const SpringModel& model, const Action& a, const
   for (size_t j = 0; j < pts.size(); ++j) l.region_weights.push_back(model.mass[pts[j]] * w[j]);
   l.direction = a.force_n.norm() > 0 ? Vec3(a.force_n.normalized()) : Vec3::UnitZ();
   l.full_load = a.force_n.norm();
-  load_at = surface_centroid(model, pts);
 }
 
 // A grasp at its farthest offset into `l`: a support where it does not move (then false: it
 // loads nothing).
 bool add_grasp(SurfaceLoads& l, const SpringModel& model, const Action& a, const std::string& where,
-               bool first, Vec3& load_at) {
+               bool first) {
   HeldGroup g;
   g.points = select_region(model, a.region, where);
   set_ball(g, model, a.region, where);
@@ -249,14 +242,13 @@ bool add_grasp(SurfaceLoads& l, const SpringModel& model, const Action& a, const
   if (first) {
     l.kind = "grasp";
     l.direction = g.offset.normalized();
-    load_at = surface_centroid(model, g.points);
   }
   l.grasps.push_back(g);
   return true;
 }
 
 // A probe from its start to its farthest point into `l`.
-void add_probe(SurfaceLoads& l, const Action& a, bool first, Vec3& load_at) {
+void add_probe(SurfaceLoads& l, const Action& a, bool first) {
   StaticSphere s;
   s.radius = 1e-3 * a.radius_mm;
   s.start = s.center = 1e-3 * a.path_mm.front();
@@ -266,7 +258,6 @@ void add_probe(SurfaceLoads& l, const Action& a, bool first, Vec3& load_at) {
     l.kind = "probe";
     l.direction =
         (s.center - s.start).norm() > 0 ? Vec3((s.center - s.start).normalized()) : Vec3::UnitY();
-    load_at = s.start;
   }
   l.probes.push_back(s);
 }
@@ -274,7 +265,6 @@ void add_probe(SurfaceLoads& l, const Action& a, bool first, Vec3& load_at) {
 SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc) {
   SurfaceLoads l;
   l.force = Eigen::VectorXd::Zero(3 * model.surface_points);
-  Vec3 load_at = Vec3::Zero();
   bool first = true;
   for (size_t k = 0; k < sc.actions.size(); ++k) {
     const Action& a = sc.actions[k];
@@ -282,11 +272,11 @@ SurfaceLoads resolve_loads(const SpringModel& model, const Scenario& sc) {
     if (a.type == Action::Type::Release) continue;
     bool loads = true;  // a grasp that does not move only holds
     if (a.type == Action::Type::Force)
-      add_force(l, model, a, where, first, load_at);
+      add_force(l, model, a, where, first);
     else if (a.type == Action::Type::Grasp)
-      loads = add_grasp(l, model, a, where, first, load_at);
+      loads = add_grasp(l, model, a, where, first);
     else
-      add_probe(l, a, first, load_at);
+      add_probe(l, a, first);
     if (loads) first = false;
   }
   if (l.kind.empty())
