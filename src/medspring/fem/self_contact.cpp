@@ -320,8 +320,14 @@ int SelfContact::add(const Eigen::VectorXd& x, Eigen::VectorXd& g,
 
 double SelfContact::safe_step(const Eigen::VectorXd& x, const Eigen::VectorXd& dx) const {
   // A pair's distance moves no faster than the largest move of one side's point relative to
-  // the other's.
+  // the other's, `move` over the whole step. Additive CCD (Li et al. 2021): from the step's
+  // start, advance by what that bound allows, then measure the distance again, until the step
+  // ends or the pair has used its room (kRoom of its distance at the start). A pair that slides
+  // past itself (the move along it, not toward) keeps its distance and so takes the whole step
+  // in a few advances, where one bound would cut it to kRoom d / move.
+  constexpr int kAdvances = 64;
   double alpha = 1;
+  Eigen::VectorXd y = x;  // x, but for the pair's points at their advance
   for (const Pair& pair : m_pairs) {
     const std::array<int, 4> v = nodes(pair);
     const int split = pair.edges ? 2 : 1;  // the first side's points
@@ -329,7 +335,18 @@ double SelfContact::safe_step(const Eigen::VectorXd& x, const Eigen::VectorXd& d
     for (int i = 0; i < split; ++i)
       for (int j = split; j < 4; ++j)
         move = std::max(move, (dx.segment<3>(3 * v[i]) - dx.segment<3>(3 * v[j])).norm());
-    if (move > 0) alpha = std::min(alpha, kRoom * distance(x, pair) / move);
+    if (!(move > 0)) continue;
+    const double d0 = distance(x, pair), floor = (1 - kRoom) * d0;
+    double t = 0;
+    for (int k = 0; k < kAdvances && t < alpha; ++k) {
+      const double d = k == 0 ? d0 : distance(y, pair);
+      if (d <= floor) break;
+      t = std::min(alpha, t + (d - floor) / move);
+      for (int c : v)
+        for (int a = 0; a < 3; ++a) y(3 * c + a) = x(3 * c + a) + t * dx(3 * c + a);
+    }
+    for (int c : v) y.segment<3>(3 * c) = x.segment<3>(3 * c);
+    alpha = std::min(alpha, t);
   }
   return alpha;
 }

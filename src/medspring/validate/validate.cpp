@@ -420,6 +420,8 @@ double push_of(const SurfaceLoads& l, const Eigen::VectorXd& x, const Eigen::Vec
 
 // `warm`: a start near the equilibrium at the first fraction (that of a slightly stiffer or
 // softer model), solved from in one increment at that load rather than loaded up from rest.
+constexpr int kSelfContactIterations = 3000;  // Newton iterations of a solve with self-contact
+
 Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const ModelLoads& ml,
                   const SurfaceLoads& l, const std::vector<double>& fractions,
                   const std::string& name, const Eigen::VectorXd* warm = nullptr) {
@@ -429,6 +431,9 @@ Chain solve_chain(const StaticEnergy& e, const Eigen::VectorXd& rest, const Mode
   for (double f : fractions) {
     StaticOptions o;
     o.load_steps = f0 == 0 ? 4 : f0 == f ? 1 : 2;
+    // A surface pressing on itself takes many short steps: the self-contact cuts a step short
+    // where a pair closes in.
+    if (!ml.self_contact.empty()) o.max_total_iterations = kSelfContactIterations;
     if (warm) {
       // A warm start that does not converge soon is not worth more: the caller loads up from rest.
       o.max_total_iterations = 30;
@@ -667,33 +672,44 @@ void scale_load(SurfaceLoads& gf, double factor) {
   gf.full_load *= factor;
 }
 
-// The FEM's push (m) under `gf` at its full load, solved from rest.
+// The FEM's push (m) under `gf` at its full load, solved from rest; NaN where the solve does
+// not converge.
 double fem_push(const SurfaceLoads& gf, const FemReference& fem, const SpringModel& hybrid,
                 const char* name) {
   const Chain c =
       solve_chain(fem.energy, fem.rest, fem_loads(fem.mesh, fem.rs, hybrid, gf), gf, {1.0}, name);
-  return 1e-3 * c.displacement_mm.back();
+  return c.converged ? 1e-3 * c.displacement_mm.back() : std::nan("");
 }
 
 // Global-force's load on the FEM for a real push of `push_fraction` of the height: from the
-// small-load stiffness, then secant steps on log force against log push (the response
-// softens as the organ tips on its bed), until within kPushTolerance of the target or the
-// steps run out; never a push under the floor where a step can reach it.
+// small-load stiffness (aimed short), then secant steps on log force against log push (the
+// response softens as the organ tips on its bed), until within kPushTolerance of the target or
+// the steps run out.
 void size_global_force(SurfaceLoads& gf, const FemReference& fem, const SpringModel& hybrid,
                        const ValidateOptions& o) {
-  constexpr int kSecantSteps = 3;
+  constexpr int kSecantSteps = 4;
   constexpr double kPushTolerance = 0.05;
   const double height = surface_extent(hybrid).z(), target = o.push_fraction * height;
   scale_load(gf, 1e-3 / gf.full_load);  // a 1 mN load: the linear response
   double f_prev = gf.full_load, p_prev = fem_push(gf, fem, hybrid, "FEM, sizing global-force");
+  if (!std::isfinite(p_prev))
+    throw InputError("scenario global-force",
+                     "the FEM does not reach equilibrium even under a 1 mN load");
   if (!(p_prev > 0))
     throw InputError("scenario global-force", "does not push the FEM's loaded region inward");
-  scale_load(gf, target / p_prev);
+  // The first step aims short of the target: the response softens, and a load past it would
+  // press the surface on itself, the slowest solve there is.
+  constexpr double kFirstAim = 0.5;
+  scale_load(gf, kFirstAim * target / p_prev);
   double slope = 1;
   for (int step = 0; step < kSecantSteps; ++step) {
     const double p = fem_push(gf, fem, hybrid, "FEM, sizing global-force");
     logger().info("validate: global-force {:.3g} N pushes the FEM {:.1f} mm (target {:.1f} mm)",
                   gf.full_load, 1e3 * p, 1e3 * target);
+    if (!std::isfinite(p)) {  // unconverged: halfway back (in log) to the last that converged
+      scale_load(gf, std::sqrt(f_prev / gf.full_load));
+      continue;
+    }
     if (!(p > 0) || std::abs(std::log(p / target)) < kPushTolerance) break;
     const double s = std::log(p / p_prev) / std::log(gf.full_load / f_prev);
     if (std::isfinite(s) && s > 0.1) slope = s;
