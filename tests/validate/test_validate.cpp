@@ -40,9 +40,10 @@ ValidateOptions quick_options() {
   o.refine_local = 0;
   o.fractions = {0.5, 1.0};
   o.calibration_fraction = 0.5;
-  o.push_fraction =
-      0.1;  // a slender organ on soft surroundings: a third of its height would buckle it
-  o.min_push_fraction = 0.05;
+  // A slender organ on a small patch: a third of its height would tip it over its bed, and the
+  // hybrid, calibrated far softer than its springs as built, collapses from 0.1 of it.
+  o.push_fraction = 0.06;
+  o.min_push_fraction = 0.03;
   return o;
 }
 
@@ -122,7 +123,7 @@ TEST(Validate, GlobalForceIsSizedOnTheFemsRealPushAndReportsIt) {
   const nlohmann::json& g = r.summary["global_force"];
   const double height = g["height_mm"].get<double>(), push = g["push_mm"].get<double>();
   EXPECT_NEAR(height, 2 * kAxes.z(), 0.5);
-  EXPECT_NEAR(g["target_push_mm"].get<double>(), 0.1 * height, 1e-9);
+  EXPECT_NEAR(g["target_push_mm"].get<double>(), 0.06 * height, 1e-9);
   EXPECT_GE(push, g["floor_push_mm"].get<double>());
   EXPECT_NEAR(push, g["target_push_mm"].get<double>(), 0.1 * g["target_push_mm"].get<double>());
   EXPECT_NEAR(push, r.scenarios[0].scores.back()[0].displacement_mm, 1e-9);
