@@ -186,7 +186,7 @@ def validation(page, quick):
 def bench(page, quick):
     seconds = "0.2" if quick else "1"
     sizes = "642,2562" if quick else "642,2562,10242,40962"
-    j, cmd = page.run([CLI, "-q", "bench", "--sizes", sizes, "--threads", "1,2", "--engines", "chebyshev,bullet",
+    j, cmd = page.run([CLI, "-q", "bench", "--sizes", sizes, "--threads", "1,2,0", "--engines", "chebyshev,bullet",
                        "--seconds", seconds, "--json", "--no-accuracy"])
     by = {}
     for r in j:
@@ -198,6 +198,10 @@ def bench(page, quick):
         two = by.get((v, "chebyshev", 2))
         if two:
             page.add("Speed", f"{v} vertices: chebyshev steps/s, 2 threads", f"{two['steps_per_second']:.0f}", cmd)
+        chosen = by.get((v, "chebyshev", 0))
+        if chosen:
+            page.add("Speed", f"{v} vertices: chebyshev steps/s, threads the solver chooses",
+                     f"{chosen['steps_per_second']:.0f}", cmd)
         if bullet:
             page.add("Speed", f"{v} vertices: Bullet steps/s", f"{bullet['steps_per_second']:.0f}", cmd)
         if cheb and bullet:
