@@ -615,7 +615,10 @@ void ProjectiveSolver::begin_direct_step(const SimState& s, const StepLoads& loa
 }
 
 StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) {
-  const auto t0 = std::chrono::steady_clock::now();
+  // Steps are timed only while the thread trial runs: the clock stays off the hot path after.
+  const bool timed = m_options.threads == 0 && !(m_trial && m_trial->decided());
+  const auto t0 =
+      timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
   StepInfo info;
   if (prepare(dt, loads.fixed)) info.factorizations = 1;
   if (m_options.threads == 0 && !m_trial) begin_thread_trial();
@@ -623,7 +626,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   const StepInfo done =
       m_global == GlobalStep::Chebyshev ? chebyshev_step(s, loads, dt) : direct_step(s, loads, dt);
   info.iterations = done.iterations;
-  if (m_trial && !m_trial->decided()) {
+  if (timed && !m_trial->decided()) {
     m_trial->record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (m_trial->decided())
       logger().debug(
