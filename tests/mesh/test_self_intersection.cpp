@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 #include <vector>
 
@@ -97,6 +98,14 @@ TEST(SelfIntersection, FoldedNeighbourFacesAreFound) {
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(pairs[0], std::make_pair(0, 1));
 
+  // Folded to a tenth of a degree short of flat (a fin, as a balloon can leave): still a fold.
+  const double a = 0.1 * M_PI / 180;
+  m.vertices[3] = Vec3(0.6, 0.8 * std::cos(a), 0.8 * std::sin(a));
+  EXPECT_EQ(count_self_intersections(m), 1);
+  // Opened to a degree they are a sharp crease, not a fold.
+  m.vertices[3] = Vec3(0.6, 0.8 * std::cos(10 * a), 0.8 * std::sin(10 * a));
+  EXPECT_EQ(count_self_intersections(m), 0);
+
   // Unfolded (the second wing on the other side of the edge) they do not intersect.
   m.vertices[3] = Vec3(0.6, -0.8, 0);
   EXPECT_EQ(count_self_intersections(m), 0);
@@ -112,6 +121,57 @@ TEST(SelfIntersection, FacesSharingOneVertexCrossingAwayFromIt) {
   m.vertices[3] = Vec3(-1, 0, 1);
   m.vertices[4] = Vec3(0, -1, 1);
   EXPECT_EQ(count_self_intersections(m), 0);
+}
+
+TEST(SelfIntersection, NeighboursTouchingAtAnEdgesMidpointStirredByRoundingDoNotCross) {
+  // An edge p-q split at its midpoint m (as a surface is refined near a tool), and on either
+  // half a triangle of its own, 14 degrees apart: they touch only at m. Stirred by rounding
+  // (and up to a millionth of their size) they stay apart, at any scale.
+  for (double stir : {1e-15, 1e-12, 1e-9, 1e-6})
+    for (double scale : {1e-3, 1.0}) {
+      TriMesh m;
+      m.vertices = {Vec3(-1, 0, 0), Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(-0.5, 0.8, 0),
+                    Vec3(0.5, 0.8 * std::cos(0.24), 0.8 * std::sin(0.24))};
+      m.faces = {{3, 1, 0}, {2, 4, 1}};
+      unsigned state = 12345;
+      for (int trial = 0; trial < 200; ++trial) {
+        TriMesh moved = m;
+        for (Vec3& v : moved.vertices)
+          for (int a = 0; a < 3; ++a) {
+            state = state * 1664525u + 1013904223u;
+            v[a] = scale * (v[a] + stir * (static_cast<double>(state >> 8) / (1u << 24) - 0.5));
+          }
+        EXPECT_EQ(count_self_intersections(moved), 0)
+            << "stir " << stir << ", scale " << scale << ", trial " << trial;
+      }
+    }
+}
+
+TEST(SelfIntersection, NeighboursOfASplitEdgeOnTheKidneyDoNotCross) {
+  // Two triangles of the real kidney's refined surface (m), as a Newton step of the FEM left
+  // them: they share the midpoint of a split edge and touch only there.
+  TriMesh m;
+  m.vertices = {Vec3(0.080273420959439179, -0.15524150252628816, 0.33059940431913992),
+                Vec3(0.083289036538153602, -0.15486004096251324, 0.33233880048388109),
+                Vec3(0.07974009528883623, -0.15276961112576071, 0.33320638654930262),
+                Vec3(0.086837977817873557, -0.15695047063845755, 0.33147121427516285),
+                Vec3(0.086498939739281078, -0.15497850673076205, 0.33488634036502596)};
+  m.faces = {{0, 1, 2}, {3, 4, 1}};
+  EXPECT_EQ(count_self_intersections(m), 0);
+}
+
+TEST(SelfIntersection, FacesSharingOneVertexFoldedNearlyFlatOverEachOther) {
+  // The second triangle turned over the first about their shared vertex, a hair off its plane:
+  // they overlap away from the vertex.
+  TriMesh m;
+  m.vertices = {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 2, 0), Vec3(1, 0.2, 1e-7),
+                Vec3(0.2, 1, -1e-7)};
+  m.faces = {{0, 1, 2}, {0, 4, 3}};
+  EXPECT_EQ(count_self_intersections(m), 1);
+  // Exactly in the plane, overlapping: still a crossing.
+  m.vertices[3].z() = 0;
+  m.vertices[4].z() = 0;
+  EXPECT_EQ(count_self_intersections(m), 1);
 }
 
 TEST(SelfIntersection, SeparateCrossingTriangles) {

@@ -52,9 +52,45 @@ bool separated_by_plane(const std::vector<Vec3>& V, const Face& X, const Face& Y
   return above == 0 || below == 0;
 }
 
+// True when direction d points strictly inside the angle between w1 and w2 (taken in their
+// plane, less than a half turn).
+bool inside_angle(const Vec3& w1, const Vec3& w2, const Vec3& d) {
+  const Vec3 n = w1.normalized().cross(w2.normalized());
+  const Vec3 u = d.normalized();
+  constexpr double kMargin = 1e-12;  // a direction along a side touches, it does not cross
+  return w1.normalized().cross(u).dot(n) > kMargin && u.cross(w2.normalized()).dot(n) > kMargin;
+}
+
+// Faces X and Y sharing only vertex X[sx] == Y[sy] (call it s). Their common points other
+// than s lie on the segment where Y cuts X's plane, which starts at s; so they cross exactly
+// when that cut leaves s in a direction inside X's angle at s. Decided from the direction,
+// not by hitting edges against faces: near s that is rounding (a segment from the other
+// face's own vertex), and it found crossings between neighbours that only touch.
+bool cross_at_shared_vertex(const std::vector<Vec3>& V, const Face& X, int sx, const Face& Y,
+                            int sy) {
+  const Vec3& s = V[X[sx]];
+  const Vec3 x1 = V[X[(sx + 1) % 3]] - s, x2 = V[X[(sx + 2) % 3]] - s;
+  const Vec3 y1 = V[Y[(sy + 1) % 3]] - s, y2 = V[Y[(sy + 2) % 3]] - s;
+  const Vec3 n = x1.cross(x2);
+  if (n.squaredNorm() == 0 || y1.cross(y2).squaredNorm() == 0) return false;  // degenerate
+  const double h1 = n.normalized().dot(y1), h2 = n.normalized().dot(y2);
+  constexpr double kFlat = 1e-12;  // heights off X's plane below this share of Y's size
+  const double flat = kFlat * std::max(y1.norm(), y2.norm());
+  if (std::abs(h1) <= flat && std::abs(h2) <= flat) {
+    // In one plane: they overlap where either angle reaches into the other.
+    const Vec3 ym = y1.normalized() + y2.normalized(), xm = x1.normalized() + x2.normalized();
+    return inside_angle(x1, x2, y1) || inside_angle(x1, x2, y2) || inside_angle(x1, x2, ym) ||
+           inside_angle(y1, y2, x1) || inside_angle(y1, y2, x2) || inside_angle(y1, y2, xm);
+  }
+  if ((h1 > flat && h2 > flat) || (h1 < -flat && h2 < -flat)) return false;  // one side
+  const Vec3 cut = std::abs(h1) <= flat   ? y1
+                   : std::abs(h2) <= flat ? y2
+                                          : Vec3(y1 + (y2 - y1) * (h1 / (h1 - h2)));
+  return inside_angle(x1, x2, cut);
+}
+
 bool faces_intersect(const TriMesh& mesh, const Face& A, const Face& B) {
   const auto& V = mesh.vertices;
-  if (separated_by_plane(V, A, B) || separated_by_plane(V, B, A)) return false;
   int shared = 0, sa = -1, sb = -1;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
@@ -63,6 +99,9 @@ bool faces_intersect(const TriMesh& mesh, const Face& A, const Face& B) {
         sa = i;
         sb = j;
       }
+  // Neighbours across an edge are decided by the fold alone: the plane test always separates
+  // them (one vertex each off the other's plane), however flat they lie on each other.
+  if (shared != 2 && (separated_by_plane(V, A, B) || separated_by_plane(V, B, A))) return false;
   if (shared == 0) {
     for (int k = 0; k < 3; ++k) {
       if (segment_hits_triangle(V[A[k]], V[A[(k + 1) % 3]], V[B[0]], V[B[1]], V[B[2]])) return true;
@@ -70,28 +109,15 @@ bool faces_intersect(const TriMesh& mesh, const Face& A, const Face& B) {
     }
     return false;
   }
-  if (shared == 1) {
-    // Edges leaving the shared vertex may only meet the other face at that vertex.
-    const double eps = 1e-9;
-    auto crosses_from = [&](const Face& X, int sx, const Face& Y) {
-      const Vec3& s = V[X[sx]];
-      for (int k = 1; k <= 2; ++k) {
-        double t = 0;
-        if (segment_hits_triangle(s, V[X[(sx + k) % 3]], V[Y[0]], V[Y[1]], V[Y[2]], &t) && t > eps)
-          return true;
-      }
-      // The opposite edge must not cross the other face at all.
-      return segment_hits_triangle(V[X[(sx + 1) % 3]], V[X[(sx + 2) % 3]], V[Y[0]], V[Y[1]],
-                                   V[Y[2]]);
-    };
-    return crosses_from(A, sa, B) || crosses_from(B, sb, A);
-  }
+  if (shared == 1) return cross_at_shared_vertex(V, A, sa, B, sb);
   if (shared == 2) {
-    // Neighbours across an edge intersect only when folded flat onto each other.
+    // Neighbours across an edge intersect only when folded flat onto each other; within a
+    // quarter of a degree of that (a fin) they count as folded: rounding decides the rest.
+    constexpr double kFolded = -0.99999;  // the cosine between their normals
     const Vec3 na = (V[A[1]] - V[A[0]]).cross(V[A[2]] - V[A[0]]);
     const Vec3 nb = (V[B[1]] - V[B[0]]).cross(V[B[2]] - V[B[0]]);
     const double denom = na.norm() * nb.norm();
-    return denom > 0 && na.dot(nb) < -0.99999 * denom;
+    return denom > 0 && na.dot(nb) < kFolded * denom;
   }
   return false;  // the same face twice
 }

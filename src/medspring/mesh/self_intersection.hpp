@@ -13,8 +13,9 @@ namespace medspring {
 /// they share.
 ///
 /// Faces with no common vertex intersect when an edge of one crosses the other. Faces sharing
-/// one vertex intersect when they cross away from it; faces sharing an edge only when folded
-/// flat onto each other. Exactly coplanar overlaps of unrelated faces are not detected.
+/// one vertex intersect when they cross away from it (in one plane: when their angles there
+/// overlap); faces sharing an edge only when folded flat onto each other, to within a quarter
+/// of a degree (a fin). Exactly coplanar overlaps of unrelated faces are not detected.
 /// A uniform grid keeps the search near linear in the number of faces.
 /// @param max_pairs stop after this many (negative: find all)
 std::vector<std::pair<int, int>> find_self_intersections(const TriMesh& mesh, int max_pairs = -1);

@@ -159,6 +159,7 @@ nlohmann::json readiness_json(const SurfaceReadiness& s) {
           {"balloon",
            {{"edge_length_cv", s.balloon_edge_cv}, {"valence6_fraction", s.balloon_valence6}}},
           {"final_remesh", s.remeshed},
+          {"untangled", s.untangled},
           {"met", s.missed.empty()},
           {"missed", s.missed}};
 }

@@ -114,7 +114,16 @@ SurfaceReadiness make_simulation_ready(TriMesh& surface, const SurfaceBounds& bo
       s.remeshed = true;
     }
   }
-  const MeshQuality q = s.remeshed ? measure_quality(surface) : before;
+  if (!find_self_intersections(surface, 1).empty()) {
+    // A fold the balloon left (a fin: two faces closed flat on each other) opens under the
+    // same local smoothing; kept only if it clears them all.
+    TriMesh opened = surface;
+    if (untangle_self_intersections(opened, kUntanglePasses) == 0) {
+      surface = std::move(opened);
+      s.untangled = true;
+    }
+  }
+  const MeshQuality q = s.remeshed || s.untangled ? measure_quality(surface) : before;
   const TopologyReport t = check_topology(surface);
   s.edge_cv = q.edge_cv;
   s.valence6 = q.valence6_fraction;

@@ -42,6 +42,7 @@ struct SurfaceReadiness {
   double balloon_edge_cv = 0;        ///< the balloon's own mesh, before any remesh or resampling
   double balloon_valence6 = 0;       ///< the same
   bool remeshed = false;             ///< a final isotropic remesh was kept
+  bool untangled = false;            ///< folds left crossing were smoothed open
   double edge_cv = 0, valence6 = 0;  ///< the surface as returned
   bool closed = false;               ///< closed, manifold and oriented
   int self_intersections = 0;
