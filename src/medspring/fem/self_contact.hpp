@@ -71,7 +71,7 @@ class SelfContact {
 
   std::vector<Face> m_faces;
   std::vector<Edge> m_edges;
-  std::vector<int> m_points;  // the surface's points
+  std::vector<int> m_points;             // the surface's points
   std::vector<std::vector<int>> m_near;  // per point (by index in x): those within two edges
   double m_k = 0, m_skin = 0, m_cell = 0, m_search = 0;
   std::vector<Pair> m_pairs;
