@@ -383,6 +383,12 @@ TEST(Validate, RefusesInputsThatCannotBeCompared) {
   other.rest_positions[0] += 1e-3;
   test::expect_input_error([&] { validate_against_fem(h, other, quick_options()); },
                            {"--surface-only", "surface"});
+  // A surface point pushed through to the far side (on the surface-only model: its springs keep
+  // only lengths, so the model stays valid otherwise).
+  SpringModel crossed = surface_only_of(h);
+  crossed.rest_positions.head<3>() *= -1.5;
+  test::expect_input_error([&] { validate_against_fem(crossed, crossed, quick_options()); },
+                           {"--model", "crosses or folds"});
   ValidateOptions o = quick_options();
   o.calibration_fraction = 0.3;
   test::expect_input_error([&] { validate_against_fem(h, surface_only_of(h), o); },

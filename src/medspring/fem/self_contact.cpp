@@ -190,23 +190,6 @@ SelfContact::SelfContact(const SelfContactSurface& surface, const Eigen::VectorX
   edge /= std::max<size_t>(1, edges.size());
   for (const auto& [a, b] : edges) m_edges.push_back({a, b});
   m_points.assign(points.begin(), points.end());
-  // Each point's neighbourhood: itself and the points within two edges of it.
-  std::vector<std::vector<int>> ring(points.empty() ? 0 : *points.rbegin() + 1);
-  for (const auto& [a, b] : edges) {
-    ring[a].push_back(b);
-    ring[b].push_back(a);
-  }
-  m_near.assign(ring.size(), {});
-  for (int p : m_points) {
-    std::vector<int>& near = m_near[p];
-    near.push_back(p);
-    for (int q : ring[p]) {
-      near.push_back(q);
-      near.insert(near.end(), ring[q].begin(), ring[q].end());
-    }
-    std::sort(near.begin(), near.end());
-    near.erase(std::unique(near.begin(), near.end()), near.end());
-  }
   m_cell = kCellEdges * edge;
   m_search = kSearchEdges * edge;
   // The narrowest gap at rest among the pairs within an edge of each other.
@@ -240,18 +223,6 @@ double SelfContact::distance(const Eigen::VectorXd& x, const Pair& pair) const {
       .norm();
 }
 
-// Whether a corner of `probe` is within two edges of a corner of `item`. Such neighbours are
-// held apart by the tetrahedra beneath them; and where the surface folds sharply (a balloon's
-// fin, two faces at a fraction of a degree) they sit microns apart at rest: as contact pairs
-// they would set a skin that thin and cut every step that reshapes the fold.
-template <class A, class B>
-bool SelfContact::near_in_mesh(const A& probe, const B& item) const {
-  for (int v : probe)
-    for (int u : item)
-      if (std::binary_search(m_near[v].begin(), m_near[v].end(), u)) return true;
-  return false;
-}
-
 std::vector<SelfContact::Pair> SelfContact::candidates(const Eigen::VectorXd& x,
                                                        const Eigen::VectorXd& dx,
                                                        double grow) const {
@@ -273,9 +244,13 @@ std::vector<SelfContact::Pair> SelfContact::candidates(const Eigen::VectorXd& x,
               if (seen[f] == static_cast<int>(k) || (edges && f <= static_cast<int>(k))) continue;
               seen[f] = static_cast<int>(k);
               const auto& item = items[f];
+              // Neighbours (sharing a corner) are held apart by the elements between them.
+              bool shared = false;
+              for (int v : probes[k])
+                shared = shared || std::find(item.begin(), item.end(), v) != item.end();
               Vec3 lo2, hi2;
               swept_box(item, x, dx, grow, lo2, hi2);
-              if (!near_in_mesh(probes[k], item) && boxes_meet(lo, hi, lo2, hi2))
+              if (!shared && boxes_meet(lo, hi, lo2, hi2))
                 out.push_back(edges ? Pair{true, static_cast<int>(k), f}
                                     : Pair{false, probes[k][0], f});
             }
@@ -300,11 +275,7 @@ bool SelfContact::crosses(const Eigen::VectorXd& x) const {
   mesh.vertices.assign(x.size() / 3, Vec3::Zero());
   for (int p : m_points) mesh.vertices[p] = point(x, p);
   mesh.faces = m_faces;
-  // Faces within two edges of each other are left to the tetrahedra beneath them, as in the
-  // pairs (near_in_mesh).
-  for (const auto& [f, g] : find_self_intersections(mesh))
-    if (!near_in_mesh(m_faces[f], m_faces[g])) return true;
-  return false;
+  return !find_self_intersections(mesh, 1).empty();
 }
 
 double SelfContact::energy(const Eigen::VectorXd& x) const {

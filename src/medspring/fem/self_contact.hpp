@@ -1,11 +1,9 @@
 #pragma once
 /// @file self_contact.hpp
 /// @brief A surface that may not pass through itself: a barrier between each of its points and
-/// each of its triangles, and between each two of its edges (IPC's pairs: a surface cannot
-/// cross itself without one of them meeting), felt within a thin skin. Elements within two
-/// edges of each other in the surface are not paired: the tetrahedra beneath them hold them
-/// apart, and where a surface folds sharply (a fin of two faces a fraction of a degree apart)
-/// they lie microns apart at rest, which would make the skin that thin.
+/// each of its triangles that the point is not a corner of, and between each two of its edges
+/// that share no end (IPC's pairs: a surface cannot cross itself without one of them meeting),
+/// felt within a thin skin.
 ///
 /// The barrier is IPC's (Li et al. 2020): b(d) = -k (d - skin)^2 ln(d / skin) for a pair at
 /// distance d < skin (between their closest points), zero beyond, infinite at contact, smooth
@@ -37,11 +35,9 @@ class SelfContact {
   /// @param rest  every point's rest position (3n): the skin comes from the rest gaps
   /// @param stiffness  the barrier's k (N/m)
   SelfContact(const SelfContactSurface& surface, const Eigen::VectorXd& rest, double stiffness);
-  /// @brief The pairs within three mean edges of each other at x, of elements more than two
-  /// edges apart in the surface.
+  /// @brief The pairs within three mean edges of each other at x.
   void find_pairs(const Eigen::VectorXd& x);
-  /// @brief Whether two of the surface's triangles more than two edges apart cross at x (a
-  /// non-finite x: true). Nearer neighbours are left to the tetrahedra beneath them.
+  /// @brief Whether two of the surface's triangles cross at x (a non-finite x: true).
   bool crosses(const Eigen::VectorXd& x) const;
   /// @brief The barrier's energy over the pairs; +infinity where one touches.
   double energy(const Eigen::VectorXd& x) const;
@@ -66,13 +62,10 @@ class SelfContact {
   double distance(const Eigen::VectorXd& x, const Pair& pair) const;
   std::vector<Pair> candidates(const Eigen::VectorXd& x, const Eigen::VectorXd& dx,
                                double grow) const;
-  template <class A, class B>
-  bool near_in_mesh(const A& probe, const B& item) const;
 
   std::vector<Face> m_faces;
   std::vector<Edge> m_edges;
-  std::vector<int> m_points;             // the surface's points
-  std::vector<std::vector<int>> m_near;  // per point (by index in x): those within two edges
+  std::vector<int> m_points;  // the surface's points
   double m_k = 0, m_skin = 0, m_cell = 0, m_search = 0;
   std::vector<Pair> m_pairs;
 };

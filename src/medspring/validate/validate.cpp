@@ -499,6 +499,15 @@ int check_validation_inputs(const SpringModel& hybrid_in, const SpringModel& sur
               .maxCoeff() > 1e-9)
     throw InputError("--surface-only",
                      "must have the hybrid model's surface (the same points and triangles)");
+  TriMesh rest;
+  rest.faces = hybrid_in.surface_faces;
+  for (int i = 0; i < hybrid_in.surface_points; ++i)
+    rest.vertices.push_back(hybrid_in.rest_positions.segment<3>(3 * i));
+  if (const int n = count_self_intersections(rest); n > 0)
+    throw InputError("--model", "its surface crosses or folds onto itself at rest (" +
+                                    std::to_string(n) +
+                                    " face pairs): the FEM's self-contact cannot start from it; "
+                                    "build it from a surface free of them (segment opens folds)");
   if (o.fractions.empty() || !std::is_sorted(o.fractions.begin(), o.fractions.end()) ||
       o.fractions.front() <= 0 || o.fractions.back() > 1)
     throw InputError("--fractions", "expected ascending load fractions in (0, 1]");
