@@ -626,7 +626,7 @@ StepInfo ProjectiveSolver::step(SimState& s, const StepLoads& loads, double dt) 
   const StepInfo done =
       m_global == GlobalStep::Chebyshev ? chebyshev_step(s, loads, dt) : direct_step(s, loads, dt);
   info.iterations = done.iterations;
-  if (timed && !m_trial->decided()) {
+  if (timed) {
     m_trial->record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (m_trial->decided())
       logger().debug(

@@ -486,6 +486,14 @@ nlohmann::json score_json(const ModelScore& s) {
           {"displacement_mm", s.displacement_mm}};
 }
 
+// Pairs of triangles of the surface `faces` that cross at x (its first points' positions).
+int crossings(const Eigen::VectorXd& x, const std::vector<Face>& faces, size_t points) {
+  TriMesh t;
+  t.faces = faces;
+  for (size_t i = 0; i < points; ++i) t.vertices.push_back(x.segment<3>(3 * i));
+  return count_self_intersections(t);
+}
+
 // The checks on validate_against_fem's inputs; returns the calibration fraction's index.
 int check_validation_inputs(const SpringModel& hybrid_in, const SpringModel& surface_in,
                             const ValidateOptions& o) {
@@ -499,11 +507,9 @@ int check_validation_inputs(const SpringModel& hybrid_in, const SpringModel& sur
               .maxCoeff() > 1e-9)
     throw InputError("--surface-only",
                      "must have the hybrid model's surface (the same points and triangles)");
-  TriMesh rest;
-  rest.faces = hybrid_in.surface_faces;
-  for (int i = 0; i < hybrid_in.surface_points; ++i)
-    rest.vertices.push_back(hybrid_in.rest_positions.segment<3>(3 * i));
-  if (const int n = count_self_intersections(rest); n > 0)
+  if (const int n =
+          crossings(hybrid_in.rest_positions, hybrid_in.surface_faces, hybrid_in.surface_points);
+      n > 0)
     throw InputError("--model", "its surface crosses or folds onto itself at rest (" +
                                     std::to_string(n) +
                                     " face pairs): the FEM's self-contact cannot start from it; "
@@ -982,14 +988,6 @@ std::array<SpringModel, 2> calibrate_models(const SpringModel& hybrid, const Spr
     converged = converged && ok;
   }
   return tuned;
-}
-
-// Pairs of triangles of the surface `faces` that cross at x (its first points' positions).
-int crossings(const Eigen::VectorXd& x, const std::vector<Face>& faces, size_t points) {
-  TriMesh t;
-  t.faces = faces;
-  for (size_t i = 0; i < points; ++i) t.vertices.push_back(x.segment<3>(3 * i));
-  return count_self_intersections(t);
 }
 
 // The three models' scores at fraction j: the FEM's volume change, load and push; each tuned
